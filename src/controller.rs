@@ -1,0 +1,485 @@
+//! The receding-horizon walking controller: a pure state machine over control ticks. At a
+//! replan it previews the gait and the orientations, builds and solves the LMPC from the given
+//! CoM state, and re-aims the swing foot; at every tick it interpolates the plan (CoM from the
+//! jerks, CoP from (2.39), feet from their polynomials). It never reads a clock: the caller
+//! passes the tick.
+
+use crate::gait::{Gait, GaitEvent, GaitTicks, SupportPhase};
+use crate::geometry::{Pose2, Vec2, rotate};
+use crate::lmpc::{Lmpc, LmpcInput, LmpcPlan, SwingInAir};
+use crate::model::{AxisState, LipmPreview, cop, integrate};
+use crate::orientation::{self, OrientationInput, OrientationLimits, StepTiming, TrunkYawProfile};
+use crate::qp::{QpError, QpSolver};
+use crate::robot::{CostWeights, Foot, Robot};
+use crate::swing::SwingTrajectory;
+
+/// Command magnitudes below this count as zero (m/s or rad/s).
+pub const COMMAND_EPSILON: f64 = 1e-6;
+
+/// A velocity command in the trunk frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct VelocityCommand {
+    /// Forward speed, m/s.
+    pub vx_m_s: f64,
+    /// Lateral speed (left positive), m/s.
+    pub vy_m_s: f64,
+    /// Yaw rate, rad/s.
+    pub wz_rad_s: f64,
+}
+
+impl VelocityCommand {
+    /// True when any component is non-zero.
+    pub fn is_walking(&self) -> bool {
+        self.vx_m_s.abs() > COMMAND_EPSILON
+            || self.vy_m_s.abs() > COMMAND_EPSILON
+            || self.wz_rad_s.abs() > COMMAND_EPSILON
+    }
+
+    /// The foot to lift first when starting: towards the commanded side, the right foot
+    /// otherwise.
+    pub fn first_swing(&self) -> Foot {
+        if self.vy_m_s > COMMAND_EPSILON {
+            Foot::Left
+        } else if self.vy_m_s < -COMMAND_EPSILON {
+            Foot::Right
+        } else if self.wz_rad_s > COMMAND_EPSILON {
+            Foot::Left
+        } else {
+            Foot::Right
+        }
+    }
+}
+
+/// Horizontal CoM state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ComState {
+    /// Along x: position, velocity, acceleration.
+    pub x: AxisState,
+    /// Along y.
+    pub y: AxisState,
+}
+
+impl ComState {
+    /// At rest at `(x, y)`.
+    pub fn at_rest(x_m: f64, y_m: f64) -> Self {
+        Self {
+            x: AxisState::new(x_m, 0.0, 0.0),
+            y: AxisState::new(y_m, 0.0, 0.0),
+        }
+    }
+}
+
+/// A foot at a tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FootState {
+    /// Ground projection of the ankle and its yaw.
+    pub pose: Pose2,
+    /// Height above the ground, metres.
+    pub height_m: f64,
+    /// Horizontal velocity, m/s.
+    pub velocity_m_s: Vec2,
+}
+
+/// The reference at one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reference {
+    /// Planned CoM state.
+    pub com: ComState,
+    /// Jerk in force until the next tick, (x, y), m/s^3.
+    pub jerk_m_s3: Vec2,
+    /// Planned CoP.
+    pub cop_m: Vec2,
+    /// Left foot.
+    pub left: FootState,
+    /// Right foot.
+    pub right: FootState,
+    /// Trunk yaw, radians.
+    pub trunk_yaw_rad: f64,
+    /// Trunk yaw rate, rad/s.
+    pub trunk_rate_rad_s: f64,
+    /// Support phase.
+    pub phase: SupportPhase,
+}
+
+/// What a successful replan produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplanInfo {
+    /// Mean CoM velocity over the horizon (world frame), m/s.
+    pub horizon_mean_velocity_m_s: Vec2,
+    /// Solver iterations.
+    pub iterations: u32,
+    /// Planned footsteps (positions and yaws).
+    pub steps: Vec<Pose2>,
+    /// True when the yaw-rate command had to be reduced to respect the limits.
+    pub rate_limited: bool,
+}
+
+/// A footstep that touched down at a tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Touchdown {
+    /// The foot.
+    pub foot: Foot,
+    /// Where.
+    pub pose: Pose2,
+    /// True for the final step of a stop.
+    pub final_step: bool,
+}
+
+#[derive(Debug, Clone)]
+struct ActivePlan {
+    start_tick: u64,
+    first_ticks: u64,
+    state_x: AxisState,
+    state_y: AxisState,
+    plan: LmpcPlan,
+}
+
+/// The walking controller.
+#[derive(Debug, Clone)]
+pub struct WalkingController {
+    lmpc: Lmpc,
+    weights: CostWeights,
+    models: Vec<LipmPreview>,
+    gait: Gait,
+    ticks: GaitTicks,
+    tick_s: f64,
+    horizon: usize,
+    com_height_m: f64,
+    swing_height_m: f64,
+    freeze_ticks: u64,
+    limits: OrientationLimits,
+    feet: [Pose2; 2],
+    swing: Option<SwingTrajectory>,
+    landing_target: Option<Pose2>,
+    trunk: TrunkYawProfile,
+    trunk_tick: u64,
+    plan: Option<ActivePlan>,
+    initial_com: ComState,
+}
+
+fn index(foot: Foot) -> usize {
+    match foot {
+        Foot::Left => 0,
+        Foot::Right => 1,
+    }
+}
+
+impl WalkingController {
+    /// A controller standing on `left` and `right` with the CoM in `com`.
+    pub fn new(robot: &Robot, weights: CostWeights, com: ComState, left: Pose2, right: Pose2) -> Self {
+        let timing = &robot.timing;
+        let ticks = GaitTicks::from_timing(timing);
+        let tick_s = timing.control_period_s;
+        let models = (1..=ticks.per_sample)
+            .map(|first| {
+                LipmPreview::new(
+                    robot.com_height_m,
+                    timing.sample_period_s,
+                    timing.horizon_samples,
+                    first as f64 * tick_s,
+                )
+            })
+            .collect();
+        let trunk_yaw = 0.5 * (left.yaw_rad + right.yaw_rad);
+        Self {
+            lmpc: Lmpc::new(robot),
+            weights,
+            models,
+            gait: Gait::standing(ticks),
+            ticks,
+            tick_s,
+            horizon: timing.horizon_samples,
+            com_height_m: robot.com_height_m,
+            swing_height_m: robot.swing_height_m,
+            freeze_ticks: (timing.footstep_freeze_s / tick_s).round() as u64,
+            limits: OrientationLimits {
+                hip_yaw: robot.hip_yaw,
+                max_feet_angle_rad: robot.max_feet_angle_rad,
+                step_period_s: ticks.step_period() as f64 * tick_s,
+                min_ramp_s: timing.sample_period_s,
+            },
+            feet: [left, right],
+            swing: None,
+            landing_target: None,
+            trunk: TrunkYawProfile {
+                yaw0_rad: trunk_yaw,
+                rate0_rad_s: 0.0,
+                rate_target_rad_s: 0.0,
+                ramp_s: 0.0,
+            },
+            trunk_tick: 0,
+            plan: None,
+            initial_com: com,
+        }
+    }
+
+    /// The support-phase state machine.
+    pub fn gait(&self) -> &Gait {
+        &self.gait
+    }
+
+    /// The LMPC in use.
+    pub fn lmpc(&self) -> &Lmpc {
+        &self.lmpc
+    }
+
+    /// Ticks per MPC sample.
+    pub fn ticks_per_sample(&self) -> u64 {
+        self.ticks.per_sample
+    }
+
+    /// Pose of `foot` on the ground (its lift-off pose while it swings).
+    pub fn foot_pose(&self, foot: Foot) -> Pose2 {
+        self.feet[index(foot)]
+    }
+
+    /// Advances the gait to `tick` (call once per tick, in order, before `replan` and
+    /// `reference` of that tick). Returns the touchdown that happened at this tick, if any.
+    pub fn advance(&mut self, tick: u64) -> Option<Touchdown> {
+        match self.gait.advance(tick)? {
+            GaitEvent::Lift { foot } => {
+                let from = self.feet[index(foot)];
+                let target = self.landing_target.unwrap_or(from);
+                let (lift_tick, land_tick) = match self.gait.phase() {
+                    SupportPhase::Single {
+                        lift_tick,
+                        land_tick,
+                        ..
+                    } => (lift_tick, land_tick),
+                    _ => (tick, tick + self.ticks.single_support),
+                };
+                self.swing = Some(SwingTrajectory::lift(
+                    lift_tick,
+                    land_tick,
+                    (from.position_m.x, from.position_m.y, from.yaw_rad),
+                    (target.position_m.x, target.position_m.y, target.yaw_rad),
+                    self.tick_s,
+                ));
+                None
+            }
+            GaitEvent::Land { foot, final_step } => {
+                let pose = self
+                    .landing_target
+                    .take()
+                    .unwrap_or(self.feet[index(foot)]);
+                self.feet[index(foot)] = pose;
+                self.swing = None;
+                Some(Touchdown {
+                    foot,
+                    pose,
+                    final_step,
+                })
+            }
+        }
+    }
+
+    /// The foot currently in the air, if any.
+    fn swinging_foot(&self) -> Option<Foot> {
+        match self.gait.phase() {
+            SupportPhase::Single { support, .. } => Some(support.other()),
+            _ => None,
+        }
+    }
+
+    /// Replans at `tick` from the CoM state `com` under `command`. On a QP failure the
+    /// previous plan stays in force and the error is returned.
+    pub fn replan(
+        &mut self,
+        tick: u64,
+        com: ComState,
+        command: VelocityCommand,
+        solver: &mut dyn QpSolver,
+    ) -> Result<ReplanInfo, QpError> {
+        self.gait
+            .set_command(tick, command.is_walking(), command.first_swing());
+        let per = self.ticks.per_sample;
+        let first_tick = (tick / per + 1) * per;
+        let first_ticks = first_tick - tick;
+        let sample_ticks: Vec<u64> = (0..self.horizon as u64).map(|k| first_tick + k * per).collect();
+        let preview = self.gait.preview(&sample_ticks);
+        let model = &self.models[(first_ticks - 1) as usize];
+        let dt = self.tick_s;
+        let rel_s = |t: u64| t.saturating_sub(tick) as f64 * dt;
+
+        // Which steps are fixed: the landing of a swing too close to touchdown.
+        let swinging = self.swinging_foot();
+        let mut frozen: Vec<Option<Vec2>> = vec![None; preview.steps.len()];
+        let mut frozen_yaw: Vec<Option<f64>> = vec![None; preview.steps.len()];
+        if let (Some(first), Some(target)) = (preview.steps.first(), self.landing_target) {
+            let in_air = swinging == Some(first.foot);
+            if in_air && first.land_tick.saturating_sub(tick) <= self.freeze_ticks {
+                frozen[0] = Some(target.position_m);
+                frozen_yaw[0] = Some(target.yaw_rad);
+            }
+        }
+
+        // Orientations before the QP.
+        let elapsed = tick.saturating_sub(self.trunk_tick) as f64 * dt;
+        let trunk_yaw = self.trunk.yaw_at(elapsed);
+        let trunk_rate = self.trunk.rate_at(elapsed);
+        let horizon_end_s = rel_s(*sample_ticks.last().unwrap_or(&tick));
+        let step_period_s = self.ticks.step_period() as f64 * dt;
+        let timings: Vec<StepTiming> = preview
+            .steps
+            .iter()
+            .enumerate()
+            .map(|(j, s)| StepTiming {
+                foot: s.foot,
+                land_s: rel_s(s.land_tick),
+                ground_end_s: if s.aligned_stop {
+                    horizon_end_s.max(rel_s(s.land_tick))
+                } else {
+                    rel_s(s.land_tick) + step_period_s
+                },
+                aligned_stop: s.aligned_stop,
+                frozen_yaw_rad: frozen_yaw[j],
+            })
+            .collect();
+        let (support_foot, support_end_s) = match preview.steps.first() {
+            Some(s) => (s.foot.other(), rel_s(s.land_tick) + self.ticks.double_support as f64 * dt),
+            None => (Foot::Left, horizon_end_s),
+        };
+        let wz = if preview.steps.is_empty() {
+            0.0
+        } else {
+            command.wz_rad_s
+        };
+        let orient = orientation::preview(
+            &OrientationInput {
+                trunk_yaw_rad: trunk_yaw,
+                trunk_rate_rad_s: trunk_rate,
+                support: (support_foot, self.feet[index(support_foot)].yaw_rad, support_end_s),
+                command_wz_rad_s: wz,
+                steps: &timings,
+            },
+            &self.limits,
+        );
+
+        let velocity_ref: Vec<Vec2> = (0..self.horizon)
+            .map(|k| {
+                let yaw = orient.trunk.yaw_at(model.sample_time_s(k));
+                rotate(Vec2::new(command.vx_m_s, command.vy_m_s), yaw)
+            })
+            .collect();
+        let swing_in_air = match (swinging, self.swing) {
+            (Some(_), Some(sw)) => {
+                let s = sw.sample(tick, dt, self.swing_height_m);
+                Some(SwingInAir {
+                    position_m: Vec2::new(s.position_m[0], s.position_m[1]),
+                    time_to_land_s: sw.land_tick.saturating_sub(tick) as f64 * dt,
+                })
+            }
+            _ => None,
+        };
+        let (left, right) = (self.feet[0], self.feet[1]);
+        let input = LmpcInput {
+            model,
+            state_x: com.x,
+            state_y: com.y,
+            gait: &preview,
+            left,
+            right,
+            step_yaws_rad: &orient.step_yaws_rad,
+            frozen_steps: &frozen,
+            velocity_ref: &velocity_ref,
+            weights: self.weights,
+            swing: swing_in_air,
+        };
+        let qp = self.lmpc.build(&input);
+        let solution = solver.solve(&qp.problem)?;
+        let plan = self.lmpc.decode(&qp, &solution.x);
+
+        // Commit: trunk profile, landing target, swing re-aim, plan.
+        self.trunk = orient.trunk;
+        self.trunk_tick = tick;
+        if let (Some(first), Some(pose)) = (preview.steps.first(), plan.steps.first()) {
+            self.landing_target = Some(*pose);
+            if swinging == Some(first.foot) && frozen[0].is_none() {
+                if let Some(sw) = self.swing {
+                    self.swing = Some(sw.reaim(
+                        tick,
+                        (pose.position_m.x, pose.position_m.y, pose.yaw_rad),
+                        dt,
+                    ));
+                }
+            }
+        }
+        let last = self.horizon - 1;
+        let end_x = (model.s_p.row(last) * com.x)[0] + (model.u_p.row(last) * &plan.jerk_x)[0];
+        let end_y = (model.s_p.row(last) * com.y)[0] + (model.u_p.row(last) * &plan.jerk_y)[0];
+        let span = model.sample_time_s(last);
+        let info = ReplanInfo {
+            horizon_mean_velocity_m_s: Vec2::new((end_x - com.x[0]) / span, (end_y - com.y[0]) / span),
+            iterations: solution.iterations,
+            steps: plan.steps.clone(),
+            rate_limited: orient.rate_limited,
+        };
+        self.plan = Some(ActivePlan {
+            start_tick: tick,
+            first_ticks,
+            state_x: com.x,
+            state_y: com.y,
+            plan,
+        });
+        Ok(info)
+    }
+
+    /// CoM state and jerk of the plan at `tick`.
+    fn plan_state(&self, tick: u64) -> (ComState, Vec2) {
+        let Some(p) = &self.plan else {
+            return (self.initial_com, Vec2::zeros());
+        };
+        let dt = self.tick_s;
+        let mut x = p.state_x;
+        let mut y = p.state_y;
+        let mut remaining = tick.saturating_sub(p.start_tick);
+        let mut k = 0usize;
+        loop {
+            let len = if k == 0 { p.first_ticks } else { self.ticks.per_sample };
+            let (jx, jy) = if k < self.horizon {
+                (p.plan.jerk_x[k], p.plan.jerk_y[k])
+            } else {
+                (0.0, 0.0)
+            };
+            if remaining < len || k >= self.horizon {
+                x = integrate(&x, jx, remaining as f64 * dt);
+                y = integrate(&y, jy, remaining as f64 * dt);
+                return (ComState { x, y }, Vec2::new(jx, jy));
+            }
+            x = integrate(&x, jx, len as f64 * dt);
+            y = integrate(&y, jy, len as f64 * dt);
+            remaining -= len;
+            k += 1;
+        }
+    }
+
+    /// The reference at `tick` (after `advance(tick)` and any `replan` at `tick`).
+    pub fn reference(&self, tick: u64) -> Reference {
+        let (com, jerk) = self.plan_state(tick);
+        let dt = self.tick_s;
+        let elapsed = tick.saturating_sub(self.trunk_tick) as f64 * dt;
+        let mut feet = [Foot::Left, Foot::Right].map(|f| FootState {
+            pose: self.feet[index(f)],
+            height_m: 0.0,
+            velocity_m_s: Vec2::zeros(),
+        });
+        if let (Some(foot), Some(sw)) = (self.swinging_foot(), self.swing) {
+            let s = sw.sample(tick, dt, self.swing_height_m);
+            feet[index(foot)] = FootState {
+                pose: Pose2::new(s.position_m[0], s.position_m[1], s.yaw_rad),
+                height_m: s.position_m[2],
+                velocity_m_s: Vec2::new(s.velocity_m_s[0], s.velocity_m_s[1]),
+            };
+        }
+        Reference {
+            cop_m: Vec2::new(cop(&com.x, self.com_height_m), cop(&com.y, self.com_height_m)),
+            com,
+            jerk_m_s3: jerk,
+            left: feet[0],
+            right: feet[1],
+            trunk_yaw_rad: self.trunk.yaw_at(elapsed),
+            trunk_rate_rad_s: self.trunk.rate_at(elapsed),
+            phase: self.gait.phase(),
+        }
+    }
+}

@@ -1,0 +1,217 @@
+//! Planar geometry in the ground plane: points, yaw rotations and convex polygons given by
+//! their vertices in counter-clockwise order. Polygons turn into half-planes `n . p <= b`
+//! (the rows of (2.57) and (2.62)) and give signed distances (positive inside).
+
+/// A point or vector in the ground plane, metres.
+pub type Vec2 = nalgebra::Vector2<f64>;
+
+/// Rotates `v` by `yaw_rad` (counter-clockwise about the vertical axis).
+pub fn rotate(v: Vec2, yaw_rad: f64) -> Vec2 {
+    let (s, c) = yaw_rad.sin_cos();
+    Vec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
+}
+
+/// A planar pose: position of a frame origin and its yaw.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose2 {
+    /// Origin in the world frame, metres.
+    pub position_m: Vec2,
+    /// Orientation about the vertical axis, radians.
+    pub yaw_rad: f64,
+}
+
+impl Pose2 {
+    /// Builds a pose.
+    pub fn new(x_m: f64, y_m: f64, yaw_rad: f64) -> Self {
+        Self {
+            position_m: Vec2::new(x_m, y_m),
+            yaw_rad,
+        }
+    }
+
+    /// Maps a point given in this frame to the world frame.
+    pub fn to_world(&self, local: Vec2) -> Vec2 {
+        self.position_m + rotate(local, self.yaw_rad)
+    }
+
+    /// Maps a world point into this frame.
+    pub fn to_local(&self, world: Vec2) -> Vec2 {
+        rotate(world - self.position_m, -self.yaw_rad)
+    }
+}
+
+/// One half-plane `normal . p <= offset` with a unit normal pointing outwards.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HalfPlane {
+    /// Outward unit normal.
+    pub normal: Vec2,
+    /// Offset: the edge is the set `normal . p = offset`.
+    pub offset: f64,
+}
+
+impl HalfPlane {
+    /// Signed distance of `p` to the edge, positive inside.
+    pub fn distance_inside(&self, p: Vec2) -> f64 {
+        self.offset - self.normal.dot(&p)
+    }
+}
+
+/// A convex polygon with vertices in counter-clockwise order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConvexPolygon {
+    vertices: Vec<Vec2>,
+}
+
+impl ConvexPolygon {
+    /// Builds a polygon from counter-clockwise vertices. Returns `None` when fewer than three
+    /// vertices are given or the vertices are not strictly convex and counter-clockwise.
+    pub fn from_ccw(vertices: Vec<Vec2>) -> Option<Self> {
+        if vertices.len() < 3 {
+            return None;
+        }
+        let n = vertices.len();
+        for i in 0..n {
+            let a = vertices[i];
+            let b = vertices[(i + 1) % n];
+            let c = vertices[(i + 2) % n];
+            let cross = (b - a).perp(&(c - b));
+            if cross <= 0.0 {
+                return None;
+            }
+        }
+        Some(Self { vertices })
+    }
+
+    /// The axis-aligned rectangle `[-half_x, half_x] x [-half_y, half_y]` moved by `center`.
+    pub fn rectangle(center: Vec2, half_x_m: f64, half_y_m: f64) -> Self {
+        let v = |sx: f64, sy: f64| center + Vec2::new(sx * half_x_m, sy * half_y_m);
+        Self {
+            vertices: vec![v(-1.0, -1.0), v(1.0, -1.0), v(1.0, 1.0), v(-1.0, 1.0)],
+        }
+    }
+
+    /// Convex hull of a point set (Andrew's monotone chain). Returns `None` for degenerate sets.
+    pub fn hull(points: &[Vec2]) -> Option<Self> {
+        let mut pts: Vec<Vec2> = points.to_vec();
+        pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+        pts.dedup_by(|a, b| (*a - *b).norm() < 1e-12);
+        if pts.len() < 3 {
+            return None;
+        }
+        let cross = |o: Vec2, a: Vec2, b: Vec2| (a - o).perp(&(b - o));
+        let mut lower: Vec<Vec2> = Vec::new();
+        for &p in &pts {
+            while lower.len() >= 2 && cross(lower[lower.len() - 2], lower[lower.len() - 1], p) <= 1e-15
+            {
+                lower.pop();
+            }
+            lower.push(p);
+        }
+        let mut upper: Vec<Vec2> = Vec::new();
+        for &p in pts.iter().rev() {
+            while upper.len() >= 2 && cross(upper[upper.len() - 2], upper[upper.len() - 1], p) <= 1e-15
+            {
+                upper.pop();
+            }
+            upper.push(p);
+        }
+        lower.pop();
+        upper.pop();
+        lower.extend(upper);
+        Self::from_ccw(lower)
+    }
+
+    /// The vertices, counter-clockwise.
+    pub fn vertices(&self) -> &[Vec2] {
+        &self.vertices
+    }
+
+    /// The same polygon expressed in the world frame, when `self` is given in `frame`.
+    pub fn to_world(&self, frame: &Pose2) -> Self {
+        Self {
+            vertices: self.vertices.iter().map(|v| frame.to_world(*v)).collect(),
+        }
+    }
+
+    /// The polygon mirrored about the x axis (left foot to right foot), kept counter-clockwise.
+    pub fn mirrored_y(&self) -> Self {
+        let mut vertices: Vec<Vec2> = self.vertices.iter().map(|v| Vec2::new(v.x, -v.y)).collect();
+        vertices.reverse();
+        Self { vertices }
+    }
+
+    /// The half-planes of the edges, one per edge, in vertex order.
+    pub fn half_planes(&self) -> impl Iterator<Item = HalfPlane> + '_ {
+        let n = self.vertices.len();
+        (0..n).map(move |i| {
+            let a = self.vertices[i];
+            let b = self.vertices[(i + 1) % n];
+            let edge = b - a;
+            let normal = Vec2::new(edge.y, -edge.x).normalize();
+            HalfPlane {
+                normal,
+                offset: normal.dot(&a),
+            }
+        })
+    }
+
+    /// Smallest signed distance from `p` to the edges: positive inside, negative outside
+    /// (for points outside this is a lower bound of the Euclidean distance, in absolute value).
+    pub fn signed_distance(&self, p: Vec2) -> f64 {
+        self.half_planes()
+            .map(|h| h.distance_inside(p))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// True when `p` lies inside or within `tolerance_m` outside the polygon.
+    pub fn contains(&self, p: Vec2, tolerance_m: f64) -> bool {
+        self.signed_distance(p) >= -tolerance_m
+    }
+
+    /// Centroid of the vertices.
+    pub fn vertex_centroid(&self) -> Vec2 {
+        self.vertices.iter().sum::<Vec2>() / self.vertices.len() as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rectangle_distance_is_positive_inside_negative_outside() {
+        let r = ConvexPolygon::rectangle(Vec2::new(1.0, 0.0), 0.1, 0.05);
+        assert!((r.signed_distance(Vec2::new(1.0, 0.0)) - 0.05).abs() < 1e-12);
+        assert!((r.signed_distance(Vec2::new(1.2, 0.0)) + 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn hull_of_two_rectangles_contains_both() {
+        let a = ConvexPolygon::rectangle(Vec2::new(0.0, 0.1), 0.1, 0.05);
+        let b = ConvexPolygon::rectangle(Vec2::new(0.05, -0.1), 0.1, 0.05);
+        let pts: Vec<Vec2> = a.vertices().iter().chain(b.vertices()).copied().collect();
+        let h = ConvexPolygon::hull(&pts).unwrap();
+        for p in &pts {
+            assert!(h.contains(*p, 1e-12));
+        }
+        assert!(h.contains(Vec2::new(0.02, 0.0), 0.0));
+    }
+
+    #[test]
+    fn clockwise_input_is_rejected_and_mirroring_keeps_ccw() {
+        let r = ConvexPolygon::rectangle(Vec2::new(0.0, 0.3), 0.1, 0.05);
+        let mut cw = r.vertices().to_vec();
+        cw.reverse();
+        assert!(ConvexPolygon::from_ccw(cw).is_none());
+        let m = r.mirrored_y();
+        assert!(ConvexPolygon::from_ccw(m.vertices().to_vec()).is_some());
+        assert!(m.contains(Vec2::new(0.0, -0.3), 0.0));
+    }
+
+    #[test]
+    fn pose_round_trip() {
+        let f = Pose2::new(1.0, 2.0, 0.7);
+        let p = Vec2::new(0.3, -0.2);
+        assert!((f.to_local(f.to_world(p)) - p).norm() < 1e-12);
+    }
+}

@@ -1,0 +1,297 @@
+//! Cost (2.47), (2.54)-(2.56) and constraints (2.25), (2.6), (2.61), (2.62) of the LMPC as a
+//! dense [`QpProblem`]. The variable vector is `u = [jerk_x (N), P_x (m), jerk_y (N), P_y (m)]`
+//! (2.53); the Hessian is block diagonal with the same block `Q'` for x and y (2.54).
+
+use nalgebra::{DMatrix, DVector, RowDVector};
+
+use super::{Lmpc, LmpcInput, Region, ResolvedAnchor};
+use crate::geometry::{Vec2, rotate};
+use crate::model::GRAVITY_M_S2;
+use crate::qp::QpProblem;
+
+/// Builds the QP.
+pub(super) fn problem(
+    lmpc: &Lmpc,
+    input: &LmpcInput,
+    steps: &[ResolvedAnchor],
+    m: usize,
+    regions: &[Region],
+) -> QpProblem {
+    let n = input.model.horizon;
+    let block = n + m;
+    let (q_block, q_x, q_y) = cost(lmpc, input, m, regions);
+    let mut hessian = DMatrix::zeros(2 * block, 2 * block);
+    hessian.view_mut((0, 0), (block, block)).copy_from(&q_block);
+    hessian.view_mut((block, block), (block, block)).copy_from(&q_block);
+    let mut gradient = DVector::zeros(2 * block);
+    gradient.rows_mut(0, block).copy_from(&q_x);
+    gradient.rows_mut(block, block).copy_from(&q_y);
+
+    let mut rows = Rows::new(2 * block);
+    cop_rows(input, n, m, regions, &mut rows);
+    step_rows(lmpc, input, steps, n, m, &mut rows);
+    if let (Some(v_max), Some(swing)) = (lmpc.swing_speed_max_m_s, input.swing) {
+        swing_speed_rows(steps, n, m, v_max, swing, &mut rows);
+    }
+    if lmpc.terminal_capture_point {
+        capture_point_rows(lmpc, input, n, m, regions, &mut rows);
+    }
+    let (constraints, upper) = rows.finish();
+    QpProblem {
+        hessian,
+        gradient,
+        constraints,
+        upper,
+    }
+}
+
+/// Selection matrix V-bar (2.51): 1 where sample k's anchor is footstep variable j.
+fn selection(regions: &[Region], m: usize) -> DMatrix<f64> {
+    let mut v = DMatrix::zeros(regions.len(), m);
+    for (k, r) in regions.iter().enumerate() {
+        if let Some(j) = r.anchor.var {
+            v[(k, j)] = 1.0;
+        }
+    }
+    v
+}
+
+/// Returns `Q'` (2.55) and the linear terms for x and y (2.56).
+fn cost(
+    lmpc: &Lmpc,
+    input: &LmpcInput,
+    m: usize,
+    regions: &[Region],
+) -> (DMatrix<f64>, DVector<f64>, DVector<f64>) {
+    let md = input.model;
+    let n = md.horizon;
+    let w = input.weights;
+    let block = n + m;
+    let mut q_block = DMatrix::zeros(block, block);
+    let mut lin = [DVector::zeros(block), DVector::zeros(block)];
+    let states = [input.state_x, input.state_y];
+    let vref: [DVector<f64>; 2] = [
+        DVector::from_iterator(n, input.velocity_ref.iter().map(|v| v.x)),
+        DVector::from_iterator(n, input.velocity_ref.iter().map(|v| v.y)),
+    ];
+
+    // Instantaneous velocity (2.26).
+    if w.velocity != 0.0 {
+        let mut jj = q_block.view_mut((0, 0), (n, n));
+        jj += md.u_v.transpose() * &md.u_v * w.velocity;
+        for axis in 0..2 {
+            let r = &md.s_v * states[axis] - &vref[axis];
+            let mut l = lin[axis].rows_mut(0, n);
+            l += md.u_v.transpose() * r * w.velocity;
+        }
+    }
+    // Jerk (2.27).
+    for i in 0..n {
+        q_block[(i, i)] += w.jerk;
+    }
+    // CoP centring (2.28): residual = [U_z, -V] u + (S_z c - offset - reference).
+    if w.cop_centering != 0.0 {
+        let v = selection(regions, m);
+        let mut g = DMatrix::zeros(n, block);
+        g.view_mut((0, 0), (n, n)).copy_from(&md.u_z);
+        g.view_mut((0, n), (n, m)).copy_from(&(-&v));
+        q_block += g.transpose() * &g * w.cop_centering;
+        for axis in 0..2 {
+            let mut c = &md.s_z * states[axis];
+            for (k, r) in regions.iter().enumerate() {
+                let reference = r.anchor.offset_m + rotate(r.reference_local_m, r.anchor.yaw_rad);
+                c[k] -= reference[axis];
+            }
+            lin[axis] += g.transpose() * c * w.cop_centering;
+        }
+    }
+    // Mean velocity over two steps (2.29), windows of K samples (the whole horizon if shorter).
+    if w.mean_velocity != 0.0 {
+        let k_win = ((2.0 * lmpc.step_period_s / md.sample_period_s).round() as usize).clamp(1, n);
+        for start in 0..=(n - k_win) {
+            let end = start + k_win; // samples are 1-based here: c_start .. c_end
+            let dt = md.sample_time_s(end - 1)
+                - if start == 0 {
+                    0.0
+                } else {
+                    md.sample_time_s(start - 1)
+                };
+            let mut g = RowDVector::zeros(block);
+            g.columns_mut(0, n).copy_from(&(md.u_p.row(end - 1) / dt));
+            if start > 0 {
+                let mut head = g.columns_mut(0, n);
+                head -= md.u_p.row(start - 1) / dt;
+            }
+            q_block += g.transpose() * &g * w.mean_velocity;
+            for axis in 0..2 {
+                let c_end = (md.s_p.row(end - 1) * states[axis])[0];
+                let c_start = if start == 0 {
+                    states[axis][0]
+                } else {
+                    (md.s_p.row(start - 1) * states[axis])[0]
+                };
+                let r = (c_end - c_start) / dt - vref[axis][end - 1];
+                lin[axis] += g.transpose() * (r * w.mean_velocity);
+            }
+        }
+    }
+    let [q_x, q_y] = lin;
+    (q_block, q_x, q_y)
+}
+
+/// Accumulates inequality rows `a u <= b`.
+struct Rows {
+    width: usize,
+    coefficients: Vec<f64>,
+    upper: Vec<f64>,
+}
+
+impl Rows {
+    fn new(width: usize) -> Self {
+        Self {
+            width,
+            coefficients: Vec::new(),
+            upper: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, row: &RowDVector<f64>, upper: f64) {
+        self.coefficients.extend(row.iter());
+        self.upper.push(upper);
+    }
+
+    fn finish(self) -> (DMatrix<f64>, DVector<f64>) {
+        let count = self.upper.len();
+        (
+            DMatrix::from_row_slice(count, self.width, &self.coefficients),
+            DVector::from_vec(self.upper),
+        )
+    }
+}
+
+/// Writes `normal . (point - anchor) <= bound` where `point = [a_x . jerk_x + c_x, a_y . jerk_y
+/// + c_y]` with jerk coefficients `coef` and constant `c` per axis (2.61).
+#[allow(clippy::too_many_arguments)]
+fn region_row(
+    n: usize,
+    m: usize,
+    coef: &RowDVector<f64>,
+    constant: Vec2,
+    anchor: &ResolvedAnchor,
+    normal: Vec2,
+    bound: f64,
+    rows: &mut Rows,
+) {
+    let block = n + m;
+    let mut row = RowDVector::zeros(2 * block);
+    row.columns_mut(0, n).copy_from(&(coef * normal.x));
+    row.columns_mut(block, n).copy_from(&(coef * normal.y));
+    if let Some(j) = anchor.var {
+        row[n + j] -= normal.x;
+        row[block + n + j] -= normal.y;
+    }
+    let rhs = bound - normal.dot(&constant) + normal.dot(&anchor.offset_m);
+    rows.push(&row, rhs);
+}
+
+/// CoP inside the support region at every sample (2.58)-(2.61).
+fn cop_rows(input: &LmpcInput, n: usize, m: usize, regions: &[Region], rows: &mut Rows) {
+    let md = input.model;
+    for (k, region) in regions.iter().enumerate() {
+        let coef = md.u_z.row(k).into_owned();
+        let constant = Vec2::new(
+            (md.s_z.row(k) * input.state_x)[0],
+            (md.s_z.row(k) * input.state_y)[0],
+        );
+        for h in region.polygon.half_planes() {
+            let normal = rotate(h.normal, region.anchor.yaw_rad);
+            region_row(n, m, &coef, constant, &region.anchor, normal, h.offset, rows);
+        }
+    }
+}
+
+/// Each optimized footstep inside the kinematic polygon of the foot before it (2.62).
+fn step_rows(
+    lmpc: &Lmpc,
+    input: &LmpcInput,
+    steps: &[ResolvedAnchor],
+    n: usize,
+    m: usize,
+    rows: &mut Rows,
+) {
+    let block = n + m;
+    for (j, step) in input.gait.steps.iter().enumerate() {
+        let Some(var) = steps[j].var.filter(|_| !step.aligned_stop) else {
+            continue;
+        };
+        let previous = Lmpc::resolve(input, step.previous, steps);
+        let polygon = lmpc.step_polygon(step.foot.other());
+        for h in polygon.half_planes() {
+            let normal = rotate(h.normal, previous.yaw_rad);
+            let mut row = RowDVector::zeros(2 * block);
+            row[n + var] += normal.x;
+            row[block + n + var] += normal.y;
+            if let Some(p) = previous.var {
+                row[n + p] -= normal.x;
+                row[block + n + p] -= normal.y;
+            }
+            rows.push(&row, h.offset + normal.dot(&previous.offset_m));
+        }
+    }
+}
+
+/// The first footstep within reach of the swing foot's maximum speed (2.25), as an octagon
+/// inscribed in the disc of radius `v_max * time_to_land`.
+fn swing_speed_rows(
+    steps: &[ResolvedAnchor],
+    n: usize,
+    m: usize,
+    v_max: f64,
+    swing: super::SwingInAir,
+    rows: &mut Rows,
+) {
+    let Some(first) = steps.first() else {
+        return;
+    };
+    let Some(var) = first.var else {
+        return;
+    };
+    let block = n + m;
+    let radius = v_max * swing.time_to_land_s.max(0.0);
+    let apothem = radius * (std::f64::consts::PI / 8.0).cos();
+    for i in 0..8 {
+        let angle = i as f64 * std::f64::consts::PI / 4.0;
+        let normal = Vec2::new(angle.cos(), angle.sin());
+        let mut row = RowDVector::zeros(2 * block);
+        row[n + var] = normal.x;
+        row[block + n + var] = normal.y;
+        rows.push(
+            &row,
+            apothem + normal.dot(&swing.position_m) - normal.dot(&first.offset_m),
+        );
+    }
+}
+
+/// The capture point at the end of the horizon inside the last support region (2.6).
+fn capture_point_rows(
+    lmpc: &Lmpc,
+    input: &LmpcInput,
+    n: usize,
+    m: usize,
+    regions: &[Region],
+    rows: &mut Rows,
+) {
+    let Some(region) = regions.last() else {
+        return;
+    };
+    let md = input.model;
+    let omega = (GRAVITY_M_S2 / lmpc.com_height_m).sqrt();
+    let k = n - 1;
+    let coef = md.u_p.row(k) + md.u_v.row(k) / omega;
+    let s = md.s_p.row(k) + md.s_v.row(k) / omega;
+    let constant = Vec2::new((&s * input.state_x)[0], (&s * input.state_y)[0]);
+    for h in region.polygon.half_planes() {
+        let normal = rotate(h.normal, region.anchor.yaw_rad);
+        region_row(n, m, &coef, constant, &region.anchor, normal, h.offset, rows);
+    }
+}

@@ -1,0 +1,333 @@
+//! The walking LMPC of chapter 2: from the CoM state, the previewed supports
+//! ([`crate::gait`]) and orientations ([`crate::orientation`]) it assembles the QP
+//! (2.52)-(2.63) over `u = [jerk_x (N), P_x (m), jerk_y (N), P_y (m)]` (2.53), where `P` are the
+//! free future footsteps (2.15), and decodes the solution into a [`LmpcPlan`].
+//!
+//! Supports are resolved into [`Region`]s: a convex polygon given in the frame of an anchor
+//! foot whose position is either known or a QP variable, so every CoP row (2.61) and footstep
+//! row (2.62) stays linear. `assemble.rs` writes the cost and the rows.
+
+mod assemble;
+
+use nalgebra::DVector;
+
+use crate::gait::{Anchor, GaitPreview, SampleSupport};
+use crate::geometry::{ConvexPolygon, Pose2, Vec2, rotate};
+use crate::model::{AxisState, LipmPreview};
+use crate::qp::QpProblem;
+use crate::robot::{CostWeights, Foot, Robot, SoleGeometry};
+
+/// The parts of the robot description the QP needs, prepared once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Lmpc {
+    sole: SoleGeometry,
+    cop_margin_m: f64,
+    step_polygon_left: ConvexPolygon,
+    step_polygon_right: ConvexPolygon,
+    /// Lateral distance of the final aligned step from the foot it lands beside, metres.
+    stop_feet_distance_m: f64,
+    swing_speed_max_m_s: Option<f64>,
+    terminal_capture_point: bool,
+    com_height_m: f64,
+    step_period_s: f64,
+}
+
+/// The swing foot in the air, for the maximum-speed constraint (2.25).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SwingInAir {
+    /// Its horizontal position now, metres.
+    pub position_m: Vec2,
+    /// Time left to touchdown, seconds.
+    pub time_to_land_s: f64,
+}
+
+/// Everything one replan depends on.
+#[derive(Debug, Clone)]
+pub struct LmpcInput<'a> {
+    /// Prediction matrices of this horizon.
+    pub model: &'a LipmPreview,
+    /// CoM state along x.
+    pub state_x: AxisState,
+    /// CoM state along y.
+    pub state_y: AxisState,
+    /// Previewed supports.
+    pub gait: &'a GaitPreview,
+    /// Current pose of the left foot (its lift-off pose when in the air).
+    pub left: Pose2,
+    /// Current pose of the right foot.
+    pub right: Pose2,
+    /// Yaw of each previewed step (same length as `gait.steps`).
+    pub step_yaws_rad: &'a [f64],
+    /// Positions of steps that are not optimized (frozen before touchdown), by step index.
+    pub frozen_steps: &'a [Option<Vec2>],
+    /// Reference CoM velocity at each sample, world frame.
+    pub velocity_ref: &'a [Vec2],
+    /// Cost weights.
+    pub weights: CostWeights,
+    /// The foot in the air, when the first step is already swinging.
+    pub swing: Option<SwingInAir>,
+}
+
+/// Position of an anchor foot: `P[var] + offset` (world frame) and its yaw.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ResolvedAnchor {
+    /// Index of the footstep variable (0-based among the variable steps), if any.
+    pub var: Option<usize>,
+    /// Constant part of the position, world frame.
+    pub offset_m: Vec2,
+    /// Yaw of the anchor foot.
+    pub yaw_rad: f64,
+}
+
+/// A convex region for the CoP (or a footstep), in the frame of an anchor foot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Region {
+    /// The anchor.
+    pub anchor: ResolvedAnchor,
+    /// The polygon in the anchor frame.
+    pub polygon: ConvexPolygon,
+    /// The CoP reference point in the anchor frame (2.49).
+    pub reference_local_m: Vec2,
+}
+
+/// A QP ready for a solver, with what is needed to read its solution.
+#[derive(Debug, Clone)]
+pub struct LmpcQp {
+    /// The problem.
+    pub problem: QpProblem,
+    /// Number of jerk samples N.
+    pub horizon: usize,
+    /// Number of footstep variables m per axis.
+    pub step_vars: usize,
+    /// Where each previewed step is.
+    pub step_anchors: Vec<ResolvedAnchor>,
+    /// The CoP region of each sample.
+    pub regions: Vec<Region>,
+}
+
+/// A decoded plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LmpcPlan {
+    /// Jerks along x, one per interval, m/s^3.
+    pub jerk_x: DVector<f64>,
+    /// Jerks along y.
+    pub jerk_y: DVector<f64>,
+    /// Pose of each previewed step.
+    pub steps: Vec<Pose2>,
+}
+
+impl Lmpc {
+    /// Prepares the geometry of `robot`.
+    pub fn new(robot: &Robot) -> Self {
+        let step_polygon_left = robot.step_polygon(Foot::Left);
+        let stop_feet_distance_m = stop_distance(&step_polygon_left, robot.feet_distance_m);
+        Self {
+            sole: robot.sole,
+            cop_margin_m: robot.cop_margin_m,
+            step_polygon_right: robot.step_polygon(Foot::Right),
+            step_polygon_left,
+            stop_feet_distance_m,
+            swing_speed_max_m_s: robot.constraints.swing_speed_max_m_s,
+            terminal_capture_point: robot.constraints.terminal_capture_point,
+            com_height_m: robot.com_height_m,
+            step_period_s: robot.timing.single_support_s + robot.timing.double_support_s,
+        }
+    }
+
+    /// Lateral distance used for the final aligned step of a stop, metres.
+    pub fn stop_feet_distance_m(&self) -> f64 {
+        self.stop_feet_distance_m
+    }
+
+    /// The kinematic polygon for the next foot relative to a `support` foot (its frame).
+    pub fn step_polygon(&self, support: Foot) -> &ConvexPolygon {
+        match support {
+            Foot::Left => &self.step_polygon_left,
+            Foot::Right => &self.step_polygon_right,
+        }
+    }
+
+    /// Where the final aligned step lands, in the frame of the foot `beside` it.
+    pub fn aligned_offset_local(&self, beside: Foot) -> Vec2 {
+        Vec2::new(0.0, -beside.side_sign() * self.stop_feet_distance_m)
+    }
+
+    /// Assembles the QP of one replan.
+    pub fn build(&self, input: &LmpcInput) -> LmpcQp {
+        let step_anchors = self.resolve_steps(input);
+        let step_vars = step_anchors.iter().filter_map(|a| a.var).count();
+        let regions: Vec<Region> = input
+            .gait
+            .samples
+            .iter()
+            .map(|s| self.region(s, input, &step_anchors))
+            .collect();
+        let problem = assemble::problem(self, input, &step_anchors, step_vars, &regions);
+        LmpcQp {
+            problem,
+            horizon: input.model.horizon,
+            step_vars,
+            step_anchors,
+            regions,
+        }
+    }
+
+    /// Reads a QP solution `x` of `qp` back into jerks and footsteps.
+    pub fn decode(&self, qp: &LmpcQp, x: &DVector<f64>) -> LmpcPlan {
+        let n = qp.horizon;
+        let m = qp.step_vars;
+        let jerk_x = x.rows(0, n).into_owned();
+        let jerk_y = x.rows(n + m, n).into_owned();
+        let steps = qp
+            .step_anchors
+            .iter()
+            .map(|a| Pose2 {
+                position_m: anchor_position(a, x, n, m),
+                yaw_rad: a.yaw_rad,
+            })
+            .collect();
+        LmpcPlan {
+            jerk_x,
+            jerk_y,
+            steps,
+        }
+    }
+
+    fn resolve_known(input: &LmpcInput, foot: Foot) -> ResolvedAnchor {
+        let pose = match foot {
+            Foot::Left => input.left,
+            Foot::Right => input.right,
+        };
+        ResolvedAnchor {
+            var: None,
+            offset_m: pose.position_m,
+            yaw_rad: pose.yaw_rad,
+        }
+    }
+
+    fn resolve(input: &LmpcInput, anchor: Anchor, steps: &[ResolvedAnchor]) -> ResolvedAnchor {
+        match anchor {
+            Anchor::Known(foot) => Self::resolve_known(input, foot),
+            Anchor::Step(j) => steps[j],
+        }
+    }
+
+    /// Each previewed step becomes a variable, a frozen constant, or (final aligned step) its
+    /// previous foot plus the aligned offset.
+    fn resolve_steps(&self, input: &LmpcInput) -> Vec<ResolvedAnchor> {
+        let mut out: Vec<ResolvedAnchor> = Vec::with_capacity(input.gait.steps.len());
+        let mut next_var = 0;
+        for (j, step) in input.gait.steps.iter().enumerate() {
+            let yaw_rad = input.step_yaws_rad[j];
+            let frozen = input.frozen_steps.get(j).copied().flatten();
+            let resolved = if let Some(p) = frozen {
+                ResolvedAnchor {
+                    var: None,
+                    offset_m: p,
+                    yaw_rad,
+                }
+            } else if step.aligned_stop {
+                let prev = Self::resolve(input, step.previous, &out);
+                let beside = step.foot.other();
+                ResolvedAnchor {
+                    var: prev.var,
+                    offset_m: prev.offset_m
+                        + rotate(self.aligned_offset_local(beside), prev.yaw_rad),
+                    yaw_rad: prev.yaw_rad,
+                }
+            } else {
+                next_var += 1;
+                ResolvedAnchor {
+                    var: Some(next_var - 1),
+                    offset_m: Vec2::zeros(),
+                    yaw_rad,
+                }
+            };
+            out.push(resolved);
+        }
+        out
+    }
+
+    fn region(&self, sample: &SampleSupport, input: &LmpcInput, steps: &[ResolvedAnchor]) -> Region {
+        let margin = self.cop_margin_m;
+        match *sample {
+            SampleSupport::Single { foot, anchor } => Region {
+                anchor: Self::resolve(input, anchor, steps),
+                polygon: self.sole.polygon(foot, margin),
+                reference_local_m: self.sole.center(foot),
+            },
+            SampleSupport::DoubleKnown => {
+                let world = |foot: Foot, pose: &Pose2| {
+                    self.sole.polygon(foot, margin).to_world(pose).vertices().to_vec()
+                };
+                let mut pts = world(Foot::Left, &input.left);
+                pts.extend(world(Foot::Right, &input.right));
+                let polygon = ConvexPolygon::hull(&pts)
+                    .unwrap_or_else(|| self.sole.polygon(Foot::Left, margin).to_world(&input.left));
+                let reference = 0.5
+                    * (input.left.to_world(self.sole.center(Foot::Left))
+                        + input.right.to_world(self.sole.center(Foot::Right)));
+                Region {
+                    anchor: ResolvedAnchor {
+                        var: None,
+                        offset_m: Vec2::zeros(),
+                        yaw_rad: 0.0,
+                    },
+                    polygon,
+                    reference_local_m: reference,
+                }
+            }
+            SampleSupport::DoubleAligned { foot, anchor } => {
+                let other = foot.other();
+                let partner = Pose2 {
+                    position_m: self.aligned_offset_local(foot),
+                    yaw_rad: 0.0,
+                };
+                let mut pts = self.sole.polygon(foot, margin).vertices().to_vec();
+                pts.extend(self.sole.polygon(other, margin).to_world(&partner).vertices());
+                let polygon = ConvexPolygon::hull(&pts)
+                    .unwrap_or_else(|| self.sole.polygon(foot, margin));
+                let reference =
+                    0.5 * (self.sole.center(foot) + partner.to_world(self.sole.center(other)));
+                Region {
+                    anchor: Self::resolve(input, anchor, steps),
+                    polygon,
+                    reference_local_m: reference,
+                }
+            }
+        }
+    }
+}
+
+/// World position of an anchor under the solution `x` (n jerks, m step variables per axis).
+pub fn anchor_position(a: &ResolvedAnchor, x: &DVector<f64>, n: usize, m: usize) -> Vec2 {
+    match a.var {
+        Some(j) => a.offset_m + Vec2::new(x[n + j], x[2 * n + m + j]),
+        None => a.offset_m,
+    }
+}
+
+/// The lateral foot distance for a stop: the half-sitting distance, moved into the kinematic
+/// polygon along the lateral axis of the support foot when it lies outside.
+fn stop_distance(left_support_polygon: &ConvexPolygon, feet_distance_m: f64) -> f64 {
+    let vs = left_support_polygon.vertices();
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for i in 0..vs.len() {
+        let (a, b) = (vs[i], vs[(i + 1) % vs.len()]);
+        if (a.x <= 0.0 && b.x >= 0.0) || (a.x >= 0.0 && b.x <= 0.0) {
+            let y = if (b.x - a.x).abs() < 1e-12 {
+                a.y
+            } else {
+                a.y + (b.y - a.y) * (0.0 - a.x) / (b.x - a.x)
+            };
+            lo = lo.min(-y);
+            hi = hi.max(-y);
+        }
+    }
+    if lo.is_finite() && hi.is_finite() && lo <= hi {
+        feet_distance_m.clamp(lo, hi)
+    } else {
+        feet_distance_m
+    }
+}

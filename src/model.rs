@@ -1,0 +1,186 @@
+//! The piecewise-constant-jerk linear inverted pendulum of (2.35)-(2.46): per horizontal axis
+//! the state `(c, c', c'')` evolves with a constant jerk over each interval, and the CoP is
+//! `z = c - (h/g) c''` (2.39). [`LipmPreview`] holds the prediction matrices `S_p, S_v, S_a,
+//! S_z` (N x 3) and `U_p, U_v, U_a, U_z` (N x N) of (2.40)-(2.46), built once for a horizon whose
+//! first interval may be shorter than T (replanning between samples).
+
+use nalgebra::{DMatrix, Vector3};
+
+/// Gravitational acceleration, m/s^2 (magnitude).
+pub const GRAVITY_M_S2: f64 = 9.81;
+
+/// State of the CoM along one horizontal axis: position, velocity, acceleration.
+pub type AxisState = Vector3<f64>;
+
+/// Propagates an axis state over `dt_s` under a constant `jerk_m_s3` (2.36) with the exact
+/// matrices of (2.38).
+pub fn integrate(state: &AxisState, jerk_m_s3: f64, dt_s: f64) -> AxisState {
+    let (p, v, a) = (state[0], state[1], state[2]);
+    let dt2 = dt_s * dt_s;
+    let dt3 = dt2 * dt_s;
+    AxisState::new(
+        p + v * dt_s + a * dt2 / 2.0 + jerk_m_s3 * dt3 / 6.0,
+        v + a * dt_s + jerk_m_s3 * dt2 / 2.0,
+        a + jerk_m_s3 * dt_s,
+    )
+}
+
+/// CoP of an axis state for a CoM height `h` (2.39): `z = c - (h/g) c''`.
+pub fn cop(state: &AxisState, com_height_m: f64) -> f64 {
+    state[0] - com_height_m / GRAVITY_M_S2 * state[2]
+}
+
+/// Prediction matrices of one horizon (2.40)-(2.46), identical for x and y.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LipmPreview {
+    /// Sample period T, seconds.
+    pub sample_period_s: f64,
+    /// Length of the first interval, seconds (`0 < first_interval_s <= T`).
+    pub first_interval_s: f64,
+    /// Number of samples N.
+    pub horizon: usize,
+    /// CoM height used, metres.
+    pub com_height_m: f64,
+    /// Position from the initial state (2.40).
+    pub s_p: DMatrix<f64>,
+    /// Velocity from the initial state (2.41).
+    pub s_v: DMatrix<f64>,
+    /// Acceleration from the initial state.
+    pub s_a: DMatrix<f64>,
+    /// CoP from the initial state (2.42).
+    pub s_z: DMatrix<f64>,
+    /// Position from the jerks (2.40).
+    pub u_p: DMatrix<f64>,
+    /// Velocity from the jerks (2.41).
+    pub u_v: DMatrix<f64>,
+    /// Acceleration from the jerks.
+    pub u_a: DMatrix<f64>,
+    /// CoP from the jerks (2.42).
+    pub u_z: DMatrix<f64>,
+}
+
+impl LipmPreview {
+    /// Builds the matrices for `horizon` samples, the first one `first_interval_s` after the
+    /// initial state and the others every `sample_period_s`.
+    pub fn new(
+        com_height_m: f64,
+        sample_period_s: f64,
+        horizon: usize,
+        first_interval_s: f64,
+    ) -> Self {
+        let n = horizon;
+        let h_g = com_height_m / GRAVITY_M_S2;
+        let mut s = [
+            DMatrix::zeros(n, 3),
+            DMatrix::zeros(n, 3),
+            DMatrix::zeros(n, 3),
+        ];
+        let mut u = [
+            DMatrix::zeros(n, n),
+            DMatrix::zeros(n, n),
+            DMatrix::zeros(n, n),
+        ];
+        let dt = |k: usize| {
+            if k == 0 {
+                first_interval_s
+            } else {
+                sample_period_s
+            }
+        };
+        // Free response of each unit initial state.
+        for col in 0..3 {
+            let mut x = AxisState::zeros();
+            x[col] = 1.0;
+            for k in 0..n {
+                x = integrate(&x, 0.0, dt(k));
+                for (m, value) in s.iter_mut().zip(x.iter()) {
+                    m[(k, col)] = *value;
+                }
+            }
+        }
+        // Forced response of a unit jerk on interval j.
+        for j in 0..n {
+            let mut x = AxisState::zeros();
+            for k in j..n {
+                let jerk = if k == j { 1.0 } else { 0.0 };
+                x = integrate(&x, jerk, dt(k));
+                for (m, value) in u.iter_mut().zip(x.iter()) {
+                    m[(k, j)] = *value;
+                }
+            }
+        }
+        let [s_p, s_v, s_a] = s;
+        let [u_p, u_v, u_a] = u;
+        let s_z = &s_p - &s_a * h_g;
+        let u_z = &u_p - &u_a * h_g;
+        Self {
+            sample_period_s,
+            first_interval_s,
+            horizon,
+            com_height_m,
+            s_p,
+            s_v,
+            s_a,
+            s_z,
+            u_p,
+            u_v,
+            u_a,
+            u_z,
+        }
+    }
+
+    /// Time of sample `k` (0-based: the first sample is at `first_interval_s`), seconds from the
+    /// initial state.
+    pub fn sample_time_s(&self, k: usize) -> f64 {
+        self.first_interval_s + k as f64 * self.sample_period_s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matrices_match_the_closed_forms_of_2_44_to_2_46() {
+        let (h, t, n) = (0.814, 0.1, 16);
+        let m = LipmPreview::new(h, t, n, t);
+        let h_g = h / GRAVITY_M_S2;
+        for k in 0..n {
+            let kk = (k + 1) as f64;
+            assert!((m.s_p[(k, 1)] - kk * t).abs() < 1e-12);
+            assert!((m.s_p[(k, 2)] - kk * kk * t * t / 2.0).abs() < 1e-12);
+            assert!((m.s_z[(k, 2)] - (kk * kk * t * t / 2.0 - h_g)).abs() < 1e-12);
+            assert!((m.s_v[(k, 2)] - kk * t).abs() < 1e-12);
+            // Lower-left entry pattern of U_p and U_v (2.44), (2.45).
+            let i = kk - 1.0;
+            let up = (1.0 + 3.0 * i + 3.0 * i * i) * t * t * t / 6.0;
+            assert!((m.u_p[(k, 0)] - up).abs() < 1e-12);
+            assert!((m.u_v[(k, 0)] - (1.0 + 2.0 * i) * t * t / 2.0).abs() < 1e-12);
+            assert!((m.u_z[(k, k)] - (t * t * t / 6.0 - t * h_g)).abs() < 1e-12);
+            for j in k + 1..n {
+                assert_eq!(m.u_p[(k, j)], 0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn short_first_interval_matches_step_by_step_integration() {
+        let m = LipmPreview::new(0.8, 0.1, 5, 0.035);
+        let x0 = AxisState::new(0.1, 0.2, -0.3);
+        let jerks = [1.0, -2.0, 0.5, 3.0, -1.0];
+        let mut x = x0;
+        for (k, jerk) in jerks.iter().enumerate() {
+            let dt = if k == 0 { 0.035 } else { 0.1 };
+            // Integrate in 5 sub-steps to check the exactness of (2.38).
+            for _ in 0..5 {
+                x = integrate(&x, *jerk, dt / 5.0);
+            }
+            let j = nalgebra::DVector::from_row_slice(&jerks);
+            let p = (m.s_p.row(k) * x0)[0] + (m.u_p.row(k) * &j)[0];
+            let z = (m.s_z.row(k) * x0)[0] + (m.u_z.row(k) * &j)[0];
+            assert!((p - x[0]).abs() < 1e-12);
+            assert!((z - cop(&x, 0.8)).abs() < 1e-12);
+        }
+        assert!((m.sample_time_s(2) - 0.235).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,333 @@
+//! Trunk and foot yaws previewed before the QP (Section 2.4, procedure of 2.9.5), so that the
+//! CoP and footstep constraints stay linear.
+//!
+//! The trunk yaw rate goes from its current value to the commanded one through a smooth ramp
+//! (cubic rate, hence a fourth-order polynomial in yaw, step 1 of 2.9.5) whose peak
+//! acceleration respects the hip-yaw acceleration limit (steps 4-5). The commanded rate is
+//! first clamped to the hip-yaw velocity limit and to the rate the feet can follow with at
+//! most `max_feet_angle` between them (steps 2, 8). Each previewed support foot is aligned with
+//! the trunk in the middle of its support period (step 6), then clamped to the feet-angle limit
+//! relative to the foot it lands beside (step 8) and to the hip-yaw range of its leg over the
+//! time it stays on the ground (steps 3, 10). When no yaw fits, the rate is halved and the
+//! process restarts (step 10).
+
+use crate::robot::{Foot, HipYawLimits};
+
+/// Trunk yaw over the horizon: a smooth rate ramp of `ramp_s`, then a constant rate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrunkYawProfile {
+    /// Yaw at the replan, radians.
+    pub yaw0_rad: f64,
+    /// Rate at the replan, rad/s.
+    pub rate0_rad_s: f64,
+    /// Rate reached at the end of the ramp, rad/s.
+    pub rate_target_rad_s: f64,
+    /// Ramp duration, seconds (0 for a constant rate).
+    pub ramp_s: f64,
+}
+
+impl TrunkYawProfile {
+    /// Yaw `t_s` seconds after the replan.
+    pub fn yaw_at(&self, t_s: f64) -> f64 {
+        let dw = self.rate_target_rad_s - self.rate0_rad_s;
+        if self.ramp_s <= 0.0 || t_s >= self.ramp_s {
+            let ramp_gain = if self.ramp_s > 0.0 {
+                0.5 * dw * self.ramp_s
+            } else {
+                0.0
+            };
+            let t_after = (t_s - self.ramp_s.max(0.0)).max(0.0);
+            let t_ramp = t_s.min(self.ramp_s.max(0.0));
+            return self.yaw0_rad
+                + self.rate0_rad_s * t_ramp
+                + ramp_gain
+                + self.rate_target_rad_s * t_after;
+        }
+        // Integral of rate0 + dw (3x^2 - 2x^3), x = t / ramp.
+        let x = t_s / self.ramp_s;
+        self.yaw0_rad + self.rate0_rad_s * t_s + dw * self.ramp_s * (x.powi(3) - 0.5 * x.powi(4))
+    }
+
+    /// Yaw rate `t_s` seconds after the replan.
+    pub fn rate_at(&self, t_s: f64) -> f64 {
+        if self.ramp_s <= 0.0 || t_s >= self.ramp_s {
+            return self.rate_target_rad_s;
+        }
+        let x = t_s / self.ramp_s;
+        self.rate0_rad_s + (self.rate_target_rad_s - self.rate0_rad_s) * (3.0 * x * x - 2.0 * x.powi(3))
+    }
+}
+
+/// Limits the preview respects.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrientationLimits {
+    /// Hip-yaw joint limits.
+    pub hip_yaw: HipYawLimits,
+    /// Maximum angle between the two feet, radians.
+    pub max_feet_angle_rad: f64,
+    /// Duration of one step, seconds.
+    pub step_period_s: f64,
+    /// Shortest rate ramp, seconds.
+    pub min_ramp_s: f64,
+}
+
+/// One previewed landing, times in seconds after the replan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepTiming {
+    /// The landing foot.
+    pub foot: Foot,
+    /// Touchdown time.
+    pub land_s: f64,
+    /// Time the foot lifts again (end of its stay on the ground).
+    pub ground_end_s: f64,
+    /// The final step of a stop: same yaw as the foot it lands beside.
+    pub aligned_stop: bool,
+    /// A landing whose yaw may no longer change (frozen before touchdown).
+    pub frozen_yaw_rad: Option<f64>,
+}
+
+/// What the preview starts from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OrientationInput<'a> {
+    /// Trunk yaw now, radians.
+    pub trunk_yaw_rad: f64,
+    /// Trunk yaw rate now, rad/s.
+    pub trunk_rate_rad_s: f64,
+    /// The foot on the ground that the first previewed step lands beside, its yaw and the time
+    /// it lifts again (seconds after the replan).
+    pub support: (Foot, f64, f64),
+    /// Commanded yaw rate, rad/s.
+    pub command_wz_rad_s: f64,
+    /// Previewed landings, in time order, alternating feet starting with `support.0.other()`.
+    pub steps: &'a [StepTiming],
+}
+
+/// The result: a trunk profile and one yaw per previewed landing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OrientationPreview {
+    /// Trunk yaw over the horizon.
+    pub trunk: TrunkYawProfile,
+    /// Yaw of each previewed landing, radians.
+    pub step_yaws_rad: Vec<f64>,
+    /// True when the commanded rate had to be reduced.
+    pub rate_limited: bool,
+}
+
+const MAX_RETRIES: usize = 12;
+
+/// Runs the preview of 2.9.5.
+pub fn preview(input: &OrientationInput, limits: &OrientationLimits) -> OrientationPreview {
+    let follow_rate = limits.max_feet_angle_rad / limits.step_period_s;
+    let rate_cap = limits.hip_yaw.velocity_rad_s.min(follow_rate);
+    let mut target = input.command_wz_rad_s.clamp(-rate_cap, rate_cap);
+    let mut rate_limited = target != input.command_wz_rad_s;
+    let mut last = None;
+    for _ in 0..MAX_RETRIES {
+        let trunk = trunk_profile(input, limits, target);
+        match foot_yaws(input, limits, &trunk) {
+            Ok(step_yaws_rad) => {
+                return OrientationPreview {
+                    trunk,
+                    step_yaws_rad,
+                    rate_limited,
+                };
+            }
+            Err(clamped) => last = Some((trunk, clamped)),
+        }
+        target *= 0.5;
+        rate_limited = true;
+        if target.abs() < 1e-4 {
+            target = 0.0;
+        }
+    }
+    // No fully consistent preview: keep the clamped yaws of the slowest attempt.
+    let (trunk, step_yaws_rad) = last.unwrap_or_else(|| {
+        let trunk = trunk_profile(input, limits, 0.0);
+        (trunk, vec![input.support.1; input.steps.len()])
+    });
+    OrientationPreview {
+        trunk,
+        step_yaws_rad,
+        rate_limited: true,
+    }
+}
+
+fn trunk_profile(
+    input: &OrientationInput,
+    limits: &OrientationLimits,
+    target: f64,
+) -> TrunkYawProfile {
+    let dw = (target - input.trunk_rate_rad_s).abs();
+    // Peak acceleration of the cubic rate ramp is 1.5 dw / ramp.
+    let ramp_s = if dw > 0.0 {
+        (1.5 * dw / limits.hip_yaw.acceleration_rad_s2).max(limits.min_ramp_s)
+    } else {
+        0.0
+    };
+    TrunkYawProfile {
+        yaw0_rad: input.trunk_yaw_rad,
+        rate0_rad_s: input.trunk_rate_rad_s,
+        rate_target_rad_s: target,
+        ramp_s,
+    }
+}
+
+/// Extremes of the trunk yaw over `[t0, t1]`.
+fn trunk_range(trunk: &TrunkYawProfile, t0: f64, t1: f64) -> (f64, f64) {
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    let mut probe = |t: f64| {
+        let y = trunk.yaw_at(t);
+        lo = lo.min(y);
+        hi = hi.max(y);
+    };
+    probe(t0);
+    probe(t1);
+    if trunk.ramp_s > t0 && trunk.ramp_s < t1 {
+        probe(trunk.ramp_s);
+    }
+    // A rate crossing zero inside the ramp gives an interior extremum.
+    for k in 1..8 {
+        let t = t0 + (t1 - t0) * k as f64 / 8.0;
+        probe(t);
+    }
+    (lo, hi)
+}
+
+/// Interval of foot yaws keeping the hip of `foot`'s leg in range while the trunk spans
+/// `[trunk_lo, trunk_hi]`: hip = trunk - foot in `[lower, upper]`.
+fn hip_interval(limits: &HipYawLimits, foot: Foot, trunk_lo: f64, trunk_hi: f64) -> (f64, f64) {
+    let (lower, upper) = limits.range(foot);
+    (trunk_hi - upper, trunk_lo - lower)
+}
+
+const TOL_RAD: f64 = 1e-9;
+
+/// Yaws of the previewed landings, or the clamped yaws when a limit could not be met.
+fn foot_yaws(
+    input: &OrientationInput,
+    limits: &OrientationLimits,
+    trunk: &TrunkYawProfile,
+) -> Result<Vec<f64>, Vec<f64>> {
+    let mut ok = true;
+    let (support_foot, support_yaw, support_end) = input.support;
+    let (tlo, thi) = trunk_range(trunk, 0.0, support_end.max(0.0));
+    let (lo, hi) = hip_interval(&limits.hip_yaw, support_foot, tlo, thi);
+    if support_yaw < lo - TOL_RAD || support_yaw > hi + TOL_RAD {
+        ok = false;
+    }
+    let mut yaws = Vec::with_capacity(input.steps.len());
+    let mut previous_yaw = support_yaw;
+    for step in input.steps {
+        let yaw = if let Some(frozen) = step.frozen_yaw_rad {
+            frozen
+        } else {
+            let (tlo, thi) = trunk_range(trunk, step.land_s, step.ground_end_s);
+            let (hlo, hhi) = hip_interval(&limits.hip_yaw, step.foot, tlo, thi);
+            let flo = previous_yaw - limits.max_feet_angle_rad;
+            let fhi = previous_yaw + limits.max_feet_angle_rad;
+            let (lo, hi) = (hlo.max(flo), hhi.min(fhi));
+            let desired = if step.aligned_stop {
+                previous_yaw
+            } else {
+                trunk.yaw_at(0.5 * (step.land_s + step.ground_end_s))
+            };
+            if lo > hi + TOL_RAD || (step.aligned_stop && (desired < lo - TOL_RAD || desired > hi + TOL_RAD)) {
+                ok = false;
+                desired.clamp(flo, fhi)
+            } else if step.aligned_stop {
+                desired
+            } else {
+                desired.clamp(lo, hi.max(lo))
+            }
+        };
+        yaws.push(yaw);
+        previous_yaw = yaw;
+    }
+    if ok { Ok(yaws) } else { Err(yaws) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn limits() -> OrientationLimits {
+        OrientationLimits {
+            hip_yaw: HipYawLimits {
+                lower_rad: -0.523599,
+                upper_rad: 0.785398,
+                velocity_rad_s: 3.54108,
+                acceleration_rad_s2: 1.0,
+            },
+            max_feet_angle_rad: 5f64.to_radians(),
+            step_period_s: 0.8,
+            min_ramp_s: 0.1,
+        }
+    }
+
+    fn steps() -> Vec<StepTiming> {
+        (0..3)
+            .map(|j| StepTiming {
+                foot: if j % 2 == 0 { Foot::Right } else { Foot::Left },
+                land_s: 0.7 + 0.8 * j as f64,
+                ground_end_s: 1.5 + 0.8 * j as f64,
+                aligned_stop: false,
+                frozen_yaw_rad: None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn profile_is_continuous_and_reaches_the_target_rate() {
+        let p = TrunkYawProfile {
+            yaw0_rad: 0.2,
+            rate0_rad_s: 0.0,
+            rate_target_rad_s: 0.1,
+            ramp_s: 0.5,
+        };
+        assert!((p.yaw_at(0.0) - 0.2).abs() < 1e-15);
+        let eps = 1e-7;
+        for t in [0.1, 0.3, 0.5, 0.9] {
+            let numeric = (p.yaw_at(t + eps) - p.yaw_at(t - eps)) / (2.0 * eps);
+            assert!((numeric - p.rate_at(t)).abs() < 1e-6, "t = {t}");
+        }
+        assert!((p.rate_at(0.6) - 0.1).abs() < 1e-15);
+    }
+
+    #[test]
+    fn fast_rate_is_saturated_and_feet_stay_within_the_angle_limit() {
+        let st = steps();
+        let input = OrientationInput {
+            trunk_yaw_rad: 0.0,
+            trunk_rate_rad_s: 0.0,
+            support: (Foot::Left, 0.0, 0.8),
+            command_wz_rad_s: 1.0,
+            steps: &st,
+        };
+        let out = preview(&input, &limits());
+        assert!(out.rate_limited);
+        let mut prev = 0.0;
+        for y in &out.step_yaws_rad {
+            assert!((y - prev).abs() <= 5f64.to_radians() + 1e-9);
+            prev = *y;
+        }
+        assert!(out.step_yaws_rad.last().unwrap() > &0.05, "it still turns");
+    }
+
+    #[test]
+    fn zero_rate_keeps_the_feet_straight() {
+        let st = steps();
+        let input = OrientationInput {
+            trunk_yaw_rad: 0.3,
+            trunk_rate_rad_s: 0.0,
+            support: (Foot::Left, 0.3, 0.8),
+            command_wz_rad_s: 0.0,
+            steps: &st,
+        };
+        let out = preview(&input, &limits());
+        assert!(!out.rate_limited);
+        for y in &out.step_yaws_rad {
+            assert!((y - 0.3).abs() < 1e-12);
+        }
+    }
+}

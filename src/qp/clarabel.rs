@@ -1,0 +1,202 @@
+//! The Clarabel interior-point path: exact sparsity pattern, presolve off, and the solver
+//! object reused through `update_P/q/A/b` while the pattern stays the same (Clarabel 0.11 has
+//! no warm start: every solve starts from its own initial iterate).
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT,
+};
+use nalgebra::{DMatrix, DVector};
+
+use super::{QpError, QpProblem, QpSolution, QpSolver};
+
+/// Clarabel, with the solver object kept while the sparsity pattern repeats.
+pub struct ClarabelSolver {
+    cached: Option<Cached>,
+    rebuilds: u64,
+    reuses: u64,
+}
+
+struct Cached {
+    solver: DefaultSolver<f64>,
+    p_pattern: Pattern,
+    a_pattern: Pattern,
+}
+
+#[derive(PartialEq)]
+struct Pattern {
+    rows: usize,
+    cols: usize,
+    colptr: Vec<usize>,
+    rowval: Vec<usize>,
+}
+
+impl Default for ClarabelSolver {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl ClarabelSolver {
+    /// A solver with no cached problem yet.
+    pub fn new() -> Self {
+        Self {
+            cached: None,
+            rebuilds: 0,
+            reuses: 0,
+        }
+    }
+
+    /// How many solves built a new Clarabel object and how many reused one.
+    pub fn reuse_counts(&self) -> (u64, u64) {
+        (self.rebuilds, self.reuses)
+    }
+
+    fn settings() -> DefaultSettings<f64> {
+        DefaultSettings {
+            verbose: false,
+            presolve_enable: false,
+            ..DefaultSettings::default()
+        }
+    }
+}
+
+/// The structural non-zeros of a dense matrix as CSC, optionally keeping only the upper
+/// triangle.
+fn to_csc(m: &DMatrix<f64>, upper_only: bool) -> (CscMatrix<f64>, Pattern) {
+    let (rows, cols) = m.shape();
+    let mut colptr = Vec::with_capacity(cols + 1);
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    colptr.push(0);
+    for c in 0..cols {
+        let last_row = if upper_only { c + 1 } else { rows };
+        for r in 0..last_row {
+            let v = m[(r, c)];
+            if v != 0.0 {
+                rowval.push(r);
+                nzval.push(v);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    let pattern = Pattern {
+        rows,
+        cols,
+        colptr: colptr.clone(),
+        rowval: rowval.clone(),
+    };
+    (CscMatrix::new(rows, cols, colptr, rowval, nzval), pattern)
+}
+
+impl QpSolver for ClarabelSolver {
+    fn solve(&mut self, qp: &QpProblem) -> Result<QpSolution, QpError> {
+        let (p, p_pattern) = to_csc(&qp.hessian, true);
+        let (a, a_pattern) = to_csc(&qp.constraints, false);
+        let q: Vec<f64> = qp.gradient.iter().copied().collect();
+        let b: Vec<f64> = qp.upper.iter().copied().collect();
+        let reusable = self
+            .cached
+            .as_ref()
+            .is_some_and(|c| c.p_pattern == p_pattern && c.a_pattern == a_pattern);
+        if reusable {
+            let cached = self.cached.as_mut().ok_or_else(|| QpError::SolverFailure {
+                reason: "lost cached solver".into(),
+            })?;
+            let update = cached
+                .solver
+                .update_P(&p.nzval)
+                .and_then(|_| cached.solver.update_A(&a.nzval))
+                .and_then(|_| cached.solver.update_q(&q))
+                .and_then(|_| cached.solver.update_b(&b));
+            if let Err(e) = update {
+                return Err(QpError::SolverFailure {
+                    reason: format!("data update: {e}"),
+                });
+            }
+            self.reuses += 1;
+        } else {
+            let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(b.len())];
+            let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, Self::settings()).map_err(
+                |e| QpError::SolverFailure {
+                    reason: format!("setup: {e}"),
+                },
+            )?;
+            self.cached = Some(Cached {
+                solver,
+                p_pattern,
+                a_pattern,
+            });
+            self.rebuilds += 1;
+        }
+        let cached = self.cached.as_mut().ok_or_else(|| QpError::SolverFailure {
+            reason: "no solver".into(),
+        })?;
+        cached.solver.solve();
+        let sol = &cached.solver.solution;
+        match sol.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => {
+                let x = DVector::from_column_slice(&sol.x);
+                Ok(QpSolution {
+                    objective: qp.objective(&x),
+                    x,
+                    iterations: sol.iterations,
+                })
+            }
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                Err(QpError::Infeasible {
+                    rows: qp.num_constraints(),
+                    vars: qp.num_variables(),
+                })
+            }
+            SolverStatus::MaxIterations => Err(QpError::IterationLimit {
+                iterations: sol.iterations,
+            }),
+            other => Err(QpError::SolverFailure {
+                reason: format!("{other:?}"),
+            }),
+        }
+    }
+
+    fn name(&self) -> &'static str {
+        "clarabel"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small_qp(shift: f64) -> QpProblem {
+        // minimize (x0 - 1)^2 + (x1 - 2)^2  s.t. x0 + x1 <= 1 + shift
+        QpProblem {
+            hessian: DMatrix::from_row_slice(2, 2, &[2.0, 0.0, 0.0, 2.0]),
+            gradient: DVector::from_row_slice(&[-2.0, -4.0]),
+            constraints: DMatrix::from_row_slice(1, 2, &[1.0, 1.0]),
+            upper: DVector::from_row_slice(&[1.0 + shift]),
+        }
+    }
+
+    #[test]
+    fn solves_and_reuses_the_solver_for_the_same_pattern() {
+        let mut s = ClarabelSolver::new();
+        let a = s.solve(&small_qp(0.0)).unwrap();
+        // Projection of (1, 2) onto x0 + x1 <= 1 is (0, 1).
+        assert!((a.x[0] - 0.0).abs() < 1e-6 && (a.x[1] - 1.0).abs() < 1e-6);
+        let b = s.solve(&small_qp(1.0)).unwrap();
+        assert!((b.x[0] - 0.5).abs() < 1e-6 && (b.x[1] - 1.5).abs() < 1e-6);
+        assert_eq!(s.reuse_counts(), (1, 1));
+    }
+
+    #[test]
+    fn reports_infeasibility() {
+        let qp = QpProblem {
+            hessian: DMatrix::identity(1, 1),
+            gradient: DVector::zeros(1),
+            constraints: DMatrix::from_row_slice(2, 1, &[1.0, -1.0]),
+            upper: DVector::from_row_slice(&[-1.0, -1.0]),
+        };
+        let err = ClarabelSolver::new().solve(&qp).unwrap_err();
+        assert!(matches!(err, QpError::Infeasible { .. }));
+    }
+}

@@ -1,0 +1,230 @@
+//! The robot description the LMPC consumes: sole geometry, CoM height, gait timing, the
+//! kinematic step polygon, hip-yaw limits and cost weights. [`Robot::load`] reads a robot TOML
+//! file (`robots/hrp2.toml`) and the URDF it names, validates both and resolves them into a
+//! [`Robot`]. The loaders live in `config.rs` (TOML) and `urdf.rs` (URDF, FK, CoM).
+
+mod config;
+mod error;
+mod urdf;
+
+pub use config::RobotFile;
+pub use error::RobotError;
+pub use urdf::UrdfSummary;
+
+use crate::geometry::{ConvexPolygon, Vec2};
+
+/// Which foot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Foot {
+    /// The left foot.
+    Left,
+    /// The right foot.
+    Right,
+}
+
+impl Foot {
+    /// The other foot.
+    pub fn other(self) -> Foot {
+        match self {
+            Foot::Left => Foot::Right,
+            Foot::Right => Foot::Left,
+        }
+    }
+
+    /// +1 for the left foot, -1 for the right foot (the sign of its lateral offset).
+    pub fn side_sign(self) -> f64 {
+        match self {
+            Foot::Left => 1.0,
+            Foot::Right => -1.0,
+        }
+    }
+}
+
+/// The sole rectangle of a foot, in the foot frame (origin at the ground projection of the
+/// ankle, x forward, y left), given for the left foot and mirrored for the right one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SoleGeometry {
+    /// Length along x, metres.
+    pub length_m: f64,
+    /// Width along y, metres.
+    pub width_m: f64,
+    /// Centre of the sole rectangle in the left foot frame, metres.
+    pub center_offset_m: Vec2,
+    /// Height of the ankle axis above the sole, metres.
+    pub ankle_height_m: f64,
+}
+
+impl SoleGeometry {
+    /// The sole polygon of `foot` in its own foot frame, shrunk by `margin_m` on every side.
+    pub fn polygon(&self, foot: Foot, margin_m: f64) -> ConvexPolygon {
+        let c = Vec2::new(
+            self.center_offset_m.x,
+            foot.side_sign() * self.center_offset_m.y,
+        );
+        ConvexPolygon::rectangle(
+            c,
+            0.5 * self.length_m - margin_m,
+            0.5 * self.width_m - margin_m,
+        )
+    }
+
+    /// Centre of the sole of `foot` in its own foot frame.
+    pub fn center(&self, foot: Foot) -> Vec2 {
+        Vec2::new(
+            self.center_offset_m.x,
+            foot.side_sign() * self.center_offset_m.y,
+        )
+    }
+}
+
+/// Timing of the gait and of the MPC (all durations must be multiples of the sample period).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GaitTiming {
+    /// MPC sample period T, seconds (0.1).
+    pub sample_period_s: f64,
+    /// Number of MPC samples N in the horizon (16).
+    pub horizon_samples: usize,
+    /// Control / interpolation period, seconds (0.005).
+    pub control_period_s: f64,
+    /// Single-support duration, seconds (0.7).
+    pub single_support_s: f64,
+    /// Double-support duration between steps, seconds (0.1).
+    pub double_support_s: f64,
+    /// Double support kept after a start command before the first foot lifts, seconds.
+    pub start_double_support_s: f64,
+    /// Footsteps made after the command returns to zero, the last one aligning the feet.
+    pub steps_before_stop: u32,
+    /// Swing time left below which a landing position is frozen (no longer re-optimized), s.
+    pub footstep_freeze_s: f64,
+}
+
+/// Hip-yaw joint limits of the left leg (the right leg mirrors the position limits).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HipYawLimits {
+    /// Lower position limit of the left hip yaw (trunk yaw minus foot yaw), radians.
+    pub lower_rad: f64,
+    /// Upper position limit of the left hip yaw, radians.
+    pub upper_rad: f64,
+    /// Velocity limit, rad/s.
+    pub velocity_rad_s: f64,
+    /// Acceleration limit, rad/s^2.
+    pub acceleration_rad_s2: f64,
+}
+
+impl HipYawLimits {
+    /// Position limits `(lower, upper)` of the hip yaw of `foot`'s leg.
+    pub fn range(&self, foot: Foot) -> (f64, f64) {
+        match foot {
+            Foot::Left => (self.lower_rad, self.upper_rad),
+            Foot::Right => (-self.upper_rad, -self.lower_rad),
+        }
+    }
+}
+
+/// Weights of the LMPC cost (2.47): instantaneous velocity (2.26), jerk (2.27, alpha),
+/// CoP centring (2.28, beta) and mean velocity over two steps (2.29, gamma).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CostWeights {
+    /// Weight of the instantaneous velocity error (2.26).
+    #[serde(default = "CostWeights::default_velocity")]
+    pub velocity: f64,
+    /// Weight alpha of the jerk (2.27).
+    #[serde(default = "CostWeights::default_jerk")]
+    pub jerk: f64,
+    /// Weight beta of the CoP centring (2.28).
+    #[serde(default = "CostWeights::default_cop_centering")]
+    pub cop_centering: f64,
+    /// Weight gamma of the mean velocity over two steps (2.29).
+    #[serde(default)]
+    pub mean_velocity: f64,
+}
+
+impl CostWeights {
+    fn default_velocity() -> f64 {
+        1.0
+    }
+    fn default_jerk() -> f64 {
+        1e-6
+    }
+    fn default_cop_centering() -> f64 {
+        1e-6
+    }
+}
+
+impl Default for CostWeights {
+    fn default() -> Self {
+        Self {
+            velocity: Self::default_velocity(),
+            jerk: Self::default_jerk(),
+            cop_centering: Self::default_cop_centering(),
+            mean_velocity: 0.0,
+        }
+    }
+}
+
+/// Optional constraints of the LMPC.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OptionalConstraints {
+    /// Maximum mean horizontal speed of the swing foot to its landing point (2.25), m/s.
+    pub swing_speed_max_m_s: Option<f64>,
+    /// Keep the capture point at the end of the horizon inside the last support polygon (2.6).
+    pub terminal_capture_point: bool,
+}
+
+/// A fully resolved, validated robot description.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robot {
+    /// Robot name (from the URDF).
+    pub name: String,
+    /// Total mass from the URDF, kg.
+    pub mass_kg: f64,
+    /// CoM height used by the LIPM, metres.
+    pub com_height_m: f64,
+    /// CoM in half-sitting from the URDF, relative to the midpoint of the two ankle ground
+    /// projections (z above the ground), metres.
+    pub half_sitting_com_m: [f64; 3],
+    /// Sole rectangle.
+    pub sole: SoleGeometry,
+    /// Lateral distance between the two ankles in half-sitting, metres (from the URDF).
+    pub feet_distance_m: f64,
+    /// CoP safety margin inside the sole, metres.
+    pub cop_margin_m: f64,
+    /// Gait and MPC timing.
+    pub timing: GaitTiming,
+    /// Vertices (counter-clockwise) of the kinematic polygon for the right foot relative to a
+    /// left support foot, in the support foot frame (2.62). Mirrored for a right support.
+    pub step_polygon_left_support: ConvexPolygon,
+    /// Hip-yaw limits.
+    pub hip_yaw: HipYawLimits,
+    /// Maximum angle between the two feet, radians.
+    pub max_feet_angle_rad: f64,
+    /// Swing-foot lift height, metres.
+    pub swing_height_m: f64,
+    /// Default cost weights.
+    pub weights: CostWeights,
+    /// Optional constraints.
+    pub constraints: OptionalConstraints,
+}
+
+impl Robot {
+    /// Reads and validates a robot TOML file and the URDF it names (relative paths are taken
+    /// relative to the TOML file).
+    pub fn load(path: &std::path::Path) -> Result<Robot, RobotError> {
+        config::load(path)
+    }
+
+    /// The kinematic polygon for the next foot relative to a support `foot`, in the support
+    /// foot frame.
+    pub fn step_polygon(&self, support: Foot) -> ConvexPolygon {
+        match support {
+            Foot::Left => self.step_polygon_left_support.clone(),
+            Foot::Right => self.step_polygon_left_support.mirrored_y(),
+        }
+    }
+
+    /// The ankle position of `foot` in half-sitting, in the frame of the feet midpoint.
+    pub fn half_sitting_foot_m(&self, foot: Foot) -> Vec2 {
+        Vec2::new(0.0, foot.side_sign() * 0.5 * self.feet_distance_m)
+    }
+}

@@ -1,0 +1,19 @@
+//! The offline simulator behind `walkgen sim`: a scenario file (commands and pushes over time)
+//! drives the [`crate::controller::WalkingController`] against a simulated LIPM plant on a
+//! simulated clock, and the run is written as CSV, a JSON summary and plots.
+//!
+//! - `scenario.rs`: the scenario format and its validation.
+//! - `plant.rs`: the simulated robot (the LIPM itself, plus pushes).
+//! - `runner.rs`: the simulation loop.
+//! - `record.rs`: the rows it records; `output.rs`: CSV and JSON files; `plot.rs`: figures.
+
+pub mod output;
+pub mod plant;
+pub mod plot;
+pub mod record;
+pub mod runner;
+pub mod scenario;
+pub mod summary;
+
+pub use runner::{SimResult, run};
+pub use scenario::{Scenario, ScenarioError};

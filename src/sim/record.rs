@@ -1,0 +1,102 @@
+//! What a run records: one [`TrajectoryRow`] per control period, one [`FootstepRecord`] per
+//! foot placement and one [`HorizonMean`] per replan. These are the rows of `trajectory.csv`
+//! and `footsteps.csv` and the input of the plots.
+
+use crate::robot::Foot;
+
+/// Support label of a row: double support, or single support on one foot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SupportLabel {
+    /// Both feet on the ground.
+    Double,
+    /// Single support on the left foot.
+    Left,
+    /// Single support on the right foot.
+    Right,
+}
+
+impl SupportLabel {
+    /// The CSV spelling: `DS`, `LEFT` or `RIGHT`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SupportLabel::Double => "DS",
+            SupportLabel::Left => "LEFT",
+            SupportLabel::Right => "RIGHT",
+        }
+    }
+
+    /// Single support on `foot`.
+    pub fn single(foot: Foot) -> Self {
+        match foot {
+            Foot::Left => SupportLabel::Left,
+            Foot::Right => SupportLabel::Right,
+        }
+    }
+}
+
+/// A foot pose in a row: ground projection of the ankle (x, y), its height above the ground
+/// (z, 0 when on the ground) and its yaw.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FootPose {
+    /// x, metres.
+    pub x_m: f64,
+    /// y, metres.
+    pub y_m: f64,
+    /// Height above the ground, metres.
+    pub z_m: f64,
+    /// Yaw, radians.
+    pub yaw_rad: f64,
+}
+
+/// One row of `trajectory.csv` (world frame, SI units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrajectoryRow {
+    /// Time, seconds.
+    pub t_s: f64,
+    /// CoM position (x, y, z), metres.
+    pub com_m: [f64; 3],
+    /// CoM horizontal velocity, m/s.
+    pub com_vel_m_s: [f64; 2],
+    /// CoM horizontal acceleration, m/s^2.
+    pub com_acc_m_s2: [f64; 2],
+    /// CoP, metres.
+    pub cop_m: [f64; 2],
+    /// Left foot.
+    pub left: FootPose,
+    /// Right foot.
+    pub right: FootPose,
+    /// Trunk yaw, radians.
+    pub trunk_yaw_rad: f64,
+    /// Support phase.
+    pub support: SupportLabel,
+    /// Command in force, trunk frame: vx, vy (m/s), wz (rad/s).
+    pub command: [f64; 3],
+    /// QP time of the replan done at this row, microseconds.
+    pub solve_us: Option<f64>,
+}
+
+/// One foot placement (`footsteps.csv`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FootstepRecord {
+    /// Placement index: 0 and 1 are the initial feet.
+    pub index: usize,
+    /// Which foot.
+    pub foot: Foot,
+    /// Touchdown time, seconds (0 for the initial feet).
+    pub t_touchdown_s: f64,
+    /// Ankle ground projection x, metres.
+    pub x_m: f64,
+    /// Ankle ground projection y, metres.
+    pub y_m: f64,
+    /// Yaw, radians.
+    pub yaw_rad: f64,
+}
+
+/// The mean CoM velocity over the horizon of one replan, world frame, as in Fig. 2.5.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HorizonMean {
+    /// Replan time, seconds.
+    pub t_s: f64,
+    /// Mean velocity (x, y) over the horizon, m/s.
+    pub vel_m_s: [f64; 2],
+}

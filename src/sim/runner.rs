@@ -1,0 +1,229 @@
+//! The simulation loop: one iteration per control tick on a simulated clock. Per tick it
+//! applies the scenario's pushes to the plant, advances the gait, replans at every MPC sample
+//! from the plant's state, interpolates the reference, records a row, and integrates the plant
+//! under the reference jerk. Only the QP time is read from the wall clock, for `solve_us`.
+
+use std::time::Instant;
+
+use crate::controller::{ComState, Reference, WalkingController};
+use crate::gait::SupportPhase;
+use crate::geometry::{ConvexPolygon, Pose2, Vec2};
+use crate::qp::{QpError, QpProblem, QpSolution, QpSolver};
+use crate::robot::{CostWeights, Foot, Robot};
+
+use super::plant::LipmPlant;
+use super::record::{FootPose, FootstepRecord, HorizonMean, SupportLabel, TrajectoryRow};
+use super::scenario::Scenario;
+
+/// Everything a run produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimResult {
+    /// One row per control tick.
+    pub rows: Vec<TrajectoryRow>,
+    /// Foot placements, the two initial feet first.
+    pub footsteps: Vec<FootstepRecord>,
+    /// Mean velocity over the horizon of each replan.
+    pub horizon_means: Vec<HorizonMean>,
+    /// Replans whose QP failed, with the time and the reason.
+    pub qp_failures: Vec<(f64, String)>,
+    /// QP time of every successful replan, microseconds.
+    pub solve_us: Vec<f64>,
+    /// Smallest signed distance of the CoP to the shrunk support polygon over the MPC samples
+    /// (negative outside), metres.
+    pub min_cop_margin_m: f64,
+    /// Weights used.
+    pub weights: CostWeights,
+}
+
+/// A solver wrapper recording the wall time of each solve.
+struct Timed<'a> {
+    inner: &'a mut dyn QpSolver,
+    last_us: f64,
+}
+
+impl QpSolver for Timed<'_> {
+    fn solve(&mut self, qp: &QpProblem) -> Result<QpSolution, QpError> {
+        let start = Instant::now();
+        let out = self.inner.solve(qp);
+        self.last_us = start.elapsed().as_secs_f64() * 1e6;
+        out
+    }
+
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
+}
+
+/// The initial standing configuration of `robot`: feet at `(0, +-d/2)`, CoM above its
+/// half-sitting position, at rest.
+pub fn initial_configuration(robot: &Robot) -> (ComState, Pose2, Pose2) {
+    let l = robot.half_sitting_foot_m(Foot::Left);
+    let r = robot.half_sitting_foot_m(Foot::Right);
+    let com = ComState::at_rest(robot.half_sitting_com_m[0], robot.half_sitting_com_m[1]);
+    (com, Pose2::new(l.x, l.y, 0.0), Pose2::new(r.x, r.y, 0.0))
+}
+
+/// Runs `scenario` on `robot`; `progress` is called once per simulated second with the
+/// simulated time and the duration.
+pub fn run(
+    scenario: &Scenario,
+    robot: &Robot,
+    solver: &mut dyn QpSolver,
+    progress: &mut dyn FnMut(f64, f64),
+) -> SimResult {
+    let weights = scenario.weights.apply(robot.weights);
+    let (com0, left0, right0) = initial_configuration(robot);
+    let mut ctrl = WalkingController::new(robot, weights, com0, left0, right0);
+    let mut plant = LipmPlant::new(com0);
+    let mut timed = Timed {
+        inner: solver,
+        last_us: 0.0,
+    };
+    let dt = robot.timing.control_period_s;
+    let total_ticks = (scenario.duration_s / dt).round() as u64;
+    let per_sample = ctrl.ticks_per_sample();
+    let ticks_per_second = (1.0 / dt).round() as u64;
+    let h = robot.com_height_m;
+
+    let mut result = SimResult {
+        rows: Vec::with_capacity(total_ticks as usize + 1),
+        footsteps: vec![
+            footstep(0, Foot::Left, 0.0, &left0),
+            footstep(1, Foot::Right, 0.0, &right0),
+        ],
+        horizon_means: Vec::new(),
+        qp_failures: Vec::new(),
+        solve_us: Vec::new(),
+        min_cop_margin_m: f64::INFINITY,
+        weights,
+    };
+    for tick in 0..=total_ticks {
+        let t_s = tick as f64 * dt;
+        plant.push(scenario.pushes_at(tick, dt));
+        let before = [ctrl.foot_pose(Foot::Left), ctrl.foot_pose(Foot::Right)];
+        let touchdown = ctrl.advance(tick);
+        if let Some(td) = touchdown {
+            let index = result.footsteps.len();
+            result
+                .footsteps
+                .push(footstep(index, td.foot, t_s, &td.pose));
+        }
+        let command = scenario.command_at(t_s);
+        let mut solve_us = None;
+        if tick % per_sample == 0 {
+            match ctrl.replan(tick, plant.state(), command, &mut timed) {
+                Ok(info) => {
+                    solve_us = Some(timed.last_us);
+                    result.solve_us.push(timed.last_us);
+                    result.horizon_means.push(HorizonMean {
+                        t_s,
+                        vel_m_s: [
+                            info.horizon_mean_velocity_m_s.x,
+                            info.horizon_mean_velocity_m_s.y,
+                        ],
+                    });
+                }
+                Err(e) => result.qp_failures.push((t_s, e.to_string())),
+            }
+        }
+        let reference = ctrl.reference(tick);
+        let state = plant.state();
+        let cop = Vec2::new(
+            crate::model::cop(&state.x, h),
+            crate::model::cop(&state.y, h),
+        );
+        if tick % per_sample == 0 {
+            let landed_support = touchdown.map(|td| td.foot.other());
+            let region = sample_region(robot, &reference, landed_support, &before);
+            result.min_cop_margin_m = result.min_cop_margin_m.min(region.signed_distance(cop));
+        }
+        result.rows.push(row(t_s, &state, cop, h, &reference, command, solve_us));
+        plant.step(reference.jerk_m_s3, dt);
+        if tick % ticks_per_second == 0 {
+            progress(t_s, scenario.duration_s);
+        }
+    }
+    result
+}
+
+/// The constraint polygon of an MPC sample (2.5.1): the shrunk sole of the support foot in
+/// single support (at a touchdown tick, of the foot that carried the step), the shrunk hull of
+/// both soles when standing.
+fn sample_region(
+    robot: &Robot,
+    reference: &Reference,
+    landed_support: Option<Foot>,
+    poses_before: &[Pose2; 2],
+) -> ConvexPolygon {
+    let margin = robot.cop_margin_m;
+    let sole = |foot: Foot, pose: &Pose2| robot.sole.polygon(foot, margin).to_world(pose);
+    if let Some(support) = landed_support {
+        let pose = match support {
+            Foot::Left => poses_before[0],
+            Foot::Right => poses_before[1],
+        };
+        return sole(support, &pose);
+    }
+    match reference.phase {
+        SupportPhase::Single { support, .. } | SupportPhase::Double { support, .. } => {
+            let pose = match support {
+                Foot::Left => reference.left.pose,
+                Foot::Right => reference.right.pose,
+            };
+            sole(support, &pose)
+        }
+        SupportPhase::Standing | SupportPhase::Starting { .. } => {
+            let mut pts = sole(Foot::Left, &reference.left.pose).vertices().to_vec();
+            pts.extend(sole(Foot::Right, &reference.right.pose).vertices());
+            ConvexPolygon::hull(&pts).unwrap_or_else(|| sole(Foot::Left, &reference.left.pose))
+        }
+    }
+}
+
+fn footstep(index: usize, foot: Foot, t_s: f64, pose: &Pose2) -> FootstepRecord {
+    FootstepRecord {
+        index,
+        foot,
+        t_touchdown_s: t_s,
+        x_m: pose.position_m.x,
+        y_m: pose.position_m.y,
+        yaw_rad: pose.yaw_rad,
+    }
+}
+
+fn label(phase: SupportPhase) -> SupportLabel {
+    match phase {
+        SupportPhase::Single { support, .. } => SupportLabel::single(support),
+        _ => SupportLabel::Double,
+    }
+}
+
+fn row(
+    t_s: f64,
+    state: &ComState,
+    cop: Vec2,
+    com_height_m: f64,
+    reference: &Reference,
+    command: crate::controller::VelocityCommand,
+    solve_us: Option<f64>,
+) -> TrajectoryRow {
+    let foot = |f: &crate::controller::FootState| FootPose {
+        x_m: f.pose.position_m.x,
+        y_m: f.pose.position_m.y,
+        z_m: f.height_m,
+        yaw_rad: f.pose.yaw_rad,
+    };
+    TrajectoryRow {
+        t_s,
+        com_m: [state.x[0], state.y[0], com_height_m],
+        com_vel_m_s: [state.x[1], state.y[1]],
+        com_acc_m_s2: [state.x[2], state.y[2]],
+        cop_m: [cop.x, cop.y],
+        left: foot(&reference.left),
+        right: foot(&reference.right),
+        trunk_yaw_rad: reference.trunk_yaw_rad,
+        support: label(reference.phase),
+        command: [command.vx_m_s, command.vy_m_s, command.wz_rad_s],
+        solve_us,
+    }
+}

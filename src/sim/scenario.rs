@@ -1,0 +1,337 @@
+//! The scenario format of `walkgen sim` (TOML, unknown keys rejected):
+//!
+//! ```toml
+//! duration_s = 20.0
+//! robot = "robots/hrp2.toml"      # optional
+//! [weights]                       # optional overrides: velocity, jerk, cop_centering, mean_velocity
+//! [[command]]                     # the command in force from t_s on (trunk frame)
+//! t_s = 0.8
+//! vx = 0.3                        # m/s
+//! vy = 0.0                        # m/s
+//! wz = 0.0                        # rad/s
+//! [[push]]                        # instantaneous CoM velocity increment, world frame
+//! t_s = 2.4
+//! dvx = 0.0
+//! dvy = 0.15
+//! ```
+//!
+//! A relative `robot` path is looked up from the working directory first, then from the
+//! scenario file's directory and its parent. Commands must come in time order.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::controller::VelocityCommand;
+use crate::geometry::Vec2;
+use crate::robot::CostWeights;
+
+/// Longest scenario accepted, seconds.
+pub const MAX_DURATION_S: f64 = 3600.0;
+/// Largest commanded or pushed linear speed accepted in a scenario, m/s.
+pub const MAX_SPEED_M_S: f64 = 2.0;
+/// Largest commanded yaw rate accepted in a scenario, rad/s.
+pub const MAX_YAW_RATE_RAD_S: f64 = std::f64::consts::PI;
+
+/// Why a scenario file was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("{path}: cannot read scenario: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML for this format (syntax, unknown or missing key, wrong type).
+    #[error("{path}: {message}")]
+    Toml {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message (it names the key and the line).
+        message: String,
+    },
+    /// A value is out of its domain.
+    #[error("{path}: key `{key}`: {reason}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// The offending key, e.g. `command[2].vx`.
+        key: String,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// Partial overrides of the robot's cost weights.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WeightOverrides {
+    /// Instantaneous velocity (2.26).
+    pub velocity: Option<f64>,
+    /// Jerk (2.27).
+    pub jerk: Option<f64>,
+    /// CoP centring (2.28).
+    pub cop_centering: Option<f64>,
+    /// Mean velocity (2.29).
+    pub mean_velocity: Option<f64>,
+}
+
+impl WeightOverrides {
+    /// `base` with the given overrides applied.
+    pub fn apply(&self, base: CostWeights) -> CostWeights {
+        CostWeights {
+            velocity: self.velocity.unwrap_or(base.velocity),
+            jerk: self.jerk.unwrap_or(base.jerk),
+            cop_centering: self.cop_centering.unwrap_or(base.cop_centering),
+            mean_velocity: self.mean_velocity.unwrap_or(base.mean_velocity),
+        }
+    }
+}
+
+/// A command change.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CommandEntry {
+    /// Time from which it is in force, seconds.
+    pub t_s: f64,
+    /// Forward speed, m/s (trunk frame).
+    #[serde(default)]
+    pub vx: f64,
+    /// Lateral speed, m/s (trunk frame).
+    #[serde(default)]
+    pub vy: f64,
+    /// Yaw rate, rad/s.
+    #[serde(default)]
+    pub wz: f64,
+}
+
+/// A push.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PushEntry {
+    /// When, seconds.
+    pub t_s: f64,
+    /// CoM velocity increment along world x, m/s.
+    #[serde(default)]
+    pub dvx: f64,
+    /// CoM velocity increment along world y, m/s.
+    #[serde(default)]
+    pub dvy: f64,
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Simulated duration, seconds.
+    pub duration_s: f64,
+    /// Robot file, if the scenario names one.
+    #[serde(default)]
+    pub robot: Option<PathBuf>,
+    /// Weight overrides.
+    #[serde(default)]
+    pub weights: WeightOverrides,
+    /// Command changes in time order.
+    #[serde(default)]
+    pub command: Vec<CommandEntry>,
+    /// Pushes.
+    #[serde(default)]
+    pub push: Vec<PushEntry>,
+}
+
+impl Scenario {
+    /// Reads and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses and validates scenario text; `path` names it in errors.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, ScenarioError> {
+        let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Toml {
+            path: path.to_path_buf(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        scenario.validate(path)?;
+        Ok(scenario)
+    }
+
+    /// Checks every value; the error names the offending key.
+    pub fn validate(&self, path: &Path) -> Result<(), ScenarioError> {
+        let invalid = |key: String, reason: String| ScenarioError::Invalid {
+            path: path.to_path_buf(),
+            key,
+            reason,
+        };
+        if !self.duration_s.is_finite() || self.duration_s <= 0.0 || self.duration_s > MAX_DURATION_S
+        {
+            return Err(invalid(
+                "duration_s".into(),
+                format!("must be in (0, {MAX_DURATION_S}] s, got {}", self.duration_s),
+            ));
+        }
+        let w = &self.weights;
+        for (name, value) in [
+            ("velocity", w.velocity),
+            ("jerk", w.jerk),
+            ("cop_centering", w.cop_centering),
+            ("mean_velocity", w.mean_velocity),
+        ] {
+            if let Some(v) = value {
+                if !v.is_finite() || v < 0.0 {
+                    return Err(invalid(
+                        format!("weights.{name}"),
+                        format!("must be a finite non-negative number, got {v}"),
+                    ));
+                }
+            }
+        }
+        let mut previous_t = 0.0;
+        for (i, c) in self.command.iter().enumerate() {
+            check_time(c.t_s, self.duration_s, previous_t)
+                .map_err(|r| invalid(format!("command[{i}].t_s"), r))?;
+            previous_t = c.t_s;
+            for (name, v, max) in [
+                ("vx", c.vx, MAX_SPEED_M_S),
+                ("vy", c.vy, MAX_SPEED_M_S),
+                ("wz", c.wz, MAX_YAW_RATE_RAD_S),
+            ] {
+                check_magnitude(v, max).map_err(|r| invalid(format!("command[{i}].{name}"), r))?;
+            }
+        }
+        for (i, p) in self.push.iter().enumerate() {
+            check_time(p.t_s, self.duration_s, 0.0)
+                .map_err(|r| invalid(format!("push[{i}].t_s"), r))?;
+            for (name, v) in [("dvx", p.dvx), ("dvy", p.dvy)] {
+                check_magnitude(v, MAX_SPEED_M_S)
+                    .map_err(|r| invalid(format!("push[{i}].{name}"), r))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The command in force at `t_s` (zero before the first entry).
+    pub fn command_at(&self, t_s: f64) -> VelocityCommand {
+        self.command
+            .iter()
+            .rev()
+            .find(|c| c.t_s <= t_s + 1e-9)
+            .map(|c| VelocityCommand {
+                vx_m_s: c.vx,
+                vy_m_s: c.vy,
+                wz_rad_s: c.wz,
+            })
+            .unwrap_or_default()
+    }
+
+    /// The pushes applied at control tick `tick` of period `tick_s` (a push at `t_s` acts at
+    /// the tick nearest to it).
+    pub fn pushes_at(&self, tick: u64, tick_s: f64) -> Vec2 {
+        self.push
+            .iter()
+            .filter(|p| (p.t_s / tick_s).round() as u64 == tick)
+            .fold(Vec2::zeros(), |acc, p| acc + Vec2::new(p.dvx, p.dvy))
+    }
+
+    /// Resolves the robot file: `--robot` first, then the scenario's `robot`, then
+    /// `robots/hrp2.toml`; relative paths are tried from the working directory, then from the
+    /// scenario's directory and its parent.
+    pub fn robot_path(&self, scenario_path: &Path, cli: Option<&Path>) -> PathBuf {
+        let wanted = cli
+            .map(Path::to_path_buf)
+            .or_else(|| self.robot.clone())
+            .unwrap_or_else(|| PathBuf::from("robots/hrp2.toml"));
+        if wanted.is_absolute() || wanted.exists() || cli.is_some() {
+            return wanted;
+        }
+        let dir = scenario_path.parent().unwrap_or(Path::new("."));
+        [dir.join(&wanted), dir.join("..").join(&wanted)]
+            .into_iter()
+            .find(|p| p.exists())
+            .unwrap_or(wanted)
+    }
+}
+
+fn check_time(t_s: f64, duration_s: f64, not_before_s: f64) -> Result<(), String> {
+    if !t_s.is_finite() || t_s < 0.0 || t_s > duration_s {
+        return Err(format!("must be in [0, duration_s = {duration_s}] s, got {t_s}"));
+    }
+    if t_s < not_before_s {
+        return Err(format!(
+            "commands must be in time order: {t_s} s comes after {not_before_s} s"
+        ));
+    }
+    Ok(())
+}
+
+fn check_magnitude(v: f64, max: f64) -> Result<(), String> {
+    if !v.is_finite() {
+        return Err(format!("must be finite, got {v}"));
+    }
+    if v.abs() > max {
+        return Err(format!("magnitude {} exceeds the limit {max}", v.abs()));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = r#"
+duration_s = 4.0
+[weights]
+jerk = 1e-5
+[[command]]
+t_s = 0.8
+vx = 0.3
+[[command]]
+t_s = 2.0
+vy = -0.2
+[[push]]
+t_s = 2.4
+dvy = 0.15
+"#;
+
+    #[test]
+    fn parses_commands_pushes_and_weight_overrides() {
+        let s = Scenario::parse(GOOD, Path::new("s.toml")).unwrap();
+        assert_eq!(s.command_at(0.5), VelocityCommand::default());
+        assert_eq!(s.command_at(1.0).vx_m_s, 0.3);
+        assert_eq!(s.command_at(3.0).vy_m_s, -0.2);
+        assert_eq!(s.pushes_at(480, 0.005), Vec2::new(0.0, 0.15));
+        let w = s.weights.apply(CostWeights::default());
+        assert_eq!(w.jerk, 1e-5);
+        assert_eq!(w.velocity, 1.0);
+    }
+
+    #[test]
+    fn unknown_key_is_named() {
+        let text = GOOD.replace("dvy = 0.15", "dvz = 0.15");
+        let e = Scenario::parse(&text, Path::new("bad.toml")).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("bad.toml") && msg.contains("dvz"), "{msg}");
+    }
+
+    #[test]
+    fn bad_values_name_their_key() {
+        for (from, to, key) in [
+            ("vx = 0.3", "vx = nan", "command[0].vx"),
+            ("vx = 0.3", "vx = 7.0", "command[0].vx"),
+            ("duration_s = 4.0", "duration_s = -1.0", "duration_s"),
+            ("t_s = 2.4", "t_s = 9.0", "push[0].t_s"),
+            ("t_s = 2.0", "t_s = 0.1", "command[1].t_s"),
+            ("jerk = 1e-5", "jerk = -1.0", "weights.jerk"),
+        ] {
+            let text = GOOD.replace(from, to);
+            let e = Scenario::parse(&text, Path::new("x.toml")).unwrap_err();
+            let msg = e.to_string();
+            assert!(msg.contains(key), "{key}: {msg}");
+        }
+    }
+}

@@ -1,0 +1,154 @@
+//! `summary.json`: the headline figures of a run (steps, QP failures, CoP margin, solve-time
+//! percentiles, the robot figures used and where the walk ended).
+
+use serde::Serialize;
+
+use super::record::SupportLabel;
+use super::runner::SimResult;
+use crate::robot::{CostWeights, Robot};
+
+/// p50 / p99 / max of a sample, microseconds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Percentiles {
+    /// Median.
+    pub p50: f64,
+    /// 99th percentile (nearest rank).
+    pub p99: f64,
+    /// Maximum.
+    pub max: f64,
+}
+
+impl Percentiles {
+    /// Percentiles of `values` (zeros when empty).
+    pub fn of(values: &[f64]) -> Self {
+        if values.is_empty() {
+            return Self {
+                p50: 0.0,
+                p99: 0.0,
+                max: 0.0,
+            };
+        }
+        let mut v = values.to_vec();
+        v.sort_by(f64::total_cmp);
+        let rank = |q: f64| v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1];
+        Self {
+            p50: rank(0.5),
+            p99: rank(0.99),
+            max: v[v.len() - 1],
+        }
+    }
+}
+
+/// The robot figures used in the run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RobotFigures {
+    /// LIPM CoM height, metres.
+    pub com_height_m: f64,
+    /// Sole length, metres.
+    pub sole_length_m: f64,
+    /// Sole width, metres.
+    pub sole_width_m: f64,
+    /// CoP safety margin, metres.
+    pub cop_margin_m: f64,
+    /// Total mass, kg.
+    pub mass_kg: f64,
+}
+
+/// Where the walk ended.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FinalState {
+    /// Support label of the last row.
+    pub support: &'static str,
+    /// Final CoM, metres.
+    pub com_m: [f64; 2],
+    /// Final CoM speed, m/s.
+    pub com_speed_m_s: f64,
+    /// Distance from the CoM to the midpoint of the feet, metres.
+    pub com_to_feet_midpoint_m: f64,
+}
+
+/// Contents of `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Scenario file.
+    pub scenario: String,
+    /// Simulated duration, seconds.
+    pub duration_s: f64,
+    /// Footsteps made (initial feet not counted).
+    pub steps: usize,
+    /// Replans whose QP failed.
+    pub qp_failures: usize,
+    /// Times of the failed replans, seconds, with the reason.
+    pub qp_failure_details: Vec<(f64, String)>,
+    /// Smallest signed CoP distance to the shrunk support polygon over the MPC samples, m.
+    pub min_cop_margin_m: f64,
+    /// Solver used.
+    pub solver: String,
+    /// QP solve times, microseconds.
+    pub solve_us: Percentiles,
+    /// Number of replans solved.
+    pub replans: usize,
+    /// Robot figures.
+    pub robot: RobotFigures,
+    /// Weights used.
+    pub weights: CostWeights,
+    /// End of the walk.
+    #[serde(rename = "final")]
+    pub final_state: FinalState,
+}
+
+impl Summary {
+    /// Summarizes a run.
+    pub fn new(scenario: &str, duration_s: f64, solver: &str, robot: &Robot, r: &SimResult) -> Self {
+        let final_state = match r.rows.last() {
+            Some(last) => {
+                let mid_x = 0.5 * (last.left.x_m + last.right.x_m);
+                let mid_y = 0.5 * (last.left.y_m + last.right.y_m);
+                FinalState {
+                    support: last.support.as_str(),
+                    com_m: [last.com_m[0], last.com_m[1]],
+                    com_speed_m_s: last.com_vel_m_s[0].hypot(last.com_vel_m_s[1]),
+                    com_to_feet_midpoint_m: (last.com_m[0] - mid_x).hypot(last.com_m[1] - mid_y),
+                }
+            }
+            None => FinalState {
+                support: SupportLabel::Double.as_str(),
+                com_m: [0.0, 0.0],
+                com_speed_m_s: 0.0,
+                com_to_feet_midpoint_m: 0.0,
+            },
+        };
+        Self {
+            scenario: scenario.to_string(),
+            duration_s,
+            steps: r.footsteps.len().saturating_sub(2),
+            qp_failures: r.qp_failures.len(),
+            qp_failure_details: r.qp_failures.clone(),
+            min_cop_margin_m: r.min_cop_margin_m,
+            solver: solver.to_string(),
+            solve_us: Percentiles::of(&r.solve_us),
+            replans: r.solve_us.len(),
+            robot: RobotFigures {
+                com_height_m: robot.com_height_m,
+                sole_length_m: robot.sole.length_m,
+                sole_width_m: robot.sole.width_m,
+                cop_margin_m: robot.cop_margin_m,
+                mass_kg: robot.mass_kg,
+            },
+            weights: r.weights,
+            final_state,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_rank_percentiles() {
+        let v: Vec<f64> = (1..=100).map(f64::from).collect();
+        let p = Percentiles::of(&v);
+        assert_eq!((p.p50, p.p99, p.max), (50.0, 99.0, 100.0));
+    }
+}
