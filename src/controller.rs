@@ -35,17 +35,18 @@ impl VelocityCommand {
             || self.wz_rad_s.abs() > COMMAND_EPSILON
     }
 
-    /// The foot to lift first when starting: towards the commanded side, the right foot
-    /// otherwise.
+    /// The foot to lift first when starting: towards the commanded lateral side, else towards
+    /// the commanded turn, else the left foot (as in the scenario of Section 2.3.1, where the
+    /// third step begins a single support on the left leg).
     pub fn first_swing(&self) -> Foot {
-        if self.vy_m_s > COMMAND_EPSILON {
-            Foot::Left
-        } else if self.vy_m_s < -COMMAND_EPSILON {
+        if self.vy_m_s < -COMMAND_EPSILON {
             Foot::Right
-        } else if self.wz_rad_s > COMMAND_EPSILON {
+        } else if self.vy_m_s > COMMAND_EPSILON {
             Foot::Left
+        } else if self.wz_rad_s < -COMMAND_EPSILON {
+            Foot::Right
         } else {
-            Foot::Right
+            Foot::Left
         }
     }
 }

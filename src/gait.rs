@@ -501,7 +501,7 @@ mod tests {
             }
             g.advance(tick);
         }
-        // At 340 the left foot just lifted; it lands at 480, then the right (final) at 640.
+        // At 340 the right foot just lifted; it lands at 480, then the left (final) at 640.
         let p = g.preview(&samples(340, 16));
         assert_eq!(p.steps.len(), 2);
         assert!(!p.steps[0].aligned_stop);
@@ -510,7 +510,7 @@ mod tests {
         assert_eq!(
             *p.samples.last().unwrap(),
             SampleSupport::DoubleAligned {
-                foot: Foot::Left,
+                foot: Foot::Right,
                 anchor: Anchor::Step(0)
             }
         );

@@ -35,6 +35,8 @@ fn load_with(test: &str, toml: &str, urdf: &str) -> (PathBuf, Result<Robot, Robo
     let path = dir.join("hrp2.toml");
     std::fs::write(&path, toml).expect("write TOML");
     let result = Robot::load(&path);
+    // The error keeps only the path names, so the files can go now.
+    let _ = std::fs::remove_dir_all(&dir);
     (path, result)
 }
 
@@ -184,6 +186,7 @@ fn two_link_chain_forward_kinematics() {
     // CoM: a at (0, 0.5), b at (-0.5, 1).
     assert!((s.com_m[0] + 0.25).abs() < 1e-12 && (s.com_m[1] - 0.75).abs() < 1e-12);
     assert!((s.mass_kg - 2.0).abs() < 1e-12);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 // ---------------------------------------------------------------- error kinds
@@ -195,6 +198,7 @@ fn missing_file() {
     let e = Robot::load(&path).unwrap_err();
     assert!(matches!(e, RobotError::Io { .. }), "{e:?}");
     assert!(e.to_string().contains(&path.display().to_string()), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -127,7 +127,7 @@ impl Default for TimingFile {
             control_period_s: 0.005,
             single_support_s: 0.7,
             double_support_s: 0.1,
-            start_double_support_s: 0.1,
+            start_double_support_s: 0.8,
             steps_before_stop: 2,
             footstep_freeze_s: 0.1,
         }
