@@ -1,7 +1,7 @@
 //! The `walkgen` command line: `walkgen sim` runs a scenario offline and writes CSV files, a
 //! JSON summary and plots.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -107,7 +107,10 @@ fn sim(scenario_path: &Path, robot_cli: Option<&Path>, out: &Path) -> Result<(),
     )
     .map_err(|e| e.to_string())?;
     written.extend(plots);
-    println!(
+    // Write with `writeln!` so that a closed pipe (`| head`) is not a panic.
+    let mut stdout = std::io::stdout().lock();
+    let _ = writeln!(
+        stdout,
         "{}: {} steps, {} QP failures, min CoP margin {:.4} m, solve p50 {:.0} us / p99 {:.0} us / max {:.0} us ({}), final support {}",
         scenario_path.display(),
         summary.steps,
@@ -120,7 +123,7 @@ fn sim(scenario_path: &Path, robot_cli: Option<&Path>, out: &Path) -> Result<(),
         summary.final_state.support
     );
     for path in written {
-        println!("  wrote {}", path.display());
+        let _ = writeln!(stdout, "  wrote {}", path.display());
     }
     Ok(())
 }

@@ -72,6 +72,11 @@ pub fn run(
     progress: &mut dyn FnMut(f64, f64),
 ) -> SimResult {
     let weights = scenario.weights.apply(robot.weights);
+    let mut robot = robot.clone();
+    if let Some(n) = scenario.horizon_samples {
+        robot.timing.horizon_samples = n;
+    }
+    let robot = &robot;
     let (com0, left0, right0) = initial_configuration(robot);
     let mut ctrl = WalkingController::new(robot, weights, com0, left0, right0);
     let mut plant = LipmPlant::new(com0);

@@ -3,6 +3,7 @@
 //! ```toml
 //! duration_s = 20.0
 //! robot = "robots/hrp2.toml"      # optional
+//! horizon_samples = 32            # optional: overrides the robot's N (2.40)
 //! [weights]                       # optional overrides: velocity, jerk, cop_centering, mean_velocity
 //! [[command]]                     # the command in force from t_s on (trunk frame)
 //! t_s = 0.8
@@ -28,6 +29,8 @@ use crate::robot::CostWeights;
 
 /// Longest scenario accepted, seconds.
 pub const MAX_DURATION_S: f64 = 3600.0;
+/// Longest horizon accepted, samples.
+pub const MAX_HORIZON_SAMPLES: usize = 64;
 /// Largest commanded or pushed linear speed accepted in a scenario, m/s.
 pub const MAX_SPEED_M_S: f64 = 2.0;
 /// Largest commanded yaw rate accepted in a scenario, rad/s.
@@ -130,6 +133,10 @@ pub struct Scenario {
     /// Robot file, if the scenario names one.
     #[serde(default)]
     pub robot: Option<PathBuf>,
+    /// Horizon length N overriding the robot's (the mean-velocity term (2.29) needs four
+    /// steps of preview, Section 2.3.2).
+    #[serde(default)]
+    pub horizon_samples: Option<usize>,
     /// Weight overrides.
     #[serde(default)]
     pub weights: WeightOverrides,
@@ -174,6 +181,14 @@ impl Scenario {
                 "duration_s".into(),
                 format!("must be in (0, {MAX_DURATION_S}] s, got {}", self.duration_s),
             ));
+        }
+        if let Some(n) = self.horizon_samples {
+            if !(2..=MAX_HORIZON_SAMPLES).contains(&n) {
+                return Err(invalid(
+                    "horizon_samples".into(),
+                    format!("must be in [2, {MAX_HORIZON_SAMPLES}], got {n}"),
+                ));
+            }
         }
         let w = &self.weights;
         for (name, value) in [
