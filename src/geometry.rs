@@ -2,6 +2,13 @@
 //! their vertices in counter-clockwise order. Polygons turn into half-planes `n . p <= b`
 //! (the rows of (2.57) and (2.62)) and give signed distances (positive inside).
 
+/// Points of a hull closer than this are merged, metres.
+const HULL_TOLERANCE_M: f64 = 1e-9;
+/// Hull vertices whose turn (cross product) is below this are dropped as collinear, m^2:
+/// nearly collinear points (feet side by side up to rounding) would otherwise leave edges of
+/// length ~1e-15 whose normals are meaningless.
+const HULL_TOLERANCE_M2: f64 = 1e-12;
+
 /// A point or vector in the ground plane, metres.
 pub type Vec2 = nalgebra::Vector2<f64>;
 
@@ -93,15 +100,18 @@ impl ConvexPolygon {
     /// Convex hull of a point set (Andrew's monotone chain). Returns `None` for degenerate sets.
     pub fn hull(points: &[Vec2]) -> Option<Self> {
         let mut pts: Vec<Vec2> = points.to_vec();
-        pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-        pts.dedup_by(|a, b| (*a - *b).norm() < 1e-12);
+        // Sort on x snapped to the tolerance so that points in a (nearly) vertical line are
+        // ordered by y, as the monotone chain requires.
+        let snapped = |v: &Vec2| (v.x / HULL_TOLERANCE_M).round();
+        pts.sort_by(|a, b| snapped(a).total_cmp(&snapped(b)).then(a.y.total_cmp(&b.y)));
+        pts.dedup_by(|a, b| (*a - *b).norm() < HULL_TOLERANCE_M);
         if pts.len() < 3 {
             return None;
         }
         let cross = |o: Vec2, a: Vec2, b: Vec2| (a - o).perp(&(b - o));
         let mut lower: Vec<Vec2> = Vec::new();
         for &p in &pts {
-            while lower.len() >= 2 && cross(lower[lower.len() - 2], lower[lower.len() - 1], p) <= 1e-15
+            while lower.len() >= 2 && cross(lower[lower.len() - 2], lower[lower.len() - 1], p) <= HULL_TOLERANCE_M2
             {
                 lower.pop();
             }
@@ -109,7 +119,7 @@ impl ConvexPolygon {
         }
         let mut upper: Vec<Vec2> = Vec::new();
         for &p in pts.iter().rev() {
-            while upper.len() >= 2 && cross(upper[upper.len() - 2], upper[upper.len() - 1], p) <= 1e-15
+            while upper.len() >= 2 && cross(upper[upper.len() - 2], upper[upper.len() - 1], p) <= HULL_TOLERANCE_M2
             {
                 upper.pop();
             }
@@ -195,6 +205,17 @@ mod tests {
             assert!(h.contains(*p, 1e-12));
         }
         assert!(h.contains(Vec2::new(0.02, 0.0), 0.0));
+    }
+
+    #[test]
+    fn hull_of_side_by_side_feet_has_no_degenerate_edge() {
+        let a = ConvexPolygon::rectangle(Vec2::new(1.4275227108852475, -0.228), 0.1086, 0.069);
+        let b = ConvexPolygon::rectangle(Vec2::new(1.4275227108852508, -0.628), 0.1086, 0.069);
+        let pts: Vec<Vec2> = a.vertices().iter().chain(b.vertices()).copied().collect();
+        let h = ConvexPolygon::hull(&pts).unwrap();
+        assert_eq!(h.vertices().len(), 4);
+        let d = h.signed_distance(Vec2::new(1.4275, -0.1945));
+        assert!((d - 0.0355).abs() < 1e-9, "{d}");
     }
 
     #[test]

@@ -89,20 +89,30 @@ fn cost(
     for i in 0..n {
         q_block[(i, i)] += w.jerk;
     }
-    // CoP centring (2.28): residual = [U_z, -V] u + (S_z c - offset - reference).
-    if w.cop_centering != 0.0 {
+    // CoP centring (2.28): residual = [U_z, -V] u + (S_z c - offset - reference), weighted
+    // per sample (more while standing, see `CostWeights::standing_cop_centering`).
+    let sample_weight = |r: &Region| {
+        if r.standing {
+            w.cop_centering.max(w.standing_cop_centering)
+        } else {
+            w.cop_centering
+        }
+    };
+    if regions.iter().any(|r| sample_weight(r) != 0.0) {
         let v = selection(regions, m);
         let mut g = DMatrix::zeros(n, block);
         g.view_mut((0, 0), (n, n)).copy_from(&md.u_z);
         g.view_mut((0, n), (n, m)).copy_from(&(-&v));
-        q_block += g.transpose() * &g * w.cop_centering;
+        let weights = DVector::from_iterator(n, regions.iter().map(sample_weight));
+        let wg = DMatrix::from_diagonal(&weights) * &g;
+        q_block += g.transpose() * &wg;
         for axis in 0..2 {
             let mut c = &md.s_z * states[axis];
             for (k, r) in regions.iter().enumerate() {
                 let reference = r.anchor.offset_m + rotate(r.reference_local_m, r.anchor.yaw_rad);
                 c[k] -= reference[axis];
             }
-            lin[axis] += g.transpose() * c * w.cop_centering;
+            lin[axis] += wg.transpose() * c;
         }
     }
     // Mean velocity over two steps (2.29), windows of K samples (the whole horizon if shorter).

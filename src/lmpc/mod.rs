@@ -88,6 +88,8 @@ pub struct Region {
     pub polygon: ConvexPolygon,
     /// The CoP reference point in the anchor frame (2.49).
     pub reference_local_m: Vec2,
+    /// True for a standing double support (both feet down, no step planned).
+    pub standing: bool,
 }
 
 /// A QP ready for a solver, with what is needed to read its solution.
@@ -255,6 +257,7 @@ impl Lmpc {
                 anchor: Self::resolve(input, anchor, steps),
                 polygon: self.sole.polygon(foot, margin),
                 reference_local_m: self.sole.center(foot),
+                standing: false,
             },
             SampleSupport::DoubleKnown => {
                 let world = |foot: Foot, pose: &Pose2| {
@@ -275,6 +278,7 @@ impl Lmpc {
                     },
                     polygon,
                     reference_local_m: reference,
+                    standing: true,
                 }
             }
             SampleSupport::DoubleAligned { foot, anchor } => {
@@ -293,6 +297,7 @@ impl Lmpc {
                     anchor: Self::resolve(input, anchor, steps),
                     polygon,
                     reference_local_m: reference,
+                    standing: true,
                 }
             }
         }

@@ -365,6 +365,7 @@ impl RobotFile {
             ("weights.velocity", w.velocity),
             ("weights.cop_centering", w.cop_centering),
             ("weights.mean_velocity", w.mean_velocity),
+            ("weights.standing_cop_centering", w.standing_cop_centering),
         ] {
             self.non_negative(key, value)?;
         }

@@ -138,6 +138,11 @@ pub struct CostWeights {
     /// Weight gamma of the mean velocity over two steps (2.29).
     #[serde(default)]
     pub mean_velocity: f64,
+    /// CoP centring weight on the samples where the robot stands in double support (the end
+    /// of a stop), so that it comes to rest with the CoM above the middle of the feet rather
+    /// than on the border of the safety margin; `max(cop_centering, this)` is used there.
+    #[serde(default = "CostWeights::default_standing_cop_centering")]
+    pub standing_cop_centering: f64,
 }
 
 impl CostWeights {
@@ -150,6 +155,9 @@ impl CostWeights {
     fn default_cop_centering() -> f64 {
         1e-6
     }
+    fn default_standing_cop_centering() -> f64 {
+        1.0
+    }
 }
 
 impl Default for CostWeights {
@@ -159,6 +167,7 @@ impl Default for CostWeights {
             jerk: Self::default_jerk(),
             cop_centering: Self::default_cop_centering(),
             mean_velocity: 0.0,
+            standing_cop_centering: Self::default_standing_cop_centering(),
         }
     }
 }

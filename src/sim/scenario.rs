@@ -4,7 +4,8 @@
 //! duration_s = 20.0
 //! robot = "robots/hrp2.toml"      # optional
 //! horizon_samples = 32            # optional: overrides the robot's N (2.40)
-//! [weights]                       # optional overrides: velocity, jerk, cop_centering, mean_velocity
+//! [weights]                       # optional overrides: velocity, jerk, cop_centering,
+//!                                 # mean_velocity, standing_cop_centering
 //! [[command]]                     # the command in force from t_s on (trunk frame)
 //! t_s = 0.8
 //! vx = 0.3                        # m/s
@@ -79,6 +80,8 @@ pub struct WeightOverrides {
     pub cop_centering: Option<f64>,
     /// Mean velocity (2.29).
     pub mean_velocity: Option<f64>,
+    /// CoP centring while standing in double support.
+    pub standing_cop_centering: Option<f64>,
 }
 
 impl WeightOverrides {
@@ -89,6 +92,9 @@ impl WeightOverrides {
             jerk: self.jerk.unwrap_or(base.jerk),
             cop_centering: self.cop_centering.unwrap_or(base.cop_centering),
             mean_velocity: self.mean_velocity.unwrap_or(base.mean_velocity),
+            standing_cop_centering: self
+                .standing_cop_centering
+                .unwrap_or(base.standing_cop_centering),
         }
     }
 }
@@ -196,6 +202,7 @@ impl Scenario {
             ("jerk", w.jerk),
             ("cop_centering", w.cop_centering),
             ("mean_velocity", w.mean_velocity),
+            ("standing_cop_centering", w.standing_cop_centering),
         ] {
             if let Some(v) = value {
                 if !v.is_finite() || v < 0.0 {

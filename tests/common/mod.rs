@@ -1,0 +1,207 @@
+//! Physical checks shared by the simulation tests: every recorded run must satisfy them,
+//! whatever the scenario.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use walkgen::geometry::{ConvexPolygon, Pose2, Vec2};
+use walkgen::model::GRAVITY_M_S2;
+use walkgen::qp::ClarabelSolver;
+use walkgen::robot::{Foot, Robot};
+use walkgen::sim::record::{SupportLabel, TrajectoryRow};
+use walkgen::sim::{Scenario, SimResult, run};
+
+/// Repository root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Loads a shipped scenario and its robot, and runs it with clarabel.
+pub fn run_shipped(name: &str) -> (Scenario, Robot, SimResult) {
+    let path = root().join("scenarios").join(name);
+    let scenario = Scenario::load(&path).expect("scenario loads");
+    run_scenario(scenario, &path)
+}
+
+/// Runs a scenario given as text (robot: the shipped HRP-2).
+pub fn run_text(text: &str) -> (Scenario, Robot, SimResult) {
+    let path = root().join("scenarios").join("inline.toml");
+    let scenario = Scenario::parse(text, &path).expect("scenario parses");
+    run_scenario(scenario, &path)
+}
+
+fn run_scenario(scenario: Scenario, path: &Path) -> (Scenario, Robot, SimResult) {
+    let robot_path = scenario.robot_path(path, Some(&root().join("robots/hrp2.toml")));
+    let robot = Robot::load(&robot_path).expect("robot loads");
+    let result = run(&scenario, &robot, &mut ClarabelSolver::new(), &mut |_, _| {});
+    (scenario, robot, result)
+}
+
+fn pose(row: &TrajectoryRow, foot: Foot) -> Pose2 {
+    let f = match foot {
+        Foot::Left => row.left,
+        Foot::Right => row.right,
+    };
+    Pose2::new(f.x_m, f.y_m, f.yaw_rad)
+}
+
+fn sole(robot: &Robot, row: &TrajectoryRow, foot: Foot, margin: f64) -> ConvexPolygon {
+    robot.sole.polygon(foot, margin).to_world(&pose(row, foot))
+}
+
+fn both_soles(robot: &Robot, row: &TrajectoryRow, margin: f64) -> ConvexPolygon {
+    let mut pts = sole(robot, row, Foot::Left, margin).vertices().to_vec();
+    pts.extend(sole(robot, row, Foot::Right, margin).vertices());
+    ConvexPolygon::hull(&pts).expect("hull")
+}
+
+const TOL: f64 = 1e-6;
+
+/// CoP inside the shrunk support sole at every MPC sample in single support, inside the true
+/// sole (or the hull of both soles in double support) at every row.
+pub fn check_cop(robot: &Robot, r: &SimResult, ticks_per_sample: usize) {
+    for (i, row) in r.rows.iter().enumerate() {
+        let cop = Vec2::new(row.cop_m[0], row.cop_m[1]);
+        let true_region = match row.support {
+            SupportLabel::Left => sole(robot, row, Foot::Left, 0.0),
+            SupportLabel::Right => sole(robot, row, Foot::Right, 0.0),
+            SupportLabel::Double => both_soles(robot, row, 0.0),
+        };
+        assert!(
+            true_region.contains(cop, TOL),
+            "t = {}: CoP {cop:?} outside the true support ({:?}), distance {}",
+            row.t_s,
+            row.support,
+            true_region.signed_distance(cop)
+        );
+        if i % ticks_per_sample == 0 {
+            let shrunk = match row.support {
+                SupportLabel::Left => Some(sole(robot, row, Foot::Left, robot.cop_margin_m)),
+                SupportLabel::Right => Some(sole(robot, row, Foot::Right, robot.cop_margin_m)),
+                SupportLabel::Double => None,
+            };
+            if let Some(p) = shrunk {
+                assert!(
+                    p.contains(cop, TOL),
+                    "sample t = {}: CoP outside the support shrunk by the margin: {}",
+                    row.t_s,
+                    p.signed_distance(cop)
+                );
+            }
+        }
+    }
+    assert!(r.min_cop_margin_m >= -TOL, "min margin {}", r.min_cop_margin_m);
+}
+
+/// Every row satisfies the LIPM, and consecutive rows follow a piecewise-constant jerk
+/// (except across pushes, which change the velocity).
+pub fn check_dynamics(robot: &Robot, r: &SimResult, push_ticks: &[usize]) {
+    let h_g = robot.com_height_m / GRAVITY_M_S2;
+    let dt = robot.timing.control_period_s;
+    for row in &r.rows {
+        for axis in 0..2 {
+            let expected = row.com_m[axis] - h_g * row.com_acc_m_s2[axis];
+            assert!(
+                (row.cop_m[axis] - expected).abs() < 1e-6,
+                "t = {}: cop != com - (h/g) acc",
+                row.t_s
+            );
+        }
+        assert!((row.com_m[2] - robot.com_height_m).abs() < 1e-12);
+    }
+    for (k, w) in r.rows.windows(2).enumerate() {
+        if push_ticks.contains(&(k + 1)) {
+            continue;
+        }
+        for axis in 0..2 {
+            let (a0, a1) = (w[0].com_acc_m_s2[axis], w[1].com_acc_m_s2[axis]);
+            let (v0, v1) = (w[0].com_vel_m_s[axis], w[1].com_vel_m_s[axis]);
+            let (p0, p1) = (w[0].com_m[axis], w[1].com_m[axis]);
+            let jerk = (a1 - a0) / dt;
+            let v = v0 + a0 * dt + jerk * dt * dt / 2.0;
+            let p = p0 + v0 * dt + a0 * dt * dt / 2.0 + jerk * dt * dt * dt / 6.0;
+            assert!((v - v1).abs() < 1e-9, "t = {}: velocity jump", w[1].t_s);
+            assert!((p - p1).abs() < 1e-9, "t = {}: position jump", w[1].t_s);
+        }
+    }
+}
+
+/// Each landed step inside the kinematic polygon of the foot it lands beside; the feet never
+/// cross; yaws within the feet-angle and hip-yaw limits.
+pub fn check_feet(robot: &Robot, r: &SimResult) {
+    let mut last = [None, None];
+    for f in &r.footsteps {
+        let idx = if f.foot == Foot::Left { 0 } else { 1 };
+        let other = 1 - idx;
+        if f.index >= 2 {
+            let support_foot = f.foot.other();
+            let support: Pose2 = last[other].expect("the other foot is down");
+            let local = support.to_local(Vec2::new(f.x_m, f.y_m));
+            let polygon = robot.step_polygon(support_foot);
+            assert!(
+                polygon.contains(local, TOL),
+                "step {} at local {local:?} outside the kinematic polygon",
+                f.index
+            );
+        }
+        last[idx] = Some(Pose2::new(f.x_m, f.y_m, f.yaw_rad));
+    }
+    let max_angle = robot.max_feet_angle_rad + 1e-9;
+    for row in &r.rows {
+        let l = pose(row, Foot::Left);
+        let rt = pose(row, Foot::Right);
+        let local = l.to_local(rt.position_m);
+        assert!(local.y < -0.1, "t = {}: feet crossed or collide: {local:?}", row.t_s);
+        assert!(
+            (l.yaw_rad - rt.yaw_rad).abs() <= max_angle,
+            "t = {}: feet yaw difference {}",
+            row.t_s,
+            (l.yaw_rad - rt.yaw_rad).abs()
+        );
+        for (foot, p) in [(Foot::Left, l), (Foot::Right, rt)] {
+            let (lo, hi) = robot.hip_yaw.range(foot);
+            let hip = row.trunk_yaw_rad - p.yaw_rad;
+            assert!(
+                hip >= lo - 1e-9 && hip <= hi + 1e-9,
+                "t = {}: hip yaw {hip} out of [{lo}, {hi}]",
+                row.t_s
+            );
+        }
+    }
+}
+
+/// Row at time `t_s`.
+pub fn row_at(r: &SimResult, dt: f64, t_s: f64) -> &TrajectoryRow {
+    &r.rows[(t_s / dt).round() as usize]
+}
+
+/// Mean CoM velocity between two times, world frame.
+pub fn mean_velocity(r: &SimResult, dt: f64, t0: f64, t1: f64) -> Vec2 {
+    let a = row_at(r, dt, t0);
+    let b = row_at(r, dt, t1);
+    Vec2::new(b.com_m[0] - a.com_m[0], b.com_m[1] - a.com_m[1]) / (t1 - t0)
+}
+
+/// The run ends standing in double support, feet aligned, the CoM at rest between the feet.
+pub fn check_ends_standing(robot: &Robot, r: &SimResult) {
+    let last = r.rows.last().expect("rows");
+    assert_eq!(last.support, SupportLabel::Double);
+    let l = pose(last, Foot::Left);
+    let rt = pose(last, Foot::Right);
+    let local = l.to_local(rt.position_m);
+    assert!(local.x.abs() < 1e-6, "feet not aligned: {local:?}");
+    assert!((l.yaw_rad - rt.yaw_rad).abs() < 1e-9);
+    let com = Vec2::new(last.com_m[0], last.com_m[1]);
+    let com_local = l.to_local(com);
+    assert!(
+        com_local.y < 0.0 && com_local.y > local.y,
+        "CoM not between the feet laterally: {com_local:?}"
+    );
+    assert!(
+        both_soles(robot, last, robot.cop_margin_m).contains(com, TOL),
+        "CoM not above the double-support polygon"
+    );
+    let speed = last.com_vel_m_s[0].hypot(last.com_vel_m_s[1]);
+    assert!(speed < 0.03, "still moving at {speed} m/s");
+}

@@ -1,0 +1,139 @@
+//! The LMPC in closed loop with the simulated LIPM: physics and behaviour on the shipped
+//! scenarios (thesis Section 2.3.1 and its variants, rotation, start-stop) and on scenarios
+//! written here.
+
+mod common;
+
+use common::*;
+use walkgen::qp::ClarabelSolver;
+use walkgen::sim::run;
+
+const DT: f64 = 0.005;
+
+fn push_ticks(s: &walkgen::sim::Scenario) -> Vec<usize> {
+    s.push.iter().map(|p| (p.t_s / DT).round() as usize).collect()
+}
+
+fn check_all(name: &str) -> walkgen::sim::SimResult {
+    let (scenario, robot, r) = run_shipped(name);
+    assert!(r.qp_failures.is_empty(), "{name}: QP failures {:?}", r.qp_failures);
+    check_cop(&robot, &r, 20);
+    check_dynamics(&robot, &r, &push_ticks(&scenario));
+    check_feet(&robot, &r);
+    check_ends_standing(&robot, &r);
+    r
+}
+
+#[test]
+fn thesis_scenario_tracks_forward_speed_absorbs_the_push_and_stops() {
+    let r = check_all("thesis-2.3.1.toml");
+    // Steady forward speed over whole steps (three steps each), before and after the
+    // sideways phase.
+    for (t0, t1) in [(3.2, 5.6), (13.6, 16.0)] {
+        let v = mean_velocity(&r, DT, t0, t1);
+        assert!(
+            (v.x - 0.3).abs() < 0.05 * 0.3,
+            "forward speed {} over [{t0}, {t1}]",
+            v.x
+        );
+    }
+    // The push to the left at 2.4 s (start of a single support on the left leg) is absorbed
+    // without a QP failure (checked above): the lateral drift stays bounded and the robot is
+    // back on its forward course within three steps.
+    let drift = r
+        .rows
+        .iter()
+        .filter(|row| row.t_s > 2.4 && row.t_s < 6.0)
+        .map(|row| row.com_m[1].abs())
+        .fold(0.0, f64::max);
+    assert!(drift < 0.1, "lateral drift {drift}");
+    let (_, _, no_push) = run_text(&std::fs::read_to_string(root().join("scenarios/thesis-2.3.1.toml")).unwrap().split("[[push]]").next().unwrap().replace("robot = \"robots/hrp2.toml\"", ""));
+    let pushed_y = row_at(&r, DT, 2.45).com_vel_m_s[1];
+    let nominal_y = row_at(&no_push, DT, 2.45).com_vel_m_s[1];
+    assert!(pushed_y > nominal_y + 0.05, "the push acted: {pushed_y} vs {nominal_y}");
+    assert!(r.footsteps.len() >= 22);
+}
+
+#[test]
+fn sideways_walk_is_slower_with_instantaneous_velocity_than_with_mean_velocity() {
+    let (_, _, inst) = run_shipped("fig-2.4-cop-centering.toml");
+    let mean = check_all("fig-2.5-mean-velocity.toml");
+    // Whole steps of the sideways phase (command -0.2 m/s from 6 s to 12 s).
+    let v_inst = mean_velocity(&inst, DT, 7.2, 12.0).y;
+    let v_mean = mean_velocity(&mean, DT, 7.2, 12.0).y;
+    // With the instantaneous cost the mean lateral speed falls well short of the reference.
+    assert!(v_inst < 0.0 && v_inst > -0.2 * 0.6, "instantaneous: {v_inst}");
+    // The step polygon caps a sideways walk at (0.40 - 0.20) / 1.6 = 0.125 m/s; the mean
+    // velocity term reaches that cap.
+    let cap = (0.40 - 0.20) / 1.6;
+    assert!(v_mean < -0.9 * cap, "mean velocity: {v_mean}");
+    assert!(v_mean < v_inst - 0.03);
+}
+
+#[test]
+fn weight_variants_of_figs_2_2_and_2_3_stay_feasible() {
+    check_all("fig-2.2-velocity-only.toml");
+    check_all("fig-2.3-jerk.toml");
+}
+
+#[test]
+fn rotation_turns_the_feet_and_trunk_within_limits() {
+    let r = check_all("rotation.toml");
+    let last = r.rows.last().unwrap();
+    // 10 s at 0.1 rad/s commanded, with ramps: about one radian.
+    assert!(last.trunk_yaw_rad > 0.7, "turned {}", last.trunk_yaw_rad);
+    assert!((last.left.yaw_rad - last.trunk_yaw_rad).abs() < 0.1);
+}
+
+#[test]
+fn start_stop_stands_between_walks() {
+    let r = check_all("start-stop.toml");
+    let standing = row_at(&r, DT, 8.5);
+    assert_eq!(standing.support, walkgen::sim::record::SupportLabel::Double);
+    assert!(standing.com_vel_m_s[0].hypot(standing.com_vel_m_s[1]) < 5e-3);
+    let v = mean_velocity(&r, DT, 11.0, 14.0);
+    // The instantaneous-velocity cost reaches only a fraction of a sideways reference.
+    assert!(v.y > 0.01, "sideways walk to the left: {}", v.y);
+}
+
+#[test]
+fn unseen_scenario_backwards_diagonal_with_pushes() {
+    let text = r#"
+duration_s = 14.0
+[[command]]
+t_s = 0.5
+vx = -0.15
+vy = 0.05
+wz = -0.05
+[[command]]
+t_s = 9.0
+[[push]]
+t_s = 3.2
+dvx = -0.1
+dvy = -0.1
+[[push]]
+t_s = 6.0
+dvx = 0.12
+"#;
+    let (scenario, robot, r) = run_text(text);
+    assert!(r.qp_failures.is_empty(), "{:?}", r.qp_failures);
+    check_cop(&robot, &r, 20);
+    check_dynamics(&robot, &r, &push_ticks(&scenario));
+    check_feet(&robot, &r);
+    check_ends_standing(&robot, &r);
+    let last = r.rows.last().unwrap();
+    assert!(last.com_m[0] < -0.3, "walked backwards: {}", last.com_m[0]);
+}
+
+#[test]
+fn same_inputs_give_bit_identical_outputs() {
+    let (scenario, robot, a) = run_shipped("thesis-2.3.1.toml");
+    let b = run(&scenario, &robot, &mut ClarabelSolver::new(), &mut |_, _| {});
+    assert_eq!(a.rows.len(), b.rows.len());
+    for (x, y) in a.rows.iter().zip(&b.rows) {
+        let mut y = *y;
+        y.solve_us = x.solve_us; // measured wall time, the only non-deterministic column
+        assert_eq!(*x, y);
+    }
+    assert_eq!(a.footsteps, b.footsteps);
+}
