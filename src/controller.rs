@@ -167,7 +167,13 @@ fn index(foot: Foot) -> usize {
 
 impl WalkingController {
     /// A controller standing on `left` and `right` with the CoM in `com`.
-    pub fn new(robot: &Robot, weights: CostWeights, com: ComState, left: Pose2, right: Pose2) -> Self {
+    pub fn new(
+        robot: &Robot,
+        weights: CostWeights,
+        com: ComState,
+        left: Pose2,
+        right: Pose2,
+    ) -> Self {
         let timing = &robot.timing;
         let ticks = GaitTicks::from_timing(timing);
         let tick_s = timing.control_period_s;
@@ -259,10 +265,7 @@ impl WalkingController {
                 None
             }
             GaitEvent::Land { foot, final_step } => {
-                let pose = self
-                    .landing_target
-                    .take()
-                    .unwrap_or(self.feet[index(foot)]);
+                let pose = self.landing_target.take().unwrap_or(self.feet[index(foot)]);
                 self.feet[index(foot)] = pose;
                 self.swing = None;
                 Some(Touchdown {
@@ -296,7 +299,9 @@ impl WalkingController {
         let per = self.ticks.per_sample;
         let first_tick = (tick / per + 1) * per;
         let first_ticks = first_tick - tick;
-        let sample_ticks: Vec<u64> = (0..self.horizon as u64).map(|k| first_tick + k * per).collect();
+        let sample_ticks: Vec<u64> = (0..self.horizon as u64)
+            .map(|k| first_tick + k * per)
+            .collect();
         let preview = self.gait.preview(&sample_ticks);
         let model = &self.models[(first_ticks - 1) as usize];
         let dt = self.tick_s;
@@ -337,7 +342,10 @@ impl WalkingController {
             })
             .collect();
         let (support_foot, support_end_s) = match preview.steps.first() {
-            Some(s) => (s.foot.other(), rel_s(s.land_tick) + self.ticks.double_support as f64 * dt),
+            Some(s) => (
+                s.foot.other(),
+                rel_s(s.land_tick) + self.ticks.double_support as f64 * dt,
+            ),
             None => (Foot::Left, horizon_end_s),
         };
         let wz = if preview.steps.is_empty() {
@@ -349,7 +357,11 @@ impl WalkingController {
             &OrientationInput {
                 trunk_yaw_rad: trunk_yaw,
                 trunk_rate_rad_s: trunk_rate,
-                support: (support_foot, self.feet[index(support_foot)].yaw_rad, support_end_s),
+                support: (
+                    support_foot,
+                    self.feet[index(support_foot)].yaw_rad,
+                    support_end_s,
+                ),
                 command_wz_rad_s: wz,
                 steps: &timings,
             },
@@ -395,14 +407,15 @@ impl WalkingController {
         self.trunk_tick = tick;
         if let (Some(first), Some(pose)) = (preview.steps.first(), plan.steps.first()) {
             self.landing_target = Some(*pose);
-            if swinging == Some(first.foot) && frozen[0].is_none() {
-                if let Some(sw) = self.swing {
-                    self.swing = Some(sw.reaim(
-                        tick,
-                        (pose.position_m.x, pose.position_m.y, pose.yaw_rad),
-                        dt,
-                    ));
-                }
+            if swinging == Some(first.foot)
+                && frozen[0].is_none()
+                && let Some(sw) = self.swing
+            {
+                self.swing = Some(sw.reaim(
+                    tick,
+                    (pose.position_m.x, pose.position_m.y, pose.yaw_rad),
+                    dt,
+                ));
             }
         }
         let last = self.horizon - 1;
@@ -410,7 +423,10 @@ impl WalkingController {
         let end_y = (model.s_p.row(last) * com.y)[0] + (model.u_p.row(last) * &plan.jerk_y)[0];
         let span = model.sample_time_s(last);
         let info = ReplanInfo {
-            horizon_mean_velocity_m_s: Vec2::new((end_x - com.x[0]) / span, (end_y - com.y[0]) / span),
+            horizon_mean_velocity_m_s: Vec2::new(
+                (end_x - com.x[0]) / span,
+                (end_y - com.y[0]) / span,
+            ),
             iterations: solution.iterations,
             steps: plan.steps.clone(),
             rate_limited: orient.rate_limited,
@@ -436,7 +452,11 @@ impl WalkingController {
         let mut remaining = tick.saturating_sub(p.start_tick);
         let mut k = 0usize;
         loop {
-            let len = if k == 0 { p.first_ticks } else { self.ticks.per_sample };
+            let len = if k == 0 {
+                p.first_ticks
+            } else {
+                self.ticks.per_sample
+            };
             let (jx, jy) = if k < self.horizon {
                 (p.plan.jerk_x[k], p.plan.jerk_y[k])
             } else {
@@ -473,7 +493,10 @@ impl WalkingController {
             };
         }
         Reference {
-            cop_m: Vec2::new(cop(&com.x, self.com_height_m), cop(&com.y, self.com_height_m)),
+            cop_m: Vec2::new(
+                cop(&com.x, self.com_height_m),
+                cop(&com.y, self.com_height_m),
+            ),
             com,
             jerk_m_s3: jerk,
             left: feet[0],

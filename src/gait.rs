@@ -247,16 +247,15 @@ impl Gait {
             lift_tick,
             land_tick,
         } = phase
+            && land_tick < last_tick
         {
-            if land_tick < last_tick {
-                out.steps.push(PreviewStep {
-                    foot: support.other(),
-                    lift_tick,
-                    land_tick,
-                    previous: Anchor::Known(support),
-                    aligned_stop: stop == Some(1),
-                });
-            }
+            out.steps.push(PreviewStep {
+                foot: support.other(),
+                lift_tick,
+                land_tick,
+                previous: Anchor::Known(support),
+                aligned_stop: stop == Some(1),
+            });
         }
         for &ts in sample_ticks {
             // Apply every event strictly before ts.
@@ -283,16 +282,15 @@ impl Gait {
                             lift_tick,
                             land_tick,
                         } = phase
+                            && land_tick < last_tick
                         {
-                            if land_tick < last_tick {
-                                out.steps.push(PreviewStep {
-                                    foot,
-                                    lift_tick,
-                                    land_tick,
-                                    previous: anchor_of(&last_landing, support),
-                                    aligned_stop: stop == Some(1),
-                                });
-                            }
+                            out.steps.push(PreviewStep {
+                                foot,
+                                lift_tick,
+                                land_tick,
+                                previous: anchor_of(&last_landing, support),
+                                aligned_stop: stop == Some(1),
+                            });
                         }
                     }
                     None => {}
@@ -476,7 +474,13 @@ mod tests {
         );
         // Samples at 20..160 (8 samples) on the left, landing at 160 belongs to the left.
         for s in &p.samples[0..8] {
-            assert!(matches!(s, SampleSupport::Single { foot: Foot::Left, .. }));
+            assert!(matches!(
+                s,
+                SampleSupport::Single {
+                    foot: Foot::Left,
+                    ..
+                }
+            ));
         }
         // Then the right foot (step 0) carries 180..320.
         for s in &p.samples[8..16] {

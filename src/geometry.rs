@@ -111,7 +111,8 @@ impl ConvexPolygon {
         let cross = |o: Vec2, a: Vec2, b: Vec2| (a - o).perp(&(b - o));
         let mut lower: Vec<Vec2> = Vec::new();
         for &p in &pts {
-            while lower.len() >= 2 && cross(lower[lower.len() - 2], lower[lower.len() - 1], p) <= HULL_TOLERANCE_M2
+            while lower.len() >= 2
+                && cross(lower[lower.len() - 2], lower[lower.len() - 1], p) <= HULL_TOLERANCE_M2
             {
                 lower.pop();
             }
@@ -119,7 +120,8 @@ impl ConvexPolygon {
         }
         let mut upper: Vec<Vec2> = Vec::new();
         for &p in pts.iter().rev() {
-            while upper.len() >= 2 && cross(upper[upper.len() - 2], upper[upper.len() - 1], p) <= HULL_TOLERANCE_M2
+            while upper.len() >= 2
+                && cross(upper[upper.len() - 2], upper[upper.len() - 1], p) <= HULL_TOLERANCE_M2
             {
                 upper.pop();
             }

@@ -54,7 +54,8 @@ impl TrunkYawProfile {
             return self.rate_target_rad_s;
         }
         let x = t_s / self.ramp_s;
-        self.rate0_rad_s + (self.rate_target_rad_s - self.rate0_rad_s) * (3.0 * x * x - 2.0 * x.powi(3))
+        self.rate0_rad_s
+            + (self.rate_target_rad_s - self.rate0_rad_s) * (3.0 * x * x - 2.0 * x.powi(3))
     }
 }
 
@@ -232,7 +233,9 @@ fn foot_yaws(
             } else {
                 trunk.yaw_at(0.5 * (step.land_s + step.ground_end_s))
             };
-            if lo > hi + TOL_RAD || (step.aligned_stop && (desired < lo - TOL_RAD || desired > hi + TOL_RAD)) {
+            if lo > hi + TOL_RAD
+                || (step.aligned_stop && (desired < lo - TOL_RAD || desired > hi + TOL_RAD))
+            {
                 ok = false;
                 desired.clamp(flo, fhi)
             } else if step.aligned_stop {
@@ -254,8 +257,8 @@ mod tests {
     fn limits() -> OrientationLimits {
         OrientationLimits {
             hip_yaw: HipYawLimits {
-                lower_rad: -0.523599,
-                upper_rad: 0.785398,
+                lower_rad: -std::f64::consts::FRAC_PI_6,
+                upper_rad: std::f64::consts::FRAC_PI_4,
                 velocity_rad_s: 3.54108,
                 acceleration_rad_s2: 1.0,
             },

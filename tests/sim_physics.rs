@@ -11,12 +11,19 @@ use walkgen::sim::run;
 const DT: f64 = 0.005;
 
 fn push_ticks(s: &walkgen::sim::Scenario) -> Vec<usize> {
-    s.push.iter().map(|p| (p.t_s / DT).round() as usize).collect()
+    s.push
+        .iter()
+        .map(|p| (p.t_s / DT).round() as usize)
+        .collect()
 }
 
 fn check_all(name: &str) -> walkgen::sim::SimResult {
     let (scenario, robot, r) = run_shipped(name);
-    assert!(r.qp_failures.is_empty(), "{name}: QP failures {:?}", r.qp_failures);
+    assert!(
+        r.qp_failures.is_empty(),
+        "{name}: QP failures {:?}",
+        r.qp_failures
+    );
     check_cop(&robot, &r, 20);
     check_dynamics(&robot, &r, &push_ticks(&scenario));
     check_feet(&robot, &r);
@@ -47,10 +54,20 @@ fn thesis_scenario_tracks_forward_speed_absorbs_the_push_and_stops() {
         .map(|row| row.com_m[1].abs())
         .fold(0.0, f64::max);
     assert!(drift < 0.1, "lateral drift {drift}");
-    let (_, _, no_push) = run_text(&std::fs::read_to_string(root().join("scenarios/thesis-2.3.1.toml")).unwrap().split("[[push]]").next().unwrap().replace("robot = \"robots/hrp2.toml\"", ""));
+    let (_, _, no_push) = run_text(
+        &std::fs::read_to_string(root().join("scenarios/thesis-2.3.1.toml"))
+            .unwrap()
+            .split("[[push]]")
+            .next()
+            .unwrap()
+            .replace("robot = \"robots/hrp2.toml\"", ""),
+    );
     let pushed_y = row_at(&r, DT, 2.45).com_vel_m_s[1];
     let nominal_y = row_at(&no_push, DT, 2.45).com_vel_m_s[1];
-    assert!(pushed_y > nominal_y + 0.05, "the push acted: {pushed_y} vs {nominal_y}");
+    assert!(
+        pushed_y > nominal_y + 0.05,
+        "the push acted: {pushed_y} vs {nominal_y}"
+    );
     assert!(r.footsteps.len() >= 22);
 }
 
@@ -62,7 +79,10 @@ fn sideways_walk_is_slower_with_instantaneous_velocity_than_with_mean_velocity()
     let v_inst = mean_velocity(&inst, DT, 7.2, 12.0).y;
     let v_mean = mean_velocity(&mean, DT, 7.2, 12.0).y;
     // With the instantaneous cost the mean lateral speed falls well short of the reference.
-    assert!(v_inst < 0.0 && v_inst > -0.2 * 0.6, "instantaneous: {v_inst}");
+    assert!(
+        v_inst < 0.0 && v_inst > -0.2 * 0.6,
+        "instantaneous: {v_inst}"
+    );
     // The step polygon caps a sideways walk at (0.40 - 0.20) / 1.6 = 0.125 m/s; the mean
     // velocity term reaches that cap.
     let cap = (0.40 - 0.20) / 1.6;
@@ -128,7 +148,12 @@ dvx = 0.12
 #[test]
 fn same_inputs_give_bit_identical_outputs() {
     let (scenario, robot, a) = run_shipped("thesis-2.3.1.toml");
-    let b = run(&scenario, &robot, &mut ClarabelSolver::new(), &mut |_, _| {});
+    let b = run(
+        &scenario,
+        &robot,
+        &mut ClarabelSolver::new(),
+        &mut |_, _| {},
+    );
     assert_eq!(a.rows.len(), b.rows.len());
     for (x, y) in a.rows.iter().zip(&b.rows) {
         let mut y = *y;

@@ -22,7 +22,9 @@ pub(super) fn problem(
     let (q_block, q_x, q_y) = cost(lmpc, input, m, regions);
     let mut hessian = DMatrix::zeros(2 * block, 2 * block);
     hessian.view_mut((0, 0), (block, block)).copy_from(&q_block);
-    hessian.view_mut((block, block), (block, block)).copy_from(&q_block);
+    hessian
+        .view_mut((block, block), (block, block))
+        .copy_from(&q_block);
     let mut gradient = DVector::zeros(2 * block);
     gradient.rows_mut(0, block).copy_from(&q_x);
     gradient.rows_mut(block, block).copy_from(&q_y);
@@ -215,7 +217,16 @@ fn cop_rows(input: &LmpcInput, n: usize, m: usize, regions: &[Region], rows: &mu
         );
         for h in region.polygon.half_planes() {
             let normal = rotate(h.normal, region.anchor.yaw_rad);
-            region_row(n, m, &coef, constant, &region.anchor, normal, h.offset, rows);
+            region_row(
+                n,
+                m,
+                &coef,
+                constant,
+                &region.anchor,
+                normal,
+                h.offset,
+                rows,
+            );
         }
     }
 }
@@ -302,6 +313,15 @@ fn capture_point_rows(
     let constant = Vec2::new((&s * input.state_x)[0], (&s * input.state_y)[0]);
     for h in region.polygon.half_planes() {
         let normal = rotate(h.normal, region.anchor.yaw_rad);
-        region_row(n, m, &coef, constant, &region.anchor, normal, h.offset, rows);
+        region_row(
+            n,
+            m,
+            &coef,
+            constant,
+            &region.anchor,
+            normal,
+            h.offset,
+            rows,
+        );
     }
 }

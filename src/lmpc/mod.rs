@@ -250,7 +250,12 @@ impl Lmpc {
         out
     }
 
-    fn region(&self, sample: &SampleSupport, input: &LmpcInput, steps: &[ResolvedAnchor]) -> Region {
+    fn region(
+        &self,
+        sample: &SampleSupport,
+        input: &LmpcInput,
+        steps: &[ResolvedAnchor],
+    ) -> Region {
         let margin = self.cop_margin_m;
         match *sample {
             SampleSupport::Single { foot, anchor } => Region {
@@ -261,7 +266,11 @@ impl Lmpc {
             },
             SampleSupport::DoubleKnown => {
                 let world = |foot: Foot, pose: &Pose2| {
-                    self.sole.polygon(foot, margin).to_world(pose).vertices().to_vec()
+                    self.sole
+                        .polygon(foot, margin)
+                        .to_world(pose)
+                        .vertices()
+                        .to_vec()
                 };
                 let mut pts = world(Foot::Left, &input.left);
                 pts.extend(world(Foot::Right, &input.right));
@@ -288,9 +297,14 @@ impl Lmpc {
                     yaw_rad: 0.0,
                 };
                 let mut pts = self.sole.polygon(foot, margin).vertices().to_vec();
-                pts.extend(self.sole.polygon(other, margin).to_world(&partner).vertices());
-                let polygon = ConvexPolygon::hull(&pts)
-                    .unwrap_or_else(|| self.sole.polygon(foot, margin));
+                pts.extend(
+                    self.sole
+                        .polygon(other, margin)
+                        .to_world(&partner)
+                        .vertices(),
+                );
+                let polygon =
+                    ConvexPolygon::hull(&pts).unwrap_or_else(|| self.sole.polygon(foot, margin));
                 let reference =
                     0.5 * (self.sole.center(foot) + partner.to_world(self.sole.center(other)));
                 Region {

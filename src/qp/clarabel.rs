@@ -1,6 +1,8 @@
-//! The Clarabel interior-point path: exact sparsity pattern, presolve off, and the solver
-//! object reused through `update_P/q/A/b` while the pattern stays the same (Clarabel 0.11 has
-//! no warm start: every solve starts from its own initial iterate).
+//! The Clarabel interior-point path: exact sparsity pattern, presolve off, and solver objects
+//! reused through `update_P/q/A/b` (Clarabel 0.11 has no warm start: every solve starts from
+//! its own initial iterate). The pattern changes with the gait phase (which samples belong to
+//! which step) and with foot rotations, and repeats with the gait, so one solver object is
+//! kept per pattern seen, up to [`MAX_CACHED_PATTERNS`].
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -10,9 +12,13 @@ use nalgebra::{DMatrix, DVector};
 
 use super::{QpError, QpProblem, QpSolution, QpSolver};
 
-/// Clarabel, with the solver object kept while the sparsity pattern repeats.
+/// Most solver objects kept (least recently used dropped first).
+pub const MAX_CACHED_PATTERNS: usize = 64;
+
+/// Clarabel, with one solver object kept per sparsity pattern.
 pub struct ClarabelSolver {
-    cached: Option<Cached>,
+    /// Cached solvers, most recently used last.
+    cached: Vec<Cached>,
     rebuilds: u64,
     reuses: u64,
 }
@@ -41,7 +47,7 @@ impl ClarabelSolver {
     /// A solver with no cached problem yet.
     pub fn new() -> Self {
         Self {
-            cached: None,
+            cached: Vec::new(),
             rebuilds: 0,
             reuses: 0,
         }
@@ -95,14 +101,12 @@ impl QpSolver for ClarabelSolver {
         let (a, a_pattern) = to_csc(&qp.constraints, false);
         let q: Vec<f64> = qp.gradient.iter().copied().collect();
         let b: Vec<f64> = qp.upper.iter().copied().collect();
-        let reusable = self
+        let hit = self
             .cached
-            .as_ref()
-            .is_some_and(|c| c.p_pattern == p_pattern && c.a_pattern == a_pattern);
-        if reusable {
-            let cached = self.cached.as_mut().ok_or_else(|| QpError::SolverFailure {
-                reason: "lost cached solver".into(),
-            })?;
+            .iter()
+            .position(|c| c.p_pattern == p_pattern && c.a_pattern == a_pattern);
+        if let Some(i) = hit {
+            let mut cached = self.cached.remove(i);
             let update = cached
                 .solver
                 .update_P(&p.nzval)
@@ -114,24 +118,32 @@ impl QpSolver for ClarabelSolver {
                     reason: format!("data update: {e}"),
                 });
             }
+            self.cached.push(cached);
             self.reuses += 1;
         } else {
             let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(b.len())];
-            let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, Self::settings()).map_err(
-                |e| QpError::SolverFailure {
-                    reason: format!("setup: {e}"),
-                },
-            )?;
-            self.cached = Some(Cached {
+            let solver =
+                DefaultSolver::new(&p, &q, &a, &b, &cones, Self::settings()).map_err(|e| {
+                    QpError::SolverFailure {
+                        reason: format!("setup: {e}"),
+                    }
+                })?;
+            if self.cached.len() >= MAX_CACHED_PATTERNS {
+                self.cached.remove(0);
+            }
+            self.cached.push(Cached {
                 solver,
                 p_pattern,
                 a_pattern,
             });
             self.rebuilds += 1;
         }
-        let cached = self.cached.as_mut().ok_or_else(|| QpError::SolverFailure {
-            reason: "no solver".into(),
-        })?;
+        let cached = self
+            .cached
+            .last_mut()
+            .ok_or_else(|| QpError::SolverFailure {
+                reason: "no solver".into(),
+            })?;
         cached.solver.solve();
         let sol = &cached.solver.solution;
         match sol.status {

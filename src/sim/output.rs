@@ -108,7 +108,8 @@ pub fn write_run(
         path: dir.to_path_buf(),
         source,
     })?;
-    let json = serde_json::to_string_pretty(summary).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
+    let json =
+        serde_json::to_string_pretty(summary).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
     Ok(vec![
         write(dir.join("trajectory.csv"), &trajectory_csv(rows))?,
         write(dir.join("footsteps.csv"), &footsteps_csv(steps))?,

@@ -142,7 +142,9 @@ pub fn run(
             let region = sample_region(robot, &reference, landed_support, &before);
             result.min_cop_margin_m = result.min_cop_margin_m.min(region.signed_distance(cop));
         }
-        result.rows.push(row(t_s, &state, cop, h, &reference, command, solve_us));
+        result
+            .rows
+            .push(row(t_s, &state, cop, h, &reference, command, solve_us));
         plant.step(reference.jerk_m_s3, dt);
         if tick % ticks_per_second == 0 {
             progress(t_s, scenario.duration_s);

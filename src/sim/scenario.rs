@@ -181,20 +181,25 @@ impl Scenario {
             key,
             reason,
         };
-        if !self.duration_s.is_finite() || self.duration_s <= 0.0 || self.duration_s > MAX_DURATION_S
+        if !self.duration_s.is_finite()
+            || self.duration_s <= 0.0
+            || self.duration_s > MAX_DURATION_S
         {
             return Err(invalid(
                 "duration_s".into(),
-                format!("must be in (0, {MAX_DURATION_S}] s, got {}", self.duration_s),
+                format!(
+                    "must be in (0, {MAX_DURATION_S}] s, got {}",
+                    self.duration_s
+                ),
             ));
         }
-        if let Some(n) = self.horizon_samples {
-            if !(2..=MAX_HORIZON_SAMPLES).contains(&n) {
-                return Err(invalid(
-                    "horizon_samples".into(),
-                    format!("must be in [2, {MAX_HORIZON_SAMPLES}], got {n}"),
-                ));
-            }
+        if let Some(n) = self.horizon_samples
+            && !(2..=MAX_HORIZON_SAMPLES).contains(&n)
+        {
+            return Err(invalid(
+                "horizon_samples".into(),
+                format!("must be in [2, {MAX_HORIZON_SAMPLES}], got {n}"),
+            ));
         }
         let w = &self.weights;
         for (name, value) in [
@@ -204,13 +209,13 @@ impl Scenario {
             ("mean_velocity", w.mean_velocity),
             ("standing_cop_centering", w.standing_cop_centering),
         ] {
-            if let Some(v) = value {
-                if !v.is_finite() || v < 0.0 {
-                    return Err(invalid(
-                        format!("weights.{name}"),
-                        format!("must be a finite non-negative number, got {v}"),
-                    ));
-                }
+            if let Some(v) = value
+                && (!v.is_finite() || v < 0.0)
+            {
+                return Err(invalid(
+                    format!("weights.{name}"),
+                    format!("must be a finite non-negative number, got {v}"),
+                ));
             }
         }
         let mut previous_t = 0.0;
@@ -281,7 +286,9 @@ impl Scenario {
 
 fn check_time(t_s: f64, duration_s: f64, not_before_s: f64) -> Result<(), String> {
     if !t_s.is_finite() || t_s < 0.0 || t_s > duration_s {
-        return Err(format!("must be in [0, duration_s = {duration_s}] s, got {t_s}"));
+        return Err(format!(
+            "must be in [0, duration_s = {duration_s}] s, got {t_s}"
+        ));
     }
     if t_s < not_before_s {
         return Err(format!(

@@ -99,7 +99,13 @@ pub struct Summary {
 
 impl Summary {
     /// Summarizes a run.
-    pub fn new(scenario: &str, duration_s: f64, solver: &str, robot: &Robot, r: &SimResult) -> Self {
+    pub fn new(
+        scenario: &str,
+        duration_s: f64,
+        solver: &str,
+        robot: &Robot,
+        r: &SimResult,
+    ) -> Self {
         let final_state = match r.rows.last() {
             Some(last) => {
                 let mid_x = 0.5 * (last.left.x_m + last.right.x_m);

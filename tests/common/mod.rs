@@ -34,7 +34,12 @@ pub fn run_text(text: &str) -> (Scenario, Robot, SimResult) {
 fn run_scenario(scenario: Scenario, path: &Path) -> (Scenario, Robot, SimResult) {
     let robot_path = scenario.robot_path(path, Some(&root().join("robots/hrp2.toml")));
     let robot = Robot::load(&robot_path).expect("robot loads");
-    let result = run(&scenario, &robot, &mut ClarabelSolver::new(), &mut |_, _| {});
+    let result = run(
+        &scenario,
+        &robot,
+        &mut ClarabelSolver::new(),
+        &mut |_, _| {},
+    );
     (scenario, robot, result)
 }
 
@@ -91,7 +96,11 @@ pub fn check_cop(robot: &Robot, r: &SimResult, ticks_per_sample: usize) {
             }
         }
     }
-    assert!(r.min_cop_margin_m >= -TOL, "min margin {}", r.min_cop_margin_m);
+    assert!(
+        r.min_cop_margin_m >= -TOL,
+        "min margin {}",
+        r.min_cop_margin_m
+    );
 }
 
 /// Every row satisfies the LIPM, and consecutive rows follow a piecewise-constant jerk
@@ -152,7 +161,11 @@ pub fn check_feet(robot: &Robot, r: &SimResult) {
         let l = pose(row, Foot::Left);
         let rt = pose(row, Foot::Right);
         let local = l.to_local(rt.position_m);
-        assert!(local.y < -0.1, "t = {}: feet crossed or collide: {local:?}", row.t_s);
+        assert!(
+            local.y < -0.1,
+            "t = {}: feet crossed or collide: {local:?}",
+            row.t_s
+        );
         assert!(
             (l.yaw_rad - rt.yaw_rad).abs() <= max_angle,
             "t = {}: feet yaw difference {}",

@@ -1,0 +1,161 @@
+//! `walkgen sim` as a user runs it: output files and their columns, errors on bad files
+//! (a clear message and a non-zero exit, never a panic), and reproducible output.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn sim(scenario: &Path, robot: Option<&Path>, out: &Path) -> Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_walkgen"));
+    cmd.current_dir(root())
+        .arg("sim")
+        .arg("--scenario")
+        .arg(scenario)
+        .arg("--out")
+        .arg(out);
+    if let Some(r) = robot {
+        cmd.arg("--robot").arg(r);
+    }
+    cmd.output().unwrap()
+}
+
+fn without_solve_us(csv: &str) -> String {
+    csv.lines()
+        .map(|l| l.rsplit_once(',').map(|(a, _)| a).unwrap_or(l))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn sim_writes_the_documented_files_reproducibly() {
+    let scenario = root().join("scenarios/start-stop.toml");
+    let (a, b) = (scratch("cli_a"), scratch("cli_b"));
+    for dir in [&a, &b] {
+        let out = sim(&scenario, None, dir);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let traj = std::fs::read_to_string(a.join("trajectory.csv")).unwrap();
+    assert_eq!(
+        traj.lines().next().unwrap(),
+        "t_s,com_x,com_y,com_z,com_vx,com_vy,com_ax,com_ay,cop_x,cop_y,lf_x,lf_y,lf_z,lf_yaw,rf_x,rf_y,rf_z,rf_yaw,trunk_yaw,support,ref_vx,ref_vy,ref_wz,solve_us"
+    );
+    // One row per 5 ms over 18 s, plus the header.
+    assert_eq!(traj.lines().count(), 1 + 3601);
+    // solve_us is set on replan rows (every 100 ms) and empty otherwise.
+    let second: Vec<&str> = traj.lines().nth(2).unwrap().split(',').collect();
+    assert_eq!(second.len(), 24);
+    assert_eq!(*second.last().unwrap(), "");
+    let steps = std::fs::read_to_string(a.join("footsteps.csv")).unwrap();
+    assert!(steps.starts_with("index,foot,t_touchdown_s,x,y,yaw\n0,LEFT,0,"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "steps",
+        "qp_failures",
+        "min_cop_margin_m",
+        "solve_us",
+        "robot",
+    ] {
+        assert!(summary.get(key).is_some(), "summary lacks {key}");
+    }
+    assert_eq!(summary["robot"]["cop_margin_m"], 0.03);
+    for f in ["top_view", "speed", "cop"] {
+        for ext in ["svg", "png"] {
+            assert!(a.join(format!("{f}.{ext}")).metadata().unwrap().len() > 1000);
+        }
+    }
+    // Bit-identical except the measured solve time.
+    let traj_b = std::fs::read_to_string(b.join("trajectory.csv")).unwrap();
+    assert_eq!(without_solve_us(&traj), without_solve_us(&traj_b));
+    assert_eq!(
+        steps,
+        std::fs::read_to_string(b.join("footsteps.csv")).unwrap()
+    );
+}
+
+fn expect_failure(out: &Output, needles: &[&str]) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "should fail");
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "clean exit, not a panic: {stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    for n in needles {
+        assert!(stderr.contains(n), "stderr lacks {n:?}: {stderr}");
+    }
+}
+
+#[test]
+fn bad_scenarios_fail_with_the_key_named() {
+    let dir = scratch("cli_bad");
+    let good = std::fs::read_to_string(root().join("scenarios/thesis-2.3.1.toml")).unwrap();
+    for (name, text, needles) in [
+        (
+            "unknown.toml",
+            good.replace("dvy = 0.15", "dvw = 0.15"),
+            vec!["unknown.toml", "dvw"],
+        ),
+        (
+            "nan.toml",
+            good.replace("vx = 0.3", "vx = nan"),
+            vec!["nan.toml", "command[0].vx"],
+        ),
+        (
+            "syntax.toml",
+            good.replace("duration_s = 20.0", "duration_s = "),
+            vec!["syntax.toml"],
+        ),
+        (
+            "missing.toml",
+            good.replace("duration_s = 20.0", ""),
+            vec!["missing.toml", "duration_s"],
+        ),
+    ] {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        expect_failure(&sim(&path, None, &dir.join("out")), &needles);
+    }
+    expect_failure(
+        &sim(&dir.join("absent.toml"), None, &dir.join("out")),
+        &["absent.toml"],
+    );
+}
+
+#[test]
+fn bad_robot_files_fail_with_the_key_named() {
+    let dir = scratch("cli_bad_robot");
+    std::fs::copy(root().join("robots/hrp2.urdf"), dir.join("hrp2.urdf")).unwrap();
+    let good = std::fs::read_to_string(root().join("robots/hrp2.toml")).unwrap();
+    let robot = dir.join("robot.toml");
+    std::fs::write(
+        &robot,
+        good.replace("cop_margin_m = 0.03", "cop_margin_m = -0.01"),
+    )
+    .unwrap();
+    let scenario = root().join("scenarios/start-stop.toml");
+    expect_failure(
+        &sim(&scenario, Some(&robot), &dir.join("out")),
+        &["robot.toml", "cop_margin_m"],
+    );
+    std::fs::write(&robot, good.replace("l_sole", "l_sole_typo")).unwrap();
+    expect_failure(
+        &sim(&scenario, Some(&robot), &dir.join("out")),
+        &["robot.toml", "l_sole_typo"],
+    );
+}
