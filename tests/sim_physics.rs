@@ -162,3 +162,28 @@ fn same_inputs_give_bit_identical_outputs() {
     }
     assert_eq!(a.footsteps, b.footsteps);
 }
+
+#[test]
+fn optional_constraints_keep_the_thesis_walk_feasible() {
+    let (scenario, mut robot, plain) = run_shipped("thesis-2.3.1.toml");
+    robot.constraints.terminal_capture_point = true;
+    robot.constraints.swing_speed_max_m_s = Some(1.0);
+    let r = run(
+        &scenario,
+        &robot,
+        &mut ClarabelSolver::new(),
+        &mut |_, _| {},
+    );
+    assert!(r.qp_failures.is_empty(), "{:?}", r.qp_failures);
+    check_cop(&robot, &r, 20);
+    check_feet(&robot, &r);
+    // The swing-speed bound (2.25): each landing within reach of the foot at every replan.
+    for w in r.rows.windows(2) {
+        for (a, b) in [(w[0].left, w[1].left), (w[0].right, w[1].right)] {
+            let speed = (b.x_m - a.x_m).hypot(b.y_m - a.y_m) / DT;
+            assert!(speed < 3.0, "t = {}: foot speed {speed}", w[1].t_s);
+        }
+    }
+    // The terminal capture point changes the plan.
+    assert_ne!(plain.rows[600].com_m, r.rows[600].com_m);
+}
