@@ -130,9 +130,39 @@ pub struct Touchdown {
 struct ActivePlan {
     start_tick: u64,
     first_ticks: u64,
-    state_x: AxisState,
-    state_y: AxisState,
+    /// CoM state at the start of each interval and at the end of the horizon (N + 1 states),
+    /// integrated once at the replan so that a tick only integrates within its interval.
+    boundaries: Vec<ComState>,
     plan: LmpcPlan,
+}
+
+impl ActivePlan {
+    fn new(
+        start_tick: u64,
+        first_ticks: u64,
+        per_sample: u64,
+        tick_s: f64,
+        com: ComState,
+        plan: LmpcPlan,
+    ) -> Self {
+        let mut boundaries = Vec::with_capacity(plan.jerk_x.len() + 1);
+        boundaries.push(com);
+        let mut state = com;
+        for k in 0..plan.jerk_x.len() {
+            let len = if k == 0 { first_ticks } else { per_sample } as f64 * tick_s;
+            state = ComState {
+                x: integrate(&state.x, plan.jerk_x[k], len),
+                y: integrate(&state.y, plan.jerk_y[k], len),
+            };
+            boundaries.push(state);
+        }
+        Self {
+            start_tick,
+            first_ticks,
+            boundaries,
+            plan,
+        }
+    }
 }
 
 /// The walking controller.
@@ -218,16 +248,6 @@ impl WalkingController {
             plan: None,
             initial_com: com,
         }
-    }
-
-    /// The support-phase state machine.
-    pub fn gait(&self) -> &Gait {
-        &self.gait
-    }
-
-    /// The LMPC in use.
-    pub fn lmpc(&self) -> &Lmpc {
-        &self.lmpc
     }
 
     /// Ticks per MPC sample.
@@ -418,26 +438,19 @@ impl WalkingController {
                 ));
             }
         }
-        let last = self.horizon - 1;
-        let end_x = (model.s_p.row(last) * com.x)[0] + (model.u_p.row(last) * &plan.jerk_x)[0];
-        let end_y = (model.s_p.row(last) * com.y)[0] + (model.u_p.row(last) * &plan.jerk_y)[0];
-        let span = model.sample_time_s(last);
+        let active = ActivePlan::new(tick, first_ticks, per, dt, com, plan);
+        let end = active.boundaries[active.boundaries.len() - 1];
+        let span = model.sample_time_s(self.horizon - 1);
         let info = ReplanInfo {
             horizon_mean_velocity_m_s: Vec2::new(
-                (end_x - com.x[0]) / span,
-                (end_y - com.y[0]) / span,
+                (end.x[0] - com.x[0]) / span,
+                (end.y[0] - com.y[0]) / span,
             ),
             iterations: solution.iterations,
-            steps: plan.steps.clone(),
+            steps: active.plan.steps.clone(),
             rate_limited: orient.rate_limited,
         };
-        self.plan = Some(ActivePlan {
-            start_tick: tick,
-            first_ticks,
-            state_x: com.x,
-            state_y: com.y,
-            plan,
-        });
+        self.plan = Some(active);
         Ok(info)
     }
 
@@ -446,32 +459,29 @@ impl WalkingController {
         let Some(p) = &self.plan else {
             return (self.initial_com, Vec2::zeros());
         };
-        let dt = self.tick_s;
-        let mut x = p.state_x;
-        let mut y = p.state_y;
-        let mut remaining = tick.saturating_sub(p.start_tick);
-        let mut k = 0usize;
-        loop {
-            let len = if k == 0 {
-                p.first_ticks
-            } else {
-                self.ticks.per_sample
-            };
-            let (jx, jy) = if k < self.horizon {
-                (p.plan.jerk_x[k], p.plan.jerk_y[k])
-            } else {
-                (0.0, 0.0)
-            };
-            if remaining < len || k >= self.horizon {
-                x = integrate(&x, jx, remaining as f64 * dt);
-                y = integrate(&y, jy, remaining as f64 * dt);
-                return (ComState { x, y }, Vec2::new(jx, jy));
-            }
-            x = integrate(&x, jx, len as f64 * dt);
-            y = integrate(&y, jy, len as f64 * dt);
-            remaining -= len;
-            k += 1;
-        }
+        let elapsed = tick.saturating_sub(p.start_tick);
+        let per = self.ticks.per_sample;
+        // Interval k starts first_ticks + (k - 1) * per ticks after the replan (k >= 1).
+        let (k, into) = if elapsed < p.first_ticks {
+            (0, elapsed)
+        } else {
+            let after = elapsed - p.first_ticks;
+            (1 + (after / per) as usize, after % per)
+        };
+        let (k, into, jerk) = if k < self.horizon {
+            (k, into, Vec2::new(p.plan.jerk_x[k], p.plan.jerk_y[k]))
+        } else {
+            // Past the horizon: hold the final state with zero jerk.
+            let past = elapsed - p.first_ticks - (self.horizon as u64 - 1) * per;
+            (self.horizon, past, Vec2::zeros())
+        };
+        let start = p.boundaries[k];
+        let t = into as f64 * self.tick_s;
+        let state = ComState {
+            x: integrate(&start.x, jerk.x, t),
+            y: integrate(&start.y, jerk.y, t),
+        };
+        (state, jerk)
     }
 
     /// The reference at `tick` (after `advance(tick)` and any `replan` at `tick`).

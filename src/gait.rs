@@ -157,7 +157,6 @@ pub struct Gait {
     phase: SupportPhase,
     /// Landings left before standing, when stopping.
     stop_after: Option<u32>,
-    landings: u32,
 }
 
 impl Gait {
@@ -167,33 +166,12 @@ impl Gait {
             ticks,
             phase: SupportPhase::Standing,
             stop_after: None,
-            landings: 0,
         }
     }
 
     /// The current phase.
     pub fn phase(&self) -> SupportPhase {
         self.phase
-    }
-
-    /// The durations in use.
-    pub fn ticks(&self) -> &GaitTicks {
-        &self.ticks
-    }
-
-    /// Number of touchdowns so far.
-    pub fn landings(&self) -> u32 {
-        self.landings
-    }
-
-    /// True while stopping (the command is zero and steps remain).
-    pub fn is_stopping(&self) -> bool {
-        self.stop_after.is_some()
-    }
-
-    /// True when the current swing (or the next one) is the aligned final step of a stop.
-    pub fn next_landing_is_final(&self) -> bool {
-        self.stop_after == Some(1)
     }
 
     /// Applies the command at a replan tick: `walk` is true for a non-zero command, and
@@ -221,9 +199,6 @@ impl Gait {
     /// Advances to `tick` (called once per control tick, in order) and reports what happened.
     pub fn advance(&mut self, tick: u64) -> Option<GaitEvent> {
         let (phase, stop, event) = step_phase(&self.ticks, self.phase, self.stop_after, tick);
-        if matches!(event, Some(GaitEvent::Land { .. })) {
-            self.landings += 1;
-        }
         self.phase = phase;
         self.stop_after = stop;
         event

@@ -179,11 +179,6 @@ impl ConvexPolygon {
     pub fn contains(&self, p: Vec2, tolerance_m: f64) -> bool {
         self.signed_distance(p) >= -tolerance_m
     }
-
-    /// Centroid of the vertices.
-    pub fn vertex_centroid(&self) -> Vec2 {
-        self.vertices.iter().sum::<Vec2>() / self.vertices.len() as f64
-    }
 }
 
 #[cfg(test)]

@@ -32,11 +32,6 @@ impl Quintic {
         }
     }
 
-    /// A polynomial at rest at `p`.
-    pub fn constant(p: f64) -> Self {
-        Self::to_rest(p, 0.0, 0.0, p, 0.0)
-    }
-
     /// Position, velocity and acceleration at `t_s` (clamped to the duration).
     pub fn eval(&self, t_s: f64) -> (f64, f64, f64) {
         let t = t_s.clamp(0.0, self.duration_s);

@@ -181,29 +181,31 @@ impl Rows {
     }
 }
 
-/// Writes `normal . (point - anchor) <= bound` where `point = [a_x . jerk_x + c_x, a_y . jerk_y
-/// + c_y]` with jerk coefficients `coef` and constant `c` per axis (2.61).
-#[allow(clippy::too_many_arguments)]
-fn region_row(
+/// Writes `normal . (point - anchor) <= offset` for every edge of `region` (2.61), where
+/// `point = [coef . jerk_x + c_x, coef . jerk_y + c_y]` and the normals are rotated by the
+/// anchor's yaw.
+fn region_rows(
     n: usize,
     m: usize,
     coef: &RowDVector<f64>,
     constant: Vec2,
-    anchor: &ResolvedAnchor,
-    normal: Vec2,
-    bound: f64,
+    region: &Region,
     rows: &mut Rows,
 ) {
     let block = n + m;
-    let mut row = RowDVector::zeros(2 * block);
-    row.columns_mut(0, n).copy_from(&(coef * normal.x));
-    row.columns_mut(block, n).copy_from(&(coef * normal.y));
-    if let Some(j) = anchor.var {
-        row[n + j] -= normal.x;
-        row[block + n + j] -= normal.y;
+    let anchor = &region.anchor;
+    for h in region.polygon.half_planes() {
+        let normal = rotate(h.normal, anchor.yaw_rad);
+        let mut row = RowDVector::zeros(2 * block);
+        row.columns_mut(0, n).copy_from(&(coef * normal.x));
+        row.columns_mut(block, n).copy_from(&(coef * normal.y));
+        if let Some(j) = anchor.var {
+            row[n + j] -= normal.x;
+            row[block + n + j] -= normal.y;
+        }
+        let rhs = h.offset - normal.dot(&constant) + normal.dot(&anchor.offset_m);
+        rows.push(&row, rhs);
     }
-    let rhs = bound - normal.dot(&constant) + normal.dot(&anchor.offset_m);
-    rows.push(&row, rhs);
 }
 
 /// CoP inside the support region at every sample (2.58)-(2.61).
@@ -215,19 +217,7 @@ fn cop_rows(input: &LmpcInput, n: usize, m: usize, regions: &[Region], rows: &mu
             (md.s_z.row(k) * input.state_x)[0],
             (md.s_z.row(k) * input.state_y)[0],
         );
-        for h in region.polygon.half_planes() {
-            let normal = rotate(h.normal, region.anchor.yaw_rad);
-            region_row(
-                n,
-                m,
-                &coef,
-                constant,
-                &region.anchor,
-                normal,
-                h.offset,
-                rows,
-            );
-        }
+        region_rows(n, m, &coef, constant, region, rows);
     }
 }
 
@@ -311,17 +301,5 @@ fn capture_point_rows(
     let coef = md.u_p.row(k) + md.u_v.row(k) / omega;
     let s = md.s_p.row(k) + md.s_v.row(k) / omega;
     let constant = Vec2::new((&s * input.state_x)[0], (&s * input.state_y)[0]);
-    for h in region.polygon.half_planes() {
-        let normal = rotate(h.normal, region.anchor.yaw_rad);
-        region_row(
-            n,
-            m,
-            &coef,
-            constant,
-            &region.anchor,
-            normal,
-            h.offset,
-            rows,
-        );
-    }
+    region_rows(n, m, &coef, constant, region, rows);
 }

@@ -136,11 +136,6 @@ impl Lmpc {
         }
     }
 
-    /// Lateral distance used for the final aligned step of a stop, metres.
-    pub fn stop_feet_distance_m(&self) -> f64 {
-        self.stop_feet_distance_m
-    }
-
     /// The kinematic polygon for the next foot relative to a `support` foot (its frame).
     pub fn step_polygon(&self, support: Foot) -> &ConvexPolygon {
         match support {

@@ -105,20 +105,22 @@ impl QpSolver for ClarabelSolver {
             .cached
             .iter()
             .position(|c| c.p_pattern == p_pattern && c.a_pattern == a_pattern);
-        if let Some(i) = hit {
+        // A cached object whose data update is refused is dropped and rebuilt.
+        let reused = hit.is_some_and(|i| {
             let mut cached = self.cached.remove(i);
-            let update = cached
+            let updated = cached
                 .solver
                 .update_P(&p.nzval)
                 .and_then(|_| cached.solver.update_A(&a.nzval))
                 .and_then(|_| cached.solver.update_q(&q))
-                .and_then(|_| cached.solver.update_b(&b));
-            if let Err(e) = update {
-                return Err(QpError::SolverFailure {
-                    reason: format!("data update: {e}"),
-                });
+                .and_then(|_| cached.solver.update_b(&b))
+                .is_ok();
+            if updated {
+                self.cached.push(cached);
             }
-            self.cached.push(cached);
+            updated
+        });
+        if reused {
             self.reuses += 1;
         } else {
             let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(b.len())];
