@@ -7,6 +7,8 @@
 use crate::gait::{Gait, GaitEvent, GaitTicks, SupportPhase};
 use crate::geometry::{Pose2, Vec2, rotate};
 use crate::lmpc::{Lmpc, LmpcInput, LmpcPlan, SwingInAir};
+use nalgebra::DVector;
+
 use crate::model::{AxisState, LipmPreview, cop, integrate};
 use crate::orientation::{self, OrientationInput, OrientationLimits, StepTiming, TrunkYawProfile};
 use crate::qp::{QpError, QpSolver};
@@ -109,6 +111,8 @@ pub struct ReplanInfo {
     pub horizon_mean_velocity_m_s: Vec2,
     /// Solver iterations.
     pub iterations: u32,
+    /// True when the primary solver failed and its fallback solved this replan.
+    pub fell_back: bool,
     /// Planned footsteps (positions and yaws).
     pub steps: Vec<Pose2>,
     /// True when the yaw-rate command had to be reduced to respect the limits.
@@ -186,6 +190,8 @@ pub struct WalkingController {
     trunk_tick: u64,
     plan: Option<ActivePlan>,
     initial_com: ComState,
+    /// The last QP solution (kept to reuse its storage).
+    solution: DVector<f64>,
 }
 
 fn index(foot: Foot) -> usize {
@@ -247,6 +253,7 @@ impl WalkingController {
             trunk_tick: 0,
             plan: None,
             initial_com: com,
+            solution: DVector::zeros(0),
         }
     }
 
@@ -410,6 +417,7 @@ impl WalkingController {
             state_x: com.x,
             state_y: com.y,
             gait: &preview,
+            sample_ticks: &sample_ticks,
             left,
             right,
             step_yaws_rad: &orient.step_yaws_rad,
@@ -419,8 +427,8 @@ impl WalkingController {
             swing: swing_in_air,
         };
         let qp = self.lmpc.build(&input);
-        let solution = solver.solve(&qp.problem)?;
-        let plan = self.lmpc.decode(&qp, &solution.x);
+        let report = solver.solve(&qp.problem, &mut self.solution)?;
+        let plan = self.lmpc.decode(&qp, &self.solution);
 
         // Commit: trunk profile, landing target, swing re-aim, plan.
         self.trunk = orient.trunk;
@@ -446,7 +454,8 @@ impl WalkingController {
                 (end.x[0] - com.x[0]) / span,
                 (end.y[0] - com.y[0]) / span,
             ),
-            iterations: solution.iterations,
+            iterations: report.iterations,
+            fell_back: report.fell_back,
             steps: active.plan.steps.clone(),
             rate_limited: orient.rate_limited,
         };

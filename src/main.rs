@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use clap::{Parser, Subcommand};
 
-use walkgen::qp::{ClarabelSolver, QpSolver};
+use walkgen::qp::SolverKind;
 use walkgen::robot::Robot;
 use walkgen::sim::output::write_run;
 use walkgen::sim::plot::{PlotInput, write_plots};
@@ -37,6 +37,13 @@ enum Command {
         /// Output directory (created if needed).
         #[arg(long)]
         out: PathBuf,
+        /// QP solver; overrides the scenario's `solver`.
+        #[arg(long, value_enum)]
+        solver: Option<SolverKind>,
+        /// Replan at every 5 ms tick (true) or at every 100 ms sample (false); overrides the
+        /// scenario's `replan_every_tick`.
+        #[arg(long, value_name = "BOOL")]
+        replan_every_tick: Option<bool>,
     },
 }
 
@@ -47,7 +54,17 @@ fn main() -> ExitCode {
             scenario,
             robot,
             out,
-        } => sim(&scenario, robot.as_deref(), &out),
+            solver,
+            replan_every_tick,
+        } => sim(
+            &scenario,
+            robot.as_deref(),
+            &out,
+            SimOverrides {
+                solver,
+                replan_every_tick,
+            },
+        ),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,
@@ -58,11 +75,28 @@ fn main() -> ExitCode {
     }
 }
 
-fn sim(scenario_path: &Path, robot_cli: Option<&Path>, out: &Path) -> Result<(), String> {
-    let scenario = Scenario::load(scenario_path).map_err(|e| e.to_string())?;
+/// Command-line overrides of scenario keys.
+struct SimOverrides {
+    solver: Option<SolverKind>,
+    replan_every_tick: Option<bool>,
+}
+
+fn sim(
+    scenario_path: &Path,
+    robot_cli: Option<&Path>,
+    out: &Path,
+    overrides: SimOverrides,
+) -> Result<(), String> {
+    let mut scenario = Scenario::load(scenario_path).map_err(|e| e.to_string())?;
+    if let Some(kind) = overrides.solver {
+        scenario.solver = kind;
+    }
+    if let Some(every) = overrides.replan_every_tick {
+        scenario.replan_every_tick = every;
+    }
     let robot_path = scenario.robot_path(scenario_path, robot_cli);
     let robot = Robot::load(&robot_path).map_err(|e| e.to_string())?;
-    let mut solver = ClarabelSolver::new();
+    let mut solver = scenario.solver.build();
     let started = Instant::now();
     let mut last_print = Instant::now();
     let interactive = std::io::stderr().is_terminal();
@@ -82,7 +116,7 @@ fn sim(scenario_path: &Path, robot_cli: Option<&Path>, out: &Path) -> Result<(),
             }
         }
     };
-    let result = run(&scenario, &robot, &mut solver, &mut progress);
+    let result = run(&scenario, &robot, solver.as_mut(), &mut progress);
     if interactive && started.elapsed().as_secs_f64() > 2.0 {
         eprintln!();
     }

@@ -110,7 +110,8 @@ fn start_stop_stands_between_walks() {
     let r = check_all("start-stop.toml");
     let standing = row_at(&r, DT, 8.5);
     assert_eq!(standing.support, walkgen::sim::record::SupportLabel::Double);
-    assert!(standing.com_vel_m_s[0].hypot(standing.com_vel_m_s[1]) < 5e-3);
+    // The lateral sway of the stop decays over a few seconds (CoP centring while standing).
+    assert!(standing.com_vel_m_s[0].hypot(standing.com_vel_m_s[1]) < 1e-2);
     let v = mean_velocity(&r, DT, 11.0, 14.0);
     // The instantaneous-velocity cost reaches only a fraction of a sideways reference.
     assert!(v.y > 0.01, "sideways walk to the left: {}", v.y);
@@ -151,7 +152,7 @@ fn same_inputs_give_bit_identical_outputs() {
     let b = run(
         &scenario,
         &robot,
-        &mut ClarabelSolver::new(),
+        scenario.solver.build().as_mut(),
         &mut |_, _| {},
     );
     assert_eq!(a.rows.len(), b.rows.len());
@@ -161,6 +162,47 @@ fn same_inputs_give_bit_identical_outputs() {
         assert_eq!(*x, y);
     }
     assert_eq!(a.footsteps, b.footsteps);
+}
+
+/// The default run (active set, replans every tick) against Clarabel at a 1e-13 gap, the
+/// tightest at which it still converges on these QPs. Rotation (1.1e-6 m) and fig-2.5
+/// (9e-6 m, N = 32, many degenerate active rows) differ by more: there Clarabel's points are
+/// measurably off the optimum (`tests/qp_equivalence.rs` finds the active set's objective lower
+/// on those QPs), so they cannot serve as a 1e-6 reference.
+#[test]
+fn active_set_and_clarabel_runs_agree() {
+    for name in ["thesis-2.3.1.toml", "start-stop.toml"] {
+        let (mut scenario, robot, a) = run_shipped(name);
+        assert_eq!(scenario.solver, walkgen::qp::SolverKind::ActiveSet);
+        scenario.solver = walkgen::qp::SolverKind::Clarabel;
+        let b = run(
+            &scenario,
+            &robot,
+            &mut ClarabelSolver::with_tolerance(1e-13),
+            &mut |_, _| {},
+        );
+        let mut worst: f64 = 0.0;
+        let mut where_ = 0.0;
+        for (x, y) in a.rows.iter().zip(&b.rows) {
+            for (u, v) in [
+                (x.com_m[0], y.com_m[0]),
+                (x.com_m[1], y.com_m[1]),
+                (x.cop_m[0], y.cop_m[0]),
+                (x.cop_m[1], y.cop_m[1]),
+                (x.left.x_m, y.left.x_m),
+                (x.left.y_m, y.left.y_m),
+                (x.right.x_m, y.right.x_m),
+                (x.right.y_m, y.right.y_m),
+            ] {
+                if (u - v).abs() > worst {
+                    where_ = x.t_s;
+                }
+                worst = worst.max((u - v).abs());
+            }
+        }
+        println!("{name}: largest difference {worst:e} m at {where_} s");
+        assert!(worst < 1e-6, "{name}: {worst:e}");
+    }
 }
 
 #[test]

@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, DVector, RowDVector};
 use super::{Lmpc, LmpcInput, Region, ResolvedAnchor};
 use crate::geometry::{Vec2, rotate};
 use crate::model::GRAVITY_M_S2;
-use crate::qp::QpProblem;
+use crate::qp::{QpProblem, RowKey};
 
 /// Builds the QP.
 pub(super) fn problem(
@@ -33,17 +33,18 @@ pub(super) fn problem(
     cop_rows(input, n, m, regions, &mut rows);
     step_rows(lmpc, input, steps, n, m, &mut rows);
     if let (Some(v_max), Some(swing)) = (lmpc.swing_speed_max_m_s, input.swing) {
-        swing_speed_rows(steps, n, m, v_max, swing, &mut rows);
+        swing_speed_rows(input, steps, n, m, v_max, swing, &mut rows);
     }
     if lmpc.terminal_capture_point {
         capture_point_rows(lmpc, input, n, m, regions, &mut rows);
     }
-    let (constraints, upper) = rows.finish();
+    let (constraints, upper, row_keys) = rows.finish();
     QpProblem {
         hessian,
         gradient,
         constraints,
         upper,
+        row_keys,
     }
 }
 
@@ -151,11 +152,32 @@ fn cost(
     (q_block, q_x, q_y)
 }
 
-/// Accumulates inequality rows `a u <= b`.
+/// What a constraint row stands for, part of its [`RowKey`].
+#[derive(Debug, Clone, Copy)]
+enum RowKind {
+    /// An edge of the CoP region at a sample (2.61).
+    Cop = 0,
+    /// An edge of a step's kinematic polygon (2.62).
+    Step = 1,
+    /// An edge of the swing-speed octagon (2.25).
+    SwingSpeed = 2,
+    /// An edge of the terminal capture-point region (2.6).
+    CapturePoint = 3,
+}
+
+/// The identity of a row across replans: its kind, the absolute tick it belongs to (the
+/// sample's tick, or the step's touchdown tick) and the edge index. Rows of the same sample or
+/// step keep their key while the horizon recedes, which is what the solver's warm start needs.
+fn row_key(kind: RowKind, tick: u64, edge: usize) -> RowKey {
+    (tick << 10) | ((kind as u64) << 6) | (edge as u64 & 0x3f)
+}
+
+/// Accumulates inequality rows `a u <= b` and their keys.
 struct Rows {
     width: usize,
     coefficients: Vec<f64>,
     upper: Vec<f64>,
+    keys: Vec<RowKey>,
 }
 
 impl Rows {
@@ -164,19 +186,22 @@ impl Rows {
             width,
             coefficients: Vec::new(),
             upper: Vec::new(),
+            keys: Vec::new(),
         }
     }
 
-    fn push(&mut self, row: &RowDVector<f64>, upper: f64) {
+    fn push(&mut self, row: &RowDVector<f64>, upper: f64, key: RowKey) {
         self.coefficients.extend(row.iter());
         self.upper.push(upper);
+        self.keys.push(key);
     }
 
-    fn finish(self) -> (DMatrix<f64>, DVector<f64>) {
+    fn finish(self) -> (DMatrix<f64>, DVector<f64>, Vec<RowKey>) {
         let count = self.upper.len();
         (
             DMatrix::from_row_slice(count, self.width, &self.coefficients),
             DVector::from_vec(self.upper),
+            self.keys,
         )
     }
 }
@@ -190,11 +215,12 @@ fn region_rows(
     coef: &RowDVector<f64>,
     constant: Vec2,
     region: &Region,
+    (kind, tick): (RowKind, u64),
     rows: &mut Rows,
 ) {
     let block = n + m;
     let anchor = &region.anchor;
-    for h in region.polygon.half_planes() {
+    for (edge, h) in region.polygon.half_planes().enumerate() {
         let normal = rotate(h.normal, anchor.yaw_rad);
         let mut row = RowDVector::zeros(2 * block);
         row.columns_mut(0, n).copy_from(&(coef * normal.x));
@@ -204,7 +230,7 @@ fn region_rows(
             row[block + n + j] -= normal.y;
         }
         let rhs = h.offset - normal.dot(&constant) + normal.dot(&anchor.offset_m);
-        rows.push(&row, rhs);
+        rows.push(&row, rhs, row_key(kind, tick, edge));
     }
 }
 
@@ -217,7 +243,8 @@ fn cop_rows(input: &LmpcInput, n: usize, m: usize, regions: &[Region], rows: &mu
             (md.s_z.row(k) * input.state_x)[0],
             (md.s_z.row(k) * input.state_y)[0],
         );
-        region_rows(n, m, &coef, constant, region, rows);
+        let tick = input.sample_ticks[k];
+        region_rows(n, m, &coef, constant, region, (RowKind::Cop, tick), rows);
     }
 }
 
@@ -237,7 +264,7 @@ fn step_rows(
         };
         let previous = Lmpc::resolve(input, step.previous, steps);
         let polygon = lmpc.step_polygon(step.foot.other());
-        for h in polygon.half_planes() {
+        for (edge, h) in polygon.half_planes().enumerate() {
             let normal = rotate(h.normal, previous.yaw_rad);
             let mut row = RowDVector::zeros(2 * block);
             row[n + var] += normal.x;
@@ -246,7 +273,11 @@ fn step_rows(
                 row[n + p] -= normal.x;
                 row[block + n + p] -= normal.y;
             }
-            rows.push(&row, h.offset + normal.dot(&previous.offset_m));
+            rows.push(
+                &row,
+                h.offset + normal.dot(&previous.offset_m),
+                row_key(RowKind::Step, step.land_tick, edge),
+            );
         }
     }
 }
@@ -254,6 +285,7 @@ fn step_rows(
 /// The first footstep within reach of the swing foot's maximum speed (2.25), as an octagon
 /// inscribed in the disc of radius `v_max * time_to_land`.
 fn swing_speed_rows(
+    input: &LmpcInput,
     steps: &[ResolvedAnchor],
     n: usize,
     m: usize,
@@ -268,6 +300,7 @@ fn swing_speed_rows(
         return;
     };
     let block = n + m;
+    let land_tick = input.gait.steps.first().map_or(0, |s| s.land_tick);
     let radius = v_max * swing.time_to_land_s.max(0.0);
     let apothem = radius * (std::f64::consts::PI / 8.0).cos();
     for i in 0..8 {
@@ -279,6 +312,7 @@ fn swing_speed_rows(
         rows.push(
             &row,
             apothem + normal.dot(&swing.position_m) - normal.dot(&first.offset_m),
+            row_key(RowKind::SwingSpeed, land_tick, i),
         );
     }
 }
@@ -301,5 +335,14 @@ fn capture_point_rows(
     let coef = md.u_p.row(k) + md.u_v.row(k) / omega;
     let s = md.s_p.row(k) + md.s_v.row(k) / omega;
     let constant = Vec2::new((&s * input.state_x)[0], (&s * input.state_y)[0]);
-    region_rows(n, m, &coef, constant, region, rows);
+    let tick = input.sample_ticks[k];
+    region_rows(
+        n,
+        m,
+        &coef,
+        constant,
+        region,
+        (RowKind::CapturePoint, tick),
+        rows,
+    );
 }

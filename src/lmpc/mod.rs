@@ -52,6 +52,8 @@ pub struct LmpcInput<'a> {
     pub state_y: AxisState,
     /// Previewed supports.
     pub gait: &'a GaitPreview,
+    /// Absolute tick of each sample (N), which keys the CoP rows across replans.
+    pub sample_ticks: &'a [u64],
     /// Current pose of the left foot (its lift-off pose when in the air).
     pub left: Pose2,
     /// Current pose of the right foot.

@@ -10,13 +10,18 @@ use clarabel::solver::{
 };
 use nalgebra::{DMatrix, DVector};
 
-use super::{QpError, QpProblem, QpSolution, QpSolver};
+use super::{QpError, QpProblem, QpSolver, SolveReport};
+
+/// Clarabel's own default gap and feasibility tolerance.
+pub const DEFAULT_TOLERANCE: f64 = 1e-8;
 
 /// Most solver objects kept (least recently used dropped first).
 pub const MAX_CACHED_PATTERNS: usize = 64;
 
 /// Clarabel, with one solver object kept per sparsity pattern.
 pub struct ClarabelSolver {
+    /// Gap and feasibility tolerance.
+    tolerance: f64,
     /// Cached solvers, most recently used last.
     cached: Vec<Cached>,
     rebuilds: u64,
@@ -46,7 +51,14 @@ impl Default for ClarabelSolver {
 impl ClarabelSolver {
     /// A solver with no cached problem yet.
     pub fn new() -> Self {
+        Self::with_tolerance(DEFAULT_TOLERANCE)
+    }
+
+    /// A solver stopping at absolute and relative gap and feasibility `tolerance` (Clarabel's
+    /// default is 1e-8; the equivalence tests use a tighter one as the reference).
+    pub fn with_tolerance(tolerance: f64) -> Self {
         Self {
+            tolerance,
             cached: Vec::new(),
             rebuilds: 0,
             reuses: 0,
@@ -58,10 +70,13 @@ impl ClarabelSolver {
         (self.rebuilds, self.reuses)
     }
 
-    fn settings() -> DefaultSettings<f64> {
+    fn settings(&self) -> DefaultSettings<f64> {
         DefaultSettings {
             verbose: false,
             presolve_enable: false,
+            tol_gap_abs: self.tolerance,
+            tol_gap_rel: self.tolerance,
+            tol_feas: self.tolerance,
             ..DefaultSettings::default()
         }
     }
@@ -96,7 +111,7 @@ fn to_csc(m: &DMatrix<f64>, upper_only: bool) -> (CscMatrix<f64>, Pattern) {
 }
 
 impl QpSolver for ClarabelSolver {
-    fn solve(&mut self, qp: &QpProblem) -> Result<QpSolution, QpError> {
+    fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
         let (p, p_pattern) = to_csc(&qp.hessian, true);
         let (a, a_pattern) = to_csc(&qp.constraints, false);
         let q: Vec<f64> = qp.gradient.iter().copied().collect();
@@ -125,7 +140,7 @@ impl QpSolver for ClarabelSolver {
         } else {
             let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(b.len())];
             let solver =
-                DefaultSolver::new(&p, &q, &a, &b, &cones, Self::settings()).map_err(|e| {
+                DefaultSolver::new(&p, &q, &a, &b, &cones, self.settings()).map_err(|e| {
                     QpError::SolverFailure {
                         reason: format!("setup: {e}"),
                     }
@@ -150,11 +165,12 @@ impl QpSolver for ClarabelSolver {
         let sol = &cached.solver.solution;
         match sol.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {
-                let x = DVector::from_column_slice(&sol.x);
-                Ok(QpSolution {
-                    objective: qp.objective(&x),
-                    x,
+                *x = DVector::from_column_slice(&sol.x);
+                Ok(SolveReport {
+                    objective: qp.objective(x),
                     iterations: sol.iterations,
+                    warm_started: false,
+                    fell_back: false,
                 })
             }
             SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
@@ -188,17 +204,20 @@ mod tests {
             gradient: DVector::from_row_slice(&[-2.0, -4.0]),
             constraints: DMatrix::from_row_slice(1, 2, &[1.0, 1.0]),
             upper: DVector::from_row_slice(&[1.0 + shift]),
+            row_keys: Vec::new(),
         }
     }
 
     #[test]
     fn solves_and_reuses_the_solver_for_the_same_pattern() {
         let mut s = ClarabelSolver::new();
-        let a = s.solve(&small_qp(0.0)).unwrap();
+        let mut a = DVector::zeros(2);
+        s.solve(&small_qp(0.0), &mut a).unwrap();
         // Projection of (1, 2) onto x0 + x1 <= 1 is (0, 1).
-        assert!((a.x[0] - 0.0).abs() < 1e-6 && (a.x[1] - 1.0).abs() < 1e-6);
-        let b = s.solve(&small_qp(1.0)).unwrap();
-        assert!((b.x[0] - 0.5).abs() < 1e-6 && (b.x[1] - 1.5).abs() < 1e-6);
+        assert!((a[0] - 0.0).abs() < 1e-6 && (a[1] - 1.0).abs() < 1e-6);
+        let mut b = DVector::zeros(2);
+        s.solve(&small_qp(1.0), &mut b).unwrap();
+        assert!((b[0] - 0.5).abs() < 1e-6 && (b[1] - 1.5).abs() < 1e-6);
         assert_eq!(s.reuse_counts(), (1, 1));
     }
 
@@ -209,8 +228,11 @@ mod tests {
             gradient: DVector::zeros(1),
             constraints: DMatrix::from_row_slice(2, 1, &[1.0, -1.0]),
             upper: DVector::from_row_slice(&[-1.0, -1.0]),
+            row_keys: Vec::new(),
         };
-        let err = ClarabelSolver::new().solve(&qp).unwrap_err();
+        let err = ClarabelSolver::new()
+            .solve(&qp, &mut DVector::zeros(1))
+            .unwrap_err();
         assert!(matches!(err, QpError::Infeasible { .. }));
     }
 }

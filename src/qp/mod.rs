@@ -1,13 +1,30 @@
 //! Quadratic programs of the LMPC, independent of any solver:
 //! minimize `1/2 x' H x + q' x` subject to `A x <= b` (2.52), with a dense `H` and `A`.
-//! [`QpSolver`] is what a solver implements; [`ClarabelSolver`] is the interior-point
-//! reference (no warm start; reused through `update_*` when the sparsity pattern repeats).
+//! [`QpSolver`] is what a solver implements. Two implementations:
+//! - [`ActiveSetSolver`]: the real-time path, a dense dual active-set method (Goldfarb and
+//!   Idnani 1983) with a Hessian factor cache and a warm start from the previous active set;
+//! - [`ClarabelSolver`]: the interior-point reference (no warm start; reused through
+//!   `update_*` when the sparsity pattern repeats).
+//!
+//! [`FallbackSolver`] runs the first and hands a replan it cannot solve to the second;
+//! [`SolverKind`] is the configuration choice between them.
 
+mod active_set;
 mod clarabel;
+mod fallback;
+mod kind;
 
+pub use self::active_set::{ActiveSetSettings, ActiveSetSolver, ActiveSetStats};
 pub use self::clarabel::ClarabelSolver;
+pub use self::fallback::FallbackSolver;
+pub use self::kind::SolverKind;
 
 use nalgebra::{DMatrix, DVector};
+
+/// Identity of a constraint row across consecutive QPs of a receding horizon: two rows with the
+/// same key in two problems stand for the same physical constraint (the same edge of the same
+/// support at the same absolute sample, for instance). Solvers use it to warm-start.
+pub type RowKey = u64;
 
 /// A dense convex QP: minimize `1/2 x' H x + q' x` subject to `A x <= b`.
 #[derive(Debug, Clone, PartialEq)]
@@ -20,6 +37,8 @@ pub struct QpProblem {
     pub constraints: DMatrix<f64>,
     /// Upper bounds `b`, m.
     pub upper: DVector<f64>,
+    /// One [`RowKey`] per row of `A`, or empty when rows have no identity (no warm start).
+    pub row_keys: Vec<RowKey>,
 }
 
 impl QpProblem {
@@ -45,15 +64,17 @@ impl QpProblem {
     }
 }
 
-/// A solution of a [`QpProblem`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct QpSolution {
-    /// The optimal point.
-    pub x: DVector<f64>,
-    /// The objective value at `x`.
+/// What a successful solve reports (the point itself is written into the caller's vector).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolveReport {
+    /// The objective value at the solution.
     pub objective: f64,
-    /// Solver iterations.
+    /// Solver iterations (interior-point iterations, or active-set additions and removals).
     pub iterations: u32,
+    /// True when the solve started from the previous problem's active set and kept it.
+    pub warm_started: bool,
+    /// True when the primary solver failed and the fallback solved this problem.
+    pub fell_back: bool,
 }
 
 /// Why a QP gave no solution.
@@ -73,6 +94,15 @@ pub enum QpError {
         /// Iterations done.
         iterations: u32,
     },
+    /// The Hessian is not positive semi-definite (a pivot of its Cholesky factorization is
+    /// negative), so the problem is not convex.
+    #[error("QP Hessian is not positive semi-definite (Cholesky pivot {pivot} is {value:e})")]
+    NotConvex {
+        /// Index of the failing pivot.
+        pivot: usize,
+        /// Its value.
+        value: f64,
+    },
     /// The solver failed numerically or rejected the data.
     #[error("QP solver failed: {reason}")]
     SolverFailure {
@@ -83,8 +113,9 @@ pub enum QpError {
 
 /// A QP solver.
 pub trait QpSolver {
-    /// Solves `qp`. Implementations may keep state between calls (factorizations, patterns).
-    fn solve(&mut self, qp: &QpProblem) -> Result<QpSolution, QpError>;
+    /// Solves `qp` and writes the optimal point into `x` (resized to `n` if needed).
+    /// Implementations may keep state between calls (factorizations, patterns, active sets).
+    fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError>;
 
     /// A short name for logs and summaries.
     fn name(&self) -> &'static str;

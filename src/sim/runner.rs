@@ -8,7 +8,9 @@ use std::time::Instant;
 use crate::controller::{ComState, Reference, WalkingController};
 use crate::gait::SupportPhase;
 use crate::geometry::{ConvexPolygon, Pose2, Vec2};
-use crate::qp::{QpError, QpProblem, QpSolution, QpSolver};
+use nalgebra::DVector;
+
+use crate::qp::{QpError, QpProblem, QpSolver, SolveReport};
 use crate::robot::{CostWeights, Foot, Robot};
 
 use super::plant::LipmPlant;
@@ -42,9 +44,9 @@ struct Timed<'a> {
 }
 
 impl QpSolver for Timed<'_> {
-    fn solve(&mut self, qp: &QpProblem) -> Result<QpSolution, QpError> {
+    fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
         let start = Instant::now();
-        let out = self.inner.solve(qp);
+        let out = self.inner.solve(qp, x);
         self.last_us = start.elapsed().as_secs_f64() * 1e6;
         out
     }
@@ -115,7 +117,7 @@ pub fn run(
         }
         let command = scenario.command_at(t_s);
         let mut solve_us = None;
-        if tick % per_sample == 0 {
+        if scenario.replan_every_tick || tick % per_sample == 0 {
             match ctrl.replan(tick, plant.state(), command, &mut timed) {
                 Ok(info) => {
                     solve_us = Some(timed.last_us);

@@ -4,6 +4,9 @@
 //! duration_s = 20.0
 //! robot = "robots/hrp2.toml"      # optional
 //! horizon_samples = 32            # optional: overrides the robot's N (2.40)
+//! solver = "active-set"           # optional: "active-set" (default) or "clarabel"
+//! replan_every_tick = true        # optional: replan at every 5 ms tick (default) or only at
+//!                                 # every 100 ms sample (false)
 //! [weights]                       # optional overrides: velocity, jerk, cop_centering,
 //!                                 # mean_velocity, standing_cop_centering
 //! [[command]]                     # the command in force from t_s on (trunk frame)
@@ -26,6 +29,7 @@ use serde::Deserialize;
 
 use crate::controller::VelocityCommand;
 use crate::geometry::Vec2;
+use crate::qp::SolverKind;
 use crate::robot::CostWeights;
 
 /// Longest scenario accepted, seconds.
@@ -143,6 +147,13 @@ pub struct Scenario {
     /// steps of preview, Section 2.3.2).
     #[serde(default)]
     pub horizon_samples: Option<usize>,
+    /// QP solver.
+    #[serde(default)]
+    pub solver: SolverKind,
+    /// Replan at every control tick from the current state (the first interval of the model
+    /// shorter than T), instead of at every MPC sample only.
+    #[serde(default = "default_replan_every_tick")]
+    pub replan_every_tick: bool,
     /// Weight overrides.
     #[serde(default)]
     pub weights: WeightOverrides,
@@ -152,6 +163,10 @@ pub struct Scenario {
     /// Pushes.
     #[serde(default)]
     pub push: Vec<PushEntry>,
+}
+
+fn default_replan_every_tick() -> bool {
+    true
 }
 
 impl Scenario {

@@ -7,7 +7,6 @@ use std::path::{Path, PathBuf};
 
 use walkgen::geometry::{ConvexPolygon, Pose2, Vec2};
 use walkgen::model::GRAVITY_M_S2;
-use walkgen::qp::ClarabelSolver;
 use walkgen::robot::{Foot, Robot};
 use walkgen::sim::record::{SupportLabel, TrajectoryRow};
 use walkgen::sim::{Scenario, SimResult, run};
@@ -17,7 +16,7 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Loads a shipped scenario and its robot, and runs it with clarabel.
+/// Loads a shipped scenario and its robot, and runs it with the scenario's solver.
 pub fn run_shipped(name: &str) -> (Scenario, Robot, SimResult) {
     let path = root().join("scenarios").join(name);
     let scenario = Scenario::load(&path).expect("scenario loads");
@@ -34,12 +33,8 @@ pub fn run_text(text: &str) -> (Scenario, Robot, SimResult) {
 fn run_scenario(scenario: Scenario, path: &Path) -> (Scenario, Robot, SimResult) {
     let robot_path = scenario.robot_path(path, Some(&root().join("robots/hrp2.toml")));
     let robot = Robot::load(&robot_path).expect("robot loads");
-    let result = run(
-        &scenario,
-        &robot,
-        &mut ClarabelSolver::new(),
-        &mut |_, _| {},
-    );
+    let mut solver = scenario.solver.build();
+    let result = run(&scenario, &robot, solver.as_mut(), &mut |_, _| {});
     (scenario, robot, result)
 }
 

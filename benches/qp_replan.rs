@@ -1,0 +1,274 @@
+//! Per-replan QP solve time on the QP sequences the LMPC really produces, every solver on the
+//! same sequence in the same run (so ratios are meaningful on a noisy machine):
+//! - **clarabel-cold**: a fresh Clarabel object per QP;
+//! - **clarabel-reused**: one `ClarabelSolver` (objects reused through `update_*` per pattern);
+//! - **active-set-cold**: the active-set solver without warm start (Hessian factor cache on);
+//! - **active-set-warm**: the active-set solver warm-started from the previous active set.
+//!
+//! Sequences: the thesis scenario (2.3.1) and the rotation scenario, recorded once each with
+//! replans every 100 ms sample and every 5 ms tick. Each mode solves each sequence in order
+//! (warm starts see the real predecessor), [`REPEATS`] rounds, modes interleaved, samples
+//! pooled. Then the whole controller tick (advance, replan, interpolate) with replans every
+//! tick, p50 / p99 / max.
+//!
+//! With `WALKGEN_EXPORT_QPS=DIR` the sequences are also written as JSON lines for
+//! `scripts/daqp_reference.py` (DAQP's own time on the same QPs).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use nalgebra::DVector;
+use walkgen::controller::WalkingController;
+use walkgen::qp::{
+    ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpError, QpProblem, QpSolver, SolveReport,
+};
+use walkgen::robot::Robot;
+use walkgen::sim::plant::LipmPlant;
+use walkgen::sim::runner::initial_configuration;
+use walkgen::sim::{Scenario, run};
+
+const SCENARIOS: [&str; 2] = ["scenarios/thesis-2.3.1.toml", "scenarios/rotation.toml"];
+const REPEATS: usize = 3;
+const COMMAND: &str = "cargo bench --bench qp_replan";
+
+/// Drives a simulation with the active-set solver and keeps every QP.
+struct Recorder {
+    inner: ActiveSetSolver,
+    problems: Vec<QpProblem>,
+}
+
+impl QpSolver for Recorder {
+    fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
+        self.problems.push(qp.clone());
+        self.inner.solve(qp, x)
+    }
+
+    fn name(&self) -> &'static str {
+        "recorder"
+    }
+}
+
+/// A fresh Clarabel object per QP.
+struct ColdClarabel;
+
+impl QpSolver for ColdClarabel {
+    fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
+        ClarabelSolver::new().solve(qp, x)
+    }
+
+    fn name(&self) -> &'static str {
+        "clarabel-cold"
+    }
+}
+
+#[derive(Default)]
+struct Pool {
+    us: Vec<f64>,
+    iterations: u64,
+    failures: usize,
+}
+
+impl Pool {
+    fn quantile(&self, p: f64) -> f64 {
+        let mut v = self.us.clone();
+        if v.is_empty() {
+            return f64::NAN;
+        }
+        v.sort_by(f64::total_cmp);
+        v[((p * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1]
+    }
+
+    fn max(&self) -> f64 {
+        self.us.iter().copied().fold(f64::NAN, f64::max)
+    }
+
+    fn mean_iterations(&self) -> f64 {
+        self.iterations as f64 / self.us.len().max(1) as f64
+    }
+}
+
+fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".into())
+}
+
+fn load(path: &Path) -> (Scenario, Robot) {
+    let scenario = Scenario::load(path).expect("scenario loads");
+    let robot = Robot::load(&scenario.robot_path(path, None)).expect("robot loads");
+    (scenario, robot)
+}
+
+fn record(path: &Path, every_tick: bool) -> Vec<QpProblem> {
+    let (mut scenario, robot) = load(path);
+    scenario.replan_every_tick = every_tick;
+    let mut recorder = Recorder {
+        inner: ActiveSetSolver::new(ActiveSetSettings::default()),
+        problems: Vec::new(),
+    };
+    run(&scenario, &robot, &mut recorder, &mut |_, _| {});
+    recorder.problems
+}
+
+fn time_sequence(solver: &mut dyn QpSolver, problems: &[QpProblem], pool: &mut Pool) {
+    let mut x = DVector::zeros(0);
+    for qp in problems {
+        let start = Instant::now();
+        let out = solver.solve(qp, &mut x);
+        let us = start.elapsed().as_secs_f64() * 1e6;
+        match out {
+            Ok(r) => {
+                pool.us.push(us);
+                pool.iterations += u64::from(r.iterations);
+            }
+            Err(_) => pool.failures += 1,
+        }
+    }
+}
+
+const MODES: [&str; 4] = [
+    "clarabel-cold",
+    "clarabel-reused",
+    "active-set-cold",
+    "active-set-warm",
+];
+
+fn solver_for(mode: &str) -> Box<dyn QpSolver> {
+    match mode {
+        "clarabel-cold" => Box::new(ColdClarabel),
+        "clarabel-reused" => Box::new(ClarabelSolver::new()),
+        "active-set-cold" => Box::new(ActiveSetSolver::new(ActiveSetSettings {
+            warm_start: false,
+            ..ActiveSetSettings::default()
+        })),
+        _ => Box::new(ActiveSetSolver::new(ActiveSetSettings::default())),
+    }
+}
+
+/// Whole controller tick (advance, replan every tick, reference) on the scenario.
+fn tick_times(path: &Path) -> Pool {
+    let (scenario, robot) = load(path);
+    let weights = scenario.weights.apply(robot.weights);
+    let (com, left, right) = initial_configuration(&robot);
+    let mut ctrl = WalkingController::new(&robot, weights, com, left, right);
+    let mut plant = LipmPlant::new(com);
+    let mut solver = scenario.solver.build();
+    let dt = robot.timing.control_period_s;
+    let ticks = (scenario.duration_s / dt).round() as u64;
+    let mut pool = Pool::default();
+    for tick in 0..=ticks {
+        plant.push(scenario.pushes_at(tick, dt));
+        let command = scenario.command_at(tick as f64 * dt);
+        let start = Instant::now();
+        ctrl.advance(tick);
+        let ok = ctrl
+            .replan(tick, plant.state(), command, solver.as_mut())
+            .is_ok();
+        let reference = ctrl.reference(tick);
+        pool.us.push(start.elapsed().as_secs_f64() * 1e6);
+        pool.failures += usize::from(!ok);
+        plant.step(reference.jerk_m_s3, dt);
+    }
+    pool
+}
+
+fn export(dir: &Path, name: &str, problems: &[QpProblem]) -> std::io::Result<PathBuf> {
+    std::fs::create_dir_all(dir)?;
+    let path = dir.join(format!("{name}.jsonl"));
+    let mut out = std::io::BufWriter::new(std::fs::File::create(&path)?);
+    for qp in problems {
+        let h: Vec<f64> = qp.hessian.iter().copied().collect();
+        let a: Vec<f64> = qp.constraints.transpose().iter().copied().collect();
+        let line = serde_json::json!({
+            "n": qp.num_variables(),
+            "m": qp.num_constraints(),
+            "H_colmajor": h,
+            "f": qp.gradient.as_slice(),
+            "A_rowmajor": a,
+            "b": qp.upper.as_slice(),
+        });
+        writeln!(out, "{line}")?;
+    }
+    Ok(path)
+}
+
+fn main() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let export_dir = std::env::var_os("WALKGEN_EXPORT_QPS").map(PathBuf::from);
+    println!("# walkgen: per-replan QP solve time, all solvers on the same QP sequences");
+    println!("# reproduce: {COMMAND}");
+    println!(
+        "# machine:   {} (nproc {})",
+        cpu_model(),
+        std::thread::available_parallelism().map_or(0, |n| n.get())
+    );
+    println!("# {REPEATS} rounds, modes interleaved, samples pooled; times in microseconds");
+    println!();
+    println!(
+        "{:<28} {:<7} {:<16} {:>6} {:>5} {:>9} {:>9} {:>9} {:>7}",
+        "scenario", "replan", "mode", "QPs", "fail", "p50_us", "p99_us", "max_us", "iter"
+    );
+    for rel in SCENARIOS {
+        let path = root.join(rel);
+        for every_tick in [false, true] {
+            let problems = record(&path, every_tick);
+            let replan = if every_tick { "tick" } else { "sample" };
+            if let Some(dir) = &export_dir {
+                let stem = Path::new(rel).file_stem().unwrap().to_string_lossy();
+                match export(dir, &format!("{stem}-{replan}"), &problems) {
+                    Ok(p) => eprintln!("exported {}", p.display()),
+                    Err(e) => eprintln!("export failed: {e}"),
+                }
+            }
+            let mut pools: Vec<Pool> = MODES.iter().map(|_| Pool::default()).collect();
+            for _ in 0..REPEATS {
+                for (mode, pool) in MODES.iter().zip(pools.iter_mut()) {
+                    let mut solver = solver_for(mode);
+                    time_sequence(solver.as_mut(), &problems, pool);
+                }
+            }
+            for (mode, pool) in MODES.iter().zip(&pools) {
+                println!(
+                    "{:<28} {:<7} {:<16} {:>6} {:>5} {:>9.1} {:>9.1} {:>9.1} {:>7.1}",
+                    rel,
+                    replan,
+                    mode,
+                    problems.len(),
+                    pool.failures,
+                    pool.quantile(0.5),
+                    pool.quantile(0.99),
+                    pool.max(),
+                    pool.mean_iterations()
+                );
+            }
+            println!(
+                "{:<28} {:<7} ratio clarabel-reused / active-set-warm: p50 {:.0}x, p99 {:.0}x",
+                rel,
+                replan,
+                pools[1].quantile(0.5) / pools[3].quantile(0.5),
+                pools[1].quantile(0.99) / pools[3].quantile(0.99)
+            );
+        }
+    }
+    println!();
+    println!("# whole controller tick (advance + replan every tick + reference), scenario solver");
+    for rel in SCENARIOS {
+        let pool = tick_times(&root.join(rel));
+        println!(
+            "{:<28} tick    {:>6} ticks, {} failed replans: p50 {:.1} us, p99 {:.1} us, max {:.1} us",
+            rel,
+            pool.us.len(),
+            pool.failures,
+            pool.quantile(0.5),
+            pool.quantile(0.99),
+            pool.max()
+        );
+    }
+}

@@ -1,0 +1,283 @@
+//! The Hessian side of the active-set solver: the inverse Cholesky factor `L^-T` of `H`
+//! (`H = L L'`), which is the solver's initial `J` matrix, and a cache of those factors keyed
+//! by the Hessian's contents. In the LMPC the Hessian depends only on the gait phase (which
+//! samples belong to which step, how many steps, the length of the first interval), so a
+//! receding horizon meets the same few Hessians again and again.
+//!
+//! A Hessian that is only semi-definite (a footstep that appears in no cost term) has zero
+//! pivots; they are replaced by a small positive value `e_i` and recorded, so the solver works
+//! on `H + diag(e)` and removes the difference by proximal iterations.
+
+use crate::qp::QpError;
+
+/// Pivots below this fraction of the largest diagonal entry count as zero.
+const ZERO_PIVOT: f64 = 1e-11;
+/// Pivots below minus this fraction of the largest diagonal entry prove non-convexity.
+const NEGATIVE_PIVOT: f64 = 1e-9;
+/// A zero pivot is replaced by this fraction of the largest diagonal entry.
+const PROXIMAL_WEIGHT: f64 = 1e-7;
+
+/// One factored Hessian.
+#[derive(Debug, Clone)]
+pub(super) struct Factor {
+    /// Dimension.
+    pub n: usize,
+    /// `L^-T`, upper triangular, column-major with stride `n`.
+    pub inv_chol_t: Vec<f64>,
+    /// The diagonal `e` added to the zero pivots (all zero for a definite Hessian).
+    pub proximal: Vec<f64>,
+    /// True when some `e_i > 0`.
+    pub is_proximal: bool,
+}
+
+impl Factor {
+    fn with_capacity(n: usize) -> Self {
+        Self {
+            n: 0,
+            inv_chol_t: Vec::with_capacity(n * n),
+            proximal: Vec::with_capacity(n),
+            is_proximal: false,
+        }
+    }
+
+    /// Factors the column-major `n x n` symmetric `h` (only its lower triangle is read),
+    /// using `l` (n * n) as scratch.
+    fn compute(&mut self, h: &[f64], n: usize, l: &mut Vec<f64>) -> Result<(), QpError> {
+        self.n = n;
+        resize(l, n * n);
+        resize(&mut self.inv_chol_t, n * n);
+        resize(&mut self.proximal, n);
+        self.is_proximal = false;
+        let max_diag = (0..n).map(|i| h[i * n + i]).fold(0.0_f64, f64::max);
+        if max_diag <= 0.0 && n > 0 {
+            return Err(QpError::NotConvex {
+                pivot: 0,
+                value: h[0],
+            });
+        }
+        // Cholesky, column by column (lower triangle of `l`, column-major).
+        for j in 0..n {
+            let mut d = h[j * n + j];
+            for k in 0..j {
+                d -= l[k * n + j] * l[k * n + j];
+            }
+            self.proximal[j] = 0.0;
+            if d < -NEGATIVE_PIVOT * max_diag {
+                return Err(QpError::NotConvex { pivot: j, value: d });
+            }
+            if d <= ZERO_PIVOT * max_diag {
+                let e = PROXIMAL_WEIGHT * max_diag;
+                self.proximal[j] = e - d;
+                self.is_proximal = true;
+                d = e;
+            }
+            let ljj = d.sqrt();
+            l[j * n + j] = ljj;
+            for i in (j + 1)..n {
+                let mut v = h[j * n + i];
+                for k in 0..j {
+                    v -= l[k * n + i] * l[k * n + j];
+                }
+                l[j * n + i] = v / ljj;
+            }
+            for i in 0..j {
+                l[j * n + i] = 0.0;
+            }
+        }
+        // L^-1 by forward substitution, one column of the identity at a time; stored
+        // transposed, so column c of L^-T is row c of L^-1.
+        let u = &mut self.inv_chol_t;
+        u.iter_mut().for_each(|v| *v = 0.0);
+        for c in 0..n {
+            // Solve L y = e_c; y_i = 0 for i < c. Write y_i into U[c, i] = u[i * n + c].
+            for i in c..n {
+                let mut v = if i == c { 1.0 } else { 0.0 };
+                for k in c..i {
+                    v -= l[k * n + i] * u[k * n + c];
+                }
+                u[i * n + c] = v / l[i * n + i];
+            }
+        }
+        Ok(())
+    }
+}
+
+fn resize(v: &mut Vec<f64>, len: usize) {
+    if v.len() != len {
+        v.resize(len, 0.0);
+    }
+}
+
+/// A least-recently-used cache of [`Factor`]s keyed by the Hessian's contents.
+#[derive(Debug, Clone)]
+pub(super) struct FactorCache {
+    entries: Vec<Entry>,
+    clock: u64,
+    scratch: Vec<f64>,
+    hits: u64,
+    misses: u64,
+}
+
+#[derive(Debug, Clone)]
+struct Entry {
+    hash: u64,
+    /// The lower triangle of the Hessian it was built from, packed by columns.
+    hessian: Vec<f64>,
+    factor: Factor,
+    used: u64,
+    valid: bool,
+}
+
+impl FactorCache {
+    /// A cache of `slots` factors of dimension up to `n`, all storage allocated now.
+    pub fn new(slots: usize, n: usize) -> Self {
+        let entries = (0..slots.max(1))
+            .map(|_| Entry {
+                hash: 0,
+                hessian: Vec::with_capacity(n * (n + 1) / 2),
+                factor: Factor::with_capacity(n),
+                used: 0,
+                valid: false,
+            })
+            .collect();
+        Self {
+            entries,
+            clock: 0,
+            scratch: Vec::with_capacity(n * n),
+            hits: 0,
+            misses: 0,
+        }
+    }
+
+    /// (hits, misses) so far.
+    pub fn counts(&self) -> (u64, u64) {
+        (self.hits, self.misses)
+    }
+
+    /// The factor of the column-major `n x n` Hessian `h`, computed on a miss.
+    pub fn get(&mut self, h: &[f64], n: usize) -> Result<&Factor, QpError> {
+        self.clock += 1;
+        let hash = hash_lower(h, n);
+        let hit = self.entries.iter().position(|e| {
+            e.valid && e.hash == hash && e.factor.n == n && same_lower(&e.hessian, h, n)
+        });
+        let index = match hit {
+            Some(i) => {
+                self.hits += 1;
+                i
+            }
+            None => {
+                self.misses += 1;
+                let i = self
+                    .entries
+                    .iter()
+                    .enumerate()
+                    .min_by_key(|(_, e)| if e.valid { e.used } else { 0 })
+                    .map(|(i, _)| i)
+                    .unwrap_or(0);
+                let entry = &mut self.entries[i];
+                entry.valid = false;
+                entry.factor.compute(h, n, &mut self.scratch)?;
+                entry.hessian.clear();
+                for c in 0..n {
+                    entry.hessian.extend_from_slice(&h[c * n + c..(c + 1) * n]);
+                }
+                entry.hash = hash;
+                entry.valid = true;
+                i
+            }
+        };
+        let entry = &mut self.entries[index];
+        entry.used = self.clock;
+        Ok(&entry.factor)
+    }
+}
+
+/// FNV-1a over the bits of the lower triangle.
+fn hash_lower(h: &[f64], n: usize) -> u64 {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325 ^ n as u64;
+    for c in 0..n {
+        for v in &h[c * n + c..(c + 1) * n] {
+            hash ^= v.to_bits();
+            hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    hash
+}
+
+fn same_lower(packed: &[f64], h: &[f64], n: usize) -> bool {
+    let mut at = 0;
+    for c in 0..n {
+        let col = &h[c * n + c..(c + 1) * n];
+        if packed.get(at..at + col.len()) != Some(col) {
+            return false;
+        }
+        at += col.len();
+    }
+    at == packed.len()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spd(n: usize) -> Vec<f64> {
+        // H = B'B + I with a fixed B.
+        let b: Vec<f64> = (0..n * n)
+            .map(|k| ((k * 7 + 3) % 11) as f64 / 11.0 - 0.5)
+            .collect();
+        let mut h = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                let mut v = if i == j { 1.0 } else { 0.0 };
+                for k in 0..n {
+                    v += b[i * n + k] * b[j * n + k];
+                }
+                h[j * n + i] = v;
+            }
+        }
+        h
+    }
+
+    #[test]
+    fn inverse_factor_inverts_the_hessian() {
+        let n = 7;
+        let h = spd(n);
+        let mut cache = FactorCache::new(2, n);
+        let f = cache.get(&h, n).unwrap().clone();
+        assert!(!f.is_proximal);
+        // U U' H = I.
+        let u = &f.inv_chol_t;
+        for i in 0..n {
+            for j in 0..n {
+                let mut v = 0.0;
+                for k in 0..n {
+                    let uut_ik: f64 = (0..n).map(|c| u[c * n + i] * u[c * n + k]).sum();
+                    v += uut_ik * h[j * n + k];
+                }
+                let want = if i == j { 1.0 } else { 0.0 };
+                assert!((v - want).abs() < 1e-10, "({i},{j}) = {v}");
+            }
+        }
+        assert_eq!(cache.counts(), (0, 1));
+        cache.get(&h, n).unwrap();
+        assert_eq!(cache.counts(), (1, 1));
+    }
+
+    #[test]
+    fn semi_definite_hessians_get_a_proximal_diagonal_and_indefinite_ones_fail() {
+        let mut h = vec![0.0; 9];
+        h[0] = 2.0;
+        h[4] = 0.0;
+        h[8] = 1.0;
+        let mut cache = FactorCache::new(1, 3);
+        let f = cache.get(&h, 3).unwrap();
+        assert!(f.is_proximal);
+        assert!(f.proximal[1] > 0.0 && f.proximal[0] == 0.0 && f.proximal[2] == 0.0);
+        h[4] = -1.0;
+        assert!(matches!(
+            cache.get(&h, 3),
+            Err(QpError::NotConvex { pivot: 1, .. })
+        ));
+    }
+}

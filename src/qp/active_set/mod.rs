@@ -1,0 +1,500 @@
+//! A dense dual active-set QP solver after Goldfarb and Idnani (1983), written for the
+//! receding horizon of the LMPC (thesis 2.5.2):
+//! - it starts from the unconstrained minimum `-H^-1 q` and adds the most violated row at each
+//!   step, taking partial steps that drop rows so the multipliers stay non-negative; the
+//!   factorization of the working set ([`working_set`]) is updated, never recomputed;
+//! - the inverse Cholesky factor of `H` comes from a cache keyed by the Hessian
+//!   ([`factor`]), so a Hessian seen before (the same gait phase) costs no factorization;
+//! - it warm-starts from the previous problem's active set, matched by [`RowKey`]: the rows
+//!   are factored, the equality-constrained minimum is taken, rows with negative multipliers
+//!   are dropped, and the dual method continues from there (a dual method stays correct from any
+//!   such start, a good guess only saves iterations). A failed warm start is retried cold;
+//! - a semi-definite Hessian (a footstep that no cost term sees) is handled by proximal
+//!   iterations on the zero pivots;
+//! - all storage is allocated at construction for the configured dimensions: a solve within
+//!   them allocates nothing.
+
+mod factor;
+mod working_set;
+
+use nalgebra::DVector;
+
+use self::factor::{Factor, FactorCache};
+use self::working_set::{WorkingSet, axpy, dot};
+use super::{QpError, QpProblem, QpSolver, RowKey, SolveReport};
+
+/// A row whose normal keeps less than this fraction of its length outside the span of the
+/// active normals counts as linearly dependent on them.
+const DEPENDENT: f64 = 1e-10;
+/// Dual direction entries below this (relative to the largest) count as zero.
+const ZERO_DIRECTION: f64 = 1e-12;
+
+/// Proximal iterations stop when the centre moves less than this fraction of its size.
+const PROXIMAL_STALL: f64 = 1e-9;
+
+/// Settings of the [`ActiveSetSolver`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActiveSetSettings {
+    /// Additions plus removals allowed in one attempt (warm or cold) before giving up.
+    pub max_iterations: u32,
+    /// Largest accepted violation `a_i x - b_i` at the solution, in the units of `b`.
+    pub primal_tolerance: f64,
+    /// Start from the previous problem's active set.
+    pub warm_start: bool,
+    /// Hessian factors kept.
+    pub cache_slots: usize,
+    /// Variables provisioned at construction (larger problems grow the storage once).
+    pub max_variables: usize,
+    /// Constraint rows provisioned at construction.
+    pub max_constraints: usize,
+    /// Proximal iterations allowed for a semi-definite Hessian.
+    pub max_proximal_iterations: u32,
+}
+
+impl Default for ActiveSetSettings {
+    fn default() -> Self {
+        Self {
+            max_iterations: 500,
+            primal_tolerance: 1e-9,
+            warm_start: true,
+            cache_slots: 256,
+            max_variables: 48,
+            max_constraints: 192,
+            max_proximal_iterations: 200,
+        }
+    }
+}
+
+/// Counters of an [`ActiveSetSolver`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ActiveSetStats {
+    /// Successful solves.
+    pub solves: u64,
+    /// Solves that started from a non-empty previous active set.
+    pub warm_starts: u64,
+    /// Warm starts that failed and were retried cold.
+    pub cold_retries: u64,
+    /// Hessian factor cache hits and misses.
+    pub cache_hits: u64,
+    /// Hessian factorizations computed.
+    pub cache_misses: u64,
+    /// Solves whose dimensions exceeded the provisioned storage (which then grew).
+    pub grown: u64,
+}
+
+/// Vectors of one solve.
+#[derive(Debug, Clone)]
+struct Workspace {
+    x: Vec<f64>,
+    slack: Vec<f64>,
+    normal: Vec<f64>,
+    d: Vec<f64>,
+    z: Vec<f64>,
+    dual: Vec<f64>,
+    w: Vec<f64>,
+    c: Vec<f64>,
+    gradient: Vec<f64>,
+    prox_center: Vec<f64>,
+    active: Vec<bool>,
+    candidates: Vec<usize>,
+}
+
+impl Workspace {
+    fn new(n: usize, m: usize) -> Self {
+        let v = |len: usize| Vec::with_capacity(len);
+        Self {
+            x: v(n),
+            slack: v(m),
+            normal: v(n),
+            d: v(n),
+            z: v(n),
+            dual: v(n),
+            w: v(n),
+            c: v(n),
+            gradient: v(n),
+            prox_center: v(n),
+            active: Vec::with_capacity(m),
+            candidates: Vec::with_capacity(n),
+        }
+    }
+
+    fn fits(&self, n: usize, m: usize) -> bool {
+        self.x.capacity() >= n && self.slack.capacity() >= m && self.candidates.capacity() >= n
+    }
+
+    fn size(&mut self, n: usize, m: usize) {
+        for v in [
+            &mut self.x,
+            &mut self.normal,
+            &mut self.d,
+            &mut self.z,
+            &mut self.dual,
+            &mut self.w,
+            &mut self.c,
+            &mut self.gradient,
+        ] {
+            v.resize(n, 0.0);
+        }
+        self.slack.resize(m, 0.0);
+        self.active.resize(m, false);
+    }
+}
+
+/// The dense dual active-set solver.
+#[derive(Debug, Clone)]
+pub struct ActiveSetSolver {
+    settings: ActiveSetSettings,
+    cache: FactorCache,
+    set: WorkingSet,
+    work: Workspace,
+    /// Keys of the previous solution's active rows.
+    warm_keys: Vec<RowKey>,
+    /// Dimension of the previous solution (its point seeds the proximal iterations).
+    previous_n: usize,
+    stats: ActiveSetStats,
+}
+
+/// What one attempt produced.
+struct Attempt {
+    iterations: u32,
+}
+
+impl ActiveSetSolver {
+    /// A solver with all storage for `settings.max_variables` and `settings.max_constraints`
+    /// allocated now.
+    pub fn new(settings: ActiveSetSettings) -> Self {
+        let (n, m) = (settings.max_variables, settings.max_constraints);
+        Self {
+            settings,
+            cache: FactorCache::new(settings.cache_slots, n),
+            set: WorkingSet::with_capacity(n),
+            work: Workspace::new(n, m),
+            warm_keys: Vec::with_capacity(n),
+            previous_n: 0,
+            stats: ActiveSetStats::default(),
+        }
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &ActiveSetSettings {
+        &self.settings
+    }
+
+    /// Counters so far.
+    pub fn stats(&self) -> ActiveSetStats {
+        let (hits, misses) = self.cache.counts();
+        ActiveSetStats {
+            cache_hits: hits,
+            cache_misses: misses,
+            ..self.stats
+        }
+    }
+
+    /// Forgets the previous active set: the next solve starts cold.
+    pub fn forget_active_set(&mut self) {
+        self.warm_keys.clear();
+        self.previous_n = 0;
+    }
+
+    /// Row indices of the active set at the last solution.
+    pub fn active_rows(&self) -> &[usize] {
+        &self.set.rows[..self.set.q]
+    }
+
+    /// Solves `qp` into `x`. Allocates nothing when the problem fits the provisioned
+    /// dimensions and `x` already has length n.
+    pub fn solve_into(
+        &mut self,
+        qp: &QpProblem,
+        x: &mut DVector<f64>,
+    ) -> Result<SolveReport, QpError> {
+        let (n, m) = (qp.num_variables(), qp.num_constraints());
+        if qp.hessian.shape() != (n, n) || qp.constraints.shape() != (m, n) {
+            return Err(QpError::SolverFailure {
+                reason: format!(
+                    "inconsistent QP dimensions: H {:?}, q {n}, A {:?}, b {m}",
+                    qp.hessian.shape(),
+                    qp.constraints.shape()
+                ),
+            });
+        }
+        if !self.work.fits(n, m) {
+            self.stats.grown += 1;
+            self.work = Workspace::new(n, m);
+            self.set = WorkingSet::with_capacity(n);
+            self.warm_keys = Vec::with_capacity(n);
+            self.cache = FactorCache::new(self.settings.cache_slots, n);
+        }
+        self.work.size(n, m);
+        let factor = self.cache.get(qp.hessian.as_slice(), n)?;
+
+        // Warm candidates: the rows of this problem carrying the previous active keys.
+        let work = &mut self.work;
+        work.candidates.clear();
+        if self.settings.warm_start && qp.row_keys.len() == m {
+            for key in &self.warm_keys {
+                if let Some(i) = qp.row_keys.iter().position(|k| k == key) {
+                    work.candidates.push(i);
+                }
+            }
+        }
+        let warm = !work.candidates.is_empty();
+        if warm {
+            self.stats.warm_starts += 1;
+        }
+        // Proximal iterations start from the previous solution when it has this size.
+        if factor.is_proximal {
+            work.prox_center.clear();
+            if self.previous_n == n {
+                work.prox_center.extend_from_slice(&work.x);
+            } else {
+                work.prox_center.resize(n, 0.0);
+            }
+        }
+
+        let settings = self.settings;
+        let result = match solve_proximal(&settings, factor, qp, &mut self.set, work) {
+            Err(_) if warm => {
+                self.stats.cold_retries += 1;
+                work.candidates.clear();
+                if factor.is_proximal {
+                    work.prox_center.iter_mut().for_each(|v| *v = 0.0);
+                }
+                solve_proximal(&settings, factor, qp, &mut self.set, work)
+            }
+            other => other,
+        };
+        let attempt = match result {
+            Ok(a) => a,
+            Err(e) => {
+                self.forget_active_set();
+                return Err(e);
+            }
+        };
+
+        self.warm_keys.clear();
+        if qp.row_keys.len() == m {
+            for &row in &self.set.rows[..self.set.q] {
+                self.warm_keys.push(qp.row_keys[row]);
+            }
+        }
+        self.previous_n = n;
+        self.stats.solves += 1;
+        if x.len() != n {
+            *x = DVector::zeros(n);
+        }
+        x.as_mut_slice().copy_from_slice(&work.x);
+        Ok(SolveReport {
+            objective: objective(qp, &work.x),
+            iterations: attempt.iterations,
+            warm_started: warm,
+            fell_back: false,
+        })
+    }
+}
+
+impl QpSolver for ActiveSetSolver {
+    fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
+        self.solve_into(qp, x)
+    }
+
+    fn name(&self) -> &'static str {
+        "active-set"
+    }
+}
+
+/// `1/2 x' H x + q' x` without allocating.
+fn objective(qp: &QpProblem, x: &[f64]) -> f64 {
+    let n = x.len();
+    let h = qp.hessian.as_slice();
+    let mut quad = 0.0;
+    for c in 0..n {
+        quad += x[c] * dot(&h[c * n..(c + 1) * n], x);
+    }
+    0.5 * quad + dot(qp.gradient.as_slice(), x)
+}
+
+/// Solves `qp`, with proximal iterations when the factor has zero pivots: each iteration
+/// minimizes the objective plus `1/2 (x - c)' diag(e) (x - c)` and moves the centre `c` to
+/// its solution, until the centre stops moving.
+fn solve_proximal(
+    settings: &ActiveSetSettings,
+    factor: &Factor,
+    qp: &QpProblem,
+    set: &mut WorkingSet,
+    work: &mut Workspace,
+) -> Result<Attempt, QpError> {
+    let n = qp.num_variables();
+    work.gradient.copy_from_slice(qp.gradient.as_slice());
+    if !factor.is_proximal {
+        return solve_once(settings, factor, qp, set, work);
+    }
+    let mut total = 0;
+    for _ in 0..settings.max_proximal_iterations {
+        for i in 0..n {
+            work.gradient[i] = qp.gradient[i] - factor.proximal[i] * work.prox_center[i];
+        }
+        total += solve_once(settings, factor, qp, set, work)?.iterations;
+        let mut moved: f64 = 0.0;
+        let mut size: f64 = 1.0;
+        for i in 0..n {
+            if factor.proximal[i] > 0.0 {
+                moved = moved.max((work.x[i] - work.prox_center[i]).abs());
+                size = size.max(work.x[i].abs());
+            }
+            work.prox_center[i] = work.x[i];
+        }
+        // The next iteration starts from this one's active set.
+        work.candidates.clear();
+        work.candidates.extend_from_slice(&set.rows[..set.q]);
+        // A move of `d` means a reduced gradient of `e d` along a direction the cost does not
+        // see: below 1e-9 of the point's size it is rounding, not progress.
+        if moved <= PROXIMAL_STALL * size {
+            return Ok(Attempt { iterations: total });
+        }
+    }
+    Err(QpError::IterationLimit { iterations: total })
+}
+
+/// One dual active-set run from the rows in `work.candidates` (empty: cold start), with the
+/// gradient in `work.gradient`.
+fn solve_once(
+    settings: &ActiveSetSettings,
+    factor: &Factor,
+    qp: &QpProblem,
+    set: &mut WorkingSet,
+    work: &mut Workspace,
+) -> Result<Attempt, QpError> {
+    let (n, m) = (qp.num_variables(), qp.num_constraints());
+    let a = qp.constraints.as_slice();
+    let b = qp.upper.as_slice();
+    let gather = |row: usize, out: &mut [f64]| {
+        for (c, v) in out.iter_mut().enumerate() {
+            *v = a[c * m + row];
+        }
+    };
+    set.reset(&factor.inv_chol_t, n);
+    work.active.iter_mut().for_each(|v| *v = false);
+    let mut iterations: u32 = 0;
+
+    // Factor the warm candidates (skipping dependent ones).
+    for k in 0..work.candidates.len() {
+        let row = work.candidates[k];
+        if work.active[row] {
+            continue;
+        }
+        gather(row, &mut work.normal);
+        set.transform(&work.normal, &mut work.d);
+        let total: f64 = work.d.iter().map(|v| v * v).sum();
+        if set.free_norm_sq(&work.d) > DEPENDENT * DEPENDENT * total {
+            set.add(row, 0.0, &mut work.d);
+            work.active[row] = true;
+        }
+    }
+    // The minimum with the working set as equalities; rows with negative multipliers go.
+    loop {
+        let q = set.q;
+        set.transform(&work.gradient, &mut work.c);
+        for i in 0..q {
+            work.w[i] = b[set.rows[i]];
+        }
+        set.solve_rt(&mut work.w);
+        for i in 0..q {
+            work.dual[i] = -(work.w[i] + work.c[i]);
+        }
+        set.solve_r(&mut work.dual);
+        let worst = (0..q).min_by(|&i, &k| work.dual[i].total_cmp(&work.dual[k]));
+        match worst {
+            Some(k) if work.dual[k] < 0.0 => {
+                work.active[set.rows[k]] = false;
+                set.remove(k);
+                iterations += 1;
+            }
+            _ => {
+                set.lambda[..q].copy_from_slice(&work.dual[..q]);
+                work.x.iter_mut().for_each(|v| *v = 0.0);
+                for col in 0..n {
+                    let coef = if col < q { work.w[col] } else { -work.c[col] };
+                    axpy(coef, &set.j[col * n..(col + 1) * n], &mut work.x);
+                }
+                break;
+            }
+        }
+    }
+
+    loop {
+        // The most violated row.
+        work.slack.copy_from_slice(b);
+        work.slack.iter_mut().for_each(|v| *v = -*v);
+        for c in 0..n {
+            axpy(work.x[c], &a[c * m..(c + 1) * m], &mut work.slack);
+        }
+        let mut add = None;
+        let mut worst = settings.primal_tolerance;
+        for (i, &s) in work.slack.iter().enumerate() {
+            if s > worst && !work.active[i] {
+                worst = s;
+                add = Some(i);
+            }
+        }
+        let Some(row) = add else {
+            return Ok(Attempt { iterations });
+        };
+        let mut violation = worst;
+        let mut multiplier = 0.0;
+        gather(row, &mut work.normal);
+        loop {
+            if iterations >= settings.max_iterations {
+                return Err(QpError::IterationLimit { iterations });
+            }
+            iterations += 1;
+            let q = set.q;
+            set.transform(&work.normal, &mut work.d);
+            let total: f64 = work.d.iter().map(|v| v * v).sum();
+            let free = set.free_norm_sq(&work.d);
+            let dependent = free <= DEPENDENT * DEPENDENT * total;
+            work.dual[..q].copy_from_slice(&work.d[..q]);
+            set.solve_r(&mut work.dual);
+            let largest = work.dual[..q].iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+            let mut partial = f64::INFINITY;
+            let mut blocking = 0;
+            for i in 0..q {
+                if work.dual[i] > ZERO_DIRECTION * largest.max(1.0) {
+                    let t = set.lambda[i] / work.dual[i];
+                    if t < partial {
+                        partial = t;
+                        blocking = i;
+                    }
+                }
+            }
+            let full = if dependent {
+                f64::INFINITY
+            } else {
+                violation / free
+            };
+            if !partial.is_finite() && !full.is_finite() {
+                return Err(QpError::Infeasible { rows: m, vars: n });
+            }
+            let step = partial.min(full);
+            if !dependent {
+                set.primal_direction(&work.d, &mut work.z);
+                axpy(-step, &work.z, &mut work.x);
+            }
+            for i in 0..q {
+                set.lambda[i] = (set.lambda[i] - step * work.dual[i]).max(0.0);
+            }
+            multiplier += step;
+            if full <= partial {
+                set.add(row, multiplier, &mut work.d);
+                work.active[row] = true;
+                break;
+            }
+            work.active[set.rows[blocking]] = false;
+            set.remove(blocking);
+            violation = dot(&work.normal, &work.x) - b[row];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

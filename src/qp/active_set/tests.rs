@@ -1,0 +1,171 @@
+use nalgebra::{DMatrix, DVector};
+
+use super::*;
+use crate::qp::ClarabelSolver;
+
+fn qp(h: DMatrix<f64>, g: &[f64], a: DMatrix<f64>, b: &[f64]) -> QpProblem {
+    let keys = (0..b.len() as u64).collect();
+    QpProblem {
+        hessian: h,
+        gradient: DVector::from_row_slice(g),
+        constraints: a,
+        upper: DVector::from_row_slice(b),
+        row_keys: keys,
+    }
+}
+
+fn solver() -> ActiveSetSolver {
+    ActiveSetSolver::new(ActiveSetSettings {
+        max_variables: 8,
+        max_constraints: 16,
+        cache_slots: 4,
+        ..ActiveSetSettings::default()
+    })
+}
+
+#[test]
+fn projects_onto_a_half_plane() {
+    // minimize (x0 - 1)^2 + (x1 - 2)^2 s.t. x0 + x1 <= 1: the projection (0, 1).
+    let p = qp(
+        DMatrix::from_row_slice(2, 2, &[2.0, 0.0, 0.0, 2.0]),
+        &[-2.0, -4.0],
+        DMatrix::from_row_slice(1, 2, &[1.0, 1.0]),
+        &[1.0],
+    );
+    let mut x = DVector::zeros(2);
+    let r = solver().solve_into(&p, &mut x).unwrap();
+    assert!((x[0]).abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12, "{x}");
+    assert!((r.objective - p.objective(&x)).abs() < 1e-12);
+}
+
+#[test]
+fn drops_a_row_whose_multiplier_would_turn_negative() {
+    // minimize |x - (2, 0)|^2 s.t. x1 <= 1, x0 + x1 <= 1, x0 - x1 <= 1: solution (1, 0), where
+    // the first rows added in the most-violated order are not all active at the end.
+    let p = qp(
+        DMatrix::identity(2, 2) * 2.0,
+        &[-4.0, 0.0],
+        DMatrix::from_row_slice(3, 2, &[0.0, 1.0, 1.0, 1.0, 1.0, -1.0]),
+        &[1.0, 1.0, 1.0],
+    );
+    let mut x = DVector::zeros(2);
+    solver().solve_into(&p, &mut x).unwrap();
+    assert!((x[0] - 1.0).abs() < 1e-12 && x[1].abs() < 1e-12, "{x}");
+}
+
+#[test]
+fn reports_infeasibility() {
+    let p = qp(
+        DMatrix::identity(1, 1),
+        &[0.0],
+        DMatrix::from_row_slice(2, 1, &[1.0, -1.0]),
+        &[-1.0, -1.0],
+    );
+    let err = solver().solve_into(&p, &mut DVector::zeros(1)).unwrap_err();
+    assert!(matches!(err, QpError::Infeasible { .. }), "{err:?}");
+}
+
+#[test]
+fn rejects_a_non_convex_hessian() {
+    let p = qp(
+        DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]),
+        &[0.0, 0.0],
+        DMatrix::from_row_slice(1, 2, &[1.0, 0.0]),
+        &[1.0],
+    );
+    let err = solver().solve_into(&p, &mut DVector::zeros(2)).unwrap_err();
+    assert!(
+        matches!(err, QpError::NotConvex { pivot: 1, .. }),
+        "{err:?}"
+    );
+}
+
+#[test]
+fn solves_a_semi_definite_problem_by_proximal_iterations() {
+    // minimize (x0 - x1 - 1)^2 s.t. x1 >= 0.5, x0 <= 1: the optimum is x0 - x1 = 0.5 (value
+    // 0.25) at x0 = 1, x1 = 0.5, the only point of the optimal set that is feasible.
+    let p = qp(
+        DMatrix::from_row_slice(2, 2, &[2.0, -2.0, -2.0, 2.0]),
+        &[-2.0, 2.0],
+        DMatrix::from_row_slice(2, 2, &[0.0, -1.0, 1.0, 0.0]),
+        &[-0.5, 1.0],
+    );
+    let mut x = DVector::zeros(2);
+    let r = solver().solve_into(&p, &mut x).unwrap();
+    assert!((r.objective + 1.0 - 0.25).abs() < 1e-9, "{}", r.objective);
+    assert!(p.max_violation(&x) < 1e-9);
+    assert!(
+        (x[0] - 1.0).abs() < 1e-6 && (x[1] - 0.5).abs() < 1e-6,
+        "{x}"
+    );
+}
+
+/// A random strictly convex QP that is feasible (the rows hold at a random interior point).
+fn random_qp(seed: u64, n: usize, m: usize) -> QpProblem {
+    let mut state = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let b_mat = DMatrix::from_fn(n, n, |_, _| next());
+    let h = b_mat.transpose() * &b_mat + DMatrix::identity(n, n) * 0.1;
+    let g: Vec<f64> = (0..n).map(|_| 10.0 * next()).collect();
+    let a = DMatrix::from_fn(m, n, |_, _| next());
+    let x_in = DVector::from_fn(n, |_, _| 0.2 * next());
+    let slack: Vec<f64> = (0..m).map(|_| 0.5 * (next() + 1.0)).collect();
+    let b: Vec<f64> = (0..m).map(|i| (a.row(i) * &x_in)[0] + slack[i]).collect();
+    qp(h, &g, a, &b)
+}
+
+#[test]
+fn agrees_with_clarabel_on_random_problems() {
+    let mut ours = solver();
+    let mut reference = ClarabelSolver::new();
+    for seed in 0..200 {
+        let p = random_qp(seed, 6, 12);
+        let mut x = DVector::zeros(6);
+        let mut x_ref = DVector::zeros(6);
+        let r = ours.solve_into(&p, &mut x).unwrap();
+        let r_ref = reference.solve(&p, &mut x_ref).unwrap();
+        let rel = (r.objective - r_ref.objective).abs() / r_ref.objective.abs().max(1.0);
+        assert!(
+            rel < 1e-7,
+            "seed {seed}: {} vs {}",
+            r.objective,
+            r_ref.objective
+        );
+        assert!(p.max_violation(&x) < 1e-9, "seed {seed}");
+        // Clarabel stops at a 1e-8 gap, so its point is only close; ours is exact: never worse.
+        assert!(r.objective <= r_ref.objective + 1e-9 * r_ref.objective.abs().max(1.0));
+        assert!((&x - &x_ref).amax() < 1e-4, "seed {seed}");
+    }
+}
+
+#[test]
+fn warm_and_cold_starts_reach_the_same_point() {
+    let mut warm = solver();
+    let mut cold = ActiveSetSolver::new(ActiveSetSettings {
+        warm_start: false,
+        ..*warm.settings()
+    });
+    // A sequence of nearby problems, as in a receding horizon.
+    let base = random_qp(7, 6, 12);
+    for k in 0..50 {
+        let mut p = base.clone();
+        p.gradient[0] += 0.3 * (k as f64 * 0.37).sin();
+        p.upper[3] += 0.1 * (k as f64 * 0.21).cos();
+        let (mut xw, mut xc) = (DVector::zeros(6), DVector::zeros(6));
+        let rw = warm.solve_into(&p, &mut xw).unwrap();
+        cold.solve_into(&p, &mut xc).unwrap();
+        assert!((&xw - &xc).amax() < 1e-10, "step {k}");
+        if k > 0 {
+            assert!(rw.warm_started);
+        }
+    }
+    assert!(warm.stats().warm_starts >= 49);
+    assert_eq!(warm.stats().cache_misses, 1);
+}

@@ -1,0 +1,38 @@
+//! The solver choice of a configuration file or a command line (`solver = "active-set"`).
+
+use serde::Deserialize;
+
+use super::{ActiveSetSettings, ActiveSetSolver, ClarabelSolver, FallbackSolver, QpSolver};
+
+/// Which QP solver the LMPC uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum SolverKind {
+    /// The warm-started dual active-set solver, falling back to Clarabel for a QP it cannot
+    /// solve (iteration cap, infeasibility, a Hessian it cannot factor).
+    #[default]
+    ActiveSet,
+    /// Clarabel alone.
+    Clarabel,
+}
+
+impl SolverKind {
+    /// The name used in files and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::ActiveSet => "active-set",
+            Self::Clarabel => "clarabel",
+        }
+    }
+
+    /// Builds the solver.
+    pub fn build(self) -> Box<dyn QpSolver> {
+        match self {
+            Self::ActiveSet => Box::new(FallbackSolver::new(
+                ActiveSetSolver::new(ActiveSetSettings::default()),
+                ClarabelSolver::new(),
+            )),
+            Self::Clarabel => Box::new(ClarabelSolver::new()),
+        }
+    }
+}

@@ -1,0 +1,220 @@
+//! The active-set solver against Clarabel on the QPs the LMPC really produces (every replan of
+//! every shipped scenario, at every MPC sample and at every tick) and on random problems of the
+//! same shape: same optimum, feasible, same first-sample CoP; infeasible problems reported.
+
+mod common;
+
+use nalgebra::{DMatrix, DVector};
+use walkgen::model::LipmPreview;
+use walkgen::qp::{
+    ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpError, QpProblem, QpSolver, SolveReport,
+};
+use walkgen::robot::Robot;
+use walkgen::sim::{Scenario, run};
+
+/// Tolerance of the reference Clarabel runs (tighter than its 1e-8 default).
+const REFERENCE_TOLERANCE: f64 = 1e-11;
+
+/// Drives the simulation with an inner solver and keeps every QP it was given.
+struct Recorder {
+    inner: ClarabelSolver,
+    problems: Vec<QpProblem>,
+}
+
+impl QpSolver for Recorder {
+    fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
+        self.problems.push(qp.clone());
+        self.inner.solve(qp, x)
+    }
+
+    fn name(&self) -> &'static str {
+        "recorder"
+    }
+}
+
+fn record(name: &str, every_tick: bool) -> (Robot, Vec<QpProblem>) {
+    let path = common::root().join("scenarios").join(name);
+    let mut scenario = Scenario::load(&path).expect("scenario loads");
+    scenario.replan_every_tick = every_tick;
+    let robot = Robot::load(&scenario.robot_path(&path, None)).expect("robot loads");
+    let mut recorder = Recorder {
+        inner: ClarabelSolver::with_tolerance(REFERENCE_TOLERANCE),
+        problems: Vec::new(),
+    };
+    run(&scenario, &robot, &mut recorder, &mut |_, _| {});
+    (robot, recorder.problems)
+}
+
+/// Worst differences over a QP sequence.
+#[derive(Debug, Default)]
+struct Worst {
+    relative_objective: f64,
+    violation: f64,
+    first_cop_m: f64,
+    count: usize,
+    warm: usize,
+    /// QPs whose reference could not be polished to an exact optimum.
+    unpolished: usize,
+}
+
+/// Solves every QP of `problems` in order with a warm-started and a cold active-set solver and
+/// with the reference, and returns the worst differences.
+fn compare(robot: &Robot, problems: &[QpProblem]) -> Worst {
+    let horizon = robot.timing.horizon_samples;
+    // |d CoP_1 / d jerk_0| is largest for a full first interval: a bound for shorter ones.
+    let model = LipmPreview::new(
+        robot.com_height_m,
+        robot.timing.sample_period_s,
+        horizon,
+        robot.timing.sample_period_s,
+    );
+    let cop_per_jerk = model.u_z[(0, 0)].abs();
+    let mut warm = ActiveSetSolver::new(ActiveSetSettings::default());
+    let mut cold = ActiveSetSolver::new(ActiveSetSettings {
+        warm_start: false,
+        ..ActiveSetSettings::default()
+    });
+    let mut reference = ClarabelSolver::with_tolerance(REFERENCE_TOLERANCE);
+    let mut worst = Worst::default();
+    let (mut xw, mut xc, mut xr) = (DVector::zeros(0), DVector::zeros(0), DVector::zeros(0));
+    for (k, qp) in problems.iter().enumerate() {
+        let rw = warm
+            .solve(qp, &mut xw)
+            .unwrap_or_else(|e| panic!("QP {k}: {e}"));
+        cold.solve(qp, &mut xc)
+            .unwrap_or_else(|e| panic!("QP {k} cold: {e}"));
+        let rr = reference.solve(qp, &mut xr).expect("reference solves");
+        let polished = polish(qp, &xr);
+        let exact_reference = polished.is_some();
+        let rr_objective = match polished {
+            Some(p) => {
+                xr = p;
+                qp.objective(&xr).min(rr.objective)
+            }
+            None => rr.objective,
+        };
+        let n = qp.num_variables();
+        let steps = n / 2 - horizon;
+        let y0 = horizon + steps;
+        let rel = (rw.objective - rr_objective).abs() / rr_objective.abs().max(1e-6);
+        let cop = cop_per_jerk * (xw[0] - xr[0]).abs().max((xw[y0] - xr[y0]).abs());
+        let cop_cold = cop_per_jerk * (xw[0] - xc[0]).abs().max((xw[y0] - xc[y0]).abs());
+        assert!(
+            cop_cold < 1e-9,
+            "QP {k}: warm and cold differ by {cop_cold} m"
+        );
+        worst.relative_objective = worst.relative_objective.max(rel);
+        worst.violation = worst.violation.max(qp.max_violation(&xw));
+        if exact_reference {
+            worst.first_cop_m = worst.first_cop_m.max(cop);
+        } else {
+            // Clarabel's point could not be polished (a degenerate active set): its point is
+            // only within its gap of the optimum, so only the objective is compared, and ours
+            // must not be worse.
+            assert!(
+                rw.objective <= rr_objective + 1e-12 * rr_objective.abs().max(1.0),
+                "QP {k}: {} above the reference {}",
+                rw.objective,
+                rr_objective
+            );
+            worst.unpolished += 1;
+        }
+        worst.count += 1;
+        worst.warm += usize::from(rw.warm_started);
+    }
+    worst
+}
+
+/// Clarabel stops at a small duality gap, which leaves its point off the optimum along the
+/// flat jerk directions by more than 1e-6 m of CoP. The exact optimum is recovered from
+/// Clarabel's active set (rows within 1e-7 of their bound): the KKT system of the problem with
+/// those rows as equalities, solved by SVD. It is accepted when it is feasible and its
+/// multipliers are non-negative, i.e. when it is the optimum; otherwise Clarabel's point stays.
+fn polish(qp: &QpProblem, x: &DVector<f64>) -> Option<DVector<f64>> {
+    [1e-7, 1e-6, 1e-5, 1e-4]
+        .into_iter()
+        .find_map(|near| polish_with(qp, x, near))
+}
+
+fn polish_with(qp: &QpProblem, x: &DVector<f64>, near: f64) -> Option<DVector<f64>> {
+    let slack = &qp.constraints * x - &qp.upper;
+    // Near-active rows, keeping a linearly independent subset (Gram-Schmidt, most active
+    // first) so that the multipliers are unique.
+    let mut candidates: Vec<usize> = (0..qp.num_constraints())
+        .filter(|&i| slack[i] > -near)
+        .collect();
+    candidates.sort_by(|&a, &b| slack[b].total_cmp(&slack[a]));
+    let mut basis: Vec<DVector<f64>> = Vec::new();
+    let mut active = Vec::new();
+    for i in candidates {
+        let row = qp.constraints.row(i).transpose();
+        let mut v = row.clone();
+        for e in &basis {
+            v -= e * e.dot(&v);
+        }
+        if v.norm() > 1e-9 * row.norm() {
+            basis.push(v.normalize());
+            active.push(i);
+        }
+    }
+    let n = qp.num_variables();
+    // Rows that only looked active (negative multiplier) are dropped one at a time.
+    for _ in 0..=active.len() {
+        let q = active.len();
+        let mut kkt = DMatrix::zeros(n + q, n + q);
+        let mut rhs = DVector::zeros(n + q);
+        kkt.view_mut((0, 0), (n, n)).copy_from(&qp.hessian);
+        for (k, &i) in active.iter().enumerate() {
+            for c in 0..n {
+                kkt[(n + k, c)] = qp.constraints[(i, c)];
+                kkt[(c, n + k)] = qp.constraints[(i, c)];
+            }
+            rhs[n + k] = qp.upper[i];
+        }
+        rhs.rows_mut(0, n).copy_from(&(-&qp.gradient));
+        let sol = kkt.svd(true, true).solve(&rhs, 1e-12).ok()?;
+        let most_negative = (0..q).min_by(|&a, &b| sol[n + a].total_cmp(&sol[n + b]));
+        match most_negative {
+            Some(k) if sol[n + k] < -1e-9 => {
+                active.remove(k);
+            }
+            _ => {
+                let polished = sol.rows(0, n).into_owned();
+                return (qp.max_violation(&polished) < 1e-9).then_some(polished);
+            }
+        }
+    }
+    None
+}
+
+fn check_scenario(name: &str, every_tick: bool) {
+    let (robot, problems) = record(name, every_tick);
+    let w = compare(&robot, &problems);
+    println!("{name} (every tick: {every_tick}): {w:?}");
+    assert!(w.count > 100, "{name}: only {} QPs", w.count);
+    assert!(w.relative_objective < 1e-7, "{name}: {w:?}");
+    assert!(w.violation < 1e-7, "{name}: {w:?}");
+    assert!(w.first_cop_m < 1e-6, "{name}: {w:?}");
+    // The CoP comparison must not be vacuous: most references are exact optima.
+    assert!(w.unpolished * 4 <= w.count * 3, "{name}: {w:?}");
+}
+
+#[test]
+fn same_optimum_on_every_shipped_scenario_replanned_every_sample() {
+    for name in [
+        "thesis-2.3.1.toml",
+        "fig-2.2-velocity-only.toml",
+        "fig-2.3-jerk.toml",
+        "fig-2.4-cop-centering.toml",
+        "fig-2.5-mean-velocity.toml",
+        "rotation.toml",
+        "start-stop.toml",
+    ] {
+        check_scenario(name, false);
+    }
+}
+
+#[test]
+fn same_optimum_on_the_thesis_scenario_replanned_every_tick() {
+    check_scenario("thesis-2.3.1.toml", true);
+}
