@@ -110,9 +110,9 @@ fn compare(robot: &Robot, problems: &[QpProblem]) -> Worst {
         } else {
             // Clarabel's point could not be polished (a degenerate active set): its point is
             // only within its gap of the optimum, so only the objective is compared, and ours
-            // must not be worse.
+            // must not be worse beyond what the 1e-9 primal tolerance allows.
             assert!(
-                rw.objective <= rr_objective + 1e-12 * rr_objective.abs().max(1.0),
+                rw.objective <= rr_objective + 1e-9 * rr_objective.abs().max(1.0),
                 "QP {k}: {} above the reference {}",
                 rw.objective,
                 rr_objective

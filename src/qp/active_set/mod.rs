@@ -15,11 +15,13 @@
 //!   them allocates nothing.
 
 mod factor;
+mod fast_warm;
 mod working_set;
 
 use nalgebra::DVector;
 
 use self::factor::{Factor, FactorCache};
+use self::fast_warm::FastWarm;
 use self::working_set::{WorkingSet, axpy, dot};
 use super::{QpError, QpProblem, QpSolver, RowKey, SolveReport};
 
@@ -97,6 +99,7 @@ struct Workspace {
     prox_center: Vec<f64>,
     active: Vec<bool>,
     candidates: Vec<usize>,
+    fast: FastWarm,
 }
 
 impl Workspace {
@@ -115,6 +118,7 @@ impl Workspace {
             prox_center: v(n),
             active: Vec::with_capacity(m),
             candidates: Vec::with_capacity(n),
+            fast: FastWarm::with_capacity(n),
         }
     }
 
@@ -327,6 +331,30 @@ fn solve_proximal(
     let n = qp.num_variables();
     work.gradient.copy_from_slice(qp.gradient.as_slice());
     if !factor.is_proximal {
+        if !work.candidates.is_empty() {
+            let Workspace {
+                fast,
+                candidates,
+                x,
+                slack,
+                active,
+                ..
+            } = work;
+            // Distinct candidates only.
+            active.iter_mut().for_each(|v| *v = false);
+            candidates.retain(|&r| !std::mem::replace(&mut active[r], true));
+            if fast.try_solve(
+                factor,
+                qp,
+                candidates,
+                settings.primal_tolerance,
+                x,
+                slack,
+                set,
+            ) {
+                return Ok(Attempt { iterations: 0 });
+            }
+        }
         return solve_once(settings, factor, qp, set, work);
     }
     let mut total = 0;

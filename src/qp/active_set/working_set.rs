@@ -60,6 +60,19 @@ impl WorkingSet {
         }
     }
 
+    /// Records `rows` with multipliers `lambda` as the active set without factoring it (the
+    /// fast warm path found them optimal; `J` and `R` are not valid afterwards).
+    pub fn assign(&mut self, n: usize, rows: &[usize], lambda: &[f64]) {
+        self.n = n;
+        if self.rows.len() < n {
+            self.rows.resize(n, 0);
+            self.lambda.resize(n, 0.0);
+        }
+        self.q = rows.len();
+        self.rows[..rows.len()].copy_from_slice(rows);
+        self.lambda[..rows.len()].copy_from_slice(lambda);
+    }
+
     /// `d = J' a`.
     pub fn transform(&self, a: &[f64], d: &mut [f64]) {
         let n = self.n;
