@@ -218,3 +218,87 @@ fn same_optimum_on_every_shipped_scenario_replanned_every_sample() {
 fn same_optimum_on_the_thesis_scenario_replanned_every_tick() {
     check_scenario("thesis-2.3.1.toml", true);
 }
+
+/// A small deterministic generator (splitmix64), uniform in [-1, 1).
+struct Random(u64);
+
+impl Random {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+}
+
+#[test]
+fn same_optimum_on_random_feasible_problems_of_the_lmpc_shape() {
+    // The real Hessians and constraint matrices of the thesis and rotation scenarios, with
+    // random linear terms and random bounds that hold at a random point near the real optimum
+    // (some with zero slack, so that degenerate active sets occur).
+    let mut random = Random(2012);
+    let mut problems = Vec::new();
+    let mut robot = None;
+    for name in ["thesis-2.3.1.toml", "rotation.toml"] {
+        let (r, recorded) = record(name, false);
+        robot = Some(r);
+        let mut reference = ClarabelSolver::new();
+        for base in recorded.iter().step_by(2) {
+            let mut x = DVector::zeros(0);
+            reference.solve(base, &mut x).expect("recorded QP solves");
+            for _ in 0..5 {
+                let mut qp = base.clone();
+                let point = x.map(|v| v + 0.02 * random.next());
+                let rows = &qp.constraints * &point;
+                for i in 0..qp.num_constraints() {
+                    let slack = 0.01 * (random.next() + 1.0);
+                    qp.upper[i] = rows[i] + if random.next() > 0.8 { 0.0 } else { slack };
+                }
+                for v in qp.gradient.iter_mut() {
+                    *v *= 1.0 + 0.5 * random.next();
+                    *v += 0.01 * random.next();
+                }
+                problems.push(qp);
+            }
+        }
+    }
+    let robot = robot.expect("scenarios ran");
+    let w = compare(&robot, &problems);
+    println!("random: {w:?}");
+    assert!(problems.len() >= 1000, "{} problems", problems.len());
+    assert!(w.relative_objective < 1e-7, "{w:?}");
+    assert!(w.violation < 1e-7, "{w:?}");
+    assert!(w.first_cop_m < 1e-6, "{w:?}");
+    assert!(w.unpolished * 4 <= w.count * 3, "{w:?}");
+}
+
+#[test]
+fn infeasible_problems_are_reported_as_infeasible() {
+    let (_, recorded) = record("thesis-2.3.1.toml", false);
+    let mut active_set = ActiveSetSolver::new(ActiveSetSettings::default());
+    let mut reference = ClarabelSolver::new();
+    let mut checked = 0;
+    for base in recorded.iter().step_by(10) {
+        // A contradiction inside the real rows: the first row bounded below by more than its
+        // own upper bound (`a x <= b` and `-a x <= -b - 0.01`).
+        let mut qp = base.clone();
+        let m = qp.num_constraints();
+        let n = qp.num_variables();
+        let mut a = qp.constraints.clone().insert_row(m, 0.0);
+        for c in 0..n {
+            a[(m, c)] = -qp.constraints[(0, c)];
+        }
+        qp.constraints = a;
+        qp.upper = qp.upper.clone().insert_row(m, -qp.upper[0] - 0.01);
+        qp.row_keys.push(u64::MAX);
+        let mut x = DVector::zeros(n);
+        let ours = active_set.solve(&qp, &mut x).unwrap_err();
+        let theirs = reference.solve(&qp, &mut x).unwrap_err();
+        assert!(matches!(ours, QpError::Infeasible { .. }), "{ours:?}");
+        assert!(matches!(theirs, QpError::Infeasible { .. }), "{theirs:?}");
+        checked += 1;
+    }
+    assert!(checked > 10);
+}

@@ -154,7 +154,12 @@ impl Lmpc {
     /// Assembles the QP of one replan.
     pub fn build(&self, input: &LmpcInput) -> LmpcQp {
         let step_anchors = self.resolve_steps(input);
-        let step_vars = step_anchors.iter().filter_map(|a| a.var).count();
+        // The aligned final step shares its previous step's variable: count distinct ones.
+        let step_vars = step_anchors
+            .iter()
+            .filter_map(|a| a.var)
+            .max()
+            .map_or(0, |last| last + 1);
         let regions: Vec<Region> = input
             .gait
             .samples

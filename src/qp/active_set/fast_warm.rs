@@ -79,13 +79,19 @@ impl FastWarm {
         // Cholesky of the Gram matrix M M', row by row.
         for i in 0..q {
             for j in 0..=i {
-                let mut s = dot(&self.rows[i * n..(i + 1) * n], &self.rows[j * n..(j + 1) * n]);
+                let mut s = dot(
+                    &self.rows[i * n..(i + 1) * n],
+                    &self.rows[j * n..(j + 1) * n],
+                );
                 for k in 0..j {
                     s -= self.gram[k * q + i] * self.gram[k * q + j];
                 }
                 if i == j {
                     // Nearly dependent rows: leave them to the full method.
-                    let norm = dot(&self.rows[i * n..(i + 1) * n], &self.rows[i * n..(i + 1) * n]);
+                    let norm = dot(
+                        &self.rows[i * n..(i + 1) * n],
+                        &self.rows[i * n..(i + 1) * n],
+                    );
                     if s <= 1e-10 * norm {
                         return false;
                     }
@@ -130,7 +136,11 @@ impl FastWarm {
         }
         x.iter_mut().for_each(|v| *v = 0.0);
         for col in 0..n {
-            axpy(self.w[col], &u[col * n..col * n + col + 1], &mut x[..col + 1]);
+            axpy(
+                self.w[col],
+                &u[col * n..col * n + col + 1],
+                &mut x[..col + 1],
+            );
         }
         // Every row: the active ones hold, the others are satisfied.
         slack.copy_from_slice(b);
