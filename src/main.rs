@@ -12,6 +12,7 @@ use walkgen::qp::SolverKind;
 use walkgen::robot::Robot;
 use walkgen::sim::output::write_run;
 use walkgen::sim::plot::{PlotInput, write_plots};
+use walkgen::sim::push_response;
 use walkgen::sim::summary::Summary;
 use walkgen::sim::{Scenario, run};
 
@@ -120,13 +121,16 @@ fn sim(
     if interactive && started.elapsed().as_secs_f64() > 2.0 {
         eprintln!();
     }
-    let summary = Summary::new(
+    let mut summary = Summary::new(
         &scenario_path.display().to_string(),
         scenario.duration_s,
         solver.name(),
         &robot,
         &result,
     );
+    if !scenario.push.is_empty() {
+        summary.push_response = Some(push_response::measure(&scenario, &robot));
+    }
     let mut written =
         write_run(out, &result.rows, &result.footsteps, &summary).map_err(|e| e.to_string())?;
     let plots = write_plots(

@@ -229,3 +229,32 @@ fn optional_constraints_keep_the_thesis_walk_feasible() {
     // The terminal capture point changes the plan.
     assert_ne!(plain.rows[600].com_m, r.rows[600].com_m);
 }
+
+#[test]
+fn a_lateral_push_is_absorbed_by_stepping() {
+    let (scenario, robot, r) = run_shipped("push.toml");
+    assert!(r.qp_failures.is_empty(), "{:?}", r.qp_failures);
+    // Between the push (3.05 s) and the next 100 ms replan the plan runs open loop from the
+    // pushed state, so the CoP may use part of the safety margin, never more.
+    assert!(
+        r.min_cop_margin_m > -robot.cop_margin_m,
+        "{}",
+        r.min_cop_margin_m
+    );
+    check_dynamics(&robot, &r, &push_ticks(&scenario));
+    check_feet(&robot, &r);
+    check_ends_standing(&robot, &r);
+    // The push (0.12 m/s to the left during right support) moves the next left step outwards
+    // compared with the push-free walk.
+    let responses = walkgen::sim::push_response::measure(&scenario, &robot);
+    let every_sample = responses[0].every_sample;
+    println!("{responses:?}");
+    assert!(
+        every_sample
+            .first_footstep_change_s
+            .is_some_and(|t| t <= 0.1)
+    );
+    assert!(every_sample.com_deviation_m < 0.5, "{every_sample:?}");
+    let last = r.rows.last().unwrap();
+    assert!(last.com_vel_m_s[1].abs() < 0.05);
+}

@@ -5,11 +5,13 @@
 //! - `scenario.rs`: the scenario format and its validation.
 //! - `plant.rs`: the simulated robot (the LIPM itself, plus pushes).
 //! - `runner.rs`: the simulation loop.
+//! - `push_response.rs`: how fast a push changes the plan, replanning every tick or sample.
 //! - `record.rs`: the rows it records; `output.rs`: CSV and JSON files; `plot.rs`: figures.
 
 pub mod output;
 pub mod plant;
 pub mod plot;
+pub mod push_response;
 pub mod record;
 pub mod runner;
 pub mod scenario;

@@ -30,6 +30,10 @@ pub struct SimResult {
     pub qp_failures: Vec<(f64, String)>,
     /// QP time of every successful replan, microseconds.
     pub solve_us: Vec<f64>,
+    /// The first planned footstep of every successful replan: (time, position), world frame.
+    pub planned_first_step: Vec<(f64, Vec2)>,
+    /// Replans the primary solver could not solve and its fallback did.
+    pub fallbacks: usize,
     /// Smallest signed distance of the CoP to the shrunk support polygon over the MPC samples
     /// (negative outside), metres.
     pub min_cop_margin_m: f64,
@@ -101,6 +105,8 @@ pub fn run(
         horizon_means: Vec::new(),
         qp_failures: Vec::new(),
         solve_us: Vec::new(),
+        planned_first_step: Vec::new(),
+        fallbacks: 0,
         min_cop_margin_m: f64::INFINITY,
         weights,
     };
@@ -122,6 +128,10 @@ pub fn run(
                 Ok(info) => {
                     solve_us = Some(timed.last_us);
                     result.solve_us.push(timed.last_us);
+                    if let Some(first) = info.steps.first() {
+                        result.planned_first_step.push((t_s, first.position_m));
+                    }
+                    result.fallbacks += usize::from(info.fell_back);
                     result.horizon_means.push(HorizonMean {
                         t_s,
                         vel_m_s: [

@@ -5,8 +5,8 @@
 //! robot = "robots/hrp2.toml"      # optional
 //! horizon_samples = 32            # optional: overrides the robot's N (2.40)
 //! solver = "active-set"           # optional: "active-set" (default) or "clarabel"
-//! replan_every_tick = true        # optional: replan at every 5 ms tick (default) or only at
-//!                                 # every 100 ms sample (false)
+//! replan_every_tick = false       # optional: replan at every 5 ms tick (true) or only at
+//!                                 # every 100 ms sample (false, the default)
 //! [weights]                       # optional overrides: velocity, jerk, cop_centering,
 //!                                 # mean_velocity, standing_cop_centering
 //! [[command]]                     # the command in force from t_s on (trunk frame)
@@ -165,8 +165,10 @@ pub struct Scenario {
     pub push: Vec<PushEntry>,
 }
 
+/// Replanning every tick is not the default yet: `scenarios/push.toml` falls with it and
+/// recovers without it (see the README's known problems).
 fn default_replan_every_tick() -> bool {
-    true
+    false
 }
 
 impl Scenario {

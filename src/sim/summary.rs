@@ -88,6 +88,12 @@ pub struct Summary {
     pub solve_us: Percentiles,
     /// Number of replans solved.
     pub replans: usize,
+    /// Replans handed to the fallback solver (Clarabel) because the primary failed.
+    pub fallbacks: usize,
+    /// Replanning every tick or every sample, and the response to each push in both modes
+    /// (present when the scenario has pushes).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub push_response: Option<Vec<super::push_response::PushResponse>>,
     /// Robot figures.
     pub robot: RobotFigures,
     /// Weights used.
@@ -134,6 +140,8 @@ impl Summary {
             solver: solver.to_string(),
             solve_us: Percentiles::of(&r.solve_us),
             replans: r.solve_us.len(),
+            fallbacks: r.fallbacks,
+            push_response: None,
             robot: RobotFigures {
                 com_height_m: robot.com_height_m,
                 sole_length_m: robot.sole.length_m,
