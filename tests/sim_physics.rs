@@ -244,8 +244,8 @@ fn a_lateral_push_is_absorbed_by_stepping() {
     check_dynamics(&robot, &r, &push_ticks(&scenario));
     check_feet(&robot, &r);
     check_ends_standing(&robot, &r);
-    // The push (0.12 m/s to the left during right support) moves the next left step outwards
-    // compared with the push-free walk.
+    // The push (0.10 m/s to the left during right support) moves the next left step outwards
+    // compared with the push-free walk, at once when replanning every tick.
     let responses = walkgen::sim::push_response::measure(&scenario, &robot);
     let every_sample = responses[0].every_sample;
     println!("{responses:?}");

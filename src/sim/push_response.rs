@@ -24,6 +24,9 @@ pub struct Reaction {
     pub com_deviation_m: f64,
     /// Replans that failed in the pushed run.
     pub qp_failures: usize,
+    /// Smallest CoP distance to the shrunk support over the pushed run's samples (negative:
+    /// the safety margin was used), metres.
+    pub min_cop_margin_m: f64,
 }
 
 /// One push, both modes.
@@ -84,5 +87,6 @@ fn reaction(push_s: f64, pushed: &SimResult, calm: &SimResult) -> Reaction {
         first_footstep_change_s,
         com_deviation_m,
         qp_failures: pushed.qp_failures.len(),
+        min_cop_margin_m: pushed.min_cop_margin_m,
     }
 }

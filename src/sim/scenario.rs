@@ -165,8 +165,8 @@ pub struct Scenario {
     pub push: Vec<PushEntry>,
 }
 
-/// Replanning every tick is not the default yet: `scenarios/push.toml` falls with it and
-/// recovers without it (see the README's known problems).
+/// Replanning every tick becomes the default once the active-set solver meets its timing
+/// targets (see the README's performance section).
 fn default_replan_every_tick() -> bool {
     false
 }
