@@ -8,7 +8,8 @@
 //! Sequences: the thesis scenario (2.3.1) and the rotation scenario, recorded once each with
 //! replans every 100 ms sample and every 5 ms tick. Each mode solves each sequence in order
 //! (warm starts see the real predecessor), [`REPEATS`] rounds, modes interleaved, samples
-//! pooled. Then the whole controller tick (advance, replan, interpolate) with replans every
+//! pooled; each QP is read once before its solve is timed, as it is in cache when the LMPC has
+//! just built it. Then the whole controller tick (advance, replan, interpolate) with replans every
 //! tick, p50 / p99 / max.
 //!
 //! With `WALKGEN_EXPORT_QPS=DIR` the sequences are also written as JSON lines for
@@ -120,6 +121,9 @@ fn record(path: &Path, every_tick: bool) -> Vec<QpProblem> {
 fn time_sequence(solver: &mut dyn QpSolver, problems: &[QpProblem], pool: &mut Pool) {
     let mut x = DVector::zeros(0);
     for qp in problems {
+        // The LMPC hands the solver a QP it has just written, so its data is in cache: read it
+        // once before timing, as the controller's assembly would have.
+        touch(qp);
         let start = Instant::now();
         let out = solver.solve(qp, &mut x);
         let us = start.elapsed().as_secs_f64() * 1e6;
@@ -131,6 +135,14 @@ fn time_sequence(solver: &mut dyn QpSolver, problems: &[QpProblem], pool: &mut P
             Err(_) => pool.failures += 1,
         }
     }
+}
+
+fn touch(qp: &QpProblem) {
+    let sum: f64 = qp.hessian.iter().sum::<f64>()
+        + qp.gradient.iter().sum::<f64>()
+        + qp.constraints.iter().sum::<f64>()
+        + qp.upper.iter().sum::<f64>();
+    std::hint::black_box(sum);
 }
 
 const MODES: [&str; 4] = [

@@ -8,6 +8,7 @@
 //! pivots; they are replaced by a small positive value `e_i` and recorded, so the solver works
 //! on `H + diag(e)` and removes the difference by proximal iterations.
 
+use super::working_set::dot;
 use crate::qp::QpError;
 
 /// Pivots below this fraction of the largest diagonal entry count as zero.
@@ -55,12 +56,16 @@ impl Factor {
                 value: h[0],
             });
         }
-        // Cholesky, column by column (lower triangle of `l`, column-major).
+        // Cholesky, row by row, with `l` row-major (row i of L is contiguous), so every inner
+        // product runs over contiguous memory.
         for j in 0..n {
-            let mut d = h[j * n + j];
+            let (done, rest) = l.split_at_mut(j * n);
+            let row_j = &mut rest[..n];
             for k in 0..j {
-                d -= l[k * n + j] * l[k * n + j];
+                let row_k = &done[k * n..k * n + k + 1];
+                row_j[k] = (h[k * n + j] - dot(&row_j[..k], &row_k[..k])) / row_k[k];
             }
+            let mut d = h[j * n + j] - dot(&row_j[..j], &row_j[..j]);
             self.proximal[j] = 0.0;
             if d < -NEGATIVE_PIVOT * max_diag {
                 return Err(QpError::NotConvex { pivot: j, value: d });
@@ -71,32 +76,25 @@ impl Factor {
                 self.is_proximal = true;
                 d = e;
             }
-            let ljj = d.sqrt();
-            l[j * n + j] = ljj;
-            for i in (j + 1)..n {
-                let mut v = h[j * n + i];
-                for k in 0..j {
-                    v -= l[k * n + i] * l[k * n + j];
-                }
-                l[j * n + i] = v / ljj;
-            }
-            for i in 0..j {
-                l[j * n + i] = 0.0;
-            }
+            row_j[j] = d.sqrt();
+            row_j[j + 1..].iter_mut().for_each(|v| *v = 0.0);
         }
-        // L^-1 by forward substitution, one column of the identity at a time; stored
-        // transposed, so column c of L^-T is row c of L^-1.
+        // Y = L^-1, row by row (L Y = I: y_i = (e_i - sum_k L[i,k] y_k) / L[i,i]). Row c of Y
+        // is column c of L^-T, so Y row-major is exactly L^-T column-major.
         let u = &mut self.inv_chol_t;
         u.iter_mut().for_each(|v| *v = 0.0);
-        for c in 0..n {
-            // Solve L y = e_c; y_i = 0 for i < c. Write y_i into U[c, i] = u[i * n + c].
-            for i in c..n {
-                let mut v = if i == c { 1.0 } else { 0.0 };
-                for k in c..i {
-                    v -= l[k * n + i] * u[k * n + c];
+        for i in 0..n {
+            let (done, rest) = u.split_at_mut(i * n);
+            let y_i = &mut rest[..i + 1];
+            y_i[i] = 1.0;
+            for k in 0..i {
+                let coef = -l[i * n + k];
+                for (yv, yk) in y_i[..k + 1].iter_mut().zip(&done[k * n..k * n + k + 1]) {
+                    *yv += coef * yk;
                 }
-                u[i * n + c] = v / l[i * n + i];
             }
+            let inv = 1.0 / l[i * n + i];
+            y_i.iter_mut().for_each(|v| *v *= inv);
         }
         Ok(())
     }
@@ -193,16 +191,27 @@ impl FactorCache {
     }
 }
 
-/// FNV-1a over the bits of the lower triangle.
+/// A multiply-xor hash of the bits of the lower triangle, four independent lanes.
 fn hash_lower(h: &[f64], n: usize) -> u64 {
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325 ^ n as u64;
+    const K: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut lanes = [n as u64, 1, 2, 3];
     for c in 0..n {
-        for v in &h[c * n + c..(c + 1) * n] {
-            hash ^= v.to_bits();
-            hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
+        let col = &h[c * n + c..(c + 1) * n];
+        let chunks = col.chunks_exact(4);
+        for (i, v) in chunks.remainder().iter().enumerate() {
+            lanes[i] = (lanes[i] ^ v.to_bits()).wrapping_mul(K).rotate_left(29);
+        }
+        for chunk in chunks {
+            for i in 0..4 {
+                lanes[i] = (lanes[i] ^ chunk[i].to_bits())
+                    .wrapping_mul(K)
+                    .rotate_left(29);
+            }
         }
     }
-    hash
+    lanes
+        .iter()
+        .fold(0, |acc: u64, l| (acc ^ l).wrapping_mul(K).rotate_left(31))
 }
 
 fn same_lower(packed: &[f64], h: &[f64], n: usize) -> bool {

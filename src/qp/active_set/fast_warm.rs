@@ -39,13 +39,14 @@ impl FastWarm {
         }
     }
 
-    /// Tries the rows `candidates` (distinct, at most n) as the optimal active set. On success
+    /// Tries the rows `candidates` (distinct, at most n; `rows_a` is `A` row-major) as the optimal active set. On success
     /// writes the point into `x`, the slacks into `slack` and the set into `set`.
     #[allow(clippy::too_many_arguments)]
     pub fn try_solve(
         &mut self,
         factor: &Factor,
         qp: &QpProblem,
+        rows_a: &[f64],
         candidates: &[usize],
         tolerance: f64,
         x: &mut [f64],
@@ -68,9 +69,7 @@ impl FastWarm {
         self.normal.resize(n, 0.0);
         // M rows: (U' a_i)_c = sum_{r <= c} U[r, c] a_i[r] (U is upper triangular).
         for (k, &row) in candidates.iter().enumerate() {
-            for (r, v) in self.normal.iter_mut().enumerate() {
-                *v = a[r * m + row];
-            }
+            self.normal.copy_from_slice(&rows_a[row * n..(row + 1) * n]);
             let out = &mut self.rows[k * n..(k + 1) * n];
             for (col, v) in out.iter_mut().enumerate() {
                 *v = dot(&u[col * n..col * n + col + 1], &self.normal[..col + 1]);
