@@ -99,8 +99,10 @@ fn compare(robot: &Robot, problems: &[QpProblem]) -> Worst {
         let rel = (rw.objective - rr_objective).abs() / rr_objective.abs().max(1e-6);
         let cop = cop_per_jerk * (xw[0] - xr[0]).abs().max((xw[y0] - xr[y0]).abs());
         let cop_cold = cop_per_jerk * (xw[0] - xc[0]).abs().max((xw[y0] - xc[y0]).abs());
+        // The Gram path solves the face system through M M', which costs digits on nearly
+        // dependent active rows: the warm and cold solutions agree to 1e-8 m, not to rounding.
         assert!(
-            cop_cold < 1e-9,
+            cop_cold < 1e-8,
             "QP {k}: warm and cold differ by {cop_cold} m"
         );
         worst.relative_objective = worst.relative_objective.max(rel);
@@ -110,9 +112,9 @@ fn compare(robot: &Robot, problems: &[QpProblem]) -> Worst {
         } else {
             // Clarabel's point could not be polished (a degenerate active set): its point is
             // only within its gap of the optimum, so only the objective is compared, and ours
-            // must not be worse beyond what the 1e-9 primal tolerance allows.
+            // must not be worse by more than 1e-8 (relative; the requirement is 1e-7).
             assert!(
-                rw.objective <= rr_objective + 1e-9 * rr_objective.abs().max(1.0),
+                rw.objective <= rr_objective + 1e-8 * rr_objective.abs().max(1.0),
                 "QP {k}: {} above the reference {}",
                 rw.objective,
                 rr_objective

@@ -15,13 +15,13 @@
 //!   them allocates nothing.
 
 mod factor;
-mod fast_warm;
+mod gram;
 mod working_set;
 
 use nalgebra::DVector;
 
 use self::factor::{Factor, FactorCache};
-use self::fast_warm::FastWarm;
+use self::gram::{GramDual, GramInput, Outcome};
 use self::working_set::{WorkingSet, axpy, dot};
 use super::{QpError, QpProblem, QpSolver, RowKey, SolveReport};
 
@@ -82,6 +82,9 @@ pub struct ActiveSetStats {
     pub cache_misses: u64,
     /// Solves whose dimensions exceeded the provisioned storage (which then grew).
     pub grown: u64,
+    /// Solves the Gram path left to the orthogonal (Goldfarb-Idnani) method: a dependent or
+    /// nearly dependent active row, infeasibility to confirm, or a semi-definite Hessian.
+    pub orthogonal: u64,
 }
 
 /// Vectors of one solve.
@@ -99,7 +102,7 @@ struct Workspace {
     prox_center: Vec<f64>,
     active: Vec<bool>,
     candidates: Vec<usize>,
-    fast: FastWarm,
+    gram: GramDual,
     /// The constraint matrix row-major (row i at `i * n`), so that a row is contiguous.
     rows_a: Vec<f64>,
 }
@@ -120,7 +123,7 @@ impl Workspace {
             prox_center: v(n),
             active: Vec::with_capacity(m),
             candidates: Vec::with_capacity(n),
-            fast: FastWarm::with_capacity(n),
+            gram: GramDual::with_capacity(n),
             rows_a: Vec::with_capacity(n * m),
         }
     }
@@ -174,6 +177,8 @@ pub struct ActiveSetSolver {
 /// What one attempt produced.
 struct Attempt {
     iterations: u32,
+    /// True when the Gram path left the problem to the orthogonal method.
+    orthogonal: bool,
 }
 
 impl ActiveSetSolver {
@@ -298,6 +303,7 @@ impl ActiveSetSolver {
         }
         self.previous_n = n;
         self.stats.solves += 1;
+        self.stats.orthogonal += u64::from(attempt.orthogonal);
         if x.len() != n {
             *x = DVector::zeros(n);
         }
@@ -345,33 +351,30 @@ fn solve_proximal(
     let n = qp.num_variables();
     work.gradient.copy_from_slice(qp.gradient.as_slice());
     if !factor.is_proximal {
-        if !work.candidates.is_empty() {
-            let Workspace {
-                fast,
-                candidates,
-                x,
-                slack,
-                active,
-                rows_a,
-                ..
-            } = work;
-            // Distinct candidates only.
-            active.iter_mut().for_each(|v| *v = false);
-            candidates.retain(|&r| !std::mem::replace(&mut active[r], true));
-            if fast.try_solve(
-                factor,
-                qp,
-                rows_a,
-                candidates,
-                settings.primal_tolerance,
-                x,
-                slack,
-                set,
-            ) {
-                return Ok(Attempt { iterations: 0 });
-            }
+        let Workspace {
+            gram,
+            candidates,
+            x,
+            slack,
+            active,
+            rows_a,
+            ..
+        } = work;
+        let input = GramInput {
+            rows_a,
+            candidates,
+            max_iterations: settings.max_iterations,
+            primal_tolerance: settings.primal_tolerance,
+        };
+        if let Outcome::Solved(iterations) = gram.solve(factor, qp, &input, x, slack, active, set) {
+            return Ok(Attempt {
+                iterations,
+                orthogonal: false,
+            });
         }
-        return solve_once(settings, factor, qp, set, work);
+        let mut attempt = solve_once(settings, factor, qp, set, work)?;
+        attempt.orthogonal = true;
+        return Ok(attempt);
     }
     let mut total = 0;
     for _ in 0..settings.max_proximal_iterations {
@@ -394,7 +397,10 @@ fn solve_proximal(
         // A move of `d` means a reduced gradient of `e d` along a direction the cost does not
         // see: below 1e-9 of the point's size it is rounding, not progress.
         if moved <= PROXIMAL_STALL * size {
-            return Ok(Attempt { iterations: total });
+            return Ok(Attempt {
+                iterations: total,
+                orthogonal: true,
+            });
         }
     }
     Err(QpError::IterationLimit { iterations: total })
@@ -480,7 +486,10 @@ fn solve_once(
             }
         }
         let Some(row) = add else {
-            return Ok(Attempt { iterations });
+            return Ok(Attempt {
+                iterations,
+                orthogonal: true,
+            });
         };
         let mut violation = worst;
         let mut multiplier = 0.0;

@@ -1,0 +1,397 @@
+//! The fast path of the dual method: the active-set iteration run on the dual problem with the
+//! Cholesky factor of the Gram matrix of the active rows, in the spirit of DAQP (Arnström,
+//! Bemporad and Axehill 2022), instead of the orthogonal factorization of [`super::working_set`].
+//!
+//! With `U = L^-T` the substitution `x = U w` turns the problem into
+//! `min 1/2 |w|^2 + c' w` (`c = U' q`) subject to `M w <= b`, `M = A U`. Its dual in the
+//! multipliers `lambda >= 0` has the Hessian `M M'`; for a working set `W` the stationary point
+//! of the dual on the face `lambda_i = 0, i not in W` solves `M_W M_W' lambda = -(b_W + M_W c)`
+//! and the primal point is `w = -c - M_W' lambda`. The iteration is a primal active-set method
+//! on the dual: a face point with a negative multiplier is left by a step to the boundary
+//! (dropping the blocking row); a dual-feasible one is optimal when no row is violated, else
+//! the most violated row joins `W` (its multiplier starts at zero). A row whose `m_j` lies in
+//! the span of the active ones is joined by moving multiplier onto it until an active one
+//! reaches zero (none: the problem is infeasible).
+//!
+//! A warm start factors the previous active set at once, which costs about `q` rows of `U' a`
+//! rather than `q` rotations of all of `J`; this is what makes replanning every tick cheap.
+//! The Gram matrix squares the conditioning of the active rows: whenever a pivot is too small
+//! or the iteration misbehaves the caller falls back to the orthogonal method.
+
+use super::factor::Factor;
+use super::working_set::{WorkingSet, axpy, dot};
+use crate::qp::QpProblem;
+
+/// A Gram pivot below this fraction of `|m_j|^2` marks `m_j` as dependent on the active rows.
+const DEPENDENT: f64 = 1e-12;
+
+/// How a Gram-path solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Outcome {
+    /// Optimal after this many additions and removals.
+    Solved(u32),
+    /// Infeasibility was detected, or the iteration misbehaved: let the orthogonal method
+    /// decide.
+    Undecided,
+}
+
+/// Storage of the Gram path.
+#[derive(Debug, Clone)]
+pub(super) struct GramDual {
+    /// `m_i = U' a_i` of the active rows, row i at `i * n`.
+    m_rows: Vec<f64>,
+    /// `m_i . c` of the active rows.
+    m_c: Vec<f64>,
+    /// Cholesky factor of `M_W M_W'`, lower triangular, row-major with stride n.
+    chol: Vec<f64>,
+    rows: Vec<usize>,
+    lambda: Vec<f64>,
+    target: Vec<f64>,
+    scratch: Vec<f64>,
+    c: Vec<f64>,
+    w: Vec<f64>,
+    q: usize,
+    n: usize,
+}
+
+/// What a solve needs besides the problem: `A` row-major, the warm candidates, the settings'
+/// numbers, and the output and scratch vectors of the caller.
+pub(super) struct GramInput<'a> {
+    pub rows_a: &'a [f64],
+    pub candidates: &'a [usize],
+    pub max_iterations: u32,
+    pub primal_tolerance: f64,
+}
+
+impl GramDual {
+    pub fn with_capacity(n: usize) -> Self {
+        let v = |len: usize| Vec::with_capacity(len);
+        Self {
+            m_rows: v(n * n),
+            m_c: v(n),
+            chol: v(n * n),
+            rows: Vec::with_capacity(n),
+            lambda: v(n),
+            target: v(n),
+            scratch: v(n),
+            c: v(n),
+            w: v(n),
+            q: 0,
+            n: 0,
+        }
+    }
+
+    /// Solves `qp` from `input.candidates`; on success writes the point into `x`, the slacks
+    /// into `slack`, the active flags into `active` and the set into `set`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve(
+        &mut self,
+        factor: &Factor,
+        qp: &QpProblem,
+        input: &GramInput,
+        x: &mut [f64],
+        slack: &mut [f64],
+        active: &mut [bool],
+        set: &mut WorkingSet,
+    ) -> Outcome {
+        let n = qp.num_variables();
+        self.n = n;
+        self.q = 0;
+        for v in [&mut self.m_rows, &mut self.chol] {
+            v.resize(n * n, 0.0);
+        }
+        for v in [
+            &mut self.m_c,
+            &mut self.lambda,
+            &mut self.target,
+            &mut self.scratch,
+            &mut self.c,
+            &mut self.w,
+        ] {
+            v.resize(n, 0.0);
+        }
+        self.rows.resize(n, 0);
+        let u = &factor.inv_chol_t;
+        let g = qp.gradient.as_slice();
+        let a = qp.constraints.as_slice();
+        let b = qp.upper.as_slice();
+        for col in 0..n {
+            self.c[col] = dot(&u[col * n..col * n + col + 1], &g[..col + 1]);
+        }
+        active.iter_mut().for_each(|v| *v = false);
+        for &row in input.candidates {
+            if !active[row] && self.append(u, input.rows_a, row, 0.0) {
+                active[row] = true;
+            }
+        }
+        let mut iterations: u32 = 0;
+        let mut just_added: Option<usize> = None;
+        loop {
+            if iterations > input.max_iterations {
+                return Outcome::Undecided;
+            }
+            // Face-stationary multipliers; a negative one: step to the boundary and drop.
+            self.face_multipliers(b);
+            let q = self.q;
+            let scale = self.target[..q].iter().fold(1.0_f64, |s, v| s.max(v.abs()));
+            let mut step = f64::INFINITY;
+            let mut blocking = None;
+            for i in 0..q {
+                if self.target[i] < -1e-14 * scale {
+                    let t = self.lambda[i] / (self.lambda[i] - self.target[i]);
+                    if t < step {
+                        step = t;
+                        blocking = Some(i);
+                    }
+                }
+            }
+            if let Some(k) = blocking {
+                if just_added == Some(k) {
+                    // The row just added would leave again at once: rounding, not progress.
+                    return Outcome::Undecided;
+                }
+                for i in 0..q {
+                    self.lambda[i] =
+                        (self.lambda[i] + step * (self.target[i] - self.lambda[i])).max(0.0);
+                }
+                active[self.rows[k]] = false;
+                self.remove(k);
+                iterations += 1;
+                just_added = None;
+                continue;
+            }
+            for i in 0..q {
+                self.lambda[i] = self.target[i].max(0.0);
+            }
+            // The primal point; the face system is solved through M M', so the active rows are
+            // checked and the multipliers refined (up to twice) when they do not hold tightly.
+            let mut refinements = 0;
+            loop {
+                self.primal(u, a, b, x, slack);
+                let residual = (0..q).fold(0.0_f64, |r, i| r.max(slack[self.rows[i]].abs()));
+                if residual <= 0.1 * input.primal_tolerance {
+                    break;
+                }
+                if refinements == 2 {
+                    return Outcome::Undecided;
+                }
+                refinements += 1;
+                for i in 0..q {
+                    self.scratch[i] = slack[self.rows[i]];
+                }
+                self.solve_gram_scratch();
+                for i in 0..q {
+                    self.lambda[i] = (self.lambda[i] + self.scratch[i]).max(0.0);
+                }
+            }
+            let mut worst = input.primal_tolerance;
+            let mut add = None;
+            for (i, &s) in slack.iter().enumerate() {
+                if s > worst && !active[i] {
+                    worst = s;
+                    add = Some(i);
+                }
+            }
+            let Some(row) = add else {
+                set.assign(n, &self.rows[..q], &self.lambda[..q]);
+                return Outcome::Solved(iterations);
+            };
+            iterations += 1;
+            if self.q < n && self.append(u, input.rows_a, row, 0.0) {
+                active[row] = true;
+                just_added = Some(self.q - 1);
+                continue;
+            }
+            // Dependent: m_j = M_W' p. Move multiplier onto the new row until an active one
+            // reaches zero, drop it, and join the new row.
+            let Some(()) = self.dependent_exchange(u, input.rows_a, row, active) else {
+                return Outcome::Undecided;
+            };
+            just_added = Some(self.q - 1);
+        }
+    }
+
+    /// Computes `m = U' a_row` into `scratch`-free storage at position q, and appends it to the
+    /// factor if independent. Returns false (and appends nothing) when dependent.
+    fn append(&mut self, u: &[f64], rows_a: &[f64], row: usize, lambda: f64) -> bool {
+        let (n, q) = (self.n, self.q);
+        if q >= n {
+            return false;
+        }
+        let a_row = &rows_a[row * n..(row + 1) * n];
+        {
+            let (done, rest) = self.m_rows.split_at_mut(q * n);
+            let m_new = &mut rest[..n];
+            for (col, v) in m_new.iter_mut().enumerate() {
+                *v = dot(&u[col * n..col * n + col + 1], &a_row[..col + 1]);
+            }
+            // l = L^-1 (M_W m_new), written into the new factor row.
+            let (chol_done, chol_rest) = self.chol.split_at_mut(q * n);
+            let l = &mut chol_rest[..n];
+            for i in 0..q {
+                let g = dot(&done[i * n..(i + 1) * n], m_new);
+                l[i] = (g - dot(&chol_done[i * n..i * n + i], &l[..i])) / chol_done[i * n + i];
+            }
+            let norm = dot(m_new, m_new);
+            let d = norm - dot(&l[..q], &l[..q]);
+            if !(d > DEPENDENT * norm) {
+                return false;
+            }
+            l[q] = d.sqrt();
+            self.m_c[q] = dot(m_new, &self.c[..n]);
+        }
+        self.rows[q] = row;
+        self.lambda[q] = lambda;
+        self.q += 1;
+        true
+    }
+
+    /// `w = -c - M_W' lambda`, `x = U w` and the slacks `A x - b`.
+    fn primal(&mut self, u: &[f64], a: &[f64], b: &[f64], x: &mut [f64], slack: &mut [f64]) {
+        let (n, q) = (self.n, self.q);
+        let m = b.len();
+        for (wi, ci) in self.w[..n].iter_mut().zip(&self.c) {
+            *wi = -ci;
+        }
+        for i in 0..q {
+            axpy(
+                -self.lambda[i],
+                &self.m_rows[i * n..(i + 1) * n],
+                &mut self.w[..n],
+            );
+        }
+        x.iter_mut().for_each(|v| *v = 0.0);
+        for col in 0..n {
+            axpy(
+                self.w[col],
+                &u[col * n..col * n + col + 1],
+                &mut x[..col + 1],
+            );
+        }
+        slack.copy_from_slice(b);
+        slack.iter_mut().for_each(|v| *v = -*v);
+        for (col, &xc) in x.iter().enumerate() {
+            axpy(xc, &a[col * m..(col + 1) * m], slack);
+        }
+    }
+
+    /// Solves `M_W M_W' y = scratch` in place with the factor.
+    fn solve_gram_scratch(&mut self) {
+        let (n, q) = (self.n, self.q);
+        for i in 0..q {
+            let row = &self.chol[i * n..i * n + i + 1];
+            self.scratch[i] = (self.scratch[i] - dot(&row[..i], &self.scratch[..i])) / row[i];
+        }
+        for i in (0..q).rev() {
+            self.scratch[i] /= self.chol[i * n + i];
+            let si = self.scratch[i];
+            axpy(-si, &self.chol[i * n..i * n + i], &mut self.scratch[..i]);
+        }
+    }
+
+    /// The stationary multipliers of the face `W` into `target`:
+    /// `M_W M_W' t = -(b_W + M_W c)`.
+    fn face_multipliers(&mut self, b: &[f64]) {
+        let (n, q) = (self.n, self.q);
+        for i in 0..q {
+            let rhs = -(b[self.rows[i]] + self.m_c[i]);
+            let row = &self.chol[i * n..i * n + i + 1];
+            self.target[i] = (rhs - dot(&row[..i], &self.target[..i])) / row[i];
+        }
+        for i in (0..q).rev() {
+            self.target[i] /= self.chol[i * n + i];
+            let ti = self.target[i];
+            axpy(-ti, &self.chol[i * n..i * n + i], &mut self.target[..i]);
+        }
+    }
+
+    /// Joins a dependent `row`: with `m_row = M_W' p` (p from the factor), the multipliers move
+    /// by `-t p` while the new one grows by `t`, until the first active row with `p_i > 0`
+    /// reaches zero; that row leaves and `row` joins. `None` when no `p_i > 0` (infeasible, to
+    /// be confirmed by the orthogonal method) or when `row` stays dependent.
+    fn dependent_exchange(
+        &mut self,
+        u: &[f64],
+        rows_a: &[f64],
+        row: usize,
+        active: &mut [bool],
+    ) -> Option<()> {
+        let (n, q) = (self.n, self.q);
+        // p = (M_W M_W')^-1 M_W m_row, via the factor: L L' p = M_W m_row.
+        let a_row = &rows_a[row * n..(row + 1) * n];
+        for col in 0..n {
+            self.w[col] = dot(&u[col * n..col * n + col + 1], &a_row[..col + 1]);
+        }
+        for i in 0..q {
+            let g = dot(&self.m_rows[i * n..(i + 1) * n], &self.w[..n]);
+            let r = &self.chol[i * n..i * n + i + 1];
+            self.scratch[i] = (g - dot(&r[..i], &self.scratch[..i])) / r[i];
+        }
+        for i in (0..q).rev() {
+            self.scratch[i] /= self.chol[i * n + i];
+            let si = self.scratch[i];
+            axpy(-si, &self.chol[i * n..i * n + i], &mut self.scratch[..i]);
+        }
+        let scale = self.scratch[..q]
+            .iter()
+            .fold(0.0_f64, |s, v| s.max(v.abs()));
+        let mut step = f64::INFINITY;
+        let mut blocking = None;
+        for i in 0..q {
+            if self.scratch[i] > 1e-12 * scale.max(1e-300) {
+                let t = self.lambda[i] / self.scratch[i];
+                if t < step {
+                    step = t;
+                    blocking = Some(i);
+                }
+            }
+        }
+        let k = blocking?;
+        for i in 0..q {
+            self.lambda[i] = (self.lambda[i] - step * self.scratch[i]).max(0.0);
+        }
+        active[self.rows[k]] = false;
+        self.remove(k);
+        if !self.append(u, rows_a, row, step) {
+            return None;
+        }
+        active[row] = true;
+        Some(())
+    }
+
+    /// Removes active row `k`: rows below move up without column k, and the trailing block of
+    /// the factor takes the rank-one update with the removed column.
+    fn remove(&mut self, k: usize) {
+        let (n, q) = (self.n, self.q);
+        let v = &mut self.scratch;
+        for i in (k + 1)..q {
+            v[i - k - 1] = self.chol[i * n + k];
+        }
+        for i in (k + 1)..q {
+            let (head, tail) = self.chol.split_at_mut(i * n);
+            let src = &tail[..i + 1];
+            let dst = &mut head[(i - 1) * n..(i - 1) * n + i];
+            dst[..k].copy_from_slice(&src[..k]);
+            dst[k..i].copy_from_slice(&src[k + 1..i + 1]);
+            let (mh, mt) = self.m_rows.split_at_mut(i * n);
+            mh[(i - 1) * n..i * n].copy_from_slice(&mt[..n]);
+            self.m_c[i - 1] = self.m_c[i];
+            self.rows[i - 1] = self.rows[i];
+            self.lambda[i - 1] = self.lambda[i];
+        }
+        let p = q - 1;
+        for j in k..p {
+            let ljj = self.chol[j * n + j];
+            let vj = v[j - k];
+            let r = ljj.hypot(vj);
+            let (c, s) = (r / ljj, vj / ljj);
+            self.chol[j * n + j] = r;
+            for i in (j + 1)..p {
+                let lij = (self.chol[i * n + j] + s * v[i - k]) / c;
+                self.chol[i * n + j] = lij;
+                v[i - k] = c * v[i - k] - s * lij;
+            }
+        }
+        self.q = p;
+    }
+}
