@@ -234,7 +234,8 @@ impl GramDual {
             }
             let norm = dot(m_new, m_new);
             let d = norm - dot(&l[..q], &l[..q]);
-            if !(d > DEPENDENT * norm) {
+            // (also rejects a NaN pivot)
+            if d.is_nan() || d <= DEPENDENT * norm {
                 return false;
             }
             l[q] = d.sqrt();
