@@ -25,6 +25,10 @@ pub(super) struct Factor {
     pub n: usize,
     /// `L^-T`, upper triangular, column-major with stride `n`.
     pub inv_chol_t: Vec<f64>,
+    /// First structurally non-zero row of each column of `L^-T` (its envelope): products
+    /// with a column start there. A block-diagonal Hessian (the x and y axes of the LMPC)
+    /// keeps `L^-T` block diagonal, which halves those products.
+    pub start: Vec<usize>,
     /// The diagonal `e` added to the zero pivots (all zero for a definite Hessian).
     pub proximal: Vec<f64>,
     /// True when some `e_i > 0`.
@@ -36,6 +40,7 @@ impl Factor {
         Self {
             n: 0,
             inv_chol_t: Vec::with_capacity(n * n),
+            start: Vec::with_capacity(n),
             proximal: Vec::with_capacity(n),
             is_proximal: false,
         }
@@ -48,6 +53,9 @@ impl Factor {
         resize(l, n * n);
         resize(&mut self.inv_chol_t, n * n);
         resize(&mut self.proximal, n);
+        if self.start.len() != n {
+            self.start.resize(n, 0);
+        }
         self.is_proximal = false;
         let max_diag = (0..n).map(|i| h[i * n + i]).fold(0.0_f64, f64::max);
         if max_diag <= 0.0 && n > 0 {
@@ -57,15 +65,22 @@ impl Factor {
             });
         }
         // Cholesky, row by row, with `l` row-major (row i of L is contiguous), so every inner
-        // product runs over contiguous memory.
+        // product runs over contiguous memory. Row j of L is zero before the first non-zero
+        // of row j of H (the envelope), kept in `start` meanwhile.
         for j in 0..n {
+            self.start[j] = (0..j).find(|&k| h[k * n + j] != 0.0).unwrap_or(j);
+        }
+        for j in 0..n {
+            let sj = self.start[j];
             let (done, rest) = l.split_at_mut(j * n);
             let row_j = &mut rest[..n];
-            for k in 0..j {
+            row_j[..sj].iter_mut().for_each(|v| *v = 0.0);
+            for k in sj..j {
+                let s = sj.max(self.start[k]);
                 let row_k = &done[k * n..k * n + k + 1];
-                row_j[k] = (h[k * n + j] - dot(&row_j[..k], &row_k[..k])) / row_k[k];
+                row_j[k] = (h[k * n + j] - dot(&row_j[s..k], &row_k[s..k])) / row_k[k];
             }
-            let mut d = h[j * n + j] - dot(&row_j[..j], &row_j[..j]);
+            let mut d = h[j * n + j] - dot(&row_j[sj..j], &row_j[sj..j]);
             self.proximal[j] = 0.0;
             if d < -NEGATIVE_PIVOT * max_diag {
                 return Err(QpError::NotConvex { pivot: j, value: d });
@@ -80,21 +95,32 @@ impl Factor {
             row_j[j + 1..].iter_mut().for_each(|v| *v = 0.0);
         }
         // Y = L^-1, row by row (L Y = I: y_i = (e_i - sum_k L[i,k] y_k) / L[i,i]). Row c of Y
-        // is column c of L^-T, so Y row-major is exactly L^-T column-major.
+        // is column c of L^-T, so Y row-major is exactly L^-T column-major. Row i of Y starts
+        // at the smallest start of the rows it combines; `start` becomes that of Y.
         let u = &mut self.inv_chol_t;
         u.iter_mut().for_each(|v| *v = 0.0);
         for i in 0..n {
             let (done, rest) = u.split_at_mut(i * n);
             let y_i = &mut rest[..i + 1];
             y_i[i] = 1.0;
-            for k in 0..i {
+            let mut first = i;
+            for k in self.start[i]..i {
                 let coef = -l[i * n + k];
-                for (yv, yk) in y_i[..k + 1].iter_mut().zip(&done[k * n..k * n + k + 1]) {
+                if coef == 0.0 {
+                    continue;
+                }
+                let sk = self.start[k];
+                first = first.min(sk);
+                for (yv, yk) in y_i[sk..k + 1]
+                    .iter_mut()
+                    .zip(&done[k * n + sk..k * n + k + 1])
+                {
                     *yv += coef * yk;
                 }
             }
             let inv = 1.0 / l[i * n + i];
             y_i.iter_mut().for_each(|v| *v *= inv);
+            self.start[i] = first;
         }
         Ok(())
     }

@@ -50,14 +50,13 @@ pub(super) struct GramDual {
     scratch: Vec<f64>,
     c: Vec<f64>,
     w: Vec<f64>,
+    normal: Vec<f64>,
     q: usize,
     n: usize,
 }
 
-/// What a solve needs besides the problem: `A` row-major, the warm candidates, the settings'
-/// numbers, and the output and scratch vectors of the caller.
+/// What a solve needs besides the problem: the warm candidates and the settings' numbers.
 pub(super) struct GramInput<'a> {
-    pub rows_a: &'a [f64],
     pub candidates: &'a [usize],
     pub max_iterations: u32,
     pub primal_tolerance: f64,
@@ -76,6 +75,7 @@ impl GramDual {
             scratch: v(n),
             c: v(n),
             w: v(n),
+            normal: v(n),
             q: 0,
             n: 0,
         }
@@ -107,6 +107,7 @@ impl GramDual {
             &mut self.scratch,
             &mut self.c,
             &mut self.w,
+            &mut self.normal,
         ] {
             v.resize(n, 0.0);
         }
@@ -115,12 +116,14 @@ impl GramDual {
         let g = qp.gradient.as_slice();
         let a = qp.constraints.as_slice();
         let b = qp.upper.as_slice();
+        let start = &factor.start;
         for col in 0..n {
-            self.c[col] = dot(&u[col * n..col * n + col + 1], &g[..col + 1]);
+            let s0 = start[col];
+            self.c[col] = dot(&u[col * n + s0..col * n + col + 1], &g[s0..col + 1]);
         }
         active.iter_mut().for_each(|v| *v = false);
         for &row in input.candidates {
-            if !active[row] && self.append(u, input.rows_a, row, 0.0) {
+            if !active[row] && self.append(factor, a, row, 0.0) {
                 active[row] = true;
             }
         }
@@ -167,7 +170,7 @@ impl GramDual {
             // checked and the multipliers refined (up to twice) when they do not hold tightly.
             let mut refinements = 0;
             loop {
-                self.primal(u, a, b, x, slack);
+                self.primal(factor, a, b, x, slack);
                 let residual = (0..q).fold(0.0_f64, |r, i| r.max(slack[self.rows[i]].abs()));
                 if residual <= 0.1 * input.primal_tolerance {
                     break;
@@ -197,33 +200,44 @@ impl GramDual {
                 return Outcome::Solved(iterations);
             };
             iterations += 1;
-            if self.q < n && self.append(u, input.rows_a, row, 0.0) {
+            if self.q < n && self.append(factor, a, row, 0.0) {
                 active[row] = true;
                 just_added = Some(self.q - 1);
                 continue;
             }
             // Dependent: m_j = M_W' p. Move multiplier onto the new row until an active one
             // reaches zero, drop it, and join the new row.
-            let Some(()) = self.dependent_exchange(u, input.rows_a, row, active) else {
+            let Some(()) = self.dependent_exchange(factor, a, row, active) else {
                 return Outcome::Undecided;
             };
             just_added = Some(self.q - 1);
         }
     }
 
+    /// Row `row` of the column-major `a` into `normal`.
+    fn gather(&mut self, a: &[f64], row: usize) {
+        let m = a.len() / self.n.max(1);
+        for (c, v) in self.normal[..self.n].iter_mut().enumerate() {
+            *v = a[c * m + row];
+        }
+    }
+
     /// Computes `m = U' a_row` into `scratch`-free storage at position q, and appends it to the
     /// factor if independent. Returns false (and appends nothing) when dependent.
-    fn append(&mut self, u: &[f64], rows_a: &[f64], row: usize, lambda: f64) -> bool {
+    fn append(&mut self, factor: &Factor, a: &[f64], row: usize, lambda: f64) -> bool {
         let (n, q) = (self.n, self.q);
         if q >= n {
             return false;
         }
-        let a_row = &rows_a[row * n..(row + 1) * n];
+        self.gather(a, row);
+        let (u, start) = (&factor.inv_chol_t, &factor.start);
+        let a_row = &self.normal[..n];
         {
             let (done, rest) = self.m_rows.split_at_mut(q * n);
             let m_new = &mut rest[..n];
             for (col, v) in m_new.iter_mut().enumerate() {
-                *v = dot(&u[col * n..col * n + col + 1], &a_row[..col + 1]);
+                let s0 = start[col];
+                *v = dot(&u[col * n + s0..col * n + col + 1], &a_row[s0..col + 1]);
             }
             // l = L^-1 (M_W m_new), written into the new factor row.
             let (chol_done, chol_rest) = self.chol.split_at_mut(q * n);
@@ -248,8 +262,9 @@ impl GramDual {
     }
 
     /// `w = -c - M_W' lambda`, `x = U w` and the slacks `A x - b`.
-    fn primal(&mut self, u: &[f64], a: &[f64], b: &[f64], x: &mut [f64], slack: &mut [f64]) {
+    fn primal(&mut self, factor: &Factor, a: &[f64], b: &[f64], x: &mut [f64], slack: &mut [f64]) {
         let (n, q) = (self.n, self.q);
+        let (u, start) = (&factor.inv_chol_t, &factor.start);
         let m = b.len();
         for (wi, ci) in self.w[..n].iter_mut().zip(&self.c) {
             *wi = -ci;
@@ -263,10 +278,11 @@ impl GramDual {
         }
         x.iter_mut().for_each(|v| *v = 0.0);
         for col in 0..n {
+            let s0 = start[col];
             axpy(
                 self.w[col],
-                &u[col * n..col * n + col + 1],
-                &mut x[..col + 1],
+                &u[col * n + s0..col * n + col + 1],
+                &mut x[s0..col + 1],
             );
         }
         slack.copy_from_slice(b);
@@ -312,16 +328,21 @@ impl GramDual {
     /// be confirmed by the orthogonal method) or when `row` stays dependent.
     fn dependent_exchange(
         &mut self,
-        u: &[f64],
-        rows_a: &[f64],
+        factor: &Factor,
+        a: &[f64],
         row: usize,
         active: &mut [bool],
     ) -> Option<()> {
         let (n, q) = (self.n, self.q);
         // p = (M_W M_W')^-1 M_W m_row, via the factor: L L' p = M_W m_row.
-        let a_row = &rows_a[row * n..(row + 1) * n];
+        self.gather(a, row);
+        let (u, start) = (&factor.inv_chol_t, &factor.start);
         for col in 0..n {
-            self.w[col] = dot(&u[col * n..col * n + col + 1], &a_row[..col + 1]);
+            let s0 = start[col];
+            self.w[col] = dot(
+                &u[col * n + s0..col * n + col + 1],
+                &self.normal[s0..col + 1],
+            );
         }
         for i in 0..q {
             let g = dot(&self.m_rows[i * n..(i + 1) * n], &self.w[..n]);
@@ -353,7 +374,7 @@ impl GramDual {
         }
         active[self.rows[k]] = false;
         self.remove(k);
-        if !self.append(u, rows_a, row, step) {
+        if !self.append(factor, a, row, step) {
             return None;
         }
         active[row] = true;

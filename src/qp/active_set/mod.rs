@@ -103,8 +103,6 @@ struct Workspace {
     active: Vec<bool>,
     candidates: Vec<usize>,
     gram: GramDual,
-    /// The constraint matrix row-major (row i at `i * n`), so that a row is contiguous.
-    rows_a: Vec<f64>,
 }
 
 impl Workspace {
@@ -124,7 +122,6 @@ impl Workspace {
             active: Vec::with_capacity(m),
             candidates: Vec::with_capacity(n),
             gram: GramDual::with_capacity(n),
-            rows_a: Vec::with_capacity(n * m),
         }
     }
 
@@ -147,16 +144,6 @@ impl Workspace {
         }
         self.slack.resize(m, 0.0);
         self.active.resize(m, false);
-        self.rows_a.resize(n * m, 0.0);
-    }
-
-    /// Copies `A` (column-major, m x n) into `rows_a` row by row.
-    fn transpose(&mut self, a: &[f64], n: usize, m: usize) {
-        for (c, column) in a.chunks_exact(m).enumerate().take(n) {
-            for (r, v) in column.iter().enumerate() {
-                self.rows_a[r * n + c] = *v;
-            }
-        }
     }
 }
 
@@ -248,7 +235,6 @@ impl ActiveSetSolver {
             self.cache = FactorCache::new(self.settings.cache_slots, n);
         }
         self.work.size(n, m);
-        self.work.transpose(qp.constraints.as_slice(), n, m);
         let factor = self.cache.get(qp.hessian.as_slice(), n)?;
 
         // Warm candidates: the rows of this problem carrying the previous active keys.
@@ -357,11 +343,9 @@ fn solve_proximal(
             x,
             slack,
             active,
-            rows_a,
             ..
         } = work;
         let input = GramInput {
-            rows_a,
             candidates,
             max_iterations: settings.max_iterations,
             primal_tolerance: settings.primal_tolerance,
@@ -418,8 +402,10 @@ fn solve_once(
     let (n, m) = (qp.num_variables(), qp.num_constraints());
     let a = qp.constraints.as_slice();
     let b = qp.upper.as_slice();
-    let gather = |row: usize, out: &mut [f64], rows_a: &[f64]| {
-        out.copy_from_slice(&rows_a[row * n..(row + 1) * n]);
+    let gather = |row: usize, out: &mut [f64]| {
+        for (c, v) in out.iter_mut().enumerate() {
+            *v = a[c * m + row];
+        }
     };
     set.reset(&factor.inv_chol_t, n);
     work.active.iter_mut().for_each(|v| *v = false);
@@ -431,7 +417,7 @@ fn solve_once(
         if work.active[row] {
             continue;
         }
-        gather(row, &mut work.normal, &work.rows_a);
+        gather(row, &mut work.normal);
         set.transform(&work.normal, &mut work.d);
         let total: f64 = work.d.iter().map(|v| v * v).sum();
         if set.free_norm_sq(&work.d) > DEPENDENT * DEPENDENT * total {
@@ -493,7 +479,7 @@ fn solve_once(
         };
         let mut violation = worst;
         let mut multiplier = 0.0;
-        gather(row, &mut work.normal, &work.rows_a);
+        gather(row, &mut work.normal);
         loop {
             if iterations >= settings.max_iterations {
                 return Err(QpError::IterationLimit { iterations });
