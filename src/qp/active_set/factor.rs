@@ -29,6 +29,11 @@ pub(super) struct Factor {
     /// with a column start there. A block-diagonal Hessian (the x and y axes of the LMPC)
     /// keeps `L^-T` block diagonal, which halves those products.
     pub start: Vec<usize>,
+    /// `L^-1`, lower triangular, column-major with stride `n` (the same numbers as
+    /// `inv_chol_t`, laid out so that `L^-1 a` is a sum of columns over the non-zeros of `a`).
+    pub inv_chol: Vec<f64>,
+    /// One past the last structurally non-zero row of each column of `L^-1`.
+    pub col_end: Vec<usize>,
     /// The diagonal `e` added to the zero pivots (all zero for a definite Hessian).
     pub proximal: Vec<f64>,
     /// True when some `e_i > 0`.
@@ -41,6 +46,8 @@ impl Factor {
             n: 0,
             inv_chol_t: Vec::with_capacity(n * n),
             start: Vec::with_capacity(n),
+            inv_chol: Vec::with_capacity(n * n),
+            col_end: Vec::with_capacity(n),
             proximal: Vec::with_capacity(n),
             is_proximal: false,
         }
@@ -55,7 +62,9 @@ impl Factor {
         resize(&mut self.proximal, n);
         if self.start.len() != n {
             self.start.resize(n, 0);
+            self.col_end.resize(n, 0);
         }
+        resize(&mut self.inv_chol, n * n);
         self.is_proximal = false;
         let max_diag = (0..n).map(|i| h[i * n + i]).fold(0.0_f64, f64::max);
         if max_diag <= 0.0 && n > 0 {
@@ -122,7 +131,40 @@ impl Factor {
             y_i.iter_mut().for_each(|v| *v *= inv);
             self.start[i] = first;
         }
+        // The column-major copy of L^-1 and its column ends.
+        self.col_end.iter_mut().enumerate().for_each(|(k, e)| *e = k + 1);
+        for i in 0..n {
+            for k in self.start[i]..=i {
+                let v = self.inv_chol_t[i * n + k];
+                self.inv_chol[k * n + i] = v;
+                if v != 0.0 {
+                    self.col_end[k] = i + 1;
+                }
+            }
+        }
         Ok(())
+    }
+}
+
+impl Factor {
+    /// `out = L^-1 a`, as the sum of the columns of `L^-1` over the non-zeros of `a`; returns
+    /// the range of `out` that can be non-zero (`out` is zero elsewhere).
+    pub fn apply_inverse(&self, a: &[f64], out: &mut [f64]) -> (usize, usize) {
+        let n = self.n;
+        out[..n].iter_mut().for_each(|v| *v = 0.0);
+        let (mut lo, mut hi) = (n, 0);
+        for (k, &ak) in a[..n].iter().enumerate() {
+            if ak == 0.0 {
+                continue;
+            }
+            let end = self.col_end[k];
+            lo = lo.min(k);
+            hi = hi.max(end);
+            for (o, y) in out[k..end].iter_mut().zip(&self.inv_chol[k * n + k..k * n + end]) {
+                *o += ak * y;
+            }
+        }
+        if lo >= hi { (0, 0) } else { (lo, hi) }
     }
 }
 

@@ -40,6 +40,8 @@ pub(super) enum Outcome {
 pub(super) struct GramDual {
     /// `m_i = U' a_i` of the active rows, row i at `i * n`.
     m_rows: Vec<f64>,
+    /// The range of `m_i` outside which it is zero.
+    m_range: Vec<(usize, usize)>,
     /// `m_i . c` of the active rows.
     m_c: Vec<f64>,
     /// Cholesky factor of `M_W M_W'`, lower triangular, row-major with stride n.
@@ -67,6 +69,7 @@ impl GramDual {
         let v = |len: usize| Vec::with_capacity(len);
         Self {
             m_rows: v(n * n),
+            m_range: Vec::with_capacity(n),
             m_c: v(n),
             chol: v(n * n),
             rows: Vec::with_capacity(n),
@@ -112,15 +115,11 @@ impl GramDual {
             v.resize(n, 0.0);
         }
         self.rows.resize(n, 0);
-        let u = &factor.inv_chol_t;
+        self.m_range.resize(n, (0, 0));
         let g = qp.gradient.as_slice();
         let a = qp.constraints.as_slice();
         let b = qp.upper.as_slice();
-        let start = &factor.start;
-        for col in 0..n {
-            let s0 = start[col];
-            self.c[col] = dot(&u[col * n + s0..col * n + col + 1], &g[s0..col + 1]);
-        }
+        factor.apply_inverse(g, &mut self.c);
         active.iter_mut().for_each(|v| *v = false);
         for &row in input.candidates {
             if !active[row] && self.append(factor, a, row, 0.0) {
@@ -222,7 +221,7 @@ impl GramDual {
         }
     }
 
-    /// Computes `m = U' a_row` into `scratch`-free storage at position q, and appends it to the
+    /// Computes `m = U' a_row = L^-1 a_row` into slot q of `m_rows` and appends it to the
     /// factor if independent. Returns false (and appends nothing) when dependent.
     fn append(&mut self, factor: &Factor, a: &[f64], row: usize, lambda: f64) -> bool {
         let (n, q) = (self.n, self.q);
@@ -230,30 +229,32 @@ impl GramDual {
             return false;
         }
         self.gather(a, row);
-        let (u, start) = (&factor.inv_chol_t, &factor.start);
-        let a_row = &self.normal[..n];
         {
             let (done, rest) = self.m_rows.split_at_mut(q * n);
             let m_new = &mut rest[..n];
-            for (col, v) in m_new.iter_mut().enumerate() {
-                let s0 = start[col];
-                *v = dot(&u[col * n + s0..col * n + col + 1], &a_row[s0..col + 1]);
-            }
+            let (lo, hi) = factor.apply_inverse(&self.normal, m_new);
+            self.m_range[q] = (lo, hi);
             // l = L^-1 (M_W m_new), written into the new factor row.
             let (chol_done, chol_rest) = self.chol.split_at_mut(q * n);
             let l = &mut chol_rest[..n];
             for i in 0..q {
-                let g = dot(&done[i * n..(i + 1) * n], m_new);
+                let (a_lo, a_hi) = self.m_range[i];
+                let (s0, s1) = (a_lo.max(lo), a_hi.min(hi));
+                let g = if s0 < s1 {
+                    dot(&done[i * n + s0..i * n + s1], &m_new[s0..s1])
+                } else {
+                    0.0
+                };
                 l[i] = (g - dot(&chol_done[i * n..i * n + i], &l[..i])) / chol_done[i * n + i];
             }
-            let norm = dot(m_new, m_new);
+            let norm = dot(&m_new[lo..hi], &m_new[lo..hi]);
             let d = norm - dot(&l[..q], &l[..q]);
             // (also rejects a NaN pivot)
             if d.is_nan() || d <= DEPENDENT * norm {
                 return false;
             }
             l[q] = d.sqrt();
-            self.m_c[q] = dot(m_new, &self.c[..n]);
+            self.m_c[q] = dot(&m_new[lo..hi], &self.c[lo..hi]);
         }
         self.rows[q] = row;
         self.lambda[q] = lambda;
@@ -270,10 +271,11 @@ impl GramDual {
             *wi = -ci;
         }
         for i in 0..q {
+            let (lo, hi) = self.m_range[i];
             axpy(
                 -self.lambda[i],
-                &self.m_rows[i * n..(i + 1) * n],
-                &mut self.w[..n],
+                &self.m_rows[i * n + lo..i * n + hi],
+                &mut self.w[lo..hi],
             );
         }
         x.iter_mut().for_each(|v| *v = 0.0);
@@ -336,14 +338,7 @@ impl GramDual {
         let (n, q) = (self.n, self.q);
         // p = (M_W M_W')^-1 M_W m_row, via the factor: L L' p = M_W m_row.
         self.gather(a, row);
-        let (u, start) = (&factor.inv_chol_t, &factor.start);
-        for col in 0..n {
-            let s0 = start[col];
-            self.w[col] = dot(
-                &u[col * n + s0..col * n + col + 1],
-                &self.normal[s0..col + 1],
-            );
-        }
+        factor.apply_inverse(&self.normal, &mut self.w);
         for i in 0..q {
             let g = dot(&self.m_rows[i * n..(i + 1) * n], &self.w[..n]);
             let r = &self.chol[i * n..i * n + i + 1];
@@ -397,6 +392,7 @@ impl GramDual {
             dst[k..i].copy_from_slice(&src[k + 1..i + 1]);
             let (mh, mt) = self.m_rows.split_at_mut(i * n);
             mh[(i - 1) * n..i * n].copy_from_slice(&mt[..n]);
+            self.m_range[i - 1] = self.m_range[i];
             self.m_c[i - 1] = self.m_c[i];
             self.rows[i - 1] = self.rows[i];
             self.lambda[i - 1] = self.lambda[i];
