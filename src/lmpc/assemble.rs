@@ -38,11 +38,11 @@ pub(super) fn problem(
     if lmpc.terminal_capture_point {
         capture_point_rows(lmpc, input, n, m, regions, &mut rows);
     }
-    let (constraints, upper, row_keys) = rows.finish();
+    let (constraint_rows, upper, row_keys) = rows.finish();
     QpProblem {
         hessian,
         gradient,
-        constraints,
+        constraint_rows,
         upper,
         row_keys,
     }
@@ -199,7 +199,8 @@ impl Rows {
     fn finish(self) -> (DMatrix<f64>, DVector<f64>, Vec<RowKey>) {
         let count = self.upper.len();
         (
-            DMatrix::from_row_slice(count, self.width, &self.coefficients),
+            // Row-major A is column-major A': no transposition.
+            DMatrix::from_vec(self.width, count, self.coefficients),
             DVector::from_vec(self.upper),
             self.keys,
         )

@@ -113,7 +113,7 @@ fn to_csc(m: &DMatrix<f64>, upper_only: bool) -> (CscMatrix<f64>, Pattern) {
 impl QpSolver for ClarabelSolver {
     fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
         let (p, p_pattern) = to_csc(&qp.hessian, true);
-        let (a, a_pattern) = to_csc(&qp.constraints, false);
+        let (a, a_pattern) = to_csc(&qp.constraints(), false);
         let q: Vec<f64> = qp.gradient.iter().copied().collect();
         let b: Vec<f64> = qp.upper.iter().copied().collect();
         let hit = self
@@ -199,13 +199,13 @@ mod tests {
 
     fn small_qp(shift: f64) -> QpProblem {
         // minimize (x0 - 1)^2 + (x1 - 2)^2  s.t. x0 + x1 <= 1 + shift
-        QpProblem {
-            hessian: DMatrix::from_row_slice(2, 2, &[2.0, 0.0, 0.0, 2.0]),
-            gradient: DVector::from_row_slice(&[-2.0, -4.0]),
-            constraints: DMatrix::from_row_slice(1, 2, &[1.0, 1.0]),
-            upper: DVector::from_row_slice(&[1.0 + shift]),
-            row_keys: Vec::new(),
-        }
+        QpProblem::new(
+            DMatrix::from_row_slice(2, 2, &[2.0, 0.0, 0.0, 2.0]),
+            DVector::from_row_slice(&[-2.0, -4.0]),
+            &DMatrix::from_row_slice(1, 2, &[1.0, 1.0]),
+            DVector::from_row_slice(&[1.0 + shift]),
+            Vec::new(),
+        )
     }
 
     #[test]
@@ -223,13 +223,13 @@ mod tests {
 
     #[test]
     fn reports_infeasibility() {
-        let qp = QpProblem {
-            hessian: DMatrix::identity(1, 1),
-            gradient: DVector::zeros(1),
-            constraints: DMatrix::from_row_slice(2, 1, &[1.0, -1.0]),
-            upper: DVector::from_row_slice(&[-1.0, -1.0]),
-            row_keys: Vec::new(),
-        };
+        let qp = QpProblem::new(
+            DMatrix::identity(1, 1),
+            DVector::zeros(1),
+            &DMatrix::from_row_slice(2, 1, &[1.0, -1.0]),
+            DVector::from_row_slice(&[-1.0, -1.0]),
+            Vec::new(),
+        );
         let err = ClarabelSolver::new()
             .solve(&qp, &mut DVector::zeros(1))
             .unwrap_err();

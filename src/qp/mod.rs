@@ -33,8 +33,9 @@ pub struct QpProblem {
     pub hessian: DMatrix<f64>,
     /// Linear term `q`, n.
     pub gradient: DVector<f64>,
-    /// Constraint matrix `A`, m x n.
-    pub constraints: DMatrix<f64>,
+    /// The constraint matrix stored by rows: `A'`, n x m, so that column i is row i of `A`,
+    /// contiguous (the LMPC writes rows, and the active-set solver reads them).
+    pub constraint_rows: DMatrix<f64>,
     /// Upper bounds `b`, m.
     pub upper: DVector<f64>,
     /// One [`RowKey`] per row of `A`, or empty when rows have no identity (no warm start).
@@ -42,6 +43,34 @@ pub struct QpProblem {
 }
 
 impl QpProblem {
+    /// A problem from `A` given as an m x n matrix (stored transposed).
+    pub fn new(
+        hessian: DMatrix<f64>,
+        gradient: DVector<f64>,
+        constraints: &DMatrix<f64>,
+        upper: DVector<f64>,
+        row_keys: Vec<RowKey>,
+    ) -> Self {
+        Self {
+            hessian,
+            gradient,
+            constraint_rows: constraints.transpose(),
+            upper,
+            row_keys,
+        }
+    }
+
+    /// `A`, m x n (a copy).
+    pub fn constraints(&self) -> DMatrix<f64> {
+        self.constraint_rows.transpose()
+    }
+
+    /// Row i of `A`.
+    pub fn row(&self, i: usize) -> &[f64] {
+        let n = self.num_variables();
+        &self.constraint_rows.as_slice()[i * n..(i + 1) * n]
+    }
+
     /// Number of variables.
     pub fn num_variables(&self) -> usize {
         self.gradient.len()
@@ -59,7 +88,7 @@ impl QpProblem {
 
     /// Largest violation `max(A x - b, 0)` at `x`.
     pub fn max_violation(&self, x: &DVector<f64>) -> f64 {
-        let r = &self.constraints * x - &self.upper;
+        let r = self.constraint_rows.tr_mul(x) - &self.upper;
         r.iter().fold(0.0, |m: f64, v| m.max(*v))
     }
 }

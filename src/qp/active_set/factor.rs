@@ -1,14 +1,19 @@
-//! The Hessian side of the active-set solver: the inverse Cholesky factor `L^-T` of `H`
-//! (`H = L L'`), which is the solver's initial `J` matrix, and a cache of those factors keyed
-//! by the Hessian's contents. In the LMPC the Hessian depends only on the gait phase (which
-//! samples belong to which step, how many steps, the length of the first interval), so a
-//! receding horizon meets the same few Hessians again and again.
+//! The Hessian side of the active-set solver: the inverse Cholesky factor `L^-1` of `H`
+//! (`H = L L'`), and a cache of those factors keyed by the Hessian's contents. In the LMPC the
+//! Hessian depends only on the gait phase (which samples belong to which step, how many steps,
+//! the length of the first interval), so a receding horizon meets the same Hessians again and
+//! again.
+//!
+//! A factor is stored packed: column k of `L^-1` only from row k to the end of its envelope
+//! (its last structural non-zero). The LMPC Hessian is block diagonal (the x and y axes), so
+//! this keeps about a quarter of the dense matrix, and a solve reads only that: the factors of
+//! the recent gait phases stay in the processor's caches.
 //!
 //! A Hessian that is only semi-definite (a footstep that appears in no cost term) has zero
 //! pivots; they are replaced by a small positive value `e_i` and recorded, so the solver works
 //! on `H + diag(e)` and removes the difference by proximal iterations.
 
-use super::working_set::dot;
+use super::kernels::dot;
 use crate::qp::QpError;
 
 /// Pivots below this fraction of the largest diagonal entry count as zero.
@@ -23,48 +28,93 @@ const PROXIMAL_WEIGHT: f64 = 1e-7;
 pub(super) struct Factor {
     /// Dimension.
     pub n: usize,
-    /// `L^-T`, upper triangular, column-major with stride `n`.
-    pub inv_chol_t: Vec<f64>,
-    /// First structurally non-zero row of each column of `L^-T` (its envelope): products
-    /// with a column start there. A block-diagonal Hessian (the x and y axes of the LMPC)
-    /// keeps `L^-T` block diagonal, which halves those products.
-    pub start: Vec<usize>,
-    /// `L^-1`, lower triangular, column-major with stride `n` (the same numbers as
-    /// `inv_chol_t`, laid out so that `L^-1 a` is a sum of columns over the non-zeros of `a`).
-    pub inv_chol: Vec<f64>,
-    /// One past the last structurally non-zero row of each column of `L^-1`.
-    pub col_end: Vec<usize>,
+    /// `L^-1` by columns, column k holding rows `k..col_end[k]`, starting at `offset[k]`.
+    packed: Vec<f64>,
+    offset: Vec<usize>,
+    col_end: Vec<usize>,
     /// The diagonal `e` added to the zero pivots (all zero for a definite Hessian).
     pub proximal: Vec<f64>,
     /// True when some `e_i > 0`.
     pub is_proximal: bool,
 }
 
+/// Dense scratch of a factorization: `L` and `L^-1`, row-major.
+#[derive(Debug, Clone)]
+struct Scratch {
+    l: Vec<f64>,
+    y: Vec<f64>,
+    start: Vec<usize>,
+}
+
 impl Factor {
     fn with_capacity(n: usize) -> Self {
         Self {
             n: 0,
-            inv_chol_t: Vec::with_capacity(n * n),
-            start: Vec::with_capacity(n),
-            inv_chol: Vec::with_capacity(n * n),
+            packed: Vec::with_capacity(n * (n + 1) / 2),
+            offset: Vec::with_capacity(n),
             col_end: Vec::with_capacity(n),
             proximal: Vec::with_capacity(n),
             is_proximal: false,
         }
     }
 
-    /// Factors the column-major `n x n` symmetric `h` (only its lower triangle is read),
-    /// using `l` (n * n) as scratch.
-    fn compute(&mut self, h: &[f64], n: usize, l: &mut Vec<f64>) -> Result<(), QpError> {
-        self.n = n;
-        resize(l, n * n);
-        resize(&mut self.inv_chol_t, n * n);
-        resize(&mut self.proximal, n);
-        if self.start.len() != n {
-            self.start.resize(n, 0);
-            self.col_end.resize(n, 0);
+    /// Column k of `L^-1`, rows `k..col_end[k]`, and that end.
+    fn column(&self, k: usize) -> (&[f64], usize) {
+        let end = self.col_end[k];
+        let at = self.offset[k];
+        (&self.packed[at..at + end - k], end)
+    }
+
+    /// `out = L^-1 a`, as the sum of the columns of `L^-1` over the non-zeros of `a`; returns
+    /// the range of `out` that can be non-zero (`out` is zero elsewhere).
+    pub fn apply_inverse(&self, a: &[f64], out: &mut [f64]) -> (usize, usize) {
+        let n = self.n;
+        out[..n].iter_mut().for_each(|v| *v = 0.0);
+        let (mut lo, mut hi) = (n, 0);
+        for (k, &ak) in a[..n].iter().enumerate() {
+            if ak == 0.0 {
+                continue;
+            }
+            let (col, end) = self.column(k);
+            lo = lo.min(k);
+            hi = hi.max(end);
+            for (o, y) in out[k..end].iter_mut().zip(col) {
+                *o += ak * y;
+            }
         }
-        resize(&mut self.inv_chol, n * n);
+        if lo >= hi { (0, 0) } else { (lo, hi) }
+    }
+
+    /// `x = L^-T w`: entry r is column r of `L^-1` against `w`.
+    pub fn apply_inverse_t(&self, w: &[f64], x: &mut [f64]) {
+        for (r, xr) in x[..self.n].iter_mut().enumerate() {
+            let (col, end) = self.column(r);
+            *xr = dot(col, &w[r..end]);
+        }
+    }
+
+    /// `L^-T` as a dense n x n column-major matrix (the initial `J` of the orthogonal method).
+    pub fn dense_inverse_t(&self, out: &mut [f64]) {
+        let n = self.n;
+        out[..n * n].iter_mut().for_each(|v| *v = 0.0);
+        for k in 0..n {
+            // (L^-T)[k, r] = (L^-1)[r, k]: row k of L^-T, i.e. entry k of column r.
+            let (col, _) = self.column(k);
+            for (i, v) in col.iter().enumerate() {
+                out[(k + i) * n + k] = *v;
+            }
+        }
+    }
+
+    /// Factors the column-major `n x n` symmetric `h` (only its lower triangle is read).
+    fn compute(&mut self, h: &[f64], n: usize, s: &mut Scratch) -> Result<(), QpError> {
+        self.n = n;
+        resize(&mut s.l, n * n);
+        resize(&mut s.y, n * n);
+        resize(&mut self.proximal, n);
+        if s.start.len() != n {
+            s.start.resize(n, 0);
+        }
         self.is_proximal = false;
         let max_diag = (0..n).map(|i| h[i * n + i]).fold(0.0_f64, f64::max);
         if max_diag <= 0.0 && n > 0 {
@@ -73,21 +123,22 @@ impl Factor {
                 value: h[0],
             });
         }
-        // Cholesky, row by row, with `l` row-major (row i of L is contiguous), so every inner
-        // product runs over contiguous memory. Row j of L is zero before the first non-zero
-        // of row j of H (the envelope), kept in `start` meanwhile.
+        // Cholesky, row by row, with L row-major (row i contiguous), so every inner product
+        // runs over contiguous memory. Row j of L is zero before the first non-zero of row j
+        // of H (the envelope).
+        let (l, start) = (&mut s.l, &mut s.start);
         for j in 0..n {
-            self.start[j] = (0..j).find(|&k| h[k * n + j] != 0.0).unwrap_or(j);
+            start[j] = (0..j).find(|&k| h[k * n + j] != 0.0).unwrap_or(j);
         }
         for j in 0..n {
-            let sj = self.start[j];
+            let sj = start[j];
             let (done, rest) = l.split_at_mut(j * n);
             let row_j = &mut rest[..n];
             row_j[..sj].iter_mut().for_each(|v| *v = 0.0);
             for k in sj..j {
-                let s = sj.max(self.start[k]);
+                let from = sj.max(start[k]);
                 let row_k = &done[k * n..k * n + k + 1];
-                row_j[k] = (h[k * n + j] - dot(&row_j[s..k], &row_k[s..k])) / row_k[k];
+                row_j[k] = (h[k * n + j] - dot(&row_j[from..k], &row_k[from..k])) / row_k[k];
             }
             let mut d = h[j * n + j] - dot(&row_j[sj..j], &row_j[sj..j]);
             self.proximal[j] = 0.0;
@@ -103,22 +154,21 @@ impl Factor {
             row_j[j] = d.sqrt();
             row_j[j + 1..].iter_mut().for_each(|v| *v = 0.0);
         }
-        // Y = L^-1, row by row (L Y = I: y_i = (e_i - sum_k L[i,k] y_k) / L[i,i]). Row c of Y
-        // is column c of L^-T, so Y row-major is exactly L^-T column-major. Row i of Y starts
-        // at the smallest start of the rows it combines; `start` becomes that of Y.
-        let u = &mut self.inv_chol_t;
-        u.iter_mut().for_each(|v| *v = 0.0);
+        // Y = L^-1, row by row (L Y = I: y_i = (e_i - sum_k L[i,k] y_k) / L[i,i]). Row i of
+        // Y starts at the smallest start of the rows it combines; `start` becomes Y's.
+        let y = &mut s.y;
+        y.iter_mut().for_each(|v| *v = 0.0);
         for i in 0..n {
-            let (done, rest) = u.split_at_mut(i * n);
+            let (done, rest) = y.split_at_mut(i * n);
             let y_i = &mut rest[..i + 1];
             y_i[i] = 1.0;
             let mut first = i;
-            for k in self.start[i]..i {
+            for k in start[i]..i {
                 let coef = -l[i * n + k];
                 if coef == 0.0 {
                     continue;
                 }
-                let sk = self.start[k];
+                let sk = start[k];
                 first = first.min(sk);
                 for (yv, yk) in y_i[sk..k + 1]
                     .iter_mut()
@@ -129,42 +179,21 @@ impl Factor {
             }
             let inv = 1.0 / l[i * n + i];
             y_i.iter_mut().for_each(|v| *v *= inv);
-            self.start[i] = first;
+            start[i] = first;
         }
-        // The column-major copy of L^-1 and its column ends.
-        self.col_end.iter_mut().enumerate().for_each(|(k, e)| *e = k + 1);
-        for i in 0..n {
-            for k in self.start[i]..=i {
-                let v = self.inv_chol_t[i * n + k];
-                self.inv_chol[k * n + i] = v;
-                if v != 0.0 {
-                    self.col_end[k] = i + 1;
-                }
+        // Pack the columns of Y down to their envelope.
+        self.col_end.clear();
+        self.offset.clear();
+        self.packed.clear();
+        for k in 0..n {
+            let end = (k..n).rev().find(|&i| y[i * n + k] != 0.0).map_or(k + 1, |i| i + 1);
+            self.offset.push(self.packed.len());
+            self.col_end.push(end);
+            for i in k..end {
+                self.packed.push(y[i * n + k]);
             }
         }
         Ok(())
-    }
-}
-
-impl Factor {
-    /// `out = L^-1 a`, as the sum of the columns of `L^-1` over the non-zeros of `a`; returns
-    /// the range of `out` that can be non-zero (`out` is zero elsewhere).
-    pub fn apply_inverse(&self, a: &[f64], out: &mut [f64]) -> (usize, usize) {
-        let n = self.n;
-        out[..n].iter_mut().for_each(|v| *v = 0.0);
-        let (mut lo, mut hi) = (n, 0);
-        for (k, &ak) in a[..n].iter().enumerate() {
-            if ak == 0.0 {
-                continue;
-            }
-            let end = self.col_end[k];
-            lo = lo.min(k);
-            hi = hi.max(end);
-            for (o, y) in out[k..end].iter_mut().zip(&self.inv_chol[k * n + k..k * n + end]) {
-                *o += ak * y;
-            }
-        }
-        if lo >= hi { (0, 0) } else { (lo, hi) }
     }
 }
 
@@ -179,7 +208,7 @@ fn resize(v: &mut Vec<f64>, len: usize) {
 pub(super) struct FactorCache {
     entries: Vec<Entry>,
     clock: u64,
-    scratch: Vec<f64>,
+    scratch: Scratch,
     hits: u64,
     misses: u64,
 }
@@ -187,8 +216,10 @@ pub(super) struct FactorCache {
 #[derive(Debug, Clone)]
 struct Entry {
     hash: u64,
-    /// The lower triangle of the Hessian it was built from, packed by columns.
+    /// The lower triangle of the Hessian it was built from, each column down to its last
+    /// non-zero (`hessian_end`), packed.
     hessian: Vec<f64>,
+    hessian_end: Vec<usize>,
     factor: Factor,
     used: u64,
     valid: bool,
@@ -201,6 +232,7 @@ impl FactorCache {
             .map(|_| Entry {
                 hash: 0,
                 hessian: Vec::with_capacity(n * (n + 1) / 2),
+                hessian_end: Vec::with_capacity(n),
                 factor: Factor::with_capacity(n),
                 used: 0,
                 valid: false,
@@ -209,7 +241,11 @@ impl FactorCache {
         Self {
             entries,
             clock: 0,
-            scratch: Vec::with_capacity(n * n),
+            scratch: Scratch {
+                l: Vec::with_capacity(n * n),
+                y: Vec::with_capacity(n * n),
+                start: Vec::with_capacity(n),
+            },
             hits: 0,
             misses: 0,
         }
@@ -224,9 +260,10 @@ impl FactorCache {
     pub fn get(&mut self, h: &[f64], n: usize) -> Result<&Factor, QpError> {
         self.clock += 1;
         let hash = hash_lower(h, n);
-        let hit = self.entries.iter().position(|e| {
-            e.valid && e.hash == hash && e.factor.n == n && same_lower(&e.hessian, h, n)
-        });
+        let hit = self
+            .entries
+            .iter()
+            .position(|e| e.valid && e.hash == hash && e.factor.n == n && e.same_hessian(h, n));
         let index = match hit {
             Some(i) => {
                 self.hits += 1;
@@ -244,10 +281,7 @@ impl FactorCache {
                 let entry = &mut self.entries[i];
                 entry.valid = false;
                 entry.factor.compute(h, n, &mut self.scratch)?;
-                entry.hessian.clear();
-                for c in 0..n {
-                    entry.hessian.extend_from_slice(&h[c * n + c..(c + 1) * n]);
-                }
+                entry.store_hessian(h, n);
                 entry.hash = hash;
                 entry.valid = true;
                 i
@@ -256,6 +290,37 @@ impl FactorCache {
         let entry = &mut self.entries[index];
         entry.used = self.clock;
         Ok(&entry.factor)
+    }
+}
+
+impl Entry {
+    fn store_hessian(&mut self, h: &[f64], n: usize) {
+        self.hessian.clear();
+        self.hessian_end.clear();
+        for c in 0..n {
+            let col = &h[c * n..(c + 1) * n];
+            let end = (c..n).rev().find(|&r| col[r] != 0.0).map_or(c + 1, |r| r + 1);
+            self.hessian_end.push(end);
+            self.hessian.extend_from_slice(&col[c..end]);
+        }
+    }
+
+    /// True when `h`'s lower triangle equals the stored one, zeros included.
+    fn same_hessian(&self, h: &[f64], n: usize) -> bool {
+        if self.hessian_end.len() != n {
+            return false;
+        }
+        let mut at = 0;
+        for c in 0..n {
+            let col = &h[c * n..(c + 1) * n];
+            let end = self.hessian_end[c];
+            if col[c..end] != self.hessian[at..at + end - c] || col[end..].iter().any(|v| *v != 0.0)
+            {
+                return false;
+            }
+            at += end - c;
+        }
+        true
     }
 }
 
@@ -282,18 +347,6 @@ fn hash_lower(h: &[f64], n: usize) -> u64 {
         .fold(0, |acc: u64, l| (acc ^ l).wrapping_mul(K).rotate_left(31))
 }
 
-fn same_lower(packed: &[f64], h: &[f64], n: usize) -> bool {
-    let mut at = 0;
-    for c in 0..n {
-        let col = &h[c * n + c..(c + 1) * n];
-        if packed.get(at..at + col.len()) != Some(col) {
-            return false;
-        }
-        at += col.len();
-    }
-    at == packed.len()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -316,29 +369,57 @@ mod tests {
         h
     }
 
+    /// Checks `L^-T L^-1 H = I` through the dense `L^-T`, on a dense and a block-diagonal
+    /// Hessian (whose factor is packed to its envelope).
     #[test]
     fn inverse_factor_inverts_the_hessian() {
         let n = 7;
-        let h = spd(n);
-        let mut cache = FactorCache::new(2, n);
-        let f = cache.get(&h, n).unwrap().clone();
-        assert!(!f.is_proximal);
-        // U U' H = I.
-        let u = &f.inv_chol_t;
+        let dense = spd(n);
+        let mut block = dense.clone();
         for i in 0..n {
             for j in 0..n {
-                let mut v = 0.0;
-                for k in 0..n {
-                    let uut_ik: f64 = (0..n).map(|c| u[c * n + i] * u[c * n + k]).sum();
-                    v += uut_ik * h[j * n + k];
+                if (i < 3) != (j < 3) {
+                    block[j * n + i] = 0.0;
                 }
-                let want = if i == j { 1.0 } else { 0.0 };
-                assert!((v - want).abs() < 1e-10, "({i},{j}) = {v}");
             }
         }
-        assert_eq!(cache.counts(), (0, 1));
-        cache.get(&h, n).unwrap();
-        assert_eq!(cache.counts(), (1, 1));
+        let mut cache = FactorCache::new(2, n);
+        for h in [&dense, &block] {
+            let f = cache.get(h, n).unwrap().clone();
+            assert!(!f.is_proximal);
+            let mut u = vec![0.0; n * n];
+            f.dense_inverse_t(&mut u);
+            for i in 0..n {
+                for j in 0..n {
+                    let mut v = 0.0;
+                    for k in 0..n {
+                        let uut_ik: f64 = (0..n).map(|c| u[c * n + i] * u[c * n + k]).sum();
+                        v += uut_ik * h[j * n + k];
+                    }
+                    let want = if i == j { 1.0 } else { 0.0 };
+                    assert!((v - want).abs() < 1e-10, "({i},{j}) = {v}");
+                }
+            }
+            // The packed products agree with the dense matrix.
+            let a: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+            let (mut y, mut x) = (vec![0.0; n], vec![0.0; n]);
+            f.apply_inverse(&a, &mut y);
+            f.apply_inverse_t(&a, &mut x);
+            for r in 0..n {
+                let by_u: f64 = (0..n).map(|c| u[r * n + c] * a[c]).sum();
+                let by_ut: f64 = (0..n).map(|c| u[c * n + r] * a[c]).sum();
+                assert!((y[r] - by_u).abs() < 1e-12 && (x[r] - by_ut).abs() < 1e-12);
+            }
+        }
+        assert_eq!(cache.counts(), (0, 2));
+        cache.get(&dense, n).unwrap();
+        assert_eq!(cache.counts(), (1, 2));
+        // A Hessian differing only outside the stored envelope is not a hit.
+        let mut other = block.clone();
+        other[n - 1] = 1e-3;
+        other[(n - 1) * n] = 1e-3;
+        cache.get(&other, n).unwrap();
+        assert_eq!(cache.counts(), (1, 3));
     }
 
     #[test]

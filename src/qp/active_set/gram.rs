@@ -19,17 +19,23 @@
 //! or the iteration misbehaves the caller falls back to the orthogonal method.
 
 use super::factor::Factor;
-use super::working_set::{WorkingSet, axpy, dot};
+use super::kernels::{axpy, dot, slacks};
+use super::working_set::WorkingSet;
 use crate::qp::QpProblem;
 
 /// A Gram pivot below this fraction of `|m_j|^2` marks `m_j` as dependent on the active rows.
 const DEPENDENT: f64 = 1e-12;
 
 /// How a Gram-path solve ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum Outcome {
-    /// Optimal after this many additions and removals.
-    Solved(u32),
+    /// Optimal after `iterations` additions and removals, with the objective value.
+    Solved {
+        /// Additions and removals.
+        iterations: u32,
+        /// `1/2 x' H x + q' x` at the solution.
+        objective: f64,
+    },
     /// Infeasibility was detected, or the iteration misbehaved: let the orthogonal method
     /// decide.
     Undecided,
@@ -52,7 +58,6 @@ pub(super) struct GramDual {
     scratch: Vec<f64>,
     c: Vec<f64>,
     w: Vec<f64>,
-    normal: Vec<f64>,
     q: usize,
     n: usize,
 }
@@ -78,7 +83,6 @@ impl GramDual {
             scratch: v(n),
             c: v(n),
             w: v(n),
-            normal: v(n),
             q: 0,
             n: 0,
         }
@@ -110,14 +114,13 @@ impl GramDual {
             &mut self.scratch,
             &mut self.c,
             &mut self.w,
-            &mut self.normal,
         ] {
             v.resize(n, 0.0);
         }
         self.rows.resize(n, 0);
         self.m_range.resize(n, (0, 0));
         let g = qp.gradient.as_slice();
-        let a = qp.constraints.as_slice();
+        let a = qp.constraint_rows.as_slice();
         let b = qp.upper.as_slice();
         factor.apply_inverse(g, &mut self.c);
         active.iter_mut().for_each(|v| *v = false);
@@ -196,7 +199,12 @@ impl GramDual {
             }
             let Some(row) = add else {
                 set.assign(n, &self.rows[..q], &self.lambda[..q]);
-                return Outcome::Solved(iterations);
+                // 1/2 x'Hx + q'x = 1/2 |w|^2 + c'w.
+                let objective = 0.5 * dot(&self.w[..n], &self.w[..n]) + dot(&self.c[..n], &self.w[..n]);
+                return Outcome::Solved {
+                    iterations,
+                    objective,
+                };
             };
             iterations += 1;
             if self.q < n && self.append(factor, a, row, 0.0) {
@@ -213,14 +221,6 @@ impl GramDual {
         }
     }
 
-    /// Row `row` of the column-major `a` into `normal`.
-    fn gather(&mut self, a: &[f64], row: usize) {
-        let m = a.len() / self.n.max(1);
-        for (c, v) in self.normal[..self.n].iter_mut().enumerate() {
-            *v = a[c * m + row];
-        }
-    }
-
     /// Computes `m = U' a_row = L^-1 a_row` into slot q of `m_rows` and appends it to the
     /// factor if independent. Returns false (and appends nothing) when dependent.
     fn append(&mut self, factor: &Factor, a: &[f64], row: usize, lambda: f64) -> bool {
@@ -228,11 +228,11 @@ impl GramDual {
         if q >= n {
             return false;
         }
-        self.gather(a, row);
+        let a_row = &a[row * n..(row + 1) * n];
         {
             let (done, rest) = self.m_rows.split_at_mut(q * n);
             let m_new = &mut rest[..n];
-            let (lo, hi) = factor.apply_inverse(&self.normal, m_new);
+            let (lo, hi) = factor.apply_inverse(a_row, m_new);
             self.m_range[q] = (lo, hi);
             // l = L^-1 (M_W m_new), written into the new factor row.
             let (chol_done, chol_rest) = self.chol.split_at_mut(q * n);
@@ -265,8 +265,6 @@ impl GramDual {
     /// `w = -c - M_W' lambda`, `x = U w` and the slacks `A x - b`.
     fn primal(&mut self, factor: &Factor, a: &[f64], b: &[f64], x: &mut [f64], slack: &mut [f64]) {
         let (n, q) = (self.n, self.q);
-        let (u, start) = (&factor.inv_chol_t, &factor.start);
-        let m = b.len();
         for (wi, ci) in self.w[..n].iter_mut().zip(&self.c) {
             *wi = -ci;
         }
@@ -278,20 +276,8 @@ impl GramDual {
                 &mut self.w[lo..hi],
             );
         }
-        x.iter_mut().for_each(|v| *v = 0.0);
-        for col in 0..n {
-            let s0 = start[col];
-            axpy(
-                self.w[col],
-                &u[col * n + s0..col * n + col + 1],
-                &mut x[s0..col + 1],
-            );
-        }
-        slack.copy_from_slice(b);
-        slack.iter_mut().for_each(|v| *v = -*v);
-        for (col, &xc) in x.iter().enumerate() {
-            axpy(xc, &a[col * m..(col + 1) * m], slack);
-        }
+        factor.apply_inverse_t(&self.w, x);
+        slacks(a, b, x, slack);
     }
 
     /// Solves `M_W M_W' y = scratch` in place with the factor.
@@ -337,8 +323,7 @@ impl GramDual {
     ) -> Option<()> {
         let (n, q) = (self.n, self.q);
         // p = (M_W M_W')^-1 M_W m_row, via the factor: L L' p = M_W m_row.
-        self.gather(a, row);
-        factor.apply_inverse(&self.normal, &mut self.w);
+        factor.apply_inverse(&a[row * n..(row + 1) * n], &mut self.w);
         for i in 0..q {
             let g = dot(&self.m_rows[i * n..(i + 1) * n], &self.w[..n]);
             let r = &self.chol[i * n..i * n + i + 1];

@@ -16,13 +16,15 @@
 
 mod factor;
 mod gram;
+mod kernels;
 mod working_set;
 
 use nalgebra::DVector;
 
 use self::factor::{Factor, FactorCache};
 use self::gram::{GramDual, GramInput, Outcome};
-use self::working_set::{WorkingSet, axpy, dot};
+use self::kernels::{axpy, dot, slacks};
+use self::working_set::WorkingSet;
 use super::{QpError, QpProblem, QpSolver, RowKey, SolveReport};
 
 /// A row whose normal keeps less than this fraction of its length outside the span of the
@@ -166,6 +168,8 @@ struct Attempt {
     iterations: u32,
     /// True when the Gram path left the problem to the orthogonal method.
     orthogonal: bool,
+    /// The objective, when the path computed it on the way.
+    objective: Option<f64>,
 }
 
 impl ActiveSetSolver {
@@ -218,12 +222,12 @@ impl ActiveSetSolver {
         x: &mut DVector<f64>,
     ) -> Result<SolveReport, QpError> {
         let (n, m) = (qp.num_variables(), qp.num_constraints());
-        if qp.hessian.shape() != (n, n) || qp.constraints.shape() != (m, n) {
+        if qp.hessian.shape() != (n, n) || qp.constraint_rows.shape() != (n, m) {
             return Err(QpError::SolverFailure {
                 reason: format!(
-                    "inconsistent QP dimensions: H {:?}, q {n}, A {:?}, b {m}",
+                    "inconsistent QP dimensions: H {:?}, q {n}, A' {:?}, b {m}",
                     qp.hessian.shape(),
-                    qp.constraints.shape()
+                    qp.constraint_rows.shape()
                 ),
             });
         }
@@ -295,7 +299,7 @@ impl ActiveSetSolver {
         }
         x.as_mut_slice().copy_from_slice(&work.x);
         Ok(SolveReport {
-            objective: objective(qp, &work.x),
+            objective: attempt.objective.unwrap_or_else(|| objective(qp, &work.x)),
             iterations: attempt.iterations,
             warm_started: warm,
             fell_back: false,
@@ -350,10 +354,15 @@ fn solve_proximal(
             max_iterations: settings.max_iterations,
             primal_tolerance: settings.primal_tolerance,
         };
-        if let Outcome::Solved(iterations) = gram.solve(factor, qp, &input, x, slack, active, set) {
+        if let Outcome::Solved {
+            iterations,
+            objective,
+        } = gram.solve(factor, qp, &input, x, slack, active, set)
+        {
             return Ok(Attempt {
                 iterations,
                 orthogonal: false,
+                objective: Some(objective),
             });
         }
         let mut attempt = solve_once(settings, factor, qp, set, work)?;
@@ -384,6 +393,7 @@ fn solve_proximal(
             return Ok(Attempt {
                 iterations: total,
                 orthogonal: true,
+                objective: None,
             });
         }
     }
@@ -400,14 +410,12 @@ fn solve_once(
     work: &mut Workspace,
 ) -> Result<Attempt, QpError> {
     let (n, m) = (qp.num_variables(), qp.num_constraints());
-    let a = qp.constraints.as_slice();
+    let a = qp.constraint_rows.as_slice();
     let b = qp.upper.as_slice();
     let gather = |row: usize, out: &mut [f64]| {
-        for (c, v) in out.iter_mut().enumerate() {
-            *v = a[c * m + row];
-        }
+        out.copy_from_slice(&a[row * n..(row + 1) * n]);
     };
-    set.reset(&factor.inv_chol_t, n);
+    set.reset(factor, n);
     work.active.iter_mut().for_each(|v| *v = false);
     let mut iterations: u32 = 0;
 
@@ -458,11 +466,7 @@ fn solve_once(
 
     loop {
         // The most violated row.
-        work.slack.copy_from_slice(b);
-        work.slack.iter_mut().for_each(|v| *v = -*v);
-        for c in 0..n {
-            axpy(work.x[c], &a[c * m..(c + 1) * m], &mut work.slack);
-        }
+        slacks(a, b, &work.x, &mut work.slack);
         let mut add = None;
         let mut worst = settings.primal_tolerance;
         for (i, &s) in work.slack.iter().enumerate() {
@@ -475,6 +479,7 @@ fn solve_once(
             return Ok(Attempt {
                 iterations,
                 orthogonal: true,
+                objective: None,
             });
         };
         let mut violation = worst;

@@ -5,13 +5,13 @@ use crate::qp::ClarabelSolver;
 
 fn qp(h: DMatrix<f64>, g: &[f64], a: DMatrix<f64>, b: &[f64]) -> QpProblem {
     let keys = (0..b.len() as u64).collect();
-    QpProblem {
-        hessian: h,
-        gradient: DVector::from_row_slice(g),
-        constraints: a,
-        upper: DVector::from_row_slice(b),
-        row_keys: keys,
-    }
+    QpProblem::new(
+        h,
+        DVector::from_row_slice(g),
+        &a,
+        DVector::from_row_slice(b),
+        keys,
+    )
 }
 
 fn solver() -> ActiveSetSolver {

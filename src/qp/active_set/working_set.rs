@@ -6,6 +6,9 @@
 //! Givens rotations of `J`; removing one restores `R` to triangular form with rotations.
 //! Storage is allocated once, for the largest dimension seen.
 
+use super::factor::Factor;
+use super::kernels::{axpy, dot};
+
 /// `J`, `R`, the active rows and their multipliers.
 #[derive(Debug, Clone)]
 pub(super) struct WorkingSet {
@@ -45,12 +48,14 @@ impl WorkingSet {
         }
     }
 
-    /// Empties the set and sets `J` to `initial` (`L^-T`, n x n column-major).
-    pub fn reset(&mut self, initial: &[f64], n: usize) {
+    /// Empties the set and sets `J` to `L^-T` of `factor`.
+    pub fn reset(&mut self, factor: &Factor, n: usize) {
         self.n = n;
         self.q = 0;
-        self.j.clear();
-        self.j.extend_from_slice(initial);
+        if self.j.len() != n * n {
+            self.j.resize(n * n, 0.0);
+        }
+        factor.dense_inverse_t(&mut self.j);
         if self.r.len() != n * n {
             self.r.resize(n * n, 0.0);
         }
@@ -171,33 +176,5 @@ impl WorkingSet {
             *x = c * u + s * v;
             *y = -s * u + c * v;
         }
-    }
-}
-
-/// `a . b` over the shorter length, with eight independent partial sums so that the loop
-/// vectorizes (a single running sum is a serial chain of additions).
-pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let len = a.len().min(b.len());
-    let (a, b) = (&a[..len], &b[..len]);
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let tail: f64 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    let mut acc = [0.0_f64; 8];
-    for (x, y) in ca.zip(cb) {
-        for i in 0..8 {
-            acc[i] += x[i] * y[i];
-        }
-    }
-    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
-}
-
-/// `y += alpha x`.
-pub(super) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
-    for (yi, xi) in y.iter_mut().zip(x) {
-        *yi += alpha * xi;
     }
 }

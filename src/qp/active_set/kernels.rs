@@ -1,0 +1,38 @@
+//! The dense vector kernels every path of the solver spends its time in: inner products
+//! written to vectorize, `y += alpha x`, and the slacks `A x - b` of all rows.
+
+/// `a . b` over the shorter length, with eight independent partial sums so that the loop
+/// vectorizes (a single running sum is a serial chain of additions).
+pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let len = a.len().min(b.len());
+    let (a, b) = (&a[..len], &b[..len]);
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    let mut acc = [0.0_f64; 8];
+    for (x, y) in ca.zip(cb) {
+        for i in 0..8 {
+            acc[i] += x[i] * y[i];
+        }
+    }
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
+}
+
+/// `y += alpha x`.
+pub(super) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += alpha * xi;
+    }
+}
+
+/// `slack_i = a_i . x - b_i` for every row, with `rows` the rows of `A` (row i at `i * n`).
+pub(super) fn slacks(rows: &[f64], b: &[f64], x: &[f64], slack: &mut [f64]) {
+    let n = x.len();
+    for (i, (s, bi)) in slack.iter_mut().zip(b).enumerate() {
+        *s = dot(&rows[i * n..(i + 1) * n], x) - bi;
+    }
+}
