@@ -3,7 +3,11 @@
 //! - **clarabel-cold**: a fresh Clarabel object per QP;
 //! - **clarabel-reused**: one `ClarabelSolver` (objects reused through `update_*` per pattern);
 //! - **active-set-cold**: the active-set solver without warm start (Hessian factor cache on);
-//! - **active-set-warm**: the active-set solver warm-started from the previous active set.
+//! - **active-set-warm**: the active-set solver warm-started from the previous active set,
+//!   its Hessian factor cache empty at the start of the sequence (every new Hessian of the
+//!   walk is factored inside the timed solve);
+//! - **active-set-primed**: the same after one untimed pass over the sequence, so every
+//!   Hessian is in the cache, as in a daemon that has already started and stopped once.
 //!
 //! Sequences: the thesis scenario (2.3.1) and the rotation scenario, recorded once each with
 //! replans every 100 ms sample and every 5 ms tick. Each mode solves each sequence in order
@@ -140,16 +144,17 @@ fn time_sequence(solver: &mut dyn QpSolver, problems: &[QpProblem], pool: &mut P
 fn touch(qp: &QpProblem) {
     let sum: f64 = qp.hessian.iter().sum::<f64>()
         + qp.gradient.iter().sum::<f64>()
-        + qp.constraints.iter().sum::<f64>()
+        + qp.constraint_rows.iter().sum::<f64>()
         + qp.upper.iter().sum::<f64>();
     std::hint::black_box(sum);
 }
 
-const MODES: [&str; 4] = [
+const MODES: [&str; 5] = [
     "clarabel-cold",
     "clarabel-reused",
     "active-set-cold",
     "active-set-warm",
+    "active-set-primed",
 ];
 
 fn solver_for(mode: &str) -> Box<dyn QpSolver> {
@@ -197,7 +202,7 @@ fn export(dir: &Path, name: &str, problems: &[QpProblem]) -> std::io::Result<Pat
     let mut out = std::io::BufWriter::new(std::fs::File::create(&path)?);
     for qp in problems {
         let h: Vec<f64> = qp.hessian.iter().copied().collect();
-        let a: Vec<f64> = qp.constraints.transpose().iter().copied().collect();
+        let a: Vec<f64> = qp.constraint_rows.iter().copied().collect();
         let line = serde_json::json!({
             "n": qp.num_variables(),
             "m": qp.num_constraints(),
@@ -243,6 +248,11 @@ fn main() {
             for _ in 0..REPEATS {
                 for (mode, pool) in MODES.iter().zip(pools.iter_mut()) {
                     let mut solver = solver_for(mode);
+                    if *mode == "active-set-primed" {
+                        // The factor cache has seen this walk before (as after one start and
+                        // stop of the daemon): one untimed pass.
+                        time_sequence(solver.as_mut(), &problems, &mut Pool::default());
+                    }
                     time_sequence(solver.as_mut(), &problems, pool);
                 }
             }

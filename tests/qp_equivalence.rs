@@ -139,7 +139,8 @@ fn polish(qp: &QpProblem, x: &DVector<f64>) -> Option<DVector<f64>> {
 }
 
 fn polish_with(qp: &QpProblem, x: &DVector<f64>, near: f64) -> Option<DVector<f64>> {
-    let slack = &qp.constraints * x - &qp.upper;
+    let a = qp.constraints();
+    let slack = &a * x - &qp.upper;
     // Near-active rows, keeping a linearly independent subset (Gram-Schmidt, most active
     // first) so that the multipliers are unique.
     let mut candidates: Vec<usize> = (0..qp.num_constraints())
@@ -149,7 +150,7 @@ fn polish_with(qp: &QpProblem, x: &DVector<f64>, near: f64) -> Option<DVector<f6
     let mut basis: Vec<DVector<f64>> = Vec::new();
     let mut active = Vec::new();
     for i in candidates {
-        let row = qp.constraints.row(i).transpose();
+        let row = a.row(i).transpose();
         let mut v = row.clone();
         for e in &basis {
             v -= e * e.dot(&v);
@@ -168,8 +169,8 @@ fn polish_with(qp: &QpProblem, x: &DVector<f64>, near: f64) -> Option<DVector<f6
         kkt.view_mut((0, 0), (n, n)).copy_from(&qp.hessian);
         for (k, &i) in active.iter().enumerate() {
             for c in 0..n {
-                kkt[(n + k, c)] = qp.constraints[(i, c)];
-                kkt[(c, n + k)] = qp.constraints[(i, c)];
+                kkt[(n + k, c)] = a[(i, c)];
+                kkt[(c, n + k)] = a[(i, c)];
             }
             rhs[n + k] = qp.upper[i];
         }
@@ -253,7 +254,7 @@ fn same_optimum_on_random_feasible_problems_of_the_lmpc_shape() {
             for _ in 0..5 {
                 let mut qp = base.clone();
                 let point = x.map(|v| v + 0.02 * random.next());
-                let rows = &qp.constraints * &point;
+                let rows = qp.constraint_rows.tr_mul(&point);
                 for i in 0..qp.num_constraints() {
                     let slack = 0.01 * (random.next() + 1.0);
                     qp.upper[i] = rows[i] + if random.next() > 0.8 { 0.0 } else { slack };
@@ -288,11 +289,11 @@ fn infeasible_problems_are_reported_as_infeasible() {
         let mut qp = base.clone();
         let m = qp.num_constraints();
         let n = qp.num_variables();
-        let mut a = qp.constraints.clone().insert_row(m, 0.0);
+        let mut rows = qp.constraint_rows.clone().insert_column(m, 0.0);
         for c in 0..n {
-            a[(m, c)] = -qp.constraints[(0, c)];
+            rows[(c, m)] = -qp.constraint_rows[(c, 0)];
         }
-        qp.constraints = a;
+        qp.constraint_rows = rows;
         qp.upper = qp.upper.clone().insert_row(m, -qp.upper[0] - 0.01);
         qp.row_keys.push(u64::MAX);
         let mut x = DVector::zeros(n);

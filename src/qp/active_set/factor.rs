@@ -186,7 +186,10 @@ impl Factor {
         self.offset.clear();
         self.packed.clear();
         for k in 0..n {
-            let end = (k..n).rev().find(|&i| y[i * n + k] != 0.0).map_or(k + 1, |i| i + 1);
+            let end = (k..n)
+                .rev()
+                .find(|&i| y[i * n + k] != 0.0)
+                .map_or(k + 1, |i| i + 1);
             self.offset.push(self.packed.len());
             self.col_end.push(end);
             for i in k..end {
@@ -299,7 +302,10 @@ impl Entry {
         self.hessian_end.clear();
         for c in 0..n {
             let col = &h[c * n..(c + 1) * n];
-            let end = (c..n).rev().find(|&r| col[r] != 0.0).map_or(c + 1, |r| r + 1);
+            let end = (c..n)
+                .rev()
+                .find(|&r| col[r] != 0.0)
+                .map_or(c + 1, |r| r + 1);
             self.hessian_end.push(end);
             self.hessian.extend_from_slice(&col[c..end]);
         }

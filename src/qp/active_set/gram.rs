@@ -200,7 +200,8 @@ impl GramDual {
             let Some(row) = add else {
                 set.assign(n, &self.rows[..q], &self.lambda[..q]);
                 // 1/2 x'Hx + q'x = 1/2 |w|^2 + c'w.
-                let objective = 0.5 * dot(&self.w[..n], &self.w[..n]) + dot(&self.c[..n], &self.w[..n]);
+                let objective =
+                    0.5 * dot(&self.w[..n], &self.w[..n]) + dot(&self.c[..n], &self.w[..n]);
                 return Outcome::Solved {
                     iterations,
                     objective,

@@ -45,7 +45,9 @@ pub struct ActiveSetSettings {
     pub primal_tolerance: f64,
     /// Start from the previous problem's active set.
     pub warm_start: bool,
-    /// Hessian factors kept.
+    /// Hessian factors kept. A walk with replans every tick meets about 540 distinct Hessians
+    /// in its start, its stop and its steady gait (the thesis scenario); after that every
+    /// Hessian is a hit. Each slot holds two packed triangles of `max_variables`.
     pub cache_slots: usize,
     /// Variables provisioned at construction (larger problems grow the storage once).
     pub max_variables: usize,
@@ -61,9 +63,9 @@ impl Default for ActiveSetSettings {
             max_iterations: 500,
             primal_tolerance: 1e-9,
             warm_start: true,
-            cache_slots: 256,
-            max_variables: 48,
-            max_constraints: 192,
+            cache_slots: 1024,
+            max_variables: 40,
+            max_constraints: 160,
             max_proximal_iterations: 200,
         }
     }
