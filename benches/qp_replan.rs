@@ -176,7 +176,7 @@ fn tick_times(path: &Path) -> Pool {
     let (com, left, right) = initial_configuration(&robot);
     let mut ctrl = WalkingController::new(&robot, weights, com, left, right);
     let mut plant = LipmPlant::new(com);
-    let mut solver = scenario.solver.build();
+    let mut solver = scenario.build_solver(&robot);
     let dt = robot.timing.control_period_s;
     let ticks = (scenario.duration_s / dt).round() as u64;
     let mut pool = Pool::default();

@@ -97,7 +97,7 @@ fn sim(
     }
     let robot_path = scenario.robot_path(scenario_path, robot_cli);
     let robot = Robot::load(&robot_path).map_err(|e| e.to_string())?;
-    let mut solver = scenario.solver.build();
+    let mut solver = scenario.build_solver(&robot);
     let started = Instant::now();
     let mut last_print = Instant::now();
     let interactive = std::io::stderr().is_terminal();

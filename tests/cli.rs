@@ -55,10 +55,10 @@ fn sim_writes_the_documented_files_reproducibly() {
     );
     // One row per 5 ms over 18 s, plus the header.
     assert_eq!(traj.lines().count(), 1 + 3601);
-    // solve_us is set on replan rows (every 100 ms by default) and empty otherwise.
+    // solve_us is set on replan rows: every row, replanning every tick by default.
     let second: Vec<&str> = traj.lines().nth(2).unwrap().split(',').collect();
     assert_eq!(second.len(), 24);
-    assert_eq!(*second.last().unwrap(), "");
+    assert!(!second.last().unwrap().is_empty());
     let steps = std::fs::read_to_string(a.join("footsteps.csv")).unwrap();
     assert!(steps.starts_with("index,foot,t_touchdown_s,x,y,yaw\n0,LEFT,0,"));
     let summary: serde_json::Value =

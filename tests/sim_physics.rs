@@ -152,7 +152,7 @@ fn same_inputs_give_bit_identical_outputs() {
     let b = run(
         &scenario,
         &robot,
-        scenario.solver.build().as_mut(),
+        scenario.build_solver(&robot).as_mut(),
         &mut |_, _| {},
     );
     assert_eq!(a.rows.len(), b.rows.len());

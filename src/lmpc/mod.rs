@@ -70,6 +70,20 @@ pub struct LmpcInput<'a> {
     pub swing: Option<SwingInAir>,
 }
 
+/// Upper bounds on the size of the QPs of `robot` with a horizon of `horizon_samples`:
+/// `(variables, rows)`. The steps previewed are at most one per step period of the horizon
+/// plus one; each sample has at most 8 CoP edges (the hull of two rectangles), each step as
+/// many rows as its kinematic polygon has edges, and the optional constraints 8 rows each.
+pub fn qp_size_bounds(robot: &Robot, horizon_samples: usize) -> (usize, usize) {
+    let horizon_s = horizon_samples as f64 * robot.timing.sample_period_s;
+    let step_s = robot.timing.single_support_s + robot.timing.double_support_s;
+    let steps = (horizon_s / step_s).ceil() as usize + 1;
+    let step_edges = robot.step_polygon(Foot::Left).half_planes().count();
+    let variables = 2 * (horizon_samples + steps);
+    let rows = 8 * horizon_samples + steps * step_edges + 16;
+    (variables, rows)
+}
+
 /// Position of an anchor foot: `P[var] + offset` (world frame) and its yaw.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ResolvedAnchor {

@@ -25,11 +25,16 @@ impl SolverKind {
         }
     }
 
-    /// Builds the solver.
-    pub fn build(self) -> Box<dyn QpSolver> {
+    /// Builds the solver for QPs of at most `max_variables` variables and `max_constraints`
+    /// rows (the active-set solver allocates its storage for them now).
+    pub fn build(self, max_variables: usize, max_constraints: usize) -> Box<dyn QpSolver> {
         match self {
             Self::ActiveSet => Box::new(FallbackSolver::new(
-                ActiveSetSolver::new(ActiveSetSettings::default()),
+                ActiveSetSolver::new(ActiveSetSettings {
+                    max_variables,
+                    max_constraints,
+                    ..ActiveSetSettings::default()
+                }),
                 ClarabelSolver::new(),
             )),
             Self::Clarabel => Box::new(ClarabelSolver::new()),

@@ -49,7 +49,7 @@ pub fn measure(scenario: &Scenario, robot: &Robot) -> Vec<PushResponse> {
         pushed.replan_every_tick = every_tick;
         let mut calm = pushed.clone();
         calm.push.clear();
-        let solve = |s: &Scenario| run(s, robot, s.solver.build().as_mut(), &mut |_, _| {});
+        let solve = |s: &Scenario| run(s, robot, s.build_solver(robot).as_mut(), &mut |_, _| {});
         (solve(&pushed), solve(&calm))
     });
     scenario

@@ -5,8 +5,8 @@
 //! robot = "robots/hrp2.toml"      # optional
 //! horizon_samples = 32            # optional: overrides the robot's N (2.40)
 //! solver = "active-set"           # optional: "active-set" (default) or "clarabel"
-//! replan_every_tick = false       # optional: replan at every 5 ms tick (true) or only at
-//!                                 # every 100 ms sample (false, the default)
+//! replan_every_tick = true        # optional: replan at every 5 ms tick (true, the default) or
+//!                                 # only at every 100 ms sample (false)
 //! [weights]                       # optional overrides: velocity, jerk, cop_centering,
 //!                                 # mean_velocity, standing_cop_centering
 //! [[command]]                     # the command in force from t_s on (trunk frame)
@@ -29,8 +29,8 @@ use serde::Deserialize;
 
 use crate::controller::VelocityCommand;
 use crate::geometry::Vec2;
-use crate::qp::SolverKind;
-use crate::robot::CostWeights;
+use crate::qp::{QpSolver, SolverKind};
+use crate::robot::{CostWeights, Robot};
 
 /// Longest scenario accepted, seconds.
 pub const MAX_DURATION_S: f64 = 3600.0;
@@ -165,10 +165,10 @@ pub struct Scenario {
     pub push: Vec<PushEntry>,
 }
 
-/// Replanning every tick becomes the default once the active-set solver meets its timing
-/// targets (see the README's performance section).
+/// Replanning every tick is the default: the warm-started active-set solver makes it cheap
+/// (README, performance), and a push is answered at once.
 fn default_replan_every_tick() -> bool {
-    false
+    true
 }
 
 impl Scenario {
@@ -280,6 +280,13 @@ impl Scenario {
             .iter()
             .filter(|p| (p.t_s / tick_s).round() as u64 == tick)
             .fold(Vec2::zeros(), |acc, p| acc + Vec2::new(p.dvx, p.dvy))
+    }
+
+    /// The scenario's solver, sized for the QPs of `robot` under this scenario's horizon.
+    pub fn build_solver(&self, robot: &Robot) -> Box<dyn QpSolver> {
+        let horizon = self.horizon_samples.unwrap_or(robot.timing.horizon_samples);
+        let (variables, rows) = crate::lmpc::qp_size_bounds(robot, horizon);
+        self.solver.build(variables, rows)
     }
 
     /// Resolves the robot file: `--robot` first, then the scenario's `robot`, then

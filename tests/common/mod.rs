@@ -33,7 +33,7 @@ pub fn run_text(text: &str) -> (Scenario, Robot, SimResult) {
 fn run_scenario(scenario: Scenario, path: &Path) -> (Scenario, Robot, SimResult) {
     let robot_path = scenario.robot_path(path, Some(&root().join("robots/hrp2.toml")));
     let robot = Robot::load(&robot_path).expect("robot loads");
-    let mut solver = scenario.solver.build();
+    let mut solver = scenario.build_solver(&robot);
     let result = run(&scenario, &robot, solver.as_mut(), &mut |_, _| {});
     (scenario, robot, result)
 }
