@@ -75,7 +75,8 @@ fn reaction(push_s: f64, pushed: &SimResult, calm: &SimResult) -> Reaction {
                 .find(|(tc, _)| (tc - t).abs() < 1e-9)
                 .is_some_and(|(_, pc)| (p - pc).norm() > STEP_CHANGE_M)
         })
-        .map(|(t, _)| t - push_s);
+        // Replan times are multiples of the tick: report to the microsecond.
+        .map(|(t, _)| ((t - push_s) * 1e6).round().max(0.0) / 1e6);
     let com_deviation_m = pushed
         .rows
         .iter()
