@@ -1,14 +1,18 @@
-//! A dense dual active-set QP solver after Goldfarb and Idnani (1983), written for the
-//! receding horizon of the LMPC (thesis 2.5.2):
-//! - it starts from the unconstrained minimum `-H^-1 q` and adds the most violated row at each
-//!   step, taking partial steps that drop rows so the multipliers stay non-negative; the
-//!   factorization of the working set ([`working_set`]) is updated, never recomputed;
-//! - the inverse Cholesky factor of `H` comes from a cache keyed by the Hessian
-//!   ([`factor`]), so a Hessian seen before (the same gait phase) costs no factorization;
-//! - it warm-starts from the previous problem's active set, matched by [`RowKey`]: the rows
-//!   are factored, the equality-constrained minimum is taken, rows with negative multipliers
-//!   are dropped, and the dual method continues from there (a dual method stays correct from any
-//!   such start, a good guess only saves iterations). A failed warm start is retried cold;
+//! A dense dual active-set QP solver written for the receding horizon of the LMPC (thesis
+//! 2.5.2), from Goldfarb and Idnani (1983) and Arnström, Bemporad and Axehill (DAQP, 2022):
+//! - it starts from the unconstrained minimum `-H^-1 q` (or from the previous active set) and
+//!   adds the most violated row at each step, dropping rows so the multipliers stay
+//!   non-negative;
+//! - the fast path ([`gram`]) keeps the Cholesky factor of the Gram matrix of the active rows
+//!   in the metric of `H^-1`, which a warm start builds in one pass; the orthogonal
+//!   factorization of Goldfarb and Idnani ([`working_set`]) takes over on nearly dependent rows,
+//!   to confirm infeasibility, and for semi-definite Hessians;
+//! - the inverse Cholesky factor of `H` comes from a cache keyed by the Hessian ([`factor`]),
+//!   so a Hessian seen before (the same gait phase) costs no factorization;
+//! - the warm start takes the rows of the new problem whose [`RowKey`] was active in the
+//!   previous solution (the same edge of the same absolute sample, so the horizon's shift by
+//!   one sample needs no relabelling); a dual method stays correct from any such start, a good
+//!   guess only saves iterations, and a failed warm start is retried cold;
 //! - a semi-definite Hessian (a footstep that no cost term sees) is handled by proximal
 //!   iterations on the zero pivots;
 //! - all storage is allocated at construction for the configured dimensions: a solve within
