@@ -29,30 +29,14 @@ use walkgen::qp::{
     ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpError, QpProblem, QpSolver, SolveReport,
 };
 use walkgen::robot::Robot;
+use walkgen::sim::Scenario;
 use walkgen::sim::plant::LipmPlant;
+use walkgen::sim::qp_log::record_qps;
 use walkgen::sim::runner::initial_configuration;
-use walkgen::sim::{Scenario, run};
 
 const SCENARIOS: [&str; 2] = ["scenarios/thesis-2.3.1.toml", "scenarios/rotation.toml"];
 const REPEATS: usize = 3;
 const COMMAND: &str = "cargo bench --bench qp_replan";
-
-/// Drives a simulation with the active-set solver and keeps every QP.
-struct Recorder {
-    inner: ActiveSetSolver,
-    problems: Vec<QpProblem>,
-}
-
-impl QpSolver for Recorder {
-    fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
-        self.problems.push(qp.clone());
-        self.inner.solve(qp, x)
-    }
-
-    fn name(&self) -> &'static str {
-        "recorder"
-    }
-}
 
 /// A fresh Clarabel object per QP.
 struct ColdClarabel;
@@ -114,12 +98,7 @@ fn load(path: &Path) -> (Scenario, Robot) {
 fn record(path: &Path, every_tick: bool) -> Vec<QpProblem> {
     let (mut scenario, robot) = load(path);
     scenario.replan_every_tick = every_tick;
-    let mut recorder = Recorder {
-        inner: ActiveSetSolver::new(ActiveSetSettings::default()),
-        problems: Vec::new(),
-    };
-    run(&scenario, &robot, &mut recorder, &mut |_, _| {});
-    recorder.problems
+    record_qps(&scenario, &robot, scenario.build_solver(&robot).as_mut())
 }
 
 fn time_sequence(solver: &mut dyn QpSolver, problems: &[QpProblem], pool: &mut Pool) {

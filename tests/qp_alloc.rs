@@ -7,11 +7,10 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use nalgebra::DVector;
-use walkgen::qp::{
-    ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpError, QpProblem, QpSolver, SolveReport,
-};
+use walkgen::qp::{ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpProblem};
 use walkgen::robot::Robot;
-use walkgen::sim::{Scenario, run};
+use walkgen::sim::Scenario;
+use walkgen::sim::qp_log::record_qps;
 
 /// Counts every allocation and reallocation made by this test binary.
 struct Counting;
@@ -37,34 +36,13 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-struct Recorder {
-    inner: ClarabelSolver,
-    problems: Vec<QpProblem>,
-}
-
-impl QpSolver for Recorder {
-    fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
-        self.problems.push(qp.clone());
-        self.inner.solve(qp, x)
-    }
-
-    fn name(&self) -> &'static str {
-        "recorder"
-    }
-}
-
 #[test]
 fn solving_allocates_nothing_after_construction() {
     let path = common::root().join("scenarios/thesis-2.3.1.toml");
     let mut scenario = Scenario::load(&path).unwrap();
     scenario.replan_every_tick = true;
     let robot = Robot::load(&scenario.robot_path(&path, None)).unwrap();
-    let mut recorder = Recorder {
-        inner: ClarabelSolver::new(),
-        problems: Vec::new(),
-    };
-    run(&scenario, &robot, &mut recorder, &mut |_, _| {});
-    let problems = recorder.problems;
+    let problems = record_qps(&scenario, &robot, &mut ClarabelSolver::new());
     let n_max = problems.iter().map(QpProblem::num_variables).max().unwrap();
 
     let mut solver = ActiveSetSolver::new(ActiveSetSettings::default());

@@ -7,42 +7,23 @@ mod common;
 use nalgebra::{DMatrix, DVector};
 use walkgen::model::LipmPreview;
 use walkgen::qp::{
-    ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpError, QpProblem, QpSolver, SolveReport,
+    ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpError, QpProblem, QpSolver,
 };
 use walkgen::robot::Robot;
-use walkgen::sim::{Scenario, run};
+use walkgen::sim::Scenario;
+use walkgen::sim::qp_log::record_qps;
 
 /// Tolerance of the reference Clarabel runs (tighter than its 1e-8 default).
 const REFERENCE_TOLERANCE: f64 = 1e-11;
-
-/// Drives the simulation with an inner solver and keeps every QP it was given.
-struct Recorder {
-    inner: ClarabelSolver,
-    problems: Vec<QpProblem>,
-}
-
-impl QpSolver for Recorder {
-    fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
-        self.problems.push(qp.clone());
-        self.inner.solve(qp, x)
-    }
-
-    fn name(&self) -> &'static str {
-        "recorder"
-    }
-}
 
 fn record(name: &str, every_tick: bool) -> (Robot, Vec<QpProblem>) {
     let path = common::root().join("scenarios").join(name);
     let mut scenario = Scenario::load(&path).expect("scenario loads");
     scenario.replan_every_tick = every_tick;
     let robot = Robot::load(&scenario.robot_path(&path, None)).expect("robot loads");
-    let mut recorder = Recorder {
-        inner: ClarabelSolver::with_tolerance(REFERENCE_TOLERANCE),
-        problems: Vec::new(),
-    };
-    run(&scenario, &robot, &mut recorder, &mut |_, _| {});
-    (robot, recorder.problems)
+    let mut reference = ClarabelSolver::with_tolerance(REFERENCE_TOLERANCE);
+    let problems = record_qps(&scenario, &robot, &mut reference);
+    (robot, problems)
 }
 
 /// Worst differences over a QP sequence.
@@ -212,6 +193,7 @@ fn same_optimum_on_every_shipped_scenario_replanned_every_sample() {
         "fig-2.5-mean-velocity.toml",
         "rotation.toml",
         "start-stop.toml",
+        "push.toml",
     ] {
         check_scenario(name, false);
     }
@@ -251,7 +233,7 @@ fn same_optimum_on_random_feasible_problems_of_the_lmpc_shape() {
         for base in recorded.iter().step_by(2) {
             let mut x = DVector::zeros(0);
             reference.solve(base, &mut x).expect("recorded QP solves");
-            for _ in 0..5 {
+            for _ in 0..10 {
                 let mut qp = base.clone();
                 let point = x.map(|v| v + 0.02 * random.next());
                 let rows = qp.constraint_rows.tr_mul(&point);
@@ -270,7 +252,7 @@ fn same_optimum_on_random_feasible_problems_of_the_lmpc_shape() {
     let robot = robot.expect("scenarios ran");
     let w = compare(&robot, &problems);
     println!("random: {w:?}");
-    assert!(problems.len() >= 1000, "{} problems", problems.len());
+    assert!(problems.len() >= 2000, "{} problems", problems.len());
     assert!(w.relative_objective < 1e-7, "{w:?}");
     assert!(w.violation < 1e-7, "{w:?}");
     assert!(w.first_cop_m < 1e-6, "{w:?}");

@@ -5,6 +5,7 @@
 //! - `scenario.rs`: the scenario format and its validation.
 //! - `plant.rs`: the simulated robot (the LIPM itself, plus pushes).
 //! - `runner.rs`: the simulation loop.
+//! - `qp_log.rs`: the QP sequence of a run, for solver benchmarks and tests.
 //! - `push_response.rs`: how fast a push changes the plan, replanning every tick or sample.
 //! - `record.rs`: the rows it records; `output.rs`: CSV and JSON files; `plot.rs`: figures.
 
@@ -12,6 +13,7 @@ pub mod output;
 pub mod plant;
 pub mod plot;
 pub mod push_response;
+pub mod qp_log;
 pub mod record;
 pub mod runner;
 pub mod scenario;

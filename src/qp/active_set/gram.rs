@@ -184,7 +184,7 @@ impl GramDual {
                 for i in 0..q {
                     self.scratch[i] = slack[self.rows[i]];
                 }
-                self.solve_gram_scratch();
+                solve_gram(&self.chol, self.n, self.q, &mut self.scratch);
                 for i in 0..q {
                     self.lambda[i] = (self.lambda[i] + self.scratch[i]).max(0.0);
                 }
@@ -281,34 +281,13 @@ impl GramDual {
         slacks(a, b, x, slack);
     }
 
-    /// Solves `M_W M_W' y = scratch` in place with the factor.
-    fn solve_gram_scratch(&mut self) {
-        let (n, q) = (self.n, self.q);
-        for i in 0..q {
-            let row = &self.chol[i * n..i * n + i + 1];
-            self.scratch[i] = (self.scratch[i] - dot(&row[..i], &self.scratch[..i])) / row[i];
-        }
-        for i in (0..q).rev() {
-            self.scratch[i] /= self.chol[i * n + i];
-            let si = self.scratch[i];
-            axpy(-si, &self.chol[i * n..i * n + i], &mut self.scratch[..i]);
-        }
-    }
-
     /// The stationary multipliers of the face `W` into `target`:
     /// `M_W M_W' t = -(b_W + M_W c)`.
     fn face_multipliers(&mut self, b: &[f64]) {
-        let (n, q) = (self.n, self.q);
-        for i in 0..q {
-            let rhs = -(b[self.rows[i]] + self.m_c[i]);
-            let row = &self.chol[i * n..i * n + i + 1];
-            self.target[i] = (rhs - dot(&row[..i], &self.target[..i])) / row[i];
+        for i in 0..self.q {
+            self.target[i] = -(b[self.rows[i]] + self.m_c[i]);
         }
-        for i in (0..q).rev() {
-            self.target[i] /= self.chol[i * n + i];
-            let ti = self.target[i];
-            axpy(-ti, &self.chol[i * n..i * n + i], &mut self.target[..i]);
-        }
+        solve_gram(&self.chol, self.n, self.q, &mut self.target);
     }
 
     /// Joins a dependent `row`: with `m_row = M_W' p` (p from the factor), the multipliers move
@@ -326,15 +305,9 @@ impl GramDual {
         // p = (M_W M_W')^-1 M_W m_row, via the factor: L L' p = M_W m_row.
         factor.apply_inverse(&a[row * n..(row + 1) * n], &mut self.w);
         for i in 0..q {
-            let g = dot(&self.m_rows[i * n..(i + 1) * n], &self.w[..n]);
-            let r = &self.chol[i * n..i * n + i + 1];
-            self.scratch[i] = (g - dot(&r[..i], &self.scratch[..i])) / r[i];
+            self.scratch[i] = dot(&self.m_rows[i * n..(i + 1) * n], &self.w[..n]);
         }
-        for i in (0..q).rev() {
-            self.scratch[i] /= self.chol[i * n + i];
-            let si = self.scratch[i];
-            axpy(-si, &self.chol[i * n..i * n + i], &mut self.scratch[..i]);
-        }
+        solve_gram(&self.chol, n, q, &mut self.scratch);
         let scale = self.scratch[..q]
             .iter()
             .fold(0.0_f64, |s, v| s.max(v.abs()));
@@ -397,5 +370,19 @@ impl GramDual {
             }
         }
         self.q = p;
+    }
+}
+
+/// Solves `L L' y = v` in place for the first `q` entries of `v`, with `L` the lower-triangular
+/// `chol` (row-major, stride `n`).
+fn solve_gram(chol: &[f64], n: usize, q: usize, v: &mut [f64]) {
+    for i in 0..q {
+        let row = &chol[i * n..i * n + i + 1];
+        v[i] = (v[i] - dot(&row[..i], &v[..i])) / row[i];
+    }
+    for i in (0..q).rev() {
+        v[i] /= chol[i * n + i];
+        let vi = v[i];
+        axpy(-vi, &chol[i * n..i * n + i], &mut v[..i]);
     }
 }
