@@ -52,6 +52,8 @@ pub(super) struct GramDual {
     m_c: Vec<f64>,
     /// Cholesky factor of `M_W M_W'`, lower triangular, row-major with stride n.
     chol: Vec<f64>,
+    /// `1 / L[i, i]`, so the triangular solves multiply instead of dividing.
+    inv_diag: Vec<f64>,
     rows: Vec<usize>,
     lambda: Vec<f64>,
     target: Vec<f64>,
@@ -77,6 +79,7 @@ impl GramDual {
             m_range: Vec::with_capacity(n),
             m_c: v(n),
             chol: v(n * n),
+            inv_diag: v(n),
             rows: Vec::with_capacity(n),
             lambda: v(n),
             target: v(n),
@@ -109,6 +112,7 @@ impl GramDual {
         }
         for v in [
             &mut self.m_c,
+            &mut self.inv_diag,
             &mut self.lambda,
             &mut self.target,
             &mut self.scratch,
@@ -184,7 +188,7 @@ impl GramDual {
                 for i in 0..q {
                     self.scratch[i] = slack[self.rows[i]];
                 }
-                solve_gram(&self.chol, self.n, self.q, &mut self.scratch);
+                solve_gram(&self.chol, &self.inv_diag, self.n, self.q, &mut self.scratch);
                 for i in 0..q {
                     self.lambda[i] = (self.lambda[i] + self.scratch[i]).max(0.0);
                 }
@@ -246,7 +250,7 @@ impl GramDual {
                 } else {
                     0.0
                 };
-                l[i] = (g - dot(&chol_done[i * n..i * n + i], &l[..i])) / chol_done[i * n + i];
+                l[i] = (g - dot(&chol_done[i * n..i * n + i], &l[..i])) * self.inv_diag[i];
             }
             let norm = dot(&m_new[lo..hi], &m_new[lo..hi]);
             let d = norm - dot(&l[..q], &l[..q]);
@@ -255,6 +259,7 @@ impl GramDual {
                 return false;
             }
             l[q] = d.sqrt();
+            self.inv_diag[q] = 1.0 / l[q];
             self.m_c[q] = dot(&m_new[lo..hi], &self.c[lo..hi]);
         }
         self.rows[q] = row;
@@ -287,7 +292,7 @@ impl GramDual {
         for i in 0..self.q {
             self.target[i] = -(b[self.rows[i]] + self.m_c[i]);
         }
-        solve_gram(&self.chol, self.n, self.q, &mut self.target);
+        solve_gram(&self.chol, &self.inv_diag, self.n, self.q, &mut self.target);
     }
 
     /// Joins a dependent `row`: with `m_row = M_W' p` (p from the factor), the multipliers move
@@ -307,7 +312,7 @@ impl GramDual {
         for i in 0..q {
             self.scratch[i] = dot(&self.m_rows[i * n..(i + 1) * n], &self.w[..n]);
         }
-        solve_gram(&self.chol, n, q, &mut self.scratch);
+        solve_gram(&self.chol, &self.inv_diag, n, q, &mut self.scratch);
         let scale = self.scratch[..q]
             .iter()
             .fold(0.0_f64, |s, v| s.max(v.abs()));
@@ -363,6 +368,7 @@ impl GramDual {
             let r = ljj.hypot(vj);
             let (c, s) = (r / ljj, vj / ljj);
             self.chol[j * n + j] = r;
+            self.inv_diag[j] = 1.0 / r;
             for i in (j + 1)..p {
                 let lij = (self.chol[i * n + j] + s * v[i - k]) / c;
                 self.chol[i * n + j] = lij;
@@ -374,14 +380,13 @@ impl GramDual {
 }
 
 /// Solves `L L' y = v` in place for the first `q` entries of `v`, with `L` the lower-triangular
-/// `chol` (row-major, stride `n`).
-fn solve_gram(chol: &[f64], n: usize, q: usize, v: &mut [f64]) {
+/// `chol` (row-major, stride `n`) and `inv_diag` the inverses of its diagonal.
+fn solve_gram(chol: &[f64], inv_diag: &[f64], n: usize, q: usize, v: &mut [f64]) {
     for i in 0..q {
-        let row = &chol[i * n..i * n + i + 1];
-        v[i] = (v[i] - dot(&row[..i], &v[..i])) / row[i];
+        v[i] = (v[i] - dot(&chol[i * n..i * n + i], &v[..i])) * inv_diag[i];
     }
     for i in (0..q).rev() {
-        v[i] /= chol[i * n + i];
+        v[i] *= inv_diag[i];
         let vi = v[i];
         axpy(-vi, &chol[i * n..i * n + i], &mut v[..i]);
     }
