@@ -112,6 +112,16 @@ fn to_csc(m: &DMatrix<f64>, upper_only: bool) -> (CscMatrix<f64>, Pattern) {
 
 impl QpSolver for ClarabelSolver {
     fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
+        for (part, values) in [
+            ("gradient", qp.gradient.as_slice()),
+            ("upper", qp.upper.as_slice()),
+            ("constraints", qp.constraint_rows.as_slice()),
+            ("hessian", qp.hessian.as_slice()),
+        ] {
+            if values.iter().any(|v| !v.is_finite()) {
+                return Err(QpError::NonFinite { part });
+            }
+        }
         let (p, p_pattern) = to_csc(&qp.hessian, true);
         let (a, a_pattern) = to_csc(&qp.constraints(), false);
         let q: Vec<f64> = qp.gradient.iter().copied().collect();

@@ -1,7 +1,7 @@
 //! A primary solver with a fallback: the real-time path runs the active-set solver and hands a
 //! QP it cannot solve (iteration cap, infeasibility, a non-convex or unfactorable Hessian) to
 //! Clarabel, counting each hand-over. A QP the fallback cannot solve either is reported with the
-//! fallback's error.
+//! fallback's error; a QP with non-finite data is reported at once.
 
 use nalgebra::DVector;
 
@@ -46,6 +46,8 @@ impl<P: QpSolver, F: QpSolver> QpSolver for FallbackSolver<P, F> {
     fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
         match self.primary.solve(qp, x) {
             Ok(report) => Ok(report),
+            // Bad data is bad for every solver: report it, do not hand it on.
+            Err(e @ QpError::NonFinite { .. }) => Err(e),
             Err(e) => {
                 self.fallbacks += 1;
                 self.last_primary_error = Some(e);
@@ -60,5 +62,56 @@ impl<P: QpSolver, F: QpSolver> QpSolver for FallbackSolver<P, F> {
 
     fn name(&self) -> &'static str {
         self.primary.name()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::DMatrix;
+
+    use super::*;
+    use crate::qp::{ActiveSetSettings, ActiveSetSolver, ClarabelSolver};
+
+    fn solver() -> FallbackSolver<ActiveSetSolver, ClarabelSolver> {
+        FallbackSolver::new(
+            ActiveSetSolver::new(ActiveSetSettings::default()),
+            ClarabelSolver::new(),
+        )
+    }
+
+    fn box_qp(upper: [f64; 2]) -> QpProblem {
+        // minimize x^2 s.t. x <= u0, -x <= u1
+        QpProblem::new(
+            DMatrix::identity(1, 1) * 2.0,
+            DVector::zeros(1),
+            &DMatrix::from_row_slice(2, 1, &[1.0, -1.0]),
+            DVector::from_row_slice(&upper),
+            vec![0, 1],
+        )
+    }
+
+    #[test]
+    fn infeasible_problems_go_to_the_fallback_and_are_counted() {
+        let mut s = solver();
+        let mut x = DVector::zeros(1);
+        s.solve(&box_qp([1.0, 1.0]), &mut x).unwrap();
+        assert_eq!(s.fallbacks(), 0);
+        let err = s.solve(&box_qp([-1.0, -1.0]), &mut x).unwrap_err();
+        assert!(matches!(err, QpError::Infeasible { .. }), "{err:?}");
+        assert_eq!(s.fallbacks(), 1);
+        assert!(matches!(
+            s.last_primary_error(),
+            Some(QpError::Infeasible { .. })
+        ));
+    }
+
+    #[test]
+    fn non_finite_data_is_not_handed_on() {
+        let mut s = solver();
+        let err = s
+            .solve(&box_qp([f64::NAN, 1.0]), &mut DVector::zeros(1))
+            .unwrap_err();
+        assert_eq!(err, QpError::NonFinite { part: "upper" });
+        assert_eq!(s.fallbacks(), 0);
     }
 }

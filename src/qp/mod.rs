@@ -132,6 +132,20 @@ pub enum QpError {
         /// Its value.
         value: f64,
     },
+    /// The data holds a NaN or an infinity (in the named part: `hessian`, `gradient`,
+    /// `constraints` or `upper`), so no solver is asked.
+    #[error("QP data is not finite: {part} holds a NaN or an infinity")]
+    NonFinite {
+        /// Which part of the problem.
+        part: &'static str,
+    },
+    /// The solver's arithmetic broke down (what it found is named), e.g. a point that is not
+    /// finite; the fallback solver may still succeed.
+    #[error("QP solver broke down numerically: {what}")]
+    Numerical {
+        /// What went wrong.
+        what: &'static str,
+    },
     /// The solver failed numerically or rejected the data.
     #[error("QP solver failed: {reason}")]
     SolverFailure {

@@ -188,7 +188,13 @@ impl GramDual {
                 for i in 0..q {
                     self.scratch[i] = slack[self.rows[i]];
                 }
-                solve_gram(&self.chol, &self.inv_diag, self.n, self.q, &mut self.scratch);
+                solve_gram(
+                    &self.chol,
+                    &self.inv_diag,
+                    self.n,
+                    self.q,
+                    &mut self.scratch,
+                );
                 for i in 0..q {
                     self.lambda[i] = (self.lambda[i] + self.scratch[i]).max(0.0);
                 }

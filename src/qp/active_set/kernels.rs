@@ -29,6 +29,20 @@ pub(super) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
+/// True when every entry is finite (`v * 0` is NaN exactly for NaN and infinities), with
+/// eight partial sums so that the scan vectorizes.
+pub(super) fn all_finite(v: &[f64]) -> bool {
+    let chunks = v.chunks_exact(8);
+    let tail = chunks.remainder().iter().fold(0.0, |s, x| s + x * 0.0);
+    let mut acc = [0.0_f64; 8];
+    for c in chunks {
+        for i in 0..8 {
+            acc[i] += c[i] * 0.0;
+        }
+    }
+    (acc.iter().sum::<f64>() + tail) == 0.0
+}
+
 /// `slack_i = a_i . x - b_i` for every row, with `rows` the rows of `A` (row i at `i * n`).
 pub(super) fn slacks(rows: &[f64], b: &[f64], x: &[f64], slack: &mut [f64]) {
     let n = x.len();

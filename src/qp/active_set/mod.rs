@@ -27,7 +27,7 @@ use nalgebra::DVector;
 
 use self::factor::{Factor, FactorCache};
 use self::gram::{GramDual, GramInput, Outcome};
-use self::kernels::{axpy, dot, slacks};
+use self::kernels::{all_finite, axpy, dot, slacks};
 use self::working_set::WorkingSet;
 use super::{QpError, QpProblem, QpSolver, RowKey, SolveReport};
 
@@ -237,6 +237,16 @@ impl ActiveSetSolver {
                 ),
             });
         }
+        for (part, values) in [
+            ("gradient", qp.gradient.as_slice()),
+            ("upper", qp.upper.as_slice()),
+            ("constraints", qp.constraint_rows.as_slice()),
+            ("hessian", qp.hessian.as_slice()),
+        ] {
+            if !all_finite(values) {
+                return Err(QpError::NonFinite { part });
+            }
+        }
         if !self.work.fits(n, m) {
             self.stats.grown += 1;
             self.work = Workspace::new(n, m);
@@ -291,6 +301,12 @@ impl ActiveSetSolver {
             }
         };
 
+        if !all_finite(&work.x) {
+            self.forget_active_set();
+            return Err(QpError::Numerical {
+                what: "the solution is not finite",
+            });
+        }
         self.warm_keys.clear();
         if qp.row_keys.len() == m {
             for &row in &self.set.rows[..self.set.q] {

@@ -169,3 +169,31 @@ fn warm_and_cold_starts_reach_the_same_point() {
     assert!(warm.stats().warm_starts >= 49);
     assert_eq!(warm.stats().cache_misses, 1);
 }
+
+#[test]
+fn non_finite_data_is_refused_and_names_the_part() {
+    let base = random_qp(3, 4, 6);
+    for (part, poison) in [
+        ("gradient", 0usize),
+        ("upper", 1),
+        ("constraints", 2),
+        ("hessian", 3),
+    ] {
+        for bad in [f64::NAN, f64::INFINITY] {
+            let mut p = base.clone();
+            match poison {
+                0 => p.gradient[2] = bad,
+                1 => p.upper[5] = bad,
+                2 => p.constraint_rows[(1, 3)] = bad,
+                _ => p.hessian[(2, 2)] = bad,
+            }
+            let mut x = DVector::zeros(4);
+            for err in [
+                solver().solve_into(&p, &mut x).unwrap_err(),
+                ClarabelSolver::new().solve(&p, &mut x).unwrap_err(),
+            ] {
+                assert_eq!(err, QpError::NonFinite { part }, "{part} = {bad}");
+            }
+        }
+    }
+}
