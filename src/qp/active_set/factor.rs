@@ -116,6 +116,9 @@ impl Factor {
             s.start.resize(n, 0);
         }
         self.is_proximal = false;
+        if h[..n * n].iter().any(|v| !v.is_finite()) {
+            return Err(QpError::NonFinite { part: "hessian" });
+        }
         let max_diag = (0..n).map(|i| h[i * n + i]).fold(0.0_f64, f64::max);
         if max_diag <= 0.0 && n > 0 {
             return Err(QpError::NotConvex {

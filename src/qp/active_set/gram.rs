@@ -202,6 +202,10 @@ impl GramDual {
             let mut worst = input.primal_tolerance;
             let mut add = None;
             for (i, &s) in slack.iter().enumerate() {
+                if s.is_nan() {
+                    // Non-finite data or arithmetic: the orthogonal method reports it.
+                    return Outcome::Undecided;
+                }
                 if s > worst && !active[i] {
                     worst = s;
                     add = Some(i);

@@ -237,11 +237,12 @@ impl ActiveSetSolver {
                 ),
             });
         }
+        // The Hessian is checked when it is factored (a non-finite one never matches a cached
+        // one); everything else here.
         for (part, values) in [
             ("gradient", qp.gradient.as_slice()),
             ("upper", qp.upper.as_slice()),
             ("constraints", qp.constraint_rows.as_slice()),
-            ("hessian", qp.hessian.as_slice()),
         ] {
             if !all_finite(values) {
                 return Err(QpError::NonFinite { part });
@@ -492,6 +493,11 @@ fn solve_once(
         let mut add = None;
         let mut worst = settings.primal_tolerance;
         for (i, &s) in work.slack.iter().enumerate() {
+            if s.is_nan() {
+                return Err(QpError::Numerical {
+                    what: "a constraint slack is not finite",
+                });
+            }
             if s > worst && !work.active[i] {
                 worst = s;
                 add = Some(i);
