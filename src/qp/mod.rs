@@ -29,7 +29,8 @@ pub type RowKey = u64;
 /// A dense convex QP: minimize `1/2 x' H x + q' x` subject to `A x <= b`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QpProblem {
-    /// Hessian `H` (symmetric positive semi-definite), n x n.
+    /// Hessian `H` (symmetric positive semi-definite), n x n; the active-set solver reads only
+    /// its lower triangle.
     pub hessian: DMatrix<f64>,
     /// Linear term `q`, n.
     pub gradient: DVector<f64>,
@@ -100,7 +101,8 @@ pub struct SolveReport {
     pub objective: f64,
     /// Solver iterations (interior-point iterations, or active-set additions and removals).
     pub iterations: u32,
-    /// True when the solve started from the previous problem's active set and kept it.
+    /// True when the solve started from the previous problem's active set (and did not have to
+    /// be retried cold).
     pub warm_started: bool,
     /// True when the primary solver failed and the fallback solved this problem.
     pub fell_back: bool,
@@ -133,7 +135,8 @@ pub enum QpError {
         value: f64,
     },
     /// The data holds a NaN or an infinity (in the named part: `hessian`, `gradient`,
-    /// `constraints` or `upper`), so no solver is asked.
+    /// `constraints` or `upper`; an infinite bound is refused too: drop the row instead), so
+    /// no solver is asked.
     #[error("QP data is not finite: {part} holds a NaN or an infinity")]
     NonFinite {
         /// Which part of the problem.

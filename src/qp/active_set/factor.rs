@@ -121,9 +121,15 @@ impl Factor {
         }
         let max_diag = (0..n).map(|i| h[i * n + i]).fold(0.0_f64, f64::max);
         if max_diag <= 0.0 && n > 0 {
-            return Err(QpError::NotConvex {
-                pivot: 0,
-                value: h[0],
+            // No curvature at all (a linear program) or a negative diagonal.
+            return Err(match (0..n).find(|&i| h[i * n + i] < 0.0) {
+                Some(i) => QpError::NotConvex {
+                    pivot: i,
+                    value: h[i * n + i],
+                },
+                None => QpError::Numerical {
+                    what: "the Hessian is zero (a linear program)",
+                },
             });
         }
         // Cholesky, row by row, with L row-major (row i contiguous), so every inner product

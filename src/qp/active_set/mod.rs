@@ -43,7 +43,9 @@ const PROXIMAL_STALL: f64 = 1e-9;
 /// Settings of the [`ActiveSetSolver`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ActiveSetSettings {
-    /// Additions plus removals allowed in one attempt (warm or cold) before giving up.
+    /// Additions plus removals allowed to each method (the Gram path, then the orthogonal one)
+    /// in one attempt (warm, then cold); the proximal iterations of a semi-definite Hessian
+    /// each get this many.
     pub max_iterations: u32,
     /// Largest accepted violation `a_i x - b_i` at the solution, in the units of `b`.
     pub primal_tolerance: f64,
@@ -131,6 +133,14 @@ impl Workspace {
             candidates: Vec::with_capacity(n),
             gram: GramDual::with_capacity(n),
         }
+    }
+
+    /// The (variables, rows) this workspace holds without allocating.
+    fn capacity(&self) -> (usize, usize) {
+        (
+            self.x.capacity().min(self.candidates.capacity()),
+            self.slack.capacity(),
+        )
     }
 
     fn fits(&self, n: usize, m: usize) -> bool {
@@ -249,11 +259,15 @@ impl ActiveSetSolver {
             }
         }
         if !self.work.fits(n, m) {
+            // Grow to the largest dimensions seen; the factors are kept unless n grows.
             self.stats.grown += 1;
-            self.work = Workspace::new(n, m);
-            self.set = WorkingSet::with_capacity(n);
-            self.warm_keys = Vec::with_capacity(n);
-            self.cache = FactorCache::new(self.settings.cache_slots, n);
+            let (n_cap, m_cap) = self.work.capacity();
+            self.work = Workspace::new(n.max(n_cap), m.max(m_cap));
+            if n > n_cap {
+                self.set = WorkingSet::with_capacity(n);
+                self.warm_keys.reserve(n);
+                self.cache = FactorCache::new(self.settings.cache_slots, n);
+            }
         }
         self.work.size(n, m);
         let factor = self.cache.get(qp.hessian.as_slice(), n)?;
@@ -283,9 +297,11 @@ impl ActiveSetSolver {
         }
 
         let settings = self.settings;
+        let mut kept_warm = warm;
         let result = match solve_proximal(&settings, factor, qp, &mut self.set, work) {
             Err(_) if warm => {
                 self.stats.cold_retries += 1;
+                kept_warm = false;
                 work.candidates.clear();
                 if factor.is_proximal {
                     work.prox_center.iter_mut().for_each(|v| *v = 0.0);
@@ -324,7 +340,7 @@ impl ActiveSetSolver {
         Ok(SolveReport {
             objective: attempt.objective.unwrap_or_else(|| objective(qp, &work.x)),
             iterations: attempt.iterations,
-            warm_started: warm,
+            warm_started: kept_warm,
             fell_back: false,
         })
     }
@@ -341,14 +357,16 @@ impl QpSolver for ActiveSetSolver {
 }
 
 /// `1/2 x' H x + q' x` without allocating.
+/// `1/2 x' H x + q' x` from the lower triangle of `H` (the only part the solver reads).
 fn objective(qp: &QpProblem, x: &[f64]) -> f64 {
     let n = x.len();
     let h = qp.hessian.as_slice();
     let mut quad = 0.0;
     for c in 0..n {
-        quad += x[c] * dot(&h[c * n..(c + 1) * n], x);
+        let below = dot(&h[c * n + c + 1..(c + 1) * n], &x[c + 1..n]);
+        quad += x[c] * (0.5 * h[c * n + c] * x[c] + below);
     }
-    0.5 * quad + dot(qp.gradient.as_slice(), x)
+    quad + dot(qp.gradient.as_slice(), x)
 }
 
 /// Solves `qp`, with proximal iterations when the factor has zero pivots: each iteration
@@ -557,6 +575,7 @@ fn solve_once(
             if full <= partial {
                 set.add(row, multiplier, &mut work.d);
                 work.active[row] = true;
+                set.project_onto_active(a, b, &mut work.x, &mut work.w);
                 break;
             }
             work.active[set.rows[blocking]] = false;

@@ -197,3 +197,60 @@ fn non_finite_data_is_refused_and_names_the_part() {
         }
     }
 }
+
+/// A huge unconstrained minimum (curvature 1e-6 along x0) used to leave the orthogonal method's
+/// point off its active row by eps times that size.
+#[test]
+fn active_rows_hold_to_the_tolerance_with_a_far_unconstrained_minimum() {
+    let mut s = solver();
+    for k in 0..200 {
+        let k = f64::from(k);
+        let p = qp(
+            DMatrix::from_row_slice(2, 2, &[1e-6, 0.0, 0.0, 1.0]),
+            &[50.0 + 0.37 * k, 1.0],
+            DMatrix::from_row_slice(1, 2, &[-1.0, -0.3]),
+            &[0.1 + 0.013 * k],
+        );
+        let mut x = DVector::zeros(2);
+        s.solve_into(&p, &mut x).unwrap();
+        assert!(
+            p.max_violation(&x) <= 1e-9,
+            "k = {k}: {}",
+            p.max_violation(&x)
+        );
+    }
+}
+
+/// Two opposite rows forcing x0 = -0.1 with the same far unconstrained minimum: feasible.
+#[test]
+fn an_equality_from_two_opposite_rows_is_not_reported_infeasible() {
+    let p = qp(
+        DMatrix::from_row_slice(2, 2, &[1e-6, 0.0, 0.0, 1.0]),
+        &[100.0, 0.0],
+        DMatrix::from_row_slice(2, 2, &[1.0, 0.0, -1.0, 0.0]),
+        &[-0.1, 0.1],
+    );
+    let mut x = DVector::zeros(2);
+    solver().solve_into(&p, &mut x).unwrap();
+    assert!((x[0] + 0.1).abs() < 1e-12 && x[1].abs() < 1e-12, "{x}");
+}
+
+/// Problems alternating between a wide and a tall shape grow the storage once per dimension,
+/// not at every solve.
+#[test]
+fn storage_grows_to_the_largest_dimensions_once() {
+    let mut s = ActiveSetSolver::new(ActiveSetSettings {
+        max_variables: 4,
+        max_constraints: 4,
+        cache_slots: 4,
+        ..ActiveSetSettings::default()
+    });
+    let (wide, tall) = (random_qp(1, 6, 2), random_qp(2, 3, 3));
+    for _ in 0..5 {
+        for p in [&wide, &tall] {
+            let mut x = DVector::zeros(p.num_variables());
+            s.solve_into(p, &mut x).unwrap();
+        }
+    }
+    assert_eq!(s.stats().grown, 1);
+}

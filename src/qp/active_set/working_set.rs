@@ -120,6 +120,22 @@ impl WorkingSet {
         }
     }
 
+    /// Moves `x` (by the smallest step in the metric of `H`) so that every active row holds
+    /// exactly: `x -= J1 R^-T (A_W x - b_W)`. Steps accumulate rounding proportional to the
+    /// size of the unconstrained minimum, which this removes. `rows_a` is `A` by rows; `r` is
+    /// scratch of length at least q.
+    pub fn project_onto_active(&self, rows_a: &[f64], b: &[f64], x: &mut [f64], r: &mut [f64]) {
+        let (n, q) = (self.n, self.q);
+        for i in 0..q {
+            let row = self.rows[i];
+            r[i] = dot(&rows_a[row * n..(row + 1) * n], x) - b[row];
+        }
+        self.solve_rt(&mut r[..q]);
+        for (i, &ri) in r[..q].iter().enumerate() {
+            axpy(-ri, &self.j[i * n..(i + 1) * n], &mut x[..n]);
+        }
+    }
+
     /// Appends `row` with multiplier `lambda`, given `d = J' a` of its normal (overwritten).
     /// The caller has checked that the normal is independent of the active ones.
     pub fn add(&mut self, row: usize, lambda: f64, d: &mut [f64]) {
