@@ -126,9 +126,8 @@ impl WorkingSet {
     /// scratch of length at least q.
     pub fn project_onto_active(&self, rows_a: &[f64], b: &[f64], x: &mut [f64], r: &mut [f64]) {
         let (n, q) = (self.n, self.q);
-        for i in 0..q {
-            let row = self.rows[i];
-            r[i] = dot(&rows_a[row * n..(row + 1) * n], x) - b[row];
+        for (ri, &row) in r[..q].iter_mut().zip(&self.rows[..q]) {
+            *ri = dot(&rows_a[row * n..(row + 1) * n], x) - b[row];
         }
         self.solve_rt(&mut r[..q]);
         for (i, &ri) in r[..q].iter().enumerate() {
