@@ -202,7 +202,7 @@ impl GramDual {
             let mut worst = input.primal_tolerance;
             let mut add = None;
             for (i, &s) in slack.iter().enumerate() {
-                if s.is_nan() {
+                if !s.is_finite() {
                     // Non-finite data or arithmetic: the orthogonal method reports it.
                     return Outcome::Undecided;
                 }

@@ -248,11 +248,12 @@ impl ActiveSetSolver {
             });
         }
         // The Hessian is checked when it is factored (a non-finite one never matches a cached
-        // one); everything else here.
+        // one), the vectors here, and the constraint rows through the slacks: with a finite
+        // point and finite bounds, every slack `a_i x - b_i` is finite exactly when the rows
+        // are (an infinity times a zero is a NaN), and both methods check every slack.
         for (part, values) in [
             ("gradient", qp.gradient.as_slice()),
             ("upper", qp.upper.as_slice()),
-            ("constraints", qp.constraint_rows.as_slice()),
         ] {
             if !all_finite(values) {
                 return Err(QpError::NonFinite { part });
@@ -314,6 +315,13 @@ impl ActiveSetSolver {
             Ok(a) => a,
             Err(e) => {
                 self.forget_active_set();
+                if matches!(e, QpError::Numerical { .. })
+                    && !all_finite(qp.constraint_rows.as_slice())
+                {
+                    return Err(QpError::NonFinite {
+                        part: "constraints",
+                    });
+                }
                 return Err(e);
             }
         };
@@ -511,7 +519,7 @@ fn solve_once(
         let mut add = None;
         let mut worst = settings.primal_tolerance;
         for (i, &s) in work.slack.iter().enumerate() {
-            if s.is_nan() {
+            if !s.is_finite() {
                 return Err(QpError::Numerical {
                     what: "a constraint slack is not finite",
                 });
