@@ -227,6 +227,7 @@ pub(super) struct FactorCache {
 
 #[derive(Debug, Clone)]
 struct Entry {
+    /// Fingerprint of the Hessian's diagonal.
     hash: u64,
     /// The lower triangle of the Hessian it was built from, each column down to its last
     /// non-zero (`hessian_end`), packed.
@@ -271,7 +272,7 @@ impl FactorCache {
     /// The factor of the column-major `n x n` Hessian `h`, computed on a miss.
     pub fn get(&mut self, h: &[f64], n: usize) -> Result<&Factor, QpError> {
         self.clock += 1;
-        let hash = hash_lower(h, n);
+        let hash = hash_diagonal(h, n);
         let hit = self
             .entries
             .iter()
@@ -339,27 +340,16 @@ impl Entry {
     }
 }
 
-/// A multiply-xor hash of the bits of the lower triangle, four independent lanes.
-fn hash_lower(h: &[f64], n: usize) -> u64 {
+/// A multiply-xor hash of the bits of the diagonal: a fingerprint that tells the Hessians of
+/// different gait phases apart (their diagonals differ), while the exact comparison of the
+/// lower triangle decides.
+fn hash_diagonal(h: &[f64], n: usize) -> u64 {
     const K: u64 = 0x9e37_79b9_7f4a_7c15;
-    let mut lanes = [n as u64, 1, 2, 3];
-    for c in 0..n {
-        let col = &h[c * n + c..(c + 1) * n];
-        let chunks = col.chunks_exact(4);
-        for (i, v) in chunks.remainder().iter().enumerate() {
-            lanes[i] = (lanes[i] ^ v.to_bits()).wrapping_mul(K).rotate_left(29);
-        }
-        for chunk in chunks {
-            for i in 0..4 {
-                lanes[i] = (lanes[i] ^ chunk[i].to_bits())
-                    .wrapping_mul(K)
-                    .rotate_left(29);
-            }
-        }
-    }
-    lanes
-        .iter()
-        .fold(0, |acc: u64, l| (acc ^ l).wrapping_mul(K).rotate_left(31))
+    (0..n).fold(n as u64, |acc, i| {
+        (acc ^ h[i * n + i].to_bits())
+            .wrapping_mul(K)
+            .rotate_left(29)
+    })
 }
 
 #[cfg(test)]

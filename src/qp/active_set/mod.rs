@@ -277,9 +277,17 @@ impl ActiveSetSolver {
         let work = &mut self.work;
         work.candidates.clear();
         if self.settings.warm_start && qp.row_keys.len() == m {
+            // Keys keep roughly their order between problems: search on from the last match.
+            let mut cursor = 0;
             for key in &self.warm_keys {
-                if let Some(i) = qp.row_keys.iter().position(|k| k == key) {
+                let found = qp.row_keys[cursor..]
+                    .iter()
+                    .position(|k| k == key)
+                    .map(|i| i + cursor)
+                    .or_else(|| qp.row_keys[..cursor].iter().position(|k| k == key));
+                if let Some(i) = found {
                     work.candidates.push(i);
+                    cursor = i + 1;
                 }
             }
         }
