@@ -149,10 +149,11 @@ fn sim(
     let mut stdout = std::io::stdout().lock();
     let _ = writeln!(
         stdout,
-        "{}: {} steps, {} QP failures, min CoP margin {:.4} m, solve p50 {:.0} us / p99 {:.0} us / max {:.0} us ({}), final support {}",
+        "{}: {} steps, {} QP failures, {} fallbacks, min CoP margin {:.4} m, solve p50 {:.0} us / p99 {:.0} us / max {:.0} us ({}), final support {}",
         scenario_path.display(),
         summary.steps,
         summary.qp_failures,
+        summary.fallbacks,
         summary.min_cop_margin_m,
         summary.solve_us.p50,
         summary.solve_us.p99,

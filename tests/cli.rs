@@ -66,6 +66,7 @@ fn sim_writes_the_documented_files_reproducibly() {
     for key in [
         "steps",
         "qp_failures",
+        "fallbacks",
         "min_cop_margin_m",
         "solve_us",
         "robot",

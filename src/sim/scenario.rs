@@ -372,6 +372,27 @@ dvy = 0.15
     }
 
     #[test]
+    fn solver_and_replanning_keys_parse_and_bad_values_are_named() {
+        let s = Scenario::parse(GOOD, Path::new("s.toml")).unwrap();
+        assert_eq!(s.solver, SolverKind::ActiveSet);
+        assert!(s.replan_every_tick);
+        let text = format!("solver = \"clarabel\"\nreplan_every_tick = false\n{GOOD}");
+        let s = Scenario::parse(&text, Path::new("s.toml")).unwrap();
+        assert_eq!(s.solver, SolverKind::Clarabel);
+        assert!(!s.replan_every_tick);
+        for (line, word) in [
+            ("solver = \"qpoases\"", "qpoases"),
+            ("replan_every_tick = 3", "boolean"),
+        ] {
+            let text = format!("{line}\n{GOOD}");
+            let msg = Scenario::parse(&text, Path::new("x.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(msg.contains("x.toml") && msg.contains(word), "{msg}");
+        }
+    }
+
+    #[test]
     fn bad_values_name_their_key() {
         for (from, to, key) in [
             ("vx = 0.3", "vx = nan", "command[0].vx"),
