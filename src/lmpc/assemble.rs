@@ -2,7 +2,7 @@
 //! dense [`QpProblem`]. The variable vector is `u = [jerk_x (N), P_x (m), jerk_y (N), P_y (m)]`
 //! (2.53); the Hessian is block diagonal with the same block `Q'` for x and y (2.54).
 
-use nalgebra::{DMatrix, DVector, RowDVector};
+use nalgebra::{DMatrix, DVector, Dyn, Matrix, RowDVector, Storage, U1};
 
 use super::{Lmpc, LmpcInput, Region, ResolvedAnchor};
 use crate::geometry::{Vec2, rotate};
@@ -29,7 +29,8 @@ pub(super) fn problem(
     gradient.rows_mut(0, block).copy_from(&q_x);
     gradient.rows_mut(block, block).copy_from(&q_y);
 
-    let mut rows = Rows::new(2 * block);
+    // At most 8 edges per sample region, 8 per step polygon, 16 optional rows.
+    let mut rows = Rows::with_capacity(2 * block, 8 * regions.len() + 8 * steps.len() + 16);
     cop_rows(input, n, m, regions, &mut rows);
     step_rows(lmpc, input, steps, n, m, &mut rows);
     if let (Some(v_max), Some(swing)) = (lmpc.swing_speed_max_m_s, input.swing) {
@@ -181,19 +182,23 @@ struct Rows {
 }
 
 impl Rows {
-    fn new(width: usize) -> Self {
+    /// Room for `rows` rows of `width` (more grow the buffers).
+    fn with_capacity(width: usize, rows: usize) -> Self {
         Self {
             width,
-            coefficients: Vec::new(),
-            upper: Vec::new(),
-            keys: Vec::new(),
+            coefficients: Vec::with_capacity(width * rows),
+            upper: Vec::with_capacity(rows),
+            keys: Vec::with_capacity(rows),
         }
     }
 
-    fn push(&mut self, row: &RowDVector<f64>, upper: f64, key: RowKey) {
-        self.coefficients.extend(row.iter());
+    /// Appends a zero row with bound `upper` and `key`, and returns it to be filled.
+    fn push(&mut self, upper: f64, key: RowKey) -> &mut [f64] {
+        let start = self.coefficients.len();
+        self.coefficients.resize(start + self.width, 0.0);
         self.upper.push(upper);
         self.keys.push(key);
+        &mut self.coefficients[start..]
     }
 
     fn finish(self) -> (DMatrix<f64>, DVector<f64>, Vec<RowKey>) {
@@ -210,10 +215,10 @@ impl Rows {
 /// Writes `normal . (point - anchor) <= offset` for every edge of `region` (2.61), where
 /// `point = [coef . jerk_x + c_x, coef . jerk_y + c_y]` and the normals are rotated by the
 /// anchor's yaw.
-fn region_rows(
+fn region_rows<C: Storage<f64, U1, Dyn>>(
     n: usize,
     m: usize,
-    coef: &RowDVector<f64>,
+    coef: &Matrix<f64, U1, Dyn, C>,
     constant: Vec2,
     region: &Region,
     (kind, tick): (RowKind, u64),
@@ -223,15 +228,16 @@ fn region_rows(
     let anchor = &region.anchor;
     for (edge, h) in region.polygon.half_planes().enumerate() {
         let normal = rotate(h.normal, anchor.yaw_rad);
-        let mut row = RowDVector::zeros(2 * block);
-        row.columns_mut(0, n).copy_from(&(coef * normal.x));
-        row.columns_mut(block, n).copy_from(&(coef * normal.y));
+        let rhs = h.offset - normal.dot(&constant) + normal.dot(&anchor.offset_m);
+        let row = rows.push(rhs, row_key(kind, tick, edge));
+        for (i, c) in coef.iter().enumerate() {
+            row[i] = c * normal.x;
+            row[block + i] = c * normal.y;
+        }
         if let Some(j) = anchor.var {
             row[n + j] -= normal.x;
             row[block + n + j] -= normal.y;
         }
-        let rhs = h.offset - normal.dot(&constant) + normal.dot(&anchor.offset_m);
-        rows.push(&row, rhs, row_key(kind, tick, edge));
     }
 }
 
@@ -239,7 +245,7 @@ fn region_rows(
 fn cop_rows(input: &LmpcInput, n: usize, m: usize, regions: &[Region], rows: &mut Rows) {
     let md = input.model;
     for (k, region) in regions.iter().enumerate() {
-        let coef = md.u_z.row(k).into_owned();
+        let coef = md.u_z.row(k);
         let constant = Vec2::new(
             (md.s_z.row(k) * input.state_x)[0],
             (md.s_z.row(k) * input.state_y)[0],
@@ -267,18 +273,16 @@ fn step_rows(
         let polygon = lmpc.step_polygon(step.foot.other());
         for (edge, h) in polygon.half_planes().enumerate() {
             let normal = rotate(h.normal, previous.yaw_rad);
-            let mut row = RowDVector::zeros(2 * block);
+            let row = rows.push(
+                h.offset + normal.dot(&previous.offset_m),
+                row_key(RowKind::Step, step.land_tick, edge),
+            );
             row[n + var] += normal.x;
             row[block + n + var] += normal.y;
             if let Some(p) = previous.var {
                 row[n + p] -= normal.x;
                 row[block + n + p] -= normal.y;
             }
-            rows.push(
-                &row,
-                h.offset + normal.dot(&previous.offset_m),
-                row_key(RowKind::Step, step.land_tick, edge),
-            );
         }
     }
 }
@@ -307,14 +311,12 @@ fn swing_speed_rows(
     for i in 0..8 {
         let angle = i as f64 * std::f64::consts::PI / 4.0;
         let normal = Vec2::new(angle.cos(), angle.sin());
-        let mut row = RowDVector::zeros(2 * block);
-        row[n + var] = normal.x;
-        row[block + n + var] = normal.y;
-        rows.push(
-            &row,
+        let row = rows.push(
             apothem + normal.dot(&swing.position_m) - normal.dot(&first.offset_m),
             row_key(RowKind::SwingSpeed, land_tick, i),
         );
+        row[n + var] = normal.x;
+        row[block + n + var] = normal.y;
     }
 }
 
