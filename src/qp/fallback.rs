@@ -35,11 +35,6 @@ impl<P: QpSolver, F: QpSolver> FallbackSolver<P, F> {
     pub fn last_primary_error(&self) -> Option<&QpError> {
         self.last_primary_error.as_ref()
     }
-
-    /// The primary solver.
-    pub fn primary(&self) -> &P {
-        &self.primary
-    }
 }
 
 impl<P: QpSolver, F: QpSolver> QpSolver for FallbackSolver<P, F> {

@@ -17,14 +17,6 @@ pub enum SolverKind {
 }
 
 impl SolverKind {
-    /// The name used in files and on the command line.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::ActiveSet => "active-set",
-            Self::Clarabel => "clarabel",
-        }
-    }
-
     /// Builds the solver for QPs of at most `max_variables` variables and `max_constraints`
     /// rows (the active-set solver allocates its storage for them now).
     pub fn build(self, max_variables: usize, max_constraints: usize) -> Box<dyn QpSolver> {

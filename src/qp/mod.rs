@@ -66,12 +66,6 @@ impl QpProblem {
         self.constraint_rows.transpose()
     }
 
-    /// Row i of `A`.
-    pub fn row(&self, i: usize) -> &[f64] {
-        let n = self.num_variables();
-        &self.constraint_rows.as_slice()[i * n..(i + 1) * n]
-    }
-
     /// Number of variables.
     pub fn num_variables(&self) -> usize {
         self.gradient.len()

@@ -225,11 +225,6 @@ impl ActiveSetSolver {
         self.previous_n = 0;
     }
 
-    /// Row indices of the active set at the last solution.
-    pub fn active_rows(&self) -> &[usize] {
-        &self.set.rows[..self.set.q]
-    }
-
     /// Solves `qp` into `x`. Allocates nothing when the problem fits the provisioned
     /// dimensions and `x` already has length n.
     pub fn solve_into(
