@@ -14,8 +14,10 @@
 pub mod controller;
 pub mod gait;
 pub mod geometry;
+pub mod ipc;
 pub mod lmpc;
 pub mod model;
+pub mod msg;
 pub mod orientation;
 pub mod qp;
 pub mod robot;

@@ -1,0 +1,259 @@
+//! The iceoryx2 edge: which services walkgen uses, how they are configured, and thin typed
+//! ports over them. Each topic is a publish-subscribe service (history 1, so late joiners get
+//! the newest sample at once; safe overflow, so a slow reader never blocks a writer) paired with
+//! an event service of the same name that the writer notifies after each sample, so a reader
+//! can sleep on a WaitSet instead of polling.
+//!
+//! Isolation: the iceoryx2 *domain* (its global prefix for shared-memory and file names) and
+//! the root path separate one walkgen installation, demo or test from another; the
+//! *service prefix* is the first part of every service name (`walkgen/cmd_vel`, ...).
+//!
+//! Sending and receiving allocate nothing and never block: the daemon calls them in its tick.
+
+mod error;
+mod ports;
+
+pub use error::IpcError;
+pub use ports::{Receiver, Sender};
+
+use std::path::PathBuf;
+
+use iceoryx2::prelude::*;
+use serde::Deserialize;
+
+use crate::msg::{ComState, DaemonStatus, VelocityCommand, WalkingReference};
+
+/// Where walkgen's services live.
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct IpcSettings {
+    /// iceoryx2 domain: the prefix of every shared-memory and resource file. Processes talk to
+    /// each other only within one domain. Default `iox2_`, the iceoryx2 default.
+    pub domain: String,
+    /// First part of every service name. Default `walkgen`.
+    pub service_prefix: String,
+    /// iceoryx2 root path for its static files; `None` keeps the iceoryx2 default (a folder
+    /// in the system temp directory).
+    pub root_path: Option<PathBuf>,
+}
+
+impl Default for IpcSettings {
+    fn default() -> Self {
+        Self {
+            domain: "iox2_".into(),
+            service_prefix: "walkgen".into(),
+            root_path: None,
+        }
+    }
+}
+
+/// The four topics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Topic {
+    /// `cmd_vel`: [`VelocityCommand`], teleop → daemon.
+    CmdVel,
+    /// `com_state`: [`ComState`], robot → daemon.
+    ComState,
+    /// `reference`: [`WalkingReference`], daemon → tracker, every tick.
+    Reference,
+    /// `status`: [`DaemonStatus`], daemon → anyone, 10 Hz.
+    Status,
+}
+
+/// Capacities of a topic's publish-subscribe service. Every process uses the same numbers, so
+/// whichever creates the service, the others can open it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TopicCapacity {
+    /// Samples a late subscriber receives at once.
+    pub history: usize,
+    /// Samples queued per subscriber before the oldest is dropped.
+    pub buffer: usize,
+    /// Publishers at a time.
+    pub publishers: usize,
+    /// Subscribers at a time.
+    pub subscribers: usize,
+}
+
+impl Topic {
+    /// The last part of the service name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Topic::CmdVel => "cmd_vel",
+            Topic::ComState => "com_state",
+            Topic::Reference => "reference",
+            Topic::Status => "status",
+        }
+    }
+
+    /// Capacities: commands may come from several publishers (the newest wins) and arrive in
+    /// bursts; states and references come from one process at a time (two during a restart).
+    pub fn capacity(self) -> TopicCapacity {
+        match self {
+            Topic::CmdVel => TopicCapacity {
+                history: 1,
+                buffer: 16,
+                publishers: 4,
+                subscribers: 4,
+            },
+            Topic::ComState => TopicCapacity {
+                history: 1,
+                buffer: 4,
+                publishers: 2,
+                subscribers: 4,
+            },
+            Topic::Reference | Topic::Status => TopicCapacity {
+                history: 1,
+                buffer: 4,
+                publishers: 2,
+                subscribers: 8,
+            },
+        }
+    }
+}
+
+/// Maximum processes attached to one service.
+const MAX_NODES: usize = 16;
+
+/// A walkgen process's connection to iceoryx2.
+pub struct Ipc {
+    node: Node<ipc::Service>,
+    settings: IpcSettings,
+}
+
+impl std::fmt::Debug for Ipc {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Ipc")
+            .field("settings", &self.settings)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Ipc {
+    /// Joins the domain of `settings` as a node named `node_name`. Signal handling stays with
+    /// the process (iceoryx2 installs no handler). Resources of dead walkgen processes in the
+    /// domain are removed first.
+    pub fn join(settings: &IpcSettings, node_name: &str) -> Result<Self, IpcError> {
+        let config = iceoryx_config(settings)?;
+        let name = NodeName::new(node_name).map_err(|e| IpcError::Config {
+            what: format!("node name {node_name:?}: {e:?}"),
+        })?;
+        let node = NodeBuilder::new()
+            .name(&name)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .config(&config)
+            .create::<ipc::Service>()
+            .map_err(|e| IpcError::Node {
+                reason: format!("{e:?}"),
+            })?;
+        node.try_cleanup_dead_nodes();
+        Ok(Self {
+            node,
+            settings: settings.clone(),
+        })
+    }
+
+    /// The full service name of `topic`.
+    pub fn service_name(&self, topic: Topic) -> String {
+        format!("{}/{}", self.settings.service_prefix, topic.name())
+    }
+
+    /// A sender on `topic` for payload `T` (the topic's message type).
+    pub fn sender<T>(&self, topic: Topic) -> Result<Sender<T>, IpcError>
+    where
+        T: std::fmt::Debug + ZeroCopySend + Copy + 'static,
+    {
+        ports::open_sender(&self.node, &self.service_name(topic), topic)
+    }
+
+    /// A receiver on `topic` for payload `T`.
+    pub fn receiver<T>(&self, topic: Topic) -> Result<Receiver<T>, IpcError>
+    where
+        T: std::fmt::Debug + ZeroCopySend + Copy + 'static,
+    {
+        ports::open_receiver(&self.node, &self.service_name(topic), topic)
+    }
+
+    /// Command sender.
+    pub fn command_sender(&self) -> Result<Sender<VelocityCommand>, IpcError> {
+        self.sender(Topic::CmdVel)
+    }
+
+    /// Command receiver.
+    pub fn command_receiver(&self) -> Result<Receiver<VelocityCommand>, IpcError> {
+        self.receiver(Topic::CmdVel)
+    }
+
+    /// State sender.
+    pub fn state_sender(&self) -> Result<Sender<ComState>, IpcError> {
+        self.sender(Topic::ComState)
+    }
+
+    /// State receiver.
+    pub fn state_receiver(&self) -> Result<Receiver<ComState>, IpcError> {
+        self.receiver(Topic::ComState)
+    }
+
+    /// Reference sender.
+    pub fn reference_sender(&self) -> Result<Sender<WalkingReference>, IpcError> {
+        self.sender(Topic::Reference)
+    }
+
+    /// Reference receiver.
+    pub fn reference_receiver(&self) -> Result<Receiver<WalkingReference>, IpcError> {
+        self.receiver(Topic::Reference)
+    }
+
+    /// Status sender.
+    pub fn status_sender(&self) -> Result<Sender<DaemonStatus>, IpcError> {
+        self.sender(Topic::Status)
+    }
+
+    /// Status receiver.
+    pub fn status_receiver(&self) -> Result<Receiver<DaemonStatus>, IpcError> {
+        self.receiver(Topic::Status)
+    }
+}
+
+/// The iceoryx2 configuration of `settings`: the built-in defaults (never a config file found
+/// in the working directory) with the domain prefix and root path set.
+pub fn iceoryx_config(settings: &IpcSettings) -> Result<Config, IpcError> {
+    let mut config = Config::default();
+    config.global.prefix =
+        FileName::new(settings.domain.as_bytes()).map_err(|e| IpcError::Config {
+            what: format!(
+                "ipc.domain {:?} is not a valid file name: {e:?}",
+                settings.domain
+            ),
+        })?;
+    if let Some(root) = &settings.root_path {
+        let mut text = root.to_string_lossy().into_owned();
+        if !text.ends_with('/') {
+            text.push('/');
+        }
+        let path = Path::new(text.as_bytes()).map_err(|e| IpcError::Config {
+            what: format!("ipc.root_path {text:?} is not a valid path: {e:?}"),
+        })?;
+        config.global.set_root_path(&path);
+    }
+    Ok(config)
+}
+
+/// Removes every resource of domain `domain` (shared memory under `/dev/shm` and the root
+/// path), for a demo or test that owns its domain. Call only when no process of the domain
+/// runs any more.
+pub fn remove_domain(settings: &IpcSettings) {
+    if let Ok(entries) = std::fs::read_dir("/dev/shm") {
+        for entry in entries.flatten() {
+            if entry
+                .file_name()
+                .to_string_lossy()
+                .starts_with(&settings.domain)
+            {
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
+    }
+    if let Some(root) = &settings.root_path {
+        let _ = std::fs::remove_dir_all(root);
+    }
+}

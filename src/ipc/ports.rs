@@ -1,0 +1,200 @@
+//! Typed sender and receiver over a topic: a publish-subscribe port plus the event port of the
+//! same service name. Opening them may allocate and retry; sending and receiving do not.
+
+use std::fmt::Debug;
+use std::time::Duration;
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+
+use super::{IpcError, MAX_NODES, Topic};
+
+/// Attempts to open a service that another process is creating at the same moment.
+const OPEN_ATTEMPTS: u32 = 50;
+const OPEN_RETRY: Duration = Duration::from_millis(10);
+
+/// Publishes on one topic and wakes its readers.
+pub struct Sender<T: Debug + ZeroCopySend + Copy + 'static> {
+    topic: &'static str,
+    publisher: Publisher<ipc::Service, T, ()>,
+    notifier: Notifier<ipc::Service>,
+    _services: (
+        publish_subscribe::PortFactory<ipc::Service, T, ()>,
+        event::PortFactory<ipc::Service>,
+    ),
+}
+
+/// Receives from one topic.
+pub struct Receiver<T: Debug + ZeroCopySend + Copy + 'static> {
+    topic: &'static str,
+    subscriber: Subscriber<ipc::Service, T, ()>,
+    listener: Listener<ipc::Service>,
+    _services: (
+        publish_subscribe::PortFactory<ipc::Service, T, ()>,
+        event::PortFactory<ipc::Service>,
+    ),
+}
+
+fn retry<R, E: Debug>(mut attempt: impl FnMut() -> Result<R, E>) -> Result<R, String> {
+    let mut last = String::new();
+    for _ in 0..OPEN_ATTEMPTS {
+        match attempt() {
+            Ok(r) => return Ok(r),
+            Err(e) => last = format!("{e:?}"),
+        }
+        std::thread::sleep(OPEN_RETRY);
+    }
+    Err(last)
+}
+
+type Services<T> = (
+    publish_subscribe::PortFactory<ipc::Service, T, ()>,
+    event::PortFactory<ipc::Service>,
+);
+
+fn open_services<T>(
+    node: &Node<ipc::Service>,
+    service: &str,
+    topic: Topic,
+) -> Result<Services<T>, IpcError>
+where
+    T: Debug + ZeroCopySend + Copy + 'static,
+{
+    let name: ServiceName = service.try_into().map_err(|e| IpcError::Service {
+        service: service.into(),
+        reason: format!("invalid service name: {e:?}"),
+    })?;
+    let cap = topic.capacity();
+    let data = retry(|| {
+        node.service_builder(&name)
+            .publish_subscribe::<T>()
+            .history_size(cap.history)
+            .subscriber_max_buffer_size(cap.buffer)
+            .max_publishers(cap.publishers)
+            .max_subscribers(cap.subscribers)
+            .max_nodes(MAX_NODES)
+            .enable_safe_overflow(true)
+            .open_or_create()
+    })
+    .map_err(|reason| IpcError::Service {
+        service: service.into(),
+        reason,
+    })?;
+    let wake = retry(|| {
+        node.service_builder(&name)
+            .event()
+            .max_nodes(MAX_NODES)
+            .open_or_create()
+    })
+    .map_err(|reason| IpcError::Service {
+        service: format!("{service} (event)"),
+        reason,
+    })?;
+    Ok((data, wake))
+}
+
+fn port_error(port: &'static str, service: &str, e: impl Debug) -> IpcError {
+    IpcError::Port {
+        port,
+        service: service.into(),
+        reason: format!("{e:?}"),
+    }
+}
+
+pub(super) fn open_sender<T>(
+    node: &Node<ipc::Service>,
+    service: &str,
+    topic: Topic,
+) -> Result<Sender<T>, IpcError>
+where
+    T: Debug + ZeroCopySend + Copy + 'static,
+{
+    let (data, wake) = open_services::<T>(node, service, topic)?;
+    let publisher = retry(|| data.publisher_builder().create())
+        .map_err(|e| port_error("publisher", service, e))?;
+    let notifier = retry(|| wake.notifier_builder().create())
+        .map_err(|e| port_error("notifier", service, e))?;
+    Ok(Sender {
+        topic: topic.name(),
+        publisher,
+        notifier,
+        _services: (data, wake),
+    })
+}
+
+pub(super) fn open_receiver<T>(
+    node: &Node<ipc::Service>,
+    service: &str,
+    topic: Topic,
+) -> Result<Receiver<T>, IpcError>
+where
+    T: Debug + ZeroCopySend + Copy + 'static,
+{
+    let (data, wake) = open_services::<T>(node, service, topic)?;
+    let subscriber = retry(|| data.subscriber_builder().create())
+        .map_err(|e| port_error("subscriber", service, e))?;
+    let listener = retry(|| wake.listener_builder().create())
+        .map_err(|e| port_error("listener", service, e))?;
+    Ok(Receiver {
+        topic: topic.name(),
+        subscriber,
+        listener,
+        _services: (data, wake),
+    })
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> {
+    /// Publishes `value` (zero-copy: written straight into shared memory) and notifies the
+    /// readers. Returns the number of subscribers it reached.
+    pub fn send(&self, value: &T) -> Result<usize, IpcError> {
+        let topic = self.topic;
+        let sample = self
+            .publisher
+            .loan_uninit()
+            .map_err(|reason| IpcError::Loan { topic, reason })?;
+        let reached = sample
+            .write_payload(*value)
+            .send()
+            .map_err(|reason| IpcError::Send { topic, reason })?;
+        self.notifier
+            .notify()
+            .map_err(|reason| IpcError::Notify { topic, reason })?;
+        Ok(reached)
+    }
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> {
+    /// Calls `each` on every queued sample, oldest first, and returns how many there were.
+    /// Also clears pending wake-ups. Non-blocking.
+    pub fn drain(&self, mut each: impl FnMut(&T)) -> Result<usize, IpcError> {
+        let topic = self.topic;
+        let _ = self.listener.try_wait(|_| {});
+        let mut count = 0;
+        while let Some(sample) = self
+            .subscriber
+            .receive()
+            .map_err(|reason| IpcError::Receive { topic, reason })?
+        {
+            each(&*sample);
+            count += 1;
+        }
+        Ok(count)
+    }
+
+    /// The newest queued sample, discarding older ones. Non-blocking.
+    pub fn latest(&self) -> Result<Option<T>, IpcError> {
+        let mut newest = None;
+        self.drain(|v| newest = Some(*v))?;
+        Ok(newest)
+    }
+
+    /// Sleeps until a writer notifies or `timeout` passes (for event-driven processes, never
+    /// in the daemon's tick). Returns true when woken by a notification.
+    pub fn wait(&self, timeout: Duration) -> bool {
+        matches!(self.listener.timed_wait(|_| {}, timeout), Ok(n) if n > 0)
+    }
+}

@@ -1,0 +1,207 @@
+//! Conversions between the wire messages and the core types of the controller. Kept apart from
+//! the layouts so that `mod.rs` reads as the contract it is.
+
+use crate::controller::{self, FootState, Reference};
+use crate::gait::SupportPhase;
+use crate::geometry::Pose2;
+use crate::model::AxisState;
+use crate::robot::Foot;
+
+use super::{
+    ComState, FootReference, MAX_PLANNED_FOOTSTEPS, MESSAGE_VERSION, PlannedFootstep,
+    VelocityCommand, WalkingReference, foot, phase,
+};
+
+/// The wire value of a foot.
+pub fn foot_code(f: Foot) -> u32 {
+    match f {
+        Foot::Left => foot::LEFT,
+        Foot::Right => foot::RIGHT,
+    }
+}
+
+/// The foot of a wire value, if it names one.
+pub fn foot_from_code(code: u32) -> Option<Foot> {
+    match code {
+        foot::LEFT => Some(Foot::Left),
+        foot::RIGHT => Some(Foot::Right),
+        _ => None,
+    }
+}
+
+impl VelocityCommand {
+    /// A command message with the given sequence number and stamp.
+    pub fn new(seq: u64, stamp_ns: u64, command: controller::VelocityCommand) -> Self {
+        Self {
+            version: MESSAGE_VERSION,
+            flags: 0,
+            seq,
+            stamp_ns,
+            vx_m_s: command.vx_m_s,
+            vy_m_s: command.vy_m_s,
+            wz_rad_s: command.wz_rad_s,
+        }
+    }
+
+    /// The command it carries, unchecked.
+    pub fn command(&self) -> controller::VelocityCommand {
+        controller::VelocityCommand {
+            vx_m_s: self.vx_m_s,
+            vy_m_s: self.vy_m_s,
+            wz_rad_s: self.wz_rad_s,
+        }
+    }
+}
+
+impl ComState {
+    /// A state message from a horizontal CoM state at height `z_m`.
+    pub fn new(seq: u64, stamp_ns: u64, flags: u32, com: &controller::ComState, z_m: f64) -> Self {
+        Self {
+            version: MESSAGE_VERSION,
+            flags,
+            seq,
+            stamp_ns,
+            position_m: [com.x[0], com.y[0], z_m],
+            velocity_m_s: [com.x[1], com.y[1], 0.0],
+            acceleration_m_s2: [com.x[2], com.y[2], 0.0],
+        }
+    }
+
+    /// The horizontal CoM state it carries, unchecked.
+    pub fn horizontal(&self) -> controller::ComState {
+        controller::ComState {
+            x: AxisState::new(
+                self.position_m[0],
+                self.velocity_m_s[0],
+                self.acceleration_m_s2[0],
+            ),
+            y: AxisState::new(
+                self.position_m[1],
+                self.velocity_m_s[1],
+                self.acceleration_m_s2[1],
+            ),
+        }
+    }
+}
+
+/// A footstep of the plan as the controller knows it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannedStep {
+    /// The foot that lands.
+    pub foot: Foot,
+    /// Where it lands.
+    pub pose: Pose2,
+    /// Time from now to the touchdown, s.
+    pub touchdown_in_s: f64,
+}
+
+/// Identification of a reference on the wire: its counters and stamps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ReferenceHeader {
+    /// Sequence number.
+    pub seq: u64,
+    /// Stamp of the tick, ns.
+    pub stamp_ns: u64,
+    /// Control tick index.
+    pub tick: u64,
+    /// Stamp of the state it was computed from, ns (0: none).
+    pub state_stamp_ns: u64,
+    /// Sequence number of that state (0: none).
+    pub state_seq: u64,
+    /// `REFERENCE_*` flags.
+    pub flags: u32,
+    /// Footsteps landed so far.
+    pub step_index: u32,
+}
+
+fn foot_reference(f: &FootState) -> FootReference {
+    FootReference {
+        position_m: [f.pose.position_m.x, f.pose.position_m.y, f.height_m],
+        yaw_rad: f.pose.yaw_rad,
+        velocity_m_s: [f.velocity_m_s.x, f.velocity_m_s.y, 0.0],
+        reserved: 0.0,
+    }
+}
+
+impl WalkingReference {
+    /// A message with every field zero except the version.
+    pub fn zeroed() -> Self {
+        Self {
+            version: MESSAGE_VERSION,
+            flags: 0,
+            seq: 0,
+            stamp_ns: 0,
+            tick: 0,
+            state_stamp_ns: 0,
+            state_seq: 0,
+            com_position_m: [0.0; 3],
+            com_velocity_m_s: [0.0; 3],
+            com_acceleration_m_s2: [0.0; 3],
+            cop_m: [0.0; 2],
+            trunk_yaw_rad: 0.0,
+            trunk_yaw_rate_rad_s: 0.0,
+            left_foot: FootReference::default(),
+            right_foot: FootReference::default(),
+            phase: phase::STANDING,
+            support: foot::BOTH,
+            step_index: 0,
+            footstep_count: 0,
+            footsteps: [PlannedFootstep::default(); MAX_PLANNED_FOOTSTEPS],
+        }
+    }
+
+    /// Writes `reference` (CoM at height `com_height_m`) and up to
+    /// [`MAX_PLANNED_FOOTSTEPS`] of `steps` into `self`, in place.
+    pub fn fill(
+        &mut self,
+        header: &ReferenceHeader,
+        reference: &Reference,
+        com_height_m: f64,
+        steps: impl IntoIterator<Item = PlannedStep>,
+    ) {
+        let com = &reference.com;
+        self.version = MESSAGE_VERSION;
+        self.flags = header.flags;
+        self.seq = header.seq;
+        self.stamp_ns = header.stamp_ns;
+        self.tick = header.tick;
+        self.state_stamp_ns = header.state_stamp_ns;
+        self.state_seq = header.state_seq;
+        self.step_index = header.step_index;
+        self.com_position_m = [com.x[0], com.y[0], com_height_m];
+        self.com_velocity_m_s = [com.x[1], com.y[1], 0.0];
+        self.com_acceleration_m_s2 = [com.x[2], com.y[2], 0.0];
+        self.cop_m = [reference.cop_m.x, reference.cop_m.y];
+        self.trunk_yaw_rad = reference.trunk_yaw_rad;
+        self.trunk_yaw_rate_rad_s = reference.trunk_rate_rad_s;
+        self.left_foot = foot_reference(&reference.left);
+        self.right_foot = foot_reference(&reference.right);
+        (self.phase, self.support) = match reference.phase {
+            SupportPhase::Standing => (phase::STANDING, foot::BOTH),
+            SupportPhase::Starting { .. } => (phase::STARTING, foot::BOTH),
+            SupportPhase::Single { support, .. } => (phase::SINGLE, foot_code(support)),
+            SupportPhase::Double { .. } => (phase::DOUBLE, foot::BOTH),
+        };
+        let mut count = 0;
+        for (slot, step) in self.footsteps.iter_mut().zip(steps) {
+            *slot = PlannedFootstep {
+                position_m: [step.pose.position_m.x, step.pose.position_m.y],
+                yaw_rad: step.pose.yaw_rad,
+                touchdown_in_s: step.touchdown_in_s,
+                foot: foot_code(step.foot),
+                reserved: 0,
+            };
+            count += 1;
+        }
+        for slot in &mut self.footsteps[count..] {
+            *slot = PlannedFootstep::default();
+        }
+        self.footstep_count = count as u32;
+    }
+
+    /// The planned footsteps in use.
+    pub fn planned(&self) -> &[PlannedFootstep] {
+        let n = (self.footstep_count as usize).min(MAX_PLANNED_FOOTSTEPS);
+        &self.footsteps[..n]
+    }
+}

@@ -1,0 +1,266 @@
+//! The messages walkgen exchanges over iceoryx2: fixed-size `#[repr(C)]` payloads with a
+//! language-neutral type name (`walkgen::...`) and a `version` field first, so that a C++ or
+//! Python tracker can map them byte for byte. `docs/messages.md` documents every field and
+//! offset; the `const` size asserts below and the layout tests keep the two in step.
+//!
+//! Conventions: SI units, world frame unless a field says otherwise, stamps in nanoseconds of
+//! `CLOCK_MONOTONIC` of the publishing machine, `seq` counting from 1 per publisher (0 = never
+//! set). Every struct is plain data: conversion to and from the core types lives in
+//! [`convert`].
+
+pub mod convert;
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Layout version carried in the first field of every message. A reader must refuse a
+/// message whose version it does not know.
+pub const MESSAGE_VERSION: u32 = 1;
+
+/// Capacity of [`WalkingReference::footsteps`].
+pub const MAX_PLANNED_FOOTSTEPS: usize = 8;
+
+/// A velocity command in the trunk frame (topic `cmd_vel`).
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("walkgen::VelocityCommand")]
+#[repr(C)]
+pub struct VelocityCommand {
+    /// [`MESSAGE_VERSION`].
+    pub version: u32,
+    /// Reserved, 0.
+    pub flags: u32,
+    /// Sequence number of the publisher, from 1.
+    pub seq: u64,
+    /// When the command was issued, ns of `CLOCK_MONOTONIC`.
+    pub stamp_ns: u64,
+    /// Forward speed, m/s.
+    pub vx_m_s: f64,
+    /// Lateral speed (left positive), m/s.
+    pub vy_m_s: f64,
+    /// Yaw rate (counter-clockwise positive), rad/s.
+    pub wz_rad_s: f64,
+}
+const _: () = assert!(core::mem::size_of::<VelocityCommand>() == 48);
+
+/// [`ComState::flags`]: the estimate is valid (set by every estimator).
+pub const COM_STATE_VALID: u32 = 1 << 0;
+/// [`ComState::flags`]: the robot has fallen (set by `walkgen fake-robot`, latched).
+pub const COM_STATE_FALLEN: u32 = 1 << 1;
+
+/// The estimated CoM state (topic `com_state`), published by the robot side.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("walkgen::ComState")]
+#[repr(C)]
+pub struct ComState {
+    /// [`MESSAGE_VERSION`].
+    pub version: u32,
+    /// Estimator flags: [`COM_STATE_VALID`], [`COM_STATE_FALLEN`].
+    pub flags: u32,
+    /// Sequence number, from 1.
+    pub seq: u64,
+    /// When the state was estimated, ns of `CLOCK_MONOTONIC`.
+    pub stamp_ns: u64,
+    /// CoM position (x, y, z), m.
+    pub position_m: [f64; 3],
+    /// CoM velocity, m/s.
+    pub velocity_m_s: [f64; 3],
+    /// CoM acceleration, m/s^2.
+    pub acceleration_m_s2: [f64; 3],
+}
+const _: () = assert!(core::mem::size_of::<ComState>() == 96);
+
+/// A foot in a [`WalkingReference`].
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("walkgen::FootReference")]
+#[repr(C)]
+pub struct FootReference {
+    /// Ankle ground projection x, y and height above the ground z, m.
+    pub position_m: [f64; 3],
+    /// Yaw, rad.
+    pub yaw_rad: f64,
+    /// Horizontal velocity (x, y) and vertical velocity z, m/s (z is 0 in this version).
+    pub velocity_m_s: [f64; 3],
+    /// Reserved, 0.
+    pub reserved: f64,
+}
+const _: () = assert!(core::mem::size_of::<FootReference>() == 64);
+
+/// [`PlannedFootstep::foot`] and [`WalkingReference::support`] values.
+pub mod foot {
+    /// No single foot (double support), only in [`super::WalkingReference::support`].
+    pub const BOTH: u32 = 0;
+    /// The left foot.
+    pub const LEFT: u32 = 1;
+    /// The right foot.
+    pub const RIGHT: u32 = 2;
+}
+
+/// A footstep of the current plan.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("walkgen::PlannedFootstep")]
+#[repr(C)]
+pub struct PlannedFootstep {
+    /// Landing position x, y, m.
+    pub position_m: [f64; 2],
+    /// Landing yaw, rad.
+    pub yaw_rad: f64,
+    /// Time from this reference's stamp to the touchdown, s.
+    pub touchdown_in_s: f64,
+    /// Which foot lands: [`foot::LEFT`] or [`foot::RIGHT`].
+    pub foot: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
+}
+const _: () = assert!(core::mem::size_of::<PlannedFootstep>() == 40);
+
+/// [`WalkingReference::phase`] values: the support-phase state machine of (2.5.3).
+pub mod phase {
+    /// Both feet down, no step planned.
+    pub const STANDING: u32 = 0;
+    /// Both feet down, the first step is about to start.
+    pub const STARTING: u32 = 1;
+    /// Single support on [`super::WalkingReference::support`].
+    pub const SINGLE: u32 = 2;
+    /// Double support between two steps.
+    pub const DOUBLE: u32 = 3;
+}
+
+/// [`WalkingReference::flags`]: a QP was solved at this tick.
+pub const REFERENCE_REPLANNED: u32 = 1 << 0;
+/// [`WalkingReference::flags`]: the last replan failed; the previous plan is in force.
+pub const REFERENCE_PLAN_STALE: u32 = 1 << 1;
+/// [`WalkingReference::flags`]: the QP's initial state came from the internal model, not
+/// from a measured [`ComState`].
+pub const REFERENCE_FROM_MODEL: u32 = 1 << 2;
+/// [`WalkingReference::flags`]: the daemon is bringing the robot to a stop on request
+/// (shutdown) and will exit once standing.
+pub const REFERENCE_STOPPING: u32 = 1 << 3;
+/// [`WalkingReference::flags`]: the replan used the fallback solver.
+pub const REFERENCE_FELL_BACK: u32 = 1 << 4;
+
+/// The walking reference (topic `reference`), published every control tick.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("walkgen::WalkingReference")]
+#[repr(C)]
+pub struct WalkingReference {
+    /// [`MESSAGE_VERSION`].
+    pub version: u32,
+    /// Plan status: `REFERENCE_*` bits.
+    pub flags: u32,
+    /// Sequence number, from 1, one per tick published.
+    pub seq: u64,
+    /// When this reference was computed (the tick's wake-up), ns of `CLOCK_MONOTONIC`.
+    pub stamp_ns: u64,
+    /// Control tick index since the daemon started (5 ms each); a gap means missed ticks.
+    pub tick: u64,
+    /// `stamp_ns` of the [`ComState`] this reference was computed from (0: none).
+    pub state_stamp_ns: u64,
+    /// `seq` of that [`ComState`] (0: none).
+    pub state_seq: u64,
+    /// CoM position (x, y, z), m.
+    pub com_position_m: [f64; 3],
+    /// CoM velocity, m/s.
+    pub com_velocity_m_s: [f64; 3],
+    /// CoM acceleration, m/s^2.
+    pub com_acceleration_m_s2: [f64; 3],
+    /// CoP (ZMP) on the ground, m.
+    pub cop_m: [f64; 2],
+    /// Trunk yaw, rad.
+    pub trunk_yaw_rad: f64,
+    /// Trunk yaw rate, rad/s.
+    pub trunk_yaw_rate_rad_s: f64,
+    /// Left foot.
+    pub left_foot: FootReference,
+    /// Right foot.
+    pub right_foot: FootReference,
+    /// Support-phase state: a [`phase`] value.
+    pub phase: u32,
+    /// The foot carrying the robot: [`foot::LEFT`], [`foot::RIGHT`] or [`foot::BOTH`] in
+    /// double support.
+    pub support: u32,
+    /// Footsteps landed since the daemon started.
+    pub step_index: u32,
+    /// Valid entries in `footsteps`.
+    pub footstep_count: u32,
+    /// The next planned footsteps, soonest first.
+    pub footsteps: [PlannedFootstep; MAX_PLANNED_FOOTSTEPS],
+}
+const _: () = assert!(core::mem::size_of::<WalkingReference>() == 616);
+
+/// [`DaemonStatus::mode`] values.
+pub mod mode {
+    /// Standing in double support, no command.
+    pub const STANDING: u32 = 0;
+    /// Walking under a non-zero command.
+    pub const WALKING: u32 = 1;
+    /// Stepping to a stop (zero command or shutdown requested).
+    pub const STOPPING: u32 = 2;
+    /// The last replan failed; the previous plan is in force.
+    pub const FAULT: u32 = 3;
+}
+
+/// p50 / p99 / max of a quantity over a sliding window, µs.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("walkgen::WindowStats")]
+#[repr(C)]
+pub struct WindowStats {
+    /// Median, µs.
+    pub p50_us: f64,
+    /// 99th percentile, µs.
+    pub p99_us: f64,
+    /// Maximum, µs.
+    pub max_us: f64,
+}
+
+/// The daemon's health (topic `status`), published at 10 Hz.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("walkgen::DaemonStatus")]
+#[repr(C)]
+pub struct DaemonStatus {
+    /// [`MESSAGE_VERSION`].
+    pub version: u32,
+    /// A [`mode`] value.
+    pub mode: u32,
+    /// Sequence number, from 1.
+    pub seq: u64,
+    /// When the status was assembled, ns of `CLOCK_MONOTONIC`.
+    pub stamp_ns: u64,
+    /// Ticks run since start.
+    pub ticks: u64,
+    /// Ticks missed because a tick overran its period (skip-ahead policy).
+    pub overruns: u64,
+    /// Replans whose QP failed.
+    pub qp_failures: u64,
+    /// Replans solved by the fallback solver.
+    pub fallbacks: u64,
+    /// Inputs (commands or states) rejected.
+    pub rejected_inputs: u64,
+    /// QP solve time over the window.
+    pub solve_time: WindowStats,
+    /// Whole-tick CPU time (read, replan, interpolate, publish) over the window.
+    pub tick_time: WindowStats,
+    /// Wake-up lateness over the window.
+    pub tick_lateness: WindowStats,
+    /// Outcome of the real-time setup, 2 bits per step (see `docs/messages.md`).
+    pub rt_setup: u32,
+    /// Code of the last error, see [`error_code`]; 0 = none.
+    pub last_error: u32,
+}
+const _: () = assert!(core::mem::size_of::<DaemonStatus>() == 144);
+
+/// [`DaemonStatus::last_error`] values.
+pub mod error_code {
+    /// No error.
+    pub const NONE: u32 = 0;
+    /// The QP had no feasible point.
+    pub const QP_INFEASIBLE: u32 = 1;
+    /// The solver hit its iteration cap.
+    pub const QP_ITERATION_LIMIT: u32 = 2;
+    /// The QP data was not finite (NaN or infinite state).
+    pub const QP_NON_FINITE: u32 = 3;
+    /// Any other solver failure.
+    pub const QP_SOLVER_FAILURE: u32 = 4;
+    /// A received velocity command was rejected.
+    pub const COMMAND_REJECTED: u32 = 5;
+    /// A received CoM state was rejected.
+    pub const STATE_REJECTED: u32 = 6;
+}

@@ -1,0 +1,83 @@
+//! The iceoryx2 edge within one process: every topic carries its message unchanged, late
+//! subscribers get the newest sample (history), and domains do not see each other.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU32, Ordering};
+
+use walkgen::controller;
+use walkgen::ipc::{Ipc, IpcSettings, remove_domain};
+use walkgen::msg::{ComState, MESSAGE_VERSION, VelocityCommand};
+
+static N: AtomicU32 = AtomicU32::new(0);
+
+/// A domain of its own, removed on drop.
+struct Domain(IpcSettings);
+
+impl Domain {
+    fn new() -> Self {
+        let domain = format!(
+            "wgt{}_{}_",
+            std::process::id(),
+            N.fetch_add(1, Ordering::Relaxed)
+        );
+        let root = std::env::temp_dir().join(format!("{domain}root"));
+        Domain(IpcSettings {
+            domain,
+            service_prefix: "walkgen".into(),
+            root_path: Some(PathBuf::from(root)),
+        })
+    }
+}
+
+impl Drop for Domain {
+    fn drop(&mut self) {
+        remove_domain(&self.0);
+    }
+}
+
+#[test]
+fn a_command_crosses_unchanged_and_late_subscribers_get_the_newest() {
+    let d = Domain::new();
+    let a = Ipc::join(&d.0, "teleop").unwrap();
+    let b = Ipc::join(&d.0, "daemon").unwrap();
+    let tx = a.command_sender().unwrap();
+    let early = b.command_receiver().unwrap();
+    let cmd = |seq| {
+        VelocityCommand::new(
+            seq,
+            seq * 10,
+            controller::VelocityCommand {
+                vx_m_s: 0.1 * seq as f64,
+                vy_m_s: -0.05,
+                wz_rad_s: 0.2,
+            },
+        )
+    };
+    for seq in 1..=3 {
+        assert_eq!(tx.send(&cmd(seq)).unwrap(), 1);
+    }
+    let mut seen = Vec::new();
+    assert_eq!(early.drain(|c| seen.push(*c)).unwrap(), 3);
+    assert_eq!(seen, vec![cmd(1), cmd(2), cmd(3)]);
+    assert_eq!(seen[0].version, MESSAGE_VERSION);
+    // iceoryx2 has no background thread: the history reaches a late subscriber with the
+    // publisher's next send.
+    let late = b.command_receiver().unwrap();
+    tx.send(&cmd(4)).unwrap();
+    let mut late_seen = Vec::new();
+    late.drain(|c| late_seen.push(*c)).unwrap();
+    assert_eq!(late_seen, vec![cmd(3), cmd(4)]);
+    assert_eq!(late.latest().unwrap(), None);
+}
+
+#[test]
+fn domains_are_isolated() {
+    let (d1, d2) = (Domain::new(), Domain::new());
+    let a = Ipc::join(&d1.0, "robot").unwrap();
+    let b = Ipc::join(&d2.0, "daemon").unwrap();
+    let tx = a.state_sender().unwrap();
+    let rx = b.state_receiver().unwrap();
+    let state = ComState::new(1, 5, 1, &controller::ComState::at_rest(0.1, 0.0), 0.8);
+    assert_eq!(tx.send(&state).unwrap(), 0);
+    assert_eq!(rx.latest().unwrap(), None);
+}
