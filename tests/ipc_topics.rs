@@ -1,7 +1,6 @@
 //! The iceoryx2 edge within one process: every topic carries its message unchanged, late
 //! subscribers get the newest sample (history), and domains do not see each other.
 
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicU32, Ordering};
 
 use walkgen::controller;
@@ -24,7 +23,7 @@ impl Domain {
         Domain(IpcSettings {
             domain,
             service_prefix: "walkgen".into(),
-            root_path: Some(PathBuf::from(root)),
+            root_path: Some(root),
         })
     }
 }
