@@ -19,5 +19,6 @@ pub mod model;
 pub mod orientation;
 pub mod qp;
 pub mod robot;
+pub mod rt;
 pub mod sim;
 pub mod swing;
