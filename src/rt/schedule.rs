@@ -176,7 +176,11 @@ mod tests {
         assert_eq!(w.lateness_ns, (3 * P + P / 2) as i64);
         assert_eq!(w.skipped_ticks, 3);
         assert_eq!(w.tick_index, 4, "runs the latest tick whose target passed");
-        assert_eq!(w.next_target_ns, T0 + 5 * P, "next target stays on the phase grid");
+        assert_eq!(
+            w.next_target_ns,
+            T0 + 5 * P,
+            "next target stays on the phase grid"
+        );
         assert!(w.next_target_ns > now && w.next_target_ns - now <= P);
         assert_eq!(s.missed_ticks(), 3);
         assert_eq!(s.next_tick_index(), 5);
@@ -232,6 +236,10 @@ mod tests {
         assert_eq!(missed, 2 * (n / 1000));
         assert_eq!(s.missed_ticks(), missed);
         assert_eq!(s.next_tick_index(), n + missed);
-        assert_eq!(s.next_target_ns(), T0 + (n + missed) * P, "exactly on the grid");
+        assert_eq!(
+            s.next_target_ns(),
+            T0 + (n + missed) * P,
+            "exactly on the grid"
+        );
     }
 }

@@ -381,9 +381,7 @@ impl fmt::Display for RtSetupWarning {
 /// invalid value is refused by the kernel (or, for an out-of-range CPU, here) with `EINVAL`.
 pub fn apply(settings: &RtSettings) -> RtSetupOutcome {
     RtSetupOutcome {
-        cpu_affinity: settings
-            .cpu
-            .map_or(StepOutcome::Skipped, set_cpu_affinity),
+        cpu_affinity: settings.cpu.map_or(StepOutcome::Skipped, set_cpu_affinity),
         lock_memory: if settings.lock_memory {
             // SAFETY: plain syscall with constant flags.
             StepOutcome::from_rc(unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) })

@@ -274,7 +274,10 @@ fn bin_bounds_ns(i: usize) -> (u64, u64) {
         return (lo, lo + NS_PER_US);
     }
     if i == BINS - 1 {
-        return ((1u64 << (LOG_START_SHIFT as usize + OCTAVES)) * NS_PER_US, u64::MAX);
+        return (
+            (1u64 << (LOG_START_SHIFT as usize + OCTAVES)) * NS_PER_US,
+            u64::MAX,
+        );
     }
     let octave = ((i - LINEAR_BINS) >> SUB_BITS) as u32;
     let sub = ((i - LINEAR_BINS) & ((1 << SUB_BITS) - 1)) as u64;
@@ -322,11 +325,17 @@ mod tests {
             w.record_ns(v);
         }
         let s = w.summary().unwrap();
-        assert_eq!((s.count, s.min_ns, s.p50_ns, s.p99_ns, s.max_ns), (3, 10, 20, 30, 30));
+        assert_eq!(
+            (s.count, s.min_ns, s.p50_ns, s.p99_ns, s.max_ns),
+            (3, 10, 20, 30, 30)
+        );
         w.clear();
         w.record_ns(7);
         let s = w.summary().unwrap();
-        assert_eq!((s.count, s.min_ns, s.p50_ns, s.p99_ns, s.max_ns), (1, 7, 7, 7, 7));
+        assert_eq!(
+            (s.count, s.min_ns, s.p50_ns, s.p99_ns, s.max_ns),
+            (1, 7, 7, 7, 7)
+        );
     }
 
     #[test]
@@ -344,7 +353,11 @@ mod tests {
         assert_eq!(s.max_ns, 25_000);
         // One huge outlier leaves the window after N more samples.
         w.record_ns(50_000_000_000);
-        assert_eq!(w.summary().unwrap().max_ns, u64::from(u32::MAX), "saturated");
+        assert_eq!(
+            w.summary().unwrap().max_ns,
+            u64::from(u32::MAX),
+            "saturated"
+        );
         for _ in 0..10 {
             w.record_ns(3);
         }
@@ -373,7 +386,10 @@ mod tests {
     #[test]
     fn bins_tile_the_range_without_gaps() {
         assert_eq!(bin_bounds_ns(0), (0, 1000));
-        assert_eq!(bin_bounds_ns(LINEAR_BINS - 1).1, bin_bounds_ns(LINEAR_BINS).0);
+        assert_eq!(
+            bin_bounds_ns(LINEAR_BINS - 1).1,
+            bin_bounds_ns(LINEAR_BINS).0
+        );
         for i in 0..BINS - 1 {
             let (lo, hi) = bin_bounds_ns(i);
             assert!(lo < hi);
@@ -381,7 +397,10 @@ mod tests {
             assert_eq!(bin_index(lo), i);
             assert_eq!(bin_index(hi - 1), i);
             if i >= LINEAR_BINS {
-                assert!((hi - lo) * 64 <= lo, "log bins are at most 1/64 of the value wide");
+                assert!(
+                    (hi - lo) * 64 <= lo,
+                    "log bins are at most 1/64 of the value wide"
+                );
             }
         }
         assert!(bin_bounds_ns(BINS - 1).0 > 10_000_000_000, "covers 10 s");
@@ -411,7 +430,11 @@ mod tests {
             let got = h.percentile_ns(p).unwrap();
             let (lo, hi) = bin_bounds_ns(bin_index(exact));
             assert!(got >= exact, "p{p}: {got} < exact {exact}");
-            assert!(got - exact < hi - lo, "p{p}: {got} vs {exact}, bin width {}", hi - lo);
+            assert!(
+                got - exact < hi - lo,
+                "p{p}: {got} vs {exact}, bin width {}",
+                hi - lo
+            );
         }
         let s = h.summary().unwrap();
         assert_eq!(s.count, n as u64);
@@ -447,9 +470,6 @@ mod tests {
             p99_ns: 180_200,
             max_ns: 652_300,
         };
-        assert_eq!(
-            p.to_string(),
-            "n=3 min 7.4 p50 20.6 p99 180.2 max 652.3 µs"
-        );
+        assert_eq!(p.to_string(), "n=3 min 7.4 p50 20.6 p99 180.2 max 652.3 µs");
     }
 }
