@@ -21,5 +21,6 @@ pub mod msg;
 pub mod orientation;
 pub mod qp;
 pub mod robot;
+pub mod rt;
 pub mod sim;
 pub mod swing;
