@@ -1,0 +1,168 @@
+//! The fake robot's own body: a linear inverted pendulum `c'' = omega^2 (c - p)` per horizontal
+//! axis, `omega^2 = g / h`, whose actual CoP `p` follows the referenced CoP `r` (held over the
+//! step) with a first-order lag `p' = (r - p) / tau`, or equals it when `tau = 0`. In the
+//! deviations `(c - r, c', p - r)` the system is linear with constant coefficients, so a step is
+//! the exact matrix exponential `exp(A dt)`, computed once per step length.
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::controller::ComState;
+use crate::geometry::Vec2;
+use crate::model::{AxisState, GRAVITY_M_S2};
+
+/// The pendulum with its lagging CoP.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LaggedLipm {
+    omega2_s2: f64,
+    lag_s: f64,
+    position_m: Vec2,
+    velocity_m_s: Vec2,
+    cop_m: Vec2,
+    /// Step length the transition was computed for (NaN before the first step), seconds.
+    transition_dt_s: f64,
+    transition: Matrix3<f64>,
+}
+
+impl LaggedLipm {
+    /// A pendulum of height `com_height_m` in `initial`, its CoP where the initial
+    /// acceleration puts it, tracking with the time constant `lag_s` (>= 0).
+    pub fn new(com_height_m: f64, lag_s: f64, initial: &ComState) -> Self {
+        let omega2_s2 = GRAVITY_M_S2 / com_height_m;
+        let cop = |s: &AxisState| s[0] - s[2] / omega2_s2;
+        Self {
+            omega2_s2,
+            lag_s,
+            position_m: Vec2::new(initial.x[0], initial.y[0]),
+            velocity_m_s: Vec2::new(initial.x[1], initial.y[1]),
+            cop_m: Vec2::new(cop(&initial.x), cop(&initial.y)),
+            transition_dt_s: f64::NAN,
+            transition: Matrix3::identity(),
+        }
+    }
+
+    /// `omega = sqrt(g / h)`, 1/s.
+    pub fn omega_s(&self) -> f64 {
+        self.omega2_s2.sqrt()
+    }
+
+    /// Integrates over `dt_s` towards the referenced CoP `cop_ref_m`.
+    pub fn step(&mut self, cop_ref_m: Vec2, dt_s: f64) {
+        if self.transition_dt_s != dt_s {
+            self.transition = self.transition_matrix(dt_s);
+            self.transition_dt_s = dt_s;
+        }
+        if self.lag_s == 0.0 {
+            self.cop_m = cop_ref_m;
+        }
+        for axis in 0..2 {
+            let r = cop_ref_m[axis];
+            let z = self.transition
+                * Vector3::new(
+                    self.position_m[axis] - r,
+                    self.velocity_m_s[axis],
+                    self.cop_m[axis] - r,
+                );
+            self.position_m[axis] = z[0] + r;
+            self.velocity_m_s[axis] = z[1];
+            self.cop_m[axis] = z[2] + r;
+        }
+    }
+
+    /// `exp(A dt)` for the deviations `(c - r, c', p - r)`. Without lag the CoP deviation is
+    /// zero and stays so (its row of `A` is zero).
+    fn transition_matrix(&self, dt_s: f64) -> Matrix3<f64> {
+        let w2 = self.omega2_s2;
+        let decay = if self.lag_s > 0.0 {
+            -1.0 / self.lag_s
+        } else {
+            0.0
+        };
+        let a = Matrix3::new(0.0, 1.0, 0.0, w2, 0.0, -w2, 0.0, 0.0, decay);
+        (a * dt_s).exp()
+    }
+
+    /// Adds `dv_m_s` to the CoM velocity.
+    pub fn push(&mut self, dv_m_s: Vec2) {
+        self.velocity_m_s += dv_m_s;
+    }
+
+    /// The CoM state, its acceleration from the pendulum equation.
+    pub fn state(&self) -> ComState {
+        let acc = (self.position_m - self.cop_m) * self.omega2_s2;
+        ComState {
+            x: AxisState::new(self.position_m.x, self.velocity_m_s.x, acc.x),
+            y: AxisState::new(self.position_m.y, self.velocity_m_s.y, acc.y),
+        }
+    }
+
+    /// The actual CoP, world frame, metres.
+    pub fn cop_m(&self) -> Vec2 {
+        self.cop_m
+    }
+
+    /// The instantaneous capture point `c + c' / omega`, world frame, metres.
+    pub fn capture_point_m(&self) -> Vec2 {
+        self.position_m + self.velocity_m_s / self.omega_s()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const H: f64 = 0.814;
+
+    #[test]
+    fn without_lag_the_step_is_the_closed_form_pendulum_solution() {
+        let mut p = LaggedLipm::new(H, 0.0, &ComState::at_rest(0.0, 0.0));
+        p.push(Vec2::new(0.2, -0.1));
+        let r = Vec2::new(0.03, 0.01);
+        for _ in 0..100 {
+            p.step(r, 0.005);
+        }
+        let w = (GRAVITY_M_S2 / H).sqrt();
+        let t = 0.5;
+        for (axis, v0) in [(0, 0.2), (1, -0.1)] {
+            let x0 = -r[axis];
+            let x = r[axis] + x0 * (w * t).cosh() + v0 / w * (w * t).sinh();
+            let v = x0 * w * (w * t).sinh() + v0 * (w * t).cosh();
+            assert!((p.position_m[axis] - x).abs() < 1e-12, "{axis}");
+            assert!((p.velocity_m_s[axis] - v).abs() < 1e-12, "{axis}");
+            let a = p.state();
+            let acc = if axis == 0 { a.x[2] } else { a.y[2] };
+            assert!((acc - w * w * (x - r[axis])).abs() < 1e-10);
+        }
+    }
+
+    #[test]
+    fn with_lag_the_step_matches_a_fine_integration_and_the_cop_lags() {
+        let lag = 0.02;
+        let mut p = LaggedLipm::new(H, lag, &ComState::at_rest(0.0, 0.0));
+        let r = Vec2::new(0.05, 0.0);
+        p.step(r, 0.005);
+        // The CoP covers 1 - exp(-dt / tau) of the way in one step.
+        let expected = 0.05 * (1.0 - (-0.005f64 / lag).exp());
+        assert!((p.cop_m().x - expected).abs() < 1e-12, "{}", p.cop_m().x);
+        for _ in 1..40 {
+            p.step(r, 0.005);
+        }
+        // Semi-implicit Euler with 1 us steps over the same 0.2 s.
+        let w2 = GRAVITY_M_S2 / H;
+        let (mut x, mut v, mut z) = (0.0, 0.0, 0.0);
+        let h = 1e-6;
+        for _ in 0..200_000 {
+            z += h * (0.05 - z) / lag;
+            v += h * w2 * (x - z);
+            x += h * v;
+        }
+        assert!(
+            (p.position_m.x - x).abs() < 1e-6,
+            "{} vs {x}",
+            p.position_m.x
+        );
+        assert!((p.velocity_m_s.x - v).abs() < 1e-5);
+        assert!((p.cop_m().x - z).abs() < 1e-6);
+        // The CoM, pulled towards the side opposite to the CoP, has moved backwards.
+        assert!(p.position_m.x < -1e-3);
+    }
+}

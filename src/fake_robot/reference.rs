@@ -1,0 +1,87 @@
+//! What a whole-body tracker receives every control tick: the CoP to realize, where the feet
+//! are and which of them carry the robot. [`TrackedReference`] is built from the controller's
+//! [`Reference`] with `From`, so that the fake robot can be driven by the real controller.
+
+use crate::controller::{ComState, FootState, Reference};
+use crate::gait::SupportPhase;
+use crate::geometry::{Pose2, Vec2};
+use crate::robot::Foot;
+
+/// Which feet carry the robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrackedSupport {
+    /// Both feet on the ground (standing, starting, or between two steps).
+    Double,
+    /// Only the left foot on the ground.
+    SingleLeft,
+    /// Only the right foot on the ground.
+    SingleRight,
+}
+
+impl TrackedSupport {
+    /// Single support on `foot`.
+    pub fn single(foot: Foot) -> Self {
+        match foot {
+            Foot::Left => Self::SingleLeft,
+            Foot::Right => Self::SingleRight,
+        }
+    }
+
+    /// The stance foot in single support, `None` in double support.
+    pub fn stance(self) -> Option<Foot> {
+        match self {
+            Self::Double => None,
+            Self::SingleLeft => Some(Foot::Left),
+            Self::SingleRight => Some(Foot::Right),
+        }
+    }
+}
+
+impl From<SupportPhase> for TrackedSupport {
+    fn from(phase: SupportPhase) -> Self {
+        match phase {
+            SupportPhase::Single { support, .. } => Self::single(support),
+            SupportPhase::Standing
+            | SupportPhase::Starting { .. }
+            | SupportPhase::Double { .. } => Self::Double,
+        }
+    }
+}
+
+/// One reference for the tracker.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackedReference {
+    /// CoP to realize, world frame, metres.
+    pub cop_m: Vec2,
+    /// Left foot.
+    pub left: FootState,
+    /// Right foot.
+    pub right: FootState,
+    /// Which feet carry the robot.
+    pub support: TrackedSupport,
+    /// The planned CoM state, when the planner sends it (the fake robot does not use it: it
+    /// tracks the CoP).
+    pub com: Option<ComState>,
+}
+
+impl TrackedReference {
+    /// Ground pose of `foot`.
+    pub fn foot_pose(&self, foot: Foot) -> Pose2 {
+        match foot {
+            Foot::Left => self.left.pose,
+            Foot::Right => self.right.pose,
+        }
+    }
+}
+
+impl From<&Reference> for TrackedReference {
+    fn from(r: &Reference) -> Self {
+        Self {
+            cop_m: r.cop_m,
+            left: r.left,
+            right: r.right,
+            support: r.phase.into(),
+            com: Some(r.com),
+        }
+    }
+}
