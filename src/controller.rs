@@ -7,6 +7,7 @@
 use crate::gait::{Gait, GaitEvent, GaitTicks, SupportPhase};
 use crate::geometry::{Pose2, Vec2, rotate};
 use crate::lmpc::{Lmpc, LmpcInput, LmpcPlan, SwingInAir};
+use crate::msg::convert::PlannedStep;
 use nalgebra::DVector;
 
 use crate::model::{AxisState, LipmPreview, cop, integrate};
@@ -260,6 +261,45 @@ impl WalkingController {
     /// Ticks per MPC sample.
     pub fn ticks_per_sample(&self) -> u64 {
         self.ticks.per_sample
+    }
+
+    /// The footsteps of the active plan with their feet and touchdown times counted from
+    /// `tick` (control period `tick_s`), soonest first. Steps alternate feet from the swinging
+    /// (or first swinging) foot at the gait's step period.
+    pub fn planned_footsteps(
+        &self,
+        tick: u64,
+        tick_s: f64,
+    ) -> impl Iterator<Item = PlannedStep> + '_ {
+        let (first_foot, first_land) = match self.gait.phase() {
+            SupportPhase::Single {
+                support, land_tick, ..
+            } => (support.other(), land_tick),
+            SupportPhase::Double { support, lift_tick }
+            | SupportPhase::Starting { support, lift_tick } => {
+                (support.other(), lift_tick + self.ticks.single_support)
+            }
+            SupportPhase::Standing => (Foot::Left, tick),
+        };
+        let steps: &[Pose2] = match (&self.plan, self.gait.phase()) {
+            (_, SupportPhase::Standing) | (None, _) => &[],
+            (Some(p), _) => &p.plan.steps,
+        };
+        let period = self.ticks.step_period();
+        steps.iter().enumerate().map(move |(j, pose)| PlannedStep {
+            foot: if j % 2 == 0 {
+                first_foot
+            } else {
+                first_foot.other()
+            },
+            pose: *pose,
+            touchdown_in_s: (first_land + j as u64 * period).saturating_sub(tick) as f64 * tick_s,
+        })
+    }
+
+    /// The support phase after the last [`Self::advance`].
+    pub fn phase(&self) -> SupportPhase {
+        self.gait.phase()
     }
 
     /// Pose of `foot` on the ground (its lift-off pose while it swings).

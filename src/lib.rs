@@ -12,7 +12,10 @@
 //! the control period.
 #![warn(missing_docs)]
 
+pub mod config;
 pub mod controller;
+pub mod daemon;
+pub mod demo;
 pub mod fake_robot;
 pub mod gait;
 pub mod geometry;
@@ -26,3 +29,4 @@ pub mod robot;
 pub mod rt;
 pub mod sim;
 pub mod swing;
+pub mod teleop;

@@ -1,12 +1,21 @@
-//! The `walkgen` command line: `walkgen sim` runs a scenario offline and writes CSV files, a
-//! JSON summary and plots.
+//! The `walkgen` command line. `walkgen sim` runs a scenario offline and writes CSV files, a
+//! JSON summary and plots; `daemon`, `fake-robot`, `teleop` and `demo` are the processes of a
+//! live system over iceoryx2. Each subcommand is a thin edge over the library.
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+use std::time::Duration;
+
 use clap::{Parser, Subcommand};
+
+use walkgen::config::WalkgenConfig;
+use walkgen::controller::VelocityCommand;
+use walkgen::daemon::DaemonExit;
+use walkgen::ipc::Ipc;
+use walkgen::teleop::keys::KeyStep;
 
 use walkgen::qp::SolverKind;
 use walkgen::robot::Robot;
@@ -46,11 +55,184 @@ enum Command {
         #[arg(long, value_name = "BOOL")]
         replan_every_tick: Option<bool>,
     },
+    /// The pattern generator: a 5 ms loop reading `cmd_vel` and `com_state`, publishing
+    /// `reference` every tick and `status` at 10 Hz. SIGINT/SIGTERM: stop walking, then exit.
+    Daemon {
+        #[command(flatten)]
+        common: Common,
+        /// QP solver; overrides `daemon.solver`.
+        #[arg(long, value_enum)]
+        solver: Option<SolverKind>,
+        /// Writes a JSON report (counters, lateness, tick and solve times) at exit.
+        #[arg(long, value_name = "FILE")]
+        report: Option<PathBuf>,
+    },
+    /// A stand-in for HRP-2 and its whole-body tracker: tracks each reference with its own
+    /// LIPM, applies pushes from `push`, publishes a noisy `com_state`, counts violations.
+    FakeRobot {
+        #[command(flatten)]
+        common: Common,
+        /// Writes a JSON report (violations, fallen, latency) at exit.
+        #[arg(long, value_name = "FILE")]
+        report: Option<PathBuf>,
+    },
+    /// Publishes velocity commands on `cmd_vel`: from the keyboard (default), a fixed
+    /// `--vx/--vy/--wz`, or a scenario replayed on the wall clock (its pushes go to `push`).
+    Teleop {
+        #[command(flatten)]
+        common: Common,
+        /// Forward speed, m/s (fixed command).
+        #[arg(long, allow_negative_numbers = true)]
+        vx: Option<f64>,
+        /// Lateral speed, m/s (fixed command).
+        #[arg(long, allow_negative_numbers = true)]
+        vy: Option<f64>,
+        /// Yaw rate, rad/s (fixed command).
+        #[arg(long, allow_negative_numbers = true)]
+        wz: Option<f64>,
+        /// How long to publish a fixed command, s (default: until SIGINT/SIGTERM).
+        #[arg(long)]
+        duration_s: Option<f64>,
+        /// Replays this scenario file (commands and pushes) from now.
+        #[arg(long, conflicts_with_all = ["vx", "vy", "wz"])]
+        scenario: Option<PathBuf>,
+    },
+    /// Runs the daemon, the fake robot and a scripted teleop as separate processes on an
+    /// isolated iceoryx2 domain, records what the tracker side received, and writes the same
+    /// files as `sim` plus IPC figures into --out.
+    Demo {
+        /// Configuration file.
+        #[arg(long, default_value = "config/walkgen.toml")]
+        config: PathBuf,
+        /// Scenario to replay.
+        #[arg(long, default_value = "scenarios/thesis-2.3.1.toml")]
+        scenario: PathBuf,
+        /// Output directory.
+        #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+    },
+}
+
+/// Options every live process takes.
+#[derive(clap::Args)]
+struct Common {
+    /// Configuration file.
+    #[arg(long, default_value = "config/walkgen.toml")]
+    config: PathBuf,
+    /// iceoryx2 domain; overrides `ipc.domain`.
+    #[arg(long)]
+    domain: Option<String>,
+    /// iceoryx2 root path; overrides `ipc.root_path`.
+    #[arg(long, value_name = "DIR")]
+    ipc_root: Option<PathBuf>,
+}
+
+impl Common {
+    fn load(&self) -> Result<WalkgenConfig, String> {
+        let mut config = WalkgenConfig::load(&self.config).map_err(|e| e.to_string())?;
+        if let Some(d) = &self.domain {
+            config.ipc.domain = d.clone();
+        }
+        if let Some(r) = &self.ipc_root {
+            config.ipc.root_path = Some(r.clone());
+        }
+        config
+            .validate()
+            .map_err(|m| format!("{}: {m}", self.config.display()))?;
+        Ok(config)
+    }
+}
+
+fn init_logging() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
+}
+
+fn daemon(
+    common: &Common,
+    solver: Option<SolverKind>,
+    report: Option<&Path>,
+) -> Result<(), String> {
+    let mut config = common.load()?;
+    if let Some(kind) = solver {
+        config.daemon.solver = kind;
+    }
+    match walkgen::daemon::run(&config, report)? {
+        DaemonExit::Stopped => Ok(()),
+        DaemonExit::StopTimedOut => {
+            Err("the robot did not stop within daemon.stop_timeout_s".into())
+        }
+    }
+}
+
+fn teleop(
+    common: &Common,
+    fixed: [Option<f64>; 3],
+    duration_s: Option<f64>,
+    scenario: Option<&Path>,
+) -> Result<(), String> {
+    let config = common.load()?;
+    walkgen::daemon::signals::install().map_err(|e| e.to_string())?;
+    let ipc = Ipc::join(&config.ipc, "walkgen-teleop").map_err(|e| e.to_string())?;
+    if let Some(path) = scenario {
+        let s = Scenario::load(path).map_err(|e| e.to_string())?;
+        return walkgen::teleop::run_scenario(&ipc, &s).map_err(|e| e.to_string());
+    }
+    if fixed.iter().any(Option::is_some) {
+        let command = VelocityCommand {
+            vx_m_s: fixed[0].unwrap_or(0.0),
+            vy_m_s: fixed[1].unwrap_or(0.0),
+            wz_rad_s: fixed[2].unwrap_or(0.0),
+        };
+        if [command.vx_m_s, command.vy_m_s, command.wz_rad_s]
+            .iter()
+            .any(|v| !v.is_finite())
+        {
+            return Err("--vx, --vy and --wz must be finite numbers".into());
+        }
+        let duration = match duration_s {
+            Some(d) if d.is_finite() && d > 0.0 => Some(Duration::from_secs_f64(d)),
+            Some(d) => {
+                return Err(format!(
+                    "--duration-s must be a positive number of seconds, got {d}"
+                ));
+            }
+            None => None,
+        };
+        return walkgen::teleop::run_fixed(&ipc, command, duration).map_err(|e| e.to_string());
+    }
+    walkgen::teleop::run_keyboard(&ipc, &KeyStep::default())
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    init_logging();
     let outcome = match cli.command {
+        Command::Daemon {
+            common,
+            solver,
+            report,
+        } => daemon(&common, solver, report.as_deref()),
+        Command::FakeRobot { common, report } => common.load().and_then(|config| {
+            walkgen::fake_robot::process::run(&config, report.as_deref()).map(|_| ())
+        }),
+        Command::Teleop {
+            common,
+            vx,
+            vy,
+            wz,
+            duration_s,
+            scenario,
+        } => teleop(&common, [vx, vy, wz], duration_s, scenario.as_deref()),
+        Command::Demo {
+            config,
+            scenario,
+            out,
+        } => walkgen::demo::run(&config, &scenario, &out),
         Command::Sim {
             scenario,
             robot,

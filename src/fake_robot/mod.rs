@@ -31,6 +31,8 @@ mod reference;
 mod settings;
 mod support;
 
+pub mod process;
+
 pub use reference::{TrackedReference, TrackedSupport};
 pub use settings::{FakeRobotSettings, FakeRobotSettingsError, NoiseSettings};
 pub use support::StepCheck;

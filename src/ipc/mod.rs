@@ -21,7 +21,7 @@ use std::path::PathBuf;
 use iceoryx2::prelude::*;
 use serde::Deserialize;
 
-use crate::msg::{ComState, DaemonStatus, VelocityCommand, WalkingReference};
+use crate::msg::{ComState, DaemonStatus, Push, VelocityCommand, WalkingReference};
 
 /// Where walkgen's services live.
 #[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
@@ -58,6 +58,8 @@ pub enum Topic {
     Reference,
     /// `status`: [`DaemonStatus`], daemon → anyone, 10 Hz.
     Status,
+    /// `push`: [`Push`], scripted disturbances for `walkgen fake-robot`.
+    Push,
 }
 
 /// Capacities of a topic's publish-subscribe service. Every process uses the same numbers, so
@@ -82,6 +84,7 @@ impl Topic {
             Topic::ComState => "com_state",
             Topic::Reference => "reference",
             Topic::Status => "status",
+            Topic::Push => "push",
         }
     }
 
@@ -91,6 +94,12 @@ impl Topic {
         match self {
             Topic::CmdVel => TopicCapacity {
                 history: 1,
+                buffer: 16,
+                publishers: 4,
+                subscribers: 4,
+            },
+            Topic::Push => TopicCapacity {
+                history: 0,
                 buffer: 16,
                 publishers: 4,
                 subscribers: 4,
@@ -206,6 +215,16 @@ impl Ipc {
     /// Status sender.
     pub fn status_sender(&self) -> Result<Sender<DaemonStatus>, IpcError> {
         self.sender(Topic::Status)
+    }
+
+    /// Push sender.
+    pub fn push_sender(&self) -> Result<Sender<Push>, IpcError> {
+        self.sender(Topic::Push)
+    }
+
+    /// Push receiver.
+    pub fn push_receiver(&self) -> Result<Receiver<Push>, IpcError> {
+        self.receiver(Topic::Push)
     }
 
     /// Status receiver.

@@ -96,7 +96,7 @@ pub struct PlannedStep {
 }
 
 /// Identification of a reference on the wire: its counters and stamps.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ReferenceHeader {
     /// Sequence number.
     pub seq: u64,
@@ -108,6 +108,8 @@ pub struct ReferenceHeader {
     pub state_stamp_ns: u64,
     /// Sequence number of that state (0: none).
     pub state_seq: u64,
+    /// QP solve time of this tick, µs (0: no replan).
+    pub solve_us: f64,
     /// `REFERENCE_*` flags.
     pub flags: u32,
     /// Footsteps landed so far.
@@ -134,6 +136,7 @@ impl WalkingReference {
             tick: 0,
             state_stamp_ns: 0,
             state_seq: 0,
+            solve_us: 0.0,
             com_position_m: [0.0; 3],
             com_velocity_m_s: [0.0; 3],
             com_acceleration_m_s2: [0.0; 3],
@@ -167,6 +170,7 @@ impl WalkingReference {
         self.tick = header.tick;
         self.state_stamp_ns = header.state_stamp_ns;
         self.state_seq = header.state_seq;
+        self.solve_us = header.solve_us;
         self.step_index = header.step_index;
         self.com_position_m = [com.x[0], com.y[0], com_height_m];
         self.com_velocity_m_s = [com.x[1], com.y[1], 0.0];
@@ -203,5 +207,48 @@ impl WalkingReference {
     pub fn planned(&self) -> &[PlannedFootstep] {
         let n = (self.footstep_count as usize).min(MAX_PLANNED_FOOTSTEPS);
         &self.footsteps[..n]
+    }
+}
+
+fn foot_state(f: &FootReference) -> FootState {
+    FootState {
+        pose: Pose2::new(f.position_m[0], f.position_m[1], f.yaw_rad),
+        height_m: f.position_m[2],
+        velocity_m_s: crate::geometry::Vec2::new(f.velocity_m_s[0], f.velocity_m_s[1]),
+    }
+}
+
+impl WalkingReference {
+    /// Left and right foot as the controller's types.
+    pub fn feet(&self) -> (FootState, FootState) {
+        (foot_state(&self.left_foot), foot_state(&self.right_foot))
+    }
+
+    /// What a tracker must realize: the CoP, the feet and the support.
+    pub fn tracked(&self) -> crate::fake_robot::TrackedReference {
+        use crate::fake_robot::TrackedSupport;
+        let (left, right) = self.feet();
+        let support = match (self.phase, foot_from_code(self.support)) {
+            (phase::SINGLE, Some(f)) => TrackedSupport::single(f),
+            _ => TrackedSupport::Double,
+        };
+        crate::fake_robot::TrackedReference {
+            cop_m: crate::geometry::Vec2::new(self.cop_m[0], self.cop_m[1]),
+            left,
+            right,
+            support,
+            com: Some(controller::ComState {
+                x: AxisState::new(
+                    self.com_position_m[0],
+                    self.com_velocity_m_s[0],
+                    self.com_acceleration_m_s2[0],
+                ),
+                y: AxisState::new(
+                    self.com_position_m[1],
+                    self.com_velocity_m_s[1],
+                    self.com_acceleration_m_s2[1],
+                ),
+            }),
+        }
     }
 }

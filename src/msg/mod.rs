@@ -156,6 +156,8 @@ pub struct WalkingReference {
     pub state_stamp_ns: u64,
     /// `seq` of that [`ComState`] (0: none).
     pub state_seq: u64,
+    /// Wall time of the QP solve done at this tick, µs (0 when no replan was done).
+    pub solve_us: f64,
     /// CoM position (x, y, z), m.
     pub com_position_m: [f64; 3],
     /// CoM velocity, m/s.
@@ -184,7 +186,26 @@ pub struct WalkingReference {
     /// The next planned footsteps, soonest first.
     pub footsteps: [PlannedFootstep; MAX_PLANNED_FOOTSTEPS],
 }
-const _: () = assert!(core::mem::size_of::<WalkingReference>() == 616);
+const _: () = assert!(core::mem::size_of::<WalkingReference>() == 624);
+
+/// A push on the robot (topic `push`): an instantaneous CoM velocity increment, world frame.
+/// Only `walkgen fake-robot` listens; `walkgen teleop --scenario` sends the scenario's pushes.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("walkgen::Push")]
+#[repr(C)]
+pub struct Push {
+    /// [`MESSAGE_VERSION`].
+    pub version: u32,
+    /// Reserved, 0.
+    pub flags: u32,
+    /// Sequence number, from 1.
+    pub seq: u64,
+    /// When the push was sent, ns of `CLOCK_MONOTONIC`.
+    pub stamp_ns: u64,
+    /// CoM velocity increment (x, y), m/s.
+    pub delta_velocity_m_s: [f64; 2],
+}
+const _: () = assert!(core::mem::size_of::<Push>() == 40);
 
 /// [`DaemonStatus::mode`] values.
 pub mod mode {

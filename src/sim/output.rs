@@ -6,7 +6,6 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use super::record::{FootstepRecord, TrajectoryRow};
-use super::summary::Summary;
 use crate::robot::Foot;
 
 /// Header of `trajectory.csv`.
@@ -102,7 +101,7 @@ pub fn write_run(
     dir: &Path,
     rows: &[TrajectoryRow],
     steps: &[FootstepRecord],
-    summary: &Summary,
+    summary: &impl serde::Serialize,
 ) -> Result<Vec<PathBuf>, OutputError> {
     std::fs::create_dir_all(dir).map_err(|source| OutputError {
         path: dir.to_path_buf(),

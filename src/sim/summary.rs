@@ -8,7 +8,7 @@ use super::runner::SimResult;
 use crate::robot::{CostWeights, Robot};
 
 /// p50 / p99 / max of a sample, microseconds.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct Percentiles {
     /// Median.
     pub p50: f64,

@@ -1,0 +1,229 @@
+//! One control tick with its I/O: read the newest command and state from their topics, run
+//! the [`DaemonCore`], publish the reference, keep the timing statistics and publish the status
+//! when due. Everything here is preallocated; a tick allocates nothing, formats nothing and
+//! never waits (receiving and sending on iceoryx2 are non-blocking).
+
+use crate::ipc::{Ipc, IpcError, Receiver, Sender};
+use crate::msg::{self, DaemonStatus, MESSAGE_VERSION, WalkingReference, WindowStats};
+use crate::qp::{QpError, QpProblem, QpSolver, SolveReport};
+use crate::rt::{LatencyHistogram, Percentiles, STATUS_WINDOW_LEN, SlidingWindow, Wake};
+use nalgebra::DVector;
+
+use super::core::{DaemonCore, TickInputs};
+
+/// The daemon's ports.
+pub struct DaemonPorts {
+    commands: Receiver<msg::VelocityCommand>,
+    states: Receiver<msg::ComState>,
+    references: Sender<WalkingReference>,
+    status: Sender<DaemonStatus>,
+}
+
+impl DaemonPorts {
+    /// Opens the four topics of the daemon.
+    pub fn open(ipc: &Ipc) -> Result<Self, IpcError> {
+        Ok(Self {
+            commands: ipc.command_receiver()?,
+            states: ipc.state_receiver()?,
+            references: ipc.reference_sender()?,
+            status: ipc.status_sender()?,
+        })
+    }
+}
+
+/// A solver wrapper that measures each solve on the monotonic clock.
+struct TimedSolver<'a> {
+    inner: &'a mut dyn QpSolver,
+    last_ns: Option<u64>,
+}
+
+impl QpSolver for TimedSolver<'_> {
+    fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
+        let start = crate::rt::monotonic_now_ns();
+        let out = self.inner.solve(qp, x);
+        self.last_ns = Some(crate::rt::monotonic_now_ns().saturating_sub(start));
+        out
+    }
+
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
+}
+
+/// Whole-run timing, for the report written at exit.
+#[derive(Debug, Clone, Default)]
+pub struct RunTiming {
+    /// Wake-up lateness of every tick.
+    pub lateness: LatencyHistogram,
+    /// CPU time of every tick (from wake-up to after the publish).
+    pub tick_time: LatencyHistogram,
+    /// Every QP solve.
+    pub solve: LatencyHistogram,
+}
+
+/// Counters of the edge (the core keeps its own).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct EdgeCounters {
+    /// Ticks missed by overruns.
+    pub overruns: u64,
+    /// Failed receives or sends on iceoryx2.
+    pub ipc_errors: u64,
+    /// References published.
+    pub published: u64,
+}
+
+/// The tick body and its state.
+pub struct DaemonCycle {
+    core: DaemonCore,
+    solver: Box<dyn QpSolver>,
+    ports: DaemonPorts,
+    status_every_ticks: u64,
+    rt_setup_bits: u32,
+    lateness_window: SlidingWindow<STATUS_WINDOW_LEN>,
+    tick_window: SlidingWindow<STATUS_WINDOW_LEN>,
+    solve_window: SlidingWindow<STATUS_WINDOW_LEN>,
+    timing: RunTiming,
+    counters: EdgeCounters,
+    status_seq: u64,
+    next_status_tick: u64,
+    last_error: Option<QpError>,
+}
+
+fn window_stats(p: Option<Percentiles>) -> WindowStats {
+    p.map_or(WindowStats::default(), |p| WindowStats {
+        p50_us: p.p50_ns as f64 * 1e-3,
+        p99_us: p.p99_ns as f64 * 1e-3,
+        max_us: p.max_ns as f64 * 1e-3,
+    })
+}
+
+impl DaemonCycle {
+    /// A cycle over `core`, solving with `solver`, publishing the status every
+    /// `status_every_ticks` ticks.
+    pub fn new(
+        core: DaemonCore,
+        solver: Box<dyn QpSolver>,
+        ports: DaemonPorts,
+        status_every_ticks: u64,
+    ) -> Self {
+        Self {
+            core,
+            solver,
+            ports,
+            status_every_ticks: status_every_ticks.max(1),
+            rt_setup_bits: 0,
+            lateness_window: SlidingWindow::new(),
+            tick_window: SlidingWindow::new(),
+            solve_window: SlidingWindow::new(),
+            timing: RunTiming::default(),
+            counters: EdgeCounters::default(),
+            status_seq: 0,
+            next_status_tick: 0,
+            last_error: None,
+        }
+    }
+
+    /// Records the real-time setup outcome for the status topic.
+    pub fn set_rt_setup_bits(&mut self, bits: u32) {
+        self.rt_setup_bits = bits;
+    }
+
+    /// The core.
+    pub fn core(&self) -> &DaemonCore {
+        &self.core
+    }
+
+    /// The core, to request a stop.
+    pub fn core_mut(&mut self) -> &mut DaemonCore {
+        &mut self.core
+    }
+
+    /// Whole-run timing.
+    pub fn timing(&self) -> &RunTiming {
+        &self.timing
+    }
+
+    /// Edge counters.
+    pub fn counters(&self) -> EdgeCounters {
+        self.counters
+    }
+
+    /// The last QP error (for the log after the loop).
+    pub fn last_qp_error(&self) -> Option<&QpError> {
+        self.last_error.as_ref()
+    }
+
+    /// Runs the tick of `wake`, woken at `now_ns`; `clock` reads the monotonic clock (the
+    /// real one in the daemon, a simulated one in tests) for the tick time.
+    pub fn run(&mut self, wake: &Wake, now_ns: u64, clock: &mut dyn FnMut() -> u64) {
+        self.counters.overruns += wake.skipped_ticks;
+        let inputs = TickInputs {
+            command: self.ports.commands.latest().unwrap_or_else(|_| {
+                self.counters.ipc_errors += 1;
+                None
+            }),
+            state: self.ports.states.latest().unwrap_or_else(|_| {
+                self.counters.ipc_errors += 1;
+                None
+            }),
+        };
+        let mut timed = TimedSolver {
+            inner: self.solver.as_mut(),
+            last_ns: None,
+        };
+        let report = self.core.tick(wake.tick_index, now_ns, &inputs, &mut timed);
+        if let Some(e) = report.qp_error {
+            self.last_error = Some(e);
+        }
+        let mut reference = *self.core.reference();
+        self.counters.published += 1;
+        reference.seq = self.counters.published;
+        if let Some(ns) = timed.last_ns {
+            reference.solve_us = ns as f64 * 1e-3;
+            self.solve_window.record_ns(ns);
+            self.timing.solve.record_ns(ns);
+        }
+        if self.ports.references.send(&reference).is_err() {
+            self.counters.ipc_errors += 1;
+        }
+        let done_ns = clock();
+        let tick_ns = done_ns.saturating_sub(now_ns);
+        self.tick_window.record_ns(tick_ns);
+        self.timing.tick_time.record_ns(tick_ns);
+        self.lateness_window.record_ns(wake.late_ns());
+        self.timing.lateness.record_ns(wake.late_ns());
+        if wake.tick_index >= self.next_status_tick {
+            self.next_status_tick = wake.tick_index + self.status_every_ticks;
+            self.publish_status(done_ns);
+        }
+    }
+
+    /// The status message as of now.
+    pub fn status(&mut self, stamp_ns: u64) -> DaemonStatus {
+        let c = self.core.counters();
+        DaemonStatus {
+            version: MESSAGE_VERSION,
+            mode: self.core.mode(),
+            seq: self.status_seq,
+            stamp_ns,
+            ticks: c.ticks,
+            overruns: self.counters.overruns,
+            qp_failures: c.qp_failures,
+            fallbacks: c.fallbacks,
+            rejected_inputs: c.rejected_inputs,
+            solve_time: window_stats(self.solve_window.summary()),
+            tick_time: window_stats(self.tick_window.summary()),
+            tick_lateness: window_stats(self.lateness_window.summary()),
+            rt_setup: self.rt_setup_bits,
+            last_error: self.core.last_error(),
+        }
+    }
+
+    fn publish_status(&mut self, stamp_ns: u64) {
+        self.status_seq += 1;
+        let status = self.status(stamp_ns);
+        if self.ports.status.send(&status).is_err() {
+            self.counters.ipc_errors += 1;
+        }
+    }
+}

@@ -1,0 +1,198 @@
+//! `walkgen daemon`: start-up (robot, solver, ports, real-time setup), the fixed-period loop
+//! on an absolute clock, the graceful stop on SIGINT/SIGTERM, and the report at exit. Logs are
+//! written before and after the loop, never inside it.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::WalkgenConfig;
+use crate::ipc::Ipc;
+use crate::robot::Robot;
+use crate::rt::{self, LatencyHistogram, PeriodicSchedule, monotonic_now_ns, sleep_until_ns};
+use crate::sim::summary::Percentiles;
+
+use super::core::{CoreSettings, DaemonCore};
+use super::cycle::{DaemonCycle, DaemonPorts};
+use super::signals;
+
+/// How the daemon ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DaemonExit {
+    /// Stopped in double support after a signal.
+    Stopped,
+    /// The stop did not complete within `daemon.stop_timeout_s`.
+    StopTimedOut,
+}
+
+/// p50 / p99 / max of a histogram in µs, as reports write them (zeros when empty).
+pub fn percentiles_us(h: &LatencyHistogram) -> Percentiles {
+    h.summary().map_or(
+        Percentiles {
+            p50: 0.0,
+            p99: 0.0,
+            max: 0.0,
+        },
+        |p| Percentiles {
+            p50: p.p50_ns as f64 * 1e-3,
+            p99: p.p99_ns as f64 * 1e-3,
+            max: p.max_ns as f64 * 1e-3,
+        },
+    )
+}
+
+/// The daemon's report (`--report FILE`, JSON), written at exit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DaemonReport {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Ticks missed by overruns.
+    pub overruns: u64,
+    /// Replans.
+    pub replans: u64,
+    /// Failed replans.
+    pub qp_failures: u64,
+    /// Replans solved by the fallback solver.
+    pub fallbacks: u64,
+    /// Rejected inputs.
+    pub rejected_inputs: u64,
+    /// Footsteps landed.
+    pub steps: u64,
+    /// iceoryx2 send/receive failures.
+    pub ipc_errors: u64,
+    /// Wake-up lateness.
+    pub tick_lateness_us: Percentiles,
+    /// Whole-tick CPU time (read, replan, interpolate, publish).
+    pub tick_time_us: Percentiles,
+    /// QP solve time.
+    pub solve_us: Percentiles,
+    /// Real-time setup, one line per step.
+    pub rt_setup: Vec<String>,
+    /// `"stopped"` or `"stop-timed-out"`.
+    pub exit: String,
+}
+
+/// Runs the daemon until a signal and the stop that follows; writes `report` if given.
+pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<DaemonExit, String> {
+    let robot = Robot::load(&config.robot).map_err(|e| e.to_string())?;
+    let (variables, rows) = crate::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
+    let solver = config.daemon.solver.build(variables, rows);
+    let core = DaemonCore::new(
+        &robot,
+        CoreSettings {
+            feedback: config.daemon.feedback,
+            replan_every_tick: config.daemon.replan_every_tick,
+            weights: robot.weights,
+        },
+    );
+    let ipc = Ipc::join(&config.ipc, "walkgen-daemon").map_err(|e| e.to_string())?;
+    let ports = DaemonPorts::open(&ipc).map_err(|e| e.to_string())?;
+    signals::install().map_err(|e| format!("cannot install the signal handlers: {e}"))?;
+    let period_ns = (robot.timing.control_period_s * 1e9).round() as u64;
+    let status_every = (config.daemon.status_period_ms * 1_000_000).div_ceil(period_ns);
+    let mut cycle = DaemonCycle::new(core, solver, ports, status_every);
+
+    prefault_stack();
+    let outcome = rt::apply(&config.rt);
+    for warning in outcome.warnings() {
+        tracing::warn!("real-time setup: {warning}");
+    }
+    cycle.set_rt_setup_bits(outcome.to_bits());
+    tracing::info!(
+        robot = %config.robot.display(),
+        domain = %config.ipc.domain,
+        service_prefix = %config.ipc.service_prefix,
+        feedback = ?config.daemon.feedback,
+        replan_every_tick = config.daemon.replan_every_tick,
+        solver = ?config.daemon.solver,
+        period_ms = period_ns as f64 * 1e-6,
+        "walkgen daemon running"
+    );
+
+    let exit = tick_loop(&mut cycle, period_ns, config.daemon.stop_timeout_s);
+
+    let core = cycle.core().counters();
+    let edge = cycle.counters();
+    match exit {
+        DaemonExit::Stopped => tracing::info!(
+            ticks = core.ticks,
+            overruns = edge.overruns,
+            qp_failures = core.qp_failures,
+            "stopped in double support"
+        ),
+        DaemonExit::StopTimedOut => tracing::error!(
+            timeout_s = config.daemon.stop_timeout_s,
+            "the robot did not come to a stop in time; exiting anyway"
+        ),
+    }
+    if let Some(e) = cycle.last_qp_error() {
+        tracing::warn!("last QP failure: {e}");
+    }
+    if let Some(path) = report {
+        let t = cycle.timing();
+        let report = DaemonReport {
+            ticks: core.ticks,
+            overruns: edge.overruns,
+            replans: core.replans,
+            qp_failures: core.qp_failures,
+            fallbacks: core.fallbacks,
+            rejected_inputs: core.rejected_inputs,
+            steps: core.steps,
+            ipc_errors: edge.ipc_errors,
+            tick_lateness_us: percentiles_us(&t.lateness),
+            tick_time_us: percentiles_us(&t.tick_time),
+            solve_us: percentiles_us(&t.solve),
+            rt_setup: rt::RtStep::ALL
+                .iter()
+                .map(|&s| format!("{}: {:?}", s.name(), outcome.step(s)))
+                .collect(),
+            exit: match exit {
+                DaemonExit::Stopped => "stopped",
+                DaemonExit::StopTimedOut => "stop-timed-out",
+            }
+            .into(),
+        };
+        let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
+        std::fs::write(path, text + "\n")
+            .map_err(|e| format!("{}: cannot write the report: {e}", path.display()))?;
+    }
+    Ok(exit)
+}
+
+/// The loop: sleep to the absolute target, run the tick, repeat; after a signal, run until the
+/// core reports the stop complete or `stop_timeout_s` passed.
+fn tick_loop(cycle: &mut DaemonCycle, period_ns: u64, stop_timeout_s: f64) -> DaemonExit {
+    let period = std::num::NonZeroU64::new(period_ns).unwrap_or(std::num::NonZeroU64::MIN);
+    let mut schedule = PeriodicSchedule::new(period, monotonic_now_ns() + period_ns);
+    let mut stop_deadline_ns: Option<u64> = None;
+    let mut clock = monotonic_now_ns;
+    loop {
+        // An absolute sleep: EINTR is retried with the same target inside.
+        let _ = sleep_until_ns(schedule.next_target_ns());
+        let now_ns = monotonic_now_ns();
+        let wake = schedule.on_wake(now_ns);
+        cycle.run(&wake, now_ns, &mut clock);
+        if signals::stop_requested() && stop_deadline_ns.is_none() {
+            cycle.core_mut().request_stop();
+            stop_deadline_ns = Some(now_ns + (stop_timeout_s * 1e9) as u64);
+        }
+        if cycle.core().stopped() {
+            return DaemonExit::Stopped;
+        }
+        if stop_deadline_ns.is_some_and(|d| now_ns >= d) {
+            return DaemonExit::StopTimedOut;
+        }
+    }
+}
+
+/// Touches the stack the loop will use, so that its pages are mapped (and locked by
+/// `mlockall`) before the first tick.
+fn prefault_stack() {
+    let mut buf = [0u8; 256 * 1024];
+    for i in (0..buf.len()).step_by(4096) {
+        // SAFETY: a volatile write inside a local array, to keep the touch from being
+        // optimized away.
+        unsafe { std::ptr::write_volatile(&mut buf[i], 1) };
+    }
+    std::hint::black_box(&buf);
+}

@@ -1,0 +1,102 @@
+//! `summary.json` of `walkgen demo`: every key of `walkgen sim`'s summary, computed from what
+//! the tracker side received, plus the figures of the live run.
+
+use serde::Serialize;
+
+use crate::daemon::DaemonReport;
+use crate::fake_robot::process::FakeRobotReport;
+use crate::robot::Robot;
+use crate::sim::summary::{Percentiles as Timing, Summary};
+use crate::sim::{Scenario, SimResult};
+
+use super::recorder::Recorder;
+
+/// Contents of the demo's `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DemoSummary {
+    /// The keys of `walkgen sim`'s summary (`qp_failures` and `fallbacks` as the daemon
+    /// counted them; `qp_failure_details` is empty, the daemon logs them).
+    #[serde(flatten)]
+    pub base: Summary,
+    /// The fake robot's capture point left its one-step capture region.
+    pub fallen: bool,
+    /// CoP references outside the real sole plus unreachable touchdowns, as the fake robot
+    /// counted them.
+    pub violations: u64,
+    /// The fake robot's view: from publishing a state to receiving the reference computed
+    /// from it (includes the wait for the daemon's next tick), µs.
+    pub ipc_latency_us: Timing,
+    /// From the daemon's tick wake-up to the fake robot receiving that reference, µs.
+    pub reference_delivery_us: Timing,
+    /// Wake-up lateness of the daemon's ticks, µs.
+    pub tick_lateness_us: Timing,
+    /// Whole-tick CPU time of the daemon, µs.
+    pub tick_time_us: Timing,
+    /// Ticks the daemon missed (overruns).
+    pub overruns: u64,
+    /// Ticks missing in the references the demo received.
+    pub missing_reference_ticks: u64,
+    /// The daemon's real-time setup.
+    pub rt_setup: Vec<String>,
+}
+
+impl DemoSummary {
+    /// Builds the summary of a demo run.
+    pub fn new(
+        scenario_name: &str,
+        scenario: &Scenario,
+        robot: &Robot,
+        recorder: &Recorder,
+        daemon: &DaemonReport,
+        fake: &FakeRobotReport,
+    ) -> Self {
+        let result = SimResult {
+            rows: recorder.rows.clone(),
+            footsteps: recorder.footsteps.clone(),
+            horizon_means: Vec::new(),
+            qp_failures: Vec::new(),
+            solve_us: recorder.solve_us.clone(),
+            planned_first_step: Vec::new(),
+            fallbacks: daemon.fallbacks as usize,
+            min_cop_margin_m: recorder.min_cop_margin_m,
+            weights: robot.weights,
+        };
+        let mut base = Summary::new(scenario_name, scenario.duration_s, "daemon", robot, &result);
+        base.qp_failures = daemon.qp_failures as usize;
+        base.solve_us = daemon.solve_us;
+        Self {
+            base,
+            fallen: fake.fallen,
+            violations: fake.violations,
+            ipc_latency_us: fake.ipc_latency_us,
+            reference_delivery_us: fake.reference_delivery_us,
+            tick_lateness_us: daemon.tick_lateness_us,
+            tick_time_us: daemon.tick_time_us,
+            overruns: daemon.overruns,
+            missing_reference_ticks: recorder.missing_ticks,
+            rt_setup: daemon.rt_setup.clone(),
+        }
+    }
+
+    /// The line printed at the end of a demo.
+    pub fn one_line(&self) -> String {
+        let b = &self.base;
+        format!(
+            "demo: {} steps, final CoM ({:.3}, {:.3}) m, fallen {}, violations {}, QP failures {}, min CoP margin {:.4} m, ipc latency p50 {:.0} / p99 {:.0} / max {:.0} us, tick lateness p50 {:.0} / p99 {:.0} / max {:.0} us, overruns {}",
+            b.steps,
+            b.final_state.com_m[0],
+            b.final_state.com_m[1],
+            self.fallen,
+            self.violations,
+            b.qp_failures,
+            b.min_cop_margin_m,
+            self.ipc_latency_us.p50,
+            self.ipc_latency_us.p99,
+            self.ipc_latency_us.max,
+            self.tick_lateness_us.p50,
+            self.tick_lateness_us.p99,
+            self.tick_lateness_us.max,
+            self.overruns,
+        )
+    }
+}

@@ -1,0 +1,172 @@
+//! `walkgen fake-robot`: the process around [`FakeRobot`]. Event-driven: it sleeps until the
+//! daemon notifies a reference, steps its LIPM once per received reference (over the ticks
+//! the reference advanced), applies the pushes that arrived on `push`, and publishes its noisy
+//! estimate on `com_state`. It also records the loop latency (its state's stamp to the receipt
+//! of the reference computed from it) and writes a report at exit.
+
+use std::collections::VecDeque;
+use std::path::Path;
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::WalkgenConfig;
+use crate::daemon::percentiles_us;
+use crate::daemon::signals;
+use crate::geometry::Vec2;
+use crate::ipc::Ipc;
+use crate::msg::{self, COM_STATE_FALLEN, COM_STATE_VALID, MESSAGE_VERSION, WalkingReference};
+use crate::robot::Robot;
+use crate::rt::{LatencyHistogram, monotonic_now_ns};
+use crate::sim::runner::initial_configuration;
+use crate::sim::summary::Percentiles;
+
+use super::FakeRobot;
+
+/// The report of a fake-robot run (`--report FILE`, JSON).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FakeRobotReport {
+    /// References received and tracked.
+    pub references: u64,
+    /// References whose CoP left the real support polygon.
+    pub cop_violations: u64,
+    /// Touchdowns seen.
+    pub touchdowns: u64,
+    /// Touchdowns outside the kinematic limits.
+    pub unreachable_steps: u64,
+    /// `cop_violations + unreachable_steps`.
+    pub violations: u64,
+    /// True once the capture point left the one-step capture region.
+    pub fallen: bool,
+    /// The first violation, in words.
+    pub first_violation: Option<String>,
+    /// Pushes applied.
+    pub pushes: u64,
+    /// Gaps in the reference sequence (ticks the daemon skipped or the IPC lost).
+    pub reference_gaps: u64,
+    /// References with an unknown message version (ignored).
+    pub bad_versions: u64,
+    /// Smallest signed distance of a referenced CoP to the real support polygon, m.
+    pub min_cop_margin_m: f64,
+    /// From publishing a state to receiving the reference computed from it, µs.
+    pub ipc_latency_us: Percentiles,
+    /// From the daemon's tick wake-up to receiving its reference, µs.
+    pub reference_delivery_us: Percentiles,
+    /// Final true CoM position (x, y), m.
+    pub final_com_m: [f64; 2],
+}
+
+/// Runs the fake robot until SIGINT/SIGTERM; writes `report` if given.
+pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotReport, String> {
+    let robot = Robot::load(&config.robot).map_err(|e| e.to_string())?;
+    let (com0, _, _) = initial_configuration(&robot);
+    let mut body = FakeRobot::new(&robot, config.fake_robot, com0);
+    let ipc = Ipc::join(&config.ipc, "walkgen-fake-robot").map_err(|e| e.to_string())?;
+    let references = ipc.reference_receiver().map_err(|e| e.to_string())?;
+    let pushes = ipc.push_receiver().map_err(|e| e.to_string())?;
+    let states = ipc.state_sender().map_err(|e| e.to_string())?;
+    signals::install().map_err(|e| format!("cannot install the signal handlers: {e}"))?;
+    let tick_s = robot.timing.control_period_s;
+    let z_m = robot.com_height_m;
+
+    let mut seq = 1;
+    states
+        .send(&msg::ComState::new(
+            seq,
+            monotonic_now_ns(),
+            COM_STATE_VALID,
+            &com0,
+            z_m,
+        ))
+        .map_err(|e| e.to_string())?;
+    tracing::info!(domain = %config.ipc.domain, "walkgen fake-robot running");
+
+    let mut latency = LatencyHistogram::new();
+    let mut delivery = LatencyHistogram::new();
+    // Stamps of the states published, to match a reference's `state_stamp_ns`.
+    let mut sent: VecDeque<u64> = VecDeque::with_capacity(64);
+    let mut last_tick: Option<u64> = None;
+    let (mut gaps, mut bad_versions, mut pushes_applied) = (0, 0, 0);
+    let mut received: Vec<WalkingReference> = Vec::with_capacity(16);
+    let mut was_fallen = false;
+    while !signals::stop_requested() {
+        references.wait(Duration::from_millis(100));
+        pushes
+            .drain(|p| {
+                body.push(Vec2::new(p.delta_velocity_m_s[0], p.delta_velocity_m_s[1]));
+                pushes_applied += 1;
+            })
+            .map_err(|e| e.to_string())?;
+        received.clear();
+        references
+            .drain(|r| received.push(*r))
+            .map_err(|e| e.to_string())?;
+        let now = monotonic_now_ns();
+        for r in &received {
+            if r.version != MESSAGE_VERSION {
+                bad_versions += 1;
+                continue;
+            }
+            delivery.record_ns(now.saturating_sub(r.stamp_ns));
+            if r.state_stamp_ns != 0 && sent.contains(&r.state_stamp_ns) {
+                latency.record_ns(now.saturating_sub(r.state_stamp_ns));
+            }
+            let ticks = match last_tick {
+                Some(t) if r.tick > t => r.tick - t,
+                Some(_) => continue, // a repeated or older reference (history after restart)
+                None => 1,
+            };
+            if ticks > 1 {
+                gaps += 1;
+            }
+            last_tick = Some(r.tick);
+            let estimate = body.step(&r.tracked(), ticks as f64 * tick_s);
+            let fallen = body.stats().fallen;
+            if fallen && !was_fallen {
+                was_fallen = true;
+                tracing::error!(t_s = estimate.time_s, "the robot fell");
+            }
+            seq += 1;
+            let stamp = monotonic_now_ns();
+            let flags = COM_STATE_VALID | if fallen { COM_STATE_FALLEN } else { 0 };
+            states
+                .send(&msg::ComState::new(seq, stamp, flags, &estimate.com, z_m))
+                .map_err(|e| e.to_string())?;
+            if sent.len() == sent.capacity() {
+                sent.pop_front();
+            }
+            sent.push_back(stamp);
+        }
+    }
+
+    let s = body.stats();
+    let truth = body.true_state();
+    let out = FakeRobotReport {
+        references: s.steps,
+        cop_violations: s.cop_violations,
+        touchdowns: s.touchdowns,
+        unreachable_steps: s.unreachable_steps,
+        violations: s.cop_violations + s.unreachable_steps,
+        fallen: s.fallen,
+        first_violation: s.first_violation.map(|v| format!("{v:?}")),
+        pushes: pushes_applied,
+        reference_gaps: gaps,
+        bad_versions,
+        min_cop_margin_m: s.min_cop_margin_m,
+        ipc_latency_us: percentiles_us(&latency),
+        reference_delivery_us: percentiles_us(&delivery),
+        final_com_m: [truth.x[0], truth.y[0]],
+    };
+    tracing::info!(
+        references = out.references,
+        violations = out.violations,
+        fallen = out.fallen,
+        "walkgen fake-robot stopped"
+    );
+    if let Some(path) = report {
+        let text = serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?;
+        std::fs::write(path, text + "\n")
+            .map_err(|e| format!("{}: cannot write the report: {e}", path.display()))?;
+    }
+    Ok(out)
+}

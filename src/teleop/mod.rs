@@ -1,0 +1,133 @@
+//! `walkgen teleop`: publishes velocity commands on `cmd_vel`, from the keyboard, from a fixed
+//! `--vx --vy --wz`, or by replaying a scenario file on the wall clock (its pushes go to the
+//! `push` topic for `walkgen fake-robot`). Commands are re-published at [`PUBLISH_PERIOD`] so
+//! that a daemon started later, or one watching for a silent publisher, always has a fresh one.
+
+pub mod keys;
+pub mod terminal;
+
+use std::io::Write;
+use std::time::{Duration, Instant};
+
+use crate::controller::VelocityCommand;
+use crate::daemon::signals;
+use crate::ipc::{Ipc, IpcError, Sender};
+use crate::msg::{self, MESSAGE_VERSION};
+use crate::rt::clock::monotonic_now_ns;
+use crate::sim::Scenario;
+
+/// How often the command is re-published.
+pub const PUBLISH_PERIOD: Duration = Duration::from_millis(20);
+
+/// Publishes commands with increasing sequence numbers.
+pub struct CommandPublisher {
+    sender: Sender<msg::VelocityCommand>,
+    seq: u64,
+}
+
+impl CommandPublisher {
+    /// A publisher on `ipc`'s `cmd_vel`.
+    pub fn new(ipc: &Ipc) -> Result<Self, IpcError> {
+        Ok(Self {
+            sender: ipc.command_sender()?,
+            seq: 0,
+        })
+    }
+
+    /// Publishes `command` now.
+    pub fn publish(&mut self, command: VelocityCommand) -> Result<(), IpcError> {
+        self.seq += 1;
+        let m = msg::VelocityCommand::new(self.seq, monotonic_now_ns(), command);
+        self.sender.send(&m).map(|_| ())
+    }
+}
+
+/// Publishes `command` until `duration` passed (forever when `None`) or a signal arrives,
+/// then publishes a zero command.
+pub fn run_fixed(
+    ipc: &Ipc,
+    command: VelocityCommand,
+    duration: Option<Duration>,
+) -> Result<(), IpcError> {
+    let mut publisher = CommandPublisher::new(ipc)?;
+    let start = Instant::now();
+    while !signals::stop_requested() && duration.is_none_or(|d| start.elapsed() < d) {
+        publisher.publish(command)?;
+        std::thread::sleep(PUBLISH_PERIOD);
+    }
+    publisher.publish(VelocityCommand::default())
+}
+
+/// Replays `scenario` from now: the command in force at each moment, and each push once at
+/// its time. Ends after the scenario's duration (or on a signal) with a zero command.
+pub fn run_scenario(ipc: &Ipc, scenario: &Scenario) -> Result<(), IpcError> {
+    let mut publisher = CommandPublisher::new(ipc)?;
+    let pushes = ipc.push_sender()?;
+    let mut next_push = 0;
+    let start = Instant::now();
+    loop {
+        let t_s = start.elapsed().as_secs_f64();
+        if signals::stop_requested() || t_s > scenario.duration_s {
+            break;
+        }
+        publisher.publish(scenario.command_at(t_s))?;
+        while let Some(p) = scenario.push.get(next_push)
+            && p.t_s <= t_s
+        {
+            next_push += 1;
+            pushes.send(&msg::Push {
+                version: MESSAGE_VERSION,
+                flags: 0,
+                seq: next_push as u64,
+                stamp_ns: monotonic_now_ns(),
+                delta_velocity_m_s: [p.dvx, p.dvy],
+            })?;
+        }
+        std::thread::sleep(PUBLISH_PERIOD.min(Duration::from_secs_f64(
+            (scenario.duration_s - t_s).max(0.0),
+        )));
+    }
+    publisher.publish(VelocityCommand::default())
+}
+
+/// Keyboard teleop on the terminal, with a live line showing the command.
+pub fn run_keyboard(ipc: &Ipc, step: &keys::KeyStep) -> Result<(), String> {
+    let mut publisher = CommandPublisher::new(ipc).map_err(|e| e.to_string())?;
+    let mut term = terminal::RawTerminal::enter()
+        .map_err(|e| format!("keyboard teleop needs a terminal on stdin: {e}"))?;
+    println!(
+        "walkgen teleop: w/s or up/down: forward speed, a/d: lateral speed, q/e or left/right: turn, space: stop, x: quit"
+    );
+    let mut command = VelocityCommand::default();
+    let mut keys_read = Vec::new();
+    let mut buf = [0u8; 64];
+    let mut last_publish = Instant::now() - PUBLISH_PERIOD;
+    'outer: loop {
+        let n = term.read(&mut buf);
+        keys_read.clear();
+        keys::decode(&buf[..n], &mut keys_read);
+        for &key in &keys_read {
+            command = keys::apply(command, key, step);
+            if key == keys::Key::Quit {
+                break 'outer;
+            }
+        }
+        if signals::stop_requested() {
+            break;
+        }
+        if last_publish.elapsed() >= PUBLISH_PERIOD || !keys_read.is_empty() {
+            publisher.publish(command).map_err(|e| e.to_string())?;
+            last_publish = Instant::now();
+        }
+        print!(
+            "\r  vx {:+.2} m/s   vy {:+.2} m/s   wz {:+.2} rad/s   ",
+            command.vx_m_s, command.vy_m_s, command.wz_rad_s
+        );
+        let _ = std::io::stdout().flush();
+    }
+    drop(term);
+    println!();
+    publisher
+        .publish(VelocityCommand::default())
+        .map_err(|e| e.to_string())
+}
