@@ -430,11 +430,9 @@ fn set_cpu_affinity(cpu: usize) -> StepOutcome {
 }
 
 fn set_timer_slack(slack_ns: u64) -> StepOutcome {
-    let Ok(slack) = libc::c_ulong::try_from(slack_ns) else {
-        return StepOutcome::Refused {
-            errno: Errno(libc::EINVAL),
-        };
-    };
+    // Saturate where `unsigned long` is 32 bits (a no-op on 64-bit Linux).
+    #[allow(clippy::unnecessary_cast, reason = "c_ulong is u32 on 32-bit targets")]
+    let slack = slack_ns.min(libc::c_ulong::MAX as u64) as libc::c_ulong;
     // SAFETY: PR_SET_TIMERSLACK takes one unsigned long argument.
     StepOutcome::from_rc(unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, slack) })
 }
