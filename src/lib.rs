@@ -4,7 +4,8 @@
 //! humanoid robot* (2012), chapter 2: a velocity command (vx, vy, yaw rate) becomes CoM, CoP
 //! and footstep references. The core (`model`, `gait`, `orientation`, `lmpc`, `qp`, `swing`,
 //! `controller`) is pure: every function takes time as a parameter and does no I/O. The edges
-//! (`sim`, the CLI in `main.rs`) read files and write results.
+//! (`sim`, the CLI in `main.rs`) read files and write results; [`rt`] holds the clock, schedule,
+//! real-time setup and statistics of the daemon's periodic loop.
 //!
 //! Where to start reading: [`lmpc`] assembles the QP of (2.47)-(2.63) from a [`gait`] preview and
 //! an [`orientation`] preview; [`controller`] runs it in a receding horizon and interpolates at

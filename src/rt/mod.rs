@@ -27,9 +27,13 @@
 //! A sketch of the loop these pieces are meant for (not compiled: the controller is elsewhere):
 //!
 //! ```ignore
+//! const PERIOD_NS: NonZeroU64 = NonZeroU64::new(5_000_000).unwrap();
+//! settings.rt.validate()?;                          // at load time, naming the bad key
 //! let outcome = rt::apply(&settings.rt);            // once, on the RT thread, after allocating
 //! for w in outcome.warnings() { tracing::warn!("{w}"); }
-//! let mut schedule = PeriodicSchedule::new(PERIOD_NS, rt::monotonic_now_ns() + PERIOD_NS);
+//! status.rt_setup_bits = outcome.to_bits();
+//! let start_ns = rt::monotonic_now_ns() + PERIOD_NS.get();
+//! let mut schedule = PeriodicSchedule::new(PERIOD_NS, start_ns);
 //! let mut window = SlidingWindow::<STATUS_WINDOW_LEN>::new();
 //! loop {
 //!     rt::sleep_until_ns(schedule.next_target_ns())?;
