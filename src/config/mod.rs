@@ -54,6 +54,9 @@ pub struct DaemonSettings {
     pub solver: SolverKind,
     /// Period of the `status` topic, ms.
     pub status_period_ms: u64,
+    /// A measured CoM state older than this is not used; the QP starts from the plan's own
+    /// state until a fresh one arrives (the robot side restarting, a lost sample), ms.
+    pub state_stale_ms: u64,
     /// Upper bound on the graceful stop after SIGINT/SIGTERM, s; past it the daemon exits
     /// anyway (with status 1).
     pub stop_timeout_s: f64,
@@ -66,6 +69,7 @@ impl Default for DaemonSettings {
             replan_every_tick: true,
             solver: SolverKind::ActiveSet,
             status_period_ms: 100,
+            state_stale_ms: 20,
             stop_timeout_s: 10.0,
         }
     }
@@ -143,6 +147,12 @@ impl WalkgenConfig {
             return invalid(
                 "daemon.status_period_ms",
                 format!("must be in [1, 10000] ms, got {}", d.status_period_ms),
+            );
+        }
+        if !(1..=10_000).contains(&d.state_stale_ms) {
+            return invalid(
+                "daemon.state_stale_ms",
+                format!("must be in [1, 10000] ms, got {}", d.state_stale_ms),
             );
         }
         if !d.stop_timeout_s.is_finite() || !(0.0..=600.0).contains(&d.stop_timeout_s) {

@@ -21,7 +21,9 @@ use crate::sim::runner::initial_configuration;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Feedback {
-    /// The newest estimated CoM state on `com_state` (the internal model until one arrives).
+    /// Position and velocity from the newest estimated CoM state on `com_state`, the
+    /// acceleration (the CoP, the plan's input) from the plan; the internal model until a
+    /// state arrives.
     #[default]
     Measured,
     /// The controller's own plan, ignoring the estimate (open loop, as in the thesis'
@@ -38,6 +40,9 @@ pub struct CoreSettings {
     pub replan_every_tick: bool,
     /// Cost weights.
     pub weights: CostWeights,
+    /// A measured state older than this many ticks is not used (the plan's own state is),
+    /// e.g. while the robot side restarts.
+    pub state_stale_ticks: u64,
 }
 
 /// The inputs of one tick: the newest message of each topic received since the last tick.
@@ -85,6 +90,7 @@ pub struct DaemonCore {
     tick_s: f64,
     command: VelocityCommand,
     state: Option<msg::ComState>,
+    state_tick: u64,
     stop_requested: bool,
     plan_stale: bool,
     counters: CoreCounters,
@@ -125,6 +131,7 @@ impl DaemonCore {
             last_tick: None,
             command: VelocityCommand::default(),
             state: None,
+            state_tick: 0,
             stop_requested: false,
             plan_stale: false,
             counters: CoreCounters::default(),
@@ -207,6 +214,7 @@ impl DaemonCore {
         if let Some(s) = inputs.state {
             if finite_state(&s) {
                 self.state = Some(s);
+                self.state_tick = tick;
             } else {
                 self.counters.rejected_inputs += 1;
                 self.last_error = error_code::STATE_REJECTED;
@@ -222,8 +230,19 @@ impl DaemonCore {
         }
         self.last_tick = Some(tick);
         let mut flags = 0;
-        let (start, state_stamp_ns, state_seq) = match (self.settings.feedback, self.state) {
-            (Feedback::Measured, Some(s)) => (s.horizontal(), s.stamp_ns, s.seq),
+        let fresh = self
+            .state
+            .filter(|_| tick.saturating_sub(self.state_tick) <= self.settings.state_stale_ticks);
+        let (start, state_stamp_ns, state_seq) = match (self.settings.feedback, fresh) {
+            (Feedback::Measured, Some(s)) => {
+                // Position and velocity are measured; the acceleration, that is the CoP (2.39),
+                // is the plan's own input and stays continuous with it.
+                let mut measured = s.horizontal();
+                let model = self.model_state(tick);
+                measured.x[2] = model.x[2];
+                measured.y[2] = model.y[2];
+                (measured, s.stamp_ns, s.seq)
+            }
             _ => {
                 flags |= REFERENCE_FROM_MODEL;
                 (self.model_state(tick), 0, 0)
@@ -259,7 +278,9 @@ impl DaemonCore {
         if self.stop_requested {
             flags |= REFERENCE_STOPPING;
         }
-        let reference = self.ctrl.reference(tick);
+        // The reference is the plan at the end of this tick: the state the tracker is to
+        // reach by the next one (the plan at `tick` itself is where the robot already is).
+        let reference = self.ctrl.reference(tick + 1);
         let header = ReferenceHeader {
             seq: 0,
             stamp_ns,

@@ -83,6 +83,9 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<DaemonExit, 
             feedback: config.daemon.feedback,
             replan_every_tick: config.daemon.replan_every_tick,
             weights: robot.weights,
+            state_stale_ticks: (config.daemon.state_stale_ms as f64 * 1e-3
+                / robot.timing.control_period_s)
+                .round() as u64,
         },
     );
     let ipc = Ipc::join(&config.ipc, "walkgen-daemon").map_err(|e| e.to_string())?;

@@ -268,8 +268,7 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
         )
         .map_err(|e| e.to_string())?,
     );
-    drop(ipc);
-    drop(owned);
+    // The ports, the node and then the domain's files go when this scope ends, in that order.
     println!("{}", summary.one_line());
     for path in written {
         println!("  wrote {}", path.display());

@@ -137,7 +137,10 @@ pub const REFERENCE_STOPPING: u32 = 1 << 3;
 /// [`WalkingReference::flags`]: the replan used the fallback solver.
 pub const REFERENCE_FELL_BACK: u32 = 1 << 4;
 
-/// The walking reference (topic `reference`), published every control tick.
+/// The walking reference (topic `reference`), published every control tick. The CoM, CoP,
+/// feet and trunk values are the plan at the END of the tick that computed them, one control
+/// period after `stamp_ns`: the state the tracker is to reach by the next reference. The
+/// support fields describe the phase in force during that period.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[type_name("walkgen::WalkingReference")]
 #[repr(C)]

@@ -1,0 +1,148 @@
+//! The daemon's pure core closed-loop with the fake robot's pure core, through the wire
+//! messages but without IPC: every tick the core gets the newest command and the robot's
+//! estimate, and the robot tracks the reference the core published.
+
+mod common;
+
+use walkgen::controller;
+use walkgen::daemon::{CoreSettings, DaemonCore, Feedback, TickInputs};
+use walkgen::fake_robot::{FakeRobot, FakeRobotSettings, NoiseSettings};
+use walkgen::msg;
+use walkgen::qp::SolverKind;
+use walkgen::robot::Robot;
+use walkgen::sim::runner::initial_configuration;
+
+struct Run {
+    robot_stats: walkgen::fake_robot::FakeRobotStats,
+    final_com_m: [f64; 2],
+    qp_failures: u64,
+    steps: u64,
+    standing: bool,
+}
+
+fn closed_loop(
+    robot: &Robot,
+    settings: FakeRobotSettings,
+    feedback: Feedback,
+    every_tick: bool,
+    command: impl Fn(f64) -> controller::VelocityCommand,
+    duration_s: f64,
+) -> Run {
+    let (variables, rows) = walkgen::lmpc::qp_size_bounds(robot, robot.timing.horizon_samples);
+    let mut solver = SolverKind::ActiveSet.build(variables, rows);
+    let mut core = DaemonCore::new(
+        robot,
+        CoreSettings {
+            feedback,
+            replan_every_tick: every_tick,
+            weights: robot.weights,
+            state_stale_ticks: 4,
+        },
+    );
+    let (com0, _, _) = initial_configuration(robot);
+    let mut body = FakeRobot::new(robot, settings, com0);
+    let dt = robot.timing.control_period_s;
+    let ticks = (duration_s / dt).round() as u64;
+    let mut state = msg::ComState::new(1, 1, msg::COM_STATE_VALID, &com0, robot.com_height_m);
+    for tick in 0..ticks {
+        let t_s = tick as f64 * dt;
+        let stamp = 1_000 + tick * 5_000_000;
+        let inputs = TickInputs {
+            command: Some(msg::VelocityCommand::new(tick + 1, stamp, command(t_s))),
+            state: Some(state),
+        };
+        core.tick(tick, stamp, &inputs, solver.as_mut());
+        let r = *core.reference();
+        let estimate = body.step(&r.tracked(), dt);
+        state = msg::ComState::new(
+            tick + 2,
+            stamp + 5_000_000,
+            msg::COM_STATE_VALID,
+            &estimate.com,
+            robot.com_height_m,
+        );
+    }
+    let truth = body.true_state();
+    Run {
+        robot_stats: body.stats(),
+        final_com_m: [truth.x[0], truth.y[0]],
+        qp_failures: core.counters().qp_failures,
+        steps: core.counters().steps,
+        standing: core.mode() == msg::mode::STANDING,
+    }
+}
+
+fn forward(t_s: f64) -> controller::VelocityCommand {
+    controller::VelocityCommand {
+        vx_m_s: if (1.0..7.0).contains(&t_s) { 0.3 } else { 0.0 },
+        ..Default::default()
+    }
+}
+
+fn check(run: &Run, what: &str) {
+    let s = &run.robot_stats;
+    assert!(!s.fallen, "{what}: fell: {s:?}");
+    assert_eq!(s.cop_violations + s.unreachable_steps, 0, "{what}: {s:?}");
+    assert_eq!(run.qp_failures, 0, "{what}");
+    assert!(run.steps >= 7, "{what}: only {} steps", run.steps);
+    // 0.3 m/s for 6 s, with the start and the stop: between 1.4 and 2.0 m.
+    assert!(
+        (1.4..2.0).contains(&run.final_com_m[0]) && run.final_com_m[1].abs() < 0.05,
+        "{what}: ended at {:?}",
+        run.final_com_m
+    );
+    assert!(run.standing, "{what}: not standing at the end");
+}
+
+#[test]
+fn measured_feedback_every_tick_walks_without_violation() {
+    let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
+    for (lag, noise) in [
+        (0.0, NoiseSettings::none()),
+        (0.01, NoiseSettings::none()),
+        (0.0, NoiseSettings::default()),
+        (0.02, NoiseSettings::default()),
+    ] {
+        let settings = FakeRobotSettings {
+            cop_lag_s: lag,
+            noise,
+            seed: 7,
+        };
+        let run = closed_loop(&robot, settings, Feedback::Measured, true, forward, 10.0);
+        check(&run, &format!("lag {lag} s, noise {noise:?}"));
+    }
+}
+
+#[test]
+fn model_feedback_and_sample_replanning_walk_too() {
+    let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
+    let settings = FakeRobotSettings {
+        cop_lag_s: 0.0,
+        noise: NoiseSettings::none(),
+        seed: 1,
+    };
+    // Open loop on a perfect tracker: the robot follows the plan exactly.
+    let run = closed_loop(&robot, settings, Feedback::Model, true, forward, 10.0);
+    check(&run, "model feedback");
+    let run = closed_loop(&robot, settings, Feedback::Measured, false, forward, 10.0);
+    check(&run, "replanning every 100 ms");
+}
+
+#[test]
+fn open_loop_on_a_lagging_robot_is_not_hidden() {
+    // With model feedback the daemon ignores the robot: a lagging tracker's drift is never
+    // corrected, and the fake robot must report it (violations or a fall), not pass silently.
+    let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
+    let settings = FakeRobotSettings {
+        cop_lag_s: 0.05,
+        noise: NoiseSettings::none(),
+        seed: 1,
+    };
+    let run = closed_loop(&robot, settings, Feedback::Model, true, forward, 10.0);
+    let s = &run.robot_stats;
+    assert!(
+        s.fallen || s.cop_violations > 0 || (run.final_com_m[0] - 1.7).abs() > 0.05,
+        "{s:?} {:?}",
+        run.final_com_m
+    );
+}
