@@ -30,9 +30,11 @@ pub enum FakeRobotSettingsError {
 #[serde(deny_unknown_fields)]
 pub struct FakeRobotSettings {
     /// Time constant of the first-order lag with which the actual CoP follows the referenced
-    /// one, seconds (0: perfect tracking). Default 0.01 s: a good whole-body stabilizer, whose
-    /// force control closes at about 1/(2 pi 0.01) = 16 Hz; the MPC replanning every 0.1 s
-    /// from the measured state has to absorb the resulting CoM drift.
+    /// one, seconds (0: perfect tracking, the reference held over the tick). Default 0, the
+    /// assumption of the LMPC, which does not model the tracker: closed loop with replans every
+    /// 0.1 s, a 0.3 m/s walk of HRP-2 survives 2 ms of lag but falls with 5 ms (measured; the
+    /// CoP crosses ~0.25 m in each 0.1 s double support, so a lag of tau leaves it ~2.5 tau m/s
+    /// behind). Set it to test how the controller copes with a slower tracker.
     #[serde(default = "FakeRobotSettings::default_cop_lag_s")]
     pub cop_lag_s: f64,
     /// Noise of the state estimate.
@@ -63,7 +65,7 @@ pub struct NoiseSettings {
 
 impl FakeRobotSettings {
     fn default_cop_lag_s() -> f64 {
-        0.01
+        0.0
     }
 
     /// Checks every value; the error names the first offending key.
@@ -140,7 +142,7 @@ mod tests {
         let s: FakeRobotSettings =
             toml::from_str("seed = 7\n[noise]\nposition_std_m = 0.0\n").expect("parses");
         assert_eq!(s.seed, 7);
-        assert_eq!(s.cop_lag_s, 0.01);
+        assert_eq!(s.cop_lag_s, 0.0);
         assert_eq!(s.noise.position_std_m, 0.0);
         assert_eq!(s.noise.velocity_std_m_s, 1e-3);
         assert_eq!(s.validate(), Ok(()));
