@@ -73,20 +73,7 @@ impl ConvexPolygon {
     /// Builds a polygon from counter-clockwise vertices. Returns `None` when fewer than three
     /// vertices are given or the vertices are not strictly convex and counter-clockwise.
     pub fn from_ccw(vertices: Vec<Vec2>) -> Option<Self> {
-        if vertices.len() < 3 {
-            return None;
-        }
-        let n = vertices.len();
-        for i in 0..n {
-            let a = vertices[i];
-            let b = vertices[(i + 1) % n];
-            let c = vertices[(i + 2) % n];
-            let cross = (b - a).perp(&(c - b));
-            if cross <= 0.0 {
-                return None;
-            }
-        }
-        Some(Self { vertices })
+        strictly_convex_ccw(&vertices).then_some(Self { vertices })
     }
 
     /// The axis-aligned rectangle `[-half_x, half_x] x [-half_y, half_y]` moved by `center`.
@@ -99,38 +86,77 @@ impl ConvexPolygon {
 
     /// Convex hull of a point set (Andrew's monotone chain). Returns `None` for degenerate sets.
     pub fn hull(points: &[Vec2]) -> Option<Self> {
-        let mut pts: Vec<Vec2> = points.to_vec();
+        let mut polygon = Self {
+            vertices: Vec::with_capacity(points.len()),
+        };
+        polygon
+            .set_hull(points, &mut HullScratch::with_capacity(points.len()))
+            .then_some(polygon)
+    }
+
+    /// Replaces this polygon by the convex hull of `points` (as [`Self::hull`]), in its own
+    /// storage: nothing is allocated while `points` fits the capacities of `scratch` and of
+    /// this polygon. Returns false, leaving the polygon unchanged, for a degenerate set.
+    pub fn set_hull(&mut self, points: &[Vec2], scratch: &mut HullScratch) -> bool {
+        let HullScratch { sorted: pts, chain } = scratch;
+        pts.clear();
+        pts.extend_from_slice(points);
         // Sort on x snapped to the tolerance so that points in a (nearly) vertical line are
-        // ordered by y, as the monotone chain requires.
+        // ordered by y, as the monotone chain requires. A stable insertion sort: the sets are
+        // small (two soles), and it needs no buffer.
         let snapped = |v: &Vec2| (v.x / HULL_TOLERANCE_M).round();
-        pts.sort_by(|a, b| snapped(a).total_cmp(&snapped(b)).then(a.y.total_cmp(&b.y)));
+        let before = |a: &Vec2, b: &Vec2| {
+            snapped(a)
+                .total_cmp(&snapped(b))
+                .then(a.y.total_cmp(&b.y))
+                .is_lt()
+        };
+        for i in 1..pts.len() {
+            let mut j = i;
+            while j > 0 && before(&pts[j], &pts[j - 1]) {
+                pts.swap(j, j - 1);
+                j -= 1;
+            }
+        }
         pts.dedup_by(|a, b| (*a - *b).norm() < HULL_TOLERANCE_M);
         if pts.len() < 3 {
-            return None;
+            return false;
         }
         let cross = |o: Vec2, a: Vec2, b: Vec2| (a - o).perp(&(b - o));
-        let mut lower: Vec<Vec2> = Vec::new();
-        for &p in &pts {
-            while lower.len() >= 2
-                && cross(lower[lower.len() - 2], lower[lower.len() - 1], p) <= HULL_TOLERANCE_M2
-            {
-                lower.pop();
+        // The lower chain, then the upper one after it in the same buffer; each drops its last
+        // point, which is the first point of the other chain.
+        chain.clear();
+        for order in [false, true] {
+            let base = chain.len();
+            let mut add = |p: Vec2| {
+                while chain.len() >= base + 2
+                    && cross(chain[chain.len() - 2], chain[chain.len() - 1], p) <= HULL_TOLERANCE_M2
+                {
+                    chain.pop();
+                }
+                chain.push(p);
+            };
+            if order {
+                pts.iter().rev().for_each(|&p| add(p));
+            } else {
+                pts.iter().for_each(|&p| add(p));
             }
-            lower.push(p);
+            chain.pop();
         }
-        let mut upper: Vec<Vec2> = Vec::new();
-        for &p in pts.iter().rev() {
-            while upper.len() >= 2
-                && cross(upper[upper.len() - 2], upper[upper.len() - 1], p) <= HULL_TOLERANCE_M2
-            {
-                upper.pop();
-            }
-            upper.push(p);
+        if !strictly_convex_ccw(chain) {
+            return false;
         }
-        lower.pop();
-        upper.pop();
-        lower.extend(upper);
-        Self::from_ccw(lower)
+        self.vertices.clear();
+        self.vertices.extend_from_slice(chain);
+        true
+    }
+
+    /// Replaces this polygon by `other` expressed in the world frame, when `other` is given in
+    /// `frame` (as [`Self::to_world`], in this polygon's storage).
+    pub fn set_to_world(&mut self, other: &Self, frame: &Pose2) {
+        self.vertices.clear();
+        self.vertices
+            .extend(other.vertices.iter().map(|v| frame.to_world(*v)));
     }
 
     /// The vertices, counter-clockwise.
@@ -178,6 +204,35 @@ impl ConvexPolygon {
     /// True when `p` lies inside or within `tolerance_m` outside the polygon.
     pub fn contains(&self, p: Vec2, tolerance_m: f64) -> bool {
         self.signed_distance(p) >= -tolerance_m
+    }
+}
+
+/// True when `vertices` are at least three, strictly convex and counter-clockwise.
+fn strictly_convex_ccw(vertices: &[Vec2]) -> bool {
+    let n = vertices.len();
+    n >= 3
+        && (0..n).all(|i| {
+            let a = vertices[i];
+            let b = vertices[(i + 1) % n];
+            let c = vertices[(i + 2) % n];
+            (b - a).perp(&(c - b)) > 0.0
+        })
+}
+
+/// Buffers of [`ConvexPolygon::set_hull`]: the points sorted, and the chains of the hull.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct HullScratch {
+    sorted: Vec<Vec2>,
+    chain: Vec<Vec2>,
+}
+
+impl HullScratch {
+    /// Room for hulls of up to `points` points.
+    pub fn with_capacity(points: usize) -> Self {
+        Self {
+            sorted: Vec::with_capacity(points),
+            chain: Vec::with_capacity(points + 1),
+        }
     }
 }
 
