@@ -3,14 +3,19 @@
 //! CoM state, and re-aims the swing foot; at every tick it interpolates the plan (CoM from the
 //! jerks, CoP from (2.39), feet from their polynomials). It never reads a clock: the caller
 //! passes the tick.
+//!
+//! After [`WalkingController::new`], a tick (`advance`, `replan`, `reference`) allocates
+//! nothing: every buffer of a replan is sized at construction from the horizon and
+//! [`crate::lmpc::qp_size_bounds`], and rewritten in place (`tests/controller_alloc.rs`).
 
-use crate::gait::{Gait, GaitEvent, GaitTicks, SupportPhase};
+use crate::gait::{Gait, GaitEvent, GaitPreview, GaitTicks, SupportPhase};
 use crate::geometry::{Pose2, Vec2, rotate};
-use crate::lmpc::{Lmpc, LmpcInput, LmpcPlan, SwingInAir};
-use nalgebra::DVector;
+use crate::lmpc::{self, Lmpc, LmpcInput, LmpcPlan, LmpcQp, SwingInAir};
 
 use crate::model::{AxisState, LipmPreview, cop, integrate};
-use crate::orientation::{self, OrientationInput, OrientationLimits, StepTiming, TrunkYawProfile};
+use crate::orientation::{
+    self, OrientationInput, OrientationLimits, OrientationPreview, StepTiming, TrunkYawProfile,
+};
 use crate::qp::{QpError, QpSolver};
 use crate::robot::{CostWeights, Foot, Robot};
 use crate::swing::SwingTrajectory;
@@ -104,8 +109,8 @@ pub struct Reference {
     pub phase: SupportPhase,
 }
 
-/// What a successful replan produced.
-#[derive(Debug, Clone, PartialEq)]
+/// What a successful replan produced (its footsteps: [`WalkingController::planned_steps`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReplanInfo {
     /// Mean CoM velocity over the horizon (world frame), m/s.
     pub horizon_mean_velocity_m_s: Vec2,
@@ -113,8 +118,6 @@ pub struct ReplanInfo {
     pub iterations: u32,
     /// True when the primary solver failed and its fallback solved this replan.
     pub fell_back: bool,
-    /// Planned footsteps (positions and yaws).
-    pub steps: Vec<Pose2>,
     /// True when the yaw-rate command had to be reduced to respect the limits.
     pub rate_limited: bool,
 }
@@ -130,8 +133,12 @@ pub struct Touchdown {
     pub final_step: bool,
 }
 
+/// The plan in force: the jerks and steps of the last successful replan. Its storage is sized
+/// at construction and rewritten by each replan.
 #[derive(Debug, Clone)]
 struct ActivePlan {
+    /// False until the first successful replan.
+    valid: bool,
     start_tick: u64,
     first_ticks: u64,
     /// CoM state at the start of each interval and at the end of the horizon (N + 1 states),
@@ -141,30 +148,73 @@ struct ActivePlan {
 }
 
 impl ActivePlan {
-    fn new(
+    /// No plan yet, with room for `horizon` intervals and `steps` steps.
+    fn with_capacity(horizon: usize, steps: usize) -> Self {
+        Self {
+            valid: false,
+            start_tick: 0,
+            first_ticks: 0,
+            boundaries: Vec::with_capacity(horizon + 1),
+            plan: LmpcPlan::with_capacity(horizon, steps),
+        }
+    }
+
+    /// Starts the plan decoded into `self.plan` at `start_tick` from `com`: integrates its
+    /// interval boundaries.
+    fn start(
+        &mut self,
         start_tick: u64,
         first_ticks: u64,
         per_sample: u64,
         tick_s: f64,
         com: ComState,
-        plan: LmpcPlan,
-    ) -> Self {
-        let mut boundaries = Vec::with_capacity(plan.jerk_x.len() + 1);
-        boundaries.push(com);
+    ) {
+        self.valid = true;
+        self.start_tick = start_tick;
+        self.first_ticks = first_ticks;
+        self.boundaries.clear();
+        self.boundaries.push(com);
         let mut state = com;
-        for k in 0..plan.jerk_x.len() {
+        for k in 0..self.plan.jerk_x.len() {
             let len = if k == 0 { first_ticks } else { per_sample } as f64 * tick_s;
             state = ComState {
-                x: integrate(&state.x, plan.jerk_x[k], len),
-                y: integrate(&state.y, plan.jerk_y[k], len),
+                x: integrate(&state.x, self.plan.jerk_x[k], len),
+                y: integrate(&state.y, self.plan.jerk_y[k], len),
             };
-            boundaries.push(state);
+            self.boundaries.push(state);
         }
+    }
+}
+
+/// The inputs of one replan before the QP, rewritten by each replan (sized at construction).
+#[derive(Debug, Clone)]
+struct ReplanBuffers {
+    /// Absolute tick of each sample (N).
+    sample_ticks: Vec<u64>,
+    /// The gait over the horizon.
+    gait: GaitPreview,
+    /// Position of each previewed step that is frozen before touchdown, by step.
+    frozen: Vec<Option<Vec2>>,
+    /// Yaw of each frozen step, by step.
+    frozen_yaw: Vec<Option<f64>>,
+    /// Timing of each previewed step, for the orientations.
+    timings: Vec<StepTiming>,
+    /// Trunk and step yaws.
+    orientation: OrientationPreview,
+    /// Reference CoM velocity at each sample, world frame (N).
+    velocity_ref: Vec<Vec2>,
+}
+
+impl ReplanBuffers {
+    fn with_capacity(horizon: usize, steps: usize) -> Self {
         Self {
-            start_tick,
-            first_ticks,
-            boundaries,
-            plan,
+            sample_ticks: Vec::with_capacity(horizon),
+            gait: GaitPreview::with_capacity(horizon, steps),
+            frozen: Vec::with_capacity(steps),
+            frozen_yaw: Vec::with_capacity(steps),
+            timings: Vec::with_capacity(steps),
+            orientation: OrientationPreview::with_capacity(steps),
+            velocity_ref: Vec::with_capacity(horizon),
         }
     }
 }
@@ -188,10 +238,11 @@ pub struct WalkingController {
     landing_target: Option<Pose2>,
     trunk: TrunkYawProfile,
     trunk_tick: u64,
-    plan: Option<ActivePlan>,
+    plan: ActivePlan,
     initial_com: ComState,
-    /// The last QP solution (kept to reuse its storage).
-    solution: DVector<f64>,
+    buffers: ReplanBuffers,
+    /// The QP of the last replan, and its solution.
+    qp: LmpcQp,
 }
 
 fn index(foot: Foot) -> usize {
@@ -224,14 +275,18 @@ impl WalkingController {
             })
             .collect();
         let trunk_yaw = 0.5 * (left.yaw_rad + right.yaw_rad);
+        let horizon = timing.horizon_samples;
+        let steps = lmpc::max_previewed_steps(robot, horizon);
+        let lmpc = Lmpc::new(robot);
+        let qp = LmpcQp::with_capacity(&lmpc, horizon, lmpc::qp_size_bounds(robot, horizon), steps);
         Self {
-            lmpc: Lmpc::new(robot),
+            lmpc,
             weights,
             models,
             gait: Gait::standing(ticks),
             ticks,
             tick_s,
-            horizon: timing.horizon_samples,
+            horizon,
             com_height_m: robot.com_height_m,
             swing_height_m: robot.swing_height_m,
             freeze_ticks: (timing.footstep_freeze_s / tick_s).round() as u64,
@@ -251,15 +306,22 @@ impl WalkingController {
                 ramp_s: 0.0,
             },
             trunk_tick: 0,
-            plan: None,
+            plan: ActivePlan::with_capacity(horizon, steps),
             initial_com: com,
-            solution: DVector::zeros(0),
+            buffers: ReplanBuffers::with_capacity(horizon, steps),
+            qp,
         }
     }
 
     /// Ticks per MPC sample.
     pub fn ticks_per_sample(&self) -> u64 {
         self.ticks.per_sample
+    }
+
+    /// The footsteps of the plan in force (world frame), in time order: the landings of the
+    /// last successful replan. Empty before the first one.
+    pub fn planned_steps(&self) -> &[Pose2] {
+        &self.plan.plan.steps
     }
 
     /// Pose of `foot` on the ground (its lift-off pose while it swings).
@@ -326,23 +388,27 @@ impl WalkingController {
         let per = self.ticks.per_sample;
         let first_tick = (tick / per + 1) * per;
         let first_ticks = first_tick - tick;
-        let sample_ticks: Vec<u64> = (0..self.horizon as u64)
-            .map(|k| first_tick + k * per)
-            .collect();
-        let preview = self.gait.preview(&sample_ticks);
+        let swinging = self.swinging_foot();
+        let buf = &mut self.buffers;
+        buf.sample_ticks.clear();
+        buf.sample_ticks
+            .extend((0..self.horizon as u64).map(|k| first_tick + k * per));
+        self.gait.preview(&buf.sample_ticks, &mut buf.gait);
+        let preview = &buf.gait;
         let model = &self.models[(first_ticks - 1) as usize];
         let dt = self.tick_s;
         let rel_s = |t: u64| t.saturating_sub(tick) as f64 * dt;
 
         // Which steps are fixed: the landing of a swing too close to touchdown.
-        let swinging = self.swinging_foot();
-        let mut frozen: Vec<Option<Vec2>> = vec![None; preview.steps.len()];
-        let mut frozen_yaw: Vec<Option<f64>> = vec![None; preview.steps.len()];
+        buf.frozen.clear();
+        buf.frozen.resize(preview.steps.len(), None);
+        buf.frozen_yaw.clear();
+        buf.frozen_yaw.resize(preview.steps.len(), None);
         if let (Some(first), Some(target)) = (preview.steps.first(), self.landing_target) {
             let in_air = swinging == Some(first.foot);
             if in_air && first.land_tick.saturating_sub(tick) <= self.freeze_ticks {
-                frozen[0] = Some(target.position_m);
-                frozen_yaw[0] = Some(target.yaw_rad);
+                buf.frozen[0] = Some(target.position_m);
+                buf.frozen_yaw[0] = Some(target.yaw_rad);
             }
         }
 
@@ -350,13 +416,11 @@ impl WalkingController {
         let elapsed = tick.saturating_sub(self.trunk_tick) as f64 * dt;
         let trunk_yaw = self.trunk.yaw_at(elapsed);
         let trunk_rate = self.trunk.rate_at(elapsed);
-        let horizon_end_s = rel_s(*sample_ticks.last().unwrap_or(&tick));
+        let horizon_end_s = rel_s(*buf.sample_ticks.last().unwrap_or(&tick));
         let step_period_s = self.ticks.step_period() as f64 * dt;
-        let timings: Vec<StepTiming> = preview
-            .steps
-            .iter()
-            .enumerate()
-            .map(|(j, s)| StepTiming {
+        buf.timings.clear();
+        buf.timings
+            .extend(preview.steps.iter().enumerate().map(|(j, s)| StepTiming {
                 foot: s.foot,
                 land_s: rel_s(s.land_tick),
                 ground_end_s: if s.aligned_stop {
@@ -365,9 +429,8 @@ impl WalkingController {
                     rel_s(s.land_tick) + step_period_s
                 },
                 aligned_stop: s.aligned_stop,
-                frozen_yaw_rad: frozen_yaw[j],
-            })
-            .collect();
+                frozen_yaw_rad: buf.frozen_yaw[j],
+            }));
         let (support_foot, support_end_s) = match preview.steps.first() {
             Some(s) => (
                 s.foot.other(),
@@ -380,7 +443,7 @@ impl WalkingController {
         } else {
             command.wz_rad_s
         };
-        let orient = orientation::preview(
+        orientation::preview(
             &OrientationInput {
                 trunk_yaw_rad: trunk_yaw,
                 trunk_rate_rad_s: trunk_rate,
@@ -390,17 +453,18 @@ impl WalkingController {
                     support_end_s,
                 ),
                 command_wz_rad_s: wz,
-                steps: &timings,
+                steps: &buf.timings,
             },
             &self.limits,
+            &mut buf.orientation,
         );
+        let orient = &buf.orientation;
 
-        let velocity_ref: Vec<Vec2> = (0..self.horizon)
-            .map(|k| {
-                let yaw = orient.trunk.yaw_at(model.sample_time_s(k));
-                rotate(Vec2::new(command.vx_m_s, command.vy_m_s), yaw)
-            })
-            .collect();
+        buf.velocity_ref.clear();
+        buf.velocity_ref.extend((0..self.horizon).map(|k| {
+            let yaw = orient.trunk.yaw_at(model.sample_time_s(k));
+            rotate(Vec2::new(command.vx_m_s, command.vy_m_s), yaw)
+        }));
         let swing_in_air = match (swinging, self.swing) {
             (Some(_), Some(sw)) => {
                 let s = sw.sample(tick, dt, self.swing_height_m);
@@ -416,27 +480,27 @@ impl WalkingController {
             model,
             state_x: com.x,
             state_y: com.y,
-            gait: &preview,
-            sample_ticks: &sample_ticks,
+            gait: preview,
+            sample_ticks: &buf.sample_ticks,
             left,
             right,
             step_yaws_rad: &orient.step_yaws_rad,
-            frozen_steps: &frozen,
-            velocity_ref: &velocity_ref,
+            frozen_steps: &buf.frozen,
+            velocity_ref: &buf.velocity_ref,
             weights: self.weights,
             swing: swing_in_air,
         };
-        let qp = self.lmpc.build(&input);
-        let report = solver.solve(&qp.problem, &mut self.solution)?;
-        let plan = self.lmpc.decode(&qp, &self.solution);
+        self.lmpc.build(&input, &mut self.qp);
+        let report = self.qp.solve(solver)?;
+        self.lmpc.decode(&self.qp, &mut self.plan.plan);
 
         // Commit: trunk profile, landing target, swing re-aim, plan.
         self.trunk = orient.trunk;
         self.trunk_tick = tick;
-        if let (Some(first), Some(pose)) = (preview.steps.first(), plan.steps.first()) {
+        if let (Some(first), Some(pose)) = (preview.steps.first(), self.plan.plan.steps.first()) {
             self.landing_target = Some(*pose);
             if swinging == Some(first.foot)
-                && frozen[0].is_none()
+                && buf.frozen[0].is_none()
                 && let Some(sw) = self.swing
             {
                 self.swing = Some(sw.reaim(
@@ -446,28 +510,26 @@ impl WalkingController {
                 ));
             }
         }
-        let active = ActivePlan::new(tick, first_ticks, per, dt, com, plan);
-        let end = active.boundaries[active.boundaries.len() - 1];
+        self.plan.start(tick, first_ticks, per, dt, com);
+        let end = self.plan.boundaries[self.plan.boundaries.len() - 1];
         let span = model.sample_time_s(self.horizon - 1);
-        let info = ReplanInfo {
+        Ok(ReplanInfo {
             horizon_mean_velocity_m_s: Vec2::new(
                 (end.x[0] - com.x[0]) / span,
                 (end.y[0] - com.y[0]) / span,
             ),
             iterations: report.iterations,
             fell_back: report.fell_back,
-            steps: active.plan.steps.clone(),
             rate_limited: orient.rate_limited,
-        };
-        self.plan = Some(active);
-        Ok(info)
+        })
     }
 
     /// CoM state and jerk of the plan at `tick`.
     fn plan_state(&self, tick: u64) -> (ComState, Vec2) {
-        let Some(p) = &self.plan else {
+        let p = &self.plan;
+        if !p.valid {
             return (self.initial_com, Vec2::zeros());
-        };
+        }
         let elapsed = tick.saturating_sub(p.start_tick);
         let per = self.ticks.per_sample;
         // Interval k starts first_ticks + (k - 1) * per ticks after the replan (k >= 1).

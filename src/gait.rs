@@ -159,6 +159,16 @@ pub struct Gait {
     stop_after: Option<u32>,
 }
 
+impl GaitPreview {
+    /// An empty preview with room for `samples` samples and `steps` steps.
+    pub fn with_capacity(samples: usize, steps: usize) -> Self {
+        Self {
+            steps: Vec::with_capacity(steps),
+            samples: Vec::with_capacity(samples),
+        }
+    }
+}
+
 impl Gait {
     /// A robot standing in double support.
     pub fn standing(ticks: GaitTicks) -> Self {
@@ -204,12 +214,13 @@ impl Gait {
         event
     }
 
-    /// Previews the supports at the given future sample ticks, assuming the command stays as
-    /// it is now.
-    pub fn preview(&self, sample_ticks: &[u64]) -> GaitPreview {
-        let mut out = GaitPreview::default();
+    /// Previews the supports at the given future sample ticks into `out`, assuming the command
+    /// stays as it is now (`out` is cleared first, and its storage reused).
+    pub fn preview(&self, sample_ticks: &[u64], out: &mut GaitPreview) {
+        out.steps.clear();
+        out.samples.clear();
         let Some(&last_tick) = sample_ticks.last() else {
-            return out;
+            return;
         };
         let mut phase = self.phase;
         let mut stop = self.stop_after;
@@ -292,7 +303,6 @@ impl Gait {
             };
             out.samples.push(support);
         }
-        out
     }
 }
 
@@ -439,7 +449,8 @@ mod tests {
         let mut g = Gait::standing(ticks());
         g.set_command(0, true, Foot::Right);
         // Standing -> Starting: lift at 20.
-        let p = g.preview(&samples(0, 16));
+        let mut p = GaitPreview::default();
+        g.preview(&samples(0, 16), &mut p);
         assert_eq!(
             p.samples[0],
             SampleSupport::Single {
@@ -481,7 +492,8 @@ mod tests {
             g.advance(tick);
         }
         // At 340 the right foot just lifted; it lands at 480, then the left (final) at 640.
-        let p = g.preview(&samples(340, 16));
+        let mut p = GaitPreview::default();
+        g.preview(&samples(340, 16), &mut p);
         assert_eq!(p.steps.len(), 2);
         assert!(!p.steps[0].aligned_stop);
         assert!(p.steps[1].aligned_stop);

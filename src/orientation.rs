@@ -114,43 +114,43 @@ pub struct OrientationPreview {
     pub rate_limited: bool,
 }
 
+impl OrientationPreview {
+    /// An empty preview (constant zero yaw) with room for `steps` landings.
+    pub fn with_capacity(steps: usize) -> Self {
+        Self {
+            trunk: TrunkYawProfile {
+                yaw0_rad: 0.0,
+                rate0_rad_s: 0.0,
+                rate_target_rad_s: 0.0,
+                ramp_s: 0.0,
+            },
+            step_yaws_rad: Vec::with_capacity(steps),
+            rate_limited: false,
+        }
+    }
+}
+
 const MAX_RETRIES: usize = 12;
 
-/// Runs the preview of 2.9.5.
-pub fn preview(input: &OrientationInput, limits: &OrientationLimits) -> OrientationPreview {
+/// Runs the preview of 2.9.5 into `out` (its storage reused).
+pub fn preview(input: &OrientationInput, limits: &OrientationLimits, out: &mut OrientationPreview) {
     let follow_rate = limits.max_feet_angle_rad / limits.step_period_s;
     let rate_cap = limits.hip_yaw.velocity_rad_s.min(follow_rate);
     let mut target = input.command_wz_rad_s.clamp(-rate_cap, rate_cap);
-    let mut rate_limited = target != input.command_wz_rad_s;
-    let mut last = None;
+    out.rate_limited = target != input.command_wz_rad_s;
     for _ in 0..MAX_RETRIES {
-        let trunk = trunk_profile(input, limits, target);
-        match foot_yaws(input, limits, &trunk) {
-            Ok(step_yaws_rad) => {
-                return OrientationPreview {
-                    trunk,
-                    step_yaws_rad,
-                    rate_limited,
-                };
-            }
-            Err(clamped) => last = Some((trunk, clamped)),
+        out.trunk = trunk_profile(input, limits, target);
+        if foot_yaws(input, limits, &out.trunk, &mut out.step_yaws_rad) {
+            return;
         }
         target *= 0.5;
-        rate_limited = true;
+        out.rate_limited = true;
         if target.abs() < 1e-4 {
             target = 0.0;
         }
     }
-    // No fully consistent preview: keep the clamped yaws of the slowest attempt.
-    let (trunk, step_yaws_rad) = last.unwrap_or_else(|| {
-        let trunk = trunk_profile(input, limits, 0.0);
-        (trunk, vec![input.support.1; input.steps.len()])
-    });
-    OrientationPreview {
-        trunk,
-        step_yaws_rad,
-        rate_limited: true,
-    }
+    // No fully consistent preview: keep the clamped yaws of the slowest attempt, which are
+    // those in `out`.
 }
 
 fn trunk_profile(
@@ -204,12 +204,14 @@ fn hip_interval(limits: &HipYawLimits, foot: Foot, trunk_lo: f64, trunk_hi: f64)
 
 const TOL_RAD: f64 = 1e-9;
 
-/// Yaws of the previewed landings, or the clamped yaws when a limit could not be met.
+/// Writes the yaws of the previewed landings into `yaws`, or the clamped yaws when a limit
+/// could not be met, and returns false in that case.
 fn foot_yaws(
     input: &OrientationInput,
     limits: &OrientationLimits,
     trunk: &TrunkYawProfile,
-) -> Result<Vec<f64>, Vec<f64>> {
+    yaws: &mut Vec<f64>,
+) -> bool {
     let mut ok = true;
     let (support_foot, support_yaw, support_end) = input.support;
     let (tlo, thi) = trunk_range(trunk, 0.0, support_end.max(0.0));
@@ -217,7 +219,7 @@ fn foot_yaws(
     if support_yaw < lo - TOL_RAD || support_yaw > hi + TOL_RAD {
         ok = false;
     }
-    let mut yaws = Vec::with_capacity(input.steps.len());
+    yaws.clear();
     let mut previous_yaw = support_yaw;
     for step in input.steps {
         let yaw = if let Some(frozen) = step.frozen_yaw_rad {
@@ -247,7 +249,7 @@ fn foot_yaws(
         yaws.push(yaw);
         previous_yaw = yaw;
     }
-    if ok { Ok(yaws) } else { Err(yaws) }
+    ok
 }
 
 #[cfg(test)]
@@ -307,7 +309,8 @@ mod tests {
             command_wz_rad_s: 1.0,
             steps: &st,
         };
-        let out = preview(&input, &limits());
+        let mut out = OrientationPreview::with_capacity(st.len());
+        preview(&input, &limits(), &mut out);
         assert!(out.rate_limited);
         let mut prev = 0.0;
         for y in &out.step_yaws_rad {
@@ -327,7 +330,8 @@ mod tests {
             command_wz_rad_s: 0.0,
             steps: &st,
         };
-        let out = preview(&input, &limits());
+        let mut out = OrientationPreview::with_capacity(st.len());
+        preview(&input, &limits(), &mut out);
         assert!(!out.rate_limited);
         for y in &out.step_yaws_rad {
             assert!((y - 0.3).abs() < 1e-12);

@@ -2,121 +2,190 @@
 //! dense [`QpProblem`]. The variable vector is `u = [jerk_x (N), P_x (m), jerk_y (N), P_y (m)]`
 //! (2.53); the Hessian is block diagonal with the same block `Q'` for x and y (2.54).
 
-use nalgebra::{DMatrix, DVector, Dyn, Matrix, RowDVector, Storage, U1};
+use nalgebra::{DMatrix, DVector, Dim, Matrix, Storage};
 
-use super::{Lmpc, LmpcInput, Region, ResolvedAnchor};
-use crate::geometry::{Vec2, rotate};
-use crate::model::GRAVITY_M_S2;
+use super::{Lmpc, LmpcInput, LmpcQp, Region, ResolvedAnchor, shape_polygon};
+use crate::geometry::{ConvexPolygon, Vec2, rotate};
+use crate::model::{AxisState, GRAVITY_M_S2};
 use crate::qp::{QpProblem, RowKey};
 
-/// Builds the QP.
-pub(super) fn problem(
-    lmpc: &Lmpc,
-    input: &LmpcInput,
-    steps: &[ResolvedAnchor],
-    m: usize,
-    regions: &[Region],
-) -> QpProblem {
-    let n = input.model.horizon;
-    let block = n + m;
-    let (q_block, q_x, q_y) = cost(lmpc, input, m, regions);
-    let mut hessian = DMatrix::zeros(2 * block, 2 * block);
-    hessian.view_mut((0, 0), (block, block)).copy_from(&q_block);
-    hessian
-        .view_mut((block, block), (block, block))
-        .copy_from(&q_block);
-    let mut gradient = DVector::zeros(2 * block);
-    gradient.rows_mut(0, block).copy_from(&q_x);
-    gradient.rows_mut(block, block).copy_from(&q_y);
+/// Intermediates of the cost (2.54)-(2.56), sized once for a horizon of N samples.
+#[derive(Debug, Clone)]
+pub(super) struct CostScratch {
+    /// `W U_z`: the CoP rows of the jerks, each weighted by its sample's centring weight
+    /// (N x N).
+    weighted_u_z: DMatrix<f64>,
+    /// The centring weight of each sample (the diagonal of `W`).
+    weights: Vec<f64>,
+    /// A constant part over the horizon (N): the velocity error of the free motion (2.26), or
+    /// the CoP of the free motion minus its reference (2.28).
+    residual: DVector<f64>,
+    /// One row over the jerks (N): a mean-velocity window (2.29) or the capture point (2.6).
+    row: DVector<f64>,
+}
 
-    // At most 8 edges per sample region, 8 per step polygon, 16 optional rows.
-    let mut rows = Rows::with_capacity(2 * block, 8 * regions.len() + 8 * steps.len() + 16);
-    cop_rows(input, n, m, regions, &mut rows);
+impl CostScratch {
+    /// Room for a horizon of `horizon` samples.
+    pub(super) fn new(horizon: usize) -> Self {
+        Self {
+            weighted_u_z: DMatrix::zeros(horizon, horizon),
+            weights: Vec::with_capacity(horizon),
+            residual: DVector::zeros(horizon),
+            row: DVector::zeros(horizon),
+        }
+    }
+}
+
+/// Makes `m` a zero matrix of `rows` x `cols` in its own storage, which allocates nothing
+/// within its capacity (nalgebra's `resize` reallocates when the size changes).
+fn zeroed_matrix(m: &mut DMatrix<f64>, rows: usize, cols: usize) {
+    let mut data: Vec<f64> = std::mem::replace(m, DMatrix::zeros(0, 0)).data.into();
+    data.clear();
+    data.resize(rows * cols, 0.0);
+    *m = DMatrix::from_vec(rows, cols, data);
+}
+
+/// Makes `v` a zero vector of length `len` in its own storage (see [`zeroed_matrix`]).
+pub(super) fn zeroed_vector(v: &mut DVector<f64>, len: usize) {
+    let mut data: Vec<f64> = std::mem::replace(v, DVector::zeros(0)).data.into();
+    data.clear();
+    data.resize(len, 0.0);
+    *v = DVector::from_vec(data);
+}
+
+/// Writes the QP of `input` into `qp.problem`, from the step anchors and regions already in
+/// `qp`.
+pub(super) fn problem(lmpc: &Lmpc, input: &LmpcInput, qp: &mut LmpcQp) {
+    let n = input.model.horizon;
+    let m = qp.step_vars;
+    let block = n + m;
+    let LmpcQp {
+        problem,
+        step_anchors: steps,
+        regions,
+        standing,
+        cost: scratch,
+        ..
+    } = qp;
+    zeroed_matrix(&mut problem.hessian, 2 * block, 2 * block);
+    zeroed_vector(&mut problem.gradient, 2 * block);
+    cost(lmpc, input, m, regions, scratch, problem);
+    // The y block of the Hessian is the x block (2.54).
+    let (x_cols, mut y_cols) = problem
+        .hessian
+        .columns_range_pair_mut(0..block, block..2 * block);
+    y_cols
+        .rows_mut(block, block)
+        .copy_from(&x_cols.rows(0, block));
+
+    let mut rows = Rows::take(problem, 2 * block);
+    cop_rows(lmpc, input, n, m, regions, standing, &mut rows);
     step_rows(lmpc, input, steps, n, m, &mut rows);
     if let (Some(v_max), Some(swing)) = (lmpc.swing_speed_max_m_s, input.swing) {
         swing_speed_rows(input, steps, n, m, v_max, swing, &mut rows);
     }
     if lmpc.terminal_capture_point {
-        capture_point_rows(lmpc, input, n, m, regions, &mut rows);
+        capture_point_rows(
+            lmpc,
+            input,
+            n,
+            m,
+            regions,
+            standing,
+            &mut scratch.row,
+            &mut rows,
+        );
     }
-    let (constraint_rows, upper, row_keys) = rows.finish();
-    QpProblem {
-        hessian,
-        gradient,
-        constraint_rows,
-        upper,
-        row_keys,
-    }
+    rows.finish(problem);
 }
 
-/// Selection matrix V-bar (2.51): 1 where sample k's anchor is footstep variable j.
-fn selection(regions: &[Region], m: usize) -> DMatrix<f64> {
-    let mut v = DMatrix::zeros(regions.len(), m);
-    for (k, r) in regions.iter().enumerate() {
-        if let Some(j) = r.anchor.var {
-            v[(k, j)] = 1.0;
-        }
-    }
-    v
-}
-
-/// Returns `Q'` (2.55) and the linear terms for x and y (2.56).
+/// Adds `Q'` (2.55) to the x block of the (zero) Hessian of `problem` and writes the linear
+/// terms for x and y (2.56) into its gradient.
 fn cost(
     lmpc: &Lmpc,
     input: &LmpcInput,
     m: usize,
     regions: &[Region],
-) -> (DMatrix<f64>, DVector<f64>, DVector<f64>) {
+    scratch: &mut CostScratch,
+    problem: &mut QpProblem,
+) {
     let md = input.model;
     let n = md.horizon;
     let w = input.weights;
     let block = n + m;
-    let mut q_block = DMatrix::zeros(block, block);
-    let mut lin = [DVector::zeros(block), DVector::zeros(block)];
     let states = [input.state_x, input.state_y];
-    let vref: [DVector<f64>; 2] = [
-        DVector::from_iterator(n, input.velocity_ref.iter().map(|v| v.x)),
-        DVector::from_iterator(n, input.velocity_ref.iter().map(|v| v.y)),
-    ];
+    let vref = |k: usize, axis: usize| input.velocity_ref[k][axis];
+    let hessian = &mut problem.hessian;
+    let gradient = &mut problem.gradient;
+    let CostScratch {
+        weighted_u_z,
+        weights,
+        residual,
+        row,
+    } = scratch;
 
-    // Instantaneous velocity (2.26).
+    // Instantaneous velocity (2.26): w |U_v u + S_v c - v_ref|^2.
     if w.velocity != 0.0 {
-        let mut jj = q_block.view_mut((0, 0), (n, n));
-        jj += md.u_v.transpose() * &md.u_v * w.velocity;
-        for axis in 0..2 {
-            let r = &md.s_v * states[axis] - &vref[axis];
-            let mut l = lin[axis].rows_mut(0, n);
-            l += md.u_v.transpose() * r * w.velocity;
+        hessian
+            .view_mut((0, 0), (n, n))
+            .gemm_tr(w.velocity, &md.u_v, &md.u_v, 1.0);
+        for (axis, state) in states.iter().enumerate() {
+            residual.gemv(1.0, &md.s_v, state, 0.0);
+            for k in 0..n {
+                residual[k] -= vref(k, axis);
+            }
+            gradient
+                .rows_mut(axis * block, n)
+                .gemv_tr(w.velocity, &md.u_v, residual, 1.0);
         }
     }
     // Jerk (2.27).
     for i in 0..n {
-        q_block[(i, i)] += w.jerk;
+        hessian[(i, i)] += w.jerk;
     }
     // CoP centring (2.28): residual = [U_z, -V] u + (S_z c - offset - reference), weighted
-    // per sample (more while standing, see `CostWeights::standing_cop_centering`).
-    let sample_weight = |r: &Region| {
-        if r.standing {
+    // per sample (more while standing, see `CostWeights::standing_cop_centering`), where the
+    // selection V-bar (2.51) is 1 where sample k's anchor is footstep variable j.
+    weights.clear();
+    weights.extend(regions.iter().map(|r| {
+        if r.shape.standing() {
             w.cop_centering.max(w.standing_cop_centering)
         } else {
             w.cop_centering
         }
-    };
-    if regions.iter().any(|r| sample_weight(r) != 0.0) {
-        let v = selection(regions, m);
-        let mut g = DMatrix::zeros(n, block);
-        g.view_mut((0, 0), (n, n)).copy_from(&md.u_z);
-        g.view_mut((0, n), (n, m)).copy_from(&(-&v));
-        let weights = DVector::from_iterator(n, regions.iter().map(sample_weight));
-        let wg = DMatrix::from_diagonal(&weights) * &g;
-        q_block += g.transpose() * &wg;
-        for axis in 0..2 {
-            let mut c = &md.s_z * states[axis];
+    }));
+    if weights.iter().any(|&wk| wk != 0.0) {
+        weighted_u_z.copy_from(&md.u_z);
+        for (k, &wk) in weights.iter().enumerate() {
+            weighted_u_z.row_mut(k).scale_mut(wk);
+        }
+        // U_z' W U_z, then the -U_z' W V and V' W V blocks.
+        hessian
+            .view_mut((0, 0), (n, n))
+            .gemm_tr(1.0, &md.u_z, weighted_u_z, 1.0);
+        for (k, r) in regions.iter().enumerate() {
+            if let Some(j) = r.anchor.var {
+                for i in 0..n {
+                    hessian[(i, n + j)] -= weighted_u_z[(k, i)];
+                    hessian[(n + j, i)] -= weighted_u_z[(k, i)];
+                }
+                hessian[(n + j, n + j)] += weights[k];
+            }
+        }
+        for (axis, state) in states.iter().enumerate() {
+            residual.gemv(1.0, &md.s_z, state, 0.0);
             for (k, r) in regions.iter().enumerate() {
                 let reference = r.anchor.offset_m + rotate(r.reference_local_m, r.anchor.yaw_rad);
-                c[k] -= reference[axis];
+                residual[k] -= reference[axis];
             }
-            lin[axis] += wg.transpose() * c;
+            gradient
+                .rows_mut(axis * block, n)
+                .gemv_tr(1.0, weighted_u_z, residual, 1.0);
+            for (k, r) in regions.iter().enumerate() {
+                if let Some(j) = r.anchor.var {
+                    gradient[axis * block + n + j] -= weights[k] * residual[k];
+                }
+            }
         }
     }
     // Mean velocity over two steps (2.29), windows of K samples (the whole horizon if shorter).
@@ -130,27 +199,30 @@ fn cost(
                 } else {
                     md.sample_time_s(start - 1)
                 };
-            let mut g = RowDVector::zeros(block);
-            g.columns_mut(0, n).copy_from(&(md.u_p.row(end - 1) / dt));
-            if start > 0 {
-                let mut head = g.columns_mut(0, n);
-                head -= md.u_p.row(start - 1) / dt;
+            // The window's mean velocity from the jerks (the footsteps do not enter it).
+            for i in 0..n {
+                row[i] = md.u_p[(end - 1, i)] / dt;
+                if start > 0 {
+                    row[i] -= md.u_p[(start - 1, i)] / dt;
+                }
             }
-            q_block += g.transpose() * &g * w.mean_velocity;
-            for axis in 0..2 {
-                let c_end = (md.s_p.row(end - 1) * states[axis])[0];
+            hessian
+                .view_mut((0, 0), (n, n))
+                .ger(w.mean_velocity, row, row, 1.0);
+            for (axis, state) in states.iter().enumerate() {
+                let c_end = (md.s_p.row(end - 1) * state)[0];
                 let c_start = if start == 0 {
-                    states[axis][0]
+                    state[0]
                 } else {
-                    (md.s_p.row(start - 1) * states[axis])[0]
+                    (md.s_p.row(start - 1) * state)[0]
                 };
-                let r = (c_end - c_start) / dt - vref[axis][end - 1];
-                lin[axis] += g.transpose() * (r * w.mean_velocity);
+                let r = (c_end - c_start) / dt - vref(end - 1, axis);
+                gradient
+                    .rows_mut(axis * block, n)
+                    .axpy(r * w.mean_velocity, row, 1.0);
             }
         }
     }
-    let [q_x, q_y] = lin;
-    (q_block, q_x, q_y)
 }
 
 /// What a constraint row stands for, part of its [`RowKey`].
@@ -173,7 +245,8 @@ fn row_key(kind: RowKind, tick: u64, edge: usize) -> RowKey {
     (tick << 10) | ((kind as u64) << 6) | (edge as u64 & 0x3f)
 }
 
-/// Accumulates inequality rows `a u <= b` and their keys.
+/// Accumulates inequality rows `a u <= b` and their keys, in the storage of a [`QpProblem`]
+/// taken out of it for the time of the assembly.
 struct Rows {
     width: usize,
     coefficients: Vec<f64>,
@@ -182,13 +255,24 @@ struct Rows {
 }
 
 impl Rows {
-    /// Room for `rows` rows of `width` (more grow the buffers).
-    fn with_capacity(width: usize, rows: usize) -> Self {
+    /// Takes the row storage of `problem`, emptied, for rows of `width`.
+    fn take(problem: &mut QpProblem, width: usize) -> Self {
+        let mut coefficients: Vec<f64> =
+            std::mem::replace(&mut problem.constraint_rows, DMatrix::zeros(0, 0))
+                .data
+                .into();
+        let mut upper: Vec<f64> = std::mem::replace(&mut problem.upper, DVector::zeros(0))
+            .data
+            .into();
+        let mut keys = std::mem::take(&mut problem.row_keys);
+        coefficients.clear();
+        upper.clear();
+        keys.clear();
         Self {
             width,
-            coefficients: Vec::with_capacity(width * rows),
-            upper: Vec::with_capacity(rows),
-            keys: Vec::with_capacity(rows),
+            coefficients,
+            upper,
+            keys,
         }
     }
 
@@ -201,32 +285,31 @@ impl Rows {
         &mut self.coefficients[start..]
     }
 
-    fn finish(self) -> (DMatrix<f64>, DVector<f64>, Vec<RowKey>) {
+    /// Puts the rows back into `problem`.
+    fn finish(self, problem: &mut QpProblem) {
         let count = self.upper.len();
-        (
-            // Row-major A is column-major A': no transposition.
-            DMatrix::from_vec(self.width, count, self.coefficients),
-            DVector::from_vec(self.upper),
-            self.keys,
-        )
+        // Row-major A is column-major A': no transposition.
+        problem.constraint_rows = DMatrix::from_vec(self.width, count, self.coefficients);
+        problem.upper = DVector::from_vec(self.upper);
+        problem.row_keys = self.keys;
     }
 }
 
 /// Writes `normal . (point - anchor) <= offset` for every edge of `region` (2.61), where
 /// `point = [coef . jerk_x + c_x, coef . jerk_y + c_y]` and the normals are rotated by the
 /// anchor's yaw.
-fn region_rows<C: Storage<f64, U1, Dyn>>(
+fn region_rows<R: Dim, C: Dim, S: Storage<f64, R, C>>(
     n: usize,
     m: usize,
-    coef: &Matrix<f64, U1, Dyn, C>,
+    coef: &Matrix<f64, R, C, S>,
     constant: Vec2,
-    region: &Region,
+    (region, polygon): (&Region, &ConvexPolygon),
     (kind, tick): (RowKind, u64),
     rows: &mut Rows,
 ) {
     let block = n + m;
     let anchor = &region.anchor;
-    for (edge, h) in region.polygon.half_planes().enumerate() {
+    for (edge, h) in polygon.half_planes().enumerate() {
         let normal = rotate(h.normal, anchor.yaw_rad);
         let rhs = h.offset - normal.dot(&constant) + normal.dot(&anchor.offset_m);
         let row = rows.push(rhs, row_key(kind, tick, edge));
@@ -242,7 +325,15 @@ fn region_rows<C: Storage<f64, U1, Dyn>>(
 }
 
 /// CoP inside the support region at every sample (2.58)-(2.61).
-fn cop_rows(input: &LmpcInput, n: usize, m: usize, regions: &[Region], rows: &mut Rows) {
+fn cop_rows(
+    lmpc: &Lmpc,
+    input: &LmpcInput,
+    n: usize,
+    m: usize,
+    regions: &[Region],
+    standing: &ConvexPolygon,
+    rows: &mut Rows,
+) {
     let md = input.model;
     for (k, region) in regions.iter().enumerate() {
         let coef = md.u_z.row(k);
@@ -251,7 +342,16 @@ fn cop_rows(input: &LmpcInput, n: usize, m: usize, regions: &[Region], rows: &mu
             (md.s_z.row(k) * input.state_y)[0],
         );
         let tick = input.sample_ticks[k];
-        region_rows(n, m, &coef, constant, region, (RowKind::Cop, tick), rows);
+        let polygon = shape_polygon(lmpc, standing, region.shape);
+        region_rows(
+            n,
+            m,
+            &coef,
+            constant,
+            (region, polygon),
+            (RowKind::Cop, tick),
+            rows,
+        );
     }
 }
 
@@ -320,13 +420,17 @@ fn swing_speed_rows(
     }
 }
 
-/// The capture point at the end of the horizon inside the last support region (2.6).
+/// The capture point at the end of the horizon inside the last support region (2.6); `coef`
+/// holds its row over the jerks.
+#[allow(clippy::too_many_arguments)]
 fn capture_point_rows(
     lmpc: &Lmpc,
     input: &LmpcInput,
     n: usize,
     m: usize,
     regions: &[Region],
+    standing: &ConvexPolygon,
+    coef: &mut DVector<f64>,
     rows: &mut Rows,
 ) {
     let Some(region) = regions.last() else {
@@ -335,16 +439,24 @@ fn capture_point_rows(
     let md = input.model;
     let omega = (GRAVITY_M_S2 / lmpc.com_height_m).sqrt();
     let k = n - 1;
-    let coef = md.u_p.row(k) + md.u_v.row(k) / omega;
-    let s = md.s_p.row(k) + md.s_v.row(k) / omega;
-    let constant = Vec2::new((&s * input.state_x)[0], (&s * input.state_y)[0]);
+    for i in 0..n {
+        coef[i] = md.u_p[(k, i)] + md.u_v[(k, i)] / omega;
+    }
+    // The capture point of the free motion: (S_p + S_v / omega) c, row k.
+    let free = |state: &AxisState| {
+        (0..3)
+            .map(|i| (md.s_p[(k, i)] + md.s_v[(k, i)] / omega) * state[i])
+            .sum::<f64>()
+    };
+    let constant = Vec2::new(free(&input.state_x), free(&input.state_y));
     let tick = input.sample_ticks[k];
+    let polygon = shape_polygon(lmpc, standing, region.shape);
     region_rows(
         n,
         m,
-        &coef,
+        coef,
         constant,
-        region,
+        (region, polygon),
         (RowKind::CapturePoint, tick),
         rows,
     );

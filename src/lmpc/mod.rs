@@ -6,22 +6,29 @@
 //! Supports are resolved into [`Region`]s: a convex polygon given in the frame of an anchor
 //! foot whose position is either known or a QP variable, so every CoP row (2.61) and footstep
 //! row (2.62) stays linear. `assemble.rs` writes the cost and the rows.
+//!
+//! A replan allocates nothing: [`LmpcQp`] holds the QP, the solution and every intermediate,
+//! sized once from [`qp_size_bounds`], and each [`Lmpc::build`] rewrites them in place.
 
 mod assemble;
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 use crate::gait::{Anchor, GaitPreview, SampleSupport};
-use crate::geometry::{ConvexPolygon, Pose2, Vec2, rotate};
+use crate::geometry::{ConvexPolygon, HullScratch, Pose2, Vec2, rotate};
 use crate::model::{AxisState, LipmPreview};
-use crate::qp::QpProblem;
+use crate::qp::{QpError, QpProblem, QpSolver, SolveReport};
 use crate::robot::{CostWeights, Foot, Robot, SoleGeometry};
 
 /// The parts of the robot description the QP needs, prepared once.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Lmpc {
     sole: SoleGeometry,
-    cop_margin_m: f64,
+    /// The sole of each foot (left, right) shrunk by the CoP margin, in its foot frame.
+    soles: [ConvexPolygon; 2],
+    /// The double support after the aligned final step beside each foot (left, right): the
+    /// hull of both shrunk soles in that foot's frame, and its CoP reference point (2.49).
+    aligned: [(ConvexPolygon, Vec2); 2],
     step_polygon_left: ConvexPolygon,
     step_polygon_right: ConvexPolygon,
     /// Lateral distance of the final aligned step from the foot it lands beside, metres.
@@ -75,13 +82,19 @@ pub struct LmpcInput<'a> {
 /// plus one; each sample has at most 8 CoP edges (the hull of two rectangles), each step as
 /// many rows as its kinematic polygon has edges, and the optional constraints 8 rows each.
 pub fn qp_size_bounds(robot: &Robot, horizon_samples: usize) -> (usize, usize) {
-    let horizon_s = horizon_samples as f64 * robot.timing.sample_period_s;
-    let step_s = robot.timing.single_support_s + robot.timing.double_support_s;
-    let steps = (horizon_s / step_s).ceil() as usize + 1;
+    let steps = max_previewed_steps(robot, horizon_samples);
     let step_edges = robot.step_polygon(Foot::Left).half_planes().count();
     let variables = 2 * (horizon_samples + steps);
     let rows = 8 * horizon_samples + steps * step_edges + 16;
     (variables, rows)
+}
+
+/// Upper bound on the footsteps a gait preview of `horizon_samples` holds: one per step period
+/// of the horizon, plus one.
+pub fn max_previewed_steps(robot: &Robot, horizon_samples: usize) -> usize {
+    let horizon_s = horizon_samples as f64 * robot.timing.sample_period_s;
+    let step_s = robot.timing.single_support_s + robot.timing.double_support_s;
+    (horizon_s / step_s).ceil() as usize + 1
 }
 
 /// Position of an anchor foot: `P[var] + offset` (world frame) and its yaw.
@@ -95,20 +108,38 @@ pub struct ResolvedAnchor {
     pub yaw_rad: f64,
 }
 
+/// Which polygon a [`Region`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RegionShape {
+    /// The shrunk sole of this foot (single support).
+    Sole(Foot),
+    /// Both soles after the aligned final step beside this foot (double support, anchor frame).
+    Aligned(Foot),
+    /// Both soles on the ground now (standing double support, world frame).
+    Standing,
+}
+
+impl RegionShape {
+    /// True for a double support in which the robot stands (both feet down, no step planned).
+    pub fn standing(self) -> bool {
+        !matches!(self, Self::Sole(_))
+    }
+}
+
 /// A convex region for the CoP (or a footstep), in the frame of an anchor foot.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Region {
     /// The anchor.
     pub anchor: ResolvedAnchor,
-    /// The polygon in the anchor frame.
-    pub polygon: ConvexPolygon,
+    /// The polygon, in the anchor frame.
+    pub shape: RegionShape,
     /// The CoP reference point in the anchor frame (2.49).
     pub reference_local_m: Vec2,
-    /// True for a standing double support (both feet down, no step planned).
-    pub standing: bool,
 }
 
-/// A QP ready for a solver, with what is needed to read its solution.
+/// A QP ready for a solver, with what is needed to read its solution. It is also the storage
+/// of every replan: [`Lmpc::build`] rewrites it in place, allocating nothing within the sizes
+/// it was made for.
 #[derive(Debug, Clone)]
 pub struct LmpcQp {
     /// The problem.
@@ -121,6 +152,15 @@ pub struct LmpcQp {
     pub step_anchors: Vec<ResolvedAnchor>,
     /// The CoP region of each sample.
     pub regions: Vec<Region>,
+    /// The polygon of [`RegionShape::Standing`] in this QP (world frame).
+    standing: ConvexPolygon,
+    /// The solution of the last [`LmpcQp::solve`].
+    solution: DVector<f64>,
+    /// Intermediates of the hull of the standing polygon.
+    hull_points: Vec<Vec2>,
+    hull: HullScratch,
+    /// Intermediates of the cost.
+    cost: assemble::CostScratch,
 }
 
 /// A decoded plan.
@@ -134,14 +174,113 @@ pub struct LmpcPlan {
     pub steps: Vec<Pose2>,
 }
 
+impl LmpcPlan {
+    /// A zero plan over `horizon` intervals with room for `steps` steps.
+    pub fn with_capacity(horizon: usize, steps: usize) -> Self {
+        Self {
+            jerk_x: DVector::zeros(horizon),
+            jerk_y: DVector::zeros(horizon),
+            steps: Vec::with_capacity(steps),
+        }
+    }
+}
+
+impl LmpcQp {
+    /// Storage for the QPs of `lmpc` over `horizon_samples` samples, at most `variables` and
+    /// `rows` in size (see [`qp_size_bounds`]) with at most `steps` previewed steps (see
+    /// [`max_previewed_steps`]).
+    pub fn with_capacity(
+        lmpc: &Lmpc,
+        horizon_samples: usize,
+        (variables, rows): (usize, usize),
+        steps: usize,
+    ) -> Self {
+        let empty = |len: usize| DVector::from_vec(Vec::with_capacity(len));
+        let corners: Vec<Vec2> = lmpc
+            .soles
+            .iter()
+            .flat_map(|s| s.vertices())
+            .copied()
+            .collect();
+        Self {
+            problem: QpProblem {
+                hessian: DMatrix::from_vec(0, 0, Vec::with_capacity(variables * variables)),
+                gradient: empty(variables),
+                constraint_rows: DMatrix::from_vec(0, 0, Vec::with_capacity(variables * rows)),
+                upper: empty(rows),
+                row_keys: Vec::with_capacity(rows),
+            },
+            horizon: horizon_samples,
+            step_vars: 0,
+            step_anchors: Vec::with_capacity(steps),
+            regions: Vec::with_capacity(horizon_samples),
+            // Any hull of 8 corners: `hull` sizes its storage for all of them.
+            standing: ConvexPolygon::hull(&corners).unwrap_or_else(|| lmpc.soles[0].clone()),
+            solution: empty(variables),
+            hull_points: Vec::with_capacity(8),
+            hull: HullScratch::with_capacity(8),
+            cost: assemble::CostScratch::new(horizon_samples),
+        }
+    }
+
+    /// Solves the problem with `solver` into the solution storage (sized here, so that the
+    /// solver has no vector to resize).
+    pub fn solve(&mut self, solver: &mut dyn QpSolver) -> Result<SolveReport, QpError> {
+        assemble::zeroed_vector(&mut self.solution, self.problem.num_variables());
+        solver.solve(&self.problem, &mut self.solution)
+    }
+
+    /// The solution of the last [`Self::solve`].
+    pub fn solution(&self) -> &DVector<f64> {
+        &self.solution
+    }
+}
+
+/// The polygon of `shape`, `standing` being the one of [`RegionShape::Standing`].
+fn shape_polygon<'a>(
+    lmpc: &'a Lmpc,
+    standing: &'a ConvexPolygon,
+    shape: RegionShape,
+) -> &'a ConvexPolygon {
+    match shape {
+        RegionShape::Sole(foot) => &lmpc.soles[foot_index(foot)],
+        RegionShape::Aligned(foot) => &lmpc.aligned[foot_index(foot)].0,
+        RegionShape::Standing => standing,
+    }
+}
+
+fn foot_index(foot: Foot) -> usize {
+    match foot {
+        Foot::Left => 0,
+        Foot::Right => 1,
+    }
+}
+
 impl Lmpc {
     /// Prepares the geometry of `robot`.
     pub fn new(robot: &Robot) -> Self {
         let step_polygon_left = robot.step_polygon(Foot::Left);
         let stop_feet_distance_m = stop_distance(&step_polygon_left, robot.feet_distance_m);
+        let (sole, margin) = (robot.sole, robot.cop_margin_m);
+        let aligned = [Foot::Left, Foot::Right].map(|foot| {
+            let other = foot.other();
+            let partner = Pose2 {
+                position_m: aligned_offset_local(stop_feet_distance_m, foot),
+                yaw_rad: 0.0,
+            };
+            let mut pts = sole.polygon(foot, margin).vertices().to_vec();
+            pts.extend(sole.polygon(other, margin).to_world(&partner).vertices());
+            let polygon = ConvexPolygon::hull(&pts).unwrap_or_else(|| sole.polygon(foot, margin));
+            let reference = 0.5 * (sole.center(foot) + partner.to_world(sole.center(other)));
+            (polygon, reference)
+        });
         Self {
-            sole: robot.sole,
-            cop_margin_m: robot.cop_margin_m,
+            sole,
+            soles: [
+                sole.polygon(Foot::Left, margin),
+                sole.polygon(Foot::Right, margin),
+            ],
+            aligned,
             step_polygon_right: robot.step_polygon(Foot::Right),
             step_polygon_left,
             stop_feet_distance_m,
@@ -162,52 +301,54 @@ impl Lmpc {
 
     /// Where the final aligned step lands, in the frame of the foot `beside` it.
     pub fn aligned_offset_local(&self, beside: Foot) -> Vec2 {
-        Vec2::new(0.0, -beside.side_sign() * self.stop_feet_distance_m)
+        aligned_offset_local(self.stop_feet_distance_m, beside)
     }
 
-    /// Assembles the QP of one replan.
-    pub fn build(&self, input: &LmpcInput) -> LmpcQp {
-        let step_anchors = self.resolve_steps(input);
+    /// Assembles the QP of one replan into `qp`.
+    pub fn build(&self, input: &LmpcInput, qp: &mut LmpcQp) {
+        self.resolve_steps(input, &mut qp.step_anchors);
         // The aligned final step shares its previous step's variable: count distinct ones.
-        let step_vars = step_anchors
+        qp.step_vars = qp
+            .step_anchors
             .iter()
             .filter_map(|a| a.var)
             .max()
             .map_or(0, |last| last + 1);
-        let regions: Vec<Region> = input
-            .gait
-            .samples
-            .iter()
-            .map(|s| self.region(s, input, &step_anchors))
-            .collect();
-        let problem = assemble::problem(self, input, &step_anchors, step_vars, &regions);
-        LmpcQp {
-            problem,
-            horizon: input.model.horizon,
-            step_vars,
-            step_anchors,
-            regions,
+        qp.horizon = input.model.horizon;
+        if input.gait.samples.contains(&SampleSupport::DoubleKnown) {
+            self.standing_polygon(input, qp);
         }
+        qp.regions.clear();
+        for sample in &input.gait.samples {
+            let region = self.region(sample, input, &qp.step_anchors);
+            qp.regions.push(region);
+        }
+        assemble::problem(self, input, qp);
     }
 
-    /// Reads a QP solution `x` of `qp` back into jerks and footsteps.
-    pub fn decode(&self, qp: &LmpcQp, x: &DVector<f64>) -> LmpcPlan {
-        let n = qp.horizon;
-        let m = qp.step_vars;
-        let jerk_x = x.rows(0, n).into_owned();
-        let jerk_y = x.rows(n + m, n).into_owned();
-        let steps = qp
-            .step_anchors
-            .iter()
-            .map(|a| Pose2 {
-                position_m: anchor_position(a, x, n, m),
-                yaw_rad: a.yaw_rad,
-            })
-            .collect();
-        LmpcPlan {
-            jerk_x,
-            jerk_y,
-            steps,
+    /// Reads the solution of `qp` back into jerks and footsteps.
+    pub fn decode(&self, qp: &LmpcQp, plan: &mut LmpcPlan) {
+        let (n, m) = (qp.horizon, qp.step_vars);
+        let x = &qp.solution;
+        plan.jerk_x.copy_from(&x.rows(0, n));
+        plan.jerk_y.copy_from(&x.rows(n + m, n));
+        plan.steps.clear();
+        plan.steps.extend(qp.step_anchors.iter().map(|a| Pose2 {
+            position_m: anchor_position(a, x, n, m),
+            yaw_rad: a.yaw_rad,
+        }));
+    }
+
+    /// The hull of both shrunk soles on the ground now, world frame, into `qp.standing`.
+    fn standing_polygon(&self, input: &LmpcInput, qp: &mut LmpcQp) {
+        let pts = &mut qp.hull_points;
+        pts.clear();
+        for (foot, pose) in [(Foot::Left, &input.left), (Foot::Right, &input.right)] {
+            let sole = &self.soles[foot_index(foot)];
+            pts.extend(sole.vertices().iter().map(|v| pose.to_world(*v)));
+        }
+        if !qp.standing.set_hull(pts, &mut qp.hull) {
+            qp.standing.set_to_world(&self.soles[0], &input.left);
         }
     }
 
@@ -231,9 +372,9 @@ impl Lmpc {
     }
 
     /// Each previewed step becomes a variable, a frozen constant, or (final aligned step) its
-    /// previous foot plus the aligned offset.
-    fn resolve_steps(&self, input: &LmpcInput) -> Vec<ResolvedAnchor> {
-        let mut out: Vec<ResolvedAnchor> = Vec::with_capacity(input.gait.steps.len());
+    /// previous foot plus the aligned offset; written into `out`.
+    fn resolve_steps(&self, input: &LmpcInput, out: &mut Vec<ResolvedAnchor>) {
+        out.clear();
         let mut next_var = 0;
         for (j, step) in input.gait.steps.iter().enumerate() {
             let yaw_rad = input.step_yaws_rad[j];
@@ -245,7 +386,7 @@ impl Lmpc {
                     yaw_rad,
                 }
             } else if step.aligned_stop {
-                let prev = Self::resolve(input, step.previous, &out);
+                let prev = Self::resolve(input, step.previous, out);
                 let beside = step.foot.other();
                 ResolvedAnchor {
                     var: prev.var,
@@ -263,7 +404,6 @@ impl Lmpc {
             };
             out.push(resolved);
         }
-        out
     }
 
     fn region(
@@ -272,66 +412,36 @@ impl Lmpc {
         input: &LmpcInput,
         steps: &[ResolvedAnchor],
     ) -> Region {
-        let margin = self.cop_margin_m;
         match *sample {
             SampleSupport::Single { foot, anchor } => Region {
                 anchor: Self::resolve(input, anchor, steps),
-                polygon: self.sole.polygon(foot, margin),
+                shape: RegionShape::Sole(foot),
                 reference_local_m: self.sole.center(foot),
-                standing: false,
             },
-            SampleSupport::DoubleKnown => {
-                let world = |foot: Foot, pose: &Pose2| {
-                    self.sole
-                        .polygon(foot, margin)
-                        .to_world(pose)
-                        .vertices()
-                        .to_vec()
-                };
-                let mut pts = world(Foot::Left, &input.left);
-                pts.extend(world(Foot::Right, &input.right));
-                let polygon = ConvexPolygon::hull(&pts)
-                    .unwrap_or_else(|| self.sole.polygon(Foot::Left, margin).to_world(&input.left));
-                let reference = 0.5
-                    * (input.left.to_world(self.sole.center(Foot::Left))
-                        + input.right.to_world(self.sole.center(Foot::Right)));
-                Region {
-                    anchor: ResolvedAnchor {
-                        var: None,
-                        offset_m: Vec2::zeros(),
-                        yaw_rad: 0.0,
-                    },
-                    polygon,
-                    reference_local_m: reference,
-                    standing: true,
-                }
-            }
-            SampleSupport::DoubleAligned { foot, anchor } => {
-                let other = foot.other();
-                let partner = Pose2 {
-                    position_m: self.aligned_offset_local(foot),
+            SampleSupport::DoubleKnown => Region {
+                anchor: ResolvedAnchor {
+                    var: None,
+                    offset_m: Vec2::zeros(),
                     yaw_rad: 0.0,
-                };
-                let mut pts = self.sole.polygon(foot, margin).vertices().to_vec();
-                pts.extend(
-                    self.sole
-                        .polygon(other, margin)
-                        .to_world(&partner)
-                        .vertices(),
-                );
-                let polygon =
-                    ConvexPolygon::hull(&pts).unwrap_or_else(|| self.sole.polygon(foot, margin));
-                let reference =
-                    0.5 * (self.sole.center(foot) + partner.to_world(self.sole.center(other)));
-                Region {
-                    anchor: Self::resolve(input, anchor, steps),
-                    polygon,
-                    reference_local_m: reference,
-                    standing: true,
-                }
-            }
+                },
+                shape: RegionShape::Standing,
+                reference_local_m: 0.5
+                    * (input.left.to_world(self.sole.center(Foot::Left))
+                        + input.right.to_world(self.sole.center(Foot::Right))),
+            },
+            SampleSupport::DoubleAligned { foot, anchor } => Region {
+                anchor: Self::resolve(input, anchor, steps),
+                shape: RegionShape::Aligned(foot),
+                reference_local_m: self.aligned[foot_index(foot)].1,
+            },
         }
     }
+}
+
+/// Where the final aligned step lands, in the frame of the foot `beside` it, for a lateral
+/// stop distance.
+fn aligned_offset_local(stop_feet_distance_m: f64, beside: Foot) -> Vec2 {
+    Vec2::new(0.0, -beside.side_sign() * stop_feet_distance_m)
 }
 
 /// World position of an anchor under the solution `x` (n jerks, m step variables per axis).

@@ -128,7 +128,7 @@ pub fn run(
                 Ok(info) => {
                     solve_us = Some(timed.last_us);
                     result.solve_us.push(timed.last_us);
-                    if let Some(first) = info.steps.first() {
+                    if let Some(first) = ctrl.planned_steps().first() {
                         result.planned_first_step.push((t_s, first.position_m));
                     }
                     result.fallbacks += usize::from(info.fell_back);

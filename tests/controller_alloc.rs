@@ -1,0 +1,160 @@
+//! A control tick of the walking controller allocates nothing after construction: a counting
+//! global allocator watches thousands of ticks (`advance`, `replan` every tick, `reference`)
+//! of a closed-loop walk on the LIPM plant that stands, starts forward, turns, walks sideways,
+//! stops and stands again, with the real-time solver (active set, Clarabel as fallback).
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use walkgen::controller::{VelocityCommand, WalkingController};
+use walkgen::gait::SupportPhase;
+use walkgen::geometry::{Vec2, rotate};
+use walkgen::lmpc::qp_size_bounds;
+use walkgen::qp::SolverKind;
+use walkgen::robot::Robot;
+use walkgen::sim::plant::LipmPlant;
+use walkgen::sim::runner::initial_configuration;
+
+/// Counts every allocation, zeroed allocation and reallocation made by this test binary.
+struct Counting;
+
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc_zeroed(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Ticks before counting starts (standing: the first replans).
+const WARM_UP_TICKS: u64 = 10;
+
+/// Ticks of the sideways walk.
+const SIDEWAYS_START: u64 = 2400;
+const SIDEWAYS_END: u64 = 3400;
+const SIDEWAYS: std::ops::Range<u64> = SIDEWAYS_START..SIDEWAYS_END;
+
+/// The command at `tick` (5 ms ticks): stand 1 s, forward 6 s, forward turning 5 s, sideways
+/// 5 s, then zero (the robot stops in double support and stands) for 5 s.
+fn command_at(tick: u64) -> VelocityCommand {
+    let (vx_m_s, vy_m_s, wz_rad_s) = match tick {
+        0..200 => (0.0, 0.0, 0.0),
+        200..1400 => (0.2, 0.0, 0.0),
+        1400..2400 => (0.15, 0.0, 0.2),
+        SIDEWAYS_START..SIDEWAYS_END => (0.0, 0.1, 0.0),
+        _ => (0.0, 0.0, 0.0),
+    };
+    VelocityCommand {
+        vx_m_s,
+        vy_m_s,
+        wz_rad_s,
+    }
+}
+
+#[test]
+fn a_controller_tick_allocates_nothing_after_construction() {
+    let robot = Robot::load(&common::root().join("robots/hrp2.toml")).expect("robot loads");
+    let (com, left, right) = initial_configuration(&robot);
+    let mut ctrl = WalkingController::new(&robot, robot.weights, com, left, right);
+    let (variables, rows) = qp_size_bounds(&robot, robot.timing.horizon_samples);
+    let mut solver = SolverKind::ActiveSet.build(variables, rows);
+    let mut plant = LipmPlant::new(com);
+    let dt = robot.timing.control_period_s;
+    let total_ticks = 4400;
+
+    let mut before = 0;
+    let (mut touchdowns, mut final_steps, mut failures, mut fallbacks) = (0, 0, 0, 0);
+    let (mut walking_replans, mut walking_replans_with_steps) = (0, 0);
+    let mut max_trunk_yaw: f64 = 0.0;
+    // CoM position and trunk yaw when the sideways walk starts, and the CoM when it ends.
+    let mut sideways_start = (Vec2::zeros(), 0.0);
+    let mut sideways_end = Vec2::zeros();
+    for tick in 0..total_ticks {
+        if tick == WARM_UP_TICKS {
+            before = ALLOCATIONS.load(Ordering::Relaxed);
+        }
+        let command = command_at(tick);
+        if let Some(td) = ctrl.advance(tick) {
+            touchdowns += 1;
+            final_steps += usize::from(td.final_step);
+        }
+        match ctrl.replan(tick, plant.state(), command, solver.as_mut()) {
+            Ok(info) => {
+                fallbacks += usize::from(info.fell_back);
+                if command.is_walking() {
+                    walking_replans += 1;
+                    walking_replans_with_steps += usize::from(!ctrl.planned_steps().is_empty());
+                }
+            }
+            Err(_) => failures += 1,
+        }
+        let reference = ctrl.reference(tick);
+        max_trunk_yaw = max_trunk_yaw.max(reference.trunk_yaw_rad);
+        let position = Vec2::new(plant.state().x[0], plant.state().y[0]);
+        if tick == SIDEWAYS.start {
+            sideways_start = (position, reference.trunk_yaw_rad);
+        } else if tick == SIDEWAYS.end {
+            sideways_end = position;
+        }
+        plant.step(reference.jerk_m_s3, dt);
+    }
+    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+
+    // The counter sees allocations (so a zero below means something).
+    let probe = std::hint::black_box(vec![0u8; 64]);
+    assert!(ALLOCATIONS.load(Ordering::Relaxed) > before + allocations);
+    drop(probe);
+
+    // The walk really happened: every replan solved by the active set, steps planned and
+    // taken, the robot moved forward, turned and sideways, then stopped and stands.
+    assert_eq!(failures, 0, "failed replans");
+    assert_eq!(fallbacks, 0, "replans handed to the fallback");
+    assert_eq!(walking_replans, walking_replans_with_steps);
+    assert!(touchdowns > 20, "{touchdowns} touchdowns");
+    assert!(final_steps >= 1, "the walk ends with an aligned step");
+    let end = plant.state();
+    assert!(end.x[0] > 1.2, "forward travel {} m", end.x[0]);
+    assert!(max_trunk_yaw > 0.5, "trunk yaw reached {max_trunk_yaw} rad");
+    // Sideways travel in the trunk frame: the instantaneous-velocity cost of the default
+    // weights walks sideways well below the 0.1 m/s commanded (see `tests/sim_physics.rs`), and
+    // the forward speed of the turn dies out at its start.
+    let (start, yaw) = sideways_start;
+    let travel = rotate(sideways_end - start, -yaw);
+    assert!(
+        travel.y > 0.05 && travel.x.abs() < 0.1,
+        "sideways travel {travel:?}"
+    );
+    assert_eq!(
+        ctrl.reference(total_ticks - 1).phase,
+        SupportPhase::Standing
+    );
+    let speed = end.x[1].hypot(end.y[1]);
+    assert!(speed < 0.03, "still moving at {speed} m/s");
+
+    assert_eq!(
+        allocations,
+        0,
+        "{allocations} allocations over {} ticks",
+        total_ticks - WARM_UP_TICKS
+    );
+}
