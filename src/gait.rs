@@ -189,9 +189,13 @@ impl Gait {
     pub fn set_command(&mut self, tick: u64, walk: bool, first_swing: Foot) {
         match (self.phase, walk) {
             (SupportPhase::Standing, true) => {
+                // The first lift-off, and with it every later phase change, falls on an MPC
+                // sample: the CoP constraints (2.58) hold at the samples, so a support change
+                // between two samples would leave the ticks up to the next one unconstrained.
+                let per = self.ticks.per_sample.max(1);
                 self.phase = SupportPhase::Starting {
                     support: first_swing.other(),
-                    lift_tick: tick + self.ticks.start_double_support,
+                    lift_tick: (tick + self.ticks.start_double_support).div_ceil(per) * per,
                 };
                 self.stop_after = None;
             }

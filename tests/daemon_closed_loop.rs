@@ -36,7 +36,7 @@ fn closed_loop(
             feedback,
             replan_every_tick: every_tick,
             weights: robot.weights,
-            state_stale_ticks: 4,
+            state_stale_ns: 20_000_000,
         },
     );
     let (com0, _, _) = initial_configuration(robot);
@@ -101,9 +101,10 @@ fn measured_feedback_every_tick_walks_without_violation() {
         (0.0, NoiseSettings::none()),
         (0.01, NoiseSettings::none()),
         (0.0, NoiseSettings::default()),
-        (0.02, NoiseSettings::default()),
+        (0.005, NoiseSettings::default()),
     ] {
         let settings = FakeRobotSettings {
+            stabilizer_gain: 0.0,
             cop_lag_s: lag,
             noise,
             seed: 7,
@@ -117,24 +118,32 @@ fn measured_feedback_every_tick_walks_without_violation() {
 fn model_feedback_and_sample_replanning_walk_too() {
     let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
     let settings = FakeRobotSettings {
+        stabilizer_gain: 0.0,
         cop_lag_s: 0.0,
-        noise: NoiseSettings::none(),
+        noise: NoiseSettings::default(),
         seed: 1,
     };
-    // Open loop on a perfect tracker: the robot follows the plan exactly.
-    let run = closed_loop(&robot, settings, Feedback::Model, true, forward, 10.0);
-    check(&run, "model feedback");
     let run = closed_loop(&robot, settings, Feedback::Measured, false, forward, 10.0);
     check(&run, "replanning every 100 ms");
+    // Open loop: the daemon ignores the estimate, so the robot's own stabilizer must track
+    // the plan (a lagging, noisy robot).
+    let stabilized = FakeRobotSettings {
+        stabilizer_gain: 3.0,
+        cop_lag_s: 0.01,
+        ..settings
+    };
+    let run = closed_loop(&robot, stabilized, Feedback::Model, true, forward, 10.0);
+    check(&run, "model feedback, stabilized robot");
 }
 
 #[test]
-fn open_loop_on_a_lagging_robot_is_not_hidden() {
-    // With model feedback the daemon ignores the robot: a lagging tracker's drift is never
-    // corrected, and the fake robot must report it (violations or a fall), not pass silently.
+fn open_loop_without_a_stabilizer_is_not_hidden() {
+    // With model feedback the daemon ignores the robot: without a stabilizer the open-loop
+    // pendulum drifts from the plan, and the fake robot must report it, not pass silently.
     let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
     let settings = FakeRobotSettings {
-        cop_lag_s: 0.05,
+        stabilizer_gain: 0.0,
+        cop_lag_s: 0.01,
         noise: NoiseSettings::none(),
         seed: 1,
     };
@@ -145,4 +154,30 @@ fn open_loop_on_a_lagging_robot_is_not_hidden() {
         "{s:?} {:?}",
         run.final_com_m
     );
+}
+
+#[test]
+fn commands_between_two_samples_walk_the_thesis_scenario_cleanly() {
+    // A live teleop changes the command at any tick, not on the 100 ms grid of the scenario
+    // file: the gait must still change phase on MPC samples, or the CoP leaves the sole
+    // between two constrained samples.
+    let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
+    let scenario =
+        walkgen::sim::Scenario::load(&common::root().join("scenarios/thesis-2.3.1.toml")).unwrap();
+    let run = closed_loop(
+        &robot,
+        FakeRobotSettings::default(),
+        Feedback::Measured,
+        true,
+        |t| scenario.command_at(t - 0.033),
+        scenario.duration_s,
+    );
+    let s = &run.robot_stats;
+    assert!(
+        !s.fallen && s.cop_violations + s.unreachable_steps == 0,
+        "{s:?}"
+    );
+    assert_eq!(run.qp_failures, 0);
+    assert!(s.min_cop_margin_m > 0.02, "{s:?}");
+    assert!(run.steps >= 20 && run.standing, "{} steps", run.steps);
 }

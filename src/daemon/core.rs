@@ -40,9 +40,10 @@ pub struct CoreSettings {
     pub replan_every_tick: bool,
     /// Cost weights.
     pub weights: CostWeights,
-    /// A measured state older than this many ticks is not used (the plan's own state is),
-    /// e.g. while the robot side restarts.
-    pub state_stale_ticks: u64,
+    /// A measured state stamped more than this before the tick's wake-up is not used (the
+    /// plan's own state is), e.g. while the robot side restarts. Stamps of both processes are
+    /// `CLOCK_MONOTONIC` of the same machine.
+    pub state_stale_ns: u64,
 }
 
 /// The inputs of one tick: the newest message of each topic received since the last tick.
@@ -90,7 +91,6 @@ pub struct DaemonCore {
     tick_s: f64,
     command: VelocityCommand,
     state: Option<msg::ComState>,
-    state_tick: u64,
     stop_requested: bool,
     plan_stale: bool,
     counters: CoreCounters,
@@ -131,7 +131,6 @@ impl DaemonCore {
             last_tick: None,
             command: VelocityCommand::default(),
             state: None,
-            state_tick: 0,
             stop_requested: false,
             plan_stale: false,
             counters: CoreCounters::default(),
@@ -214,7 +213,6 @@ impl DaemonCore {
         if let Some(s) = inputs.state {
             if finite_state(&s) {
                 self.state = Some(s);
-                self.state_tick = tick;
             } else {
                 self.counters.rejected_inputs += 1;
                 self.last_error = error_code::STATE_REJECTED;
@@ -232,7 +230,7 @@ impl DaemonCore {
         let mut flags = 0;
         let fresh = self
             .state
-            .filter(|_| tick.saturating_sub(self.state_tick) <= self.settings.state_stale_ticks);
+            .filter(|s| stamp_ns.saturating_sub(s.stamp_ns) <= self.settings.state_stale_ns);
         let (start, state_stamp_ns, state_seq) = match (self.settings.feedback, fresh) {
             (Feedback::Measured, Some(s)) => {
                 // Position and velocity are measured; the acceleration, that is the CoP (2.39),

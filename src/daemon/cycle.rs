@@ -55,7 +55,7 @@ impl QpSolver for TimedSolver<'_> {
 pub struct RunTiming {
     /// Wake-up lateness of every tick.
     pub lateness: LatencyHistogram,
-    /// CPU time of every tick (from wake-up to after the publish).
+    /// CPU time of every tick (read, replan, interpolate, publish; time preempted excluded).
     pub tick_time: LatencyHistogram,
     /// Every QP solve.
     pub solve: LatencyHistogram,
@@ -153,9 +153,10 @@ impl DaemonCycle {
         self.last_error.as_ref()
     }
 
-    /// Runs the tick of `wake`, woken at `now_ns`; `clock` reads the monotonic clock (the
-    /// real one in the daemon, a simulated one in tests) for the tick time.
-    pub fn run(&mut self, wake: &Wake, now_ns: u64, clock: &mut dyn FnMut() -> u64) {
+    /// Runs the tick of `wake`, woken at `now_ns`; `cpu_clock` reads the thread's CPU time
+    /// (the real one in the daemon, a simulated one in tests) for the tick's CPU time.
+    pub fn run(&mut self, wake: &Wake, now_ns: u64, cpu_clock: &mut dyn FnMut() -> u64) {
+        let cpu_start_ns = cpu_clock();
         self.counters.overruns += wake.skipped_ticks;
         let inputs = TickInputs {
             command: self.ports.commands.latest().unwrap_or_else(|_| {
@@ -186,15 +187,14 @@ impl DaemonCycle {
         if self.ports.references.send(&reference).is_err() {
             self.counters.ipc_errors += 1;
         }
-        let done_ns = clock();
-        let tick_ns = done_ns.saturating_sub(now_ns);
+        let tick_ns = cpu_clock().saturating_sub(cpu_start_ns);
         self.tick_window.record_ns(tick_ns);
         self.timing.tick_time.record_ns(tick_ns);
         self.lateness_window.record_ns(wake.late_ns());
         self.timing.lateness.record_ns(wake.late_ns());
         if wake.tick_index >= self.next_status_tick {
             self.next_status_tick = wake.tick_index + self.status_every_ticks;
-            self.publish_status(done_ns);
+            self.publish_status(now_ns);
         }
     }
 

@@ -83,9 +83,7 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<DaemonExit, 
             feedback: config.daemon.feedback,
             replan_every_tick: config.daemon.replan_every_tick,
             weights: robot.weights,
-            state_stale_ticks: (config.daemon.state_stale_ms as f64 * 1e-3
-                / robot.timing.control_period_s)
-                .round() as u64,
+            state_stale_ns: config.daemon.state_stale_ms * 1_000_000,
         },
     );
     let ipc = Ipc::join(&config.ipc, "walkgen-daemon").map_err(|e| e.to_string())?;
@@ -168,13 +166,13 @@ fn tick_loop(cycle: &mut DaemonCycle, period_ns: u64, stop_timeout_s: f64) -> Da
     let period = std::num::NonZeroU64::new(period_ns).unwrap_or(std::num::NonZeroU64::MIN);
     let mut schedule = PeriodicSchedule::new(period, monotonic_now_ns() + period_ns);
     let mut stop_deadline_ns: Option<u64> = None;
-    let mut clock = monotonic_now_ns;
+    let mut cpu_clock = rt::thread_cpu_now_ns;
     loop {
         // An absolute sleep: EINTR is retried with the same target inside.
         let _ = sleep_until_ns(schedule.next_target_ns());
         let now_ns = monotonic_now_ns();
         let wake = schedule.on_wake(now_ns);
-        cycle.run(&wake, now_ns, &mut clock);
+        cycle.run(&wake, now_ns, &mut cpu_clock);
         if signals::stop_requested() && stop_deadline_ns.is_none() {
             cycle.core_mut().request_stop();
             stop_deadline_ns = Some(now_ns + (stop_timeout_s * 1e9) as u64);

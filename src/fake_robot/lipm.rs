@@ -1,10 +1,12 @@
 //! The fake robot's own body: a linear inverted pendulum `c'' = omega^2 (c - p)` per horizontal
-//! axis, `omega^2 = g / h`, whose actual CoP `p` follows the referenced CoP `r` (held over the
-//! step) with a first-order lag `p' = (r - p) / tau`, or equals it when `tau = 0`. In the
-//! deviations `(c - r, c', p - r)` the system is linear with constant coefficients, so a step is
-//! the exact matrix exponential `exp(A dt)`, computed once per step length.
+//! axis, `omega^2 = g / h`, whose actual CoP `p` follows the referenced CoP `r` with a
+//! first-order lag `p' = (r - p) / tau`, or equals it when `tau = 0`. Over a step the reference
+//! moves linearly from the previous referenced CoP to the new one (the new one is the target at
+//! the end of the step), `r(t) = r0 + s t`. In the deviations `z = (c - r, c', p - r)` the
+//! system is `z' = A z + b s` with constant coefficients, so a step is the exact matrix
+//! exponential of the augmented `[[A, b], [0, 0]] dt`, computed once per step length.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix4, Vector4};
 
 use crate::controller::ComState;
 use crate::geometry::Vec2;
@@ -18,9 +20,11 @@ pub struct LaggedLipm {
     position_m: Vec2,
     velocity_m_s: Vec2,
     cop_m: Vec2,
+    /// The referenced CoP at the start of the next step (the last one received), metres.
+    cop_ref_m: Vec2,
     /// Step length the transition was computed for (NaN before the first step), seconds.
     transition_dt_s: f64,
-    transition: Matrix3<f64>,
+    transition: Matrix4<f64>,
 }
 
 impl LaggedLipm {
@@ -35,8 +39,9 @@ impl LaggedLipm {
             position_m: Vec2::new(initial.x[0], initial.y[0]),
             velocity_m_s: Vec2::new(initial.x[1], initial.y[1]),
             cop_m: Vec2::new(cop(&initial.x), cop(&initial.y)),
+            cop_ref_m: Vec2::new(cop(&initial.x), cop(&initial.y)),
             transition_dt_s: f64::NAN,
-            transition: Matrix3::identity(),
+            transition: Matrix4::identity(),
         }
     }
 
@@ -45,40 +50,53 @@ impl LaggedLipm {
         self.omega2_s2.sqrt()
     }
 
-    /// Integrates over `dt_s` towards the referenced CoP `cop_ref_m`.
+    /// Integrates over `dt_s` while the referenced CoP moves linearly from the previous
+    /// reference to `cop_ref_m`.
     pub fn step(&mut self, cop_ref_m: Vec2, dt_s: f64) {
         if self.transition_dt_s != dt_s {
             self.transition = self.transition_matrix(dt_s);
             self.transition_dt_s = dt_s;
         }
-        if self.lag_s == 0.0 {
-            self.cop_m = cop_ref_m;
-        }
         for axis in 0..2 {
-            let r = cop_ref_m[axis];
+            let r0 = self.cop_ref_m[axis];
+            let r1 = cop_ref_m[axis];
+            let slope = if dt_s > 0.0 { (r1 - r0) / dt_s } else { 0.0 };
+            let p0 = if self.lag_s == 0.0 {
+                r0
+            } else {
+                self.cop_m[axis]
+            };
             let z = self.transition
-                * Vector3::new(
-                    self.position_m[axis] - r,
+                * Vector4::new(
+                    self.position_m[axis] - r0,
                     self.velocity_m_s[axis],
-                    self.cop_m[axis] - r,
+                    p0 - r0,
+                    slope,
                 );
-            self.position_m[axis] = z[0] + r;
+            self.position_m[axis] = z[0] + r1;
             self.velocity_m_s[axis] = z[1];
-            self.cop_m[axis] = z[2] + r;
+            self.cop_m[axis] = if self.lag_s == 0.0 { r1 } else { z[2] + r1 };
         }
+        self.cop_ref_m = cop_ref_m;
     }
 
-    /// `exp(A dt)` for the deviations `(c - r, c', p - r)`. Without lag the CoP deviation is
-    /// zero and stays so (its row of `A` is zero).
-    fn transition_matrix(&self, dt_s: f64) -> Matrix3<f64> {
+    /// `exp(M dt)` of the augmented system `(z, s)`: `z' = A z + b s`, `s' = 0`. Without lag
+    /// the CoP deviation is zero and stays so (its row is zero).
+    fn transition_matrix(&self, dt_s: f64) -> Matrix4<f64> {
         let w2 = self.omega2_s2;
-        let decay = if self.lag_s > 0.0 {
-            -1.0 / self.lag_s
+        let (decay, drift) = if self.lag_s > 0.0 {
+            (-1.0 / self.lag_s, -1.0)
         } else {
-            0.0
+            (0.0, 0.0)
         };
-        let a = Matrix3::new(0.0, 1.0, 0.0, w2, 0.0, -w2, 0.0, 0.0, decay);
-        (a * dt_s).exp()
+        #[rustfmt::skip]
+        let m = Matrix4::new(
+            0.0, 1.0, 0.0, -1.0,
+            w2, 0.0, -w2, 0.0,
+            0.0, 0.0, decay, drift,
+            0.0, 0.0, 0.0, 0.0,
+        );
+        (m * dt_s).exp()
     }
 
     /// Adds `dv_m_s` to the CoM velocity.
@@ -114,9 +132,15 @@ mod tests {
 
     #[test]
     fn without_lag_the_step_is_the_closed_form_pendulum_solution() {
-        let mut p = LaggedLipm::new(H, 0.0, &ComState::at_rest(0.0, 0.0));
-        p.push(Vec2::new(0.2, -0.1));
         let r = Vec2::new(0.03, 0.01);
+        // At rest at the origin with the CoP already at r, so that the reference is constant.
+        let w2 = GRAVITY_M_S2 / H;
+        let start = ComState {
+            x: AxisState::new(0.0, 0.0, -w2 * r.x),
+            y: AxisState::new(0.0, 0.0, -w2 * r.y),
+        };
+        let mut p = LaggedLipm::new(H, 0.0, &start);
+        p.push(Vec2::new(0.2, -0.1));
         for _ in 0..100 {
             p.step(r, 0.005);
         }
@@ -139,9 +163,12 @@ mod tests {
         let lag = 0.02;
         let mut p = LaggedLipm::new(H, lag, &ComState::at_rest(0.0, 0.0));
         let r = Vec2::new(0.05, 0.0);
-        p.step(r, 0.005);
-        // The CoP covers 1 - exp(-dt / tau) of the way in one step.
-        let expected = 0.05 * (1.0 - (-0.005f64 / lag).exp());
+        let dt = 0.005;
+        p.step(r, dt);
+        // The reference ramps from 0 to r over the first step; a first-order lag behind a
+        // ramp of slope s is at s (t - tau (1 - exp(-t / tau))).
+        let slope = 0.05 / dt;
+        let expected = slope * (dt - lag * (1.0 - (-dt / lag).exp()));
         assert!((p.cop_m().x - expected).abs() < 1e-12, "{}", p.cop_m().x);
         for _ in 1..40 {
             p.step(r, 0.005);
@@ -150,8 +177,9 @@ mod tests {
         let w2 = GRAVITY_M_S2 / H;
         let (mut x, mut v, mut z) = (0.0, 0.0, 0.0);
         let h = 1e-6;
-        for _ in 0..200_000 {
-            z += h * (0.05 - z) / lag;
+        for i in 0..200_000 {
+            let reference = 0.05 * (i as f64 * h / dt).min(1.0);
+            z += h * (reference - z) / lag;
             v += h * w2 * (x - z);
             x += h * v;
         }

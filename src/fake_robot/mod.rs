@@ -154,6 +154,9 @@ pub struct FakeRobot {
     time_s: f64,
     previous_support: Option<TrackedSupport>,
     stats: FakeRobotStats,
+    stabilizer_gain: f64,
+    /// Capture point of the last reference (the target for now), metres.
+    reference_capture_m: Option<Vec2>,
 }
 
 impl FakeRobot {
@@ -168,6 +171,8 @@ impl FakeRobot {
             time_s: 0.0,
             previous_support: None,
             stats: FakeRobotStats::new(),
+            stabilizer_gain: settings.stabilizer_gain,
+            reference_capture_m: None,
         }
     }
 
@@ -182,7 +187,17 @@ impl FakeRobot {
         let feet = [reference.left.pose, reference.right.pose];
         self.check_cop(t, reference, feet);
         self.check_touchdown(t, reference);
-        self.body.step(reference.cop_m, dt_s);
+        let mut cop_m = reference.cop_m;
+        if let Some(xi_ref) = self.reference_capture_m
+            && self.stabilizer_gain > 0.0
+        {
+            cop_m += (self.body.capture_point_m() - xi_ref) * self.stabilizer_gain;
+        }
+        self.body.step(cop_m, dt_s);
+        let omega = self.body.omega_s();
+        self.reference_capture_m = reference
+            .com
+            .map(|c| Vec2::new(c.x[0] + c.x[1] / omega, c.y[0] + c.y[1] / omega));
         self.time_s += dt_s;
         self.stats.steps += 1;
         let xi = self.body.capture_point_m();

@@ -37,6 +37,14 @@ pub struct FakeRobotSettings {
     /// behind). Set it to test how the controller copes with a slower tracker.
     #[serde(default = "FakeRobotSettings::default_cop_lag_s")]
     pub cop_lag_s: f64,
+    /// Gain `k` of the robot's own stabilizer on the capture point (DCM): the CoP it realizes
+    /// is `r + k (xi - xi_ref)`, with `xi = c + c' / omega` its capture point and `xi_ref` the
+    /// referenced one, so a tracking error decays as `exp(omega (1 - k) t)` for `k > 1`.
+    /// Default 0: no stabilizer, the CoP reference is realized as is (then only measured
+    /// feedback in the daemon keeps the robot upright; with `feedback = "model"` the
+    /// open-loop pendulum diverges from any tiny mismatch, as a real robot would).
+    #[serde(default)]
+    pub stabilizer_gain: f64,
     /// Noise of the state estimate.
     #[serde(default)]
     pub noise: NoiseSettings,
@@ -73,6 +81,7 @@ impl FakeRobotSettings {
         let n = &self.noise;
         [
             ("cop_lag_s", self.cop_lag_s),
+            ("stabilizer_gain", self.stabilizer_gain),
             ("noise.position_std_m", n.position_std_m),
             ("noise.velocity_std_m_s", n.velocity_std_m_s),
             ("noise.acceleration_std_m_s2", n.acceleration_std_m_s2),
@@ -86,6 +95,7 @@ impl Default for FakeRobotSettings {
     fn default() -> Self {
         Self {
             cop_lag_s: Self::default_cop_lag_s(),
+            stabilizer_gain: 0.0,
             noise: NoiseSettings::default(),
             seed: 0,
         }
@@ -171,6 +181,7 @@ mod tests {
         );
         assert!(e.to_string().contains("`noise.velocity_std_m_s`"), "{e}");
         let s = FakeRobotSettings {
+            stabilizer_gain: 0.0,
             cop_lag_s: f64::NAN,
             ..FakeRobotSettings::default()
         };

@@ -17,6 +17,7 @@ fn hrp2() -> Robot {
 
 fn quiet(cop_lag_s: f64) -> FakeRobotSettings {
     FakeRobotSettings {
+        stabilizer_gain: 0.0,
         cop_lag_s,
         noise: NoiseSettings::none(),
         seed: 0,
@@ -54,21 +55,13 @@ fn the_actual_cop_lags_a_ramp_by_the_time_constant() {
             reference.cop_m = Vec2::new(rate_m_s * k as f64 * DT, 0.0);
             fake.step(&reference, DT);
         }
-        // After many time constants the CoP trails the last reference by a DT / (1 - a),
-        // a = exp(-DT / tau): about tau - DT / 2 (the reference is held over each tick).
+        // The reference ramps between ticks, so after many time constants a first-order
+        // lag trails it by exactly tau.
         let delay_s = (reference.cop_m.x - fake.cop_m().x) / rate_m_s;
         if lag == 0.0 {
             assert_eq!(fake.cop_m(), reference.cop_m);
         } else {
-            let a = (-DT / lag).exp();
-            assert!(
-                (delay_s - DT * a / (1.0 - a)).abs() < 1e-6,
-                "lag {lag}: {delay_s}"
-            );
-            assert!(
-                (delay_s - (lag - 0.5 * DT)).abs() < 0.1 * lag,
-                "lag {lag}: {delay_s}"
-            );
+            assert!((delay_s - lag).abs() < 1e-6, "lag {lag}: {delay_s}");
         }
         assert_eq!(fake.stats().cop_violations, 0);
     }

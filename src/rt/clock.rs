@@ -1,4 +1,5 @@
-//! CLOCK_MONOTONIC: reading it and sleeping until an absolute time on it.
+//! CLOCK_MONOTONIC: reading it and sleeping until an absolute time on it; the thread's CPU
+//! clock for the tick's work.
 //!
 //! Two functions rather than a trait: the schedule is pure and takes the time as a parameter,
 //! so tests need no mock clock, and the loop calls these two directly.
@@ -19,6 +20,18 @@ pub fn monotonic_now_ns() -> u64 {
     let rc = unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
     // CLOCK_MONOTONIC always exists on Linux and the pointer is valid, so this cannot fail.
     debug_assert_eq!(rc, 0, "clock_gettime(CLOCK_MONOTONIC) failed");
+    ts.tv_sec as u64 * NS_PER_S + ts.tv_nsec as u64
+}
+
+/// CPU time consumed by the calling thread, ns (`CLOCK_THREAD_CPUTIME_ID`): the difference of
+/// two readings is the work done in between, without time spent preempted. A real syscall on
+/// most systems (about a microsecond); never allocates.
+pub fn thread_cpu_now_ns() -> u64 {
+    // SAFETY: as in `monotonic_now_ns`.
+    let mut ts: libc::timespec = unsafe { std::mem::zeroed() };
+    // SAFETY: `ts` is a valid, writable timespec.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    debug_assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
     ts.tv_sec as u64 * NS_PER_S + ts.tv_nsec as u64
 }
 

@@ -48,7 +48,7 @@ pub mod schedule;
 pub mod setup;
 pub mod stats;
 
-pub use clock::{monotonic_now_ns, sleep_until_ns};
+pub use clock::{monotonic_now_ns, sleep_until_ns, thread_cpu_now_ns};
 pub use schedule::{PeriodicSchedule, Wake};
 pub use setup::{
     RtSettings, RtSettingsError, RtSetupOutcome, RtSetupWarning, RtStep, StepKind, StepOutcome,
