@@ -49,6 +49,8 @@ cd "$REPO"
 CONFIG=${CONFIG:-config/walkgen.toml}
 OUT=${OUT:-out/live_bench}
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$REPO/target}
+# Plain logs (tracing-subscriber writes ANSI colours into files otherwise).
+export NO_COLOR=1
 WALKGEN=$CARGO_TARGET_DIR/release/walkgen
 HIST_US=20000
 LOOPS=$((DURATION * 200))
@@ -227,6 +229,7 @@ T_WALK=$(date +%s)
 sleep 1
 CHRT_OUT=$(chrt -p "$DAEMON_PID" 2>&1 || true)
 THREADS_OUT=$(ps -L -o tid=,cls=,rtprio=,comm= -p "$DAEMON_PID" 2>&1 || true)
+ROBOT_POLICY=$(ps -o cls=,rtprio= -p "${PIDS[fake-robot]}" 2>/dev/null | xargs || true)
 VMLCK_START=$(awk '/^VmLck:/ {print $2 " " $3}' "/proc/$DAEMON_PID/status" 2>/dev/null || true)
 RSS_START=$(ps -o rss= -p "$DAEMON_PID" | tr -d ' ')
 sample_daemon
@@ -282,7 +285,7 @@ done
 
 # --- table and result.json ---------------------------------------------------------------
 export OUT DURATION PRIO HIST_US DOMAIN CONFIG reproduce CT_SKIP_REASON CHRT_OUT THREADS_OUT \
-    VMLCK_START VMLCK_END RSS_START RSS_END LOAD_START LOAD_END DAEMON_EXIT ROBOT_EXIT
+    ROBOT_POLICY VMLCK_START VMLCK_END RSS_START RSS_END LOAD_START LOAD_END DAEMON_EXIT ROBOT_EXIT
 export CT_CMD_STR=""
 [[ $USE_CYCLICTEST -eq 1 ]] && CT_CMD_STR="${CT_CMD[*]}"
 export DAEMON_CMD="walkgen daemon --report FILE --config $CONFIG --domain D --ipc-root R"
@@ -406,6 +409,7 @@ result = {
     "observed": {
         "chrt": env["CHRT_OUT"],
         "threads": env["THREADS_OUT"].splitlines(),
+        "fake_robot_policy": env["ROBOT_POLICY"],
         "vmlck_start": env["VMLCK_START"],
         "vmlck_end": env["VMLCK_END"],
         "rss_kib_start": int(env["RSS_START"]),
@@ -449,6 +453,8 @@ else:
 row("whole-tick CPU time (read/replan/interp/pub)", daemon["tick_time_us"])
 row("QP solve time", daemon["solve_us"])
 row("IPC reference delivery (wake -> robot)", robot["reference_delivery_us"])
+print(f"    (the fake robot runs as {env['ROBOT_POLICY'] or '?'} (ps cls rtprio): on a loaded "
+      "machine its own wake-up dominates the delivery tail)")
 row("IPC state -> reference loop latency", robot["ipc_latency_us"])
 print(f"  overruns {daemon['overruns']}, ticks {daemon['ticks']} (the daemon's figures include "
       f"~2 s standing before and the stop after the walk), daemon exit: {daemon['exit']}")
