@@ -23,6 +23,8 @@ pub struct DemoSummary {
     /// CoP references outside the real sole plus unreachable touchdowns, as the fake robot
     /// counted them.
     pub violations: u64,
+    /// Pushes the fake robot applied.
+    pub pushes: u64,
     /// The fake robot's view: from publishing a state to receiving the reference computed
     /// from it (includes the wait for the daemon's next tick), µs.
     pub ipc_latency_us: Timing,
@@ -68,6 +70,7 @@ impl DemoSummary {
             base,
             fallen: fake.fallen,
             violations: fake.violations,
+            pushes: fake.pushes,
             ipc_latency_us: fake.ipc_latency_us,
             reference_delivery_us: fake.reference_delivery_us,
             tick_lateness_us: daemon.tick_lateness_us,

@@ -23,6 +23,9 @@ use crate::sim::summary::Percentiles;
 
 use super::FakeRobot;
 
+/// How long a starting fake robot waits for a running daemon's newest reference.
+const RESYNC_WAIT: Duration = Duration::from_millis(300);
+
 /// The report of a fake-robot run (`--report FILE`, JSON).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FakeRobotReport {
@@ -59,8 +62,6 @@ pub struct FakeRobotReport {
 /// Runs the fake robot until SIGINT/SIGTERM; writes `report` if given.
 pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotReport, String> {
     let robot = Robot::load(&config.robot).map_err(|e| e.to_string())?;
-    let (com0, _, _) = initial_configuration(&robot);
-    let mut body = FakeRobot::new(&robot, config.fake_robot, com0);
     let ipc = Ipc::join(&config.ipc, "walkgen-fake-robot").map_err(|e| e.to_string())?;
     let references = ipc.reference_receiver().map_err(|e| e.to_string())?;
     let pushes = ipc.push_receiver().map_err(|e| e.to_string())?;
@@ -69,15 +70,28 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
     let tick_s = robot.timing.control_period_s;
     let z_m = robot.com_height_m;
 
+    // A robot does not teleport: if a daemon is already running (this process restarted),
+    // its newest reference (the topic's history) says where the robot is.
+    let (half_sitting, _, _) = initial_configuration(&robot);
+    let mut last_tick: Option<u64> = None;
+    let mut com0 = half_sitting;
+    if references.wait(RESYNC_WAIT)
+        && let Some(r) = references.latest().map_err(|e| e.to_string())?
+        && r.version == MESSAGE_VERSION
+    {
+        com0 = r.tracked().com.unwrap_or(half_sitting);
+        last_tick = Some(r.tick);
+        tracing::info!(
+            tick = r.tick,
+            x_m = com0.x[0],
+            y_m = com0.y[0],
+            "a daemon is running: starting from its newest reference"
+        );
+    }
+    let mut body = FakeRobot::new(&robot, config.fake_robot, com0);
     let mut seq = 1;
     states
-        .send(&msg::ComState::new(
-            seq,
-            monotonic_now_ns(),
-            COM_STATE_VALID,
-            &com0,
-            z_m,
-        ))
+        .send(&msg::ComState::new(seq, monotonic_now_ns(), COM_STATE_VALID, &com0, z_m))
         .map_err(|e| e.to_string())?;
     tracing::info!(domain = %config.ipc.domain, "walkgen fake-robot running");
 
@@ -85,7 +99,6 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
     let mut delivery = LatencyHistogram::new();
     // Stamps of the states published, to match a reference's `state_stamp_ns`.
     let mut sent: VecDeque<u64> = VecDeque::with_capacity(64);
-    let mut last_tick: Option<u64> = None;
     let (mut gaps, mut bad_versions, mut pushes_applied) = (0, 0, 0);
     let mut received: Vec<WalkingReference> = Vec::with_capacity(16);
     let mut was_fallen = false;

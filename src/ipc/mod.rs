@@ -47,7 +47,7 @@ impl Default for IpcSettings {
     }
 }
 
-/// The four topics.
+/// The five topics.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Topic {
     /// `cmd_vel`: [`VelocityCommand`], teleop → daemon.

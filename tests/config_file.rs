@@ -1,0 +1,80 @@
+//! `config/walkgen.toml`: the shipped file loads, and a bad key or value stops every process at
+//! start with the file and the key named.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use walkgen::config::WalkgenConfig;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn parse(text: &str) -> Result<WalkgenConfig, String> {
+    WalkgenConfig::parse(text, Path::new("/etc/walkgen/test.toml")).map_err(|e| e.to_string())
+}
+
+#[test]
+fn the_shipped_config_loads_with_its_documented_defaults() {
+    let c = WalkgenConfig::load(&repo().join("config/walkgen.toml")).unwrap();
+    let d = WalkgenConfig::default();
+    assert_eq!(c.daemon, d.daemon);
+    assert_eq!(c.rt, d.rt);
+    assert_eq!(c.fake_robot, d.fake_robot);
+    assert_eq!(c.ipc, d.ipc);
+    assert!(c.robot.ends_with("robots/hrp2.toml") && c.robot.exists());
+    // An empty file is the defaults, the robot relative to the file's folder.
+    let e = parse("").unwrap();
+    assert_eq!(e.robot, Path::new("/etc/walkgen/../robots/hrp2.toml"));
+}
+
+#[test]
+fn each_bad_key_or_value_is_named() {
+    for (text, key) in [
+        ("[daemon]\nreplan_every_tik = true\n", "replan_every_tik"),
+        ("[daemon]\nfeedback = \"estimated\"\n", "feedback"),
+        ("[daemon]\nstatus_period_ms = 0\n", "daemon.status_period_ms"),
+        ("[daemon]\nstate_stale_ms = 0\n", "daemon.state_stale_ms"),
+        ("[daemon]\nstop_timeout_s = -1.0\n", "daemon.stop_timeout_s"),
+        ("[daemon]\nsolver = \"osqp\"\n", "solver"),
+        ("[rt]\nfifo_priority = 120\n", "rt.fifo_priority"),
+        ("[ipc]\ndomain = \"a/b\"\n", "ipc.domain"),
+        ("[ipc]\nservice_prefix = \"\"\n", "ipc.service_prefix"),
+        ("[fake_robot]\ncop_lag_s = -0.1\n", "fake_robot.cop_lag_s"),
+        ("[fake_robot.noise]\nvelocity_std_m_s = nan\n", "fake_robot.noise.velocity_std_m_s"),
+        ("[fake_robot]\nstabilizer_gain = -2.0\n", "fake_robot.stabilizer_gain"),
+        ("[telemetry]\nport = 1\n", "telemetry"),
+        ("robot = 3\n", "robot"),
+    ] {
+        let e = parse(text).expect_err(text);
+        assert!(e.contains(key), "{text:?}: {e}");
+        assert!(e.contains("/etc/walkgen/test.toml"), "{e}");
+    }
+}
+
+#[test]
+fn every_process_refuses_a_bad_config_at_start() {
+    let dir = std::env::temp_dir().join(format!("wgcfg{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[daemon]\nstatus_period_ms = 0\n").unwrap();
+    for sub in ["daemon", "fake-robot", "teleop"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_walkgen"))
+            .args([sub, "--config"])
+            .arg(&bad)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{sub}: {stderr}");
+        assert!(stderr.contains("daemon.status_period_ms"), "{sub}: {stderr}");
+        assert!(stderr.contains("bad.toml"), "{sub}: {stderr}");
+    }
+    let missing = Command::new(env!("CARGO_BIN_EXE_walkgen"))
+        .args(["daemon", "--config"])
+        .arg(dir.join("none.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("none.toml"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

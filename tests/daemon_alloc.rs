@@ -1,0 +1,155 @@
+//! The daemon's tick allocates nothing: the whole tick body (receive the newest command and
+//! state from iceoryx2, replan, interpolate, publish the reference, update the statistics,
+//! publish the status) over thousands of ticks of a walk, on real iceoryx2 ports. Counted with
+//! a global allocator that counts only on this thread while armed.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::num::NonZeroU64;
+use std::path::PathBuf;
+
+use walkgen::controller;
+use walkgen::daemon::{CoreSettings, DaemonCore, DaemonCycle, DaemonPorts, Feedback};
+use walkgen::ipc::{Ipc, IpcSettings, remove_domain};
+use walkgen::msg;
+use walkgen::qp::SolverKind;
+use walkgen::robot::Robot;
+use walkgen::rt::PeriodicSchedule;
+
+struct Counting;
+
+thread_local! {
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<u64> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = ARMED.try_with(|armed| {
+        if armed.get() {
+            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+        }
+    });
+}
+
+// SAFETY: forwards to the system allocator, only counting.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+fn armed<R>(f: impl FnOnce() -> R) -> (R, u64) {
+    COUNT.with(|c| c.set(0));
+    ARMED.with(|a| a.set(true));
+    let r = f();
+    ARMED.with(|a| a.set(false));
+    (r, COUNT.with(|c| c.get()))
+}
+
+#[test]
+fn a_daemon_tick_allocates_nothing() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let robot = Robot::load(&root.join("robots/hrp2.toml")).unwrap();
+    let settings = IpcSettings {
+        domain: format!("wga{}_", std::process::id()),
+        service_prefix: "walkgen".into(),
+        root_path: Some(std::env::temp_dir().join(format!("wga{}_root", std::process::id()))),
+    };
+    struct Cleanup(IpcSettings);
+    impl Drop for Cleanup {
+        fn drop(&mut self) {
+            remove_domain(&self.0);
+        }
+    }
+    let _cleanup = Cleanup(settings.clone());
+    let ipc = Ipc::join(&settings, "daemon").unwrap();
+    let peer = Ipc::join(&settings, "peer").unwrap();
+    let commands = peer.command_sender().unwrap();
+    let states = peer.state_sender().unwrap();
+    let references = peer.reference_receiver().unwrap();
+
+    let (variables, rows) = walkgen::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
+    let core = DaemonCore::new(
+        &robot,
+        CoreSettings {
+            feedback: Feedback::Measured,
+            replan_every_tick: true,
+            weights: robot.weights,
+            state_stale_ns: 20_000_000,
+        },
+    );
+    let mut cycle = DaemonCycle::new(
+        core,
+        SolverKind::ActiveSet.build(variables, rows),
+        DaemonPorts::open(&ipc).unwrap(),
+        20,
+    );
+    let period_ns = 5_000_000;
+    let t0 = 1_000_000_000;
+    let mut schedule = PeriodicSchedule::new(NonZeroU64::new(period_ns).unwrap(), t0);
+    let mut cpu_ns = 0;
+    let mut cpu_clock = move || {
+        cpu_ns += 1_000;
+        cpu_ns
+    };
+    let command_at = |t_s: f64| controller::VelocityCommand {
+        vx_m_s: if (0.5..8.0).contains(&t_s) { 0.25 } else { 0.0 },
+        vy_m_s: 0.0,
+        wz_rad_s: if (3.0..6.0).contains(&t_s) { 0.2 } else { 0.0 },
+    };
+    let mut total = 0;
+    let mut seen_steps = 0;
+    let mut last_x = 0.0;
+    let ticks = 2400; // 12 s: start, walk, turn, stop, stand
+    for k in 0..ticks {
+        // The peers publish outside the counted window: commands at 50 Hz, a state per tick
+        // (a perfect tracker: the last reference's CoM).
+        let now_ns = t0 + k * period_ns;
+        let t_s = k as f64 * 0.005;
+        if k % 4 == 0 {
+            commands
+                .send(&msg::VelocityCommand::new(k + 1, now_ns, command_at(t_s)))
+                .unwrap();
+        }
+        if let Some(r) = references.latest().unwrap() {
+            let com = r.tracked().com.unwrap();
+            states
+                .send(&msg::ComState::new(k + 1, now_ns, msg::COM_STATE_VALID, &com, 0.814))
+                .unwrap();
+            seen_steps = r.step_index;
+            last_x = r.com_position_m[0];
+        }
+        // Jitter the wake-up a little, and overrun once.
+        let late = if k == 1500 { 2 * period_ns + 10 } else { (k % 7) * 1000 };
+        let wake = schedule.on_wake(schedule.next_target_ns() + late);
+        let ((), allocations) = armed(|| cycle.run(&wake, now_ns, &mut cpu_clock));
+        if k >= 10 {
+            total += allocations;
+        }
+    }
+    assert_eq!(total, 0, "allocations in {} ticks", ticks - 10);
+    // And the counter counts: a Vec in the armed window is seen.
+    let (v, n) = armed(|| vec![1u8; 16]);
+    assert!(n >= 1 && v.len() == 16);
+    // It did walk: steps landed, the robot moved forward, no QP failed.
+    let counters = cycle.core().counters();
+    assert!(seen_steps >= 8, "{seen_steps} steps");
+    assert!(last_x > 1.0, "walked {last_x} m");
+    assert_eq!(counters.qp_failures, 0);
+    assert!(cycle.counters().overruns >= 2);
+}

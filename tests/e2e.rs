@@ -1,0 +1,283 @@
+//! End-to-end: the real `walkgen` binaries as separate processes over real iceoryx2 services,
+//! each test on its own domain (shared memory and root path removed afterwards, even on
+//! failure), bounded in time, with no timing assertions.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+use walkgen::ipc::{Ipc, IpcSettings, remove_domain};
+use walkgen::msg;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A domain, a scratch folder and the processes of one test; everything is stopped and removed
+/// on drop.
+struct Live {
+    settings: IpcSettings,
+    dir: PathBuf,
+    children: Vec<Child>,
+}
+
+impl Live {
+    fn new(name: &str) -> Self {
+        let domain = format!("wge{}{name}_", std::process::id());
+        let dir = std::env::temp_dir().join(format!("{domain}dir"));
+        std::fs::create_dir_all(&dir).unwrap();
+        Live {
+            settings: IpcSettings {
+                domain,
+                service_prefix: "walkgen".into(),
+                root_path: Some(dir.join("iox")),
+            },
+            dir,
+            children: Vec::new(),
+        }
+    }
+
+    fn common(&self) -> Vec<String> {
+        vec![
+            "--config".into(),
+            repo().join("config/walkgen.toml").display().to_string(),
+            "--domain".into(),
+            self.settings.domain.clone(),
+            "--ipc-root".into(),
+            self.settings.root_path.as_ref().unwrap().display().to_string(),
+        ]
+    }
+
+    /// Starts `walkgen ARGS --config .. --domain ..`, stderr to `<dir>/<log>.log`; returns
+    /// its index.
+    fn start(&mut self, args: &[&str], log: &str) -> usize {
+        let file = std::fs::File::create(self.dir.join(format!("{log}.log"))).unwrap();
+        let child = Command::new(env!("CARGO_BIN_EXE_walkgen"))
+            .args(args)
+            .args(self.common())
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(file)
+            .spawn()
+            .unwrap();
+        self.children.push(child);
+        self.children.len() - 1
+    }
+
+    fn log(&self, log: &str) -> String {
+        std::fs::read_to_string(self.dir.join(format!("{log}.log"))).unwrap_or_default()
+    }
+
+    /// SIGTERM, then up to `timeout` for the exit (SIGKILL after it).
+    fn terminate(&mut self, i: usize, timeout: Duration) -> ExitStatus {
+        signal(&self.children[i], libc::SIGTERM);
+        wait_for(&mut self.children[i], timeout)
+    }
+
+    /// SIGKILL and reap (a zombie would keep its iceoryx2 node alive).
+    fn kill(&mut self, i: usize) {
+        let _ = self.children[i].kill();
+        let _ = self.children[i].wait();
+    }
+
+    fn report(&self, name: &str) -> serde_json::Value {
+        let path = self.dir.join(name);
+        let text = std::fs::read_to_string(&path)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        serde_json::from_str(&text).unwrap()
+    }
+
+    fn path(&self, name: &str) -> String {
+        self.dir.join(name).display().to_string()
+    }
+}
+
+impl Drop for Live {
+    fn drop(&mut self) {
+        for child in &mut self.children {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+        remove_domain(&self.settings);
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+fn signal(child: &Child, sig: libc::c_int) {
+    // SAFETY: kill(2) on a child that has not been reaped.
+    unsafe { libc::kill(child.id() as libc::pid_t, sig) };
+}
+
+fn wait_for(child: &mut Child, timeout: Duration) -> ExitStatus {
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status;
+        }
+        if start.elapsed() > timeout {
+            let _ = child.kill();
+            return child.wait().unwrap();
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Waits (bounded) until `done` holds for a received reference; returns the last one seen.
+fn watch_references(
+    rx: &walkgen::ipc::Receiver<msg::WalkingReference>,
+    timeout: Duration,
+    mut done: impl FnMut(&msg::WalkingReference) -> bool,
+) -> Option<msg::WalkingReference> {
+    let start = Instant::now();
+    let mut last = None;
+    while start.elapsed() < timeout {
+        rx.wait(Duration::from_millis(50));
+        let mut hit = false;
+        rx.drain(|r| {
+            hit |= done(r);
+            last = Some(*r);
+        })
+        .unwrap();
+        if hit {
+            break;
+        }
+    }
+    last
+}
+
+fn scenario(dir: &Path, name: &str, text: &str) -> String {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path.display().to_string()
+}
+
+fn demo(live: &Live, scenario_path: &str) -> serde_json::Value {
+    let out = live.dir.join("demo");
+    let status = Command::new(env!("CARGO_BIN_EXE_walkgen"))
+        .args(["demo", "--config"])
+        .arg(repo().join("config/walkgen.toml"))
+        .args(["--scenario", scenario_path, "--out"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .unwrap();
+    let logs: String = ["daemon", "fake-robot", "teleop"]
+        .iter()
+        .map(|n| std::fs::read_to_string(out.join(format!("{n}.log"))).unwrap_or_default())
+        .collect();
+    assert!(status.success(), "walkgen demo failed: {status}\n{logs}");
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    let rows = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    assert!(rows.lines().count() > 1000, "too few trajectory rows");
+    serde_json::from_str(&text).unwrap()
+}
+
+#[test]
+fn the_demo_walks_the_commanded_distance_without_violation() {
+    let live = Live::new("walk");
+    let path = scenario(
+        &live.dir,
+        "walk.toml",
+        "duration_s = 9.0\n[[command]]\nt_s = 0.5\nvx = 0.3\n[[command]]\nt_s = 5.5\nvx = 0.0\n",
+    );
+    let s = demo(&live, &path);
+    assert_eq!(s["fallen"], false, "{s}");
+    assert_eq!(s["violations"], 0, "{s}");
+    assert_eq!(s["qp_failures"], 0, "{s}");
+    assert_eq!(s["final"]["support"], "DS", "{s}");
+    // 0.3 m/s for 5 s, with the start and the stop (the offline run of the same command
+    // walks 1.45 m).
+    let x = s["final"]["com_m"][0].as_f64().unwrap();
+    let y = s["final"]["com_m"][1].as_f64().unwrap();
+    assert!((1.15..1.8).contains(&x) && y.abs() < 0.05, "ended at ({x}, {y})");
+    assert!(s["steps"].as_u64().unwrap() >= 6, "{s}");
+    assert!(s["min_cop_margin_m"].as_f64().unwrap() > 0.0, "{s}");
+    assert!(s["ipc_latency_us"]["p50"].as_f64().unwrap() > 0.0, "{s}");
+}
+
+#[test]
+fn the_demo_absorbs_a_push_by_stepping() {
+    let live = Live::new("push");
+    let path = scenario(
+        &live.dir,
+        "push.toml",
+        "duration_s = 9.0\n[[command]]\nt_s = 0.5\nvx = 0.2\n[[command]]\nt_s = 6.0\nvx = 0.0\n\
+         [[push]]\nt_s = 3.0\ndvy = 0.1\n",
+    );
+    let s = demo(&live, &path);
+    assert_eq!(s["pushes"], 1, "{s}");
+    assert_eq!(s["fallen"], false, "{s}");
+    assert_eq!(s["violations"], 0, "{s}");
+    assert_eq!(s["final"]["support"], "DS", "{s}");
+    // Pushed to the left, the robot ends left of its straight line.
+    let y = s["final"]["com_m"][1].as_f64().unwrap();
+    assert!(y > 0.02, "final lateral position {y}");
+}
+
+#[test]
+fn a_killed_fake_robot_is_replaced_and_the_walk_goes_on() {
+    let mut live = Live::new("kill");
+    let ipc = Ipc::join(&live.settings, "e2e").unwrap();
+    let refs = ipc.reference_receiver().unwrap();
+    let daemon = live.start(&["daemon", "--report", &live.path("daemon.json")], "daemon");
+    let first = live.start(&["fake-robot"], "robot1");
+    let teleop = live.start(&["teleop", "--vx", "0.2", "--duration-s", "60"], "teleop");
+    // Walk until a few steps have landed.
+    let r = watch_references(&refs, Duration::from_secs(30), |r| r.step_index >= 3)
+        .expect("no reference");
+    assert!(r.step_index >= 3, "not walking: {r:?}\n{}", live.log("daemon"));
+    live.kill(first);
+    let x_at_kill = r.com_position_m[0];
+    let second = live.start(&["fake-robot", "--report", &live.path("robot2.json")], "robot2");
+    let r = watch_references(&refs, Duration::from_secs(30), |r| {
+        r.step_index >= 7 && r.state_seq > 0 && r.flags & msg::REFERENCE_FROM_MODEL == 0
+    })
+    .expect("no reference after the restart");
+    assert!(r.step_index >= 7, "the walk stopped: {r:?}");
+    assert!(r.com_position_m[0] > x_at_kill + 0.3, "{r:?}");
+    assert!(
+        live.log("robot2").contains("starting from its newest reference"),
+        "{}",
+        live.log("robot2")
+    );
+    assert!(live.terminate(teleop, Duration::from_secs(10)).success());
+    assert!(live.terminate(daemon, Duration::from_secs(20)).success());
+    assert!(live.terminate(second, Duration::from_secs(10)).success());
+    let report = live.report("robot2.json");
+    assert_eq!(report["fallen"], false, "{report}");
+    assert_eq!(report["violations"], 0, "{report}");
+    assert!(report["touchdowns"].as_u64().unwrap() >= 3, "{report}");
+}
+
+#[test]
+fn sigterm_while_walking_stops_in_double_support_then_exits_0() {
+    let mut live = Live::new("term");
+    let ipc = Ipc::join(&live.settings, "e2e").unwrap();
+    let refs = ipc.reference_receiver().unwrap();
+    let daemon = live.start(&["daemon", "--report", &live.path("daemon.json")], "daemon");
+    let robot = live.start(&["fake-robot", "--report", &live.path("robot.json")], "robot");
+    let teleop = live.start(&["teleop", "--vx", "0.3", "--duration-s", "60"], "teleop");
+    let r = watch_references(&refs, Duration::from_secs(30), |r| {
+        r.phase == msg::phase::SINGLE && r.step_index >= 2
+    })
+    .expect("no reference");
+    assert_eq!(r.phase, msg::phase::SINGLE, "not walking");
+    // The teleop keeps commanding 0.3 m/s: the stop comes from the signal alone.
+    signal(&live.children[daemon], libc::SIGTERM);
+    let last = watch_references(&refs, Duration::from_secs(20), |r| {
+        r.phase == msg::phase::STANDING && r.flags & msg::REFERENCE_STOPPING != 0
+    })
+    .expect("no reference after SIGTERM");
+    assert_eq!(last.phase, msg::phase::STANDING, "{last:?}");
+    assert!(last.flags & msg::REFERENCE_STOPPING != 0);
+    assert!(last.step_index > r.step_index, "no stopping steps");
+    let status = wait_for(&mut live.children[daemon], Duration::from_secs(20));
+    assert!(status.success(), "{status}\n{}", live.log("daemon"));
+    assert_eq!(live.report("daemon.json")["exit"], "stopped");
+    assert!(live.terminate(teleop, Duration::from_secs(10)).success());
+    assert!(live.terminate(robot, Duration::from_secs(10)).success());
+    let report = live.report("robot.json");
+    assert_eq!(report["fallen"], false, "{report}");
+    assert_eq!(report["violations"], 0, "{report}");
+}
