@@ -1,0 +1,417 @@
+//! `docs/messages.md` is the wire contract for C++ and Python programs. This test parses its
+//! message tables and its constants table and checks them against the Rust definitions in
+//! `walkgen::msg`: type names, sizes, alignments, every field's offset and size, the C and Rust
+//! type columns, that the fields tile each struct without a gap (so no field is left out), and
+//! every constant's value. A change on either side alone fails here.
+
+use std::collections::BTreeMap;
+use std::mem::{align_of, offset_of, size_of};
+
+use iceoryx2::prelude::ZeroCopySend;
+use walkgen::msg::{
+    self, ComState, DaemonStatus, FootReference, PlannedFootstep, Push, VelocityCommand,
+    WalkingReference, WindowStats,
+};
+
+/// One documented field.
+#[derive(Debug, Clone, PartialEq)]
+struct DocField {
+    offset: usize,
+    name: String,
+    c_type: String,
+    rust_type: String,
+}
+
+/// One documented message.
+#[derive(Debug, Default)]
+struct DocMessage {
+    type_name: Option<String>,
+    size: Option<usize>,
+    alignment: Option<usize>,
+    fields: Vec<DocField>,
+}
+
+/// What the Rust side says about one struct.
+struct Actual {
+    type_name: &'static str,
+    size: usize,
+    alignment: usize,
+    /// (name, offset, size), in declaration order.
+    fields: Vec<(&'static str, usize, usize)>,
+}
+
+fn size_of_field<T, F>(_: fn(&T) -> &F) -> usize {
+    size_of::<F>()
+}
+
+/// The layout of `$ty` from the compiler: every listed field with `offset_of!` and its size.
+macro_rules! actual {
+    ($ty:ty { $($field:ident),+ $(,)? }) => {
+        Actual {
+            // SAFETY: `type_name` is an `unsafe fn` of the trait only because implementors
+            // promise it is unique; calling it has no precondition.
+            type_name: unsafe { <$ty as ZeroCopySend>::type_name() },
+            size: size_of::<$ty>(),
+            alignment: align_of::<$ty>(),
+            fields: vec![$((
+                stringify!($field),
+                offset_of!($ty, $field),
+                size_of_field::<$ty, _>(|s| &s.$field),
+            )),+],
+        }
+    };
+}
+
+fn actual_layouts() -> BTreeMap<&'static str, Actual> {
+    BTreeMap::from([
+        (
+            "VelocityCommand",
+            actual!(VelocityCommand {
+                version,
+                flags,
+                seq,
+                stamp_ns,
+                vx_m_s,
+                vy_m_s,
+                wz_rad_s
+            }),
+        ),
+        (
+            "ComState",
+            actual!(ComState {
+                version,
+                flags,
+                seq,
+                stamp_ns,
+                position_m,
+                velocity_m_s,
+                acceleration_m_s2
+            }),
+        ),
+        (
+            "FootReference",
+            actual!(FootReference {
+                position_m,
+                yaw_rad,
+                velocity_m_s,
+                reserved
+            }),
+        ),
+        (
+            "PlannedFootstep",
+            actual!(PlannedFootstep {
+                position_m,
+                yaw_rad,
+                touchdown_in_s,
+                foot,
+                reserved
+            }),
+        ),
+        (
+            "WalkingReference",
+            actual!(WalkingReference {
+                version,
+                flags,
+                seq,
+                stamp_ns,
+                tick,
+                state_stamp_ns,
+                state_seq,
+                solve_us,
+                com_position_m,
+                com_velocity_m_s,
+                com_acceleration_m_s2,
+                cop_m,
+                trunk_yaw_rad,
+                trunk_yaw_rate_rad_s,
+                left_foot,
+                right_foot,
+                phase,
+                support,
+                step_index,
+                footstep_count,
+                footsteps
+            }),
+        ),
+        (
+            "Push",
+            actual!(Push {
+                version,
+                flags,
+                seq,
+                stamp_ns,
+                delta_velocity_m_s
+            }),
+        ),
+        (
+            "WindowStats",
+            actual!(WindowStats {
+                p50_us,
+                p99_us,
+                max_us
+            }),
+        ),
+        (
+            "DaemonStatus",
+            actual!(DaemonStatus {
+                version,
+                mode,
+                seq,
+                stamp_ns,
+                ticks,
+                overruns,
+                qp_failures,
+                fallbacks,
+                rejected_inputs,
+                solve_time,
+                tick_time,
+                tick_lateness,
+                rt_setup,
+                last_error
+            }),
+        ),
+    ])
+}
+
+/// Every constant of the contract with its Rust value.
+fn actual_constants() -> BTreeMap<&'static str, u64> {
+    BTreeMap::from([
+        ("MESSAGE_VERSION", msg::MESSAGE_VERSION as u64),
+        ("MAX_PLANNED_FOOTSTEPS", msg::MAX_PLANNED_FOOTSTEPS as u64),
+        ("COM_STATE_VALID", msg::COM_STATE_VALID as u64),
+        ("COM_STATE_FALLEN", msg::COM_STATE_FALLEN as u64),
+        ("REFERENCE_REPLANNED", msg::REFERENCE_REPLANNED as u64),
+        ("REFERENCE_PLAN_STALE", msg::REFERENCE_PLAN_STALE as u64),
+        ("REFERENCE_FROM_MODEL", msg::REFERENCE_FROM_MODEL as u64),
+        ("REFERENCE_STOPPING", msg::REFERENCE_STOPPING as u64),
+        ("REFERENCE_FELL_BACK", msg::REFERENCE_FELL_BACK as u64),
+        ("foot::BOTH", msg::foot::BOTH as u64),
+        ("foot::LEFT", msg::foot::LEFT as u64),
+        ("foot::RIGHT", msg::foot::RIGHT as u64),
+        ("phase::STANDING", msg::phase::STANDING as u64),
+        ("phase::STARTING", msg::phase::STARTING as u64),
+        ("phase::SINGLE", msg::phase::SINGLE as u64),
+        ("phase::DOUBLE", msg::phase::DOUBLE as u64),
+        ("mode::STANDING", msg::mode::STANDING as u64),
+        ("mode::WALKING", msg::mode::WALKING as u64),
+        ("mode::STOPPING", msg::mode::STOPPING as u64),
+        ("mode::FAULT", msg::mode::FAULT as u64),
+        ("error_code::NONE", msg::error_code::NONE as u64),
+        ("error_code::QP_INFEASIBLE", msg::error_code::QP_INFEASIBLE as u64),
+        (
+            "error_code::QP_ITERATION_LIMIT",
+            msg::error_code::QP_ITERATION_LIMIT as u64,
+        ),
+        ("error_code::QP_NON_FINITE", msg::error_code::QP_NON_FINITE as u64),
+        (
+            "error_code::QP_SOLVER_FAILURE",
+            msg::error_code::QP_SOLVER_FAILURE as u64,
+        ),
+        (
+            "error_code::COMMAND_REJECTED",
+            msg::error_code::COMMAND_REJECTED as u64,
+        ),
+        (
+            "error_code::STATE_REJECTED",
+            msg::error_code::STATE_REJECTED as u64,
+        ),
+    ])
+}
+
+fn doc_text() -> String {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/messages.md");
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// The cells of a table row `| a | b | ... |`, trimmed, with backticks removed.
+fn cells(line: &str) -> Vec<String> {
+    let inner = line.trim().trim_start_matches('|').trim_end_matches('|');
+    inner
+        .split('|')
+        .map(|c| c.trim().replace('`', ""))
+        .collect()
+}
+
+fn parse_usize(what: &str, text: &str) -> usize {
+    text.trim()
+        .parse()
+        .unwrap_or_else(|_| panic!("docs/messages.md: {what}: {text:?} is not a number"))
+}
+
+/// The message sections (`### Name` under `## Messages`) and the constants table
+/// (`| constant | value | meaning |` under `## Constants`).
+fn parse_doc(text: &str) -> (BTreeMap<String, DocMessage>, BTreeMap<String, u64>) {
+    let mut messages: BTreeMap<String, DocMessage> = BTreeMap::new();
+    let mut constants = BTreeMap::new();
+    let mut section = String::new();
+    let mut current: Option<String> = None;
+    for line in text.lines() {
+        if let Some(h) = line.strip_prefix("## ") {
+            section = h.trim().to_string();
+            current = None;
+            continue;
+        }
+        if section == "Messages" {
+            if let Some(h) = line.strip_prefix("### ") {
+                let name = h.trim().replace('`', "");
+                assert!(
+                    !messages.contains_key(&name),
+                    "docs/messages.md: {name} documented twice"
+                );
+                messages.insert(name.clone(), DocMessage::default());
+                current = Some(name);
+                continue;
+            }
+            if line.starts_with("#### ") {
+                current = None;
+                continue;
+            }
+            let Some(name) = &current else { continue };
+            let m = messages.get_mut(name).expect("current message");
+            if let Some(v) = line.strip_prefix("- type name:") {
+                m.type_name = Some(v.trim().replace('`', ""));
+            } else if let Some(v) = line.strip_prefix("- size:") {
+                m.size = Some(parse_usize(&format!("{name} size"), v));
+            } else if let Some(v) = line.strip_prefix("- alignment:") {
+                m.alignment = Some(parse_usize(&format!("{name} alignment"), v));
+            } else if line.starts_with('|') {
+                let c = cells(line);
+                // Header and separator rows have no number in the first cell.
+                if let Ok(offset) = c[0].parse::<usize>() {
+                    assert_eq!(c.len(), 6, "docs/messages.md: {name}: row {line:?}");
+                    m.fields.push(DocField {
+                        offset,
+                        name: c[1].clone(),
+                        c_type: c[2].clone(),
+                        rust_type: c[3].clone(),
+                    });
+                }
+            }
+        } else if section == "Constants" && line.starts_with('|') {
+            let c = cells(line);
+            if c.len() >= 2
+                && let Ok(value) = c[1].parse::<u64>()
+            {
+                assert!(
+                    constants.insert(c[0].clone(), value).is_none(),
+                    "docs/messages.md: constant {} documented twice",
+                    c[0]
+                );
+            }
+        }
+    }
+    (messages, constants)
+}
+
+/// Size in bytes of a documented Rust type (`u32`, `[f64; 3]`, `FootReference`, ...), using
+/// the documented sizes of the nested structs.
+fn rust_type_size(ty: &str, doc: &BTreeMap<String, DocMessage>) -> usize {
+    let ty = ty.trim();
+    if let Some(inner) = ty.strip_prefix('[').and_then(|t| t.strip_suffix(']')) {
+        let (elem, n) = inner
+            .split_once(';')
+            .unwrap_or_else(|| panic!("bad array type {ty:?}"));
+        return rust_type_size(elem, doc) * parse_usize(ty, n);
+    }
+    match ty {
+        "u8" | "i8" => 1,
+        "u16" | "i16" => 2,
+        "u32" | "i32" | "f32" => 4,
+        "u64" | "i64" | "f64" => 8,
+        other => doc
+            .get(other)
+            .and_then(|m| m.size)
+            .unwrap_or_else(|| panic!("docs/messages.md: unknown Rust type {other:?}")),
+    }
+}
+
+/// The C type matching a documented Rust type.
+fn c_type_of(rust: &str) -> String {
+    let rust = rust.trim();
+    if let Some(inner) = rust.strip_prefix('[').and_then(|t| t.strip_suffix(']')) {
+        let (elem, n) = inner.split_once(';').expect("array type");
+        return format!("{}[{}]", c_type_of(elem), n.trim());
+    }
+    match rust {
+        "u8" => "uint8_t".into(),
+        "u16" => "uint16_t".into(),
+        "u32" => "uint32_t".into(),
+        "u64" => "uint64_t".into(),
+        "i32" => "int32_t".into(),
+        "i64" => "int64_t".into(),
+        "f32" => "float".into(),
+        "f64" => "double".into(),
+        other => other.into(),
+    }
+}
+
+#[test]
+fn every_message_is_documented_with_its_exact_layout() {
+    let text = doc_text();
+    let (doc, _) = parse_doc(&text);
+    let actual = actual_layouts();
+    let documented: Vec<&str> = doc.keys().map(String::as_str).collect();
+    let expected: Vec<&str> = actual.keys().copied().collect();
+    assert_eq!(
+        documented, expected,
+        "docs/messages.md documents other messages than walkgen::msg has"
+    );
+    for (name, a) in &actual {
+        let d = &doc[*name];
+        assert_eq!(
+            d.type_name.as_deref(),
+            Some(a.type_name),
+            "{name}: type name"
+        );
+        assert_eq!(d.size, Some(a.size), "{name}: size");
+        assert_eq!(d.alignment, Some(a.alignment), "{name}: alignment");
+        let doc_names: Vec<&str> = d.fields.iter().map(|f| f.name.as_str()).collect();
+        let rust_names: Vec<&str> = a.fields.iter().map(|f| f.0).collect();
+        assert_eq!(doc_names, rust_names, "{name}: fields and their order");
+        let mut end = 0;
+        for (f, &(field, offset, size)) in d.fields.iter().zip(&a.fields) {
+            assert_eq!(f.offset, offset, "{name}::{field}: offset");
+            assert_eq!(
+                rust_type_size(&f.rust_type, &doc),
+                size,
+                "{name}::{field}: the documented Rust type {:?} has another size",
+                f.rust_type
+            );
+            assert_eq!(
+                f.c_type,
+                c_type_of(&f.rust_type),
+                "{name}::{field}: C type does not match the Rust type"
+            );
+            assert_eq!(
+                offset, end,
+                "{name}::{field}: a gap before this field (padding or an undocumented field)"
+            );
+            end = offset + size;
+        }
+        assert_eq!(
+            end, a.size,
+            "{name}: the documented fields do not fill the struct (padding or a missing field)"
+        );
+    }
+}
+
+#[test]
+fn every_constant_is_documented_with_its_value() {
+    let (_, doc) = parse_doc(&doc_text());
+    let actual: BTreeMap<String, u64> = actual_constants()
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect();
+    assert_eq!(doc, actual, "docs/messages.md constants vs walkgen::msg");
+}
+
+#[test]
+fn the_parser_sees_every_table_row() {
+    // Guards the parser itself: a table row that it skipped would hide a mismatch.
+    let (doc, constants) = parse_doc(&doc_text());
+    let rows: usize = doc.values().map(|m| m.fields.len()).sum();
+    let expected: usize = actual_layouts().values().map(|a| a.fields.len()).sum();
+    assert_eq!(rows, expected);
+    assert_eq!(constants.len(), actual_constants().len());
+    assert_eq!(size_of::<WalkingReference>(), 624);
+}
