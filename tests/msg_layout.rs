@@ -197,12 +197,18 @@ fn actual_constants() -> BTreeMap<&'static str, u64> {
         ("mode::STOPPING", msg::mode::STOPPING as u64),
         ("mode::FAULT", msg::mode::FAULT as u64),
         ("error_code::NONE", msg::error_code::NONE as u64),
-        ("error_code::QP_INFEASIBLE", msg::error_code::QP_INFEASIBLE as u64),
+        (
+            "error_code::QP_INFEASIBLE",
+            msg::error_code::QP_INFEASIBLE as u64,
+        ),
         (
             "error_code::QP_ITERATION_LIMIT",
             msg::error_code::QP_ITERATION_LIMIT as u64,
         ),
-        ("error_code::QP_NON_FINITE", msg::error_code::QP_NON_FINITE as u64),
+        (
+            "error_code::QP_NON_FINITE",
+            msg::error_code::QP_NON_FINITE as u64,
+        ),
         (
             "error_code::QP_SOLVER_FAILURE",
             msg::error_code::QP_SOLVER_FAILURE as u64,
