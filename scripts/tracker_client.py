@@ -368,7 +368,14 @@ def main(argv=None) -> int:
     out = sys.stdout
     try:
         while not stop:
-            woken = reference.listener.timed_wait(iox2.Duration.from_millis(100))
+            try:
+                reference.listener.timed_wait(iox2.Duration.from_millis(100))
+            except iox2.ListenerWaitError as e:
+                # SIGINT/SIGTERM interrupt the wait (InterruptSignal): end the run like our
+                # handler does; anything else is a real error.
+                if stop or "Interrupt" in str(e):
+                    break
+                raise
             # Drain even without a wake-up: the history sample of a late join, and the status
             # topic, arrive without a notification of the reference topic.
             for r in reference.drain():
@@ -391,7 +398,6 @@ def main(argv=None) -> int:
                       f"(domain {args.domain}) for {args.timeout_s} s; {received} received",
                       file=sys.stderr)
                 return 2
-            del woken
     except VersionError as e:
         print(f"tracker_client.py: {e}", file=sys.stderr)
         return 3
@@ -406,3 +412,5 @@ if __name__ == "__main__":
     except RuntimeError as e:
         print(f"tracker_client.py: iceoryx2: {e}", file=sys.stderr)
         sys.exit(1)
+    except KeyboardInterrupt:
+        sys.exit(0)
