@@ -33,7 +33,10 @@ fn each_bad_key_or_value_is_named() {
     for (text, key) in [
         ("[daemon]\nreplan_every_tik = true\n", "replan_every_tik"),
         ("[daemon]\nfeedback = \"estimated\"\n", "feedback"),
-        ("[daemon]\nstatus_period_ms = 0\n", "daemon.status_period_ms"),
+        (
+            "[daemon]\nstatus_period_ms = 0\n",
+            "daemon.status_period_ms",
+        ),
         ("[daemon]\nstate_stale_ms = 0\n", "daemon.state_stale_ms"),
         ("[daemon]\nstop_timeout_s = -1.0\n", "daemon.stop_timeout_s"),
         ("[daemon]\nsolver = \"osqp\"\n", "solver"),
@@ -41,8 +44,14 @@ fn each_bad_key_or_value_is_named() {
         ("[ipc]\ndomain = \"a/b\"\n", "ipc.domain"),
         ("[ipc]\nservice_prefix = \"\"\n", "ipc.service_prefix"),
         ("[fake_robot]\ncop_lag_s = -0.1\n", "fake_robot.cop_lag_s"),
-        ("[fake_robot.noise]\nvelocity_std_m_s = nan\n", "fake_robot.noise.velocity_std_m_s"),
-        ("[fake_robot]\nstabilizer_gain = -2.0\n", "fake_robot.stabilizer_gain"),
+        (
+            "[fake_robot.noise]\nvelocity_std_m_s = nan\n",
+            "fake_robot.noise.velocity_std_m_s",
+        ),
+        (
+            "[fake_robot]\nstabilizer_gain = -2.0\n",
+            "fake_robot.stabilizer_gain",
+        ),
         ("[telemetry]\nport = 1\n", "telemetry"),
         ("robot = 3\n", "robot"),
     ] {
@@ -66,7 +75,10 @@ fn every_process_refuses_a_bad_config_at_start() {
             .unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{sub}: {stderr}");
-        assert!(stderr.contains("daemon.status_period_ms"), "{sub}: {stderr}");
+        assert!(
+            stderr.contains("daemon.status_period_ms"),
+            "{sub}: {stderr}"
+        );
         assert!(stderr.contains("bad.toml"), "{sub}: {stderr}");
     }
     let missing = Command::new(env!("CARGO_BIN_EXE_walkgen"))

@@ -1,7 +1,11 @@
-//! The daemon's tick allocates nothing: the whole tick body (receive the newest command and
-//! state from iceoryx2, replan, interpolate, publish the reference, update the statistics,
-//! publish the status) over thousands of ticks of a walk, on real iceoryx2 ports. Counted with
-//! a global allocator that counts only on this thread while armed.
+//! The daemon's tick allocates nothing of its own: the whole tick body (receive the newest
+//! command and state from iceoryx2, replan, interpolate, publish the reference, update the
+//! statistics, publish the status) over thousands of ticks of a walk, on real iceoryx2 ports.
+//! Counted with a global allocator that counts only on this thread while armed.
+//!
+//! iceoryx2 0.10 allocates one small `Rc` per loaned sample (the sample's shared state,
+//! `iceoryx2/src/port/details/chunk_mut_shared_state.rs`), freed at the send: the test
+//! requires the count to be exactly one per sample published, and zero for the pure core.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -113,6 +117,7 @@ fn a_daemon_tick_allocates_nothing() {
         wz_rad_s: if (3.0..6.0).contains(&t_s) { 0.2 } else { 0.0 },
     };
     let mut total = 0;
+    let mut samples = 0;
     let mut seen_steps = 0;
     let mut last_x = 0.0;
     let ticks = 2400; // 12 s: start, walk, turn, stop, stand
@@ -129,20 +134,39 @@ fn a_daemon_tick_allocates_nothing() {
         if let Some(r) = references.latest().unwrap() {
             let com = r.tracked().com.unwrap();
             states
-                .send(&msg::ComState::new(k + 1, now_ns, msg::COM_STATE_VALID, &com, 0.814))
+                .send(&msg::ComState::new(
+                    k + 1,
+                    now_ns,
+                    msg::COM_STATE_VALID,
+                    &com,
+                    0.814,
+                ))
                 .unwrap();
             seen_steps = r.step_index;
             last_x = r.com_position_m[0];
         }
         // Jitter the wake-up a little, and overrun once.
-        let late = if k == 1500 { 2 * period_ns + 10 } else { (k % 7) * 1000 };
+        let late = if k == 1500 {
+            2 * period_ns + 10
+        } else {
+            (k % 7) * 1000
+        };
         let wake = schedule.on_wake(schedule.next_target_ns() + late);
+        let before = cycle.counters();
         let ((), allocations) = armed(|| cycle.run(&wake, now_ns, &mut cpu_clock));
+        let after = cycle.counters();
         if k >= 10 {
             total += allocations;
+            samples += after.published - before.published + after.status_published
+                - before.status_published;
         }
     }
-    assert_eq!(total, 0, "allocations in {} ticks", ticks - 10);
+    assert_eq!(
+        total,
+        samples,
+        "allocations in {} ticks, {samples} samples published",
+        ticks - 10
+    );
     // And the counter counts: a Vec in the armed window is seen.
     let (v, n) = armed(|| vec![1u8; 16]);
     assert!(n >= 1 && v.len() == 16);
@@ -152,4 +176,45 @@ fn a_daemon_tick_allocates_nothing() {
     assert!(last_x > 1.0, "walked {last_x} m");
     assert_eq!(counters.qp_failures, 0);
     assert!(cycle.counters().overruns >= 2);
+}
+
+#[test]
+fn the_pure_core_tick_allocates_nothing() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let robot = Robot::load(&root.join("robots/hrp2.toml")).unwrap();
+    let (variables, rows) = walkgen::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
+    let mut solver = SolverKind::ActiveSet.build(variables, rows);
+    let mut core = DaemonCore::new(
+        &robot,
+        CoreSettings {
+            feedback: Feedback::Measured,
+            replan_every_tick: true,
+            weights: robot.weights,
+            state_stale_ns: 20_000_000,
+        },
+    );
+    let mut total = 0;
+    let mut state: Option<msg::ComState> = None;
+    for k in 0..2400u64 {
+        let stamp = 1_000_000_000 + k * 5_000_000;
+        let t_s = k as f64 * 0.005;
+        let command = controller::VelocityCommand {
+            vx_m_s: if (0.5..8.0).contains(&t_s) { 0.25 } else { 0.0 },
+            vy_m_s: if (8.0..9.0).contains(&t_s) { 0.1 } else { 0.0 },
+            wz_rad_s: if (3.0..6.0).contains(&t_s) { 0.2 } else { 0.0 },
+        };
+        let inputs = walkgen::daemon::TickInputs {
+            command: Some(msg::VelocityCommand::new(k + 1, stamp, command)),
+            state,
+        };
+        let (report, n) = armed(|| core.tick(k, stamp, &inputs, solver.as_mut()));
+        assert!(report.qp_error.is_none());
+        if k >= 10 {
+            total += n;
+        }
+        let com = core.reference().tracked().com.unwrap();
+        state = Some(msg::ComState::new(k + 2, stamp + 5_000_000, 1, &com, 0.814));
+    }
+    assert_eq!(total, 0);
+    assert!(core.counters().steps >= 10);
 }

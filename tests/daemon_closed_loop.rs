@@ -28,6 +28,20 @@ fn closed_loop(
     command: impl Fn(f64) -> controller::VelocityCommand,
     duration_s: f64,
 ) -> Run {
+    closed_loop_pushed(
+        robot, settings, feedback, every_tick, command, duration_s, None,
+    )
+}
+
+fn closed_loop_pushed(
+    robot: &Robot,
+    settings: FakeRobotSettings,
+    feedback: Feedback,
+    every_tick: bool,
+    command: impl Fn(f64) -> controller::VelocityCommand,
+    duration_s: f64,
+    push: Option<(f64, walkgen::geometry::Vec2)>,
+) -> Run {
     let (variables, rows) = walkgen::lmpc::qp_size_bounds(robot, robot.timing.horizon_samples);
     let mut solver = SolverKind::ActiveSet.build(variables, rows);
     let mut core = DaemonCore::new(
@@ -53,6 +67,11 @@ fn closed_loop(
         };
         core.tick(tick, stamp, &inputs, solver.as_mut());
         let r = *core.reference();
+        if let Some((t_push, dv)) = push
+            && (t_push / dt).round() as u64 == tick
+        {
+            body.push(dv);
+        }
         let estimate = body.step(&r.tracked(), dt);
         state = msg::ComState::new(
             tick + 2,
@@ -180,4 +199,35 @@ fn commands_between_two_samples_walk_the_thesis_scenario_cleanly() {
     assert_eq!(run.qp_failures, 0);
     assert!(s.min_cop_margin_m > 0.02, "{s:?}");
     assert!(run.steps >= 20 && run.standing, "{} steps", run.steps);
+}
+
+#[test]
+fn pushes_at_every_phase_of_a_step_are_absorbed() {
+    // 0.05 m/s sideways either way and 0.1 m/s forward, at ten instants spread over a step
+    // (0.8 s) of a 0.2 m/s walk. (A 0.1 m/s push to the left early in a right single support
+    // is not recoverable within HRP-2's step polygon: the robot falls, and the fake robot
+    // says so.)
+    let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
+    for dv in [(0.0, 0.05), (0.0, -0.05), (0.1, 0.0)] {
+        for i in 0..10 {
+            let t = 2.0 + i as f64 * 0.08;
+            let run = closed_loop_pushed(
+                &robot,
+                FakeRobotSettings::default(),
+                Feedback::Measured,
+                true,
+                |t| controller::VelocityCommand {
+                    vx_m_s: if (0.5..6.0).contains(&t) { 0.2 } else { 0.0 },
+                    ..Default::default()
+                },
+                9.0,
+                Some((t, walkgen::geometry::Vec2::new(dv.0, dv.1))),
+            );
+            let s = &run.robot_stats;
+            assert!(
+                !s.fallen && s.cop_violations + s.unreachable_steps == 0 && run.standing,
+                "push {dv:?} at {t} s: {s:?}"
+            );
+        }
+    }
 }

@@ -1,7 +1,10 @@
 //! One control tick with its I/O: read the newest command and state from their topics, run
 //! the [`DaemonCore`], publish the reference, keep the timing statistics and publish the status
-//! when due. Everything here is preallocated; a tick allocates nothing, formats nothing and
-//! never waits (receiving and sending on iceoryx2 are non-blocking).
+//! when due. Everything here is preallocated and nothing formats or waits (receiving and
+//! sending on iceoryx2 are non-blocking). The one allocation left is iceoryx2's: in 0.10 every
+//! loaned sample allocates a small `Rc` for its shared state
+//! (`port/details/chunk_mut_shared_state.rs`), freed when the sample is sent; see
+//! `tests/daemon_alloc.rs`.
 
 use crate::ipc::{Ipc, IpcError, Receiver, Sender};
 use crate::msg::{self, DaemonStatus, MESSAGE_VERSION, WalkingReference, WindowStats};
@@ -70,6 +73,8 @@ pub struct EdgeCounters {
     pub ipc_errors: u64,
     /// References published.
     pub published: u64,
+    /// Status messages published.
+    pub status_published: u64,
 }
 
 /// The tick body and its state.
@@ -221,6 +226,7 @@ impl DaemonCycle {
 
     fn publish_status(&mut self, stamp_ns: u64) {
         self.status_seq += 1;
+        self.counters.status_published += 1;
         let status = self.status(stamp_ns);
         if self.ports.status.send(&status).is_err() {
             self.counters.ipc_errors += 1;

@@ -99,9 +99,13 @@ impl Recorder {
             let index = self.footsteps.len();
             self.push_footstep(index, foot, t_s, pose(foot_of(r, foot)));
         }
-        if r.tick.is_multiple_of(self.per_sample) {
+        // A reference holds the plan at the end of its tick: the CoP of sample tick `r.tick`
+        // came with the previous reference, the support at that sample with this one.
+        if r.tick.is_multiple_of(self.per_sample)
+            && let Some(p) = self.previous.filter(|p| p.tick + 1 == r.tick)
+        {
             let region = self.sample_region(r, landed_support);
-            let margin = region.signed_distance(crate::geometry::Vec2::new(r.cop_m[0], r.cop_m[1]));
+            let margin = region.signed_distance(crate::geometry::Vec2::new(p.cop_m[0], p.cop_m[1]));
             self.min_cop_margin_m = self.min_cop_margin_m.min(margin);
         }
         let solve_us = (r.flags & msg::REFERENCE_REPLANNED != 0).then_some(r.solve_us);

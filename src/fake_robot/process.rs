@@ -91,7 +91,13 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
     let mut body = FakeRobot::new(&robot, config.fake_robot, com0);
     let mut seq = 1;
     states
-        .send(&msg::ComState::new(seq, monotonic_now_ns(), COM_STATE_VALID, &com0, z_m))
+        .send(&msg::ComState::new(
+            seq,
+            monotonic_now_ns(),
+            COM_STATE_VALID,
+            &com0,
+            z_m,
+        ))
         .map_err(|e| e.to_string())?;
     tracing::info!(domain = %config.ipc.domain, "walkgen fake-robot running");
 
