@@ -5,9 +5,6 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
-
 use walkgen::controller::{VelocityCommand, WalkingController};
 use walkgen::gait::SupportPhase;
 use walkgen::geometry::{Vec2, rotate};
@@ -17,34 +14,11 @@ use walkgen::robot::Robot;
 use walkgen::sim::plant::LipmPlant;
 use walkgen::sim::runner::initial_configuration;
 
-/// Counts every allocation, zeroed allocation and reallocation made by this test binary.
-struct Counting;
-
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc_zeroed(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+mod alloc_counter;
+use alloc_counter::armed;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: alloc_counter::Counting = alloc_counter::Counting;
 
 /// Ticks before counting starts (standing: the first replans).
 const WARM_UP_TICKS: u64 = 10;
@@ -82,7 +56,7 @@ fn a_controller_tick_allocates_nothing_after_construction() {
     let dt = robot.timing.control_period_s;
     let total_ticks = 4400;
 
-    let mut before = 0;
+    let mut allocations = 0;
     let (mut touchdowns, mut final_steps, mut failures, mut fallbacks) = (0, 0, 0, 0);
     let (mut walking_replans, mut walking_replans_with_steps) = (0, 0);
     let mut max_trunk_yaw: f64 = 0.0;
@@ -90,39 +64,40 @@ fn a_controller_tick_allocates_nothing_after_construction() {
     let mut sideways_start = (Vec2::zeros(), 0.0);
     let mut sideways_end = Vec2::zeros();
     for tick in 0..total_ticks {
-        if tick == WARM_UP_TICKS {
-            before = ALLOCATIONS.load(Ordering::Relaxed);
-        }
-        let command = command_at(tick);
-        if let Some(td) = ctrl.advance(tick) {
-            touchdowns += 1;
-            final_steps += usize::from(td.final_step);
-        }
-        match ctrl.replan(tick, plant.state(), command, solver.as_mut()) {
-            Ok(info) => {
-                fallbacks += usize::from(info.fell_back);
-                if command.is_walking() {
-                    walking_replans += 1;
-                    walking_replans_with_steps += usize::from(!ctrl.planned_steps().is_empty());
-                }
+        let ((), n) = armed(|| {
+            let command = command_at(tick);
+            if let Some(td) = ctrl.advance(tick) {
+                touchdowns += 1;
+                final_steps += usize::from(td.final_step);
             }
-            Err(_) => failures += 1,
+            match ctrl.replan(tick, plant.state(), command, solver.as_mut()) {
+                Ok(info) => {
+                    fallbacks += usize::from(info.fell_back);
+                    if command.is_walking() {
+                        walking_replans += 1;
+                        walking_replans_with_steps += usize::from(!ctrl.planned_steps().is_empty());
+                    }
+                }
+                Err(_) => failures += 1,
+            }
+            let reference = ctrl.reference(tick);
+            max_trunk_yaw = max_trunk_yaw.max(reference.trunk_yaw_rad);
+            let position = Vec2::new(plant.state().x[0], plant.state().y[0]);
+            if tick == SIDEWAYS.start {
+                sideways_start = (position, reference.trunk_yaw_rad);
+            } else if tick == SIDEWAYS.end {
+                sideways_end = position;
+            }
+            plant.step(reference.jerk_m_s3, dt);
+        });
+        if tick >= WARM_UP_TICKS {
+            allocations += n;
         }
-        let reference = ctrl.reference(tick);
-        max_trunk_yaw = max_trunk_yaw.max(reference.trunk_yaw_rad);
-        let position = Vec2::new(plant.state().x[0], plant.state().y[0]);
-        if tick == SIDEWAYS.start {
-            sideways_start = (position, reference.trunk_yaw_rad);
-        } else if tick == SIDEWAYS.end {
-            sideways_end = position;
-        }
-        plant.step(reference.jerk_m_s3, dt);
     }
-    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
 
     // The counter sees allocations (so a zero below means something).
-    let probe = std::hint::black_box(vec![0u8; 64]);
-    assert!(ALLOCATIONS.load(Ordering::Relaxed) > before + allocations);
+    let (probe, seen) = armed(|| std::hint::black_box(vec![0u8; 64]));
+    assert!(seen >= 1);
     drop(probe);
 
     // The walk really happened: every replan solved by the active set, steps planned and

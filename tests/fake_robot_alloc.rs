@@ -1,9 +1,6 @@
 //! The fake robot allocates nothing per step: a counting global allocator watches it track
 //! the references of a real walk (standing, single and double supports, touchdowns, a push).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
-
 use walkgen::controller::{VelocityCommand, WalkingController};
 use walkgen::fake_robot::{FakeRobot, FakeRobotSettings, TrackedReference};
 use walkgen::geometry::Vec2;
@@ -11,29 +8,11 @@ use walkgen::qp::SolverKind;
 use walkgen::robot::Robot;
 use walkgen::sim::runner::initial_configuration;
 
-/// Counts every allocation and reallocation made by this test binary.
-struct Counting;
-
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+mod alloc_counter;
+use alloc_counter::armed;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: alloc_counter::Counting = alloc_counter::Counting;
 
 #[test]
 fn stepping_allocates_nothing_after_construction() {
@@ -68,14 +47,14 @@ fn stepping_allocates_nothing_after_construction() {
         .collect();
 
     let mut fake = FakeRobot::new(&robot, FakeRobotSettings::default(), com0);
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    for (k, reference) in references.iter().enumerate() {
-        if k == 600 {
-            fake.push(Vec2::new(0.0, 0.05));
+    let ((), allocations) = armed(|| {
+        for (k, reference) in references.iter().enumerate() {
+            if k == 600 {
+                fake.push(Vec2::new(0.0, 0.05));
+            }
+            fake.step(reference, dt);
         }
-        fake.step(reference, dt);
-    }
-    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    });
     let stats = fake.stats();
     assert!(stats.touchdowns >= 4, "the walk stepped: {stats:?}");
     assert_eq!(

@@ -3,38 +3,17 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
-
 use nalgebra::DVector;
 use walkgen::qp::{ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpProblem};
 use walkgen::robot::Robot;
 use walkgen::sim::Scenario;
 use walkgen::sim::qp_log::record_qps;
 
-/// Counts every allocation and reallocation made by this test binary.
-struct Counting;
-
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+mod alloc_counter;
+use alloc_counter::{armed, unarmed};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: alloc_counter::Counting = alloc_counter::Counting;
 
 #[test]
 fn solving_allocates_nothing_after_construction() {
@@ -48,21 +27,19 @@ fn solving_allocates_nothing_after_construction() {
     let mut solver = ActiveSetSolver::new(ActiveSetSettings::default());
     let mut x = DVector::zeros(n_max);
     let mut warm = 0;
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    for qp in &problems {
-        if x.len() != qp.num_variables() {
-            // Resizing the caller's vector is the caller's allocation, not the solver's.
-            let pause = ALLOCATIONS.load(Ordering::Relaxed);
-            x = DVector::zeros(qp.num_variables());
-            ALLOCATIONS.store(pause, Ordering::Relaxed);
+    let ((), allocations) = armed(|| {
+        for qp in &problems {
+            if x.len() != qp.num_variables() {
+                // Resizing the caller's vector is the caller's allocation, not the solver's.
+                unarmed(|| x = DVector::zeros(qp.num_variables()));
+            }
+            let report = solver.solve_into(qp, &mut x).expect("solves");
+            warm += usize::from(report.warm_started);
         }
-        let report = solver.solve_into(qp, &mut x).expect("solves");
-        warm += usize::from(report.warm_started);
-    }
-    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    });
     // The counter sees allocations (so a zero below means something).
-    let probe = std::hint::black_box(vec![0u8; 64]);
-    assert!(ALLOCATIONS.load(Ordering::Relaxed) > before + allocations);
+    let (probe, seen) = armed(|| std::hint::black_box(vec![0u8; 64]));
+    assert!(seen >= 1);
     drop(probe);
     assert!(problems.len() > 3000, "{} QPs", problems.len());
     assert!(warm > problems.len() / 2, "{warm} warm starts");
