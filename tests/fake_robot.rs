@@ -67,7 +67,9 @@ fn run(
             };
             qp_failures += usize::from(ctrl.replan(tick, estimate, c, solver.as_mut()).is_err());
         }
-        let reference = TrackedReference::from(&ctrl.reference(tick));
+        // As the daemon publishes it: the plan at the end of this tick, the target the
+        // tracker is to reach by the next one.
+        let reference = TrackedReference::from(&ctrl.reference(tick + 1));
         last_support = reference.support;
         let planned = reference.com.expect("the controller sends its CoM");
         let truth = fake.true_state();

@@ -42,7 +42,7 @@ fn stepping_allocates_nothing_after_construction() {
                 ctrl.replan(tick, com, command, solver.as_mut())
                     .expect("solves");
             }
-            TrackedReference::from(&ctrl.reference(tick))
+            TrackedReference::from(&ctrl.reference(tick + 1))
         })
         .collect();
 

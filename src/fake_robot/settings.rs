@@ -30,11 +30,11 @@ pub enum FakeRobotSettingsError {
 #[serde(deny_unknown_fields)]
 pub struct FakeRobotSettings {
     /// Time constant of the first-order lag with which the actual CoP follows the referenced
-    /// one, seconds (0: perfect tracking, the reference held over the tick). Default 0, the
-    /// assumption of the LMPC, which does not model the tracker: closed loop with replans every
-    /// 0.1 s, a 0.3 m/s walk of HRP-2 survives 2 ms of lag but falls with 5 ms (measured; the
-    /// CoP crosses ~0.25 m in each 0.1 s double support, so a lag of tau leaves it ~2.5 tau m/s
-    /// behind). Set it to test how the controller copes with a slower tracker.
+    /// one (which ramps over each tick to the new reference), seconds; 0 is perfect tracking.
+    /// Default 0, the assumption of the LMPC, which does not model the tracker. Measured with
+    /// the daemon's core replanning every tick from the measured state, a 0.3 m/s walk of
+    /// HRP-2 survives 10 ms of lag without noise and 5 ms with the default noise
+    /// (`tests/daemon_closed_loop.rs`); replanning every 0.1 s it falls from a few ms.
     #[serde(default = "FakeRobotSettings::default_cop_lag_s")]
     pub cop_lag_s: f64,
     /// Gain `k` of the robot's own stabilizer on the capture point (DCM): the CoP it realizes
