@@ -301,3 +301,50 @@ fn sigterm_while_walking_stops_in_double_support_then_exits_0() {
     assert_eq!(report["fallen"], false, "{report}");
     assert_eq!(report["violations"], 0, "{report}");
 }
+
+#[test]
+fn the_keyboard_teleop_publishes_what_is_typed() {
+    // A real terminal: `script` (util-linux) runs the teleop on a pseudo-terminal and types.
+    let live = Live::new("keys");
+    let ipc = Ipc::join(&live.settings, "e2e").unwrap();
+    let commands = ipc.command_receiver().unwrap();
+    let teleop = format!(
+        "{} teleop {}",
+        env!("CARGO_BIN_EXE_walkgen"),
+        live.common().join(" ")
+    );
+    let mut child = Command::new("script")
+        .args(["-qfc", &teleop, "/dev/null"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("script(1) from util-linux");
+    let mut keys = child.stdin.take().unwrap();
+    let mut seen = Vec::new();
+    let mut type_and_collect = |bytes: &[u8], seen: &mut Vec<msg::VelocityCommand>| {
+        use std::io::Write;
+        keys.write_all(bytes).unwrap();
+        keys.flush().unwrap();
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_millis(700) {
+            commands.wait(Duration::from_millis(50));
+            commands.drain(|c| seen.push(*c)).unwrap();
+        }
+    };
+    type_and_collect(b"", &mut seen); // the teleop starts
+    type_and_collect(b"ww", &mut seen);
+    type_and_collect(b"\x1b[D", &mut seen); // left arrow: turn left
+    type_and_collect(b"x", &mut seen);
+    let status = wait_for(&mut child, Duration::from_secs(10));
+    assert!(status.success(), "{status}");
+    let has = |vx: f64, wz: f64| {
+        seen.iter()
+            .any(|c| (c.vx_m_s - vx).abs() < 1e-9 && (c.wz_rad_s - wz).abs() < 1e-9)
+    };
+    assert!(has(0.10, 0.0), "no vx 0.1 after 'ww': {seen:?}");
+    assert!(has(0.10, 0.1), "no turn after the left arrow");
+    let last = seen.last().expect("no command");
+    assert_eq!((last.vx_m_s, last.vy_m_s, last.wz_rad_s), (0.0, 0.0, 0.0));
+    assert!(seen.windows(2).all(|w| w[1].seq > w[0].seq));
+}

@@ -103,7 +103,7 @@ pub fn run_keyboard(ipc: &Ipc, step: &keys::KeyStep) -> Result<(), String> {
     let mut buf = [0u8; 64];
     let mut last_publish = Instant::now() - PUBLISH_PERIOD;
     'outer: loop {
-        let n = term.read(&mut buf);
+        let n = term.read(&mut buf, PUBLISH_PERIOD.as_millis() as i32);
         keys_read.clear();
         keys::decode(&buf[..n], &mut keys_read);
         for &key in &keys_read {
