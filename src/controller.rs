@@ -146,6 +146,8 @@ struct ActivePlan {
     /// integrated once at the replan so that a tick only integrates within its interval.
     boundaries: Vec<ComState>,
     plan: LmpcPlan,
+    /// The foot and touchdown tick of the plan's first footstep.
+    first_landing: Option<(Foot, u64)>,
 }
 
 impl ActivePlan {
@@ -157,6 +159,7 @@ impl ActivePlan {
             first_ticks: 0,
             boundaries: Vec::with_capacity(horizon + 1),
             plan: LmpcPlan::with_capacity(horizon, steps),
+            first_landing: None,
         }
     }
 
@@ -320,37 +323,41 @@ impl WalkingController {
     }
 
     /// The footsteps of the active plan with their feet and touchdown times counted from
-    /// `tick` (control period `tick_s`), soonest first. Steps alternate feet from the swinging
-    /// (or first swinging) foot at the gait's step period.
+    /// `tick` (control period `tick_s`), soonest first: the plan's first footstep lands at the
+    /// touchdown the plan was made for, the next ones alternate feet at the gait's step
+    /// period.
     pub fn planned_footsteps(
         &self,
         tick: u64,
         tick_s: f64,
     ) -> impl Iterator<Item = PlannedStep> + '_ {
-        let (first_foot, first_land) = match self.gait.phase() {
-            SupportPhase::Single {
-                support, land_tick, ..
-            } => (support.other(), land_tick),
-            SupportPhase::Double { support, lift_tick }
-            | SupportPhase::Starting { support, lift_tick } => {
-                (support.other(), lift_tick + self.ticks.single_support)
-            }
-            SupportPhase::Standing => (Foot::Left, tick),
-        };
-        let steps: &[Pose2] = match self.gait.phase() {
-            SupportPhase::Standing => &[],
+        let steps: &[Pose2] = match (self.gait.phase(), self.plan.first_landing) {
+            (SupportPhase::Standing, _) | (_, None) => &[],
             _ => self.planned_steps(),
         };
-        let period = self.ticks.step_period();
-        steps.iter().enumerate().map(move |(j, pose)| PlannedStep {
-            foot: if j % 2 == 0 {
-                first_foot
-            } else {
-                first_foot.other()
-            },
-            pose: *pose,
-            touchdown_in_s: (first_land + j as u64 * period).saturating_sub(tick) as f64 * tick_s,
-        })
+        let (first_foot, first_land) = self.plan.first_landing.unwrap_or((Foot::Left, tick));
+        let period = self.ticks.step_period().max(1);
+        // Steps of a plan older than the last touchdown (a replan failed or was not due) have
+        // partly landed already: those are left out.
+        let landed = if tick >= first_land {
+            ((tick - first_land) / period + 1) as usize
+        } else {
+            0
+        };
+        steps
+            .iter()
+            .enumerate()
+            .skip(landed)
+            .map(move |(j, pose)| PlannedStep {
+                foot: if j % 2 == 0 {
+                    first_foot
+                } else {
+                    first_foot.other()
+                },
+                pose: *pose,
+                touchdown_in_s: (first_land + j as u64 * period).saturating_sub(tick) as f64
+                    * tick_s,
+            })
     }
 
     /// The support phase after the last [`Self::advance`].
@@ -551,6 +558,7 @@ impl WalkingController {
             }
         }
         self.plan.start(tick, first_ticks, per, dt, com);
+        self.plan.first_landing = preview.steps.first().map(|s| (s.foot, s.land_tick));
         let end = self.plan.boundaries[self.plan.boundaries.len() - 1];
         let span = model.sample_time_s(self.horizon - 1);
         Ok(ReplanInfo {

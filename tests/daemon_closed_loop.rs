@@ -231,3 +231,29 @@ fn pushes_at_every_phase_of_a_step_are_absorbed() {
         }
     }
 }
+
+#[test]
+fn an_overrun_over_a_sample_does_not_swallow_its_replan() {
+    let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
+    let (variables, rows) = walkgen::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
+    let mut solver = SolverKind::ActiveSet.build(variables, rows);
+    let mut core = DaemonCore::new(
+        &robot,
+        CoreSettings {
+            feedback: Feedback::Model,
+            replan_every_tick: false,
+            weights: robot.weights,
+            state_stale_ns: 20_000_000,
+        },
+    );
+    let inputs = TickInputs::default();
+    for tick in [0, 1, 19] {
+        core.tick(tick, tick * 5_000_000, &inputs, solver.as_mut());
+    }
+    assert_eq!(core.counters().replans, 1);
+    // Ticks 20 (a sample) and 21 are skipped: tick 22 replans in their place.
+    core.tick(22, 22 * 5_000_000, &inputs, solver.as_mut());
+    assert_eq!(core.counters().replans, 2);
+    core.tick(23, 23 * 5_000_000, &inputs, solver.as_mut());
+    assert_eq!(core.counters().replans, 2);
+}

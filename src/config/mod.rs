@@ -155,10 +155,13 @@ impl WalkgenConfig {
                 format!("must be in [1, 10000] ms, got {}", d.state_stale_ms),
             );
         }
-        if !d.stop_timeout_s.is_finite() || !(0.0..=600.0).contains(&d.stop_timeout_s) {
+        if !d.stop_timeout_s.is_finite() || !(1.0..=600.0).contains(&d.stop_timeout_s) {
             return invalid(
                 "daemon.stop_timeout_s",
-                format!("must be in [0, 600] s, got {}", d.stop_timeout_s),
+                format!(
+                    "must be in [1, 600] s (a stop takes a few steps), got {}",
+                    d.stop_timeout_s
+                ),
             );
         }
         if self.ipc.domain.is_empty() || self.ipc.domain.contains('/') {

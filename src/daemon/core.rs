@@ -234,11 +234,18 @@ impl DaemonCore {
         let (start, state_stamp_ns, state_seq) = match (self.settings.feedback, fresh) {
             (Feedback::Measured, Some(s)) => {
                 // Position and velocity are measured; the acceleration, that is the CoP (2.39),
-                // is the plan's own input and stays continuous with it.
+                // is the plan's own input and stays continuous with it. The state is carried
+                // from the time it is valid at (its stamp) to this tick's, along that
+                // acceleration: a late or missing sample costs an extrapolation, not a jump.
                 let mut measured = s.horizontal();
                 let model = self.model_state(tick);
-                measured.x[2] = model.x[2];
-                measured.y[2] = model.y[2];
+                let age_s = stamp_ns.saturating_sub(s.stamp_ns) as f64 * 1e-9;
+                for (axis, plan) in [(&mut measured.x, &model.x), (&mut measured.y, &model.y)] {
+                    let a = plan[2];
+                    axis[0] += axis[1] * age_s + 0.5 * a * age_s * age_s;
+                    axis[1] += a * age_s;
+                    axis[2] = a;
+                }
                 (measured, s.stamp_ns, s.seq)
             }
             _ => {
@@ -250,7 +257,9 @@ impl DaemonCore {
             replanned: false,
             qp_error: None,
         };
-        if self.settings.replan_every_tick || tick.is_multiple_of(self.ctrl.ticks_per_sample()) {
+        // Every tick, or at each MPC sample, including one an overrun skipped.
+        let per = self.ctrl.ticks_per_sample();
+        if self.settings.replan_every_tick || (first..=tick).any(|t| t.is_multiple_of(per)) {
             report.replanned = true;
             self.counters.replans += 1;
             flags |= REFERENCE_REPLANNED;

@@ -75,6 +75,15 @@ pub struct DaemonReport {
 /// Runs the daemon until a signal and the stop that follows; writes `report` if given.
 pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<DaemonExit, String> {
     let robot = Robot::load(&config.robot).map_err(|e| e.to_string())?;
+    let period_ms = robot.timing.control_period_s * 1e3;
+    if (config.daemon.state_stale_ms as f64) < 2.0 * period_ms {
+        return Err(format!(
+            "key `daemon.state_stale_ms`: {} ms is shorter than two control periods of {} \
+             ({period_ms} ms each): every measured state would be stale",
+            config.daemon.state_stale_ms,
+            config.robot.display()
+        ));
+    }
     let (variables, rows) = crate::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
     let solver = config.daemon.solver.build(variables, rows);
     let core = DaemonCore::new(

@@ -77,7 +77,11 @@ fn spawn(
 
 /// Sends SIGTERM and waits up to `timeout`; kills after that. Returns the exit code.
 fn terminate(child: &mut Child, timeout: Duration) -> Option<i32> {
-    // SAFETY: kill(2) on the pid of a child we have not reaped yet.
+    if let Ok(Some(status)) = child.try_wait() {
+        return status.code();
+    }
+    // SAFETY: kill(2) on the pid of a child that has not been reaped (try_wait just said it
+    // still runs), so the pid cannot have been reused.
     unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
     let start = Instant::now();
     while start.elapsed() < timeout {
@@ -98,6 +102,10 @@ fn read_report<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, String>
 
 /// Runs the demo; see the module documentation.
 pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), String> {
+    // Ctrl-C ends the demo through the normal path, so the children are stopped and the
+    // shared memory is removed.
+    crate::daemon::signals::install()
+        .map_err(|e| format!("cannot install the signal handlers: {e}"))?;
     let config = WalkgenConfig::load(config_path).map_err(|e| e.to_string())?;
     let scenario = Scenario::load(scenario_path).map_err(|e| e.to_string())?;
     let robot = Robot::load(&config.robot).map_err(|e| e.to_string())?;
@@ -165,6 +173,9 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
                 ));
             }
         }
+        if crate::daemon::signals::stop_requested() {
+            return Err("interrupted".into());
+        }
         if start.elapsed() > START_TIMEOUT {
             return Err(format!(
                 "no reference computed from a robot state within {} s; see the logs in {}",
@@ -208,8 +219,26 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
                 recorder.footsteps.len().saturating_sub(2)
             );
         }
-        let teleop_done = children.0[2].1.try_wait().ok().flatten().is_some();
-        if teleop_done && scenario_over_at.is_none() {
+        if crate::daemon::signals::stop_requested() {
+            return Err("interrupted".into());
+        }
+        for (name, child) in &mut children.0[..2] {
+            if let Ok(Some(s)) = child.try_wait() {
+                return Err(format!(
+                    "walkgen {name} exited during the run ({s}); see {}",
+                    out.join(format!("{name}.log")).display()
+                ));
+            }
+        }
+        if scenario_over_at.is_none()
+            && let Ok(Some(status)) = children.0[2].1.try_wait()
+        {
+            if !status.success() {
+                return Err(format!(
+                    "walkgen teleop failed ({status}); see {}",
+                    out.join("teleop.log").display()
+                ));
+            }
             scenario_over_at = Some(Instant::now());
         }
         if let Some(at) = scenario_over_at {

@@ -75,7 +75,7 @@ impl Recorder {
     /// A reference was received. The first one sets time zero and the initial feet.
     pub fn on_reference(&mut self, r: &WalkingReference) {
         let dt = self.robot.timing.control_period_s;
-        let tick0 = *self.tick0.get_or_insert(r.tick);
+        let tick0 = *self.tick0.get_or_insert(r.tick + 1);
         if let Some(p) = &self.previous {
             if r.tick <= p.tick {
                 return; // a repeat (history) or out of order
@@ -86,7 +86,8 @@ impl Recorder {
                 self.push_footstep(index, foot, 0.0, pose(foot_of(r, foot)));
             }
         }
-        let t_s = (r.tick - tick0) as f64 * dt;
+        // The reference's values are the plan at the end of its tick.
+        let t_s = (r.tick + 1 - tick0) as f64 * dt;
         let landed_support = match &self.previous {
             Some(p) if p.phase == phase::SINGLE && r.phase != phase::SINGLE => {
                 foot_from_code(p.support)

@@ -157,6 +157,8 @@ pub struct FakeRobot {
     stabilizer_gain: f64,
     /// Capture point of the last reference (the target for now), metres.
     reference_capture_m: Option<Vec2>,
+    /// The robot's control period, s.
+    control_period_s: f64,
 }
 
 impl FakeRobot {
@@ -173,6 +175,7 @@ impl FakeRobot {
             stats: FakeRobotStats::new(),
             stabilizer_gain: settings.stabilizer_gain,
             reference_capture_m: None,
+            control_period_s: robot.timing.control_period_s,
         }
     }
 
@@ -188,8 +191,11 @@ impl FakeRobot {
         self.check_cop(t, reference, feet);
         self.check_touchdown(t, reference);
         let mut cop_m = reference.cop_m;
+        // The last reference's capture point is the target for now only when no reference
+        // was missed in between.
         if let Some(xi_ref) = self.reference_capture_m
             && self.stabilizer_gain > 0.0
+            && dt_s <= 1.5 * self.control_period_s
         {
             cop_m += (self.body.capture_point_m() - xi_ref) * self.stabilizer_gain;
         }

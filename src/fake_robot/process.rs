@@ -51,7 +51,8 @@ pub struct FakeRobotReport {
     pub bad_versions: u64,
     /// Smallest signed distance of a referenced CoP to the real support polygon, m.
     pub min_cop_margin_m: f64,
-    /// From publishing a state to receiving the reference computed from it, µs.
+    /// From publishing a state to receiving the reference computed from it, µs (includes
+    /// the wait for the daemon's next tick).
     pub ipc_latency_us: Percentiles,
     /// From the daemon's tick wake-up to receiving its reference, µs.
     pub reference_delivery_us: Percentiles,
@@ -74,6 +75,7 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
     // its newest reference (the topic's history) says where the robot is.
     let (half_sitting, _, _) = initial_configuration(&robot);
     let mut last_tick: Option<u64> = None;
+    let mut last_stamp_ns = 0;
     let mut com0 = half_sitting;
     if references.wait(RESYNC_WAIT)
         && let Some(r) = references.latest().map_err(|e| e.to_string())?
@@ -81,6 +83,7 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
     {
         com0 = r.tracked().com.unwrap_or(half_sitting);
         last_tick = Some(r.tick);
+        last_stamp_ns = r.stamp_ns;
         tracing::info!(
             tick = r.tick,
             x_m = com0.x[0],
@@ -103,8 +106,9 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
 
     let mut latency = LatencyHistogram::new();
     let mut delivery = LatencyHistogram::new();
-    // Stamps of the states published, to match a reference's `state_stamp_ns`.
-    let mut sent: VecDeque<u64> = VecDeque::with_capacity(64);
+    // Stamps of the states published and when they were published, to match a reference's
+    // `state_stamp_ns`.
+    let mut sent: VecDeque<(u64, u64)> = VecDeque::with_capacity(64);
     let (mut gaps, mut bad_versions, mut pushes_applied) = (0, 0, 0);
     let mut received: Vec<WalkingReference> = Vec::with_capacity(16);
     let mut was_fallen = false;
@@ -126,15 +130,23 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
                 bad_versions += 1;
                 continue;
             }
-            delivery.record_ns(now.saturating_sub(r.stamp_ns));
-            if r.state_stamp_ns != 0 && sent.contains(&r.state_stamp_ns) {
-                latency.record_ns(now.saturating_sub(r.state_stamp_ns));
+            // A repeat (the history after our own restart) is no newer than the last one; a
+            // restarted daemon counts its ticks from 0 again but stamps them later.
+            if r.stamp_ns <= last_stamp_ns {
+                continue;
             }
             let ticks = match last_tick {
                 Some(t) if r.tick > t => r.tick - t,
-                Some(_) => continue, // a repeated or older reference (history after restart)
-                None => 1,
+                _ => 1,
             };
+            last_stamp_ns = r.stamp_ns;
+            delivery.record_ns(now.saturating_sub(r.stamp_ns));
+            if r.state_stamp_ns != 0
+                && let Some(&(_, published_ns)) =
+                    sent.iter().find(|(stamp, _)| *stamp == r.state_stamp_ns)
+            {
+                latency.record_ns(now.saturating_sub(published_ns));
+            }
             if ticks > 1 {
                 gaps += 1;
             }
@@ -146,7 +158,9 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
                 tracing::error!(t_s = estimate.time_s, "the robot fell");
             }
             seq += 1;
-            let stamp = monotonic_now_ns();
+            // The state is stamped with the time it is valid at: the end of the tick the
+            // reference was for.
+            let stamp = r.stamp_ns + (ticks as f64 * tick_s * 1e9) as u64;
             let flags = COM_STATE_VALID | if fallen { COM_STATE_FALLEN } else { 0 };
             states
                 .send(&msg::ComState::new(seq, stamp, flags, &estimate.com, z_m))
@@ -154,7 +168,7 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
             if sent.len() == sent.capacity() {
                 sent.pop_front();
             }
-            sent.push_back(stamp);
+            sent.push_back((stamp, monotonic_now_ns()));
         }
     }
 

@@ -59,8 +59,8 @@ pub struct TrackedReference {
     pub right: FootState,
     /// Which feet carry the robot.
     pub support: TrackedSupport,
-    /// The planned CoM state, when the planner sends it (the fake robot does not use it: it
-    /// tracks the CoP).
+    /// The planned CoM state, when the planner sends it (the fake robot tracks the CoP; only
+    /// its optional stabilizer compares its capture point with this one).
     pub com: Option<ComState>,
 }
 
