@@ -57,7 +57,8 @@ pub struct ComState {
     pub flags: u32,
     /// Sequence number, from 1.
     pub seq: u64,
-    /// When the state was estimated, ns of `CLOCK_MONOTONIC`.
+    /// The time the state is valid at, ns of `CLOCK_MONOTONIC` (the daemon carries the state
+    /// from there to its tick).
     pub stamp_ns: u64,
     /// CoM position (x, y, z), m.
     pub position_m: [f64; 3],
