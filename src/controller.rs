@@ -572,6 +572,12 @@ impl WalkingController {
         })
     }
 
+    /// The CoM state the plan in force predicts at `tick` (the initial state before the first
+    /// plan): the model state of the daemon's `feedback = "model"`.
+    pub fn planned_com(&self, tick: u64) -> ComState {
+        self.plan_state(tick).0
+    }
+
     /// CoM state and jerk of the plan at `tick`.
     fn plan_state(&self, tick: u64) -> (ComState, Vec2) {
         let p = &self.plan;

@@ -8,7 +8,6 @@ use serde::Deserialize;
 
 use crate::controller::{ComState, VelocityCommand, WalkingController};
 use crate::gait::SupportPhase;
-use crate::msg::convert::ReferenceHeader;
 use crate::msg::{
     self, REFERENCE_FELL_BACK, REFERENCE_FROM_MODEL, REFERENCE_PLAN_STALE, REFERENCE_REPLANNED,
     REFERENCE_STOPPING, WalkingReference, error_code, mode,
@@ -288,25 +287,23 @@ impl DaemonCore {
         // The reference is the plan at the end of this tick: the state the tracker is to
         // reach by the next one (the plan at `tick` itself is where the robot already is).
         let reference = self.ctrl.reference(tick + 1);
-        let header = ReferenceHeader {
-            seq: 0,
-            stamp_ns,
-            tick,
-            state_stamp_ns,
-            state_seq,
-            solve_us: 0.0,
-            flags,
-            step_index: self.counters.steps as u32,
-        };
         let steps = self.ctrl.planned_footsteps(tick, self.tick_s);
-        self.reference
-            .fill(&header, &reference, self.com_height_m, steps);
+        let out = &mut self.reference;
+        out.fill(&reference, self.com_height_m, steps);
+        out.seq = 0;
+        out.solve_us = 0.0;
+        out.stamp_ns = stamp_ns;
+        out.tick = tick;
+        out.state_stamp_ns = state_stamp_ns;
+        out.state_seq = state_seq;
+        out.flags = flags;
+        out.step_index = self.counters.steps as u32;
         report
     }
 
     /// The CoM state the current plan predicts at `tick` (the initial state until a plan
     /// exists).
     fn model_state(&self, tick: u64) -> ComState {
-        self.ctrl.reference(tick).com
+        self.ctrl.planned_com(tick)
     }
 }

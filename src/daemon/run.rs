@@ -162,9 +162,7 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<DaemonExit, 
             }
             .into(),
         };
-        let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
-        std::fs::write(path, text + "\n")
-            .map_err(|e| format!("{}: cannot write the report: {e}", path.display()))?;
+        crate::sim::output::write_json_report(path, &report)?;
     }
     Ok(exit)
 }

@@ -197,9 +197,7 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         "walkgen fake-robot stopped"
     );
     if let Some(path) = report {
-        let text = serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?;
-        std::fs::write(path, text + "\n")
-            .map_err(|e| format!("{}: cannot write the report: {e}", path.display()))?;
+        crate::sim::output::write_json_report(path, &out)?;
     }
     Ok(out)
 }

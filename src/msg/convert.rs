@@ -95,27 +95,6 @@ pub struct PlannedStep {
     pub touchdown_in_s: f64,
 }
 
-/// Identification of a reference on the wire: its counters and stamps.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct ReferenceHeader {
-    /// Sequence number.
-    pub seq: u64,
-    /// Stamp of the tick, ns.
-    pub stamp_ns: u64,
-    /// Control tick index.
-    pub tick: u64,
-    /// Stamp of the state it was computed from, ns (0: none).
-    pub state_stamp_ns: u64,
-    /// Sequence number of that state (0: none).
-    pub state_seq: u64,
-    /// QP solve time of this tick, µs (0: no replan).
-    pub solve_us: f64,
-    /// `REFERENCE_*` flags.
-    pub flags: u32,
-    /// Footsteps landed so far.
-    pub step_index: u32,
-}
-
 fn foot_reference(f: &FootState) -> FootReference {
     FootReference {
         position_m: [f.pose.position_m.x, f.pose.position_m.y, f.height_m],
@@ -153,25 +132,17 @@ impl WalkingReference {
         }
     }
 
-    /// Writes `reference` (CoM at height `com_height_m`) and up to
-    /// [`MAX_PLANNED_FOOTSTEPS`] of `steps` into `self`, in place.
+    /// Writes the plan's values of `reference` (CoM at height `com_height_m`) and up to
+    /// [`MAX_PLANNED_FOOTSTEPS`] of `steps` into `self`, in place; the counters, stamps and
+    /// flags are the caller's to set.
     pub fn fill(
         &mut self,
-        header: &ReferenceHeader,
         reference: &Reference,
         com_height_m: f64,
         steps: impl IntoIterator<Item = PlannedStep>,
     ) {
         let com = &reference.com;
         self.version = MESSAGE_VERSION;
-        self.flags = header.flags;
-        self.seq = header.seq;
-        self.stamp_ns = header.stamp_ns;
-        self.tick = header.tick;
-        self.state_stamp_ns = header.state_stamp_ns;
-        self.state_seq = header.state_seq;
-        self.solve_us = header.solve_us;
-        self.step_index = header.step_index;
         self.com_position_m = [com.x[0], com.y[0], com_height_m];
         self.com_velocity_m_s = [com.x[1], com.y[1], 0.0];
         self.com_acceleration_m_s2 = [com.x[2], com.y[2], 0.0];
@@ -201,12 +172,6 @@ impl WalkingReference {
             *slot = PlannedFootstep::default();
         }
         self.footstep_count = count as u32;
-    }
-
-    /// The planned footsteps in use.
-    pub fn planned(&self) -> &[PlannedFootstep] {
-        let n = (self.footstep_count as usize).min(MAX_PLANNED_FOOTSTEPS);
-        &self.footsteps[..n]
     }
 }
 
