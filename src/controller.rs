@@ -578,6 +578,15 @@ impl WalkingController {
         self.plan_state(tick).0
     }
 
+    /// True when `tick` lies past the horizon of the plan in force (never before the first
+    /// plan: the initial standing state needs none).
+    pub fn plan_expired(&self, tick: u64) -> bool {
+        let p = &self.plan;
+        p.valid
+            && tick.saturating_sub(p.start_tick)
+                >= p.first_ticks + (self.horizon as u64 - 1) * self.ticks.per_sample
+    }
+
     /// CoM state and jerk of the plan at `tick`.
     fn plan_state(&self, tick: u64) -> (ComState, Vec2) {
         let p = &self.plan;

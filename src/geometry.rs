@@ -201,6 +201,24 @@ impl ConvexPolygon {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// The point of the polygon closest to `p`: `p` itself inside, else its projection on the
+    /// nearest edge.
+    pub fn closest_point(&self, p: Vec2) -> Vec2 {
+        if self.signed_distance(p) >= 0.0 {
+            return p;
+        }
+        let n = self.vertices.len();
+        (0..n)
+            .map(|i| {
+                let (a, b) = (self.vertices[i], self.vertices[(i + 1) % n]);
+                let edge = b - a;
+                let t = ((p - a).dot(&edge) / edge.norm_squared()).clamp(0.0, 1.0);
+                a + edge * t
+            })
+            .min_by(|u, v| (u - p).norm_squared().total_cmp(&(v - p).norm_squared()))
+            .unwrap_or(p)
+    }
+
     /// True when `p` lies inside or within `tolerance_m` outside the polygon.
     pub fn contains(&self, p: Vec2, tolerance_m: f64) -> bool {
         self.signed_distance(p) >= -tolerance_m
@@ -279,6 +297,15 @@ mod tests {
         let m = r.mirrored_y();
         assert!(ConvexPolygon::from_ccw(m.vertices().to_vec()).is_some());
         assert!(m.contains(Vec2::new(0.0, -0.3), 0.0));
+    }
+
+    #[test]
+    fn closest_point_projects_outside_points_on_the_nearest_edge_or_corner() {
+        let r = ConvexPolygon::rectangle(Vec2::new(0.0, 0.0), 0.1, 0.05);
+        let inside = Vec2::new(0.02, -0.01);
+        assert_eq!(r.closest_point(inside), inside);
+        assert!((r.closest_point(Vec2::new(0.3, 0.01)) - Vec2::new(0.1, 0.01)).norm() < 1e-12);
+        assert!((r.closest_point(Vec2::new(0.3, 0.3)) - Vec2::new(0.1, 0.05)).norm() < 1e-12);
     }
 
     #[test]

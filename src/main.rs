@@ -66,6 +66,10 @@ enum Command {
         /// Writes a JSON report (counters, lateness, tick and solve times) at exit.
         #[arg(long, value_name = "FILE")]
         report: Option<PathBuf>,
+        /// Fault injection (tests only): QP solves FROM..FROM+COUNT-1, counted from 0, fail
+        /// with KIND (`infeasible`, default, `iteration-limit` or `numerical`).
+        #[arg(long, value_name = "FROM:COUNT[:KIND]")]
+        fail_qp_solves: Option<walkgen::daemon::fault_injection::QpFaults>,
     },
     /// A stand-in for HRP-2 and its whole-body tracker: tracks each reference with its own
     /// LIPM, applies pushes from `push`, publishes a noisy `com_state`, counts violations.
@@ -156,12 +160,13 @@ fn daemon(
     common: &Common,
     solver: Option<SolverKind>,
     report: Option<&Path>,
+    qp_faults: Option<walkgen::daemon::fault_injection::QpFaults>,
 ) -> Result<(), String> {
     let mut config = common.load()?;
     if let Some(kind) = solver {
         config.daemon.solver = kind;
     }
-    match walkgen::daemon::run(&config, report)? {
+    match walkgen::daemon::run(&config, report, qp_faults)? {
         DaemonExit::Stopped => Ok(()),
         DaemonExit::StopTimedOut => {
             Err("the robot did not stop within daemon.stop_timeout_s".into())
@@ -216,7 +221,8 @@ fn main() -> ExitCode {
             common,
             solver,
             report,
-        } => daemon(&common, solver, report.as_deref()),
+            fail_qp_solves,
+        } => daemon(&common, solver, report.as_deref(), fail_qp_solves),
         Command::FakeRobot { common, report } => common.load().and_then(|config| {
             walkgen::fake_robot::process::run(&config, report.as_deref()).map(|_| ())
         }),

@@ -52,8 +52,7 @@ fn a_daemon_tick_allocates_nothing() {
         CoreSettings {
             feedback: Feedback::Measured,
             replan_every_tick: true,
-            weights: robot.weights,
-            state_stale_ns: 20_000_000,
+            ..CoreSettings::defaults(&robot)
         },
     );
     let mut cycle = DaemonCycle::new(
@@ -148,8 +147,7 @@ fn the_pure_core_tick_allocates_nothing() {
         CoreSettings {
             feedback: Feedback::Measured,
             replan_every_tick: true,
-            weights: robot.weights,
-            state_stale_ns: 20_000_000,
+            ..CoreSettings::defaults(&robot)
         },
     );
     let mut total = 0;

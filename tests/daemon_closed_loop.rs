@@ -49,8 +49,7 @@ fn closed_loop_pushed(
         CoreSettings {
             feedback,
             replan_every_tick: every_tick,
-            weights: robot.weights,
-            state_stale_ns: 20_000_000,
+            ..CoreSettings::defaults(robot)
         },
     );
     let (com0, _, _) = initial_configuration(robot);
@@ -242,8 +241,7 @@ fn an_overrun_over_a_sample_does_not_swallow_its_replan() {
         CoreSettings {
             feedback: Feedback::Model,
             replan_every_tick: false,
-            weights: robot.weights,
-            state_stale_ns: 20_000_000,
+            ..CoreSettings::defaults(&robot)
         },
     );
     let inputs = TickInputs::default();

@@ -162,12 +162,24 @@ fn actual_layouts() -> BTreeMap<&'static str, Actual> {
                 overruns,
                 qp_failures,
                 fallbacks,
-                rejected_inputs,
+                commands_rejected,
+                commands_clamped,
+                commands_ignored,
+                command_timeouts,
+                states_rejected,
+                states_jumped,
+                states_stale,
+                state_timeouts,
+                cop_corrections,
+                fault_stops,
                 solve_time,
                 tick_time,
                 tick_lateness,
                 rt_setup,
-                last_error
+                last_error,
+                reference_flags,
+                reserved,
+                command
             }),
         ),
     ])
@@ -185,6 +197,11 @@ fn actual_constants() -> BTreeMap<&'static str, u64> {
         ("REFERENCE_FROM_MODEL", msg::REFERENCE_FROM_MODEL as u64),
         ("REFERENCE_STOPPING", msg::REFERENCE_STOPPING as u64),
         ("REFERENCE_FELL_BACK", msg::REFERENCE_FELL_BACK as u64),
+        ("REFERENCE_COMMAND_TIMEOUT", msg::REFERENCE_COMMAND_TIMEOUT as u64),
+        ("REFERENCE_STATE_LOST", msg::REFERENCE_STATE_LOST as u64),
+        ("REFERENCE_COP_CORRECTED", msg::REFERENCE_COP_CORRECTED as u64),
+        ("REFERENCE_FAULT_STOP", msg::REFERENCE_FAULT_STOP as u64),
+        ("REFERENCE_PLAN_EXPIRED", msg::REFERENCE_PLAN_EXPIRED as u64),
         ("foot::BOTH", msg::foot::BOTH as u64),
         ("foot::LEFT", msg::foot::LEFT as u64),
         ("foot::RIGHT", msg::foot::RIGHT as u64),
@@ -220,6 +237,38 @@ fn actual_constants() -> BTreeMap<&'static str, u64> {
         (
             "error_code::STATE_REJECTED",
             msg::error_code::STATE_REJECTED as u64,
+        ),
+        (
+            "error_code::COMMAND_CLAMPED",
+            msg::error_code::COMMAND_CLAMPED as u64,
+        ),
+        (
+            "error_code::COMMAND_IGNORED",
+            msg::error_code::COMMAND_IGNORED as u64,
+        ),
+        (
+            "error_code::COMMAND_TIMEOUT",
+            msg::error_code::COMMAND_TIMEOUT as u64,
+        ),
+        (
+            "error_code::STATE_JUMP",
+            msg::error_code::STATE_JUMP as u64,
+        ),
+        (
+            "error_code::STATE_STALE",
+            msg::error_code::STATE_STALE as u64,
+        ),
+        (
+            "error_code::STATE_TIMEOUT",
+            msg::error_code::STATE_TIMEOUT as u64,
+        ),
+        (
+            "error_code::COP_CORRECTED",
+            msg::error_code::COP_CORRECTED as u64,
+        ),
+        (
+            "error_code::FAULT_STOP",
+            msg::error_code::FAULT_STOP as u64,
         ),
     ])
 }

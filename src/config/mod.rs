@@ -60,6 +60,19 @@ pub struct DaemonSettings {
     /// Upper bound on the graceful stop after SIGINT/SIGTERM, s; past it the daemon exits
     /// anyway (with status 1).
     pub stop_timeout_s: f64,
+    /// Without a valid command for this long the robot is brought to a stop (it stands in
+    /// double support); walking resumes with the next valid command, ms.
+    pub command_timeout_ms: u64,
+    /// With `feedback = "measured"`: without a valid CoM state for this long the robot is
+    /// brought to a stop, ms. The first valid state afterwards is taken whatever its distance
+    /// to the model (the model has drifted meanwhile).
+    pub state_timeout_ms: u64,
+    /// A CoM state farther than this from the model's prediction (position, horizontal) is
+    /// rejected, m.
+    pub state_max_jump_m: f64,
+    /// When every replan has failed for this long (the previous plan, shifted in time, is
+    /// published meanwhile), the robot is brought to a stop; ms, below the horizon.
+    pub qp_fault_stop_ms: u64,
 }
 
 impl Default for DaemonSettings {
@@ -71,6 +84,10 @@ impl Default for DaemonSettings {
             status_period_ms: 100,
             state_stale_ms: 20,
             stop_timeout_s: 10.0,
+            command_timeout_ms: 500,
+            state_timeout_ms: 200,
+            state_max_jump_m: 0.05,
+            qp_fault_stop_ms: 200,
         }
     }
 }
@@ -161,6 +178,36 @@ impl WalkgenConfig {
                 format!(
                     "must be in [1, 600] s (a stop takes a few steps), got {}",
                     d.stop_timeout_s
+                ),
+            );
+        }
+        if !(10..=60_000).contains(&d.command_timeout_ms) {
+            return invalid(
+                "daemon.command_timeout_ms",
+                format!("must be in [10, 60000] ms, got {}", d.command_timeout_ms),
+            );
+        }
+        if d.state_timeout_ms < d.state_stale_ms || d.state_timeout_ms > 10_000 {
+            return invalid(
+                "daemon.state_timeout_ms",
+                format!(
+                    "must be in [daemon.state_stale_ms ({}), 10000] ms, got {}",
+                    d.state_stale_ms, d.state_timeout_ms
+                ),
+            );
+        }
+        if !d.state_max_jump_m.is_finite() || !(0.001..=1.0).contains(&d.state_max_jump_m) {
+            return invalid(
+                "daemon.state_max_jump_m",
+                format!("must be in [0.001, 1] m, got {}", d.state_max_jump_m),
+            );
+        }
+        if !(5..=1_000).contains(&d.qp_fault_stop_ms) {
+            return invalid(
+                "daemon.qp_fault_stop_ms",
+                format!(
+                    "must be in [5, 1000] ms (less than the horizon), got {}",
+                    d.qp_fault_stop_ms
                 ),
             );
         }

@@ -1,20 +1,30 @@
 //! The daemon's pure core: one control tick as a function of the tick index, the wake-up stamp
-//! and the newest inputs. It owns the walking controller, picks the QP's initial state
-//! (measured or model), decides when to replan, brings the robot to a stop on request, and
-//! fills the outgoing [`WalkingReference`] in place. It reads no clock, does no I/O, and
-//! allocates nothing after [`DaemonCore::new`].
+//! and the inputs received since the last tick. It owns the walking controller, the input
+//! policies ([`super::command`], [`super::state`]) and their watchdogs, picks the QP's initial
+//! state (measured or model), decides when to replan, keeps the previous plan (shifted in
+//! time) while replans fail and stops the robot if they keep failing, brings the robot to a
+//! stop on request, and fills the outgoing [`WalkingReference`] in place after the CoP check
+//! of [`super::guard`]. It reads no clock, does no I/O, and allocates nothing after
+//! [`DaemonCore::new`].
 
 use serde::Deserialize;
 
 use crate::controller::{ComState, VelocityCommand, WalkingController};
 use crate::gait::SupportPhase;
+use crate::geometry::{Pose2, Vec2};
 use crate::msg::{
-    self, REFERENCE_FELL_BACK, REFERENCE_FROM_MODEL, REFERENCE_PLAN_STALE, REFERENCE_REPLANNED,
-    REFERENCE_STOPPING, WalkingReference, error_code, mode,
+    self, REFERENCE_COMMAND_TIMEOUT, REFERENCE_COP_CORRECTED, REFERENCE_FAULT_STOP,
+    REFERENCE_FELL_BACK, REFERENCE_FROM_MODEL, REFERENCE_PLAN_EXPIRED, REFERENCE_PLAN_STALE,
+    REFERENCE_REPLANNED, REFERENCE_STATE_LOST, REFERENCE_STOPPING, WalkingReference, error_code,
+    mode,
 };
 use crate::qp::{QpError, QpSolver};
-use crate::robot::{CostWeights, Robot};
+use crate::robot::{CommandLimits, CostWeights, Robot};
 use crate::sim::runner::initial_configuration;
+
+use super::command::{CommandCounters, CommandInput, CommandVerdict};
+use super::guard::CopGuard;
+use super::state::{StateCounters, StateInput, StateLimits, StateVerdict, carry};
 
 /// Where the QP's initial state comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
@@ -43,14 +53,43 @@ pub struct CoreSettings {
     /// plan's own state is), e.g. while the robot side restarts. Stamps of both processes are
     /// `CLOCK_MONOTONIC` of the same machine.
     pub state_stale_ns: u64,
+    /// With measured feedback, no accepted state for this long stops the robot, ns.
+    pub state_timeout_ns: u64,
+    /// A state farther than this from the model's prediction is rejected, m.
+    pub state_max_jump_m: f64,
+    /// No valid command for this long stops the robot, ns.
+    pub command_timeout_ns: u64,
+    /// Replans failing for this long stop the robot, ns.
+    pub qp_fault_stop_ns: u64,
+    /// Range and rate limits of the velocity command.
+    pub command_limits: CommandLimits,
 }
 
-/// The inputs of one tick: the newest message of each topic received since the last tick.
+impl CoreSettings {
+    /// The defaults of `config/walkgen.toml` with `robot`'s weights and command limits.
+    pub fn defaults(robot: &Robot) -> Self {
+        Self {
+            feedback: Feedback::Measured,
+            replan_every_tick: true,
+            weights: robot.weights,
+            state_stale_ns: 20_000_000,
+            state_timeout_ns: 200_000_000,
+            state_max_jump_m: 0.05,
+            command_timeout_ns: 500_000_000,
+            qp_fault_stop_ns: 200_000_000,
+            command_limits: robot.command_limits,
+        }
+    }
+}
+
+/// Inputs handed to [`DaemonCore::tick`] directly (the daemon's cycle offers every received
+/// sample with [`DaemonCore::offer_command`] and [`DaemonCore::offer_state`] instead and
+/// passes none here).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TickInputs {
-    /// The newest velocity command, if one arrived.
+    /// A velocity command, offered as from publisher 0.
     pub command: Option<msg::VelocityCommand>,
-    /// The newest CoM state, if one arrived.
+    /// A CoM state.
     pub state: Option<msg::ComState>,
 }
 
@@ -65,10 +104,16 @@ pub struct CoreCounters {
     pub qp_failures: u64,
     /// Replans solved by the fallback solver.
     pub fallbacks: u64,
-    /// Commands or states rejected (non-finite fields).
-    pub rejected_inputs: u64,
     /// Footsteps landed.
     pub steps: u64,
+    /// References whose CoP was projected onto the support polygon before publishing.
+    pub cop_corrections: u64,
+    /// Times replans failed for `qp_fault_stop_ns` and the robot was stopped.
+    pub fault_stops: u64,
+    /// The command input's counters.
+    pub commands: CommandCounters,
+    /// The state input's counters.
+    pub states: StateCounters,
 }
 
 /// What one tick did.
@@ -88,25 +133,17 @@ pub struct DaemonCore {
     com_height_m: f64,
     last_tick: Option<u64>,
     tick_s: f64,
-    command: VelocityCommand,
-    state: Option<msg::ComState>,
+    commands: CommandInput,
+    states: StateInput,
+    guard: CopGuard,
     stop_requested: bool,
     plan_stale: bool,
+    /// Since when every replan has failed.
+    failing_since_ns: Option<u64>,
+    fault_stop: bool,
     counters: CoreCounters,
     last_error: u32,
     reference: WalkingReference,
-}
-
-fn finite_command(c: &msg::VelocityCommand) -> bool {
-    c.vx_m_s.is_finite() && c.vy_m_s.is_finite() && c.wz_rad_s.is_finite()
-}
-
-fn finite_state(s: &msg::ComState) -> bool {
-    s.position_m
-        .iter()
-        .chain(&s.velocity_m_s)
-        .chain(&s.acceleration_m_s2)
-        .all(|v| v.is_finite())
 }
 
 fn error_code_of(e: &QpError) -> u32 {
@@ -121,25 +158,43 @@ fn error_code_of(e: &QpError) -> u32 {
 impl DaemonCore {
     /// A core standing in the robot's half-sitting configuration.
     pub fn new(robot: &Robot, settings: CoreSettings) -> Self {
-        let (com, left, right) = initial_configuration(robot);
+        Self::standing_at(robot, settings, None)
+    }
+
+    /// A core standing in half-sitting with the CoM at `com_xy_m` (the half-sitting CoM when
+    /// `None`), feet placed around it along the world x axis: a daemon restarted next to a
+    /// robot that stands where the previous one left it.
+    pub fn standing_at(robot: &Robot, settings: CoreSettings, com_xy_m: Option<Vec2>) -> Self {
+        let (mut com, left, right) = initial_configuration(robot);
+        let shift = com_xy_m.map_or(Vec2::zeros(), |p| p - Vec2::new(com.x[0], com.y[0]));
+        com.x[0] += shift.x;
+        com.y[0] += shift.y;
+        let moved = |f: Pose2| Pose2::new(f.position_m.x + shift.x, f.position_m.y + shift.y, f.yaw_rad);
         Self {
-            ctrl: WalkingController::new(robot, settings.weights, com, left, right),
+            ctrl: WalkingController::new(robot, settings.weights, com, moved(left), moved(right)),
             settings,
             com_height_m: robot.com_height_m,
             tick_s: robot.timing.control_period_s,
             last_tick: None,
-            command: VelocityCommand::default(),
-            state: None,
+            commands: CommandInput::new(settings.command_limits, settings.command_timeout_ns),
+            states: StateInput::new(StateLimits {
+                stale_ns: settings.state_stale_ns,
+                timeout_ns: settings.state_timeout_ns,
+                max_jump_m: settings.state_max_jump_m,
+            }),
+            guard: CopGuard::new(robot),
             stop_requested: false,
             plan_stale: false,
+            failing_since_ns: None,
+            fault_stop: false,
             counters: CoreCounters::default(),
             last_error: error_code::NONE,
             reference: WalkingReference::zeroed(),
         }
     }
 
-    /// Asks for a stop: from now on the command is zero; [`Self::stopped`] tells when the robot
-    /// stands in double support.
+    /// Asks for a stop: from now on the command ramps to zero; [`Self::stopped`] tells when the
+    /// robot stands in double support.
     pub fn request_stop(&mut self) {
         self.stop_requested = true;
     }
@@ -153,18 +208,57 @@ impl DaemonCore {
         matches!(self.ctrl.phase(), SupportPhase::Standing)
     }
 
-    /// The command in force (zero after a stop request).
+    /// The command in force: clamped, ramped, and ramping to zero while a stop is in force.
     pub fn command(&self) -> VelocityCommand {
-        if self.stop_requested {
-            VelocityCommand::default()
-        } else {
-            self.command
-        }
+        self.commands.in_force()
+    }
+
+    /// True while something brings the robot to a stop: a stop request, a command or state
+    /// timeout, or failing replans.
+    fn stop_in_force(&self) -> bool {
+        self.stop_requested || self.commands.timed_out() || self.states.lost() || self.fault_stop
     }
 
     /// Counters so far.
     pub fn counters(&self) -> CoreCounters {
-        self.counters
+        CoreCounters {
+            commands: self.commands.counters(),
+            states: self.states.counters(),
+            ..self.counters
+        }
+    }
+
+    /// Takes one received velocity command from `publisher` (an iceoryx2 publisher id, or
+    /// any number identifying the sender) at the tick woken at `now_ns`; see
+    /// [`super::command`] for the policy.
+    pub fn offer_command(
+        &mut self,
+        publisher: u128,
+        c: &msg::VelocityCommand,
+        now_ns: u64,
+    ) -> CommandVerdict {
+        let verdict = self.commands.offer(publisher, c, now_ns);
+        match verdict {
+            CommandVerdict::NonFinite => self.last_error = error_code::COMMAND_REJECTED,
+            CommandVerdict::OutOfSequence => self.last_error = error_code::COMMAND_IGNORED,
+            CommandVerdict::Clamped => self.last_error = error_code::COMMAND_CLAMPED,
+            CommandVerdict::Accepted => {}
+        }
+        verdict
+    }
+
+    /// Takes one received CoM state at tick `tick` woken at `now_ns` (before [`Self::tick`]
+    /// of that tick); see [`super::state`] for the policy.
+    pub fn offer_state(&mut self, s: &msg::ComState, tick: u64, now_ns: u64) -> StateVerdict {
+        let model = self.model_state(tick);
+        let verdict = self.states.offer(s, now_ns, &model);
+        match verdict {
+            StateVerdict::NonFinite => self.last_error = error_code::STATE_REJECTED,
+            StateVerdict::Stale => self.last_error = error_code::STATE_STALE,
+            StateVerdict::Jump => self.last_error = error_code::STATE_JUMP,
+            StateVerdict::Accepted | StateVerdict::Reacquired => {}
+        }
+        verdict
     }
 
     /// Code of the last error ([`error_code`]).
@@ -178,7 +272,7 @@ impl DaemonCore {
             mode::FAULT
         } else if self.is_standing() {
             mode::STANDING
-        } else if self.command().is_walking() {
+        } else if self.command().is_walking() && !self.stop_in_force() {
             mode::WALKING
         } else {
             mode::STOPPING
@@ -190,9 +284,11 @@ impl DaemonCore {
         &self.reference
     }
 
-    /// Runs control tick `tick` woken at `stamp_ns`: takes the inputs, replans when due with
-    /// `solver`, interpolates, and fills [`Self::reference`] (its `seq` and `solve_us` are the caller's to set).
-    /// Ticks must increase; ticks skipped since the last call only advance the gait.
+    /// Runs control tick `tick` woken at `stamp_ns`: takes `inputs` (on top of the samples
+    /// offered since the last tick), runs the watchdogs, replans when due with `solver`,
+    /// interpolates, checks the CoP, and fills [`Self::reference`] (its `seq` and `solve_us`
+    /// are the caller's to set). Ticks must increase; ticks skipped since the last call only
+    /// advance the gait.
     pub fn tick(
         &mut self,
         tick: u64,
@@ -202,20 +298,10 @@ impl DaemonCore {
     ) -> TickReport {
         self.counters.ticks += 1;
         if let Some(c) = inputs.command {
-            if finite_command(&c) {
-                self.command = c.command();
-            } else {
-                self.counters.rejected_inputs += 1;
-                self.last_error = error_code::COMMAND_REJECTED;
-            }
+            self.offer_command(0, &c, stamp_ns);
         }
         if let Some(s) = inputs.state {
-            if finite_state(&s) {
-                self.state = Some(s);
-            } else {
-                self.counters.rejected_inputs += 1;
-                self.last_error = error_code::STATE_REJECTED;
-            }
+            self.offer_state(&s, tick, stamp_ns);
         }
         // Ticks skipped by an overrun still advance the gait, one by one, so that no lift-off
         // or touchdown is lost.
@@ -226,28 +312,24 @@ impl DaemonCore {
             }
         }
         self.last_tick = Some(tick);
+
+        // Watchdogs, then the command in force.
+        let measured = self.settings.feedback == Feedback::Measured;
+        if self.states.update(stamp_ns, measured) {
+            self.last_error = error_code::STATE_TIMEOUT;
+        }
+        if self.commands.update(stamp_ns, self.stop_in_force()) {
+            self.last_error = error_code::COMMAND_TIMEOUT;
+        }
+        let command = self.commands.in_force();
+
         let mut flags = 0;
-        let fresh = self
-            .state
-            .filter(|s| stamp_ns.saturating_sub(s.stamp_ns) <= self.settings.state_stale_ns);
-        let (start, state_stamp_ns, state_seq) = match (self.settings.feedback, fresh) {
-            (Feedback::Measured, Some(s)) => {
-                // Position and velocity are measured; the acceleration, that is the CoP (2.39),
-                // is the plan's own input and stays continuous with it. The state is carried
-                // from the time it is valid at (its stamp) to this tick's, along that
-                // acceleration: a late or missing sample costs an extrapolation, not a jump.
-                let mut measured = s.horizontal();
-                let model = self.model_state(tick);
-                let age_s = stamp_ns.saturating_sub(s.stamp_ns) as f64 * 1e-9;
-                for (axis, plan) in [(&mut measured.x, &model.x), (&mut measured.y, &model.y)] {
-                    let a = plan[2];
-                    axis[0] += axis[1] * age_s + 0.5 * a * age_s * age_s;
-                    axis[1] += a * age_s;
-                    axis[2] = a;
-                }
-                (measured, s.stamp_ns, s.seq)
-            }
-            _ => {
+        let fresh = self.states.fresh(stamp_ns).filter(|_| measured);
+        let (start, state_stamp_ns, state_seq) = match fresh {
+            // Position and velocity are measured; the acceleration, that is the CoP (2.39),
+            // is the plan's own input and stays continuous with it.
+            Some(s) => (carry(&s, stamp_ns, &self.model_state(tick)), s.stamp_ns, s.seq),
+            None => {
                 flags |= REFERENCE_FROM_MODEL;
                 (self.model_state(tick), 0, 0)
             }
@@ -262,27 +344,51 @@ impl DaemonCore {
             report.replanned = true;
             self.counters.replans += 1;
             flags |= REFERENCE_REPLANNED;
-            match self.ctrl.replan(tick, start, self.command(), solver) {
+            match self.ctrl.replan(tick, start, command, solver) {
                 Ok(info) => {
                     self.plan_stale = false;
+                    self.failing_since_ns = None;
+                    if self.fault_stop && self.is_standing() {
+                        self.fault_stop = false;
+                    }
                     if info.fell_back {
                         self.counters.fallbacks += 1;
                         flags |= REFERENCE_FELL_BACK;
                     }
                 }
                 Err(e) => {
+                    // The previous plan stays in force, evaluated at later ticks: shifted in
+                    // time, valid for its horizon.
                     self.plan_stale = true;
                     self.counters.qp_failures += 1;
                     self.last_error = error_code_of(&e);
+                    let since = *self.failing_since_ns.get_or_insert(stamp_ns);
+                    if !self.fault_stop
+                        && stamp_ns.saturating_sub(since) >= self.settings.qp_fault_stop_ns
+                    {
+                        self.fault_stop = true;
+                        self.counters.fault_stops += 1;
+                        self.last_error = error_code::FAULT_STOP;
+                    }
                     report.qp_error = Some(e);
                 }
             }
         }
         if self.plan_stale {
             flags |= REFERENCE_PLAN_STALE;
+            if self.ctrl.plan_expired(tick + 1) {
+                flags |= REFERENCE_PLAN_EXPIRED;
+            }
         }
-        if self.stop_requested {
-            flags |= REFERENCE_STOPPING;
+        for (on, bit) in [
+            (self.stop_requested, REFERENCE_STOPPING),
+            (self.commands.timed_out(), REFERENCE_COMMAND_TIMEOUT),
+            (self.states.lost(), REFERENCE_STATE_LOST),
+            (self.fault_stop, REFERENCE_FAULT_STOP),
+        ] {
+            if on {
+                flags |= bit;
+            }
         }
         // The reference is the plan at the end of this tick: the state the tracker is to
         // reach by the next one (the plan at `tick` itself is where the robot already is).
@@ -290,6 +396,11 @@ impl DaemonCore {
         let steps = self.ctrl.planned_footsteps(tick, self.tick_s);
         let out = &mut self.reference;
         out.fill(&reference, self.com_height_m, steps);
+        if self.guard.enforce(out) {
+            flags |= REFERENCE_COP_CORRECTED;
+            self.counters.cop_corrections += 1;
+            self.last_error = error_code::COP_CORRECTED;
+        }
         out.seq = 0;
         out.solve_us = 0.0;
         out.stamp_ns = stamp_ns;

@@ -32,6 +32,29 @@ impl DaemonPorts {
             status: ipc.status_sender()?,
         })
     }
+
+    /// Waits up to `timeout` for a valid CoM state (the robot side publishes while idle) and
+    /// returns its horizontal position: where a starting daemon should stand.
+    pub fn wait_for_state(&self, timeout: std::time::Duration) -> Option<crate::geometry::Vec2> {
+        let deadline = std::time::Instant::now() + timeout;
+        loop {
+            let mut newest = None;
+            let _ = self.states.drain(|s| {
+                let finite = s.position_m.iter().all(|v| v.is_finite());
+                if finite && s.flags & msg::COM_STATE_VALID != 0 {
+                    newest = Some(crate::geometry::Vec2::new(s.position_m[0], s.position_m[1]));
+                }
+            });
+            if newest.is_some() {
+                return newest;
+            }
+            let left = deadline.saturating_duration_since(std::time::Instant::now());
+            if left.is_zero() {
+                return None;
+            }
+            self.states.wait(left);
+        }
+    }
 }
 
 /// A solver wrapper that measures each solve on the monotonic clock.
@@ -163,16 +186,30 @@ impl DaemonCycle {
     pub fn run(&mut self, wake: &Wake, now_ns: u64, cpu_clock: &mut dyn FnMut() -> u64) {
         let cpu_start_ns = cpu_clock();
         self.counters.overruns += wake.skipped_ticks;
-        let inputs = TickInputs {
-            command: self.ports.commands.latest().unwrap_or_else(|_| {
-                self.counters.ipc_errors += 1;
-                None
-            }),
-            state: self.ports.states.latest().unwrap_or_else(|_| {
-                self.counters.ipc_errors += 1;
-                None
-            }),
-        };
+        // Every received sample goes through the core's input policy (so that every bad one
+        // is counted), not only the newest.
+        let core = &mut self.core;
+        if self
+            .ports
+            .commands
+            .drain_from(|publisher, c| {
+                core.offer_command(publisher, c, now_ns);
+            })
+            .is_err()
+        {
+            self.counters.ipc_errors += 1;
+        }
+        if self
+            .ports
+            .states
+            .drain(|s| {
+                core.offer_state(s, wake.tick_index, now_ns);
+            })
+            .is_err()
+        {
+            self.counters.ipc_errors += 1;
+        }
+        let inputs = TickInputs::default();
         let mut timed = TimedSolver {
             inner: self.solver.as_mut(),
             last_ns: None,
@@ -206,6 +243,7 @@ impl DaemonCycle {
     /// The status message as of now.
     pub fn status(&mut self, stamp_ns: u64) -> DaemonStatus {
         let c = self.core.counters();
+        let command = self.core.command();
         DaemonStatus {
             version: MESSAGE_VERSION,
             mode: self.core.mode(),
@@ -215,12 +253,24 @@ impl DaemonCycle {
             overruns: self.counters.overruns,
             qp_failures: c.qp_failures,
             fallbacks: c.fallbacks,
-            rejected_inputs: c.rejected_inputs,
+            commands_rejected: c.commands.rejected,
+            commands_clamped: c.commands.clamped,
+            commands_ignored: c.commands.ignored,
+            command_timeouts: c.commands.timeouts,
+            states_rejected: c.states.rejected,
+            states_jumped: c.states.jumped,
+            states_stale: c.states.stale,
+            state_timeouts: c.states.timeouts,
+            cop_corrections: c.cop_corrections,
+            fault_stops: c.fault_stops,
             solve_time: window_stats(self.solve_window.summary()),
             tick_time: window_stats(self.tick_window.summary()),
             tick_lateness: window_stats(self.lateness_window.summary()),
             rt_setup: self.rt_setup_bits,
             last_error: self.core.last_error(),
+            reference_flags: self.core.reference().flags,
+            reserved: 0,
+            command: [command.vx_m_s, command.vy_m_s, command.wz_rad_s],
         }
     }
 

@@ -1,13 +1,20 @@
 //! `walkgen daemon`, the pattern generator as a service: [`core`] is the pure tick (inputs in,
-//! reference out), [`cycle`] wraps it with the iceoryx2 ports and timing statistics, [`run`]
-//! is the fixed-period loop with its start-up and shutdown, [`signals`] the SIGINT/SIGTERM
-//! handling.
+//! reference out) with its input policies [`command`] and [`state`] and the last check
+//! [`guard`]; [`cycle`] wraps it with the iceoryx2 ports and timing statistics, [`run`] is the
+//! fixed-period loop with its start-up and shutdown, [`signals`] the SIGINT/SIGTERM handling,
+//! [`fault_injection`] the test-only solver faults of `walkgen daemon --fail-qp-solves`.
 
+pub mod command;
 pub mod core;
 pub mod cycle;
+pub mod fault_injection;
+pub mod guard;
 pub mod run;
 pub mod signals;
+pub mod state;
 
-pub use core::{CoreSettings, DaemonCore, Feedback, TickInputs};
+pub use command::{CommandCounters, CommandVerdict};
+pub use core::{CoreCounters, CoreSettings, DaemonCore, Feedback, TickInputs};
 pub use cycle::{DaemonCycle, DaemonPorts};
 pub use run::{DaemonExit, DaemonReport, percentiles_us, run};
+pub use state::{StateCounters, StateVerdict};

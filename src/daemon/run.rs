@@ -12,9 +12,15 @@ use crate::robot::Robot;
 use crate::rt::{self, LatencyHistogram, PeriodicSchedule, monotonic_now_ns, sleep_until_ns};
 use crate::sim::summary::Percentiles;
 
-use super::core::{CoreSettings, DaemonCore};
+use super::command::CommandCounters;
+use super::core::{CoreSettings, DaemonCore, Feedback};
 use super::cycle::{DaemonCycle, DaemonPorts};
+use super::fault_injection::{FaultySolver, QpFaults};
 use super::signals;
+use super::state::StateCounters;
+
+/// How long a starting daemon waits for the robot's CoM state to stand where the robot is.
+const STATE_WAIT: std::time::Duration = std::time::Duration::from_millis(300);
 
 /// How the daemon ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -54,8 +60,14 @@ pub struct DaemonReport {
     pub qp_failures: u64,
     /// Replans solved by the fallback solver.
     pub fallbacks: u64,
-    /// Rejected inputs.
-    pub rejected_inputs: u64,
+    /// Velocity commands rejected, clamped, ignored, and command timeouts.
+    pub commands: CommandCounters,
+    /// CoM states rejected (non-finite, jump, stale) and state timeouts.
+    pub states: StateCounters,
+    /// References whose CoP was projected onto the support polygon.
+    pub cop_corrections: u64,
+    /// Stops caused by failing replans.
+    pub fault_stops: u64,
     /// Footsteps landed.
     pub steps: u64,
     /// iceoryx2 send/receive failures.
@@ -73,7 +85,12 @@ pub struct DaemonReport {
 }
 
 /// Runs the daemon until a signal and the stop that follows; writes `report` if given.
-pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<DaemonExit, String> {
+/// `qp_faults` makes a window of solves fail (the fault-injection suite only).
+pub fn run(
+    config: &WalkgenConfig,
+    report: Option<&Path>,
+    qp_faults: Option<QpFaults>,
+) -> Result<DaemonExit, String> {
     let robot = Robot::load(&config.robot).map_err(|e| e.to_string())?;
     let period_ms = robot.timing.control_period_s * 1e3;
     if (config.daemon.state_stale_ms as f64) < 2.0 * period_ms {
@@ -85,18 +102,44 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<DaemonExit, 
         ));
     }
     let (variables, rows) = crate::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
-    let solver = config.daemon.solver.build(variables, rows);
-    let core = DaemonCore::new(
-        &robot,
-        CoreSettings {
-            feedback: config.daemon.feedback,
-            replan_every_tick: config.daemon.replan_every_tick,
-            weights: robot.weights,
-            state_stale_ns: config.daemon.state_stale_ms * 1_000_000,
-        },
-    );
+    let mut solver = config.daemon.solver.build(variables, rows);
+    if let Some(faults) = qp_faults {
+        tracing::warn!(
+            from_solve = faults.from_solve,
+            count = faults.count,
+            kind = ?faults.kind,
+            "fault injection: these QP solves will fail"
+        );
+        solver = Box::new(FaultySolver::new(solver, faults));
+    }
+    let d = &config.daemon;
+    let settings = CoreSettings {
+        feedback: d.feedback,
+        replan_every_tick: d.replan_every_tick,
+        weights: robot.weights,
+        state_stale_ns: d.state_stale_ms * 1_000_000,
+        state_timeout_ns: d.state_timeout_ms * 1_000_000,
+        state_max_jump_m: d.state_max_jump_m,
+        command_timeout_ns: d.command_timeout_ms * 1_000_000,
+        qp_fault_stop_ns: d.qp_fault_stop_ms * 1_000_000,
+        command_limits: robot.command_limits,
+    };
     let ipc = Ipc::join(&config.ipc, "walkgen-daemon").map_err(|e| e.to_string())?;
     let ports = DaemonPorts::open(&ipc).map_err(|e| e.to_string())?;
+    // A restarted daemon starts standing where the robot is, not at the origin.
+    let standing_at = match d.feedback {
+        Feedback::Measured => ports.wait_for_state(STATE_WAIT),
+        Feedback::Model => None,
+    };
+    match standing_at {
+        Some(p) => tracing::info!(
+            x_m = p.x,
+            y_m = p.y,
+            "the robot publishes its state: starting standing under its CoM"
+        ),
+        None => tracing::info!("no CoM state yet: starting standing in half-sitting at the origin"),
+    }
+    let core = DaemonCore::standing_at(&robot, settings, standing_at);
     signals::install().map_err(|e| format!("cannot install the signal handlers: {e}"))?;
     let period_ns = (robot.timing.control_period_s * 1e9).round() as u64;
     let status_every = (config.daemon.status_period_ms * 1_000_000).div_ceil(period_ns);
@@ -146,7 +189,10 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<DaemonExit, 
             replans: core.replans,
             qp_failures: core.qp_failures,
             fallbacks: core.fallbacks,
-            rejected_inputs: core.rejected_inputs,
+            commands: core.commands,
+            states: core.states,
+            cop_corrections: core.cop_corrections,
+            fault_stops: core.fault_stops,
             steps: core.steps,
             ipc_errors: edge.ipc_errors,
             tick_lateness_us: percentiles_us(&t.lateness),

@@ -25,6 +25,9 @@ use super::FakeRobot;
 
 /// How long a starting fake robot waits for a running daemon's newest reference.
 const RESYNC_WAIT: Duration = Duration::from_millis(300);
+/// Without references (no daemon running) the estimate is still published this often, as a
+/// robot's estimator does: a starting daemon stands where it says.
+const IDLE_PUBLISH: Duration = Duration::from_millis(100);
 
 /// The report of a fake-robot run (`--report FILE`, JSON).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -112,8 +115,10 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
     let (mut gaps, mut bad_versions, mut pushes_applied) = (0, 0, 0);
     let mut received: Vec<WalkingReference> = Vec::with_capacity(16);
     let mut was_fallen = false;
+    let mut last_estimate = com0;
+    let mut last_sent_ns = monotonic_now_ns();
     while !signals::stop_requested() {
-        references.wait(Duration::from_millis(100));
+        references.wait(IDLE_PUBLISH);
         pushes
             .drain(|p| {
                 body.push(Vec2::new(p.delta_velocity_m_s[0], p.delta_velocity_m_s[1]));
@@ -125,6 +130,14 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
             .drain(|r| received.push(*r))
             .map_err(|e| e.to_string())?;
         let now = monotonic_now_ns();
+        if received.is_empty() && now.saturating_sub(last_sent_ns) >= IDLE_PUBLISH.as_nanos() as u64 {
+            seq += 1;
+            let flags = COM_STATE_VALID | if was_fallen { COM_STATE_FALLEN } else { 0 };
+            states
+                .send(&msg::ComState::new(seq, now, flags, &last_estimate, z_m))
+                .map_err(|e| e.to_string())?;
+            last_sent_ns = now;
+        }
         for r in &received {
             if r.version != MESSAGE_VERSION {
                 bad_versions += 1;
@@ -152,6 +165,7 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
             }
             last_tick = Some(r.tick);
             let estimate = body.step(&r.tracked(), ticks as f64 * tick_s);
+            last_estimate = estimate.com;
             let fallen = body.stats().fallen;
             if fallen && !was_fallen {
                 was_fallen = true;
@@ -168,7 +182,8 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
             if sent.len() == sent.capacity() {
                 sent.pop_front();
             }
-            sent.push_back((stamp, monotonic_now_ns()));
+            last_sent_ns = monotonic_now_ns();
+            sent.push_back((stamp, last_sent_ns));
         }
     }
 

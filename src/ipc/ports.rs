@@ -171,6 +171,12 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> {
     /// Calls `each` on every queued sample, oldest first, and returns how many there were.
     /// Also clears pending wake-ups. Non-blocking.
     pub fn drain(&self, mut each: impl FnMut(&T)) -> Result<usize, IpcError> {
+        self.drain_from(|_, v| each(v))
+    }
+
+    /// As [`Self::drain`], also passing the id of the iceoryx2 publisher of each sample (unique
+    /// per publisher port: a restarted process has a new one).
+    pub fn drain_from(&self, mut each: impl FnMut(u128, &T)) -> Result<usize, IpcError> {
         let topic = self.topic;
         let _ = self.listener.try_wait(|_| {});
         let mut count = 0;
@@ -179,7 +185,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> {
             .receive()
             .map_err(|reason| IpcError::Receive { topic, reason })?
         {
-            each(&*sample);
+            each(sample.header().publisher_id().value(), &*sample);
             count += 1;
         }
         Ok(count)

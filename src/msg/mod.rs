@@ -14,7 +14,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Layout version carried in the first field of every message. A reader must refuse a
 /// message whose version it does not know.
-pub const MESSAGE_VERSION: u32 = 1;
+pub const MESSAGE_VERSION: u32 = 2;
 
 /// Capacity of [`WalkingReference::footsteps`].
 pub const MAX_PLANNED_FOOTSTEPS: usize = 8;
@@ -137,6 +137,21 @@ pub const REFERENCE_FROM_MODEL: u32 = 1 << 2;
 pub const REFERENCE_STOPPING: u32 = 1 << 3;
 /// [`WalkingReference::flags`]: the replan used the fallback solver.
 pub const REFERENCE_FELL_BACK: u32 = 1 << 4;
+/// [`WalkingReference::flags`]: no valid command for `daemon.command_timeout_ms`; the robot
+/// is brought to a stop until the next valid command.
+pub const REFERENCE_COMMAND_TIMEOUT: u32 = 1 << 5;
+/// [`WalkingReference::flags`]: no valid CoM state for `daemon.state_timeout_ms`; the robot is
+/// brought to a stop until states come back.
+pub const REFERENCE_STATE_LOST: u32 = 1 << 6;
+/// [`WalkingReference::flags`]: the planned CoP was outside the support polygon; it was
+/// projected onto it (and the CoM acceleration recomputed from it) before publishing.
+pub const REFERENCE_COP_CORRECTED: u32 = 1 << 7;
+/// [`WalkingReference::flags`]: replans have failed for `daemon.qp_fault_stop_ms`; the robot
+/// is brought to a stop.
+pub const REFERENCE_FAULT_STOP: u32 = 1 << 8;
+/// [`WalkingReference::flags`]: the plan in force ended (replans failed for its whole
+/// horizon); the reference holds the plan's last state.
+pub const REFERENCE_PLAN_EXPIRED: u32 = 1 << 9;
 
 /// The walking reference (topic `reference`), published every control tick. The CoM, CoP,
 /// feet and trunk values are the plan at the END of the tick that computed them, one control
@@ -217,9 +232,9 @@ pub mod mode {
     pub const STANDING: u32 = 0;
     /// Walking under a non-zero command.
     pub const WALKING: u32 = 1;
-    /// Stepping to a stop (zero command or shutdown requested).
+    /// Stepping to a stop: zero command, shutdown requested, or a command or state timeout.
     pub const STOPPING: u32 = 2;
-    /// The last replan failed; the previous plan is in force.
+    /// The last replan failed; the previous plan, shifted in time, is in force.
     pub const FAULT: u32 = 3;
 }
 
@@ -236,7 +251,9 @@ pub struct WindowStats {
     pub max_us: f64,
 }
 
-/// The daemon's health (topic `status`), published at 10 Hz.
+/// The daemon's health (topic `status`), published at 10 Hz. The counters count since start;
+/// each input counter counts received messages, each `*_timeouts` / `fault_stops` counter the
+/// times that watchdog fired.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[type_name("walkgen::DaemonStatus")]
 #[repr(C)]
@@ -257,8 +274,26 @@ pub struct DaemonStatus {
     pub qp_failures: u64,
     /// Replans solved by the fallback solver.
     pub fallbacks: u64,
-    /// Inputs (commands or states) rejected.
-    pub rejected_inputs: u64,
+    /// Commands rejected: a non-finite field.
+    pub commands_rejected: u64,
+    /// Commands clamped to the robot's `[command_limits]`.
+    pub commands_clamped: u64,
+    /// Commands ignored: a sequence number not above the last one of the same publisher.
+    pub commands_ignored: u64,
+    /// Times `daemon.command_timeout_ms` passed without a valid command.
+    pub command_timeouts: u64,
+    /// CoM states rejected: a non-finite field.
+    pub states_rejected: u64,
+    /// CoM states rejected: farther than `daemon.state_max_jump_m` from the model's prediction.
+    pub states_jumped: u64,
+    /// CoM states rejected: stamped more than `daemon.state_stale_ms` before the tick.
+    pub states_stale: u64,
+    /// Times `daemon.state_timeout_ms` passed without a valid state.
+    pub state_timeouts: u64,
+    /// References whose CoP had to be projected onto the support polygon.
+    pub cop_corrections: u64,
+    /// Times replans failed for `daemon.qp_fault_stop_ms` and the robot was stopped.
+    pub fault_stops: u64,
     /// QP solve time over the window.
     pub solve_time: WindowStats,
     /// Whole-tick CPU time (read, replan, interpolate, publish) over the window.
@@ -269,8 +304,15 @@ pub struct DaemonStatus {
     pub rt_setup: u32,
     /// Code of the last error, see [`error_code`]; 0 = none.
     pub last_error: u32,
+    /// `flags` of the last reference published (`REFERENCE_*` bits).
+    pub reference_flags: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
+    /// The command in force after clamping and ramping (vx m/s, vy m/s, wz rad/s, trunk
+    /// frame).
+    pub command: [f64; 3],
 }
-const _: () = assert!(core::mem::size_of::<DaemonStatus>() == 144);
+const _: () = assert!(core::mem::size_of::<DaemonStatus>() == 248);
 
 /// [`DaemonStatus::last_error`] values.
 pub mod error_code {
@@ -284,8 +326,24 @@ pub mod error_code {
     pub const QP_NON_FINITE: u32 = 3;
     /// Any other solver failure.
     pub const QP_SOLVER_FAILURE: u32 = 4;
-    /// A received velocity command was rejected.
+    /// A received velocity command had a non-finite field.
     pub const COMMAND_REJECTED: u32 = 5;
-    /// A received CoM state was rejected.
+    /// A received CoM state had a non-finite field.
     pub const STATE_REJECTED: u32 = 6;
+    /// A received velocity command was out of the robot's limits and clamped.
+    pub const COMMAND_CLAMPED: u32 = 7;
+    /// A received velocity command repeated or went back in sequence and was ignored.
+    pub const COMMAND_IGNORED: u32 = 8;
+    /// No valid command for `daemon.command_timeout_ms`.
+    pub const COMMAND_TIMEOUT: u32 = 9;
+    /// A received CoM state jumped away from the model's prediction.
+    pub const STATE_JUMP: u32 = 10;
+    /// A received CoM state was stale.
+    pub const STATE_STALE: u32 = 11;
+    /// No valid CoM state for `daemon.state_timeout_ms`.
+    pub const STATE_TIMEOUT: u32 = 12;
+    /// A reference's CoP was outside the support polygon and was projected onto it.
+    pub const COP_CORRECTED: u32 = 13;
+    /// Replans failed for `daemon.qp_fault_stop_ms`; the robot is being stopped.
+    pub const FAULT_STOP: u32 = 14;
 }

@@ -21,6 +21,7 @@
 //! [hip_yaw]                   # required: lower_rad, upper_rad, velocity_rad_s, acceleration_rad_s2
 //! [weights]                   # CostWeights, every key has a default
 //! [constraints]               # swing_speed_max_m_s (optional), terminal_capture_point (false)
+//! [command_limits]            # CommandLimits, every key has a default (all positive)
 //! ```
 
 use std::collections::BTreeMap;
@@ -31,7 +32,9 @@ use serde::{Deserialize, Serialize};
 
 use super::error::RobotError;
 use super::urdf::{self, UrdfSummary};
-use super::{CostWeights, GaitTiming, HipYawLimits, OptionalConstraints, Robot, SoleGeometry};
+use super::{
+    CommandLimits, CostWeights, GaitTiming, HipYawLimits, OptionalConstraints, Robot, SoleGeometry,
+};
 use crate::geometry::{ConvexPolygon, Vec2};
 
 /// Relative tolerance on "integer multiple" checks of durations.
@@ -82,6 +85,9 @@ pub struct RobotFile {
     /// Optional constraints.
     #[serde(default)]
     pub constraints: ConstraintsFile,
+    /// Velocity command range and rate limits.
+    #[serde(default)]
+    pub command_limits: CommandLimits,
     /// The file this was read from (labels errors, anchors the relative URDF path).
     #[serde(skip)]
     source: PathBuf,
@@ -264,6 +270,9 @@ impl RobotFile {
         self.validate_weights()?;
         if let Some(v) = self.constraints.swing_speed_max_m_s {
             self.positive("constraints.swing_speed_max_m_s", v)?;
+        }
+        for (key, value) in self.command_limits.keys() {
+            self.positive(&format!("command_limits.{key}"), value)?;
         }
         Ok(())
     }
@@ -548,6 +557,7 @@ impl RobotFile {
                 swing_speed_max_m_s: self.constraints.swing_speed_max_m_s,
                 terminal_capture_point: self.constraints.terminal_capture_point,
             },
+            command_limits: self.command_limits,
         })
     }
 

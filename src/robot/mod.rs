@@ -172,6 +172,54 @@ impl Default for CostWeights {
     }
 }
 
+/// The range of velocity commands the daemon passes to the LMPC (`[command_limits]`): a
+/// command beyond a speed is clamped to it, and a change faster than an acceleration is
+/// ramped, as the start-up limit of (2.66) which reaches the robot's top speed over two step
+/// periods.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CommandLimits {
+    /// Largest forward speed, m/s.
+    pub max_forward_m_s: f64,
+    /// Largest backward speed (a positive number), m/s.
+    pub max_backward_m_s: f64,
+    /// Largest lateral speed either side, m/s.
+    pub max_lateral_m_s: f64,
+    /// Largest yaw rate either way, rad/s.
+    pub max_yaw_rate_rad_s: f64,
+    /// Largest change of the forward and lateral speed, m/s^2.
+    pub linear_acceleration_m_s2: f64,
+    /// Largest change of the yaw rate, rad/s^2.
+    pub yaw_acceleration_rad_s2: f64,
+}
+
+impl Default for CommandLimits {
+    fn default() -> Self {
+        Self {
+            max_forward_m_s: 0.35,
+            max_backward_m_s: 0.2,
+            max_lateral_m_s: 0.2,
+            max_yaw_rate_rad_s: 0.5,
+            linear_acceleration_m_s2: 0.25,
+            yaw_acceleration_rad_s2: 0.5,
+        }
+    }
+}
+
+impl CommandLimits {
+    /// The `(key, value)` pairs, for validation messages.
+    pub fn keys(&self) -> [(&'static str, f64); 6] {
+        [
+            ("max_forward_m_s", self.max_forward_m_s),
+            ("max_backward_m_s", self.max_backward_m_s),
+            ("max_lateral_m_s", self.max_lateral_m_s),
+            ("max_yaw_rate_rad_s", self.max_yaw_rate_rad_s),
+            ("linear_acceleration_m_s2", self.linear_acceleration_m_s2),
+            ("yaw_acceleration_rad_s2", self.yaw_acceleration_rad_s2),
+        ]
+    }
+}
+
 /// Optional constraints of the LMPC.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OptionalConstraints {
@@ -214,6 +262,8 @@ pub struct Robot {
     pub weights: CostWeights,
     /// Optional constraints.
     pub constraints: OptionalConstraints,
+    /// Velocity command range and rate limits, applied by the daemon.
+    pub command_limits: CommandLimits,
 }
 
 impl Robot {

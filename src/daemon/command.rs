@@ -1,0 +1,353 @@
+//! The daemon's command input: which received velocity command is in force, and how it may
+//! change. Pure and allocation-free; the caller passes the time.
+//!
+//! Policy, in the order applied to every received `walkgen::VelocityCommand`:
+//! 1. a non-finite field: rejected, counted; the last valid command stays in force;
+//! 2. a `seq` not above the last one of the same publisher (iceoryx2 publisher id), repeated
+//!    or out of order, or 0: ignored, counted;
+//! 3. out of the robot's `[command_limits]`: clamped component by component, counted;
+//! 4. of the commands accepted since the last tick, the one with the newest `stamp_ns` (from
+//!    any publisher) becomes the target.
+//!
+//! Every tick the command in force moves towards the target by at most the configured
+//! acceleration times the elapsed time, as the start-up limit of (2.66). Without a valid
+//! command for `command_timeout_ms` the target becomes zero (the robot steps to a stop and
+//! stands); the next valid command ends the timeout.
+
+use crate::controller::VelocityCommand;
+use crate::msg;
+use crate::robot::CommandLimits;
+
+/// Publishers whose last sequence number is remembered; a new one replaces the one heard
+/// from longest ago.
+const PUBLISHER_SLOTS: usize = 8;
+
+/// What happened to one received command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CommandVerdict {
+    /// Accepted as sent.
+    Accepted,
+    /// Accepted after clamping to the limits.
+    Clamped,
+    /// Rejected: a field is NaN or infinite.
+    NonFinite,
+    /// Ignored: its sequence number repeats or goes back.
+    OutOfSequence,
+}
+
+/// Counters of [`CommandInput`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub struct CommandCounters {
+    /// Non-finite commands rejected.
+    pub rejected: u64,
+    /// Commands clamped.
+    pub clamped: u64,
+    /// Commands ignored for their sequence number.
+    pub ignored: u64,
+    /// Times the command timeout fired.
+    pub timeouts: u64,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct PublisherSlot {
+    id: u128,
+    last_seq: u64,
+    last_heard_ns: u64,
+    used: bool,
+}
+
+/// The command side of the daemon's state.
+#[derive(Debug, Clone)]
+pub struct CommandInput {
+    limits: CommandLimits,
+    timeout_ns: u64,
+    publishers: [PublisherSlot; PUBLISHER_SLOTS],
+    /// The newest command accepted since the last tick, with its stamp.
+    pending: Option<(u64, VelocityCommand)>,
+    target: VelocityCommand,
+    in_force: VelocityCommand,
+    last_valid_ns: Option<u64>,
+    last_update_ns: Option<u64>,
+    timed_out: bool,
+    counters: CommandCounters,
+}
+
+fn finite(c: &msg::VelocityCommand) -> bool {
+    c.vx_m_s.is_finite() && c.vy_m_s.is_finite() && c.wz_rad_s.is_finite()
+}
+
+/// `value` moved towards `target` by at most `step`.
+fn approach(value: f64, target: f64, step: f64) -> f64 {
+    value + (target - value).clamp(-step, step)
+}
+
+impl CommandInput {
+    /// No command yet (standing), with `limits` and a timeout of `timeout_ns`.
+    pub fn new(limits: CommandLimits, timeout_ns: u64) -> Self {
+        Self {
+            limits,
+            timeout_ns,
+            publishers: [PublisherSlot::default(); PUBLISHER_SLOTS],
+            pending: None,
+            target: VelocityCommand::default(),
+            in_force: VelocityCommand::default(),
+            last_valid_ns: None,
+            last_update_ns: None,
+            timed_out: false,
+            counters: CommandCounters::default(),
+        }
+    }
+
+    /// Takes one received command from `publisher`, heard at `now_ns`.
+    pub fn offer(
+        &mut self,
+        publisher: u128,
+        c: &msg::VelocityCommand,
+        now_ns: u64,
+    ) -> CommandVerdict {
+        if !finite(c) {
+            self.counters.rejected += 1;
+            return CommandVerdict::NonFinite;
+        }
+        let slot = self.slot(publisher, now_ns);
+        if c.seq <= slot.last_seq {
+            self.counters.ignored += 1;
+            return CommandVerdict::OutOfSequence;
+        }
+        slot.last_seq = c.seq;
+        let l = &self.limits;
+        let clamped = VelocityCommand {
+            vx_m_s: c.vx_m_s.clamp(-l.max_backward_m_s, l.max_forward_m_s),
+            vy_m_s: c.vy_m_s.clamp(-l.max_lateral_m_s, l.max_lateral_m_s),
+            wz_rad_s: c.wz_rad_s.clamp(-l.max_yaw_rate_rad_s, l.max_yaw_rate_rad_s),
+        };
+        let verdict = if clamped == c.command() {
+            CommandVerdict::Accepted
+        } else {
+            self.counters.clamped += 1;
+            CommandVerdict::Clamped
+        };
+        if self.pending.is_none_or(|(stamp, _)| c.stamp_ns >= stamp) {
+            self.pending = Some((c.stamp_ns, clamped));
+        }
+        self.last_valid_ns = Some(now_ns);
+        self.timed_out = false;
+        verdict
+    }
+
+    /// The slot of `publisher`, claiming the least recently heard one for a new publisher.
+    fn slot(&mut self, publisher: u128, now_ns: u64) -> &mut PublisherSlot {
+        let i = self
+            .publishers
+            .iter()
+            .position(|s| s.used && s.id == publisher)
+            .unwrap_or_else(|| {
+                let (i, _) = self
+                    .publishers
+                    .iter()
+                    .enumerate()
+                    .min_by_key(|(_, s)| (s.used, s.last_heard_ns))
+                    .unwrap_or((0, &self.publishers[0]));
+                self.publishers[i] = PublisherSlot {
+                    id: publisher,
+                    last_seq: 0,
+                    last_heard_ns: now_ns,
+                    used: true,
+                };
+                i
+            });
+        let slot = &mut self.publishers[i];
+        slot.last_heard_ns = now_ns;
+        slot
+    }
+
+    /// Advances to `now_ns`: the newest accepted command becomes the target, the timeout is
+    /// checked, and the command in force is ramped towards the target (or towards zero when
+    /// `stop` is true). Returns true when the timeout fired at this call.
+    pub fn update(&mut self, now_ns: u64, stop: bool) -> bool {
+        if let Some((_, c)) = self.pending.take() {
+            self.target = c;
+        }
+        let mut fired = false;
+        if let Some(last) = self.last_valid_ns
+            && !self.timed_out
+            && now_ns.saturating_sub(last) > self.timeout_ns
+        {
+            self.timed_out = true;
+            self.counters.timeouts += 1;
+            self.target = VelocityCommand::default();
+            fired = true;
+        }
+        let goal = if stop {
+            VelocityCommand::default()
+        } else {
+            self.target
+        };
+        let dt_s = self
+            .last_update_ns
+            .map_or(0.0, |t| now_ns.saturating_sub(t) as f64 * 1e-9);
+        self.last_update_ns = Some(now_ns);
+        let linear = self.limits.linear_acceleration_m_s2 * dt_s;
+        let yaw = self.limits.yaw_acceleration_rad_s2 * dt_s;
+        let c = &mut self.in_force;
+        c.vx_m_s = approach(c.vx_m_s, goal.vx_m_s, linear);
+        c.vy_m_s = approach(c.vy_m_s, goal.vy_m_s, linear);
+        c.wz_rad_s = approach(c.wz_rad_s, goal.wz_rad_s, yaw);
+        fired
+    }
+
+    /// The command in force (clamped and ramped), trunk frame.
+    pub fn in_force(&self) -> VelocityCommand {
+        self.in_force
+    }
+
+    /// True while no valid command arrived for the timeout.
+    pub fn timed_out(&self) -> bool {
+        self.timed_out
+    }
+
+    /// Counters so far.
+    pub fn counters(&self) -> CommandCounters {
+        self.counters
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MS: u64 = 1_000_000;
+    const TICK: u64 = 5 * MS;
+
+    fn cmd(seq: u64, stamp_ns: u64, vx: f64, vy: f64, wz: f64) -> msg::VelocityCommand {
+        msg::VelocityCommand::new(
+            seq,
+            stamp_ns,
+            VelocityCommand {
+                vx_m_s: vx,
+                vy_m_s: vy,
+                wz_rad_s: wz,
+            },
+        )
+    }
+
+    fn input() -> CommandInput {
+        CommandInput::new(CommandLimits::default(), 500 * MS)
+    }
+
+    /// Ticks `ticks`, publishing `(vx, vy, wz)` from publisher 1 at each (seq from `seq0`).
+    fn publish(c: &mut CommandInput, ticks: std::ops::Range<u64>, v: (f64, f64, f64)) {
+        for t in ticks {
+            c.offer(1, &cmd(1000 + t, t * TICK, v.0, v.1, v.2), t * TICK);
+            c.update(t * TICK, false);
+        }
+    }
+
+    #[test]
+    fn non_finite_is_rejected_and_the_last_valid_command_kept() {
+        let mut c = input();
+        publish(&mut c, 0..100, (0.1, 0.0, 0.0));
+        for (i, bad) in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY]
+            .into_iter()
+            .enumerate()
+        {
+            let verdict = c.offer(1, &cmd(2000 + i as u64, 0, bad, 0.0, 0.0), 100 * TICK);
+            assert_eq!(verdict, CommandVerdict::NonFinite);
+            c.update((100 + i as u64) * TICK, false);
+        }
+        assert!((c.in_force().vx_m_s - 0.1).abs() < 1e-12);
+        assert_eq!(c.counters().rejected, 3);
+    }
+
+    #[test]
+    fn out_of_range_is_clamped_and_counted() {
+        let mut c = input();
+        let l = CommandLimits::default();
+        assert_eq!(
+            c.offer(1, &cmd(1, 0, 9.0, -9.0, 1e9), 0),
+            CommandVerdict::Clamped
+        );
+        publish(&mut c, 1..400, (9.0, -9.0, 1e9));
+        let f = c.in_force();
+        assert_eq!(
+            (f.vx_m_s, f.vy_m_s, f.wz_rad_s),
+            (l.max_forward_m_s, -l.max_lateral_m_s, l.max_yaw_rate_rad_s)
+        );
+        assert_eq!(c.counters().clamped, 400);
+    }
+
+    #[test]
+    fn a_step_is_ramped_at_the_configured_acceleration() {
+        let mut c = input();
+        let a = CommandLimits::default().linear_acceleration_m_s2;
+        let mut previous = 0.0;
+        for t in 0..400u64 {
+            publish(&mut c, t..t + 1, (0.3, -0.1, 0.0));
+            let v = c.in_force().vx_m_s;
+            assert!(v - previous <= a * 0.005 + 1e-12, "tick {t}: {previous} -> {v}");
+            previous = v;
+        }
+        assert!((previous - 0.3).abs() < 1e-12);
+        assert!((c.in_force().vy_m_s + 0.1).abs() < 1e-12);
+        // Stopping ramps down too.
+        for t in 400..410u64 {
+            c.offer(1, &cmd(5000 + t, t * TICK, 0.3, 0.0, 0.0), t * TICK);
+            c.update(t * TICK, true);
+        }
+        assert!((c.in_force().vx_m_s - (0.3 - 10.0 * a * 0.005)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn repeated_and_old_sequence_numbers_are_ignored_per_publisher() {
+        let mut c = input();
+        let mut offer = |p, seq| c.offer(p, &cmd(seq, 10, 0.1, 0.0, 0.0), 0);
+        assert_eq!(offer(1, 5), CommandVerdict::Accepted);
+        assert_eq!(offer(1, 5), CommandVerdict::OutOfSequence);
+        assert_eq!(offer(1, 4), CommandVerdict::OutOfSequence);
+        assert_eq!(offer(1, 0), CommandVerdict::OutOfSequence);
+        // Another publisher has its own sequence.
+        assert_eq!(offer(2, 1), CommandVerdict::Accepted);
+        assert_eq!(offer(1, 6), CommandVerdict::Accepted);
+        assert_eq!(c.counters().ignored, 3);
+    }
+
+    #[test]
+    fn the_newest_stamp_of_any_publisher_wins_within_a_tick() {
+        let mut c = input();
+        for t in 0..400u64 {
+            c.offer(2, &cmd(t + 1, t * TICK + 2, 0.2, 0.0, 0.0), t * TICK);
+            c.offer(1, &cmd(t + 1, t * TICK + 1, 0.1, 0.0, 0.0), t * TICK);
+            c.update(t * TICK, false);
+        }
+        assert!((c.in_force().vx_m_s - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn silence_times_out_once_and_the_next_command_resumes() {
+        let mut c = input();
+        publish(&mut c, 0..200, (0.2, 0.0, 0.0));
+        assert!((c.in_force().vx_m_s - 0.2).abs() < 1e-12);
+        let mut fired = 0;
+        for t in 200..600u64 {
+            fired += c.update(t * TICK, false) as u32;
+        }
+        assert_eq!(fired, 1);
+        assert!(c.timed_out());
+        assert_eq!(c.in_force().vx_m_s, 0.0);
+        publish(&mut c, 600..800, (0.2, 0.0, 0.0));
+        assert!(!c.timed_out());
+        assert!((c.in_force().vx_m_s - 0.2).abs() < 1e-12);
+        assert_eq!(c.counters().timeouts, 1);
+    }
+
+    #[test]
+    fn many_publishers_reuse_the_oldest_slot() {
+        let mut c = input();
+        for p in 0..20u128 {
+            let verdict = c.offer(p, &cmd(1, p as u64, 0.1, 0.0, 0.0), p as u64);
+            assert_eq!(verdict, CommandVerdict::Accepted);
+        }
+        let verdict = c.offer(19, &cmd(1, 30, 0.1, 0.0, 0.0), 30);
+        assert_eq!(verdict, CommandVerdict::OutOfSequence);
+    }
+}

@@ -1,0 +1,133 @@
+//! Test-only solver faults: `walkgen daemon --fail-qp-solves FROM:COUNT[:KIND]` wraps the
+//! daemon's solver so that solves number FROM to FROM + COUNT - 1 (counted from 0 since
+//! start) fail with KIND (`infeasible`, the default, `iteration-limit` or `numerical`)
+//! without calling the solver. It exists for the fault-injection suite (`tests/faults.rs`),
+//! which must make a real daemon process meet a failing QP; the daemon logs a warning at
+//! start when it is on. A real solver reaches the same code path with the same errors.
+
+use nalgebra::DVector;
+
+use crate::qp::{QpError, QpProblem, QpSolver, SolveReport};
+
+/// Which error an injected fault returns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FaultKind {
+    /// [`QpError::Infeasible`].
+    Infeasible,
+    /// [`QpError::IterationLimit`].
+    IterationLimit,
+    /// [`QpError::Numerical`].
+    Numerical,
+}
+
+/// A window of failing solves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct QpFaults {
+    /// Index of the first failing solve (0: the first solve after start).
+    pub from_solve: u64,
+    /// Number of consecutive failing solves.
+    pub count: u64,
+    /// The error they return.
+    pub kind: FaultKind,
+}
+
+impl std::str::FromStr for QpFaults {
+    type Err = String;
+
+    /// Parses `FROM:COUNT` or `FROM:COUNT:KIND`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        let mut parts = s.split(':');
+        let number = |p: Option<&str>, what: &str| {
+            p.ok_or_else(|| format!("`{s}`: missing {what} (expected FROM:COUNT[:KIND])"))?
+                .parse::<u64>()
+                .map_err(|e| format!("`{s}`: {what} is not a whole number: {e}"))
+        };
+        let from_solve = number(parts.next(), "FROM")?;
+        let count = number(parts.next(), "COUNT")?;
+        let kind = match parts.next() {
+            None | Some("infeasible") => FaultKind::Infeasible,
+            Some("iteration-limit") => FaultKind::IterationLimit,
+            Some("numerical") => FaultKind::Numerical,
+            Some(other) => {
+                return Err(format!(
+                    "`{s}`: unknown KIND `{other}` (infeasible, iteration-limit or numerical)"
+                ));
+            }
+        };
+        if parts.next().is_some() {
+            return Err(format!("`{s}`: too many fields (expected FROM:COUNT[:KIND])"));
+        }
+        Ok(Self {
+            from_solve,
+            count,
+            kind,
+        })
+    }
+}
+
+/// A solver that fails inside the window of [`QpFaults`] and delegates otherwise.
+pub struct FaultySolver {
+    inner: Box<dyn QpSolver>,
+    faults: QpFaults,
+    solves: u64,
+}
+
+impl FaultySolver {
+    /// Wraps `inner`.
+    pub fn new(inner: Box<dyn QpSolver>, faults: QpFaults) -> Self {
+        Self {
+            inner,
+            faults,
+            solves: 0,
+        }
+    }
+}
+
+impl QpSolver for FaultySolver {
+    fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
+        let index = self.solves;
+        self.solves += 1;
+        let f = &self.faults;
+        if (f.from_solve..f.from_solve.saturating_add(f.count)).contains(&index) {
+            return Err(match f.kind {
+                FaultKind::Infeasible => QpError::Infeasible {
+                    rows: qp.num_constraints(),
+                    vars: qp.num_variables(),
+                },
+                FaultKind::IterationLimit => QpError::IterationLimit { iterations: 0 },
+                FaultKind::Numerical => QpError::Numerical {
+                    what: "injected fault",
+                },
+            });
+        }
+        self.inner.solve(qp, x)
+    }
+
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_the_window_and_names_what_is_wrong() {
+        assert_eq!(
+            "400:60".parse::<QpFaults>(),
+            Ok(QpFaults {
+                from_solve: 400,
+                count: 60,
+                kind: FaultKind::Infeasible
+            })
+        );
+        assert_eq!(
+            "1:2:iteration-limit".parse::<QpFaults>().map(|f| f.kind),
+            Ok(FaultKind::IterationLimit)
+        );
+        assert!("400".parse::<QpFaults>().unwrap_err().contains("COUNT"));
+        assert!("x:1".parse::<QpFaults>().unwrap_err().contains("FROM"));
+        assert!("1:1:boom".parse::<QpFaults>().unwrap_err().contains("boom"));
+    }
+}

@@ -1,0 +1,143 @@
+//! The last check before a reference is published: its CoP must lie inside the real support
+//! polygon it names (the stance sole in single support, the hull of both soles in double
+//! support). A CoP outside (a plan gone wrong, an expired plan) is projected onto the polygon
+//! and the CoM acceleration recomputed from it by (2.39), so that the published reference is
+//! still a LIPM state the tracker can realize. Allocation-free after construction.
+
+use crate::geometry::{ConvexPolygon, HullScratch, Pose2, Vec2};
+use crate::model::GRAVITY_M_S2;
+use crate::msg::{FootReference, WalkingReference, foot};
+use crate::robot::{Foot, Robot};
+
+/// A CoP this far outside still counts as inside (rounding), m.
+const TOLERANCE_M: f64 = 1e-6;
+
+/// The CoP check of the daemon.
+#[derive(Debug, Clone)]
+pub struct CopGuard {
+    /// Each real sole in its foot frame (0: left, 1: right).
+    soles: [ConvexPolygon; 2],
+    polygon: ConvexPolygon,
+    points: Vec<Vec2>,
+    scratch: HullScratch,
+    com_height_m: f64,
+}
+
+fn pose(f: &FootReference) -> Pose2 {
+    Pose2::new(f.position_m[0], f.position_m[1], f.yaw_rad)
+}
+
+impl CopGuard {
+    /// The guard for `robot`'s soles (no safety margin).
+    pub fn new(robot: &Robot) -> Self {
+        let soles = [Foot::Left, Foot::Right].map(|f| robot.sole.polygon(f, 0.0));
+        let corners = soles.iter().map(|s| s.vertices().len()).sum();
+        let mut points = Vec::with_capacity(corners);
+        points.extend(soles.iter().flat_map(|s| s.vertices().iter().copied()));
+        // The hull of the soles side by side reserves the polygon's storage once.
+        let polygon = ConvexPolygon::hull(&points).expect("two soles span an area");
+        let scratch = HullScratch::with_capacity(corners);
+        Self {
+            soles,
+            polygon,
+            points,
+            scratch,
+            com_height_m: robot.com_height_m,
+        }
+    }
+
+    /// Signed distance of the reference's CoP to its support polygon (positive inside), m.
+    pub fn margin_m(&mut self, r: &WalkingReference) -> f64 {
+        self.set_polygon(r);
+        self.polygon
+            .signed_distance(Vec2::new(r.cop_m[0], r.cop_m[1]))
+    }
+
+    /// Projects the CoP of `r` onto its support polygon when it lies outside, recomputing the
+    /// CoM acceleration (2.39). Returns true when it corrected `r`.
+    pub fn enforce(&mut self, r: &mut WalkingReference) -> bool {
+        let cop = Vec2::new(r.cop_m[0], r.cop_m[1]);
+        if self.margin_m(r) >= -TOLERANCE_M {
+            return false;
+        }
+        let inside = self.polygon.closest_point(cop);
+        r.cop_m = [inside.x, inside.y];
+        let g_h = GRAVITY_M_S2 / self.com_height_m;
+        for axis in 0..2 {
+            r.com_acceleration_m_s2[axis] = g_h * (r.com_position_m[axis] - r.cop_m[axis]);
+        }
+        true
+    }
+
+    fn set_polygon(&mut self, r: &WalkingReference) {
+        let feet = [pose(&r.left_foot), pose(&r.right_foot)];
+        let stance = match r.support {
+            foot::LEFT => Some(0),
+            foot::RIGHT => Some(1),
+            _ => None,
+        };
+        if let Some(i) = stance {
+            self.polygon.set_to_world(&self.soles[i], &feet[i]);
+            return;
+        }
+        self.points.clear();
+        for (sole, frame) in self.soles.iter().zip(&feet) {
+            self.points
+                .extend(sole.vertices().iter().map(|v| frame.to_world(*v)));
+        }
+        if !self.polygon.set_hull(&self.points, &mut self.scratch) {
+            // Degenerate (cannot happen with two real soles): the left sole alone.
+            self.polygon.set_to_world(&self.soles[0], &feet[0]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::Robot;
+
+    fn robot() -> Robot {
+        Robot::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/hrp2.toml")))
+            .unwrap()
+    }
+
+    fn standing(robot: &Robot) -> WalkingReference {
+        let mut r = WalkingReference::zeroed();
+        let half = 0.5 * robot.feet_distance_m;
+        r.left_foot.position_m = [0.0, half, 0.0];
+        r.right_foot.position_m = [0.0, -half, 0.0];
+        r.com_position_m = [0.0, 0.0, robot.com_height_m];
+        r.support = foot::BOTH;
+        r
+    }
+
+    #[test]
+    fn a_cop_inside_is_left_alone() {
+        let robot = robot();
+        let mut g = CopGuard::new(&robot);
+        let mut r = standing(&robot);
+        r.cop_m = [0.05, 0.1];
+        let before = r;
+        assert!(!g.enforce(&mut r));
+        assert_eq!(r, before);
+    }
+
+    #[test]
+    fn a_cop_outside_is_projected_and_the_acceleration_follows() {
+        let robot = robot();
+        let mut g = CopGuard::new(&robot);
+        let mut r = standing(&robot);
+        r.support = foot::LEFT;
+        r.cop_m = [0.0, -0.1];
+        assert!(g.enforce(&mut r));
+        assert!(g.margin_m(&r) >= -1e-9, "{:?}", r.cop_m);
+        let h_g = robot.com_height_m / GRAVITY_M_S2;
+        for axis in 0..2 {
+            let cop = r.com_position_m[axis] - h_g * r.com_acceleration_m_s2[axis];
+            assert!((cop - r.cop_m[axis]).abs() < 1e-12);
+        }
+        // The left sole is at y = +half: the projection lands on its inner edge.
+        assert!(r.cop_m[1] > 0.0);
+    }
+}
