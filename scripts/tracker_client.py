@@ -30,7 +30,7 @@ except ImportError:  # pragma: no cover - reported to the user
              "python3 -m pip install iceoryx2==0.10.0")
 
 # The layout version this client understands (walkgen::msg::MESSAGE_VERSION).
-MESSAGE_VERSION = 1
+MESSAGE_VERSION = 2
 MAX_PLANNED_FOOTSTEPS = 8
 
 # WalkingReference.flags bits.
@@ -133,12 +133,24 @@ class DaemonStatus(ctypes.Structure):
         ("overruns", ctypes.c_uint64),
         ("qp_failures", ctypes.c_uint64),
         ("fallbacks", ctypes.c_uint64),
-        ("rejected_inputs", ctypes.c_uint64),
+        ("commands_rejected", ctypes.c_uint64),
+        ("commands_clamped", ctypes.c_uint64),
+        ("commands_ignored", ctypes.c_uint64),
+        ("command_timeouts", ctypes.c_uint64),
+        ("states_rejected", ctypes.c_uint64),
+        ("states_jumped", ctypes.c_uint64),
+        ("states_stale", ctypes.c_uint64),
+        ("state_timeouts", ctypes.c_uint64),
+        ("cop_corrections", ctypes.c_uint64),
+        ("fault_stops", ctypes.c_uint64),
         ("solve_time", WindowStats),
         ("tick_time", WindowStats),
         ("tick_lateness", WindowStats),
         ("rt_setup", ctypes.c_uint32),
         ("last_error", ctypes.c_uint32),
+        ("reference_flags", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+        ("command", ctypes.c_double * 3),
     ]
 
     @staticmethod
@@ -153,8 +165,8 @@ assert ctypes.sizeof(WalkingReference) == 624 and ctypes.alignment(WalkingRefere
 assert WalkingReference.left_foot.offset == 160 and WalkingReference.phase.offset == 288
 assert WalkingReference.footsteps.offset == 304
 assert ctypes.sizeof(WindowStats) == 24
-assert ctypes.sizeof(DaemonStatus) == 144 and ctypes.alignment(DaemonStatus) == 8
-assert DaemonStatus.rt_setup.offset == 136
+assert ctypes.sizeof(DaemonStatus) == 248 and ctypes.alignment(DaemonStatus) == 8
+assert DaemonStatus.rt_setup.offset == 208 and DaemonStatus.command.offset == 224
 
 
 class VersionError(Exception):
@@ -250,13 +262,24 @@ def status_dict(s: DaemonStatus) -> dict:
         "overruns": int(s.overruns),
         "qp_failures": int(s.qp_failures),
         "fallbacks": int(s.fallbacks),
-        "rejected_inputs": int(s.rejected_inputs),
+        "commands_rejected": int(s.commands_rejected),
+        "commands_clamped": int(s.commands_clamped),
+        "commands_ignored": int(s.commands_ignored),
+        "command_timeouts": int(s.command_timeouts),
+        "states_rejected": int(s.states_rejected),
+        "states_jumped": int(s.states_jumped),
+        "states_stale": int(s.states_stale),
+        "state_timeouts": int(s.state_timeouts),
+        "cop_corrections": int(s.cop_corrections),
+        "fault_stops": int(s.fault_stops),
         "solve_time": stats(s.solve_time),
         "tick_time": stats(s.tick_time),
         "tick_lateness": stats(s.tick_lateness),
         "rt_setup": int(s.rt_setup),
         "rt_setup_steps": rt_setup_names(s.rt_setup),
         "last_error": int(s.last_error),
+        "reference_flags": int(s.reference_flags),
+        "command": list(s.command),
     }
 
 

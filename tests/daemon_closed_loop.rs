@@ -188,7 +188,9 @@ fn commands_between_two_samples_walk_the_thesis_scenario_cleanly() {
         Feedback::Measured,
         true,
         |t| scenario.command_at(t - 0.033),
-        scenario.duration_s,
+        // The daemon ramps the last command (0.3 m/s) down at 0.25 m/s^2 before the two steps
+        // of the stop: 1.2 s more than the scenario file allows for.
+        scenario.duration_s + 2.0,
     );
     let s = &run.robot_stats;
     assert!(

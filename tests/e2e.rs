@@ -2,153 +2,15 @@
 //! each test on its own domain (shared memory and root path removed afterwards, even on
 //! failure), bounded in time, with no timing assertions.
 
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Stdio};
+mod live;
+
+use std::path::Path;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use walkgen::ipc::{Ipc, IpcSettings, remove_domain};
+use live::{Live, repo, signal, wait_for, watch_references};
+use walkgen::ipc::Ipc;
 use walkgen::msg;
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// A domain, a scratch folder and the processes of one test; everything is stopped and removed
-/// on drop.
-struct Live {
-    settings: IpcSettings,
-    dir: PathBuf,
-    children: Vec<Child>,
-}
-
-impl Live {
-    fn new(name: &str) -> Self {
-        let domain = format!("wge{}{name}_", std::process::id());
-        let dir = std::env::temp_dir().join(format!("{domain}dir"));
-        std::fs::create_dir_all(&dir).unwrap();
-        Live {
-            settings: IpcSettings {
-                domain,
-                service_prefix: "walkgen".into(),
-                root_path: Some(dir.join("iox")),
-            },
-            dir,
-            children: Vec::new(),
-        }
-    }
-
-    fn common(&self) -> Vec<String> {
-        vec![
-            "--config".into(),
-            repo().join("config/walkgen.toml").display().to_string(),
-            "--domain".into(),
-            self.settings.domain.clone(),
-            "--ipc-root".into(),
-            self.settings
-                .root_path
-                .as_ref()
-                .unwrap()
-                .display()
-                .to_string(),
-        ]
-    }
-
-    /// Starts `walkgen ARGS --config .. --domain ..`, stderr to `<dir>/<log>.log`; returns
-    /// its index.
-    fn start(&mut self, args: &[&str], log: &str) -> usize {
-        let file = std::fs::File::create(self.dir.join(format!("{log}.log"))).unwrap();
-        let child = Command::new(env!("CARGO_BIN_EXE_walkgen"))
-            .args(args)
-            .args(self.common())
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(file)
-            .spawn()
-            .unwrap();
-        self.children.push(child);
-        self.children.len() - 1
-    }
-
-    fn log(&self, log: &str) -> String {
-        std::fs::read_to_string(self.dir.join(format!("{log}.log"))).unwrap_or_default()
-    }
-
-    /// SIGTERM, then up to `timeout` for the exit (SIGKILL after it).
-    fn terminate(&mut self, i: usize, timeout: Duration) -> ExitStatus {
-        signal(&self.children[i], libc::SIGTERM);
-        wait_for(&mut self.children[i], timeout)
-    }
-
-    /// SIGKILL and reap (a zombie would keep its iceoryx2 node alive).
-    fn kill(&mut self, i: usize) {
-        let _ = self.children[i].kill();
-        let _ = self.children[i].wait();
-    }
-
-    fn report(&self, name: &str) -> serde_json::Value {
-        let path = self.dir.join(name);
-        let text =
-            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        serde_json::from_str(&text).unwrap()
-    }
-
-    fn path(&self, name: &str) -> String {
-        self.dir.join(name).display().to_string()
-    }
-}
-
-impl Drop for Live {
-    fn drop(&mut self) {
-        for child in &mut self.children {
-            let _ = child.kill();
-            let _ = child.wait();
-        }
-        remove_domain(&self.settings);
-        let _ = std::fs::remove_dir_all(&self.dir);
-    }
-}
-
-fn signal(child: &Child, sig: libc::c_int) {
-    // SAFETY: kill(2) on a child that has not been reaped.
-    unsafe { libc::kill(child.id() as libc::pid_t, sig) };
-}
-
-fn wait_for(child: &mut Child, timeout: Duration) -> ExitStatus {
-    let start = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            return status;
-        }
-        if start.elapsed() > timeout {
-            let _ = child.kill();
-            return child.wait().unwrap();
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-/// Waits (bounded) until `done` holds for a received reference; returns the last one seen.
-fn watch_references(
-    rx: &walkgen::ipc::Receiver<msg::WalkingReference>,
-    timeout: Duration,
-    mut done: impl FnMut(&msg::WalkingReference) -> bool,
-) -> Option<msg::WalkingReference> {
-    let start = Instant::now();
-    let mut last = None;
-    while start.elapsed() < timeout {
-        rx.wait(Duration::from_millis(50));
-        let mut hit = false;
-        rx.drain(|r| {
-            hit |= done(r);
-            last = Some(*r);
-        })
-        .unwrap();
-        if hit {
-            break;
-        }
-    }
-    last
-}
 
 fn scenario(dir: &Path, name: &str, text: &str) -> String {
     let path = dir.join(name);

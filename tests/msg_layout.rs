@@ -197,9 +197,15 @@ fn actual_constants() -> BTreeMap<&'static str, u64> {
         ("REFERENCE_FROM_MODEL", msg::REFERENCE_FROM_MODEL as u64),
         ("REFERENCE_STOPPING", msg::REFERENCE_STOPPING as u64),
         ("REFERENCE_FELL_BACK", msg::REFERENCE_FELL_BACK as u64),
-        ("REFERENCE_COMMAND_TIMEOUT", msg::REFERENCE_COMMAND_TIMEOUT as u64),
+        (
+            "REFERENCE_COMMAND_TIMEOUT",
+            msg::REFERENCE_COMMAND_TIMEOUT as u64,
+        ),
         ("REFERENCE_STATE_LOST", msg::REFERENCE_STATE_LOST as u64),
-        ("REFERENCE_COP_CORRECTED", msg::REFERENCE_COP_CORRECTED as u64),
+        (
+            "REFERENCE_COP_CORRECTED",
+            msg::REFERENCE_COP_CORRECTED as u64,
+        ),
         ("REFERENCE_FAULT_STOP", msg::REFERENCE_FAULT_STOP as u64),
         ("REFERENCE_PLAN_EXPIRED", msg::REFERENCE_PLAN_EXPIRED as u64),
         ("foot::BOTH", msg::foot::BOTH as u64),
@@ -250,10 +256,7 @@ fn actual_constants() -> BTreeMap<&'static str, u64> {
             "error_code::COMMAND_TIMEOUT",
             msg::error_code::COMMAND_TIMEOUT as u64,
         ),
-        (
-            "error_code::STATE_JUMP",
-            msg::error_code::STATE_JUMP as u64,
-        ),
+        ("error_code::STATE_JUMP", msg::error_code::STATE_JUMP as u64),
         (
             "error_code::STATE_STALE",
             msg::error_code::STATE_STALE as u64,
@@ -266,10 +269,7 @@ fn actual_constants() -> BTreeMap<&'static str, u64> {
             "error_code::COP_CORRECTED",
             msg::error_code::COP_CORRECTED as u64,
         ),
-        (
-            "error_code::FAULT_STOP",
-            msg::error_code::FAULT_STOP as u64,
-        ),
+        ("error_code::FAULT_STOP", msg::error_code::FAULT_STOP as u64),
     ])
 }
 

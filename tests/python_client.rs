@@ -154,8 +154,8 @@ fn u64_of(v: &Value, key: &str) -> u64 {
 fn check(v: &Value, seen: &mut Seen) -> Result<(), String> {
     let seq = u64_of(v, "seq");
     let tick = u64_of(v, "tick");
-    if u64_of(v, "version") != 1 {
-        return Err(format!("version != 1: {v}"));
+    if u64_of(v, "version") != u64::from(walkgen::msg::MESSAGE_VERSION) {
+        return Err(format!("version != {}: {v}", walkgen::msg::MESSAGE_VERSION));
     }
     if seen.references > 0 {
         if seq <= seen.last_seq {

@@ -119,7 +119,9 @@ impl CommandInput {
         let clamped = VelocityCommand {
             vx_m_s: c.vx_m_s.clamp(-l.max_backward_m_s, l.max_forward_m_s),
             vy_m_s: c.vy_m_s.clamp(-l.max_lateral_m_s, l.max_lateral_m_s),
-            wz_rad_s: c.wz_rad_s.clamp(-l.max_yaw_rate_rad_s, l.max_yaw_rate_rad_s),
+            wz_rad_s: c
+                .wz_rad_s
+                .clamp(-l.max_yaw_rate_rad_s, l.max_yaw_rate_rad_s),
         };
         let verdict = if clamped == c.command() {
             CommandVerdict::Accepted
@@ -284,7 +286,10 @@ mod tests {
         for t in 0..400u64 {
             publish(&mut c, t..t + 1, (0.3, -0.1, 0.0));
             let v = c.in_force().vx_m_s;
-            assert!(v - previous <= a * 0.005 + 1e-12, "tick {t}: {previous} -> {v}");
+            assert!(
+                v - previous <= a * 0.005 + 1e-12,
+                "tick {t}: {previous} -> {v}"
+            );
             previous = v;
         }
         assert!((previous - 0.3).abs() < 1e-12);

@@ -169,7 +169,13 @@ impl DaemonCore {
         let shift = com_xy_m.map_or(Vec2::zeros(), |p| p - Vec2::new(com.x[0], com.y[0]));
         com.x[0] += shift.x;
         com.y[0] += shift.y;
-        let moved = |f: Pose2| Pose2::new(f.position_m.x + shift.x, f.position_m.y + shift.y, f.yaw_rad);
+        let moved = |f: Pose2| {
+            Pose2::new(
+                f.position_m.x + shift.x,
+                f.position_m.y + shift.y,
+                f.yaw_rad,
+            )
+        };
         Self {
             ctrl: WalkingController::new(robot, settings.weights, com, moved(left), moved(right)),
             settings,
@@ -328,7 +334,11 @@ impl DaemonCore {
         let (start, state_stamp_ns, state_seq) = match fresh {
             // Position and velocity are measured; the acceleration, that is the CoP (2.39),
             // is the plan's own input and stays continuous with it.
-            Some(s) => (carry(&s, stamp_ns, &self.model_state(tick)), s.stamp_ns, s.seq),
+            Some(s) => (
+                carry(&s, stamp_ns, &self.model_state(tick)),
+                s.stamp_ns,
+                s.seq,
+            ),
             None => {
                 flags |= REFERENCE_FROM_MODEL;
                 (self.model_state(tick), 0, 0)

@@ -55,7 +55,9 @@ impl std::str::FromStr for QpFaults {
             }
         };
         if parts.next().is_some() {
-            return Err(format!("`{s}`: too many fields (expected FROM:COUNT[:KIND])"));
+            return Err(format!(
+                "`{s}`: too many fields (expected FROM:COUNT[:KIND])"
+            ));
         }
         Ok(Self {
             from_solve,

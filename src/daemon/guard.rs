@@ -98,8 +98,11 @@ mod tests {
     use crate::robot::Robot;
 
     fn robot() -> Robot {
-        Robot::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/hrp2.toml")))
-            .unwrap()
+        Robot::load(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/robots/hrp2.toml"
+        )))
+        .unwrap()
     }
 
     fn standing(robot: &Robot) -> WalkingReference {

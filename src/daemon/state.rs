@@ -173,7 +173,13 @@ mod tests {
     }
 
     fn state(stamp_ns: u64, x_m: f64) -> msg::ComState {
-        msg::ComState::new(1, stamp_ns, msg::COM_STATE_VALID, &ComState::at_rest(x_m, 0.0), 0.8)
+        msg::ComState::new(
+            1,
+            stamp_ns,
+            msg::COM_STATE_VALID,
+            &ComState::at_rest(x_m, 0.0),
+            0.8,
+        )
     }
 
     #[test]
@@ -184,10 +190,19 @@ mod tests {
         let mut nan = state(now, 0.0);
         nan.velocity_m_s[1] = f64::NAN;
         assert_eq!(s.offer(&nan, now, &model), StateVerdict::NonFinite);
-        assert_eq!(s.offer(&state(now - 50 * MS, 0.0), now, &model), StateVerdict::Stale);
-        assert_eq!(s.offer(&state(now + 50 * MS, 0.0), now, &model), StateVerdict::Stale);
+        assert_eq!(
+            s.offer(&state(now - 50 * MS, 0.0), now, &model),
+            StateVerdict::Stale
+        );
+        assert_eq!(
+            s.offer(&state(now + 50 * MS, 0.0), now, &model),
+            StateVerdict::Stale
+        );
         assert_eq!(s.offer(&state(now, 0.2), now, &model), StateVerdict::Jump);
-        assert_eq!(s.offer(&state(now, 0.01), now, &model), StateVerdict::Accepted);
+        assert_eq!(
+            s.offer(&state(now, 0.01), now, &model),
+            StateVerdict::Accepted
+        );
         let c = s.counters();
         assert_eq!((c.rejected, c.stale, c.jumped, c.timeouts), (1, 2, 1, 0));
         assert!(s.fresh(now).is_some());
@@ -205,7 +220,10 @@ mod tests {
         assert!(s.lost());
         // The model drifted: the robot is 0.3 m away, and it is taken.
         let now = 505 * MS;
-        assert_eq!(s.offer(&state(now, 0.3), now, &model), StateVerdict::Reacquired);
+        assert_eq!(
+            s.offer(&state(now, 0.3), now, &model),
+            StateVerdict::Reacquired
+        );
         assert!(!s.lost());
         assert_eq!(s.counters().timeouts, 1);
     }

@@ -130,7 +130,8 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
             .drain(|r| received.push(*r))
             .map_err(|e| e.to_string())?;
         let now = monotonic_now_ns();
-        if received.is_empty() && now.saturating_sub(last_sent_ns) >= IDLE_PUBLISH.as_nanos() as u64 {
+        if received.is_empty() && now.saturating_sub(last_sent_ns) >= IDLE_PUBLISH.as_nanos() as u64
+        {
             seq += 1;
             let flags = COM_STATE_VALID | if was_fallen { COM_STATE_FALLEN } else { 0 };
             states
@@ -173,8 +174,8 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
             }
             seq += 1;
             // The state is stamped with the time it is valid at: the end of the tick the
-            // reference was for.
-            let stamp = r.stamp_ns + (ticks as f64 * tick_s * 1e9) as u64;
+            // reference was for (one period after its stamp, whatever the gap before it).
+            let stamp = r.stamp_ns + (tick_s * 1e9) as u64;
             let flags = COM_STATE_VALID | if fallen { COM_STATE_FALLEN } else { 0 };
             states
                 .send(&msg::ComState::new(seq, stamp, flags, &estimate.com, z_m))

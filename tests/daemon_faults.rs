@@ -1,0 +1,313 @@
+//! The daemon's reactions to faults, on its pure core closed-loop with the fake robot's pure
+//! core (no IPC, simulated clock): failing replans of each kind, for less than the fault-stop
+//! delay, for more, and for longer than the horizon; silent command and state topics. Every
+//! reference published is checked: its CoP inside its support polygon (the daemon's guard),
+//! and the robot never falls.
+
+use walkgen::controller;
+use walkgen::daemon::fault_injection::{FaultKind, FaultySolver, QpFaults};
+use walkgen::daemon::{CoreSettings, DaemonCore, TickInputs};
+use walkgen::fake_robot::{FakeRobot, FakeRobotSettings, FakeRobotStats};
+use walkgen::msg::{self, error_code};
+use walkgen::qp::{QpSolver, SolverKind};
+use walkgen::robot::Robot;
+use walkgen::sim::runner::initial_configuration;
+
+const TICK_NS: u64 = 5_000_000;
+
+fn robot() -> Robot {
+    Robot::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/hrp2.toml")).unwrap()
+}
+
+/// What the loop saw.
+#[derive(Debug, Default)]
+struct Seen {
+    /// Ticks whose reference carried each flag bit (index = bit).
+    flag_ticks: [u64; 16],
+    /// Tick of the first reference with each bit.
+    first_tick: [Option<u64>; 16],
+    /// Ticks spent standing after the first failure/timeout.
+    phases: Vec<u32>,
+    last_errors: Vec<u32>,
+    stats: Option<FakeRobotStats>,
+    counters: Option<walkgen::daemon::CoreCounters>,
+    modes: Vec<u32>,
+}
+
+/// Runs `duration_s` of 5 ms ticks: `command(t)` is published when `Some`, the robot's state
+/// reaches the daemon unless `state_lost(t)`.
+fn run(
+    robot: &Robot,
+    solver: &mut dyn QpSolver,
+    command: impl Fn(f64) -> Option<f64>,
+    state_lost: impl Fn(f64) -> bool,
+    duration_s: f64,
+) -> Seen {
+    let mut core = DaemonCore::new(robot, CoreSettings::defaults(robot));
+    let (com0, _, _) = initial_configuration(robot);
+    let mut body = FakeRobot::new(robot, FakeRobotSettings::default(), com0);
+    let mut state = msg::ComState::new(1, 0, msg::COM_STATE_VALID, &com0, robot.com_height_m);
+    let mut seen = Seen::default();
+    let ticks = (duration_s / 0.005).round() as u64;
+    for tick in 0..ticks {
+        let t_s = tick as f64 * 0.005;
+        let stamp = tick * TICK_NS;
+        let c = command(t_s).map(|vx| {
+            let v = controller::VelocityCommand {
+                vx_m_s: vx,
+                ..Default::default()
+            };
+            msg::VelocityCommand::new(tick + 1, stamp, v)
+        });
+        let inputs = TickInputs {
+            command: c,
+            state: (!state_lost(t_s)).then_some(state),
+        };
+        core.tick(tick, stamp, &inputs, solver);
+        let r = *core.reference();
+        for bit in 0..16 {
+            if r.flags & (1 << bit) != 0 {
+                seen.flag_ticks[bit] += 1;
+                seen.first_tick[bit].get_or_insert(tick);
+            }
+        }
+        seen.phases.push(r.phase);
+        seen.modes.push(core.mode());
+        seen.last_errors.push(core.last_error());
+        let estimate = body.step(&r.tracked(), 0.005);
+        state = msg::ComState::new(
+            tick + 2,
+            stamp + TICK_NS,
+            msg::COM_STATE_VALID,
+            &estimate.com,
+            robot.com_height_m,
+        );
+    }
+    seen.stats = Some(body.stats());
+    seen.counters = Some(core.counters());
+    seen
+}
+
+fn bit(flag: u32) -> usize {
+    flag.trailing_zeros() as usize
+}
+
+fn walk(t_s: f64) -> Option<f64> {
+    Some(if (0.5..7.0).contains(&t_s) { 0.2 } else { 0.0 })
+}
+
+fn faulty(from_s: f64, count: u64, kind: FaultKind, robot: &Robot) -> FaultySolver {
+    let (variables, rows) = walkgen::lmpc::qp_size_bounds(robot, robot.timing.horizon_samples);
+    FaultySolver::new(
+        SolverKind::ActiveSet.build(variables, rows),
+        QpFaults {
+            from_solve: (from_s / 0.005) as u64,
+            count,
+            kind,
+        },
+    )
+}
+
+fn assert_safe(seen: &Seen, what: &str) {
+    let s = seen.stats.unwrap();
+    assert!(!s.fallen, "{what}: fell: {s:?}");
+    assert_eq!(s.cop_violations, 0, "{what}: {s:?}");
+    assert!(s.min_cop_margin_m > -1e-6, "{what}: {s:?}");
+}
+
+#[test]
+fn short_qp_failures_publish_the_shifted_plan_and_walk_on() {
+    let robot = robot();
+    for (kind, code) in [
+        (FaultKind::Infeasible, error_code::QP_INFEASIBLE),
+        (FaultKind::IterationLimit, error_code::QP_ITERATION_LIMIT),
+        (FaultKind::Numerical, error_code::QP_SOLVER_FAILURE),
+    ] {
+        // 20 failing replans (100 ms) in the middle of the walk, less than qp_fault_stop_ms.
+        let mut solver = faulty(3.0, 20, kind, &robot);
+        let seen = run(&robot, &mut solver, walk, |_| false, 10.0);
+        let c = seen.counters.unwrap();
+        assert_eq!((c.qp_failures, c.fault_stops), (20, 0), "{kind:?}");
+        assert_eq!(
+            seen.flag_ticks[bit(msg::REFERENCE_PLAN_STALE)],
+            20,
+            "{kind:?}"
+        );
+        assert_eq!(
+            seen.flag_ticks[bit(msg::REFERENCE_FAULT_STOP)],
+            0,
+            "{kind:?}"
+        );
+        assert!(
+            seen.last_errors.contains(&code),
+            "{kind:?}: no error code {code}"
+        );
+        assert!(seen.modes.contains(&msg::mode::FAULT), "{kind:?}");
+        assert_safe(&seen, &format!("{kind:?}"));
+        assert!(c.steps >= 10, "{kind:?}: {} steps", c.steps);
+        assert_eq!(*seen.phases.last().unwrap(), msg::phase::STANDING);
+    }
+}
+
+#[test]
+fn failures_longer_than_the_fault_stop_delay_stop_the_robot_then_it_walks_on() {
+    let robot = robot();
+    // 100 failing replans (0.5 s) from 3 s: the stop begins 0.2 s into them.
+    let mut solver = faulty(3.0, 100, FaultKind::Infeasible, &robot);
+    let seen = run(
+        &robot,
+        &mut solver,
+        |t| Some(if t >= 0.5 { 0.2 } else { 0.0 }),
+        |_| false,
+        12.0,
+    );
+    let c = seen.counters.unwrap();
+    assert_eq!((c.qp_failures, c.fault_stops), (100, 1));
+    let first_stop = seen.first_tick[bit(msg::REFERENCE_FAULT_STOP)].unwrap();
+    assert_eq!(
+        first_stop,
+        600 + 40,
+        "the fault stop starts qp_fault_stop_ms after the first failure"
+    );
+    // It stood in double support after the stop, then walked on under the same command.
+    let stood = (first_stop as usize..seen.phases.len())
+        .find(|&i| seen.phases[i] == msg::phase::STANDING)
+        .expect("never stood after the fault stop");
+    assert!(
+        seen.phases[stood..].contains(&msg::phase::SINGLE),
+        "never walked again after the fault stop"
+    );
+    assert_safe(&seen, "fault stop");
+}
+
+#[test]
+fn failures_past_the_horizon_never_publish_a_cop_outside_the_support() {
+    let robot = robot();
+    // 2 s of failures while walking: the plan in force (1.6 s) runs out.
+    let mut solver = faulty(3.0, 400, FaultKind::Infeasible, &robot);
+    let seen = run(&robot, &mut solver, walk, |_| false, 10.0);
+    let c = seen.counters.unwrap();
+    assert_eq!(c.qp_failures, 400);
+    assert!(
+        seen.flag_ticks[bit(msg::REFERENCE_PLAN_EXPIRED)] > 0,
+        "{:?}",
+        seen.flag_ticks
+    );
+    // The guard saw to it that every published CoP is inside its polygon (the fake robot's
+    // check on the real soles), whatever the robot does meanwhile.
+    let s = seen.stats.unwrap();
+    assert_eq!(s.cop_violations, 0, "{s:?}");
+}
+
+#[test]
+fn a_silent_command_topic_stops_the_robot_and_the_next_command_resumes() {
+    let robot = robot();
+    let (variables, rows) = walkgen::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
+    let mut solver = SolverKind::ActiveSet.build(variables, rows);
+    // Commands until 3 s, silence until 7 s, commands again.
+    let seen = run(
+        &robot,
+        solver.as_mut(),
+        |t| (!(3.0..7.0).contains(&t)).then_some(if t < 10.0 { 0.2 } else { 0.0 }),
+        |_| false,
+        14.0,
+    );
+    let c = seen.counters.unwrap();
+    assert_eq!(c.commands.timeouts, 1);
+    let timeout = seen.first_tick[bit(msg::REFERENCE_COMMAND_TIMEOUT)].unwrap();
+    assert_eq!(
+        timeout, 700,
+        "fires command_timeout_ms after the last command"
+    );
+    let silent_end = 1400;
+    assert_eq!(
+        seen.phases[silent_end - 1],
+        msg::phase::STANDING,
+        "not standing before 7 s"
+    );
+    assert!(
+        seen.phases[silent_end..].contains(&msg::phase::SINGLE),
+        "no walk after 7 s"
+    );
+    assert_safe(&seen, "command timeout");
+}
+
+#[test]
+fn a_silent_state_topic_stops_the_robot_and_states_coming_back_resume_the_walk() {
+    let robot = robot();
+    let (variables, rows) = walkgen::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
+    let mut solver = SolverKind::ActiveSet.build(variables, rows);
+    let seen = run(
+        &robot,
+        solver.as_mut(),
+        |t| Some(if (0.5..9.0).contains(&t) { 0.2 } else { 0.0 }),
+        |t| (3.0..3.5).contains(&t),
+        13.0,
+    );
+    let c = seen.counters.unwrap();
+    assert_eq!(c.states.timeouts, 1);
+    // Stale after 20 ms, lost after 200 ms.
+    let model = seen.first_tick[bit(msg::REFERENCE_FROM_MODEL)].unwrap();
+    let lost = seen.first_tick[bit(msg::REFERENCE_STATE_LOST)].unwrap();
+    assert!((600..=606).contains(&model), "{model}");
+    assert!((640..=642).contains(&lost), "{lost}");
+    // The flag clears when states come back at 3.5 s; the robot then walks on.
+    assert!(seen.flag_ticks[bit(msg::REFERENCE_STATE_LOST)] <= 62);
+    assert!(seen.phases[800..].contains(&msg::phase::SINGLE));
+    assert_eq!(*seen.phases.last().unwrap(), msg::phase::STANDING);
+    assert_safe(&seen, "state timeout");
+}
+
+#[test]
+fn an_overrun_keeps_the_reference_continuous() {
+    // Ticks 1001..=1012 are skipped (a 60 ms stall of the daemon); the robot got no reference
+    // meanwhile, so its newest state is from before the stall.
+    let robot = robot();
+    let (variables, rows) = walkgen::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
+    let mut solver = SolverKind::ActiveSet.build(variables, rows);
+    let mut core = DaemonCore::new(&robot, CoreSettings::defaults(&robot));
+    let (com0, _, _) = initial_configuration(&robot);
+    let mut body = FakeRobot::new(&robot, FakeRobotSettings::default(), com0);
+    let mut state = msg::ComState::new(1, 0, msg::COM_STATE_VALID, &com0, robot.com_height_m);
+    let mut previous: Option<msg::WalkingReference> = None;
+    let mut worst = (0.0, 0);
+    for tick in (0..2000u64).filter(|t| !(1001..=1012).contains(t)) {
+        let stamp = tick * TICK_NS;
+        let v = controller::VelocityCommand {
+            vx_m_s: 0.2,
+            ..Default::default()
+        };
+        let inputs = TickInputs {
+            command: Some(msg::VelocityCommand::new(tick + 1, stamp, v)),
+            state: Some(state),
+        };
+        core.tick(tick, stamp, &inputs, solver.as_mut());
+        let r = *core.reference();
+        // The robot tracks each reference over the time since the previous one.
+        let ticks = previous.map_or(1, |p| r.tick - p.tick);
+        if let Some(p) = previous {
+            let dt = ticks as f64 * 0.005;
+            let e = |i: usize| {
+                r.com_position_m[i]
+                    - (p.com_position_m[i]
+                        + p.com_velocity_m_s[i] * dt
+                        + 0.5 * p.com_acceleration_m_s2[i] * dt * dt)
+            };
+            let step = e(0).hypot(e(1));
+            if step > worst.0 {
+                worst = (step, r.tick);
+            }
+        }
+        previous = Some(r);
+        let estimate = body.step(&r.tracked(), ticks as f64 * 0.005);
+        state = msg::ComState::new(
+            tick + 2,
+            stamp + TICK_NS,
+            msg::COM_STATE_VALID,
+            &estimate.com,
+            robot.com_height_m,
+        );
+    }
+    assert!(worst.0 < 5e-3, "the reference jumped {worst:?}");
+    assert!(!body.stats().fallen);
+}
