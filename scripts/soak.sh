@@ -13,7 +13,8 @@
 # (t_s,daemon_rss_kb,fake_robot_rss_kb; t_s from the demo's start).
 #
 # At the end it prints a table: steps, fallen, violations, QP failures, overruns, reference gaps
-# (missing_reference_ticks), tick lateness and tick time, and RSS of both processes after a 5 s
+# (missing_reference_ticks), tick lateness and tick time (with the daemon's rt_setup and the
+# load average, which they depend on), and RSS of both processes after a 5 s
 # warm-up and at the end of the scenario, with a verdict on growth (none if the end is within
 # max(1 MiB, 2 %) of the warm-up value). The same figures go to OUT/soak.json; the demo's own
 # files (summary.json, CSVs, plots, daemon.log, fake-robot.log, teleop.log) and its output
@@ -219,6 +220,7 @@ rss_of() {
 
 log "running $WALKGEN demo --config $CONFIG --scenario $OUT/scenario.toml --out $OUT"
 T0=$(now)
+LOAD_START=$(cut -d' ' -f1-3 /proc/loadavg)
 # In a session of its own, so that a Ctrl-C on the terminal reaches only this script, which
 # then sends the demo exactly one SIGTERM (a second signal makes walkgen exit at once, without
 # stopping its children).
@@ -296,6 +298,7 @@ while kill -0 "$DEMO_PID" 2>/dev/null; do
     sleep "$(awk -v t0="$T0" -v n="$n" -v now="$(now)" \
         'BEGIN { s = t0 + n - now; printf "%.3f", (s > 0.05 ? s : 0.05) }')"
 done
+LOAD_END=$(cut -d' ' -f1-3 /proc/loadavg)
 DEMO_RC=0
 wait "$DEMO_PID" || DEMO_RC=$?
 DEMO_PID=""
@@ -309,7 +312,8 @@ if [[ $DEMO_RC -ne 0 ]]; then
 fi
 
 # --- table and soak.json -----------------------------------------------------------------
-export OUT DURATION SEED CONFIG reproduce DEMO_RC WARMUP_S T_TELEOP_START T_TELEOP_END
+export OUT DURATION SEED CONFIG reproduce DEMO_RC WARMUP_S T_TELEOP_START T_TELEOP_END \
+    LOAD_START LOAD_END
 set +e
 python3 - <<'EOF'
 import json, os, sys
@@ -423,6 +427,10 @@ result = {
     "tick_time_us": get("tick_time_us"),
     "ipc_latency_us": get("ipc_latency_us"),
     "min_cop_margin_m": get("min_cop_margin_m"),
+    "rt_setup": get("rt_setup"),
+    # The tick figures depend on what else runs on the machine.
+    "machine": {"nproc": os.cpu_count(), "loadavg_start": env["LOAD_START"],
+                "loadavg_end": env["LOAD_END"]},
     "rss_warmup_s": warmup_s,
     "rss": rss,
     "verdict": verdict,
@@ -468,6 +476,9 @@ print(f"  {'overruns':<34} {fmt(result['overruns'])}")
 print(f"  {'reference gaps (missing ticks)':<34} {fmt(result['missing_reference_ticks'])}")
 print(f"  {'tick lateness p50 / p99 / max':<34} {pct('tick_lateness_us')} us")
 print(f"  {'tick time p50 / p99 / max':<34} {pct('tick_time_us')} us")
+print(f"  {'rt_setup':<34} {'; '.join(result['rt_setup'] or []) or '-'}")
+print(f"  {'machine':<34} {os.cpu_count()} CPUs, load average {env['LOAD_START']} (start) / "
+      f"{env['LOAD_END']} (end)")
 print(rss_row("daemon RSS (warm-up -> end)", rss["daemon"]))
 print(rss_row("fake robot RSS (warm-up -> end)", rss["fake_robot"]))
 print(f"  {verdict}")
