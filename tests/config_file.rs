@@ -39,6 +39,27 @@ fn each_bad_key_or_value_is_named() {
         ),
         ("[daemon]\nstate_stale_ms = 0\n", "daemon.state_stale_ms"),
         ("[daemon]\nstop_timeout_s = -1.0\n", "daemon.stop_timeout_s"),
+        (
+            "[daemon]\ncommand_timeout_ms = 0\n",
+            "daemon.command_timeout_ms",
+        ),
+        (
+            "[daemon]\nstate_stale_ms = 50\nstate_timeout_ms = 40\n",
+            "daemon.state_timeout_ms",
+        ),
+        (
+            "[daemon]\nstate_max_jump_m = nan\n",
+            "daemon.state_max_jump_m",
+        ),
+        (
+            "[daemon]\nstate_max_jump_m = 3.0\n",
+            "daemon.state_max_jump_m",
+        ),
+        (
+            "[daemon]\nqp_fault_stop_ms = 5000\n",
+            "daemon.qp_fault_stop_ms",
+        ),
+        ("[daemon]\ncommand_timeout_ms = -5\n", "command_timeout_ms"),
         ("[daemon]\nsolver = \"osqp\"\n", "solver"),
         ("[rt]\nfifo_priority = 120\n", "rt.fifo_priority"),
         ("[ipc]\ndomain = \"a/b\"\n", "ipc.domain"),

@@ -96,10 +96,14 @@ fn walk(t_s: f64) -> Option<f64> {
     Some(if (0.5..7.0).contains(&t_s) { 0.2 } else { 0.0 })
 }
 
-fn faulty(from_s: f64, count: u64, kind: FaultKind, robot: &Robot) -> FaultySolver {
+fn active_set(robot: &Robot) -> Box<dyn QpSolver> {
     let (variables, rows) = walkgen::lmpc::qp_size_bounds(robot, robot.timing.horizon_samples);
+    SolverKind::ActiveSet.build(variables, rows)
+}
+
+fn faulty(from_s: f64, count: u64, kind: FaultKind, robot: &Robot) -> FaultySolver {
     FaultySolver::new(
-        SolverKind::ActiveSet.build(variables, rows),
+        active_set(robot),
         QpFaults {
             from_solve: (from_s / 0.005) as u64,
             count,
@@ -202,8 +206,7 @@ fn failures_past_the_horizon_never_publish_a_cop_outside_the_support() {
 #[test]
 fn a_silent_command_topic_stops_the_robot_and_the_next_command_resumes() {
     let robot = robot();
-    let (variables, rows) = walkgen::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
-    let mut solver = SolverKind::ActiveSet.build(variables, rows);
+    let mut solver = active_set(&robot);
     // Commands until 3 s, silence until 7 s, commands again.
     let seen = run(
         &robot,
@@ -235,8 +238,7 @@ fn a_silent_command_topic_stops_the_robot_and_the_next_command_resumes() {
 #[test]
 fn a_silent_state_topic_stops_the_robot_and_states_coming_back_resume_the_walk() {
     let robot = robot();
-    let (variables, rows) = walkgen::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
-    let mut solver = SolverKind::ActiveSet.build(variables, rows);
+    let mut solver = active_set(&robot);
     let seen = run(
         &robot,
         solver.as_mut(),
@@ -263,8 +265,7 @@ fn an_overrun_keeps_the_reference_continuous() {
     // Ticks 1001..=1012 are skipped (a 60 ms stall of the daemon); the robot got no reference
     // meanwhile, so its newest state is from before the stall.
     let robot = robot();
-    let (variables, rows) = walkgen::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
-    let mut solver = SolverKind::ActiveSet.build(variables, rows);
+    let mut solver = active_set(&robot);
     let mut core = DaemonCore::new(&robot, CoreSettings::defaults(&robot));
     let (com0, _, _) = initial_configuration(&robot);
     let mut body = FakeRobot::new(&robot, FakeRobotSettings::default(), com0);

@@ -96,6 +96,12 @@ impl Recorder {
         false
     }
 
+    /// The CoM x of the newest reference.
+    fn last_x_m(&self) -> f64 {
+        let r = self.record.lock().unwrap();
+        r.references.last().expect("no reference").com_position_m[0]
+    }
+
     /// Number of references recorded so far.
     fn len(&self) -> usize {
         self.record.lock().unwrap().references.len()
@@ -535,14 +541,7 @@ fn every_injected_fault_gets_its_reaction_and_nothing_is_lost() {
     {
         let ipc = Ipc::join(&settings, "fault-states").unwrap();
         let tx = ipc.state_sender().unwrap();
-        let x = rec
-            .record
-            .lock()
-            .unwrap()
-            .references
-            .last()
-            .unwrap()
-            .com_position_m[0];
+        let x = rec.last_x_m();
         for i in 0..3 {
             let mut nan = state_at(x, monotonic_now_ns(), 100 + i);
             nan.velocity_m_s[0] = f64::NAN;
@@ -734,14 +733,7 @@ fn every_injected_fault_gets_its_reaction_and_nothing_is_lost() {
 
     // --- The daemon killed (SIGKILL) and restarted: publishing within a second, standing
     // where the robot stands.
-    let robot_x = rec
-        .record
-        .lock()
-        .unwrap()
-        .references
-        .last()
-        .unwrap()
-        .com_position_m[0];
+    let robot_x = rec.last_x_m();
     live.kill(daemon);
     let killed_at = monotonic_now_ns();
     std::thread::sleep(Duration::from_millis(200));

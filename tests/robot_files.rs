@@ -280,6 +280,27 @@ fn non_positive_values() {
         "`weights.jerk`",
     );
     expect_error(
+        "zero_forward_limit",
+        |t| replace_line(t, "max_forward_m_s", "max_forward_m_s = 0.0"),
+        "`command_limits.max_forward_m_s`",
+    );
+    expect_error(
+        "nan_yaw_acceleration",
+        |t| {
+            replace_line(
+                t,
+                "yaw_acceleration_rad_s2",
+                "yaw_acceleration_rad_s2 = nan",
+            )
+        },
+        "`command_limits.yaw_acceleration_rad_s2`",
+    );
+    expect_error(
+        "unknown_limit",
+        |t| t.replace("[command_limits]\n", "[command_limits]\nmax_speed = 1.0\n"),
+        "max_speed",
+    );
+    expect_error(
         "zero_swing_speed",
         |t| t.replace("# swing_speed_max_m_s = 1.0", "swing_speed_max_m_s = 0.0"),
         "`constraints.swing_speed_max_m_s`",
