@@ -13,7 +13,7 @@ use crate::geometry::{Pose2, Vec2, rotate};
 use crate::lmpc::{self, Lmpc, LmpcInput, LmpcPlan, LmpcQp, SwingInAir};
 use crate::msg::convert::PlannedStep;
 
-use crate::model::{AxisState, LipmPreview, cop, integrate};
+use crate::model::{AxisState, LipmPreview, cop, hold_cop, integrate};
 use crate::orientation::{
     self, OrientationInput, OrientationLimits, OrientationPreview, StepTiming, TrunkYawProfile,
 };
@@ -339,11 +339,7 @@ impl WalkingController {
         let period = self.ticks.step_period().max(1);
         // Steps of a plan older than the last touchdown (a replan failed or was not due) have
         // partly landed already: those are left out.
-        let landed = if tick >= first_land {
-            ((tick - first_land) / period + 1) as usize
-        } else {
-            0
-        };
+        let landed = self.steps_landed_since_plan(tick);
         steps
             .iter()
             .enumerate()
@@ -382,7 +378,19 @@ impl WalkingController {
         match self.gait.advance(tick)? {
             GaitEvent::Lift { foot } => {
                 let from = self.feet[index(foot)];
-                let target = self.landing_target.unwrap_or(from);
+                // Without a replan since the last touchdown, the plan in force (shifted in
+                // time) still says where this step lands.
+                let stale_target = self
+                    .plan
+                    .plan
+                    .steps
+                    .get(self.steps_landed_since_plan(tick))
+                    .filter(|_| self.plan.valid);
+                let target = self
+                    .landing_target
+                    .or(stale_target.copied())
+                    .unwrap_or(from);
+                self.landing_target = Some(target);
                 let (lift_tick, land_tick) = match self.gait.phase() {
                     SupportPhase::Single {
                         lift_tick,
@@ -410,6 +418,17 @@ impl WalkingController {
                     final_step,
                 })
             }
+        }
+    }
+
+    /// How many footsteps of the plan in force have landed by `tick` (more than 0 only when
+    /// the plan is older than a touchdown: a replan failed or was not due).
+    fn steps_landed_since_plan(&self, tick: u64) -> usize {
+        match self.plan.first_landing {
+            Some((_, first_land)) if tick >= first_land => {
+                ((tick - first_land) / self.ticks.step_period().max(1) + 1) as usize
+            }
+            _ => 0,
         }
     }
 
@@ -584,7 +603,7 @@ impl WalkingController {
         let p = &self.plan;
         p.valid
             && tick.saturating_sub(p.start_tick)
-                >= p.first_ticks + (self.horizon as u64 - 1) * self.ticks.per_sample
+                > p.first_ticks + (self.horizon as u64 - 1) * self.ticks.per_sample
     }
 
     /// CoM state and jerk of the plan at `tick`.
@@ -602,18 +621,25 @@ impl WalkingController {
             let after = elapsed - p.first_ticks;
             (1 + (after / per) as usize, after % per)
         };
-        let (k, into, jerk) = if k < self.horizon {
-            (k, into, Vec2::new(p.plan.jerk_x[k], p.plan.jerk_y[k]))
-        } else {
-            // Past the horizon: hold the final state with zero jerk.
+        let t_s = |ticks: u64| ticks as f64 * self.tick_s;
+        if k >= self.horizon {
+            // Past the horizon: the pendulum with the plan's last CoP held, so that the state
+            // stays a LIPM state (a long QP outage; the daemon's guard keeps that CoP inside
+            // the support polygon).
             let past = elapsed - p.first_ticks - (self.horizon as u64 - 1) * per;
-            (self.horizon, past, Vec2::zeros())
-        };
+            let end = p.boundaries[self.horizon];
+            let h = self.com_height_m;
+            let state = ComState {
+                x: hold_cop(&end.x, h, t_s(past)),
+                y: hold_cop(&end.y, h, t_s(past)),
+            };
+            return (state, Vec2::zeros());
+        }
+        let jerk = Vec2::new(p.plan.jerk_x[k], p.plan.jerk_y[k]);
         let start = p.boundaries[k];
-        let t = into as f64 * self.tick_s;
         let state = ComState {
-            x: integrate(&start.x, jerk.x, t),
-            y: integrate(&start.y, jerk.y, t),
+            x: integrate(&start.x, jerk.x, t_s(into)),
+            y: integrate(&start.y, jerk.y, t_s(into)),
         };
         (state, jerk)
     }

@@ -30,6 +30,19 @@ pub fn cop(state: &AxisState, com_height_m: f64) -> f64 {
     state[0] - com_height_m / GRAVITY_M_S2 * state[2]
 }
 
+/// Propagates an axis state over `t_s` with its CoP held where `state` puts it: the LIPM
+/// `c'' = (g/h)(c - z)` with a constant `z` (2.39), whose CoM leaves (or approaches) the CoP
+/// along `cosh` and `sinh` of `omega t`, `omega = sqrt(g/h)`. The state stays a LIPM state:
+/// its CoP is `z` throughout.
+pub fn hold_cop(state: &AxisState, com_height_m: f64, t_s: f64) -> AxisState {
+    let omega = (GRAVITY_M_S2 / com_height_m).sqrt();
+    let z = cop(state, com_height_m);
+    let (ch, sh) = ((omega * t_s).cosh(), (omega * t_s).sinh());
+    let p = z + (state[0] - z) * ch + state[1] / omega * sh;
+    let v = (state[0] - z) * omega * sh + state[1] * ch;
+    AxisState::new(p, v, omega * omega * (p - z))
+}
+
 /// Prediction matrices of one horizon (2.40)-(2.46), identical for x and y.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LipmPreview {
@@ -139,6 +152,26 @@ impl LipmPreview {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn holding_the_cop_keeps_it_and_matches_small_steps_of_the_pendulum() {
+        let h = 0.814;
+        let start = AxisState::new(0.05, 0.2, -0.3);
+        let z = cop(&start, h);
+        let held = hold_cop(&start, h, 0.3);
+        assert!((cop(&held, h) - z).abs() < 1e-12);
+        // Euler steps of c'' = (g/h)(c - z).
+        let (mut p, mut v) = (start[0], start[1]);
+        for _ in 0..300_000 {
+            let a = GRAVITY_M_S2 / h * (p - z);
+            p += v * 1e-6 + 0.5 * a * 1e-12;
+            v += a * 1e-6;
+        }
+        assert!(
+            (held[0] - p).abs() < 1e-6 && (held[1] - v).abs() < 1e-5,
+            "{held:?} vs {p} {v}"
+        );
+    }
 
     #[test]
     fn matrices_match_the_closed_forms_of_2_44_to_2_46() {

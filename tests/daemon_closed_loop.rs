@@ -16,6 +16,7 @@ struct Run {
     robot_stats: walkgen::fake_robot::FakeRobotStats,
     final_com_m: [f64; 2],
     qp_failures: u64,
+    cop_corrections: u64,
     steps: u64,
     standing: bool,
 }
@@ -85,6 +86,7 @@ fn closed_loop_pushed(
         robot_stats: body.stats(),
         final_com_m: [truth.x[0], truth.y[0]],
         qp_failures: core.counters().qp_failures,
+        cop_corrections: core.counters().cop_corrections,
         steps: core.counters().steps,
         standing: core.mode() == msg::mode::STANDING,
     }
@@ -102,6 +104,10 @@ fn check(run: &Run, what: &str) {
     assert!(!s.fallen, "{what}: fell: {s:?}");
     assert_eq!(s.cop_violations + s.unreachable_steps, 0, "{what}: {s:?}");
     assert_eq!(run.qp_failures, 0, "{what}");
+    assert_eq!(
+        run.cop_corrections, 0,
+        "{what}: the guard corrected the plan"
+    );
     assert!(run.steps >= 7, "{what}: only {} steps", run.steps);
     // 0.3 m/s for 6 s, with the start and the stop: between 1.4 and 2.0 m.
     assert!(

@@ -26,7 +26,7 @@ struct Seen {
     flag_ticks: [u64; 16],
     /// Tick of the first reference with each bit.
     first_tick: [Option<u64>; 16],
-    /// Ticks spent standing after the first failure/timeout.
+    /// The phase of every tick's reference.
     phases: Vec<u32>,
     last_errors: Vec<u32>,
     stats: Option<FakeRobotStats>,
@@ -198,9 +198,20 @@ fn failures_past_the_horizon_never_publish_a_cop_outside_the_support() {
         seen.flag_ticks
     );
     // The guard saw to it that every published CoP is inside its polygon (the fake robot's
-    // check on the real soles), whatever the robot does meanwhile.
+    // check on the real soles), whatever the robot does meanwhile, and said so each time.
     let s = seen.stats.unwrap();
     assert_eq!(s.cop_violations, 0, "{s:?}");
+    assert_eq!(
+        seen.flag_ticks[bit(msg::REFERENCE_COP_CORRECTED)],
+        c.cop_corrections
+    );
+    eprintln!(
+        "2 s of QP failures: {} ticks expired, {} CoP corrections, fallen {}, {} steps",
+        seen.flag_ticks[bit(msg::REFERENCE_PLAN_EXPIRED)],
+        c.cop_corrections,
+        s.fallen,
+        c.steps
+    );
 }
 
 #[test]

@@ -156,7 +156,9 @@ fn sigterm_while_walking_stops_in_double_support_then_exits_0() {
     assert!(last.step_index > r.step_index, "no stopping steps");
     let status = wait_for(&mut live.children[daemon], Duration::from_secs(20));
     assert!(status.success(), "{status}\n{}", live.log("daemon"));
-    assert_eq!(live.report("daemon.json")["exit"], "stopped");
+    let daemon_report = live.report("daemon.json");
+    assert_eq!(daemon_report["exit"], "stopped");
+    assert_eq!(daemon_report["cop_corrections"], 0, "{daemon_report}");
     assert!(live.terminate(teleop, Duration::from_secs(10)).success());
     assert!(live.terminate(robot, Duration::from_secs(10)).success());
     let report = live.report("robot.json");

@@ -28,9 +28,10 @@ use walkgen::rt::monotonic_now_ns;
 /// injected stale states are stale on a loaded test machine.
 const CONFIG: &str = "[daemon]\nstate_stale_ms = 100\nstate_timeout_ms = 300\n\
                       command_timeout_ms = 500\nqp_fault_stop_ms = 200\n";
-/// The injected QP failures: solves from this index (about 25 s after the daemon started, when
-/// the phases before are over) ...
-const QP_FAULT_FROM: u64 = 5000;
+/// The injected QP failures: solves from this index (4 s after the daemon started, a few
+/// steps into the first walk; the phase runs first so that no timing of the others matters)
+/// ...
+const QP_FAULT_FROM: u64 = 800;
 /// ... this many in a row (400 ms, more than `qp_fault_stop_ms`).
 const QP_FAULT_COUNT: u64 = 80;
 /// The forward speed commanded while walking, m/s.
@@ -60,19 +61,33 @@ impl Recorder {
         let thread = {
             let (record, stop, settings) = (record.clone(), stop.clone(), settings.clone());
             std::thread::spawn(move || {
+                // The reference topic queues 4 samples (20 ms): the recorder must not fall
+                // behind a loaded machine, so it runs at a real-time priority below the
+                // daemon's when it may (root), and never waits for the lock while draining.
+                let param = libc::sched_param { sched_priority: 40 };
+                // SAFETY: sched_setscheduler on the calling thread with a valid parameter.
+                let _ = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
                 let ipc = Ipc::join(&settings, "fault-recorder").unwrap();
                 let references = ipc.reference_receiver().unwrap();
                 let statuses = ipc.status_receiver().unwrap();
                 let states = ipc.state_receiver().unwrap();
                 ready_tx.send(()).unwrap();
+                let (mut refs, mut stats) = (Vec::new(), Vec::new());
                 while !stop.load(Ordering::Relaxed) {
                     references.wait(Duration::from_millis(2));
-                    let mut r = record.lock().unwrap();
-                    references.drain(|x| r.references.push(*x)).unwrap();
-                    statuses.drain(|x| r.statuses.push(*x)).unwrap();
+                    references.drain(|x| refs.push(*x)).unwrap();
+                    statuses.drain(|x| stats.push(*x)).unwrap();
+                    let mut fallen = false;
                     states
-                        .drain(|s| r.fallen |= s.flags & msg::COM_STATE_FALLEN != 0)
+                        .drain(|s| fallen |= s.flags & msg::COM_STATE_FALLEN != 0)
                         .unwrap();
+                    if let Ok(mut r) = record.try_lock() {
+                        r.references.append(&mut refs);
+                        r.statuses.append(&mut stats);
+                        r.fallen |= fallen;
+                    } else if fallen {
+                        record.lock().unwrap().fallen = true;
+                    }
                 }
             })
         };
@@ -309,9 +324,16 @@ fn cop_margin_m(robot: &Robot, r: &WalkingReference) -> f64 {
 struct StreamCheck {
     references: usize,
     seq_gaps: u64,
+    /// Tick after the first lost reference.
+    first_gap_at: Option<u64>,
     skipped_ticks: u64,
     min_cop_margin_m: f64,
+    /// Largest distance between a reference's CoM and where the previous reference carries
+    /// it, over the whole stream (a measured state re-bases the plan: the robot really was
+    /// elsewhere), m.
     largest_com_step_m: f64,
+    /// The same across tick gaps only (overruns): the reference must stay continuous there.
+    largest_com_step_over_gap_m: f64,
     /// Tick and flags before and after the largest step.
     largest_step_at: (u64, u32, u32),
 }
@@ -326,7 +348,10 @@ fn check_stream(robot: &Robot, refs: &[WalkingReference]) -> StreamCheck {
         c.min_cop_margin_m = c.min_cop_margin_m.min(cop_margin_m(robot, r));
     }
     for w in refs.windows(2) {
-        c.seq_gaps += w[1].seq - w[0].seq - 1;
+        if w[1].seq != w[0].seq + 1 {
+            c.seq_gaps += w[1].seq - w[0].seq - 1;
+            c.first_gap_at.get_or_insert(w[1].tick);
+        }
         let ticks = w[1].tick - w[0].tick;
         c.skipped_ticks += ticks - 1;
         // Continuity: the CoM lands where the previous reference's position, velocity and
@@ -342,6 +367,9 @@ fn check_stream(robot: &Robot, refs: &[WalkingReference]) -> StreamCheck {
             w[1].com_position_m[i] - (p + v * dt_s + 0.5 * a * dt_s * dt_s)
         };
         let step = carried(0).hypot(carried(1));
+        if ticks > 1 {
+            c.largest_com_step_over_gap_m = c.largest_com_step_over_gap_m.max(step);
+        }
         if step > c.largest_com_step_m {
             c.largest_com_step_m = step;
             c.largest_step_at = (w[1].tick, w[0].flags, w[1].flags);
@@ -420,9 +448,60 @@ fn every_injected_fault_gets_its_reaction_and_nothing_is_lost() {
                 .is_some_and(|a| s.last().unwrap().step_index >= a.step_index + steps)
         })
     };
-    assert!(walking(&rec, 0, 3), "not walking\n{}", live.log("daemon1"));
-    let base = rec.fresh_status();
-    assert!((base.command[0] - WALK_M_S).abs() < 1e-9, "{base:?}");
+    assert!(walking(&rec, 0, 2), "not walking\n{}", live.log("daemon1"));
+    // --- QP failures (injected in the daemon): the shifted plan, then a stop, then on.
+    let from = 0;
+    let failed = rec.wait(Duration::from_secs(20), |r| {
+        let s = since(r, from);
+        has_flag(s, msg::REFERENCE_PLAN_STALE) as u64 >= QP_FAULT_COUNT
+            && s.last()
+                .is_some_and(|x| x.flags & msg::REFERENCE_PLAN_STALE == 0)
+    });
+    assert!(
+        failed,
+        "the injected QP failures never came\n{}",
+        live.log("daemon1")
+    );
+    let stood = rec.wait(Duration::from_secs(10), |r| {
+        since(r, from)
+            .iter()
+            .any(|x| x.phase == msg::phase::STANDING)
+    });
+    assert!(stood, "no stop after the failing replans");
+    assert!(walking(&rec, rec.len(), 2), "no walk after the QP faults");
+    let s = rec.fresh_status();
+    assert_eq!((s.qp_failures, s.fault_stops), (QP_FAULT_COUNT, 1), "{s:?}");
+    {
+        // The failures began while walking.
+        let r = rec.record.lock().unwrap();
+        let first = r
+            .references
+            .iter()
+            .find(|x| x.flags & msg::REFERENCE_PLAN_STALE != 0);
+        assert!(first.is_some_and(|x| x.step_index >= 1), "{first:?}");
+    }
+    {
+        let r = rec.record.lock().unwrap();
+        let refs = since(&r, from);
+        rows.push(Row {
+            input: "QP infeasible",
+            injected: format!("{QP_FAULT_COUNT} solves fail (400 ms)"),
+            reaction: format!(
+                "{} refs from the shifted plan, fault stop {} ({} refs FAULT_STOP), stood, walked on; CoP corrections {}",
+                has_flag(refs, msg::REFERENCE_PLAN_STALE),
+                s.fault_stops,
+                has_flag(refs, msg::REFERENCE_FAULT_STOP),
+                s.cop_corrections
+            ),
+        });
+    }
+
+    // The command ramps back to the walking speed.
+    assert!(rec.wait(Duration::from_secs(5), |r| {
+        r.statuses
+            .last()
+            .is_some_and(|s| (s.command[0] - WALK_M_S).abs() < 1e-9)
+    }));
 
     // --- Commands with NaN / infinite fields: rejected, the last valid one kept.
     teleop.inject(Order::NonFinite(6));
@@ -439,7 +518,6 @@ fn every_injected_fault_gets_its_reaction_and_nothing_is_lost() {
     });
 
     // --- Out of range: clamped.
-    let from = rec.len();
     teleop.inject(Order::OutOfRange(9));
     let s = rec.fresh_status();
     assert_eq!(s.commands_clamped, 9, "{s:?}");
@@ -467,7 +545,6 @@ fn every_injected_fault_gets_its_reaction_and_nothing_is_lost() {
             s.commands_clamped, peak.0, peak.1, peak.2
         ),
     });
-    let _ = from;
 
     // --- Repeated and older sequence numbers: ignored.
     teleop.inject(Order::OutOfSequence(8));
@@ -613,65 +690,17 @@ fn every_injected_fault_gets_its_reaction_and_nothing_is_lost() {
             ),
         });
     }
-    assert!(
-        rec.record
-            .lock()
-            .unwrap()
-            .references
-            .iter()
-            .all(|r| r.flags & msg::REFERENCE_PLAN_STALE == 0),
-        "the QP faults came too early for the suite's timeline"
-    );
-
-    // --- QP failures (injected in the daemon): the shifted plan, then a stop, then on.
-    let from = rec.len();
-    let failed = rec.wait(Duration::from_secs(40), |r| {
-        let s = since(r, from);
-        has_flag(s, msg::REFERENCE_PLAN_STALE) as u64 >= QP_FAULT_COUNT
-            && s.last()
-                .is_some_and(|x| x.flags & msg::REFERENCE_PLAN_STALE == 0)
-    });
-    assert!(
-        failed,
-        "the injected QP failures never came\n{}",
-        live.log("daemon1")
-    );
-    let stood = rec.wait(Duration::from_secs(10), |r| {
-        since(r, from)
-            .iter()
-            .any(|x| x.phase == msg::phase::STANDING)
-    });
-    assert!(stood, "no stop after the failing replans");
-    assert!(walking(&rec, rec.len(), 2), "no walk after the QP faults");
-    let s = rec.fresh_status();
-    assert_eq!((s.qp_failures, s.fault_stops), (QP_FAULT_COUNT, 1), "{s:?}");
-    {
-        let r = rec.record.lock().unwrap();
-        let refs = since(&r, from);
-        rows.push(Row {
-            input: "QP infeasible",
-            injected: format!("{QP_FAULT_COUNT} solves fail (400 ms)"),
-            reaction: format!(
-                "{} refs from the shifted plan, fault stop {} ({} refs FAULT_STOP), stood, walked on; CoP corrections {}",
-                has_flag(refs, msg::REFERENCE_PLAN_STALE),
-                s.fault_stops,
-                has_flag(refs, msg::REFERENCE_FAULT_STOP),
-                s.cop_corrections
-            ),
-        });
-    }
-
-    // --- An overrun: the daemon stopped for 60 ms (SIGSTOP / SIGCONT).
+    // --- An overrun: the daemon stopped for 100 ms (SIGSTOP / SIGCONT).
     let before = rec.fresh_status();
     signal(&live.children[daemon], libc::SIGSTOP);
-    std::thread::sleep(Duration::from_millis(60));
+    std::thread::sleep(Duration::from_millis(100));
     signal(&live.children[daemon], libc::SIGCONT);
     std::thread::sleep(Duration::from_millis(300));
     let s = rec.fresh_status();
-    assert!(s.overruns >= before.overruns + 10, "{before:?}\n{s:?}");
+    assert!(s.overruns >= before.overruns + 15, "{before:?}\n{s:?}");
     rows.push(Row {
         input: "tick overrun",
-        injected: "daemon stopped 60 ms".into(),
+        injected: "daemon stopped 100 ms".into(),
         reaction: format!(
             "skipped ahead, overruns {} -> {}, reference continuous (checked below)",
             before.overruns, s.overruns
@@ -705,7 +734,10 @@ fn every_injected_fault_gets_its_reaction_and_nothing_is_lost() {
             c.min_cop_margin_m > -1e-6,
             "a CoP outside its polygon: {c:?}"
         );
-        assert!(c.largest_com_step_m < 5e-3, "the reference jumped: {c:?}");
+        assert!(
+            c.largest_com_step_over_gap_m < 5e-3,
+            "the reference jumped over an overrun: {c:?}"
+        );
         assert!(!r.fallen, "the robot fell");
         eprintln!("first daemon: {c:?}\nfinal status: {last:?}");
     }
@@ -730,6 +762,8 @@ fn every_injected_fault_gets_its_reaction_and_nothing_is_lost() {
         "{last:?}"
     );
     assert_eq!((last.qp_failures, last.fault_stops), (QP_FAULT_COUNT, 1));
+    // The planner itself never put a CoP outside: the guard had nothing to correct.
+    assert_eq!(last.cop_corrections, 0, "{last:?}");
 
     // --- The daemon killed (SIGKILL) and restarted: publishing within a second, standing
     // where the robot stands.

@@ -64,8 +64,8 @@ pub struct DaemonSettings {
     /// double support); walking resumes with the next valid command, ms.
     pub command_timeout_ms: u64,
     /// With `feedback = "measured"`: without a valid CoM state for this long the robot is
-    /// brought to a stop, ms. The first valid state afterwards is taken whatever its distance
-    /// to the model (the model has drifted meanwhile).
+    /// brought to a stop, ms. States are then taken whatever their distance to the model (it
+    /// has drifted meanwhile) until a replan from one succeeds.
     pub state_timeout_ms: u64,
     /// A CoM state farther than this from the model's prediction (position, horizontal) is
     /// rejected, m.

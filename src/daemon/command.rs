@@ -11,8 +11,10 @@
 //!
 //! Every tick the command in force moves towards the target by at most the configured
 //! acceleration times the elapsed time, as the start-up limit of (2.66). Without a valid
-//! command for `command_timeout_ms` the target becomes zero (the robot steps to a stop and
-//! stands); the next valid command ends the timeout.
+//! command for `command_timeout_ms` the target becomes zero, so the robot slows down, steps to
+//! a stop and stands; the next valid command ends the timeout. A stop the daemon imposes
+//! (shutdown, lost state, failing replans) zeroes the command at once instead: the gait then
+//! plans its stopping steps without waiting for a ramp.
 
 use crate::controller::VelocityCommand;
 use crate::msg;
@@ -164,8 +166,8 @@ impl CommandInput {
     }
 
     /// Advances to `now_ns`: the newest accepted command becomes the target, the timeout is
-    /// checked, and the command in force is ramped towards the target (or towards zero when
-    /// `stop` is true). Returns true when the timeout fired at this call.
+    /// checked, and the command in force is ramped towards the target, or zeroed at once when
+    /// `stop` is true. Returns true when the timeout fired at this call.
     pub fn update(&mut self, now_ns: u64, stop: bool) -> bool {
         if let Some((_, c)) = self.pending.take() {
             self.target = c;
@@ -180,21 +182,20 @@ impl CommandInput {
             self.target = VelocityCommand::default();
             fired = true;
         }
-        let goal = if stop {
-            VelocityCommand::default()
-        } else {
-            self.target
-        };
         let dt_s = self
             .last_update_ns
             .map_or(0.0, |t| now_ns.saturating_sub(t) as f64 * 1e-9);
         self.last_update_ns = Some(now_ns);
-        let linear = self.limits.linear_acceleration_m_s2 * dt_s;
-        let yaw = self.limits.yaw_acceleration_rad_s2 * dt_s;
-        let c = &mut self.in_force;
-        c.vx_m_s = approach(c.vx_m_s, goal.vx_m_s, linear);
-        c.vy_m_s = approach(c.vy_m_s, goal.vy_m_s, linear);
-        c.wz_rad_s = approach(c.wz_rad_s, goal.wz_rad_s, yaw);
+        if stop {
+            self.in_force = VelocityCommand::default();
+            return fired;
+        }
+        let linear_step_m_s = self.limits.linear_acceleration_m_s2 * dt_s;
+        let yaw_step_rad_s = self.limits.yaw_acceleration_rad_s2 * dt_s;
+        let (c, goal) = (&mut self.in_force, self.target);
+        c.vx_m_s = approach(c.vx_m_s, goal.vx_m_s, linear_step_m_s);
+        c.vy_m_s = approach(c.vy_m_s, goal.vy_m_s, linear_step_m_s);
+        c.wz_rad_s = approach(c.wz_rad_s, goal.wz_rad_s, yaw_step_rad_s);
         fired
     }
 
@@ -237,7 +238,7 @@ mod tests {
         CommandInput::new(CommandLimits::default(), 500 * MS)
     }
 
-    /// Ticks `ticks`, publishing `(vx, vy, wz)` from publisher 1 at each (seq from `seq0`).
+    /// Ticks `ticks`, publishing `v` = (vx, vy, wz) from publisher 1 at each.
     fn publish(c: &mut CommandInput, ticks: std::ops::Range<u64>, v: (f64, f64, f64)) {
         for t in ticks {
             c.offer(1, &cmd(1000 + t, t * TICK, v.0, v.1, v.2), t * TICK);
@@ -294,12 +295,14 @@ mod tests {
         }
         assert!((previous - 0.3).abs() < 1e-12);
         assert!((c.in_force().vy_m_s + 0.1).abs() < 1e-12);
-        // Stopping ramps down too.
+        // A zero command ramps down; an imposed stop zeroes at once.
         for t in 400..410u64 {
-            c.offer(1, &cmd(5000 + t, t * TICK, 0.3, 0.0, 0.0), t * TICK);
-            c.update(t * TICK, true);
+            c.offer(1, &cmd(5000 + t, t * TICK, 0.0, 0.0, 0.0), t * TICK);
+            c.update(t * TICK, false);
         }
         assert!((c.in_force().vx_m_s - (0.3 - 10.0 * a * 0.005)).abs() < 1e-9);
+        c.update(410 * TICK, true);
+        assert_eq!(c.in_force(), VelocityCommand::default());
     }
 
     #[test]
@@ -352,7 +355,10 @@ mod tests {
             let verdict = c.offer(p, &cmd(1, p as u64, 0.1, 0.0, 0.0), p as u64);
             assert_eq!(verdict, CommandVerdict::Accepted);
         }
-        let verdict = c.offer(19, &cmd(1, 30, 0.1, 0.0, 0.0), 30);
+        // The 8 publishers heard last (12..=19) are remembered, the older ones forgotten.
+        let verdict = c.offer(12, &cmd(1, 30, 0.1, 0.0, 0.0), 30);
         assert_eq!(verdict, CommandVerdict::OutOfSequence);
+        let verdict = c.offer(11, &cmd(1, 31, 0.1, 0.0, 0.0), 31);
+        assert_eq!(verdict, CommandVerdict::Accepted);
     }
 }

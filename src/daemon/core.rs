@@ -9,6 +9,7 @@
 
 use serde::Deserialize;
 
+use crate::config::DaemonSettings;
 use crate::controller::{ComState, VelocityCommand, WalkingController};
 use crate::gait::SupportPhase;
 use crate::geometry::{Pose2, Vec2};
@@ -49,9 +50,10 @@ pub struct CoreSettings {
     pub replan_every_tick: bool,
     /// Cost weights.
     pub weights: CostWeights,
-    /// A measured state stamped more than this before the tick's wake-up is not used (the
-    /// plan's own state is), e.g. while the robot side restarts. Stamps of both processes are
-    /// `CLOCK_MONOTONIC` of the same machine.
+    /// A state stamped farther than this from the tick's wake-up (before or after) is
+    /// rejected, and an accepted one older than this is not used (the plan's own state is),
+    /// e.g. while the robot side restarts. Stamps of both processes are `CLOCK_MONOTONIC` of
+    /// the same machine, ns.
     pub state_stale_ns: u64,
     /// With measured feedback, no accepted state for this long stops the robot, ns.
     pub state_timeout_ns: u64,
@@ -66,19 +68,24 @@ pub struct CoreSettings {
 }
 
 impl CoreSettings {
-    /// The defaults of `config/walkgen.toml` with `robot`'s weights and command limits.
-    pub fn defaults(robot: &Robot) -> Self {
+    /// The settings of `[daemon]` with `robot`'s weights and command limits.
+    pub fn from_config(d: &DaemonSettings, robot: &Robot) -> Self {
         Self {
-            feedback: Feedback::Measured,
-            replan_every_tick: true,
+            feedback: d.feedback,
+            replan_every_tick: d.replan_every_tick,
             weights: robot.weights,
-            state_stale_ns: 20_000_000,
-            state_timeout_ns: 200_000_000,
-            state_max_jump_m: 0.05,
-            command_timeout_ns: 500_000_000,
-            qp_fault_stop_ns: 200_000_000,
+            state_stale_ns: d.state_stale_ms * 1_000_000,
+            state_timeout_ns: d.state_timeout_ms * 1_000_000,
+            state_max_jump_m: d.state_max_jump_m,
+            command_timeout_ns: d.command_timeout_ms * 1_000_000,
+            qp_fault_stop_ns: d.qp_fault_stop_ms * 1_000_000,
             command_limits: robot.command_limits,
         }
+    }
+
+    /// The defaults of `config/walkgen.toml` for `robot`.
+    pub fn defaults(robot: &Robot) -> Self {
+        Self::from_config(&DaemonSettings::default(), robot)
     }
 }
 
@@ -184,6 +191,7 @@ impl DaemonCore {
             last_tick: None,
             commands: CommandInput::new(settings.command_limits, settings.command_timeout_ns),
             states: StateInput::new(StateLimits {
+                watch: settings.feedback == Feedback::Measured,
                 stale_ns: settings.state_stale_ns,
                 timeout_ns: settings.state_timeout_ns,
                 max_jump_m: settings.state_max_jump_m,
@@ -199,7 +207,7 @@ impl DaemonCore {
         }
     }
 
-    /// Asks for a stop: from now on the command ramps to zero; [`Self::stopped`] tells when the
+    /// Asks for a stop: from now on the command is zero; [`Self::stopped`] tells when the
     /// robot stands in double support.
     pub fn request_stop(&mut self) {
         self.stop_requested = true;
@@ -214,7 +222,7 @@ impl DaemonCore {
         matches!(self.ctrl.phase(), SupportPhase::Standing)
     }
 
-    /// The command in force: clamped, ramped, and ramping to zero while a stop is in force.
+    /// The command in force: clamped and ramped, zero while a stop is in force.
     pub fn command(&self) -> VelocityCommand {
         self.commands.in_force()
     }
@@ -222,7 +230,13 @@ impl DaemonCore {
     /// True while something brings the robot to a stop: a stop request, a command or state
     /// timeout, or failing replans.
     fn stop_in_force(&self) -> bool {
-        self.stop_requested || self.commands.timed_out() || self.states.lost() || self.fault_stop
+        self.imposed_stop() || self.commands.timed_out()
+    }
+
+    /// True while the daemon itself stops the robot (the command is zeroed at once): a stop
+    /// request, a lost state, or failing replans.
+    fn imposed_stop(&self) -> bool {
+        self.stop_requested || self.states.lost() || self.fault_stop
     }
 
     /// Counters so far.
@@ -321,10 +335,10 @@ impl DaemonCore {
 
         // Watchdogs, then the command in force.
         let measured = self.settings.feedback == Feedback::Measured;
-        if self.states.update(stamp_ns, measured) {
+        if self.states.update(stamp_ns) {
             self.last_error = error_code::STATE_TIMEOUT;
         }
-        if self.commands.update(stamp_ns, self.stop_in_force()) {
+        if self.commands.update(stamp_ns, self.imposed_stop()) {
             self.last_error = error_code::COMMAND_TIMEOUT;
         }
         let command = self.commands.in_force();
@@ -358,6 +372,9 @@ impl DaemonCore {
                 Ok(info) => {
                     self.plan_stale = false;
                     self.failing_since_ns = None;
+                    if fresh.is_some() {
+                        self.states.confirm();
+                    }
                     if self.fault_stop && self.is_standing() {
                         self.fault_stop = false;
                     }
@@ -372,9 +389,9 @@ impl DaemonCore {
                     self.plan_stale = true;
                     self.counters.qp_failures += 1;
                     self.last_error = error_code_of(&e);
-                    let since = *self.failing_since_ns.get_or_insert(stamp_ns);
+                    let since_ns = *self.failing_since_ns.get_or_insert(stamp_ns);
                     if !self.fault_stop
-                        && stamp_ns.saturating_sub(since) >= self.settings.qp_fault_stop_ns
+                        && stamp_ns.saturating_sub(since_ns) >= self.settings.qp_fault_stop_ns
                     {
                         self.fault_stop = true;
                         self.counters.fault_stops += 1;

@@ -1,7 +1,7 @@
-//! One control tick with its I/O: read the newest command and state from their topics, run
-//! the [`DaemonCore`], publish the reference, keep the timing statistics and publish the status
-//! when due. Everything here is preallocated and nothing formats or waits (receiving and
-//! sending on iceoryx2 are non-blocking). The one allocation left is iceoryx2's: in 0.10 every
+//! One control tick with its I/O: pass every command and state received since the last tick
+//! through the core's input policies, run the [`DaemonCore`], publish the reference, keep the
+//! timing statistics and publish the status when due. Everything here is preallocated and
+//! nothing formats or waits (receiving and sending on iceoryx2 are non-blocking). The one allocation left is iceoryx2's: in 0.10 every
 //! loaned sample allocates a small `Rc` for its shared state
 //! (`port/details/chunk_mut_shared_state.rs`), freed when the sample is sent; see
 //! `tests/daemon_alloc.rs`.

@@ -4,13 +4,11 @@
 //! and the CoM acceleration recomputed from it by (2.39), so that the published reference is
 //! still a LIPM state the tracker can realize. Allocation-free after construction.
 
+use crate::fake_robot::COP_TOLERANCE_M;
 use crate::geometry::{ConvexPolygon, HullScratch, Pose2, Vec2};
 use crate::model::GRAVITY_M_S2;
 use crate::msg::{FootReference, WalkingReference, foot};
 use crate::robot::{Foot, Robot};
-
-/// A CoP this far outside still counts as inside (rounding), m.
-const TOLERANCE_M: f64 = 1e-6;
 
 /// The CoP check of the daemon.
 #[derive(Debug, Clone)]
@@ -57,7 +55,7 @@ impl CopGuard {
     /// CoM acceleration (2.39). Returns true when it corrected `r`.
     pub fn enforce(&mut self, r: &mut WalkingReference) -> bool {
         let cop = Vec2::new(r.cop_m[0], r.cop_m[1]);
-        if self.margin_m(r) >= -TOLERANCE_M {
+        if self.margin_m(r) >= -COP_TOLERANCE_M {
             return false;
         }
         let inside = self.polygon.closest_point(cop);

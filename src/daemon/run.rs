@@ -113,17 +113,7 @@ pub fn run(
         solver = Box::new(FaultySolver::new(solver, faults));
     }
     let d = &config.daemon;
-    let settings = CoreSettings {
-        feedback: d.feedback,
-        replan_every_tick: d.replan_every_tick,
-        weights: robot.weights,
-        state_stale_ns: d.state_stale_ms * 1_000_000,
-        state_timeout_ns: d.state_timeout_ms * 1_000_000,
-        state_max_jump_m: d.state_max_jump_m,
-        command_timeout_ns: d.command_timeout_ms * 1_000_000,
-        qp_fault_stop_ns: d.qp_fault_stop_ms * 1_000_000,
-        command_limits: robot.command_limits,
-    };
+    let settings = CoreSettings::from_config(d, &robot);
     let ipc = Ipc::join(&config.ipc, "walkgen-daemon").map_err(|e| e.to_string())?;
     let ports = DaemonPorts::open(&ipc).map_err(|e| e.to_string())?;
     // A restarted daemon starts standing where the robot is, not at the origin.

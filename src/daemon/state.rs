@@ -6,12 +6,16 @@
 //! 2. a stamp more than `state_stale_ms` before or after the tick: rejected as stale, counted
 //!    (an old sample, or a clock that is not this machine's `CLOCK_MONOTONIC`);
 //! 3. a position, carried to the tick, farther than `state_max_jump_m` from the model's
-//!    prediction: rejected as a jump, counted; except for the first state after a state
-//!    timeout, which is taken (the model has been running open loop and has drifted).
+//!    prediction: rejected as a jump, counted (measured feedback only). While the state is
+//!    lost (below) no state is jump-checked: the model has been running open loop and has
+//!    drifted, so states are taken as they are until a replan from one has succeeded
+//!    ([`StateInput::confirm`]).
 //!
 //! The newest accepted state is used while it is younger than `state_stale_ms`; after that
-//! the daemon runs on its internal model. Without an accepted state for `state_timeout_ms`
-//! the timeout fires (once per loss) and the daemon brings the robot to a stop.
+//! the daemon runs on its internal model. With measured feedback the state starts lost (no
+//! state yet: the daemon stands) and is lost again when no state is accepted for
+//! `state_timeout_ms`: that timeout fires (once per loss, counted) and the daemon brings the
+//! robot to a stop.
 
 use crate::controller::ComState;
 use crate::msg;
@@ -21,7 +25,8 @@ use crate::msg;
 pub enum StateVerdict {
     /// Accepted.
     Accepted,
-    /// Accepted as the first state after a timeout, whatever its distance to the model.
+    /// Accepted while the state is lost (no state yet, or after a timeout), whatever its
+    /// distance to the model.
     Reacquired,
     /// Rejected: a field is NaN or infinite.
     NonFinite,
@@ -34,6 +39,8 @@ pub enum StateVerdict {
 /// Thresholds of [`StateInput`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StateLimits {
+    /// States start the QP (measured feedback): jump checks and the timeout apply.
+    pub watch: bool,
     /// Largest distance between a state's stamp and the tick, ns.
     pub stale_ns: u64,
     /// Without an accepted state for this long the timeout fires, ns.
@@ -61,6 +68,8 @@ pub struct StateInput {
     limits: StateLimits,
     newest: Option<msg::ComState>,
     last_valid_ns: Option<u64>,
+    /// No replan has succeeded from an accepted state since the state was lost (or since
+    /// start).
     lost: bool,
     counters: StateCounters,
 }
@@ -89,13 +98,13 @@ pub fn carry(s: &msg::ComState, to_ns: u64, model: &ComState) -> ComState {
 }
 
 impl StateInput {
-    /// No state yet.
+    /// No state yet (lost when `limits.watch`).
     pub fn new(limits: StateLimits) -> Self {
         Self {
             limits,
             newest: None,
             last_valid_ns: None,
-            lost: false,
+            lost: limits.watch,
             counters: StateCounters::default(),
         }
     }
@@ -115,7 +124,7 @@ impl StateInput {
         let jump_m = (carried.x[0] - model.x[0]).hypot(carried.y[0] - model.y[0]);
         let verdict = if self.lost {
             StateVerdict::Reacquired
-        } else if jump_m > self.limits.max_jump_m {
+        } else if self.limits.watch && jump_m > self.limits.max_jump_m {
             self.counters.jumped += 1;
             return StateVerdict::Jump;
         } else {
@@ -124,16 +133,22 @@ impl StateInput {
         if self.newest.is_none_or(|n| s.stamp_ns >= n.stamp_ns) || self.lost {
             self.newest = Some(*s);
         }
-        self.lost = false;
         self.last_valid_ns = Some(now_ns);
         verdict
     }
 
-    /// Checks the timeout at `now_ns` (only when `watch` is true: measured feedback). Returns
-    /// true when it fired at this call.
-    pub fn update(&mut self, now_ns: u64, watch: bool) -> bool {
-        let last = *self.last_valid_ns.get_or_insert(now_ns);
-        if watch && !self.lost && now_ns.saturating_sub(last) > self.limits.timeout_ns {
+    /// A replan from the fresh state succeeded: the state is no longer lost.
+    pub fn confirm(&mut self) {
+        self.lost = false;
+    }
+
+    /// Checks the timeout at `now_ns`. Returns true when it fired at this call.
+    pub fn update(&mut self, now_ns: u64) -> bool {
+        if let Some(last) = self.last_valid_ns
+            && self.limits.watch
+            && !self.lost
+            && now_ns.saturating_sub(last) > self.limits.timeout_ns
+        {
             self.lost = true;
             self.counters.timeouts += 1;
             return true;
@@ -147,7 +162,8 @@ impl StateInput {
             .filter(|s| now_ns.abs_diff(s.stamp_ns) <= self.limits.stale_ns)
     }
 
-    /// True while the timeout is in force (no accepted state since it fired).
+    /// True while the state is lost: no state yet, or a timeout fired and no replan has
+    /// succeeded from a state since.
     pub fn lost(&self) -> bool {
         self.lost
     }
@@ -166,6 +182,7 @@ mod tests {
 
     fn limits() -> StateLimits {
         StateLimits {
+            watch: true,
             stale_ns: 20 * MS,
             timeout_ns: 200 * MS,
             max_jump_m: 0.05,
@@ -182,10 +199,18 @@ mod tests {
         )
     }
 
+    /// A state input that has taken a first state and replanned from it.
+    fn tracking(model: &ComState) -> StateInput {
+        let mut s = StateInput::new(limits());
+        assert_eq!(s.offer(&state(0, 0.0), 0, model), StateVerdict::Reacquired);
+        s.confirm();
+        s
+    }
+
     #[test]
     fn each_kind_of_bad_state_is_rejected_and_counted() {
-        let mut s = StateInput::new(limits());
         let model = ComState::at_rest(0.0, 0.0);
+        let mut s = tracking(&model);
         let now = 1000 * MS;
         let mut nan = state(now, 0.0);
         nan.velocity_m_s[1] = f64::NAN;
@@ -210,28 +235,49 @@ mod tests {
     }
 
     #[test]
-    fn silence_times_out_once_and_the_next_state_is_reacquired() {
+    fn no_state_yet_is_lost_without_a_timeout() {
         let mut s = StateInput::new(limits());
+        assert!(s.lost());
+        assert!((0..200).all(|t| !s.update(t * 5 * MS)));
+        assert_eq!(s.counters().timeouts, 0);
+    }
+
+    #[test]
+    fn silence_times_out_once_and_states_are_taken_until_a_replan_confirms() {
         let model = ComState::at_rest(0.0, 0.0);
-        assert!(!s.update(0, true));
-        s.offer(&state(0, 0.0), 0, &model);
-        let fired: u32 = (1..=100).map(|t| s.update(t * 5 * MS, true) as u32).sum();
+        let mut s = tracking(&model);
+        let fired: u32 = (1..=100).map(|t| s.update(t * 5 * MS) as u32).sum();
         assert_eq!(fired, 1);
         assert!(s.lost());
-        // The model drifted: the robot is 0.3 m away, and it is taken.
-        let now = 505 * MS;
-        assert_eq!(
-            s.offer(&state(now, 0.3), now, &model),
-            StateVerdict::Reacquired
-        );
+        // The model drifted: the robot is 0.3 m away, and its states are taken until a
+        // replan from one succeeds.
+        for t in [505, 510] {
+            let now = t * MS;
+            assert_eq!(
+                s.offer(&state(now, 0.3), now, &model),
+                StateVerdict::Reacquired
+            );
+        }
+        assert!(s.lost());
+        s.confirm();
         assert!(!s.lost());
+        assert_eq!(
+            s.offer(&state(515 * MS, 0.3), 515 * MS, &model),
+            StateVerdict::Jump
+        );
         assert_eq!(s.counters().timeouts, 1);
     }
 
     #[test]
-    fn no_timeout_without_watch() {
-        let mut s = StateInput::new(limits());
-        assert!((0..1000).all(|t| !s.update(t * 5 * MS, false)));
+    fn model_feedback_neither_jump_checks_nor_times_out() {
+        let model = ComState::at_rest(0.0, 0.0);
+        let mut s = StateInput::new(StateLimits {
+            watch: false,
+            ..limits()
+        });
+        assert!(!s.lost());
+        assert_eq!(s.offer(&state(0, 0.3), 0, &model), StateVerdict::Accepted);
+        assert!((0..1000).all(|t| !s.update(t * 5 * MS)));
     }
 
     #[test]

@@ -150,7 +150,7 @@ pub const REFERENCE_COP_CORRECTED: u32 = 1 << 7;
 /// is brought to a stop.
 pub const REFERENCE_FAULT_STOP: u32 = 1 << 8;
 /// [`WalkingReference::flags`]: the plan in force ended (replans failed for its whole
-/// horizon); the reference holds the plan's last state.
+/// horizon); the reference continues its last state with its last CoP held (the LIPM).
 pub const REFERENCE_PLAN_EXPIRED: u32 = 1 << 9;
 
 /// The walking reference (topic `reference`), published every control tick. The CoM, CoP,
@@ -232,7 +232,8 @@ pub mod mode {
     pub const STANDING: u32 = 0;
     /// Walking under a non-zero command.
     pub const WALKING: u32 = 1;
-    /// Stepping to a stop: zero command, shutdown requested, or a command or state timeout.
+    /// Stepping to a stop: zero command, shutdown requested, a command or state timeout, or
+    /// a fault stop.
     pub const STOPPING: u32 = 2;
     /// The last replan failed; the previous plan, shifted in time, is in force.
     pub const FAULT: u32 = 3;
@@ -286,7 +287,8 @@ pub struct DaemonStatus {
     pub states_rejected: u64,
     /// CoM states rejected: farther than `daemon.state_max_jump_m` from the model's prediction.
     pub states_jumped: u64,
-    /// CoM states rejected: stamped more than `daemon.state_stale_ms` before the tick.
+    /// CoM states rejected: stamped more than `daemon.state_stale_ms` before or after the
+    /// tick.
     pub states_stale: u64,
     /// Times `daemon.state_timeout_ms` passed without a valid state.
     pub state_timeouts: u64,

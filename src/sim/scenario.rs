@@ -401,11 +401,18 @@ dvy = 0.15
             ("t_s = 2.4", "t_s = 9.0", "push[0].t_s"),
             ("t_s = 2.0", "t_s = 0.1", "command[1].t_s"),
             ("jerk = 1e-5", "jerk = -1.0", "weights.jerk"),
+            ("dvy = 0.15", "dvy = inf", "push[0].dvy"),
+            (
+                "duration_s = 4.0",
+                "duration_s = 4.0\nhorizon_samples = 1",
+                "horizon_samples",
+            ),
         ] {
             let text = GOOD.replace(from, to);
+            assert_ne!(text, GOOD, "{from} not in the scenario");
             let e = Scenario::parse(&text, Path::new("x.toml")).unwrap_err();
             let msg = e.to_string();
-            assert!(msg.contains(key), "{key}: {msg}");
+            assert!(msg.contains(key) && msg.contains("x.toml"), "{key}: {msg}");
         }
     }
 }
