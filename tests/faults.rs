@@ -673,6 +673,12 @@ fn every_injected_fault_gets_its_reaction_and_nothing_is_lost() {
         "states not taken again after the restart\n{}",
         live.log("robot2")
     );
+    assert!(
+        live.log("robot2")
+            .contains("starting from its newest reference"),
+        "the restarted robot did not take the history\n{}",
+        live.log("robot2")
+    );
     assert!(walking(&rec, rec.len(), 2), "no walk after the restart");
     let s = rec.fresh_status();
     assert_eq!(s.state_timeouts, 1, "{s:?}");
