@@ -273,17 +273,22 @@ fn a_silent_state_topic_stops_the_robot_and_states_coming_back_resume_the_walk()
 
 #[test]
 fn an_overrun_keeps_the_reference_continuous() {
-    // Ticks 1001..=1012 are skipped (a 60 ms stall of the daemon); the robot got no reference
-    // meanwhile, so its newest state is from before the stall.
+    // Ticks 1001..=1020 are skipped (a 100 ms stall of the daemon); the robot got no
+    // reference meanwhile, so its newest state is from before the stall. With a staleness
+    // limit above the stall that state is used, carried along the plan to the tick.
     let robot = robot();
     let mut solver = active_set(&robot);
-    let mut core = DaemonCore::new(&robot, CoreSettings::defaults(&robot));
+    let settings = CoreSettings {
+        state_stale_ns: 150_000_000,
+        ..CoreSettings::defaults(&robot)
+    };
+    let mut core = DaemonCore::new(&robot, settings);
     let (com0, _, _) = initial_configuration(&robot);
     let mut body = FakeRobot::new(&robot, FakeRobotSettings::default(), com0);
     let mut state = msg::ComState::new(1, 0, msg::COM_STATE_VALID, &com0, robot.com_height_m);
     let mut previous: Option<msg::WalkingReference> = None;
     let mut worst = (0.0, 0);
-    for tick in (0..2000u64).filter(|t| !(1001..=1012).contains(t)) {
+    for tick in (0..2000u64).filter(|t| !(1001..=1020).contains(t)) {
         let stamp = tick * TICK_NS;
         let v = controller::VelocityCommand {
             vx_m_s: 0.2,
@@ -295,6 +300,13 @@ fn an_overrun_keeps_the_reference_continuous() {
         };
         core.tick(tick, stamp, &inputs, solver.as_mut());
         let r = *core.reference();
+        if tick == 1021 {
+            assert_eq!(
+                r.flags & msg::REFERENCE_FROM_MODEL,
+                0,
+                "the state was not used"
+            );
+        }
         // The robot tracks each reference over the time since the previous one.
         let ticks = previous.map_or(1, |p| r.tick - p.tick);
         if let Some(p) = previous {

@@ -336,6 +336,8 @@ struct StreamCheck {
     largest_com_step_over_gap_m: f64,
     /// Tick and flags before and after the largest step.
     largest_step_at: (u64, u32, u32),
+    /// The two references around the largest step over a gap.
+    over_gap_pair: Option<Box<(WalkingReference, WalkingReference)>>,
 }
 
 fn check_stream(robot: &Robot, refs: &[WalkingReference]) -> StreamCheck {
@@ -367,8 +369,9 @@ fn check_stream(robot: &Robot, refs: &[WalkingReference]) -> StreamCheck {
             w[1].com_position_m[i] - (p + v * dt_s + 0.5 * a * dt_s * dt_s)
         };
         let step = carried(0).hypot(carried(1));
-        if ticks > 1 {
-            c.largest_com_step_over_gap_m = c.largest_com_step_over_gap_m.max(step);
+        if ticks > 1 && step >= c.largest_com_step_over_gap_m {
+            c.largest_com_step_over_gap_m = step;
+            c.over_gap_pair = Some(Box::new((w[0], w[1])));
         }
         if step > c.largest_com_step_m {
             c.largest_com_step_m = step;

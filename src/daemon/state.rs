@@ -109,9 +109,14 @@ impl StateInput {
         }
     }
 
-    /// Takes one received state at the tick woken at `now_ns`, where the model predicts
-    /// `model`.
-    pub fn offer(&mut self, s: &msg::ComState, now_ns: u64, model: &ComState) -> StateVerdict {
+    /// Takes one received state at the tick woken at `now_ns`; `distance_m` says how far
+    /// (horizontally) the state, carried to the tick, is from the model's prediction.
+    pub fn offer(
+        &mut self,
+        s: &msg::ComState,
+        now_ns: u64,
+        distance_m: impl FnOnce() -> f64,
+    ) -> StateVerdict {
         if !finite(s) {
             self.counters.rejected += 1;
             return StateVerdict::NonFinite;
@@ -120,11 +125,9 @@ impl StateInput {
             self.counters.stale += 1;
             return StateVerdict::Stale;
         }
-        let carried = carry(s, now_ns, model);
-        let jump_m = (carried.x[0] - model.x[0]).hypot(carried.y[0] - model.y[0]);
         let verdict = if self.lost {
             StateVerdict::Reacquired
-        } else if self.limits.watch && jump_m > self.limits.max_jump_m {
+        } else if self.limits.watch && distance_m() > self.limits.max_jump_m {
             self.counters.jumped += 1;
             return StateVerdict::Jump;
         } else {
@@ -199,33 +202,37 @@ mod tests {
         )
     }
 
+    /// Offers `st` at `now` to a model at rest at the origin.
+    fn offer_at(s: &mut StateInput, st: msg::ComState, now: u64) -> StateVerdict {
+        s.offer(&st, now, || st.position_m[0].hypot(st.position_m[1]))
+    }
+
     /// A state input that has taken a first state and replanned from it.
-    fn tracking(model: &ComState) -> StateInput {
+    fn tracking() -> StateInput {
         let mut s = StateInput::new(limits());
-        assert_eq!(s.offer(&state(0, 0.0), 0, model), StateVerdict::Reacquired);
+        assert_eq!(offer_at(&mut s, state(0, 0.0), 0), StateVerdict::Reacquired);
         s.confirm();
         s
     }
 
     #[test]
     fn each_kind_of_bad_state_is_rejected_and_counted() {
-        let model = ComState::at_rest(0.0, 0.0);
-        let mut s = tracking(&model);
+        let mut s = tracking();
         let now = 1000 * MS;
         let mut nan = state(now, 0.0);
         nan.velocity_m_s[1] = f64::NAN;
-        assert_eq!(s.offer(&nan, now, &model), StateVerdict::NonFinite);
+        assert_eq!(offer_at(&mut s, nan, now), StateVerdict::NonFinite);
         assert_eq!(
-            s.offer(&state(now - 50 * MS, 0.0), now, &model),
+            offer_at(&mut s, state(now - 50 * MS, 0.0), now),
             StateVerdict::Stale
         );
         assert_eq!(
-            s.offer(&state(now + 50 * MS, 0.0), now, &model),
+            offer_at(&mut s, state(now + 50 * MS, 0.0), now),
             StateVerdict::Stale
         );
-        assert_eq!(s.offer(&state(now, 0.2), now, &model), StateVerdict::Jump);
+        assert_eq!(offer_at(&mut s, state(now, 0.2), now), StateVerdict::Jump);
         assert_eq!(
-            s.offer(&state(now, 0.01), now, &model),
+            offer_at(&mut s, state(now, 0.01), now),
             StateVerdict::Accepted
         );
         let c = s.counters();
@@ -244,8 +251,7 @@ mod tests {
 
     #[test]
     fn silence_times_out_once_and_states_are_taken_until_a_replan_confirms() {
-        let model = ComState::at_rest(0.0, 0.0);
-        let mut s = tracking(&model);
+        let mut s = tracking();
         let fired: u32 = (1..=100).map(|t| s.update(t * 5 * MS) as u32).sum();
         assert_eq!(fired, 1);
         assert!(s.lost());
@@ -254,7 +260,7 @@ mod tests {
         for t in [505, 510] {
             let now = t * MS;
             assert_eq!(
-                s.offer(&state(now, 0.3), now, &model),
+                offer_at(&mut s, state(now, 0.3), now),
                 StateVerdict::Reacquired
             );
         }
@@ -262,7 +268,7 @@ mod tests {
         s.confirm();
         assert!(!s.lost());
         assert_eq!(
-            s.offer(&state(515 * MS, 0.3), 515 * MS, &model),
+            offer_at(&mut s, state(515 * MS, 0.3), 515 * MS),
             StateVerdict::Jump
         );
         assert_eq!(s.counters().timeouts, 1);
@@ -270,13 +276,12 @@ mod tests {
 
     #[test]
     fn model_feedback_neither_jump_checks_nor_times_out() {
-        let model = ComState::at_rest(0.0, 0.0);
         let mut s = StateInput::new(StateLimits {
             watch: false,
             ..limits()
         });
         assert!(!s.lost());
-        assert_eq!(s.offer(&state(0, 0.3), 0, &model), StateVerdict::Accepted);
+        assert_eq!(offer_at(&mut s, state(0, 0.3), 0), StateVerdict::Accepted);
         assert!((0..1000).all(|t| !s.update(t * 5 * MS)));
     }
 

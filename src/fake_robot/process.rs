@@ -26,8 +26,11 @@ use super::FakeRobot;
 /// How long a starting fake robot waits for a running daemon's newest reference.
 const RESYNC_WAIT: Duration = Duration::from_millis(300);
 /// Without references (no daemon running) the estimate is still published this often, as a
-/// robot's estimator does: a starting daemon stands where it says.
+/// robot's estimator does: a starting daemon stands where it says ...
 const IDLE_PUBLISH: Duration = Duration::from_millis(100);
+/// ... once no reference came for this long (a daemon that merely stalls gets no extra
+/// states).
+const IDLE_AFTER: Duration = Duration::from_millis(250);
 
 /// The report of a fake-robot run (`--report FILE`, JSON).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -117,6 +120,10 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
     let mut was_fallen = false;
     let mut last_estimate = com0;
     let mut last_sent_ns = monotonic_now_ns();
+    let mut last_reference_ns = last_sent_ns;
+    // The time the last estimate is valid at; `None` while the robot stands where it started
+    // (no reference yet), which is valid at any time.
+    let mut estimate_stamp_ns: Option<u64> = None;
     while !signals::stop_requested() {
         references.wait(IDLE_PUBLISH);
         pushes
@@ -130,12 +137,17 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
             .drain(|r| received.push(*r))
             .map_err(|e| e.to_string())?;
         let now = monotonic_now_ns();
-        if received.is_empty() && now.saturating_sub(last_sent_ns) >= IDLE_PUBLISH.as_nanos() as u64
-        {
+        if !received.is_empty() {
+            last_reference_ns = now;
+        }
+        let since = |t: u64| Duration::from_nanos(now.saturating_sub(t));
+        if since(last_reference_ns) >= IDLE_AFTER && since(last_sent_ns) >= IDLE_PUBLISH {
+            // Not simulated forward without references: stamped with its own time.
             seq += 1;
             let flags = COM_STATE_VALID | if was_fallen { COM_STATE_FALLEN } else { 0 };
+            let stamp = estimate_stamp_ns.unwrap_or(now);
             states
-                .send(&msg::ComState::new(seq, now, flags, &last_estimate, z_m))
+                .send(&msg::ComState::new(seq, stamp, flags, &last_estimate, z_m))
                 .map_err(|e| e.to_string())?;
             last_sent_ns = now;
         }
@@ -176,6 +188,7 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
             // The state is stamped with the time it is valid at: the end of the tick the
             // reference was for (one period after its stamp, whatever the gap before it).
             let stamp = r.stamp_ns + (tick_s * 1e9) as u64;
+            estimate_stamp_ns = Some(stamp);
             let flags = COM_STATE_VALID | if fallen { COM_STATE_FALLEN } else { 0 };
             states
                 .send(&msg::ComState::new(seq, stamp, flags, &estimate.com, z_m))
