@@ -40,6 +40,11 @@ REFERENCE_FLAGS = {
     1 << 2: "FROM_MODEL",
     1 << 3: "STOPPING",
     1 << 4: "FELL_BACK",
+    1 << 5: "COMMAND_TIMEOUT",
+    1 << 6: "STATE_LOST",
+    1 << 7: "COP_CORRECTED",
+    1 << 8: "FAULT_STOP",
+    1 << 9: "PLAN_EXPIRED",
 }
 PHASES = {0: "STANDING", 1: "STARTING", 2: "SINGLE", 3: "DOUBLE"}
 FEET = {0: "BOTH", 1: "LEFT", 2: "RIGHT"}

@@ -13,6 +13,7 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
+use walkgen::msg;
 
 /// References the client decodes before it exits.
 const COUNT: usize = 600;
@@ -154,8 +155,8 @@ fn u64_of(v: &Value, key: &str) -> u64 {
 fn check(v: &Value, seen: &mut Seen) -> Result<(), String> {
     let seq = u64_of(v, "seq");
     let tick = u64_of(v, "tick");
-    if u64_of(v, "version") != u64::from(walkgen::msg::MESSAGE_VERSION) {
-        return Err(format!("version != {}: {v}", walkgen::msg::MESSAGE_VERSION));
+    if u64_of(v, "version") != u64::from(msg::MESSAGE_VERSION) {
+        return Err(format!("version != {}: {v}", msg::MESSAGE_VERSION));
     }
     if seen.references > 0 {
         if seq <= seen.last_seq {
@@ -196,7 +197,21 @@ fn check(v: &Value, seen: &mut Seen) -> Result<(), String> {
         (f, _) => return Err(format!("first_footstep {f} with footstep_count {count}")),
     }
     let flags = u64_of(v, "flags");
-    if flags >= 1 << 5 {
+    let known = [
+        msg::REFERENCE_REPLANNED,
+        msg::REFERENCE_PLAN_STALE,
+        msg::REFERENCE_FROM_MODEL,
+        msg::REFERENCE_STOPPING,
+        msg::REFERENCE_FELL_BACK,
+        msg::REFERENCE_COMMAND_TIMEOUT,
+        msg::REFERENCE_STATE_LOST,
+        msg::REFERENCE_COP_CORRECTED,
+        msg::REFERENCE_FAULT_STOP,
+        msg::REFERENCE_PLAN_EXPIRED,
+    ]
+    .iter()
+    .fold(0, |all, bit| all | u64::from(*bit));
+    if flags & !known != 0 {
         return Err(format!("unknown flag bits in {flags:#x}"));
     }
     let solve_us = v["solve_us"].as_f64().unwrap_or(f64::NAN);
