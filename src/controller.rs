@@ -597,11 +597,6 @@ impl WalkingController {
         self.plan_state(tick).0
     }
 
-    /// The tick the plan in force was computed at (`None` before the first plan).
-    pub fn plan_start_tick(&self) -> Option<u64> {
-        self.plan.valid.then_some(self.plan.start_tick)
-    }
-
     /// True when `tick` lies past the horizon of the plan in force (never before the first
     /// plan: the initial standing state needs none).
     pub fn plan_expired(&self, tick: u64) -> bool {

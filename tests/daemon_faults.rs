@@ -275,7 +275,7 @@ fn a_silent_state_topic_stops_the_robot_and_states_coming_back_resume_the_walk()
 fn an_overrun_keeps_the_reference_continuous() {
     // Ticks 1001..=1020 are skipped (a 100 ms stall of the daemon); the robot got no
     // reference meanwhile, so its newest state is from before the stall. With a staleness
-    // limit above the stall that state is used, carried along the plan to the tick.
+    // limit above the stall that state is used, carried to the tick along the plan's acceleration.
     let robot = robot();
     let mut solver = active_set(&robot);
     let settings = CoreSettings {

@@ -271,7 +271,7 @@ impl DaemonCore {
     /// of that tick); see [`super::state`] for the policy.
     pub fn offer_state(&mut self, s: &msg::ComState, tick: u64, now_ns: u64) -> StateVerdict {
         let model = self.model_state(tick);
-        let carried = self.carried_state(s, tick, now_ns);
+        let carried = carry(s, now_ns, &model);
         let verdict = self.states.offer(s, now_ns, || {
             (carried.x[0] - model.x[0]).hypot(carried.y[0] - model.y[0])
         });
@@ -440,39 +440,6 @@ impl DaemonCore {
         out.flags = flags;
         out.step_index = self.counters.steps as u32;
         report
-    }
-
-    /// The measured state `s` carried to tick `tick` woken at `now_ns`. When the plan in
-    /// force covers the tick the state is valid at, its deviation from that plan (position and
-    /// velocity) is carried to the plan's state at `tick`: exact along the plan however old the
-    /// state (an overrun, a slow estimator). Otherwise it is carried along the plan's present
-    /// acceleration ([`carry`]). The acceleration is the plan's: the CoP is its input.
-    fn carried_state(&self, s: &msg::ComState, tick: u64, now_ns: u64) -> ComState {
-        let model = self.model_state(tick);
-        let tick_ns = self.tick_s * 1e9;
-        let age_ticks = ((now_ns as f64 - s.stamp_ns as f64) / tick_ns).round();
-        let then = tick.checked_sub(age_ticks as u64);
-        let covered = self
-            .ctrl
-            .plan_start_tick()
-            .zip(then)
-            .is_some_and(|(start, then)| age_ticks >= 1.0 && start <= then);
-        let Some(then) = then.filter(|_| covered) else {
-            return carry(s, now_ns, &model);
-        };
-        let planned = self.model_state(then);
-        let measured = s.horizontal();
-        let age_s = (now_ns as f64 - s.stamp_ns as f64) * 1e-9;
-        let mut out = model;
-        for (axis, (m, p)) in [
-            (&mut out.x, (&measured.x, &planned.x)),
-            (&mut out.y, (&measured.y, &planned.y)),
-        ] {
-            let (dp, dv) = (m[0] - p[0], m[1] - p[1]);
-            axis[0] += dp + dv * age_s;
-            axis[1] += dv;
-        }
-        out
     }
 
     /// The CoM state the current plan predicts at `tick` (the initial state until a plan
