@@ -484,24 +484,24 @@ impl WalkingController {
         let trunk_rate = self.trunk.rate_at(elapsed);
         let horizon_end_s = rel_s(*buf.sample_ticks.last().unwrap_or(&tick));
         let step_period_s = self.ticks.step_period() as f64 * dt;
+        let double_support_s = self.ticks.double_support as f64 * dt;
         buf.timings.clear();
         buf.timings
             .extend(preview.steps.iter().enumerate().map(|(j, s)| StepTiming {
                 foot: s.foot,
                 land_s: rel_s(s.land_tick),
+                // It stands through the next step and the double support that ends it.
                 ground_end_s: if s.aligned_stop {
                     horizon_end_s.max(rel_s(s.land_tick))
                 } else {
-                    rel_s(s.land_tick) + step_period_s
+                    rel_s(s.land_tick) + step_period_s + double_support_s
                 },
+                swing_s: s.land_tick.saturating_sub(s.lift_tick) as f64 * dt,
                 aligned_stop: s.aligned_stop,
                 frozen_yaw_rad: buf.frozen_yaw[j],
             }));
         let (support_foot, support_end_s) = match preview.steps.first() {
-            Some(s) => (
-                s.foot.other(),
-                rel_s(s.land_tick) + self.ticks.double_support as f64 * dt,
-            ),
+            Some(s) => (s.foot.other(), rel_s(s.land_tick) + double_support_s),
             None => (Foot::Left, horizon_end_s),
         };
         let wz = if preview.steps.is_empty() {
@@ -518,6 +518,7 @@ impl WalkingController {
                     self.feet[index(support_foot)].yaw_rad,
                     support_end_s,
                 ),
+                other_yaw_rad: self.feet[index(support_foot.other())].yaw_rad,
                 command_wz_rad_s: wz,
                 steps: &buf.timings,
             },

@@ -142,12 +142,15 @@ pub struct PreviewStep {
 }
 
 /// The gait over one MPC horizon.
-#[derive(Debug, Clone, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct GaitPreview {
     /// Landings that at least one sample depends on, in time order.
     pub steps: Vec<PreviewStep>,
     /// Support of each sample.
     pub samples: Vec<SampleSupport>,
+    /// Support at the replan tick, where the first interval starts: the stance foot in single
+    /// support, [`SampleSupport::DoubleKnown`] whenever both feet are on the ground.
+    pub now: SampleSupport,
 }
 
 /// The support-phase state machine (Fig. 2.9).
@@ -159,12 +162,19 @@ pub struct Gait {
     stop_after: Option<u32>,
 }
 
+impl Default for GaitPreview {
+    fn default() -> Self {
+        Self::with_capacity(0, 0)
+    }
+}
+
 impl GaitPreview {
     /// An empty preview with room for `samples` samples and `steps` steps.
     pub fn with_capacity(samples: usize, steps: usize) -> Self {
         Self {
             steps: Vec::with_capacity(steps),
             samples: Vec::with_capacity(samples),
+            now: SampleSupport::DoubleKnown,
         }
     }
 }
@@ -223,6 +233,13 @@ impl Gait {
     pub fn preview(&self, sample_ticks: &[u64], out: &mut GaitPreview) {
         out.steps.clear();
         out.samples.clear();
+        out.now = match self.phase {
+            SupportPhase::Single { support, .. } => SampleSupport::Single {
+                foot: support,
+                anchor: Anchor::Known(support),
+            },
+            _ => SampleSupport::DoubleKnown,
+        };
         let Some(&last_tick) = sample_ticks.last() else {
             return;
         };

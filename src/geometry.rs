@@ -151,6 +151,29 @@ impl ConvexPolygon {
         true
     }
 
+    /// Replaces this polygon by the Minkowski sum of two polygons, each rotated by its yaw and
+    /// scaled by its weight: the hull of the weighted sums of their vertices, built in `points`
+    /// and `scratch` (nothing is allocated while `points` has room for the product of the
+    /// vertex counts). Returns false, leaving the polygon unchanged, for a degenerate result.
+    pub fn set_weighted_sum(
+        &mut self,
+        [a, b]: [Weighted<'_>; 2],
+        points: &mut Vec<Vec2>,
+        scratch: &mut HullScratch,
+    ) -> bool {
+        points.clear();
+        for va in &a.polygon.vertices {
+            let pa = a.weight * rotate(*va, a.yaw_rad);
+            points.extend(
+                b.polygon
+                    .vertices
+                    .iter()
+                    .map(|vb| pa + b.weight * rotate(*vb, b.yaw_rad)),
+            );
+        }
+        self.set_hull(points, scratch)
+    }
+
     /// Replaces this polygon by `other` expressed in the world frame, when `other` is given in
     /// `frame` (as [`Self::to_world`], in this polygon's storage).
     pub fn set_to_world(&mut self, other: &Self, frame: &Pose2) {
@@ -237,6 +260,18 @@ fn strictly_convex_ccw(vertices: &[Vec2]) -> bool {
         })
 }
 
+/// A polygon rotated by `yaw_rad` and scaled by `weight`, a term of
+/// [`ConvexPolygon::set_weighted_sum`].
+#[derive(Debug, Clone, Copy)]
+pub struct Weighted<'a> {
+    /// The polygon, in its own frame.
+    pub polygon: &'a ConvexPolygon,
+    /// Its rotation, radians.
+    pub yaw_rad: f64,
+    /// Its scale (non-negative).
+    pub weight: f64,
+}
+
 /// Buffers of [`ConvexPolygon::set_hull`]: the points sorted, and the chains of the hull.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct HullScratch {
@@ -263,6 +298,40 @@ mod tests {
         let r = ConvexPolygon::rectangle(Vec2::new(1.0, 0.0), 0.1, 0.05);
         assert!((r.signed_distance(Vec2::new(1.0, 0.0)) - 0.05).abs() < 1e-12);
         assert!((r.signed_distance(Vec2::new(1.2, 0.0)) + 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn weighted_sum_is_the_blend_of_every_pair_of_points() {
+        let a = ConvexPolygon::rectangle(Vec2::new(0.0, 0.1), 0.1, 0.05);
+        let b = ConvexPolygon::rectangle(Vec2::new(0.02, -0.1), 0.1, 0.05);
+        let (wa, yaw_b) = (2.0 / 3.0, 0.3);
+        let mut sum = a.clone();
+        let ok = sum.set_weighted_sum(
+            [
+                Weighted {
+                    polygon: &a,
+                    yaw_rad: 0.0,
+                    weight: wa,
+                },
+                Weighted {
+                    polygon: &b,
+                    yaw_rad: yaw_b,
+                    weight: 1.0 - wa,
+                },
+            ],
+            &mut Vec::new(),
+            &mut HullScratch::default(),
+        );
+        assert!(ok);
+        // Two rectangles at different yaws: an octagon.
+        assert_eq!(sum.vertices().len(), 8);
+        for (sa, sb) in [(0.0, 0.0), (0.3, 0.9), (1.0, 1.0), (0.5, 0.1)] {
+            let pa = Vec2::new(-0.1 + 0.2 * sa, 0.05 + 0.1 * sb);
+            let pb = rotate(Vec2::new(-0.08 + 0.2 * sb, -0.15 + 0.1 * sa), yaw_b);
+            assert!(sum.contains(wa * pa + (1.0 - wa) * pb, 1e-12));
+        }
+        // A point of A alone, far from B, is outside the blend.
+        assert!(!sum.contains(Vec2::new(0.0, 0.15), 0.0));
     }
 
     #[test]

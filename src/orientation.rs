@@ -7,9 +7,12 @@
 //! first clamped to the hip-yaw velocity limit and to the rate the feet can follow with at
 //! most `max_feet_angle` between them (steps 2, 8). Each previewed support foot is aligned with
 //! the trunk in the middle of its support period (step 6), then clamped to the feet-angle limit
-//! relative to the foot it lands beside (step 8) and to the hip-yaw range of its leg over the
-//! time it stays on the ground (steps 3, 10). When no yaw fits, the rate is halved and the
-//! process restarts (step 10).
+//! relative to the foot it lands beside (step 8), to the hip-yaw range of its leg over the
+//! time it stays on the ground (steps 3, 10), to the turn its swing can make within the
+//! hip-yaw velocity limit (step 7), and to the yaws beside which the next foot can still land
+//! parallel, with its own hip in range (step 9: a rectangular double support, so that the
+//! robot can always stop). When no yaw fits, the rate is halved and the process restarts
+//! (step 10).
 
 use crate::robot::{Foot, HipYawLimits};
 
@@ -81,6 +84,8 @@ pub struct StepTiming {
     pub land_s: f64,
     /// Time the foot lifts again (end of its stay on the ground).
     pub ground_end_s: f64,
+    /// Duration of the swing that lands it, seconds.
+    pub swing_s: f64,
     /// The final step of a stop: same yaw as the foot it lands beside.
     pub aligned_stop: bool,
     /// A landing whose yaw may no longer change (frozen before touchdown).
@@ -97,6 +102,8 @@ pub struct OrientationInput<'a> {
     /// The foot on the ground that the first previewed step lands beside, its yaw and the time
     /// it lifts again (seconds after the replan).
     pub support: (Foot, f64, f64),
+    /// Yaw of the other foot: where it stands, or where it lifted off when it swings.
+    pub other_yaw_rad: f64,
     /// Commanded yaw rate, rad/s.
     pub command_wz_rad_s: f64,
     /// Previewed landings, in time order, alternating feet starting with `support.0.other()`.
@@ -221,6 +228,10 @@ fn foot_yaws(
     }
     yaws.clear();
     let mut previous_yaw = support_yaw;
+    // The yaw each foot last stood at: where its next swing starts from.
+    let mut stood_yaw = [0.0; 2];
+    stood_yaw[foot_index(support_foot)] = support_yaw;
+    stood_yaw[foot_index(support_foot.other())] = input.other_yaw_rad;
     for step in input.steps {
         let yaw = if let Some(frozen) = step.frozen_yaw_rad {
             frozen
@@ -229,7 +240,10 @@ fn foot_yaws(
             let (hlo, hhi) = hip_interval(&limits.hip_yaw, step.foot, tlo, thi);
             let flo = previous_yaw - limits.max_feet_angle_rad;
             let fhi = previous_yaw + limits.max_feet_angle_rad;
-            let (lo, hi) = (hlo.max(flo), hhi.min(fhi));
+            let (slo, shi) = swing_interval(limits, trunk, stood_yaw[foot_index(step.foot)], step);
+            let (nlo, nhi) = rectangular_interval(limits, trunk, step);
+            let lo = hlo.max(flo).max(slo).max(nlo);
+            let hi = hhi.min(fhi).min(shi).min(nhi);
             let desired = if step.aligned_stop {
                 previous_yaw
             } else {
@@ -248,8 +262,67 @@ fn foot_yaws(
         };
         yaws.push(yaw);
         previous_yaw = yaw;
+        stood_yaw[foot_index(step.foot)] = yaw;
     }
     ok
+}
+
+/// Peak rate of the swing foot's yaw over a swing of duration `d` turning by `delta`: the swing
+/// generator ([`crate::swing`]) moves it along a rest-to-rest quintic, whose peak rate is
+/// `15/8 delta / d` (the thesis assumes a cubic, `3/2 delta / d`; the quintic is the stricter
+/// check).
+const SWING_PEAK_RATE_FACTOR: f64 = 15.0 / 8.0;
+
+/// Step 7 of 2.9.5: the landing yaws of `step` that keep the hip-yaw velocity of its leg
+/// within the limit during the swing from `lift_yaw`. The hip rate is the trunk rate minus
+/// the foot rate, so the foot may turn at the limit less the fastest trunk rate of the swing.
+fn swing_interval(
+    limits: &OrientationLimits,
+    trunk: &TrunkYawProfile,
+    lift_yaw: f64,
+    step: &StepTiming,
+) -> (f64, f64) {
+    if step.swing_s <= 0.0 {
+        return (f64::NEG_INFINITY, f64::INFINITY);
+    }
+    let t0 = (step.land_s - step.swing_s).max(0.0);
+    let trunk_rate = max_abs_rate(trunk, t0, step.land_s.max(t0));
+    let spare_rate = (limits.hip_yaw.velocity_rad_s - trunk_rate).max(0.0);
+    let reach = spare_rate * step.swing_s / SWING_PEAK_RATE_FACTOR;
+    (lift_yaw - reach, lift_yaw + reach)
+}
+
+/// Step 9 of 2.9.5: the yaws of `step` beside which the next foot can still land parallel, a
+/// rectangular double support, with its hip in range while the trunk keeps turning. The next
+/// foot would stand one step period later than `step` does. An aligned final step needs none.
+fn rectangular_interval(
+    limits: &OrientationLimits,
+    trunk: &TrunkYawProfile,
+    step: &StepTiming,
+) -> (f64, f64) {
+    if step.aligned_stop {
+        return (f64::NEG_INFINITY, f64::INFINITY);
+    }
+    let period = limits.step_period_s;
+    let (tlo, thi) = trunk_range(trunk, step.land_s + period, step.ground_end_s + period);
+    hip_interval(&limits.hip_yaw, step.foot.other(), tlo, thi)
+}
+
+/// The largest trunk rate magnitude over `[t0, t1]`: the rate ramp is monotonic, so its ends
+/// and the end of the ramp bound it.
+fn max_abs_rate(trunk: &TrunkYawProfile, t0: f64, t1: f64) -> f64 {
+    let mut m = trunk.rate_at(t0).abs().max(trunk.rate_at(t1).abs());
+    if trunk.ramp_s > t0 && trunk.ramp_s < t1 {
+        m = m.max(trunk.rate_at(trunk.ramp_s).abs());
+    }
+    m
+}
+
+fn foot_index(foot: Foot) -> usize {
+    match foot {
+        Foot::Left => 0,
+        Foot::Right => 1,
+    }
 }
 
 #[cfg(test)]
@@ -275,7 +348,8 @@ mod tests {
             .map(|j| StepTiming {
                 foot: if j % 2 == 0 { Foot::Right } else { Foot::Left },
                 land_s: 0.7 + 0.8 * j as f64,
-                ground_end_s: 1.5 + 0.8 * j as f64,
+                ground_end_s: 1.6 + 0.8 * j as f64,
+                swing_s: 0.7,
                 aligned_stop: false,
                 frozen_yaw_rad: None,
             })
@@ -306,6 +380,7 @@ mod tests {
             trunk_yaw_rad: 0.0,
             trunk_rate_rad_s: 0.0,
             support: (Foot::Left, 0.0, 0.8),
+            other_yaw_rad: 0.0,
             command_wz_rad_s: 1.0,
             steps: &st,
         };
@@ -320,6 +395,74 @@ mod tests {
         assert!(out.step_yaws_rad.last().unwrap() > &0.05, "it still turns");
     }
 
+    fn turning_left(st: &[StepTiming], limits: &OrientationLimits, wz: f64) -> OrientationPreview {
+        let input = OrientationInput {
+            trunk_yaw_rad: 0.0,
+            trunk_rate_rad_s: 0.0,
+            support: (Foot::Left, 0.0, 0.8),
+            other_yaw_rad: 0.0,
+            command_wz_rad_s: wz,
+            steps: st,
+        };
+        let mut out = OrientationPreview::with_capacity(st.len());
+        preview(&input, limits, &mut out);
+        out
+    }
+
+    #[test]
+    fn swings_turn_within_the_hip_yaw_velocity_limit() {
+        // Step 7: a slow hip (0.15 rad/s) and a turn the feet-angle limit alone would allow.
+        let mut lim = limits();
+        lim.hip_yaw.velocity_rad_s = 0.15;
+        let st = steps();
+        let out = turning_left(&st, &lim, 0.1);
+        // The right foot swings from 0 (step 0), the left from 0 (step 1), the right from step
+        // 0's yaw (step 2), each along a rest-to-rest quintic: the hip of the swing leg turns
+        // at the trunk rate minus the foot rate.
+        let lift_yaws = [0.0, 0.0, out.step_yaws_rad[0]];
+        for (j, step) in st.iter().enumerate() {
+            let delta = out.step_yaws_rad[j] - lift_yaws[j];
+            for k in 0..=50 {
+                let s = k as f64 / 50.0;
+                let t = step.land_s - step.swing_s * (1.0 - s);
+                let foot_rate = 30.0 * s * s * (1.0 - s) * (1.0 - s) * delta / step.swing_s;
+                let hip_rate = out.trunk.rate_at(t) - foot_rate;
+                assert!(
+                    hip_rate.abs() <= lim.hip_yaw.velocity_rad_s + 1e-9,
+                    "step {j}, s = {s}: hip rate {hip_rate}"
+                );
+            }
+        }
+        assert!(out.step_yaws_rad[2] > 0.0, "it still turns");
+    }
+
+    #[test]
+    fn every_landing_leaves_room_for_a_parallel_next_step() {
+        // Step 9: a narrow hip range, so that a foot aligned with the trunk would leave the next
+        // foot no parallel landing once the trunk has turned on.
+        let mut lim = limits();
+        lim.hip_yaw.lower_rad = -0.05;
+        lim.hip_yaw.upper_rad = 0.08;
+        lim.max_feet_angle_rad = 0.3;
+        let st = steps();
+        let out = turning_left(&st, &lim, 0.3);
+        for (j, step) in st.iter().enumerate() {
+            let yaw = out.step_yaws_rad[j];
+            let (lo, hi) = lim.hip_yaw.range(step.foot.other());
+            for k in 0..=40 {
+                let t = step.land_s
+                    + lim.step_period_s
+                    + (step.ground_end_s - step.land_s) * k as f64 / 40.0;
+                let hip = out.trunk.yaw_at(t) - yaw;
+                assert!(
+                    hip >= lo - 1e-9 && hip <= hi + 1e-9,
+                    "step {j}: a parallel next foot would hold its hip at {hip} at t = {t}"
+                );
+            }
+        }
+        assert!(out.step_yaws_rad[2] > 0.0, "it still turns");
+    }
+
     #[test]
     fn zero_rate_keeps_the_feet_straight() {
         let st = steps();
@@ -327,6 +470,7 @@ mod tests {
             trunk_yaw_rad: 0.3,
             trunk_rate_rad_s: 0.0,
             support: (Foot::Left, 0.3, 0.8),
+            other_yaw_rad: 0.3,
             command_wz_rad_s: 0.0,
             steps: &st,
         };

@@ -6,6 +6,7 @@ mod common;
 
 use common::*;
 use walkgen::qp::ClarabelSolver;
+use walkgen::robot::Foot;
 use walkgen::sim::run;
 
 const DT: f64 = 0.005;
@@ -147,6 +148,65 @@ dvx = 0.12
 }
 
 #[test]
+fn double_support_cop_path_stays_inside_the_shrunk_hull() {
+    // An unseen walk (random commands and a push) on which the CoP, constrained at the samples
+    // only, cut 0.3 mm across the outside of the shrunk hull of both soles during a double
+    // support (at 6.42 s). The control-point rows between supports keep the whole path inside;
+    // `check_cop` checks the hull at every 5 ms row.
+    let text = r#"
+duration_s = 16.0
+[[command]]
+t_s = 4.06
+vx = 0.170
+vy = -0.079
+[[command]]
+t_s = 6.07
+vx = -0.086
+vy = 0.073
+[[command]]
+t_s = 7.83
+vx = 0.252
+vy = 0.092
+[[command]]
+t_s = 10.62
+vx = 0.167
+vy = 0.146
+[[command]]
+t_s = 12.5
+[[push]]
+t_s = 6.2
+dvx = 0.003
+dvy = -0.066
+"#;
+    let (scenario, robot, r) = run_text(text);
+    assert!(r.qp_failures.is_empty(), "{:?}", r.qp_failures);
+    check_cop(&robot, &r, 20);
+    check_dynamics(&robot, &r, &push_ticks(&scenario));
+    check_feet(&robot, &r);
+    check_ends_standing(&robot, &r);
+}
+
+#[test]
+fn a_push_beyond_recovery_is_reported_as_a_fall_and_ends_the_run() {
+    // 0.35 m/s to the left at 2.4 s, the start of a single support on the left leg: the right
+    // foot cannot land left of the minimum foot distance and the left one moves again only at
+    // 3.9 s, so no plan recovers (measured limit: about 0.215 m/s). The QP itself stays
+    // feasible: the CoP rows alone can always be met.
+    let text = std::fs::read_to_string(root().join("scenarios/thesis-2.3.1.toml"))
+        .unwrap()
+        .replace("dvy = 0.15", "dvy = 0.35")
+        .replace("robot = \"robots/hrp2.toml\"", "");
+    let (_, _, r) = run_text(&text);
+    let fell = r.fell_at_s.expect("the robot falls");
+    assert!(fell > 2.4 && fell < 4.0, "fell at {fell}");
+    assert!(r.min_capture_margin_m < 0.0);
+    // The run stops at the fall, before the pendulum runs away.
+    let last = r.rows.last().unwrap();
+    assert!((last.t_s - fell).abs() < 1e-9);
+    assert!(last.com_m[1].abs() < 0.5, "{:?}", last.com_m);
+}
+
+#[test]
 fn same_inputs_give_bit_identical_outputs() {
     let (scenario, robot, a) = run_shipped("thesis-2.3.1.toml");
     let b = run(
@@ -257,4 +317,23 @@ fn a_lateral_push_is_absorbed_by_stepping() {
     assert!(every_sample.com_deviation_m < 0.5, "{every_sample:?}");
     let last = r.rows.last().unwrap();
     assert!(last.com_vel_m_s[1].abs() < 0.05);
+    // The left foot, swinging when the push comes, lands well out to the left: the push is
+    // taken by a step, not by the ankle alone.
+    let (_, _, no_push) = run_text(
+        &std::fs::read_to_string(root().join("scenarios/push.toml"))
+            .unwrap()
+            .split("[[push]]")
+            .next()
+            .unwrap()
+            .replace("robot = \"robots/hrp2.toml\"", ""),
+    );
+    let landing_after = |run: &walkgen::sim::SimResult| {
+        run.footsteps
+            .iter()
+            .find(|f| f.foot == Foot::Left && f.t_touchdown_s > 3.05)
+            .map(|f| f.y_m)
+            .expect("a left landing after the push")
+    };
+    let outward = landing_after(&r) - landing_after(&no_push);
+    assert!(outward > 0.05, "the left step moved out by {outward} m");
 }

@@ -61,6 +61,8 @@ impl DemoSummary {
             planned_first_step: Vec::new(),
             fallbacks: daemon.fallbacks as usize,
             min_cop_margin_m: recorder.min_cop_margin_m,
+            min_capture_margin_m: fake.min_capture_margin_m,
+            fell_at_s: fake.fell_at_s,
             weights: robot.weights,
         };
         let mut base = Summary::new(scenario_name, scenario.duration_s, "daemon", robot, &result);

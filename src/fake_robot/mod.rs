@@ -35,7 +35,7 @@ pub mod process;
 
 pub use reference::{TrackedReference, TrackedSupport};
 pub use settings::{FakeRobotSettings, FakeRobotSettingsError, NoiseSettings};
-pub use support::StepCheck;
+pub use support::{StepCheck, SupportGeometry};
 
 use crate::controller::ComState;
 use crate::geometry::{Pose2, Vec2};
@@ -43,7 +43,6 @@ use crate::robot::{Foot, Robot};
 
 use lipm::LaggedLipm;
 use noise::GaussianNoise;
-use support::SupportGeometry;
 
 /// How far outside its support polygon the referenced CoP may be before it counts, metres
 /// (rounding of the QP solution and of the hull).
@@ -113,6 +112,8 @@ pub struct FakeRobotStats {
     pub unreachable_steps: u64,
     /// True once the capture point has left the one-step capture region (latched).
     pub fallen: bool,
+    /// When it did, on the fake robot's clock (seconds of references tracked).
+    pub fell_at_s: Option<f64>,
     /// The first violation of any kind.
     pub first_violation: Option<Violation>,
     /// Smallest signed distance of a referenced CoP to its support polygon, metres.
@@ -131,6 +132,7 @@ impl FakeRobotStats {
             touchdowns: 0,
             unreachable_steps: 0,
             fallen: false,
+            fell_at_s: None,
             first_violation: None,
             min_cop_margin_m: f64::INFINITY,
             min_step_margin_m: f64::INFINITY,
@@ -211,6 +213,7 @@ impl FakeRobot {
         self.stats.min_capture_margin_m = self.stats.min_capture_margin_m.min(margin_m);
         if margin_m < -CAPTURE_TOLERANCE_M && !self.stats.fallen {
             self.stats.fallen = true;
+            self.stats.fell_at_s = Some(t);
             let kind = ViolationKind::Fallen {
                 capture_point_m: xi,
                 margin_m,

@@ -47,6 +47,10 @@ pub struct FakeRobotReport {
     pub violations: u64,
     /// True once the capture point left the one-step capture region.
     pub fallen: bool,
+    /// When it did, seconds of references tracked (`null` if it did not).
+    pub fell_at_s: Option<f64>,
+    /// Smallest signed distance of the true capture point to the one-step capture region, m.
+    pub min_capture_margin_m: f64,
     /// The first violation, in words.
     pub first_violation: Option<String>,
     /// Pushes applied.
@@ -210,6 +214,8 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         unreachable_steps: s.unreachable_steps,
         violations: s.cop_violations + s.unreachable_steps,
         fallen: s.fallen,
+        fell_at_s: s.fell_at_s,
+        min_capture_margin_m: s.min_capture_margin_m,
         first_violation: s.first_violation.map(|v| format!("{v:?}")),
         pushes: pushes_applied,
         reference_gaps: gaps,

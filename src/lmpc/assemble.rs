@@ -5,7 +5,7 @@
 use nalgebra::{DMatrix, DVector, Dim, Matrix, Storage};
 
 use super::{Lmpc, LmpcInput, LmpcQp, Region, ResolvedAnchor, shape_polygon};
-use crate::geometry::{ConvexPolygon, Vec2, rotate};
+use crate::geometry::{ConvexPolygon, HullScratch, Vec2, Weighted, rotate};
 use crate::model::{AxisState, GRAVITY_M_S2};
 use crate::qp::{QpProblem, RowKey};
 
@@ -63,8 +63,10 @@ pub(super) fn problem(lmpc: &Lmpc, input: &LmpcInput, qp: &mut LmpcQp) {
         problem,
         step_anchors: steps,
         regions,
+        region_now,
         standing,
         cost: scratch,
+        transfer,
         ..
     } = qp;
     zeroed_matrix(&mut problem.hessian, 2 * block, 2 * block);
@@ -80,6 +82,15 @@ pub(super) fn problem(lmpc: &Lmpc, input: &LmpcInput, qp: &mut LmpcQp) {
 
     let mut rows = Rows::take(problem, 2 * block);
     cop_rows(lmpc, input, n, m, regions, standing, &mut rows);
+    transfer_rows(
+        lmpc,
+        input,
+        (n, m),
+        (region_now, regions),
+        standing,
+        transfer,
+        &mut rows,
+    );
     step_rows(lmpc, input, steps, n, m, &mut rows);
     if let (Some(v_max), Some(swing)) = (lmpc.swing_speed_max_m_s, input.swing) {
         swing_speed_rows(input, steps, n, m, v_max, swing, &mut rows);
@@ -236,6 +247,11 @@ enum RowKind {
     SwingSpeed = 2,
     /// An edge of the terminal capture-point region (2.6).
     CapturePoint = 3,
+    /// An edge of the support an interval starts in, for the CoP's first inner control point
+    /// while it moves to the next support.
+    TransferStart = 4,
+    /// An edge of the support that interval ends in, for the second inner control point.
+    TransferEnd = 5,
 }
 
 /// The identity of a row across replans: its kind, the absolute tick it belongs to (the
@@ -352,6 +368,166 @@ fn cop_rows(
             (RowKind::Cop, tick),
             rows,
         );
+    }
+}
+
+/// The CoP between two samples in different supports: inside the hull of both.
+///
+/// The thesis constrains the CoP at the samples only (2.58); inside single support the margin
+/// covers the path between two samples, but where the CoP moves from one foot to the next it
+/// could cut across the outside of their hull. Under a constant jerk `u` over an interval of
+/// length `tau` the CoP `z = c - (h/g) c''` is a cubic, whose Bezier control points are
+/// `P0 = z_s`, `P1 = z_s + (tau/3) z'_s`, `P2 = z_e - (tau/3) z'_e` and `P3 = z_e`, with
+/// `z' = c' - (h/g) u`; the curve lies in the hull of its control points. `P0` and `P3` are
+/// constrained at the samples, to the start region `A` and the end region `B`. `P1` is kept
+/// in the blend `(2/3) A + (1/3) B` and `P2` in `(1/3) A + (2/3) B` (Minkowski sums, which lie
+/// in the hull of `A` and `B` and hold the points a third and two thirds of the way along a
+/// straight transfer). With the footsteps as variables both stay linear: a point of
+/// `w A' + (1 - w) B'`, where `A' = A + p_A`, is `q` with `q - w p_A - (1 - w) p_B` in the
+/// fixed polygon `w A + (1 - w) B`.
+fn transfer_rows(
+    lmpc: &Lmpc,
+    input: &LmpcInput,
+    (n, m): (usize, usize),
+    (region_now, regions): (&Region, &[Region]),
+    standing: &ConvexPolygon,
+    scratch: &mut TransferScratch,
+    rows: &mut Rows,
+) {
+    let md = input.model;
+    let h_g = lmpc.com_height_m / GRAVITY_M_S2;
+    let row_of = |mat: &DMatrix<f64>, k: usize, state: &AxisState| (mat.row(k) * state)[0];
+    for i in 0..n {
+        let start = if i == 0 { region_now } else { &regions[i - 1] };
+        let end = &regions[i];
+        if start.anchor == end.anchor && start.shape == end.shape {
+            continue;
+        }
+        let tau = md.sample_time_s(i) - if i == 0 { 0.0 } else { md.sample_time_s(i - 1) };
+        let tick = input.sample_ticks[i];
+        let pair = [
+            (start, shape_polygon(lmpc, standing, start.shape)),
+            (end, shape_polygon(lmpc, standing, end.shape)),
+        ];
+        let coef = &mut scratch.coef;
+        // P1 = z_s + (tau/3) v_s - (tau h / 3g) u_i.
+        let constant = if i == 0 {
+            let p1 = |s: &AxisState| s[0] - h_g * s[2] + tau / 3.0 * s[1];
+            coef.fill(0.0);
+            Vec2::new(p1(&input.state_x), p1(&input.state_y))
+        } else {
+            for j in 0..n {
+                coef[j] = md.u_z[(i - 1, j)] + tau / 3.0 * md.u_v[(i - 1, j)];
+            }
+            let p1 =
+                |s: &AxisState| row_of(&md.s_z, i - 1, s) + tau / 3.0 * row_of(&md.s_v, i - 1, s);
+            Vec2::new(p1(&input.state_x), p1(&input.state_y))
+        };
+        coef[i] -= tau * h_g / 3.0;
+        blend_rows(
+            (n, m),
+            constant,
+            pair,
+            2.0 / 3.0,
+            (RowKind::TransferStart, tick),
+            scratch,
+            rows,
+        );
+        // P2 = z_e - (tau/3) v_e + (tau h / 3g) u_i.
+        let coef = &mut scratch.coef;
+        for j in 0..n {
+            coef[j] = md.u_z[(i, j)] - tau / 3.0 * md.u_v[(i, j)];
+        }
+        coef[i] += tau * h_g / 3.0;
+        let p2 = |s: &AxisState| row_of(&md.s_z, i, s) - tau / 3.0 * row_of(&md.s_v, i, s);
+        let constant = Vec2::new(p2(&input.state_x), p2(&input.state_y));
+        blend_rows(
+            (n, m),
+            constant,
+            pair,
+            1.0 / 3.0,
+            (RowKind::TransferEnd, tick),
+            scratch,
+            rows,
+        );
+    }
+}
+
+/// Storage of [`transfer_rows`]: a control point's row over the jerks, and the blended
+/// polygon with the buffers that build it.
+#[derive(Debug, Clone)]
+pub(super) struct TransferScratch {
+    coef: DVector<f64>,
+    polygon: ConvexPolygon,
+    points: Vec<Vec2>,
+    hull: HullScratch,
+}
+
+impl TransferScratch {
+    /// Room for a horizon of `horizon` samples and blends of polygons of up to 8 vertices.
+    pub(super) fn new(horizon: usize) -> Self {
+        const MAX_VERTICES: usize = 8;
+        let sums = MAX_VERTICES * MAX_VERTICES;
+        // A polygon with room for the 16 vertices of the sum of two octagons.
+        let ring: Vec<Vec2> = (0..2 * MAX_VERTICES)
+            .map(|k| {
+                let a = k as f64 * std::f64::consts::PI / MAX_VERTICES as f64;
+                Vec2::new(a.cos(), a.sin())
+            })
+            .collect();
+        Self {
+            coef: DVector::zeros(horizon),
+            polygon: ConvexPolygon::hull(&ring)
+                .unwrap_or_else(|| ConvexPolygon::rectangle(Vec2::zeros(), 1.0, 1.0)),
+            points: Vec::with_capacity(sums),
+            hull: HullScratch::with_capacity(sums),
+        }
+    }
+}
+
+/// Rows keeping `point = [coef . jerk_x + c_x, coef . jerk_y + c_y]` (`coef` in `scratch`)
+/// inside `w A + (1 - w) B` for the regions `(A, B)` of `pair`, each at its anchor.
+fn blend_rows(
+    (n, m): (usize, usize),
+    constant: Vec2,
+    pair: [(&Region, &ConvexPolygon); 2],
+    w: f64,
+    (kind, tick): (RowKind, u64),
+    scratch: &mut TransferScratch,
+    rows: &mut Rows,
+) {
+    let TransferScratch {
+        coef,
+        polygon,
+        points,
+        hull,
+    } = scratch;
+    let [(a, pa), (b, pb)] = pair;
+    let term = |region: &Region, polygon, weight| Weighted {
+        polygon,
+        yaw_rad: region.anchor.yaw_rad,
+        weight,
+    };
+    // Both polygons have positive area, so their blend does: this never skips.
+    if !polygon.set_weighted_sum([term(a, pa, w), term(b, pb, 1.0 - w)], points, hull) {
+        return;
+    }
+    let block = n + m;
+    let offset = w * a.anchor.offset_m + (1.0 - w) * b.anchor.offset_m;
+    for (edge, h) in polygon.half_planes().enumerate() {
+        let normal = h.normal;
+        let rhs = h.offset - normal.dot(&constant) + normal.dot(&offset);
+        let row = rows.push(rhs, row_key(kind, tick, edge));
+        for (i, c) in coef.iter().enumerate() {
+            row[i] = c * normal.x;
+            row[block + i] = c * normal.y;
+        }
+        for (anchor, weight) in [(&a.anchor, w), (&b.anchor, 1.0 - w)] {
+            if let Some(j) = anchor.var {
+                row[n + j] -= weight * normal.x;
+                row[block + n + j] -= weight * normal.y;
+            }
+        }
     }
 }
 

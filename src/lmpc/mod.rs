@@ -80,12 +80,14 @@ pub struct LmpcInput<'a> {
 /// Upper bounds on the size of the QPs of `robot` with a horizon of `horizon_samples`:
 /// `(variables, rows)`. The steps previewed are at most one per step period of the horizon
 /// plus one; each sample has at most 8 CoP edges (the hull of two rectangles), each step as
-/// many rows as its kinematic polygon has edges, and the optional constraints 8 rows each.
+/// many rows as its kinematic polygon has edges, each change of support (at most one per step
+/// plus a start and a stop) two control points of 8 edges, and the optional constraints 8 rows
+/// each.
 pub fn qp_size_bounds(robot: &Robot, horizon_samples: usize) -> (usize, usize) {
     let steps = max_previewed_steps(robot, horizon_samples);
     let step_edges = robot.step_polygon(Foot::Left).half_planes().count();
     let variables = 2 * (horizon_samples + steps);
-    let rows = 8 * horizon_samples + steps * step_edges + 16;
+    let rows = 8 * horizon_samples + steps * step_edges + 16 * (steps + 2) + 16;
     (variables, rows)
 }
 
@@ -152,6 +154,8 @@ pub struct LmpcQp {
     pub step_anchors: Vec<ResolvedAnchor>,
     /// The CoP region of each sample.
     pub regions: Vec<Region>,
+    /// The support region at the replan, where the first interval starts.
+    pub region_now: Region,
     /// The polygon of [`RegionShape::Standing`] in this QP (world frame).
     standing: ConvexPolygon,
     /// The solution of the last [`LmpcQp::solve`].
@@ -161,6 +165,8 @@ pub struct LmpcQp {
     hull: HullScratch,
     /// Intermediates of the cost.
     cost: assemble::CostScratch,
+    /// Intermediates of the CoP rows between supports.
+    transfer: assemble::TransferScratch,
 }
 
 /// A decoded plan.
@@ -214,12 +220,22 @@ impl LmpcQp {
             step_vars: 0,
             step_anchors: Vec::with_capacity(steps),
             regions: Vec::with_capacity(horizon_samples),
+            region_now: Region {
+                anchor: ResolvedAnchor {
+                    var: None,
+                    offset_m: Vec2::zeros(),
+                    yaw_rad: 0.0,
+                },
+                shape: RegionShape::Standing,
+                reference_local_m: Vec2::zeros(),
+            },
             // Any hull of 8 corners: `hull` sizes its storage for all of them.
             standing: ConvexPolygon::hull(&corners).unwrap_or_else(|| lmpc.soles[0].clone()),
             solution: empty(variables),
             hull_points: Vec::with_capacity(8),
             hull: HullScratch::with_capacity(8),
             cost: assemble::CostScratch::new(horizon_samples),
+            transfer: assemble::TransferScratch::new(horizon_samples),
         }
     }
 
@@ -315,9 +331,12 @@ impl Lmpc {
             .max()
             .map_or(0, |last| last + 1);
         qp.horizon = input.model.horizon;
-        if input.gait.samples.contains(&SampleSupport::DoubleKnown) {
+        if input.gait.now == SampleSupport::DoubleKnown
+            || input.gait.samples.contains(&SampleSupport::DoubleKnown)
+        {
             self.standing_polygon(input, qp);
         }
+        qp.region_now = self.region(&input.gait.now, input, &qp.step_anchors);
         qp.regions.clear();
         for sample in &input.gait.samples {
             let region = self.region(sample, input, &qp.step_anchors);

@@ -2,10 +2,17 @@
 //! applies the scenario's pushes to the plant, advances the gait, replans at every MPC sample
 //! from the plant's state, interpolates the reference, records a row, and integrates the plant
 //! under the reference jerk. Only the QP time is read from the wall clock, for `solve_us`.
+//!
+//! The run stops early when the robot falls: once the capture point of the plant leaves the
+//! one-step capture region of its feet (the criterion of the fake robot,
+//! [`crate::fake_robot`]), no step can stop it and the pendulum diverges exponentially, so the
+//! rows after it would say nothing. The CoP constraints alone never make the QP infeasible
+//! (the jerks can put the CoP anywhere at the samples), so a fall is not a QP failure.
 
 use std::time::Instant;
 
 use crate::controller::{ComState, Reference, WalkingController};
+use crate::fake_robot::{CAPTURE_TOLERANCE_M, SupportGeometry, TrackedSupport};
 use crate::gait::SupportPhase;
 use crate::geometry::{ConvexPolygon, Pose2, Vec2};
 use nalgebra::DVector;
@@ -37,6 +44,11 @@ pub struct SimResult {
     /// Smallest signed distance of the CoP to the shrunk support polygon over the MPC samples
     /// (negative outside), metres.
     pub min_cop_margin_m: f64,
+    /// Smallest signed distance of the plant's capture point to the one-step capture region
+    /// over the rows (negative outside: fallen), metres.
+    pub min_capture_margin_m: f64,
+    /// When the robot fell (the run stops at that row), seconds.
+    pub fell_at_s: Option<f64>,
     /// Weights used.
     pub weights: CostWeights,
 }
@@ -108,8 +120,12 @@ pub fn run(
         planned_first_step: Vec::new(),
         fallbacks: 0,
         min_cop_margin_m: f64::INFINITY,
+        min_capture_margin_m: f64::INFINITY,
+        fell_at_s: None,
         weights,
     };
+    let mut geometry = SupportGeometry::new(robot);
+    let omega = (crate::model::GRAVITY_M_S2 / h).sqrt();
     for tick in 0..=total_ticks {
         let t_s = tick as f64 * dt;
         plant.push(scenario.pushes_at(tick, dt));
@@ -157,6 +173,21 @@ pub fn run(
         result
             .rows
             .push(row(t_s, &state, cop, h, &reference, command, solve_us));
+        let capture = Vec2::new(
+            state.x[0] + state.x[1] / omega,
+            state.y[0] + state.y[1] / omega,
+        );
+        let support = match reference.phase {
+            SupportPhase::Single { support, .. } => TrackedSupport::single(support),
+            _ => TrackedSupport::Double,
+        };
+        let feet = [reference.left.pose, reference.right.pose];
+        let capture_margin_m = geometry.capture_margin_m(support, feet, capture);
+        result.min_capture_margin_m = result.min_capture_margin_m.min(capture_margin_m);
+        if capture_margin_m < -CAPTURE_TOLERANCE_M {
+            result.fell_at_s = Some(t_s);
+            break;
+        }
         plant.step(reference.jerk_m_s3, dt);
         if tick % ticks_per_second == 0 {
             progress(t_s, scenario.duration_s);

@@ -82,6 +82,11 @@ pub struct Summary {
     pub qp_failure_details: Vec<(f64, String)>,
     /// Smallest signed CoP distance to the shrunk support polygon over the MPC samples, m.
     pub min_cop_margin_m: f64,
+    /// When the robot fell, seconds (`null` if it did not); the run stops there.
+    pub fell_at_s: Option<f64>,
+    /// Smallest signed distance of the capture point to the one-step capture region, m
+    /// (negative: fallen).
+    pub min_capture_margin_m: f64,
     /// Solver used.
     pub solver: String,
     /// QP solve times, microseconds.
@@ -137,6 +142,8 @@ impl Summary {
             qp_failures: r.qp_failures.len(),
             qp_failure_details: r.qp_failures.clone(),
             min_cop_margin_m: r.min_cop_margin_m,
+            fell_at_s: r.fell_at_s,
+            min_capture_margin_m: r.min_capture_margin_m,
             solver: solver.to_string(),
             solve_us: Percentiles::of(&r.solve_us),
             replans: r.solve_us.len(),

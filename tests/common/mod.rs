@@ -59,18 +59,24 @@ fn both_soles(robot: &Robot, row: &TrajectoryRow, margin: f64) -> ConvexPolygon 
 const TOL: f64 = 1e-6;
 
 /// CoP inside the shrunk support sole at every MPC sample in single support, inside the true
-/// sole (or the hull of both soles in double support) at every row.
+/// sole at every row of single support, and inside the hull of both soles shrunk by the margin
+/// at every row of double support (the LMPC constrains the CoP's path between two supports).
 pub fn check_cop(robot: &Robot, r: &SimResult, ticks_per_sample: usize) {
+    assert_eq!(
+        r.fell_at_s, None,
+        "the robot fell (capture margin {})",
+        r.min_capture_margin_m
+    );
     for (i, row) in r.rows.iter().enumerate() {
         let cop = Vec2::new(row.cop_m[0], row.cop_m[1]);
         let true_region = match row.support {
             SupportLabel::Left => sole(robot, row, Foot::Left, 0.0),
             SupportLabel::Right => sole(robot, row, Foot::Right, 0.0),
-            SupportLabel::Double => both_soles(robot, row, 0.0),
+            SupportLabel::Double => both_soles(robot, row, robot.cop_margin_m),
         };
         assert!(
             true_region.contains(cop, TOL),
-            "t = {}: CoP {cop:?} outside the true support ({:?}), distance {}",
+            "t = {}: CoP {cop:?} outside the support ({:?}), distance {}",
             row.t_s,
             row.support,
             true_region.signed_distance(cop)
