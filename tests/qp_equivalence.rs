@@ -65,7 +65,11 @@ fn compare(robot: &Robot, problems: &[QpProblem]) -> Worst {
         cold.solve(qp, &mut xc)
             .unwrap_or_else(|e| panic!("QP {k} cold: {e}"));
         let rr = reference.solve(qp, &mut xr).expect("reference solves");
-        let polished = polish(qp, &xr);
+        // A polished point above Clarabel's own objective is no optimum: its KKT system was
+        // too ill-conditioned for the SVD (nearly parallel rows, such as the CoP rows between
+        // two supports beside those of the samples), and it is not used as the reference.
+        let polished = polish(qp, &xr)
+            .filter(|p| qp.objective(p) <= rr.objective + 1e-10 * rr.objective.abs().max(1.0));
         let exact_reference = polished.is_some();
         let rr_objective = match polished {
             Some(p) => {
@@ -156,7 +160,15 @@ fn polish_with(qp: &QpProblem, x: &DVector<f64>, near: f64) -> Option<DVector<f6
             rhs[n + k] = qp.upper[i];
         }
         rhs.rows_mut(0, n).copy_from(&(-&qp.gradient));
-        let sol = kkt.svd(true, true).solve(&rhs, 1e-12).ok()?;
+        let svd = kkt.clone().svd(true, true);
+        let mut sol = svd.solve(&rhs, 1e-12).ok()?;
+        // Iterative refinement: the KKT matrix of nearly parallel active rows is
+        // ill-conditioned, and one SVD solve leaves the point off along the flat jerk
+        // directions (by 1e-2 of jerk, 1e-9 of objective, on the mean-velocity scenario).
+        for _ in 0..3 {
+            let residual = &rhs - &kkt * &sol;
+            sol += svd.solve(&residual, 1e-12).ok()?;
+        }
         let most_negative = (0..q).min_by(|&a, &b| sol[n + a].total_cmp(&sol[n + b]));
         match most_negative {
             Some(k) if sol[n + k] < -1e-9 => {
