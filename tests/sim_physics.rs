@@ -187,6 +187,50 @@ dvy = -0.066
 }
 
 #[test]
+fn a_stronger_thesis_push_is_taken_by_the_left_step_at_the_end_of_step_4() {
+    // Section 2.3.1: pushed left at the start of a single support on the left leg, the robot
+    // cannot move that leg, nor the right one further left than the smallest foot distance,
+    // "so it is only at the end of step 4 that the left leg can be moved to the left". Up to
+    // about 0.21 m/s the ankles absorb the push and no footstep moves; just below the fall
+    // limit the left foot steps out at 3.9 s, as in the thesis. The band is narrow (the
+    // capture point diverges by exp(0.7 omega) = 11 during the right single support), so
+    // it is searched for rather than hard-coded; `scripts/push_envelope.py` bisects it.
+    let base = std::fs::read_to_string(root().join("scenarios/thesis-2.3.1.toml"))
+        .unwrap()
+        .replace("robot = \"robots/hrp2.toml\"", "");
+    let left_landing_y = |r: &walkgen::sim::SimResult| {
+        r.footsteps
+            .iter()
+            .find(|f| f.foot == Foot::Left && (f.t_touchdown_s - 3.9).abs() < 1e-6)
+            .map(|f| f.y_m)
+    };
+    let (_, _, calm) = run_text(&base.replace("dvy = 0.15", "dvy = 0.0"));
+    let nominal_y = left_landing_y(&calm).expect("a left landing at 3.9 s");
+    let mut stepped = None;
+    for k in 0..=30 {
+        let dvy = 0.15 + 0.005 * k as f64;
+        let (_, robot, r) = run_text(&base.replace("dvy = 0.15", &format!("dvy = {dvy}")));
+        if r.fell_at_s.is_some() {
+            break;
+        }
+        assert!(r.qp_failures.is_empty(), "dvy {dvy}: {:?}", r.qp_failures);
+        check_cop(&robot, &r, 20);
+        let out = left_landing_y(&r).expect("a left landing at 3.9 s") - nominal_y;
+        if k == 0 {
+            assert!(
+                out.abs() < 1e-4,
+                "the shipped push moved the step by {out} m"
+            );
+        }
+        if out > 0.1 {
+            stepped = Some((dvy, out));
+        }
+    }
+    let (dvy, out) = stepped.expect("some push before the fall limit is taken by a left step");
+    println!("push {dvy} m/s: left step at 3.9 s {out:.3} m further out");
+}
+
+#[test]
 fn a_push_beyond_recovery_is_reported_as_a_fall_and_ends_the_run() {
     // 0.35 m/s to the left at 2.4 s, the start of a single support on the left leg: the right
     // foot cannot land left of the minimum foot distance and the left one moves again only at
