@@ -152,26 +152,65 @@ impl ConvexPolygon {
     }
 
     /// Replaces this polygon by the Minkowski sum of two polygons, each rotated by its yaw and
-    /// scaled by its weight: the hull of the weighted sums of their vertices, built in `points`
-    /// and `scratch` (nothing is allocated while `points` has room for the product of the
-    /// vertex counts). Returns false, leaving the polygon unchanged, for a degenerate result.
+    /// scaled by its weight (positive): the edges of both, merged by direction from their
+    /// lowest vertices, parallel edges becoming one. `points` holds the transformed vertices
+    /// and the merge; should rounding leave the merge not strictly convex, its hull is taken
+    /// (in `scratch`). Nothing is allocated while `points` has room for twice the vertices of
+    /// both polygons and `scratch` for once. Returns false, leaving the polygon unchanged, for
+    /// a degenerate result.
     pub fn set_weighted_sum(
         &mut self,
         [a, b]: [Weighted<'_>; 2],
         points: &mut Vec<Vec2>,
         scratch: &mut HullScratch,
     ) -> bool {
-        points.clear();
-        for va in &a.polygon.vertices {
-            let pa = a.weight * rotate(*va, a.yaw_rad);
-            points.extend(
-                b.polygon
-                    .vertices
-                    .iter()
-                    .map(|vb| pa + b.weight * rotate(*vb, b.yaw_rad)),
-            );
+        let place = |w: &Weighted<'_>, v: &Vec2| w.weight * rotate(*v, w.yaw_rad);
+        let (na, nb) = (a.polygon.vertices.len(), b.polygon.vertices.len());
+        if na < 3 || nb < 3 {
+            return false;
         }
-        self.set_hull(points, scratch)
+        points.clear();
+        points.extend(a.polygon.vertices.iter().map(|v| place(&a, v)));
+        points.extend(b.polygon.vertices.iter().map(|v| place(&b, v)));
+        // The lowest vertex of each (y snapped to the tolerance, then x): their edges leave
+        // it at angles from 0 upwards.
+        let lowest = |p: &[Vec2]| {
+            let key = |v: &Vec2| ((v.y / HULL_TOLERANCE_M).round(), v.x);
+            (0..p.len())
+                .min_by(|&i, &j| {
+                    let (ki, kj) = (key(&p[i]), key(&p[j]));
+                    ki.0.total_cmp(&kj.0).then(ki.1.total_cmp(&kj.1))
+                })
+                .unwrap_or(0)
+        };
+        let ia = lowest(&points[..na]);
+        let ib = na + lowest(&points[na..]);
+        let at_a = |k: usize| (ia + k) % na;
+        let at_b = |k: usize| na + (ib - na + k) % nb;
+        let (mut i, mut j) = (0, 0);
+        while i < na || j < nb {
+            let (va, vb) = (points[at_a(i)], points[at_b(j)]);
+            let ea = points[at_a(i + 1)] - va;
+            let eb = points[at_b(j + 1)] - vb;
+            points.push(va + vb);
+            let turn = ea.perp(&eb);
+            let parallel = turn.abs() <= 1e-12 * ea.norm() * eb.norm() && ea.dot(&eb) > 0.0;
+            if j == nb || (i < na && !parallel && turn > 0.0) {
+                i += 1;
+            } else if i == na || (!parallel && turn < 0.0) {
+                j += 1;
+            } else {
+                i += 1;
+                j += 1;
+            }
+        }
+        let merged = &points[na + nb..];
+        if strictly_convex_ccw(merged) {
+            self.vertices.clear();
+            self.vertices.extend_from_slice(merged);
+            return true;
+        }
+        self.set_hull(merged, scratch)
     }
 
     /// Replaces this polygon by `other` expressed in the world frame, when `other` is given in
@@ -332,6 +371,76 @@ mod tests {
         }
         // A point of A alone, far from B, is outside the blend.
         assert!(!sum.contains(Vec2::new(0.0, 0.15), 0.0));
+    }
+
+    #[test]
+    fn merged_sum_equals_the_hull_of_all_vertex_sums() {
+        // Random convex polygons (hulls of random points, rectangles at random yaws): the edge
+        // merge gives the same polygon as the hull of every pairwise sum.
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut out = ConvexPolygon::rectangle(Vec2::zeros(), 1.0, 1.0);
+        let (mut points, mut scratch) = (Vec::new(), HullScratch::default());
+        for case in 0..500 {
+            let polygon = |uniform: &mut dyn FnMut() -> f64| {
+                if case % 2 == 0 {
+                    ConvexPolygon::rectangle(
+                        Vec2::new(uniform() - 0.5, uniform() - 0.5),
+                        0.05 + uniform(),
+                        0.05 + uniform(),
+                    )
+                } else {
+                    let pts: Vec<Vec2> = (0..8)
+                        .map(|_| Vec2::new(uniform() - 0.5, uniform() - 0.5))
+                        .collect();
+                    ConvexPolygon::hull(&pts).expect("random points span an area")
+                }
+            };
+            let (pa, pb) = (polygon(&mut uniform), polygon(&mut uniform));
+            // Same yaws half of the time: parallel edges.
+            let yaw_a = if case % 4 < 2 { 0.0 } else { 6.0 * uniform() };
+            let yaw_b = if case % 4 < 2 { 0.0 } else { 6.0 * uniform() };
+            let w = uniform();
+            let terms = [
+                Weighted {
+                    polygon: &pa,
+                    yaw_rad: yaw_a,
+                    weight: w,
+                },
+                Weighted {
+                    polygon: &pb,
+                    yaw_rad: yaw_b,
+                    weight: 1.0 - w,
+                },
+            ];
+            assert!(out.set_weighted_sum(terms, &mut points, &mut scratch));
+            let sums: Vec<Vec2> = pa
+                .vertices()
+                .iter()
+                .flat_map(|va| {
+                    pb.vertices()
+                        .iter()
+                        .map(move |vb| w * rotate(*va, yaw_a) + (1.0 - w) * rotate(*vb, yaw_b))
+                })
+                .collect();
+            let reference = ConvexPolygon::hull(&sums).unwrap();
+            assert_eq!(
+                out.vertices().len(),
+                reference.vertices().len(),
+                "case {case}"
+            );
+            for v in reference.vertices() {
+                assert!(
+                    out.vertices().iter().any(|u| (u - v).norm() < 1e-9),
+                    "case {case}: vertex {v:?} missing"
+                );
+            }
+        }
     }
 
     #[test]
