@@ -249,13 +249,6 @@ pub struct WalkingController {
     qp: LmpcQp,
 }
 
-fn index(foot: Foot) -> usize {
-    match foot {
-        Foot::Left => 0,
-        Foot::Right => 1,
-    }
-}
-
 impl WalkingController {
     /// A controller standing on `left` and `right` with the CoM in `com`.
     pub fn new(
@@ -369,7 +362,7 @@ impl WalkingController {
 
     /// Pose of `foot` on the ground (its lift-off pose while it swings).
     pub fn foot_pose(&self, foot: Foot) -> Pose2 {
-        self.feet[index(foot)]
+        self.feet[foot.index()]
     }
 
     /// Advances the gait to `tick` (call once per tick, in order, before `replan` and
@@ -377,7 +370,7 @@ impl WalkingController {
     pub fn advance(&mut self, tick: u64) -> Option<Touchdown> {
         match self.gait.advance(tick)? {
             GaitEvent::Lift { foot } => {
-                let from = self.feet[index(foot)];
+                let from = self.feet[foot.index()];
                 // Without a replan since the last touchdown, the plan in force (shifted in
                 // time) still says where this step lands.
                 let stale_target = self
@@ -409,8 +402,11 @@ impl WalkingController {
                 None
             }
             GaitEvent::Land { foot, final_step } => {
-                let pose = self.landing_target.take().unwrap_or(self.feet[index(foot)]);
-                self.feet[index(foot)] = pose;
+                let pose = self
+                    .landing_target
+                    .take()
+                    .unwrap_or(self.feet[foot.index()]);
+                self.feet[foot.index()] = pose;
                 self.swing = None;
                 Some(Touchdown {
                     foot,
@@ -515,10 +511,10 @@ impl WalkingController {
                 trunk_rate_rad_s: trunk_rate,
                 support: (
                     support_foot,
-                    self.feet[index(support_foot)].yaw_rad,
+                    self.feet[support_foot.index()].yaw_rad,
                     support_end_s,
                 ),
-                other_yaw_rad: self.feet[index(support_foot.other())].yaw_rad,
+                other_yaw_rad: self.feet[support_foot.other().index()].yaw_rad,
                 command_wz_rad_s: wz,
                 steps: &buf.timings,
             },
@@ -651,13 +647,13 @@ impl WalkingController {
         let dt = self.tick_s;
         let elapsed = tick.saturating_sub(self.trunk_tick) as f64 * dt;
         let mut feet = [Foot::Left, Foot::Right].map(|f| FootState {
-            pose: self.feet[index(f)],
+            pose: self.feet[f.index()],
             height_m: 0.0,
             velocity_m_s: Vec2::zeros(),
         });
         if let (Some(foot), Some(sw)) = (self.swinging_foot(), self.swing) {
             let s = sw.sample(tick, dt, self.swing_height_m);
-            feet[index(foot)] = FootState {
+            feet[foot.index()] = FootState {
                 pose: Pose2::new(s.position_m[0], s.position_m[1], s.yaw_rad),
                 height_m: s.position_m[2],
                 velocity_m_s: Vec2::new(s.velocity_m_s[0], s.velocity_m_s[1]),

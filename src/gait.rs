@@ -246,7 +246,7 @@ impl Gait {
         let mut phase = self.phase;
         let mut stop = self.stop_after;
         let mut last_landing = [Anchor::Known(Foot::Left), Anchor::Known(Foot::Right)];
-        let anchor_of = |ll: &[Anchor; 2], f: Foot| ll[foot_index(f)];
+        let anchor_of = |ll: &[Anchor; 2], f: Foot| ll[f.index()];
         let mut final_beside: Option<(Foot, Anchor)> = None;
         // The foot in the air now, if any: its landing is step 0.
         if let SupportPhase::Single {
@@ -277,7 +277,7 @@ impl Gait {
                             .iter()
                             .position(|st| st.land_tick == ev_tick && st.foot == foot);
                         if let Some(j) = j {
-                            last_landing[foot_index(foot)] = Anchor::Step(j);
+                            last_landing[foot.index()] = Anchor::Step(j);
                             if final_step {
                                 final_beside = Some((foot.other(), out.steps[j].previous));
                             }
@@ -324,13 +324,6 @@ impl Gait {
             };
             out.samples.push(support);
         }
-    }
-}
-
-fn foot_index(foot: Foot) -> usize {
-    match foot {
-        Foot::Left => 0,
-        Foot::Right => 1,
     }
 }
 

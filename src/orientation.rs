@@ -230,8 +230,8 @@ fn foot_yaws(
     let mut previous_yaw = support_yaw;
     // The yaw each foot last stood at: where its next swing starts from.
     let mut stood_yaw = [0.0; 2];
-    stood_yaw[foot_index(support_foot)] = support_yaw;
-    stood_yaw[foot_index(support_foot.other())] = input.other_yaw_rad;
+    stood_yaw[support_foot.index()] = support_yaw;
+    stood_yaw[support_foot.other().index()] = input.other_yaw_rad;
     for step in input.steps {
         let yaw = if let Some(frozen) = step.frozen_yaw_rad {
             frozen
@@ -240,7 +240,7 @@ fn foot_yaws(
             let (hlo, hhi) = hip_interval(&limits.hip_yaw, step.foot, tlo, thi);
             let flo = previous_yaw - limits.max_feet_angle_rad;
             let fhi = previous_yaw + limits.max_feet_angle_rad;
-            let (slo, shi) = swing_interval(limits, trunk, stood_yaw[foot_index(step.foot)], step);
+            let (slo, shi) = swing_interval(limits, trunk, stood_yaw[step.foot.index()], step);
             let (nlo, nhi) = rectangular_interval(limits, trunk, step);
             let lo = hlo.max(flo).max(slo).max(nlo);
             let hi = hhi.min(fhi).min(shi).min(nhi);
@@ -262,7 +262,7 @@ fn foot_yaws(
         };
         yaws.push(yaw);
         previous_yaw = yaw;
-        stood_yaw[foot_index(step.foot)] = yaw;
+        stood_yaw[step.foot.index()] = yaw;
     }
     ok
 }
@@ -316,13 +316,6 @@ fn max_abs_rate(trunk: &TrunkYawProfile, t0: f64, t1: f64) -> f64 {
         m = m.max(trunk.rate_at(trunk.ramp_s).abs());
     }
     m
-}
-
-fn foot_index(foot: Foot) -> usize {
-    match foot {
-        Foot::Left => 0,
-        Foot::Right => 1,
-    }
 }
 
 #[cfg(test)]

@@ -27,13 +27,6 @@ pub struct SupportGeometry {
     hull: Vec<Vec2>,
 }
 
-fn index(foot: Foot) -> usize {
-    match foot {
-        Foot::Left => 0,
-        Foot::Right => 1,
-    }
-}
-
 /// Where a landed foot is relative to the foot that carried its swing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepCheck {
@@ -53,9 +46,9 @@ impl SupportGeometry {
         let soles = [Foot::Left, Foot::Right].map(|f| robot.sole.polygon(f, 0.0));
         let step_polygons = [Foot::Left, Foot::Right].map(|f| robot.step_polygon(f));
         let capture = [Foot::Left, Foot::Right].map(|support| {
-            let other = &soles[index(support.other())];
-            let mut pts = soles[index(support)].vertices().to_vec();
-            for step in step_polygons[index(support)].vertices() {
+            let other = &soles[support.other().index()];
+            let mut pts = soles[support.index()].vertices().to_vec();
+            for step in step_polygons[support.index()].vertices() {
                 pts.extend(other.vertices().iter().map(|v| step + v));
             }
             ConvexPolygon::hull(&pts).expect("a sole and a step polygon span an area")
@@ -105,7 +98,7 @@ impl SupportGeometry {
         StepCheck {
             relative_m,
             relative_yaw_rad,
-            margin_m: self.step_polygons[index(support)].signed_distance(relative_m),
+            margin_m: self.step_polygons[support.index()].signed_distance(relative_m),
             yaw_margin_rad: self.max_feet_angle_rad - relative_yaw_rad.abs(),
         }
     }
@@ -127,7 +120,7 @@ impl Scratch<'_> {
         p: Vec2,
     ) -> f64 {
         if let Some(stance) = support.stance() {
-            let i = index(stance);
+            let i = stance.index();
             return regions[i].signed_distance(feet[i].to_local(p));
         }
         self.points.clear();

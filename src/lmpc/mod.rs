@@ -259,16 +259,9 @@ fn shape_polygon<'a>(
     shape: RegionShape,
 ) -> &'a ConvexPolygon {
     match shape {
-        RegionShape::Sole(foot) => &lmpc.soles[foot_index(foot)],
-        RegionShape::Aligned(foot) => &lmpc.aligned[foot_index(foot)].0,
+        RegionShape::Sole(foot) => &lmpc.soles[foot.index()],
+        RegionShape::Aligned(foot) => &lmpc.aligned[foot.index()].0,
         RegionShape::Standing => standing,
-    }
-}
-
-fn foot_index(foot: Foot) -> usize {
-    match foot {
-        Foot::Left => 0,
-        Foot::Right => 1,
     }
 }
 
@@ -363,7 +356,7 @@ impl Lmpc {
         let pts = &mut qp.hull_points;
         pts.clear();
         for (foot, pose) in [(Foot::Left, &input.left), (Foot::Right, &input.right)] {
-            let sole = &self.soles[foot_index(foot)];
+            let sole = &self.soles[foot.index()];
             pts.extend(sole.vertices().iter().map(|v| pose.to_world(*v)));
         }
         if !qp.standing.set_hull(pts, &mut qp.hull) {
@@ -451,7 +444,7 @@ impl Lmpc {
             SampleSupport::DoubleAligned { foot, anchor } => Region {
                 anchor: Self::resolve(input, anchor, steps),
                 shape: RegionShape::Aligned(foot),
-                reference_local_m: self.aligned[foot_index(foot)].1,
+                reference_local_m: self.aligned[foot.index()].1,
             },
         }
     }

@@ -31,6 +31,14 @@ impl Foot {
         }
     }
 
+    /// 0 for the left foot, 1 for the right foot: the index of per-foot arrays.
+    pub fn index(self) -> usize {
+        match self {
+            Foot::Left => 0,
+            Foot::Right => 1,
+        }
+    }
+
     /// +1 for the left foot, -1 for the right foot (the sign of its lateral offset).
     pub fn side_sign(self) -> f64 {
         match self {
