@@ -289,19 +289,14 @@ impl WalkingController {
             freeze_ticks: (timing.footstep_freeze_s / tick_s).round() as u64,
             limits: OrientationLimits {
                 hip_yaw: robot.hip_yaw,
-                max_feet_angle_rad: robot.max_feet_angle_rad,
+                feet_angle: robot.feet_angle(),
                 step_period_s: ticks.step_period() as f64 * tick_s,
                 min_ramp_s: timing.sample_period_s,
             },
             feet: [left, right],
             swing: None,
             landing_target: None,
-            trunk: TrunkYawProfile {
-                yaw0_rad: trunk_yaw,
-                rate0_rad_s: 0.0,
-                rate_target_rad_s: 0.0,
-                ramp_s: 0.0,
-            },
+            trunk: TrunkYawProfile::constant(trunk_yaw, 0.0),
             trunk_tick: 0,
             plan: ActivePlan::with_capacity(horizon, steps),
             initial_com: com,
@@ -509,6 +504,7 @@ impl WalkingController {
             &OrientationInput {
                 trunk_yaw_rad: trunk_yaw,
                 trunk_rate_rad_s: trunk_rate,
+                trunk_acc_rad_s2: self.trunk.acc_at(elapsed),
                 support: (
                     support_foot,
                     self.feet[support_foot.index()].yaw_rad,

@@ -1,9 +1,9 @@
 //! Trunk and foot yaws previewed before the QP (Section 2.4, procedure of 2.9.5), so that the
 //! CoP and footstep constraints stay linear.
 //!
-//! The trunk yaw rate goes from its current value to the commanded one through a smooth ramp
-//! (cubic rate, hence a fourth-order polynomial in yaw, step 1 of 2.9.5) whose peak
-//! acceleration respects the hip-yaw acceleration limit (steps 4-5). The commanded rate is
+//! The trunk yaw rate goes from its current value and acceleration to the commanded one
+//! through a smooth ramp (cubic rate, hence a fourth-order polynomial in yaw, step 1 of 2.9.5)
+//! whose peak acceleration respects the hip-yaw acceleration limit (steps 4-5). The commanded rate is
 //! first clamped to the hip-yaw velocity limit and to the rate the feet can follow with at
 //! most `max_feet_angle` between them (steps 2, 8). Each previewed support foot is aligned with
 //! the trunk in the middle of its support period (step 6), then clamped to the feet-angle limit
@@ -14,15 +14,23 @@
 //! robot can always stop). When no yaw fits, the rate is halved and the process restarts
 //! (step 10).
 
-use crate::robot::{Foot, HipYawLimits};
+use crate::robot::{FeetAngleLimits, Foot, HipYawLimits};
 
 /// Trunk yaw over the horizon: a smooth rate ramp of `ramp_s`, then a constant rate.
+///
+/// The ramp is the cubic Hermite rate that starts at the current rate and acceleration and
+/// reaches the target rate with zero acceleration, so the yaw is a fourth-order polynomial
+/// (step 1 of 2.9.5). Starting from the current acceleration matters because the preview runs
+/// at every replan: a ramp that started from zero acceleration each time would, replanned
+/// every 5 ms tick, barely move the rate (the trunk kept turning for seconds after a stop).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrunkYawProfile {
     /// Yaw at the replan, radians.
     pub yaw0_rad: f64,
     /// Rate at the replan, rad/s.
     pub rate0_rad_s: f64,
+    /// Acceleration at the replan, rad/s^2.
+    pub acc0_rad_s2: f64,
     /// Rate reached at the end of the ramp, rad/s.
     pub rate_target_rad_s: f64,
     /// Ramp duration, seconds (0 for a constant rate).
@@ -30,25 +38,31 @@ pub struct TrunkYawProfile {
 }
 
 impl TrunkYawProfile {
+    /// A constant rate from `yaw0_rad`.
+    pub fn constant(yaw0_rad: f64, rate_rad_s: f64) -> Self {
+        Self {
+            yaw0_rad,
+            rate0_rad_s: rate_rad_s,
+            acc0_rad_s2: 0.0,
+            rate_target_rad_s: rate_rad_s,
+            ramp_s: 0.0,
+        }
+    }
+
     /// Yaw `t_s` seconds after the replan.
     pub fn yaw_at(&self, t_s: f64) -> f64 {
-        let dw = self.rate_target_rad_s - self.rate0_rad_s;
-        if self.ramp_s <= 0.0 || t_s >= self.ramp_s {
-            let ramp_gain = if self.ramp_s > 0.0 {
-                0.5 * dw * self.ramp_s
-            } else {
-                0.0
-            };
-            let t_after = (t_s - self.ramp_s.max(0.0)).max(0.0);
-            let t_ramp = t_s.min(self.ramp_s.max(0.0));
-            return self.yaw0_rad
-                + self.rate0_rad_s * t_ramp
-                + ramp_gain
-                + self.rate_target_rad_s * t_after;
+        if self.ramp_s <= 0.0 {
+            return self.yaw0_rad + self.rate_target_rad_s * t_s;
         }
-        // Integral of rate0 + dw (3x^2 - 2x^3), x = t / ramp.
-        let x = t_s / self.ramp_s;
-        self.yaw0_rad + self.rate0_rad_s * t_s + dw * self.ramp_s * (x.powi(3) - 0.5 * x.powi(4))
+        let t_ramp = t_s.min(self.ramp_s);
+        let x = t_ramp / self.ramp_s;
+        let (x2, x3, x4) = (x * x, x * x * x, x * x * x * x);
+        // Integrals of the Hermite basis: h00, h10 (times the ramp), h01.
+        let ramp_yaw = self.ramp_s
+            * (self.rate0_rad_s * (0.5 * x4 - x3 + x)
+                + self.acc0_rad_s2 * self.ramp_s * (0.25 * x4 - 2.0 / 3.0 * x3 + 0.5 * x2)
+                + self.rate_target_rad_s * (x3 - 0.5 * x4));
+        self.yaw0_rad + ramp_yaw + self.rate_target_rad_s * (t_s - t_ramp)
     }
 
     /// Yaw rate `t_s` seconds after the replan.
@@ -57,9 +71,82 @@ impl TrunkYawProfile {
             return self.rate_target_rad_s;
         }
         let x = t_s / self.ramp_s;
-        self.rate0_rad_s
-            + (self.rate_target_rad_s - self.rate0_rad_s) * (3.0 * x * x - 2.0 * x.powi(3))
+        let (x2, x3) = (x * x, x * x * x);
+        self.rate0_rad_s * (2.0 * x3 - 3.0 * x2 + 1.0)
+            + self.acc0_rad_s2 * self.ramp_s * (x3 - 2.0 * x2 + x)
+            + self.rate_target_rad_s * (3.0 * x2 - 2.0 * x3)
     }
+
+    /// Yaw acceleration `t_s` seconds after the replan.
+    pub fn acc_at(&self, t_s: f64) -> f64 {
+        if self.ramp_s <= 0.0 || t_s >= self.ramp_s {
+            return 0.0;
+        }
+        ramp_acceleration(
+            self.rate_target_rad_s - self.rate0_rad_s,
+            self.acc0_rad_s2,
+            self.ramp_s,
+            t_s / self.ramp_s,
+        )
+    }
+
+    /// Smallest and largest rate over `[t0, t1]`: at the ends, or where the acceleration (a
+    /// quadratic in time during the ramp) vanishes.
+    pub fn rate_extremes(&self, t0: f64, t1: f64) -> (f64, f64) {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut probe = |t: f64| {
+            let r = self.rate_at(t);
+            lo = lo.min(r);
+            hi = hi.max(r);
+        };
+        probe(t0);
+        probe(t1);
+        if self.ramp_s > 0.0 {
+            let (dw, a0, ramp) = (
+                self.rate_target_rad_s - self.rate0_rad_s,
+                self.acc0_rad_s2,
+                self.ramp_s,
+            );
+            // acc(x) = qa x^2 + qb x + a0.
+            let (qa, qb) = (3.0 * a0 - 6.0 * dw / ramp, 6.0 * dw / ramp - 4.0 * a0);
+            let mut root = |x: f64| {
+                let t = x * ramp;
+                if (0.0..=1.0).contains(&x) && t > t0 && t < t1 {
+                    probe(t);
+                }
+            };
+            if qa.abs() > 1e-12 {
+                let disc = qb * qb - 4.0 * qa * a0;
+                if disc >= 0.0 {
+                    root((-qb + disc.sqrt()) / (2.0 * qa));
+                    root((-qb - disc.sqrt()) / (2.0 * qa));
+                }
+            } else if qb.abs() > 1e-12 {
+                root(-a0 / qb);
+            }
+        }
+        (lo, hi)
+    }
+}
+
+/// Acceleration of the Hermite rate ramp at `x` (fraction of the ramp) for a rate change `dw`,
+/// an initial acceleration `a0` and a ramp of `ramp_s`.
+fn ramp_acceleration(dw: f64, a0: f64, ramp_s: f64, x: f64) -> f64 {
+    6.0 * x * (1.0 - x) * dw / ramp_s + (3.0 * x * x - 4.0 * x + 1.0) * a0
+}
+
+/// Largest acceleration magnitude over a ramp: at its start (`a0`; it ends at zero) or at the
+/// vertex of the quadratic.
+fn ramp_peak_acceleration(dw: f64, a0: f64, ramp_s: f64) -> f64 {
+    let (qa, qb) = (3.0 * a0 - 6.0 * dw / ramp_s, 6.0 * dw / ramp_s - 4.0 * a0);
+    let mut peak = a0.abs();
+    if qa.abs() > 1e-12 {
+        let x = -qb / (2.0 * qa);
+        if (0.0..=1.0).contains(&x) {
+            peak = peak.max(ramp_acceleration(dw, a0, ramp_s, x).abs());
+        }
+    }
+    peak
 }
 
 /// Limits the preview respects.
@@ -67,8 +154,8 @@ impl TrunkYawProfile {
 pub struct OrientationLimits {
     /// Hip-yaw joint limits.
     pub hip_yaw: HipYawLimits,
-    /// Maximum angle between the two feet, radians.
-    pub max_feet_angle_rad: f64,
+    /// Yaw limits between the two feet.
+    pub feet_angle: FeetAngleLimits,
     /// Duration of one step, seconds.
     pub step_period_s: f64,
     /// Shortest rate ramp, seconds.
@@ -99,6 +186,8 @@ pub struct OrientationInput<'a> {
     pub trunk_yaw_rad: f64,
     /// Trunk yaw rate now, rad/s.
     pub trunk_rate_rad_s: f64,
+    /// Trunk yaw acceleration now, rad/s^2.
+    pub trunk_acc_rad_s2: f64,
     /// The foot on the ground that the first previewed step lands beside, its yaw and the time
     /// it lifts again (seconds after the replan).
     pub support: (Foot, f64, f64),
@@ -125,12 +214,7 @@ impl OrientationPreview {
     /// An empty preview (constant zero yaw) with room for `steps` landings.
     pub fn with_capacity(steps: usize) -> Self {
         Self {
-            trunk: TrunkYawProfile {
-                yaw0_rad: 0.0,
-                rate0_rad_s: 0.0,
-                rate_target_rad_s: 0.0,
-                ramp_s: 0.0,
-            },
+            trunk: TrunkYawProfile::constant(0.0, 0.0),
             step_yaws_rad: Vec::with_capacity(steps),
             rate_limited: false,
         }
@@ -141,7 +225,10 @@ const MAX_RETRIES: usize = 12;
 
 /// Runs the preview of 2.9.5 into `out` (its storage reused).
 pub fn preview(input: &OrientationInput, limits: &OrientationLimits, out: &mut OrientationPreview) {
-    let follow_rate = limits.max_feet_angle_rad / limits.step_period_s;
+    // Turning, the landings alternate between toes apart and toes together: two steps turn by
+    // at most the sum of both limits.
+    let follow_rate = (limits.feet_angle.together_rad + limits.feet_angle.apart_rad)
+        / (2.0 * limits.step_period_s);
     let rate_cap = limits.hip_yaw.velocity_rad_s.min(follow_rate);
     let mut target = input.command_wz_rad_s.clamp(-rate_cap, rate_cap);
     out.rate_limited = target != input.command_wz_rad_s;
@@ -165,16 +252,26 @@ fn trunk_profile(
     limits: &OrientationLimits,
     target: f64,
 ) -> TrunkYawProfile {
-    let dw = (target - input.trunk_rate_rad_s).abs();
-    // Peak acceleration of the cubic rate ramp is 1.5 dw / ramp.
-    let ramp_s = if dw > 0.0 {
-        (1.5 * dw / limits.hip_yaw.acceleration_rad_s2).max(limits.min_ramp_s)
-    } else {
-        0.0
-    };
+    let (r0, a0) = (input.trunk_rate_rad_s, input.trunk_acc_rad_s2);
+    let dw = target - r0;
+    if dw == 0.0 && a0 == 0.0 {
+        return TrunkYawProfile::constant(input.trunk_yaw_rad, target);
+    }
+    // The shortest ramp (from `min_ramp_s`, growing by 10 %) whose peak acceleration respects
+    // the hip-yaw limit (steps 4-5); the initial acceleration is the current one, which the
+    // previous profile kept within the limit.
+    let acc_max = limits.hip_yaw.acceleration_rad_s2.max(a0.abs());
+    let mut ramp_s = (1.5 * dw.abs() / limits.hip_yaw.acceleration_rad_s2).max(limits.min_ramp_s);
+    for _ in 0..64 {
+        if ramp_peak_acceleration(dw, a0, ramp_s) <= acc_max * (1.0 + 1e-9) {
+            break;
+        }
+        ramp_s *= 1.1;
+    }
     TrunkYawProfile {
         yaw0_rad: input.trunk_yaw_rad,
-        rate0_rad_s: input.trunk_rate_rad_s,
+        rate0_rad_s: r0,
+        acc0_rad_s2: a0,
         rate_target_rad_s: target,
         ramp_s,
     }
@@ -238,8 +335,8 @@ fn foot_yaws(
         } else {
             let (tlo, thi) = trunk_range(trunk, step.land_s, step.ground_end_s);
             let (hlo, hhi) = hip_interval(&limits.hip_yaw, step.foot, tlo, thi);
-            let flo = previous_yaw - limits.max_feet_angle_rad;
-            let fhi = previous_yaw + limits.max_feet_angle_rad;
+            let (alo, ahi) = limits.feet_angle.range(step.foot);
+            let (flo, fhi) = (previous_yaw + alo, previous_yaw + ahi);
             let (slo, shi) = swing_interval(limits, trunk, stood_yaw[step.foot.index()], step);
             let (nlo, nhi) = rectangular_interval(limits, trunk, step);
             let lo = hlo.max(flo).max(slo).max(nlo);
@@ -274,8 +371,10 @@ fn foot_yaws(
 const SWING_PEAK_RATE_FACTOR: f64 = 15.0 / 8.0;
 
 /// Step 7 of 2.9.5: the landing yaws of `step` that keep the hip-yaw velocity of its leg
-/// within the limit during the swing from `lift_yaw`. The hip rate is the trunk rate minus
-/// the foot rate, so the foot may turn at the limit less the fastest trunk rate of the swing.
+/// within the limit `v` during the swing from `lift_yaw`. The hip rate is the trunk rate minus
+/// the foot rate, and the foot rate runs between 0 and its peak `15/8 delta / d`: turning by
+/// `delta > 0` needs `peak <= min trunk rate + v`, turning by `delta < 0` needs
+/// `peak >= max trunk rate - v` (the trunk rate itself stays within `v`, step 2).
 fn swing_interval(
     limits: &OrientationLimits,
     trunk: &TrunkYawProfile,
@@ -286,10 +385,12 @@ fn swing_interval(
         return (f64::NEG_INFINITY, f64::INFINITY);
     }
     let t0 = (step.land_s - step.swing_s).max(0.0);
-    let trunk_rate = max_abs_rate(trunk, t0, step.land_s.max(t0));
-    let spare_rate = (limits.hip_yaw.velocity_rad_s - trunk_rate).max(0.0);
-    let reach = spare_rate * step.swing_s / SWING_PEAK_RATE_FACTOR;
-    (lift_yaw - reach, lift_yaw + reach)
+    let (rate_lo, rate_hi) = trunk.rate_extremes(t0, step.land_s.max(t0));
+    let v = limits.hip_yaw.velocity_rad_s;
+    let scale = step.swing_s / SWING_PEAK_RATE_FACTOR;
+    let lo = ((rate_hi - v) * scale).min(0.0);
+    let hi = ((rate_lo + v) * scale).max(0.0);
+    (lift_yaw + lo, lift_yaw + hi)
 }
 
 /// Step 9 of 2.9.5: the yaws of `step` beside which the next foot can still land parallel, a
@@ -308,16 +409,6 @@ fn rectangular_interval(
     hip_interval(&limits.hip_yaw, step.foot.other(), tlo, thi)
 }
 
-/// The largest trunk rate magnitude over `[t0, t1]`: the rate ramp is monotonic, so its ends
-/// and the end of the ramp bound it.
-fn max_abs_rate(trunk: &TrunkYawProfile, t0: f64, t1: f64) -> f64 {
-    let mut m = trunk.rate_at(t0).abs().max(trunk.rate_at(t1).abs());
-    if trunk.ramp_s > t0 && trunk.ramp_s < t1 {
-        m = m.max(trunk.rate_at(trunk.ramp_s).abs());
-    }
-    m
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -330,7 +421,10 @@ mod tests {
                 velocity_rad_s: 3.54108,
                 acceleration_rad_s2: 1.0,
             },
-            max_feet_angle_rad: 5f64.to_radians(),
+            feet_angle: FeetAngleLimits {
+                together_rad: 5f64.to_radians(),
+                apart_rad: 5f64.to_radians(),
+            },
             step_period_s: 0.8,
             min_ramp_s: 0.1,
         }
@@ -353,17 +447,66 @@ mod tests {
     fn profile_is_continuous_and_reaches_the_target_rate() {
         let p = TrunkYawProfile {
             yaw0_rad: 0.2,
-            rate0_rad_s: 0.0,
+            rate0_rad_s: 0.05,
+            acc0_rad_s2: -0.3,
             rate_target_rad_s: 0.1,
             ramp_s: 0.5,
         };
         assert!((p.yaw_at(0.0) - 0.2).abs() < 1e-15);
-        let eps = 1e-7;
-        for t in [0.1, 0.3, 0.5, 0.9] {
+        assert!((p.rate_at(0.0) - 0.05).abs() < 1e-15);
+        assert!((p.acc_at(0.0) + 0.3).abs() < 1e-12);
+        let eps = 1e-6;
+        for t in [0.1, 0.3, 0.45, 0.5, 0.9] {
             let numeric = (p.yaw_at(t + eps) - p.yaw_at(t - eps)) / (2.0 * eps);
-            assert!((numeric - p.rate_at(t)).abs() < 1e-6, "t = {t}");
+            assert!((numeric - p.rate_at(t)).abs() < 1e-8, "t = {t}");
+            let numeric = (p.rate_at(t + eps) - p.rate_at(t - eps)) / (2.0 * eps);
+            assert!((numeric - p.acc_at(t)).abs() < 1e-6, "t = {t}");
         }
         assert!((p.rate_at(0.6) - 0.1).abs() < 1e-15);
+        // The rate dips below its start (initial deceleration) before rising: the extremes
+        // see it.
+        let (lo, hi) = p.rate_extremes(0.0, 1.0);
+        let sampled = (0..=1000).map(|k| p.rate_at(k as f64 * 1e-3));
+        assert!((lo - sampled.clone().fold(f64::INFINITY, f64::min)).abs() < 1e-6);
+        assert!((hi - sampled.fold(f64::NEG_INFINITY, f64::max)).abs() < 1e-6);
+        assert!(lo < 0.05);
+    }
+
+    #[test]
+    fn replanned_every_tick_the_trunk_stops_within_the_ramp() {
+        // The preview restarts at every 5 ms tick from the current rate and acceleration; the
+        // trunk must still reach a zero command at about the hip-yaw acceleration, not decay
+        // for seconds.
+        let lim = limits();
+        let (mut yaw, mut rate, mut acc) = (0.0, 0.1, 0.0);
+        let dt = 0.005;
+        let mut stopped_at = None;
+        for k in 0..400 {
+            let input = OrientationInput {
+                trunk_yaw_rad: yaw,
+                trunk_rate_rad_s: rate,
+                trunk_acc_rad_s2: acc,
+                support: (Foot::Left, 0.0, 10.0),
+                other_yaw_rad: 0.0,
+                command_wz_rad_s: 0.0,
+                steps: &[],
+            };
+            let mut out = OrientationPreview::with_capacity(0);
+            preview(&input, &lim, &mut out);
+            assert!(out.trunk.acc_at(0.0).abs() <= lim.hip_yaw.acceleration_rad_s2 + 1e-9);
+            (yaw, rate, acc) = (
+                out.trunk.yaw_at(dt),
+                out.trunk.rate_at(dt),
+                out.trunk.acc_at(dt),
+            );
+            if rate.abs() < 1e-4 && stopped_at.is_none() {
+                stopped_at = Some(k as f64 * dt);
+            }
+        }
+        // From 0.1 rad/s at 1 rad/s^2 the cubic ramp needs 0.15 s.
+        let t = stopped_at.expect("the trunk stops");
+        assert!(t < 0.3, "stopped after {t} s");
+        assert!(yaw < 0.02, "turned on by {yaw} rad");
     }
 
     #[test]
@@ -372,6 +515,7 @@ mod tests {
         let input = OrientationInput {
             trunk_yaw_rad: 0.0,
             trunk_rate_rad_s: 0.0,
+            trunk_acc_rad_s2: 0.0,
             support: (Foot::Left, 0.0, 0.8),
             other_yaw_rad: 0.0,
             command_wz_rad_s: 1.0,
@@ -392,6 +536,7 @@ mod tests {
         let input = OrientationInput {
             trunk_yaw_rad: 0.0,
             trunk_rate_rad_s: 0.0,
+            trunk_acc_rad_s2: 0.0,
             support: (Foot::Left, 0.0, 0.8),
             other_yaw_rad: 0.0,
             command_wz_rad_s: wz,
@@ -436,7 +581,10 @@ mod tests {
         let mut lim = limits();
         lim.hip_yaw.lower_rad = -0.05;
         lim.hip_yaw.upper_rad = 0.08;
-        lim.max_feet_angle_rad = 0.3;
+        lim.feet_angle = FeetAngleLimits {
+            together_rad: 0.3,
+            apart_rad: 0.3,
+        };
         let st = steps();
         let out = turning_left(&st, &lim, 0.3);
         for (j, step) in st.iter().enumerate() {
@@ -462,6 +610,7 @@ mod tests {
         let input = OrientationInput {
             trunk_yaw_rad: 0.3,
             trunk_rate_rad_s: 0.0,
+            trunk_acc_rad_s2: 0.0,
             support: (Foot::Left, 0.3, 0.8),
             other_yaw_rad: 0.3,
             command_wz_rad_s: 0.0,

@@ -118,6 +118,8 @@ fn shipped_hrp2_loads_with_published_figures() {
     assert!((robot.hip_yaw.upper_rad - std::f64::consts::FRAC_PI_4).abs() < 1e-6);
     assert!((robot.hip_yaw.acceleration_rad_s2 - 1.0).abs() < 1e-12);
     assert!((robot.max_feet_angle_rad - 5f64.to_radians()).abs() < 1e-12);
+    // Without `max_feet_opening_deg`, the limit is the same both ways.
+    assert_eq!(robot.max_feet_opening_rad, robot.max_feet_angle_rad);
     assert_eq!(robot.constraints.swing_speed_max_m_s, None);
     // The step polygon: (0, -0.30) is inside for a left support, (0, +0.30) for a right one.
     assert!(
@@ -299,6 +301,26 @@ fn non_positive_values() {
         "unknown_limit",
         |t| t.replace("[command_limits]\n", "[command_limits]\nmax_speed = 1.0\n"),
         "max_speed",
+    );
+    expect_error(
+        "zero_opening",
+        |t| {
+            t.replace(
+                "max_feet_angle_deg = 5.0\n",
+                "max_feet_angle_deg = 5.0\nmax_feet_opening_deg = -1.0\n",
+            )
+        },
+        "`max_feet_opening_deg`",
+    );
+    expect_error(
+        "huge_opening",
+        |t| {
+            t.replace(
+                "max_feet_angle_deg = 5.0\n",
+                "max_feet_angle_deg = 5.0\nmax_feet_opening_deg = 200.0\n",
+            )
+        },
+        "`max_feet_opening_deg`",
     );
     expect_error(
         "zero_swing_speed",

@@ -107,6 +107,64 @@ fn rotation_turns_the_feet_and_trunk_within_limits() {
 }
 
 #[test]
+fn toes_apart_may_open_wider_and_the_robot_turns_faster() {
+    // With 5 degrees both ways, turning is capped at 10 degrees per two 0.8 s steps
+    // (0.109 rad/s). Allowing the toes to open by 20 degrees (they cannot collide that way)
+    // lifts the cap to 25 degrees per two steps, 0.27 rad/s; a 0.25 rad/s command is then
+    // followed, the landings alternating toes apart and toes together.
+    let text = r#"
+duration_s = 16.0
+[[command]]
+t_s = 0.8
+vx = 0.1
+wz = 0.25
+[[command]]
+t_s = 11.0
+"#;
+    let turned = |opening_deg: Option<f64>| {
+        let path = root().join("scenarios").join("inline.toml");
+        let scenario = walkgen::sim::Scenario::parse(text, &path).expect("scenario parses");
+        let mut robot = walkgen::robot::Robot::load(&root().join("robots/hrp2.toml")).unwrap();
+        if let Some(deg) = opening_deg {
+            robot.max_feet_opening_rad = f64::to_radians(deg);
+        }
+        let r = run(
+            &scenario,
+            &robot,
+            scenario.build_solver(&robot).as_mut(),
+            &mut |_, _| {},
+        );
+        assert!(r.qp_failures.is_empty(), "{:?}", r.qp_failures);
+        check_cop(&robot, &r, 20);
+        check_feet(&robot, &r);
+        check_ends_standing(&robot, &r);
+        let widest = r
+            .rows
+            .iter()
+            .map(|row| row.left.yaw_rad - row.right.yaw_rad)
+            .fold(f64::NEG_INFINITY, f64::max);
+        (
+            row_at(&r, DT, 11.0).trunk_yaw_rad - row_at(&r, DT, 4.0).trunk_yaw_rad,
+            widest,
+        )
+    };
+    let (symmetric, widest_symmetric) = turned(None);
+    let (open, widest_open) = turned(Some(20.0));
+    println!("turned over 7 s: {symmetric:.3} rad (5/5 deg), {open:.3} rad (5/20 deg)");
+    assert!(
+        symmetric / 7.0 < 0.115,
+        "symmetric rate {}",
+        symmetric / 7.0
+    );
+    assert!(open / 7.0 > 0.2, "open rate {}", open / 7.0);
+    assert!(widest_symmetric <= 5f64.to_radians() + 1e-9);
+    assert!(
+        widest_open > 10f64.to_radians(),
+        "toes opened {widest_open} rad"
+    );
+}
+
+#[test]
 fn start_stop_stands_between_walks() {
     let r = check_all("start-stop.toml");
     let standing = row_at(&r, DT, 8.5);

@@ -5,7 +5,7 @@
 //! construction, so that a check never allocates.
 
 use crate::geometry::{ConvexPolygon, Pose2, Vec2};
-use crate::robot::{Foot, Robot};
+use crate::robot::{FeetAngleLimits, Foot, Robot};
 
 use super::reference::TrackedSupport;
 
@@ -22,7 +22,7 @@ pub struct SupportGeometry {
     /// One-step capture region of a single support on each foot, in its frame: the hull of
     /// its sole and of the other sole placed at every vertex of the step polygon.
     capture: PerFoot,
-    max_feet_angle_rad: f64,
+    feet_angle: FeetAngleLimits,
     points: Vec<Vec2>,
     hull: Vec<Vec2>,
 }
@@ -36,7 +36,7 @@ pub struct StepCheck {
     pub relative_yaw_rad: f64,
     /// Signed distance of `relative_m` to the step polygon (positive inside), metres.
     pub margin_m: f64,
-    /// `max_feet_angle - |relative_yaw|` (positive inside the limit), radians.
+    /// How far `relative_yaw_rad` is inside the feet-angle limits (negative outside), radians.
     pub yaw_margin_rad: f64,
 }
 
@@ -58,7 +58,7 @@ impl SupportGeometry {
             soles,
             step_polygons,
             capture,
-            max_feet_angle_rad: robot.max_feet_angle_rad,
+            feet_angle: robot.feet_angle(),
             points: Vec::with_capacity(most),
             hull: Vec::with_capacity(most + 1),
         }
@@ -99,7 +99,9 @@ impl SupportGeometry {
             relative_m,
             relative_yaw_rad,
             margin_m: self.step_polygons[support.index()].signed_distance(relative_m),
-            yaw_margin_rad: self.max_feet_angle_rad - relative_yaw_rad.abs(),
+            yaw_margin_rad: self
+                .feet_angle
+                .margin_rad(support.other(), relative_yaw_rad),
         }
     }
 }

@@ -15,6 +15,7 @@
 //! cop_margin_m = 0.03         # required, >= 0, < half the sole width and length
 //! swing_height_m = 0.05       # default 0.05
 //! max_feet_angle_deg = 5.0    # default 5
+//! max_feet_opening_deg = 5.0  # toes apart; default max_feet_angle_deg
 //! [half_sitting]              # default empty; joint name = position (rad or m), missing = 0
 //! [timing]                    # every key defaults to the HRP-2 value shown in hrp2.toml
 //! [step_polygon]              # required: x_m, y_m (either orientation)
@@ -68,6 +69,10 @@ pub struct RobotFile {
     /// Maximum yaw angle between the two feet, degrees.
     #[serde(default = "default_max_feet_angle_deg")]
     pub max_feet_angle_deg: f64,
+    /// Maximum yaw angle between the feet when their toes point apart, degrees (default:
+    /// `max_feet_angle_deg`, which then bounds only the toes pointing together).
+    #[serde(default)]
+    pub max_feet_opening_deg: Option<f64>,
     /// Half-sitting posture: joint name → position (rad, or m for prismatic joints). Joints not
     /// listed are at 0.
     #[serde(default)]
@@ -249,12 +254,16 @@ impl RobotFile {
         self.positive("com_height_m", self.com_height_m)?;
         self.non_negative("cop_margin_m", self.cop_margin_m)?;
         self.positive("swing_height_m", self.swing_height_m)?;
-        self.positive("max_feet_angle_deg", self.max_feet_angle_deg)?;
-        if self.max_feet_angle_deg >= 180.0 {
-            return Err(self.invalid(
-                "max_feet_angle_deg",
-                format!("must be smaller than 180, got {}", self.max_feet_angle_deg),
-            ));
+        let angles = [
+            ("max_feet_angle_deg", Some(self.max_feet_angle_deg)),
+            ("max_feet_opening_deg", self.max_feet_opening_deg),
+        ];
+        for (key, value) in angles {
+            let Some(value) = value else { continue };
+            self.positive(key, value)?;
+            if value >= 180.0 {
+                return Err(self.invalid(key, format!("must be smaller than 180, got {value}")));
+            }
         }
         for (joint, value) in &self.half_sitting {
             if !value.is_finite() {
@@ -551,6 +560,10 @@ impl RobotFile {
                 acceleration_rad_s2: h.acceleration_rad_s2,
             },
             max_feet_angle_rad: self.max_feet_angle_deg.to_radians(),
+            max_feet_opening_rad: self
+                .max_feet_opening_deg
+                .unwrap_or(self.max_feet_angle_deg)
+                .to_radians(),
             swing_height_m: self.swing_height_m,
             weights: self.weights,
             constraints: OptionalConstraints {

@@ -119,6 +119,34 @@ pub struct HipYawLimits {
     pub acceleration_rad_s2: f64,
 }
 
+/// Limits on the yaw between the feet (self-collision, step 8 of 2.9.5): the left yaw minus the
+/// right yaw stays in `[-together_rad, apart_rad]`. Toes pointing together risk a collision;
+/// pointing apart, only the hips limit them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeetAngleLimits {
+    /// Largest angle with the toes pointing together (right yaw above left yaw), radians.
+    pub together_rad: f64,
+    /// Largest angle with the toes pointing apart (left yaw above right yaw), radians.
+    pub apart_rad: f64,
+}
+
+impl FeetAngleLimits {
+    /// The range of `landing`'s yaw minus the yaw of the foot it lands beside.
+    pub fn range(&self, landing: Foot) -> (f64, f64) {
+        match landing {
+            Foot::Left => (-self.together_rad, self.apart_rad),
+            Foot::Right => (-self.apart_rad, self.together_rad),
+        }
+    }
+
+    /// How far `landing`'s yaw relative to the other foot (`relative_yaw_rad`) is inside the
+    /// limits, radians (negative outside).
+    pub fn margin_rad(&self, landing: Foot, relative_yaw_rad: f64) -> f64 {
+        let (lo, hi) = self.range(landing);
+        (hi - relative_yaw_rad).min(relative_yaw_rad - lo)
+    }
+}
+
 impl HipYawLimits {
     /// Position limits `(lower, upper)` of the hip yaw of `foot`'s leg.
     pub fn range(&self, foot: Foot) -> (f64, f64) {
@@ -262,8 +290,12 @@ pub struct Robot {
     pub step_polygon_left_support: ConvexPolygon,
     /// Hip-yaw limits.
     pub hip_yaw: HipYawLimits,
-    /// Maximum angle between the two feet, radians.
+    /// Maximum angle between the two feet, radians; with the toes pointing apart,
+    /// `max_feet_opening_rad` applies instead.
     pub max_feet_angle_rad: f64,
+    /// Maximum angle between the two feet with their toes pointing apart (left yaw above
+    /// right yaw), radians.
+    pub max_feet_opening_rad: f64,
     /// Swing-foot lift height, metres.
     pub swing_height_m: f64,
     /// Default cost weights.
@@ -279,6 +311,14 @@ impl Robot {
     /// relative to the TOML file).
     pub fn load(path: &std::path::Path) -> Result<Robot, RobotError> {
         config::load(path)
+    }
+
+    /// The yaw limits between the feet.
+    pub fn feet_angle(&self) -> FeetAngleLimits {
+        FeetAngleLimits {
+            together_rad: self.max_feet_angle_rad,
+            apart_rad: self.max_feet_opening_rad,
+        }
     }
 
     /// The kinematic polygon for the next foot relative to a support `foot`, in the support

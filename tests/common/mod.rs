@@ -157,7 +157,7 @@ pub fn check_feet(robot: &Robot, r: &SimResult) {
         }
         last[idx] = Some(Pose2::new(f.x_m, f.y_m, f.yaw_rad));
     }
-    let max_angle = robot.max_feet_angle_rad + 1e-9;
+    let limits = robot.feet_angle();
     for row in &r.rows {
         let l = pose(row, Foot::Left);
         let rt = pose(row, Foot::Right);
@@ -167,11 +167,14 @@ pub fn check_feet(robot: &Robot, r: &SimResult) {
             "t = {}: feet crossed or collide: {local:?}",
             row.t_s
         );
+        // Left yaw minus right yaw: positive with the toes apart.
+        let opening = l.yaw_rad - rt.yaw_rad;
         assert!(
-            (l.yaw_rad - rt.yaw_rad).abs() <= max_angle,
-            "t = {}: feet yaw difference {}",
+            opening >= -limits.together_rad - 1e-9 && opening <= limits.apart_rad + 1e-9,
+            "t = {}: feet yaw difference {opening} out of [{}, {}]",
             row.t_s,
-            (l.yaw_rad - rt.yaw_rad).abs()
+            -limits.together_rad,
+            limits.apart_rad
         );
         for (foot, p) in [(Foot::Left, l), (Foot::Right, rt)] {
             let (lo, hi) = robot.hip_yaw.range(foot);
