@@ -12,8 +12,10 @@ QP failure), and says how the largest one was taken: by the ankles (every footst
 The scenario's own pushes are dropped; its robot file is used. Writes OUT/envelope.csv
 (`direction_deg,max_push_m_s,largest_step_change_m,fell_at_s_above`, where the last column is
 when the robot fell at the smallest failing push tried) and prints the table and the command
-that reproduces it. Each bisection step is one `walkgen sim` run (about a second for 20 s of
-walking); the default takes about 2 minutes on a 2-core machine.
+that reproduces it. Each bisection step is one `walkgen sim` run (which also runs the four
+simulations of `push_response`); the default, 73 runs on the thesis scenario, took 17 s on a
+2-core machine. The bisection assumes that, in one direction, every push smaller than one
+the robot survives is survived too (it does not check that).
 
 Exit status: 0 on success, 1 if a run fails (the message of walkgen is printed), 2 on a usage
 error.
@@ -50,9 +52,8 @@ def without_pushes(text):
     scenario file, or followed by another [[...]] / [...] header)."""
     out, skipping = [], False
     for line in text.splitlines():
-        header = re.match(r"\s*\[", line)
-        if header:
-            skipping = line.strip() == "[[push]]"
+        if re.match(r"\s*\[", line):
+            skipping = re.match(r"\s*\[\[\s*push\s*\]\]\s*(#.*)?$", line) is not None
         if not skipping:
             out.append(line)
     return "\n".join(out) + "\n"
@@ -108,9 +109,12 @@ def main():
         print(f"push_envelope: --t-s {args.t_s} is outside the scenario's "
               f"[0, {scenario['duration_s']}] s", file=sys.stderr)
         return 2
+    # As `walkgen sim` resolves it: as given, then beside the scenario, then one level up.
     robot = scenario.get("robot", "robots/hrp2.toml")
     if not os.path.isabs(robot) and not os.path.exists(robot):
-        robot = os.path.join(os.path.dirname(args.scenario), "..", robot)
+        here = os.path.dirname(args.scenario)
+        candidates = [os.path.join(here, robot), os.path.join(here, "..", robot)]
+        robot = next((c for c in candidates if os.path.exists(c)), robot)
     # The robot goes on the command line: drop the scenario's own key.
     base = re.sub(r"(?m)^\s*robot\s*=.*$", "", without_pushes(raw.decode()))
     os.makedirs(args.out, exist_ok=True)
@@ -125,9 +129,9 @@ def main():
             ux, uy = math.cos(angle), math.sin(angle)
             lo, hi = 0.0, args.max_m_s
             lo_steps, hi_fell = nominal, None
-            top, _ = runner.run(hi * ux, hi * uy)
+            top, top_steps = runner.run(hi * ux, hi * uy)
             if survives(top):
-                lo, lo_steps = hi, runner.run(hi * ux, hi * uy)[1]
+                lo, lo_steps = hi, top_steps
             else:
                 hi_fell = top["fell_at_s"]
                 while hi - lo > args.resolution_m_s:

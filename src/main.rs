@@ -354,7 +354,7 @@ fn sim(
     }
     if let Some(t_s) = summary.fell_at_s {
         eprintln!(
-            "walkgen: warning: the robot fell at t = {t_s:.3} s: its capture point left the one-step capture region (by {:.3} m), so no step could stop it; the run stops there",
+            "walkgen: warning: the robot fell at t = {t_s:.3} s: its capture point left the one-step capture region (by {:.3} m), so no single step could stop it; the run stops there",
             -summary.min_capture_margin_m
         );
     }

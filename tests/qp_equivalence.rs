@@ -36,6 +36,8 @@ struct Worst {
     warm: usize,
     /// QPs whose reference could not be polished to an exact optimum.
     unpolished: usize,
+    /// Of those, polished points dropped for lying above Clarabel's objective.
+    polish_rejected: usize,
 }
 
 /// Solves every QP of `problems` in order with a warm-started and a cold active-set solver and
@@ -68,8 +70,11 @@ fn compare(robot: &Robot, problems: &[QpProblem]) -> Worst {
         // A polished point above Clarabel's own objective is no optimum: its KKT system was
         // too ill-conditioned for the SVD (nearly parallel rows, such as the CoP rows between
         // two supports beside those of the samples), and it is not used as the reference.
-        let polished = polish(qp, &xr)
+        let raw_polish = polish(qp, &xr);
+        let polished = raw_polish
+            .clone()
             .filter(|p| qp.objective(p) <= rr.objective + 1e-10 * rr.objective.abs().max(1.0));
+        worst.polish_rejected += usize::from(raw_polish.is_some() && polished.is_none());
         let exact_reference = polished.is_some();
         let rr_objective = match polished {
             Some(p) => {
@@ -191,8 +196,10 @@ fn check_scenario(name: &str, every_tick: bool) {
     assert!(w.relative_objective < 1e-7, "{name}: {w:?}");
     assert!(w.violation < 1e-7, "{name}: {w:?}");
     assert!(w.first_cop_m < 1e-6, "{name}: {w:?}");
-    // The CoP comparison must not be vacuous: most references are exact optima.
+    // The CoP comparison must not be vacuous: most references are exact optima, and the
+    // objective filter on the polish rarely acts.
     assert!(w.unpolished * 4 <= w.count * 3, "{name}: {w:?}");
+    assert!(w.polish_rejected * 20 <= w.count, "{name}: {w:?}");
 }
 
 #[test]

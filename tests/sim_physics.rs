@@ -264,28 +264,39 @@ fn a_stronger_thesis_push_is_taken_by_the_left_step_at_the_end_of_step_4() {
     };
     let (_, _, calm) = run_text(&base.replace("dvy = 0.15", "dvy = 0.0"));
     let nominal_y = left_landing_y(&calm).expect("a left landing at 3.9 s");
-    let mut stepped = None;
-    for k in 0..=30 {
-        let dvy = 0.15 + 0.005 * k as f64;
-        let (_, robot, r) = run_text(&base.replace("dvy = 0.15", &format!("dvy = {dvy}")));
-        if r.fell_at_s.is_some() {
-            break;
-        }
-        assert!(r.qp_failures.is_empty(), "dvy {dvy}: {:?}", r.qp_failures);
-        check_cop(&robot, &r, 20);
-        let out = left_landing_y(&r).expect("a left landing at 3.9 s") - nominal_y;
-        if k == 0 {
-            assert!(
-                out.abs() < 1e-4,
-                "the shipped push moved the step by {out} m"
-            );
-        }
-        if out > 0.1 {
-            stepped = Some((dvy, out));
+    let pushed = |dvy: f64| run_text(&base.replace("dvy = 0.15", &format!("dvy = {dvy}")));
+    // The shipped push is taken by the ankles.
+    let (_, robot, shipped) = pushed(0.15);
+    check_cop(&robot, &shipped, 20);
+    let out = left_landing_y(&shipped).expect("a left landing at 3.9 s") - nominal_y;
+    assert!(
+        out.abs() < 1e-4,
+        "the shipped push moved the step by {out} m"
+    );
+    // Bisect the fall limit to 1 mm/s; just below it the capture point is far beyond the left
+    // sole at 3.9 s, so the left foot must step out.
+    let (mut survives, mut falls) = (0.15, 0.4);
+    assert!(
+        pushed(falls).2.fell_at_s.is_some(),
+        "0.4 m/s is beyond recovery"
+    );
+    while falls - survives > 1e-3 {
+        let mid = 0.5 * (survives + falls);
+        if pushed(mid).2.fell_at_s.is_some() {
+            falls = mid;
+        } else {
+            survives = mid;
         }
     }
-    let (dvy, out) = stepped.expect("some push before the fall limit is taken by a left step");
-    println!("push {dvy} m/s: left step at 3.9 s {out:.3} m further out");
+    let (_, robot, r) = pushed(survives);
+    assert!(r.qp_failures.is_empty(), "{:?}", r.qp_failures);
+    check_cop(&robot, &r, 20);
+    check_feet(&robot, &r);
+    let out = left_landing_y(&r).expect("a left landing at 3.9 s") - nominal_y;
+    println!(
+        "fall limit {survives:.4}-{falls:.4} m/s; at {survives:.4} the left step at 3.9 s is {out:.3} m further out"
+    );
+    assert!(out > 0.1, "the left step moved out by {out} m only");
 }
 
 #[test]

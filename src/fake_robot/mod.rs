@@ -213,7 +213,7 @@ impl FakeRobot {
         self.stats.min_capture_margin_m = self.stats.min_capture_margin_m.min(margin_m);
         if margin_m < -CAPTURE_TOLERANCE_M && !self.stats.fallen {
             self.stats.fallen = true;
-            self.stats.fell_at_s = Some(t);
+            self.stats.fell_at_s = Some(self.time_s);
             let kind = ViolationKind::Fallen {
                 capture_point_m: xi,
                 margin_m,

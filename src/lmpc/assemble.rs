@@ -518,7 +518,7 @@ fn blend_rows(
         let normal = h.normal;
         let rhs = h.offset - normal.dot(&constant) + normal.dot(&offset);
         let row = rows.push(rhs, row_key(kind, tick, edge));
-        for (i, c) in coef.iter().enumerate() {
+        for (i, c) in coef.rows(0, n).iter().enumerate() {
             row[i] = c * normal.x;
             row[block + i] = c * normal.y;
         }

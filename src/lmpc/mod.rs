@@ -81,13 +81,13 @@ pub struct LmpcInput<'a> {
 /// `(variables, rows)`. The steps previewed are at most one per step period of the horizon
 /// plus one; each sample has at most 8 CoP edges (the hull of two rectangles), each step as
 /// many rows as its kinematic polygon has edges, each change of support (at most one per step
-/// plus a start and a stop) two control points of 8 edges, and the optional constraints 8 rows
-/// each.
+/// plus a start and a stop) two control points in blends of two regions of up to 8 edges (16
+/// edges each), and the optional constraints 8 rows each.
 pub fn qp_size_bounds(robot: &Robot, horizon_samples: usize) -> (usize, usize) {
     let steps = max_previewed_steps(robot, horizon_samples);
     let step_edges = robot.step_polygon(Foot::Left).half_planes().count();
     let variables = 2 * (horizon_samples + steps);
-    let rows = 8 * horizon_samples + steps * step_edges + 16 * (steps + 2) + 16;
+    let rows = 8 * horizon_samples + steps * step_edges + 32 * (steps + 2) + 16;
     (variables, rows)
 }
 

@@ -6,8 +6,9 @@
 //! The run stops early when the robot falls: once the capture point of the plant leaves the
 //! one-step capture region of its feet (the criterion of the fake robot,
 //! [`crate::fake_robot`]), no step can stop it and the pendulum diverges exponentially, so the
-//! rows after it would say nothing. The CoP constraints alone never make the QP infeasible
-//! (the jerks can put the CoP anywhere at the samples), so a fall is not a QP failure.
+//! rows after it would say nothing. The CoP rows at the samples alone never make the QP
+//! infeasible (the jerks can put the CoP anywhere at the samples), so a fall need not show as
+//! a QP failure.
 
 use std::time::Instant;
 

@@ -82,7 +82,7 @@ pub struct Summary {
     pub qp_failure_details: Vec<(f64, String)>,
     /// Smallest signed CoP distance to the shrunk support polygon over the MPC samples, m.
     pub min_cop_margin_m: f64,
-    /// When the robot fell, seconds (`null` if it did not); the run stops there.
+    /// When the robot fell, seconds (`null` if it did not); a simulation stops there.
     pub fell_at_s: Option<f64>,
     /// Smallest signed distance of the capture point to the one-step capture region, m
     /// (negative: fallen).

@@ -59,20 +59,24 @@ fn both_soles(robot: &Robot, row: &TrajectoryRow, margin: f64) -> ConvexPolygon 
 const TOL: f64 = 1e-6;
 
 /// CoP inside the shrunk support sole at every MPC sample in single support, inside the true
-/// sole at every row of single support, and inside the hull of both soles shrunk by the margin
-/// at every row of double support (the LMPC constrains the CoP's path between two supports).
+/// sole (or the hull of both soles while standing) at every row, and inside the hull of both
+/// soles shrunk by the margin at every row of a double support between two steps (the LMPC
+/// constrains the CoP's whole path from one support to the next; while standing only the
+/// samples are constrained and the margin covers the path between them).
 pub fn check_cop(robot: &Robot, r: &SimResult, ticks_per_sample: usize) {
     assert_eq!(
         r.fell_at_s, None,
         "the robot fell (capture margin {})",
         r.min_capture_margin_m
     );
+    let between_steps = double_supports_between_steps(robot, r);
     for (i, row) in r.rows.iter().enumerate() {
         let cop = Vec2::new(row.cop_m[0], row.cop_m[1]);
         let true_region = match row.support {
             SupportLabel::Left => sole(robot, row, Foot::Left, 0.0),
             SupportLabel::Right => sole(robot, row, Foot::Right, 0.0),
-            SupportLabel::Double => both_soles(robot, row, robot.cop_margin_m),
+            SupportLabel::Double if between_steps[i] => both_soles(robot, row, robot.cop_margin_m),
+            SupportLabel::Double => both_soles(robot, row, 0.0),
         };
         assert!(
             true_region.contains(cop, TOL),
@@ -102,6 +106,29 @@ pub fn check_cop(robot: &Robot, r: &SimResult, ticks_per_sample: usize) {
         "min margin {}",
         r.min_cop_margin_m
     );
+}
+
+/// For each row, whether it lies in a double support between two steps: a run of double-support
+/// rows with single supports on both sides, no longer than the robot's double support.
+fn double_supports_between_steps(robot: &Robot, r: &SimResult) -> Vec<bool> {
+    let ds_rows = (robot.timing.double_support_s / robot.timing.control_period_s).round() as usize;
+    let double = |i: usize| r.rows[i].support == SupportLabel::Double;
+    let mut out = vec![false; r.rows.len()];
+    let mut i = 0;
+    while i < r.rows.len() {
+        if !double(i) {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        while i < r.rows.len() && double(i) {
+            i += 1;
+        }
+        if start > 0 && i < r.rows.len() && i - start <= ds_rows + 1 {
+            out[start..i].fill(true);
+        }
+    }
+    out
 }
 
 /// Every row satisfies the LIPM, and consecutive rows follow a piecewise-constant jerk
