@@ -15,7 +15,8 @@ use crate::msg::convert::PlannedStep;
 
 use crate::model::{AxisState, LipmPreview, cop, hold_cop, integrate};
 use crate::orientation::{
-    self, OrientationInput, OrientationLimits, OrientationPreview, StepTiming, TrunkYawProfile,
+    self, OrientationInput, OrientationLimits, OrientationPreview, StepTiming, SwingYaw,
+    TrunkYawProfile,
 };
 use crate::qp::{QpError, QpSolver};
 use crate::robot::{CostWeights, Foot, Robot};
@@ -495,6 +496,18 @@ impl WalkingController {
             Some(s) => (s.foot.other(), rel_s(s.land_tick) + double_support_s),
             None => (Foot::Left, horizon_end_s),
         };
+        let swing_yaw = match (swinging, self.swing) {
+            (Some(_), Some(sw)) => {
+                let (yaw_rad, rate_rad_s, acc_rad_s2) =
+                    sw.yaw.eval(tick.saturating_sub(sw.start_tick) as f64 * dt);
+                Some(SwingYaw {
+                    yaw_rad,
+                    rate_rad_s,
+                    acc_rad_s2,
+                })
+            }
+            _ => None,
+        };
         let wz = if preview.steps.is_empty() {
             0.0
         } else {
@@ -511,6 +524,7 @@ impl WalkingController {
                     support_end_s,
                 ),
                 other_yaw_rad: self.feet[support_foot.other().index()].yaw_rad,
+                swing_yaw,
                 command_wz_rad_s: wz,
                 steps: &buf.timings,
             },

@@ -15,6 +15,7 @@
 //! (step 10).
 
 use crate::robot::{FeetAngleLimits, Foot, HipYawLimits};
+use crate::swing::Quintic;
 
 /// Trunk yaw over the horizon: a smooth rate ramp of `ramp_s`, then a constant rate.
 ///
@@ -149,6 +150,17 @@ fn ramp_peak_acceleration(dw: f64, a0: f64, ramp_s: f64) -> f64 {
     peak
 }
 
+/// Yaw, rate and acceleration of a swing foot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SwingYaw {
+    /// Yaw, radians.
+    pub yaw_rad: f64,
+    /// Yaw rate, rad/s.
+    pub rate_rad_s: f64,
+    /// Yaw acceleration, rad/s^2.
+    pub acc_rad_s2: f64,
+}
+
 /// Limits the preview respects.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OrientationLimits {
@@ -193,6 +205,8 @@ pub struct OrientationInput<'a> {
     pub support: (Foot, f64, f64),
     /// Yaw of the other foot: where it stands, or where it lifted off when it swings.
     pub other_yaw_rad: f64,
+    /// The yaw state of the other foot now when it swings (it lands as step 0).
+    pub swing_yaw: Option<SwingYaw>,
     /// Commanded yaw rate, rad/s.
     pub command_wz_rad_s: f64,
     /// Previewed landings, in time order, alternating feet starting with `support.0.other()`.
@@ -329,7 +343,21 @@ fn foot_yaws(
     let mut stood_yaw = [0.0; 2];
     stood_yaw[support_foot.index()] = support_yaw;
     stood_yaw[support_foot.other().index()] = input.other_yaw_rad;
-    for step in input.steps {
+    for (j, step) in input.steps.iter().enumerate() {
+        // Where the swing that lands it starts from: the foot in the air now (step 0), from its
+        // state now; a later one from rest where that foot stood, at lift-off.
+        let swing_start = match (j, input.swing_yaw) {
+            (0, Some(now)) => (now, 0.0, true),
+            _ => (
+                SwingYaw {
+                    yaw_rad: stood_yaw[step.foot.index()],
+                    rate_rad_s: 0.0,
+                    acc_rad_s2: 0.0,
+                },
+                step.land_s - step.swing_s,
+                false,
+            ),
+        };
         let yaw = if let Some(frozen) = step.frozen_yaw_rad {
             frozen
         } else {
@@ -337,7 +365,7 @@ fn foot_yaws(
             let (hlo, hhi) = hip_interval(&limits.hip_yaw, step.foot, tlo, thi);
             let (alo, ahi) = limits.feet_angle.range(step.foot);
             let (flo, fhi) = (previous_yaw + alo, previous_yaw + ahi);
-            let (slo, shi) = swing_interval(limits, trunk, stood_yaw[step.foot.index()], step);
+            let (slo, shi) = swing_interval(limits, trunk, swing_start, step.land_s);
             let (nlo, nhi) = rectangular_interval(limits, trunk, step);
             let lo = hlo.max(flo).max(slo).max(nlo);
             let hi = hhi.min(fhi).min(shi).min(nhi);
@@ -364,33 +392,64 @@ fn foot_yaws(
     ok
 }
 
-/// Peak rate of the swing foot's yaw over a swing of duration `d` turning by `delta`: the swing
-/// generator ([`crate::swing`]) moves it along a rest-to-rest quintic, whose peak rate is
-/// `15/8 delta / d` (the thesis assumes a cubic, `3/2 delta / d`; the quintic is the stricter
-/// check).
+/// Peak rate of a rest-to-rest quintic turning by `delta` over `d`: `15/8 delta / d` (the
+/// thesis assumes a cubic, `3/2 delta / d`; the quintic of [`crate::swing`] is the stricter).
 const SWING_PEAK_RATE_FACTOR: f64 = 15.0 / 8.0;
 
-/// Step 7 of 2.9.5: the landing yaws of `step` that keep the hip-yaw velocity of its leg
-/// within the limit `v` during the swing from `lift_yaw`. The hip rate is the trunk rate minus
-/// the foot rate, and the foot rate runs between 0 and its peak `15/8 delta / d`: turning by
-/// `delta > 0` needs `peak <= min trunk rate + v`, turning by `delta < 0` needs
-/// `peak >= max trunk rate - v` (the trunk rate itself stays within `v`, step 2).
+/// Samples of a swing in progress at which [`swing_interval`] checks the hip-yaw velocity.
+const SWING_SAMPLES: usize = 32;
+
+/// Share of the hip-yaw velocity limit kept back for a swing in progress, which is checked at
+/// samples only: between two of 32 samples the rate of the quintic moves by less than it.
+const SAMPLED_RATE_MARGIN: f64 = 0.005;
+
+/// Step 7 of 2.9.5: the landing yaws that keep the hip-yaw velocity of the swing leg within
+/// the limit `v`. The hip rate is the trunk rate minus the foot rate, and the swing generator
+/// ([`crate::swing`]) moves the foot's yaw along a quintic to rest.
+///
+/// A swing still to come (`in_air` false) starts from rest at `start` at `start_s`: its
+/// rate runs between 0 and `15/8 delta / d`, so turning by `delta > 0` needs that peak below
+/// the smallest trunk rate plus `v`, and `delta < 0` above the largest minus `v` (the trunk
+/// rate itself stays within `v`, step 2). The swing in the air now (`start_s` 0) is re-aimed
+/// from its current yaw, rate and acceleration; its rate is affine in the landing yaw `y1`,
+/// `r(tau) = r0(tau) + y1 k(tau)` with `k >= 0`, which bounds `y1` on both sides at each of
+/// [`SWING_SAMPLES`] samples.
 fn swing_interval(
     limits: &OrientationLimits,
     trunk: &TrunkYawProfile,
-    lift_yaw: f64,
-    step: &StepTiming,
+    (start, start_s, in_air): (SwingYaw, f64, bool),
+    land_s: f64,
 ) -> (f64, f64) {
-    if step.swing_s <= 0.0 {
-        return (f64::NEG_INFINITY, f64::INFINITY);
+    let d = land_s - start_s;
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    if d <= 0.0 {
+        return (lo, hi);
     }
-    let t0 = (step.land_s - step.swing_s).max(0.0);
-    let (rate_lo, rate_hi) = trunk.rate_extremes(t0, step.land_s.max(t0));
     let v = limits.hip_yaw.velocity_rad_s;
-    let scale = step.swing_s / SWING_PEAK_RATE_FACTOR;
-    let lo = ((rate_hi - v) * scale).min(0.0);
-    let hi = ((rate_lo + v) * scale).max(0.0);
-    (lift_yaw + lo, lift_yaw + hi)
+    if !in_air {
+        let (rate_lo, rate_hi) = trunk.rate_extremes(start_s.max(0.0), land_s);
+        let scale = d / SWING_PEAK_RATE_FACTOR;
+        lo = ((rate_hi - v) * scale).min(0.0);
+        hi = ((rate_lo + v) * scale).max(0.0);
+        return (start.yaw_rad + lo, start.yaw_rad + hi);
+    }
+    let v = v * (1.0 - SAMPLED_RATE_MARGIN);
+    let quintic = |target: f64| {
+        Quintic::to_rest(start.yaw_rad, start.rate_rad_s, start.acc_rad_s2, target, d)
+    };
+    let (to_zero, to_one) = (quintic(0.0), quintic(1.0));
+    for k in 0..SWING_SAMPLES {
+        let tau = d * (k as f64 + 0.5) / SWING_SAMPLES as f64;
+        let r0 = to_zero.eval(tau).1;
+        let gain = to_one.eval(tau).1 - r0;
+        if gain <= 1e-12 {
+            continue;
+        }
+        let w = trunk.rate_at(start_s + tau);
+        lo = lo.max((w - v - r0) / gain);
+        hi = hi.min((w + v - r0) / gain);
+    }
+    (lo, hi)
 }
 
 /// Step 9 of 2.9.5: the yaws of `step` beside which the next foot can still land parallel, a
@@ -488,6 +547,7 @@ mod tests {
                 trunk_acc_rad_s2: acc,
                 support: (Foot::Left, 0.0, 10.0),
                 other_yaw_rad: 0.0,
+                swing_yaw: None,
                 command_wz_rad_s: 0.0,
                 steps: &[],
             };
@@ -518,6 +578,7 @@ mod tests {
             trunk_acc_rad_s2: 0.0,
             support: (Foot::Left, 0.0, 0.8),
             other_yaw_rad: 0.0,
+            swing_yaw: None,
             command_wz_rad_s: 1.0,
             steps: &st,
         };
@@ -539,6 +600,7 @@ mod tests {
             trunk_acc_rad_s2: 0.0,
             support: (Foot::Left, 0.0, 0.8),
             other_yaw_rad: 0.0,
+            swing_yaw: None,
             command_wz_rad_s: wz,
             steps: st,
         };
@@ -572,6 +634,52 @@ mod tests {
             }
         }
         assert!(out.step_yaws_rad[2] > 0.0, "it still turns");
+    }
+
+    #[test]
+    fn a_swing_in_the_air_is_re_aimed_within_the_hip_yaw_velocity_limit() {
+        // The right foot is 0.2 s from touchdown, still turning at 0.3 rad/s; the trunk turns
+        // the other way. Re-aimed from that state, the foot's quintic must keep the hip rate
+        // within the (slow) limit: the landing yaw gives way.
+        let mut lim = limits();
+        lim.hip_yaw.velocity_rad_s = 0.5;
+        let mut st = steps();
+        st[0].land_s = 0.2;
+        st[0].ground_end_s = 1.1;
+        let now = SwingYaw {
+            yaw_rad: 0.05,
+            rate_rad_s: 0.3,
+            acc_rad_s2: -0.5,
+        };
+        let input = OrientationInput {
+            trunk_yaw_rad: 0.0,
+            trunk_rate_rad_s: -0.2,
+            trunk_acc_rad_s2: 0.0,
+            support: (Foot::Left, 0.0, 0.3),
+            other_yaw_rad: 0.0,
+            swing_yaw: Some(now),
+            command_wz_rad_s: -0.2,
+            steps: &st,
+        };
+        let mut out = OrientationPreview::with_capacity(st.len());
+        preview(&input, &lim, &mut out);
+        let d = st[0].land_s;
+        let q = Quintic::to_rest(
+            now.yaw_rad,
+            now.rate_rad_s,
+            now.acc_rad_s2,
+            out.step_yaws_rad[0],
+            d,
+        );
+        for k in 0..=400 {
+            let tau = d * k as f64 / 400.0;
+            let hip_rate = out.trunk.rate_at(tau) - q.eval(tau).1;
+            assert!(
+                hip_rate.abs() <= lim.hip_yaw.velocity_rad_s + 1e-9,
+                "tau = {tau}: hip rate {hip_rate} (landing yaw {})",
+                out.step_yaws_rad[0]
+            );
+        }
     }
 
     #[test]
@@ -613,6 +721,7 @@ mod tests {
             trunk_acc_rad_s2: 0.0,
             support: (Foot::Left, 0.3, 0.8),
             other_yaw_rad: 0.3,
+            swing_yaw: None,
             command_wz_rad_s: 0.0,
             steps: &st,
         };
