@@ -94,12 +94,8 @@ impl TrunkYawProfile {
     /// Smallest and largest rate over `[t0, t1]`: at the ends, or where the acceleration (a
     /// quadratic in time during the ramp) vanishes.
     pub fn rate_extremes(&self, t0: f64, t1: f64) -> (f64, f64) {
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        let mut probe = |t: f64| {
-            let r = self.rate_at(t);
-            lo = lo.min(r);
-            hi = hi.max(r);
-        };
+        let mut span = Span::EMPTY;
+        let mut probe = |t: f64| span.add(self.rate_at(t));
         probe(t0);
         probe(t1);
         if self.ramp_s > 0.0 {
@@ -126,7 +122,26 @@ impl TrunkYawProfile {
                 root(-a0 / qb);
             }
         }
-        (lo, hi)
+        (span.lo, span.hi)
+    }
+}
+
+/// The smallest and largest of the values added to it.
+#[derive(Debug, Clone, Copy)]
+struct Span {
+    lo: f64,
+    hi: f64,
+}
+
+impl Span {
+    const EMPTY: Self = Self {
+        lo: f64::INFINITY,
+        hi: f64::NEG_INFINITY,
+    };
+
+    fn add(&mut self, value: f64) {
+        self.lo = self.lo.min(value);
+        self.hi = self.hi.max(value);
     }
 }
 
@@ -293,24 +308,19 @@ fn trunk_profile(
 
 /// Extremes of the trunk yaw over `[t0, t1]`.
 fn trunk_range(trunk: &TrunkYawProfile, t0: f64, t1: f64) -> (f64, f64) {
-    let mut lo = f64::INFINITY;
-    let mut hi = f64::NEG_INFINITY;
-    let mut probe = |t: f64| {
-        let y = trunk.yaw_at(t);
-        lo = lo.min(y);
-        hi = hi.max(y);
-    };
+    let mut span = Span::EMPTY;
+    let mut probe = |t: f64| span.add(trunk.yaw_at(t));
     probe(t0);
     probe(t1);
-    if trunk.ramp_s > t0 && trunk.ramp_s < t1 {
-        probe(trunk.ramp_s);
+    // Where the rate keeps its sign the yaw is monotonic and the ends bound it; a rate
+    // crossing zero inside the ramp gives an interior extremum, found by probing.
+    let (rate_lo, rate_hi) = trunk.rate_extremes(t0, t1);
+    if rate_lo < 0.0 && rate_hi > 0.0 {
+        for k in 1..8 {
+            probe(t0 + (t1 - t0) * k as f64 / 8.0);
+        }
     }
-    // A rate crossing zero inside the ramp gives an interior extremum.
-    for k in 1..8 {
-        let t = t0 + (t1 - t0) * k as f64 / 8.0;
-        probe(t);
-    }
-    (lo, hi)
+    (span.lo, span.hi)
 }
 
 /// Interval of foot yaws keeping the hip of `foot`'s leg in range while the trunk spans
