@@ -25,6 +25,7 @@ use std::time::Instant;
 
 use nalgebra::DVector;
 use walkgen::controller::WalkingController;
+use walkgen::controller::initial_configuration;
 use walkgen::qp::{
     ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpError, QpProblem, QpSolver, SolveReport,
 };
@@ -32,7 +33,6 @@ use walkgen::robot::Robot;
 use walkgen::sim::Scenario;
 use walkgen::sim::plant::LipmPlant;
 use walkgen::sim::qp_log::record_qps;
-use walkgen::sim::runner::initial_configuration;
 
 const SCENARIOS: [&str; 2] = ["scenarios/thesis-2.3.1.toml", "scenarios/rotation.toml"];
 const REPEATS: usize = 3;

@@ -1,34 +1,29 @@
 //! walkgen: a real-time walking pattern generator for humanoid robots.
 //!
 //! The linear model predictive controller (LMPC) of A. Herdt, *Model predictive control of a
-//! humanoid robot* (2012), chapter 2: a velocity command (vx, vy, yaw rate) becomes CoM, CoP
-//! and footstep references. The core (`model`, `gait`, `orientation`, `lmpc`, `qp`, `swing`,
-//! `controller`, the `daemon` core and the `fake_robot` that stands in for the real one) is pure:
-//! every function takes time as a parameter and does no I/O. The edges read files, talk over
-//! iceoryx2 ([`ipc`], messages in [`msg`]) and run the periodic loop ([`rt`]: clock, schedule,
-//! real-time setup, statistics): `sim`, `daemon::run`, `fake_robot::process`, `teleop`, `demo`
-//! and the CLI in `main.rs`.
+//! humanoid robot* (2012), chapter 2, lives in the pure core crate `walkgen-core`, re-exported
+//! here module by module (`controller`, `gait`, `geometry`, `lmpc`, `model`, `orientation`,
+//! `qp`, `robot`, `support`, `swing`, and the physics of the `fake_robot`). This crate is the
+//! edge around it: the daemon ([`daemon`]: its pure tick in `daemon::core`, its loop in
+//! `daemon::run`), the wire messages ([`msg`]) and their iceoryx2 ports ([`ipc`]), the periodic
+//! loop ([`rt`]: clock, schedule, real-time setup, statistics), the offline simulator
+//! ([`sim`]), the fake robot's process, the teleop, the demo and the CLI in `main.rs`.
 //!
-//! Where to start reading: [`lmpc`] assembles the QP of (2.47)-(2.63) from a [`gait`] preview and
-//! an [`orientation`] preview; [`controller`] runs it in a receding horizon and interpolates at
-//! the control period.
+//! Where to start reading: `walkgen_core::lmpc` assembles the QP of (2.47)-(2.63);
+//! `docs/architecture.md` draws the layers and one tick's data flow.
 #![warn(missing_docs)]
 
+pub use walkgen_core::{
+    controller, gait, geometry, lmpc, model, orientation, qp, robot, support, swing,
+};
+
 pub mod config;
-pub mod controller;
 pub mod daemon;
 pub mod demo;
 pub mod fake_robot;
-pub mod gait;
-pub mod geometry;
 pub mod ipc;
-pub mod lmpc;
-pub mod model;
 pub mod msg;
-pub mod orientation;
-pub mod qp;
-pub mod robot;
+pub mod report;
 pub mod rt;
 pub mod sim;
-pub mod swing;
 pub mod teleop;

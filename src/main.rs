@@ -25,6 +25,25 @@ use walkgen::sim::push_response;
 use walkgen::sim::summary::Summary;
 use walkgen::sim::{Scenario, run};
 
+/// The QP solver on the command line (`--solver`), as [`SolverKind`] in the files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum SolverArg {
+    /// The warm-started dual active-set solver, falling back to Clarabel for a QP it cannot
+    /// solve (iteration cap, infeasibility, a Hessian it cannot factor).
+    ActiveSet,
+    /// Clarabel alone.
+    Clarabel,
+}
+
+impl From<SolverArg> for SolverKind {
+    fn from(arg: SolverArg) -> Self {
+        match arg {
+            SolverArg::ActiveSet => Self::ActiveSet,
+            SolverArg::Clarabel => Self::Clarabel,
+        }
+    }
+}
+
 /// walkgen: a real-time walking pattern generator (Herdt 2012, linear MPC).
 #[derive(Parser)]
 #[command(name = "walkgen", version, about)]
@@ -49,7 +68,7 @@ enum Command {
         out: PathBuf,
         /// QP solver; overrides the scenario's `solver`.
         #[arg(long, value_enum)]
-        solver: Option<SolverKind>,
+        solver: Option<SolverArg>,
         /// Replan at every 5 ms tick (true) or at every 100 ms sample (false); overrides the
         /// scenario's `replan_every_tick`.
         #[arg(long, value_name = "BOOL")]
@@ -62,7 +81,7 @@ enum Command {
         common: Common,
         /// QP solver; overrides `daemon.solver`.
         #[arg(long, value_enum)]
-        solver: Option<SolverKind>,
+        solver: Option<SolverArg>,
         /// Writes a JSON report (counters, lateness, tick and solve times) at exit.
         #[arg(long, value_name = "FILE")]
         report: Option<PathBuf>,
@@ -158,13 +177,13 @@ fn init_logging() {
 
 fn daemon(
     common: &Common,
-    solver: Option<SolverKind>,
+    solver: Option<SolverArg>,
     report: Option<&Path>,
     qp_faults: Option<walkgen::daemon::fault_injection::QpFaults>,
 ) -> Result<(), String> {
     let mut config = common.load()?;
     if let Some(kind) = solver {
-        config.daemon.solver = kind;
+        config.daemon.solver = kind.into();
     }
     match walkgen::daemon::run(&config, report, qp_faults)? {
         DaemonExit::Stopped => Ok(()),
@@ -266,7 +285,7 @@ fn main() -> ExitCode {
 
 /// Command-line overrides of scenario keys.
 struct SimOverrides {
-    solver: Option<SolverKind>,
+    solver: Option<SolverArg>,
     replan_every_tick: Option<bool>,
 }
 
@@ -278,7 +297,7 @@ fn sim(
 ) -> Result<(), String> {
     let mut scenario = Scenario::load(scenario_path).map_err(|e| e.to_string())?;
     if let Some(kind) = overrides.solver {
-        scenario.solver = kind;
+        scenario.solver = kind.into();
     }
     if let Some(every) = overrides.replan_every_tick {
         scenario.replan_every_tick = every;

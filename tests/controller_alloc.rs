@@ -5,6 +5,7 @@
 
 mod common;
 
+use walkgen::controller::initial_configuration;
 use walkgen::controller::{VelocityCommand, WalkingController};
 use walkgen::gait::SupportPhase;
 use walkgen::geometry::{Vec2, rotate};
@@ -12,7 +13,6 @@ use walkgen::lmpc::qp_size_bounds;
 use walkgen::qp::SolverKind;
 use walkgen::robot::Robot;
 use walkgen::sim::plant::LipmPlant;
-use walkgen::sim::runner::initial_configuration;
 
 mod alloc_counter;
 use alloc_counter::armed;

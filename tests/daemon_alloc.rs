@@ -12,6 +12,7 @@ use std::path::PathBuf;
 
 use walkgen::controller;
 use walkgen::daemon::{CoreSettings, DaemonCore, DaemonCycle, DaemonPorts, Feedback};
+use walkgen::fake_robot::TrackedReference;
 use walkgen::ipc::{Ipc, IpcSettings, remove_domain};
 use walkgen::msg;
 use walkgen::qp::SolverKind;
@@ -90,7 +91,7 @@ fn a_daemon_tick_allocates_nothing() {
                 .unwrap();
         }
         if let Some(r) = references.latest().unwrap() {
-            let com = r.tracked().com.unwrap();
+            let com = TrackedReference::from(&r).com.unwrap();
             states
                 .send(&msg::ComState::new(
                     k + 1,
@@ -169,7 +170,7 @@ fn the_pure_core_tick_allocates_nothing() {
         if k >= 10 {
             total += n;
         }
-        let com = core.reference().tracked().com.unwrap();
+        let com = TrackedReference::from(core.reference()).com.unwrap();
         state = Some(msg::ComState::new(k + 2, stamp + 5_000_000, 1, &com, 0.814));
     }
     assert_eq!(total, 0);

@@ -5,12 +5,12 @@
 mod common;
 
 use walkgen::controller;
+use walkgen::controller::initial_configuration;
 use walkgen::daemon::{CoreSettings, DaemonCore, Feedback, TickInputs};
-use walkgen::fake_robot::{FakeRobot, FakeRobotSettings, NoiseSettings};
+use walkgen::fake_robot::{FakeRobot, FakeRobotSettings, NoiseSettings, TrackedReference};
 use walkgen::msg;
 use walkgen::qp::SolverKind;
 use walkgen::robot::Robot;
-use walkgen::sim::runner::initial_configuration;
 
 struct Run {
     robot_stats: walkgen::fake_robot::FakeRobotStats,
@@ -72,7 +72,7 @@ fn closed_loop_pushed(
         {
             body.push(dv);
         }
-        let estimate = body.step(&r.tracked(), dt);
+        let estimate = body.step(&TrackedReference::from(&r), dt);
         state = msg::ComState::new(
             tick + 2,
             stamp + 5_000_000,

@@ -5,13 +5,13 @@
 //! and the robot never falls.
 
 use walkgen::controller;
+use walkgen::controller::initial_configuration;
 use walkgen::daemon::fault_injection::{FaultKind, FaultySolver, QpFaults};
 use walkgen::daemon::{CoreSettings, DaemonCore, TickInputs};
-use walkgen::fake_robot::{FakeRobot, FakeRobotSettings, FakeRobotStats};
+use walkgen::fake_robot::{FakeRobot, FakeRobotSettings, FakeRobotStats, TrackedReference};
 use walkgen::msg::{self, error_code};
 use walkgen::qp::{QpSolver, SolverKind};
 use walkgen::robot::Robot;
-use walkgen::sim::runner::initial_configuration;
 
 const TICK_NS: u64 = 5_000_000;
 
@@ -74,7 +74,7 @@ fn run(
         seen.phases.push(r.phase);
         seen.modes.push(core.mode());
         seen.last_errors.push(core.last_error());
-        let estimate = body.step(&r.tracked(), 0.005);
+        let estimate = body.step(&TrackedReference::from(&r), 0.005);
         state = msg::ComState::new(
             tick + 2,
             stamp + TICK_NS,
@@ -323,7 +323,7 @@ fn an_overrun_keeps_the_reference_continuous() {
             }
         }
         previous = Some(r);
-        let estimate = body.step(&r.tracked(), ticks as f64 * 0.005);
+        let estimate = body.step(&TrackedReference::from(&r), ticks as f64 * 0.005);
         state = msg::ComState::new(
             tick + 2,
             stamp + TICK_NS,

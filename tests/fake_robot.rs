@@ -2,6 +2,7 @@
 //! replans every MPC sample from the fake robot's noisy estimate, and the fake robot tracks
 //! the references with its CoP lag and checks them against its real soles.
 
+use walkgen::controller::initial_configuration;
 use walkgen::controller::{ComState, VelocityCommand, WalkingController};
 use walkgen::fake_robot::{
     FakeRobot, FakeRobotSettings, FakeRobotStats, TrackedReference, TrackedSupport,
@@ -9,7 +10,6 @@ use walkgen::fake_robot::{
 use walkgen::geometry::Vec2;
 use walkgen::qp::SolverKind;
 use walkgen::robot::Robot;
-use walkgen::sim::runner::initial_configuration;
 
 /// What a closed-loop run produced.
 struct Outcome {

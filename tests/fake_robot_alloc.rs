@@ -1,12 +1,12 @@
 //! The fake robot allocates nothing per step: a counting global allocator watches it track
 //! the references of a real walk (standing, single and double supports, touchdowns, a push).
 
+use walkgen::controller::initial_configuration;
 use walkgen::controller::{VelocityCommand, WalkingController};
 use walkgen::fake_robot::{FakeRobot, FakeRobotSettings, TrackedReference};
 use walkgen::geometry::Vec2;
 use walkgen::qp::SolverKind;
 use walkgen::robot::Robot;
-use walkgen::sim::runner::initial_configuration;
 
 mod alloc_counter;
 use alloc_counter::armed;

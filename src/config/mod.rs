@@ -7,10 +7,9 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::daemon::Feedback;
+use crate::daemon::DaemonSettings;
 use crate::fake_robot::{FakeRobotSettings, FakeRobotSettingsError};
 use crate::ipc::IpcSettings;
-use crate::qp::SolverKind;
 use crate::rt::RtSettings;
 
 /// A configuration error, naming the file and, when known, the key.
@@ -40,56 +39,6 @@ pub enum ConfigError {
         /// Names the dotted key and says what is wrong with its value.
         message: String,
     },
-}
-
-/// `[daemon]`: the pattern generator process.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct DaemonSettings {
-    /// Where the QP's initial state comes from: `"measured"` or `"model"`.
-    pub feedback: Feedback,
-    /// Replan at every 5 ms tick (true) or at every 100 ms MPC sample (false).
-    pub replan_every_tick: bool,
-    /// QP solver: `"active-set"` or `"clarabel"`.
-    pub solver: SolverKind,
-    /// Period of the `status` topic, ms.
-    pub status_period_ms: u64,
-    /// A measured CoM state older than this is not used; the QP starts from the plan's own
-    /// state until a fresh one arrives (the robot side restarting, a lost sample), ms.
-    pub state_stale_ms: u64,
-    /// Upper bound on the graceful stop after SIGINT/SIGTERM, s; past it the daemon exits
-    /// anyway (with status 1).
-    pub stop_timeout_s: f64,
-    /// Without a valid command for this long the robot is brought to a stop (it stands in
-    /// double support); walking resumes with the next valid command, ms.
-    pub command_timeout_ms: u64,
-    /// With `feedback = "measured"`: without a valid CoM state for this long the robot is
-    /// brought to a stop, ms. States are then taken whatever their distance to the model (it
-    /// has drifted meanwhile) until a replan from one succeeds.
-    pub state_timeout_ms: u64,
-    /// A CoM state farther than this from the model's prediction (position, horizontal) is
-    /// rejected, m.
-    pub state_max_jump_m: f64,
-    /// When every replan has failed for this long (the previous plan, shifted in time, is
-    /// published meanwhile), the robot is brought to a stop; ms, below the horizon.
-    pub qp_fault_stop_ms: u64,
-}
-
-impl Default for DaemonSettings {
-    fn default() -> Self {
-        Self {
-            feedback: Feedback::Measured,
-            replan_every_tick: true,
-            solver: SolverKind::ActiveSet,
-            status_period_ms: 100,
-            state_stale_ms: 20,
-            stop_timeout_s: 10.0,
-            command_timeout_ms: 500,
-            state_timeout_ms: 200,
-            state_max_jump_m: 0.05,
-            qp_fault_stop_ms: 200,
-        }
-    }
 }
 
 /// The whole file.
@@ -159,58 +108,7 @@ impl WalkgenConfig {
     /// Checks every range; on failure says which dotted key is wrong and why.
     pub fn validate(&self) -> Result<(), String> {
         let invalid = |key: &str, reason: String| Err(format!("key `{key}`: {reason}"));
-        let d = &self.daemon;
-        if !(1..=10_000).contains(&d.status_period_ms) {
-            return invalid(
-                "daemon.status_period_ms",
-                format!("must be in [1, 10000] ms, got {}", d.status_period_ms),
-            );
-        }
-        if !(1..=10_000).contains(&d.state_stale_ms) {
-            return invalid(
-                "daemon.state_stale_ms",
-                format!("must be in [1, 10000] ms, got {}", d.state_stale_ms),
-            );
-        }
-        if !d.stop_timeout_s.is_finite() || !(1.0..=600.0).contains(&d.stop_timeout_s) {
-            return invalid(
-                "daemon.stop_timeout_s",
-                format!(
-                    "must be in [1, 600] s (a stop takes a few steps), got {}",
-                    d.stop_timeout_s
-                ),
-            );
-        }
-        if !(10..=60_000).contains(&d.command_timeout_ms) {
-            return invalid(
-                "daemon.command_timeout_ms",
-                format!("must be in [10, 60000] ms, got {}", d.command_timeout_ms),
-            );
-        }
-        if d.state_timeout_ms < d.state_stale_ms || d.state_timeout_ms > 10_000 {
-            return invalid(
-                "daemon.state_timeout_ms",
-                format!(
-                    "must be in [daemon.state_stale_ms ({}), 10000] ms, got {}",
-                    d.state_stale_ms, d.state_timeout_ms
-                ),
-            );
-        }
-        if !d.state_max_jump_m.is_finite() || !(0.001..=1.0).contains(&d.state_max_jump_m) {
-            return invalid(
-                "daemon.state_max_jump_m",
-                format!("must be in [0.001, 1] m, got {}", d.state_max_jump_m),
-            );
-        }
-        if !(5..=1_000).contains(&d.qp_fault_stop_ms) {
-            return invalid(
-                "daemon.qp_fault_stop_ms",
-                format!(
-                    "must be in [5, 1000] ms (less than the horizon), got {}",
-                    d.qp_fault_stop_ms
-                ),
-            );
-        }
+        self.daemon.validate()?;
         if self.ipc.domain.is_empty() || self.ipc.domain.contains('/') {
             return invalid(
                 "ipc.domain",

@@ -9,8 +9,8 @@
 
 use serde::Deserialize;
 
-use crate::config::DaemonSettings;
-use crate::controller::{ComState, VelocityCommand, WalkingController};
+use super::settings::DaemonSettings;
+use crate::controller::{ComState, VelocityCommand, WalkingController, initial_configuration};
 use crate::gait::SupportPhase;
 use crate::geometry::{Pose2, Vec2};
 use crate::msg::{
@@ -21,7 +21,6 @@ use crate::msg::{
 };
 use crate::qp::{QpError, QpSolver};
 use crate::robot::{CommandLimits, CostWeights, Robot};
-use crate::sim::runner::initial_configuration;
 
 use super::command::{CommandCounters, CommandInput, CommandVerdict};
 use super::guard::CopGuard;

@@ -4,20 +4,17 @@
 //! and the CoM acceleration recomputed from it by (2.39), so that the published reference is
 //! still a LIPM state the tracker can realize. Allocation-free after construction.
 
-use crate::fake_robot::COP_TOLERANCE_M;
-use crate::geometry::{ConvexPolygon, HullScratch, Pose2, Vec2};
+use crate::geometry::{ConvexPolygon, Pose2, Vec2};
 use crate::model::GRAVITY_M_S2;
 use crate::msg::{FootReference, WalkingReference, foot};
 use crate::robot::{Foot, Robot};
+use crate::support::{COP_TOLERANCE_M, SupportPolygon};
 
 /// The CoP check of the daemon.
 #[derive(Debug, Clone)]
 pub struct CopGuard {
-    /// Each real sole in its foot frame (0: left, 1: right).
-    soles: [ConvexPolygon; 2],
-    polygon: ConvexPolygon,
-    points: Vec<Vec2>,
-    scratch: HullScratch,
+    /// The real soles (no safety margin).
+    support: SupportPolygon,
     com_height_m: f64,
 }
 
@@ -28,26 +25,15 @@ fn pose(f: &FootReference) -> Pose2 {
 impl CopGuard {
     /// The guard for `robot`'s soles (no safety margin).
     pub fn new(robot: &Robot) -> Self {
-        let soles = [Foot::Left, Foot::Right].map(|f| robot.sole.polygon(f, 0.0));
-        let corners = soles.iter().map(|s| s.vertices().len()).sum();
-        let mut points = Vec::with_capacity(corners);
-        points.extend(soles.iter().flat_map(|s| s.vertices().iter().copied()));
-        // The hull of the soles side by side reserves the polygon's storage once.
-        let polygon = ConvexPolygon::hull(&points).expect("two soles span an area");
-        let scratch = HullScratch::with_capacity(corners);
         Self {
-            soles,
-            polygon,
-            points,
-            scratch,
+            support: SupportPolygon::of_soles(robot, 0.0),
             com_height_m: robot.com_height_m,
         }
     }
 
     /// Signed distance of the reference's CoP to its support polygon (positive inside), m.
     pub fn margin_m(&mut self, r: &WalkingReference) -> f64 {
-        self.set_polygon(r);
-        self.polygon
+        self.set_polygon(r)
             .signed_distance(Vec2::new(r.cop_m[0], r.cop_m[1]))
     }
 
@@ -58,7 +44,7 @@ impl CopGuard {
         if self.margin_m(r) >= -COP_TOLERANCE_M {
             return false;
         }
-        let inside = self.polygon.closest_point(cop);
+        let inside = self.support.polygon().closest_point(cop);
         r.cop_m = [inside.x, inside.y];
         let g_h = GRAVITY_M_S2 / self.com_height_m;
         for axis in 0..2 {
@@ -67,26 +53,15 @@ impl CopGuard {
         true
     }
 
-    fn set_polygon(&mut self, r: &WalkingReference) {
+    /// The support polygon `r` names, world frame.
+    fn set_polygon(&mut self, r: &WalkingReference) -> &ConvexPolygon {
         let feet = [pose(&r.left_foot), pose(&r.right_foot)];
         let stance = match r.support {
-            foot::LEFT => Some(0),
-            foot::RIGHT => Some(1),
+            foot::LEFT => Some(Foot::Left),
+            foot::RIGHT => Some(Foot::Right),
             _ => None,
         };
-        if let Some(i) = stance {
-            self.polygon.set_to_world(&self.soles[i], &feet[i]);
-            return;
-        }
-        self.points.clear();
-        for (sole, frame) in self.soles.iter().zip(&feet) {
-            self.points
-                .extend(sole.vertices().iter().map(|v| frame.to_world(*v)));
-        }
-        if !self.polygon.set_hull(&self.points, &mut self.scratch) {
-            // Degenerate (cannot happen with two real soles): the left sole alone.
-            self.polygon.set_to_world(&self.soles[0], &feet[0]);
-        }
+        self.support.set(stance, &feet)
     }
 }
 

@@ -1,6 +1,6 @@
 //! `walkgen daemon`, the pattern generator as a service: [`core`] is the pure tick (inputs in,
 //! reference out) with its input policies [`command`] and [`state`] and the last check
-//! [`guard`]; [`cycle`] wraps it with the iceoryx2 ports and timing statistics, [`run`] is the
+//! [`guard`], and its settings [`settings`] (`[daemon]` of the configuration file); [`cycle`] wraps it with the iceoryx2 ports and timing statistics, [`run`] is the
 //! fixed-period loop with its start-up and shutdown, [`signals`] the SIGINT/SIGTERM handling,
 //! [`fault_injection`] the test-only solver faults of `walkgen daemon --fail-qp-solves`.
 
@@ -10,11 +10,13 @@ pub mod cycle;
 pub mod fault_injection;
 pub mod guard;
 pub mod run;
+pub mod settings;
 pub mod signals;
 pub mod state;
 
 pub use command::{CommandCounters, CommandVerdict};
 pub use core::{CoreCounters, CoreSettings, DaemonCore, Feedback, TickInputs};
 pub use cycle::{DaemonCycle, DaemonPorts};
-pub use run::{DaemonExit, DaemonReport, percentiles_us, run};
+pub use run::{DaemonExit, DaemonReport, run};
+pub use settings::DaemonSettings;
 pub use state::{StateCounters, StateVerdict};

@@ -8,9 +8,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::WalkgenConfig;
 use crate::ipc::Ipc;
+use crate::report::{self, PercentilesUs};
 use crate::robot::Robot;
-use crate::rt::{self, LatencyHistogram, PeriodicSchedule, monotonic_now_ns, sleep_until_ns};
-use crate::sim::summary::Percentiles;
+use crate::rt::{self, PeriodicSchedule, monotonic_now_ns, sleep_until_ns};
 
 use super::command::CommandCounters;
 use super::core::{CoreSettings, DaemonCore, Feedback};
@@ -29,22 +29,6 @@ pub enum DaemonExit {
     Stopped,
     /// The stop did not complete within `daemon.stop_timeout_s`.
     StopTimedOut,
-}
-
-/// p50 / p99 / max of a histogram in µs, as reports write them (zeros when empty).
-pub fn percentiles_us(h: &LatencyHistogram) -> Percentiles {
-    h.summary().map_or(
-        Percentiles {
-            p50: 0.0,
-            p99: 0.0,
-            max: 0.0,
-        },
-        |p| Percentiles {
-            p50: p.p50_ns as f64 * 1e-3,
-            p99: p.p99_ns as f64 * 1e-3,
-            max: p.max_ns as f64 * 1e-3,
-        },
-    )
 }
 
 /// The daemon's report (`--report FILE`, JSON), written at exit.
@@ -73,11 +57,11 @@ pub struct DaemonReport {
     /// iceoryx2 send/receive failures.
     pub ipc_errors: u64,
     /// Wake-up lateness.
-    pub tick_lateness_us: Percentiles,
+    pub tick_lateness_us: PercentilesUs,
     /// Whole-tick CPU time (read, replan, interpolate, publish).
-    pub tick_time_us: Percentiles,
+    pub tick_time_us: PercentilesUs,
     /// QP solve time.
-    pub solve_us: Percentiles,
+    pub solve_us: PercentilesUs,
     /// Real-time setup, one line per step.
     pub rt_setup: Vec<String>,
     /// `"stopped"` or `"stop-timed-out"`.
@@ -185,9 +169,9 @@ pub fn run(
             fault_stops: core.fault_stops,
             steps: core.steps,
             ipc_errors: edge.ipc_errors,
-            tick_lateness_us: percentiles_us(&t.lateness),
-            tick_time_us: percentiles_us(&t.tick_time),
-            solve_us: percentiles_us(&t.solve),
+            tick_lateness_us: PercentilesUs::of_histogram(&t.lateness),
+            tick_time_us: PercentilesUs::of_histogram(&t.tick_time),
+            solve_us: PercentilesUs::of_histogram(&t.solve),
             rt_setup: rt::RtStep::ALL
                 .iter()
                 .map(|&s| format!("{}: {:?}", s.name(), outcome.step(s)))
@@ -198,7 +182,7 @@ pub fn run(
             }
             .into(),
         };
-        crate::sim::output::write_json_report(path, &report)?;
+        report::write_json(path, &report)?;
     }
     Ok(exit)
 }

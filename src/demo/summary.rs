@@ -5,8 +5,9 @@ use serde::Serialize;
 
 use crate::daemon::DaemonReport;
 use crate::fake_robot::process::FakeRobotReport;
+use crate::report::PercentilesUs as Timing;
 use crate::robot::Robot;
-use crate::sim::summary::{Percentiles as Timing, Summary};
+use crate::sim::summary::Summary;
 use crate::sim::{Scenario, SimResult};
 
 use super::recorder::Recorder;

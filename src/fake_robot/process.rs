@@ -11,17 +11,17 @@ use std::time::Duration;
 use serde::{Deserialize, Serialize};
 
 use crate::config::WalkgenConfig;
-use crate::daemon::percentiles_us;
+use crate::controller::{ComState, initial_configuration};
 use crate::daemon::signals;
 use crate::geometry::Vec2;
 use crate::ipc::Ipc;
+use crate::model::AxisState;
 use crate::msg::{self, COM_STATE_FALLEN, COM_STATE_VALID, MESSAGE_VERSION, WalkingReference};
+use crate::report::{self, PercentilesUs};
 use crate::robot::Robot;
 use crate::rt::{LatencyHistogram, monotonic_now_ns};
-use crate::sim::runner::initial_configuration;
-use crate::sim::summary::Percentiles;
 
-use super::FakeRobot;
+use super::{FakeRobot, TrackedReference, TrackedSupport};
 
 /// How long a starting fake robot waits for a running daemon's newest reference.
 const RESYNC_WAIT: Duration = Duration::from_millis(300);
@@ -31,6 +31,35 @@ const IDLE_PUBLISH: Duration = Duration::from_millis(100);
 /// ... once no reference came for this long (a daemon that merely stalls gets no extra
 /// states).
 const IDLE_AFTER: Duration = Duration::from_millis(250);
+
+/// What a tracker must realize of a wire reference: the CoP, the feet, the support and the
+/// CoM state.
+impl From<&WalkingReference> for TrackedReference {
+    fn from(r: &WalkingReference) -> Self {
+        let (left, right) = r.feet();
+        let support = match (r.phase, msg::convert::foot_from_code(r.support)) {
+            (msg::phase::SINGLE, Some(f)) => TrackedSupport::single(f),
+            _ => TrackedSupport::Double,
+        };
+        let axis = |i: usize| {
+            AxisState::new(
+                r.com_position_m[i],
+                r.com_velocity_m_s[i],
+                r.com_acceleration_m_s2[i],
+            )
+        };
+        TrackedReference {
+            cop_m: Vec2::new(r.cop_m[0], r.cop_m[1]),
+            left,
+            right,
+            support,
+            com: Some(ComState {
+                x: axis(0),
+                y: axis(1),
+            }),
+        }
+    }
+}
 
 /// The report of a fake-robot run (`--report FILE`, JSON).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -63,9 +92,9 @@ pub struct FakeRobotReport {
     pub min_cop_margin_m: f64,
     /// From publishing a state to receiving the reference computed from it, µs (includes
     /// the wait for the daemon's next tick).
-    pub ipc_latency_us: Percentiles,
+    pub ipc_latency_us: PercentilesUs,
     /// From the daemon's tick wake-up to receiving its reference, µs.
-    pub reference_delivery_us: Percentiles,
+    pub reference_delivery_us: PercentilesUs,
     /// Final true CoM position (x, y), m.
     pub final_com_m: [f64; 2],
 }
@@ -91,7 +120,7 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         && let Some(r) = references.latest().map_err(|e| e.to_string())?
         && r.version == MESSAGE_VERSION
     {
-        com0 = r.tracked().com.unwrap_or(half_sitting);
+        com0 = TrackedReference::from(&r).com.unwrap_or(half_sitting);
         last_tick = Some(r.tick);
         last_stamp_ns = r.stamp_ns;
         tracing::info!(
@@ -181,7 +210,7 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
                 gaps += 1;
             }
             last_tick = Some(r.tick);
-            let estimate = body.step(&r.tracked(), ticks as f64 * tick_s);
+            let estimate = body.step(&TrackedReference::from(r), ticks as f64 * tick_s);
             last_estimate = estimate.com;
             let fallen = body.stats().fallen;
             if fallen && !was_fallen {
@@ -221,8 +250,8 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         reference_gaps: gaps,
         bad_versions,
         min_cop_margin_m: s.min_cop_margin_m,
-        ipc_latency_us: percentiles_us(&latency),
-        reference_delivery_us: percentiles_us(&delivery),
+        ipc_latency_us: PercentilesUs::of_histogram(&latency),
+        reference_delivery_us: PercentilesUs::of_histogram(&delivery),
         final_com_m: [truth.x[0], truth.y[0]],
     };
     tracing::info!(
@@ -232,7 +261,7 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         "walkgen fake-robot stopped"
     );
     if let Some(path) = report {
-        crate::sim::output::write_json_report(path, &out)?;
+        report::write_json(path, &out)?;
     }
     Ok(out)
 }

@@ -1,7 +1,7 @@
 //! Conversions between the wire messages and the core types of the controller. Kept apart from
 //! the layouts so that `mod.rs` reads as the contract it is.
 
-use crate::controller::{self, FootState, Reference};
+use crate::controller::{self, FootState, PlannedStep, Reference};
 use crate::gait::SupportPhase;
 use crate::geometry::Pose2;
 use crate::model::AxisState;
@@ -82,17 +82,6 @@ impl ComState {
             ),
         }
     }
-}
-
-/// A footstep of the plan as the controller knows it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlannedStep {
-    /// The foot that lands.
-    pub foot: Foot,
-    /// Where it lands.
-    pub pose: Pose2,
-    /// Time from now to the touchdown, s.
-    pub touchdown_in_s: f64,
 }
 
 fn foot_reference(f: &FootState) -> FootReference {
@@ -187,33 +176,5 @@ impl WalkingReference {
     /// Left and right foot as the controller's types.
     pub fn feet(&self) -> (FootState, FootState) {
         (foot_state(&self.left_foot), foot_state(&self.right_foot))
-    }
-
-    /// What a tracker must realize: the CoP, the feet and the support.
-    pub fn tracked(&self) -> crate::fake_robot::TrackedReference {
-        use crate::fake_robot::TrackedSupport;
-        let (left, right) = self.feet();
-        let support = match (self.phase, foot_from_code(self.support)) {
-            (phase::SINGLE, Some(f)) => TrackedSupport::single(f),
-            _ => TrackedSupport::Double,
-        };
-        crate::fake_robot::TrackedReference {
-            cop_m: crate::geometry::Vec2::new(self.cop_m[0], self.cop_m[1]),
-            left,
-            right,
-            support,
-            com: Some(controller::ComState {
-                x: AxisState::new(
-                    self.com_position_m[0],
-                    self.com_velocity_m_s[0],
-                    self.com_acceleration_m_s2[0],
-                ),
-                y: AxisState::new(
-                    self.com_position_m[1],
-                    self.com_velocity_m_s[1],
-                    self.com_acceleration_m_s2[1],
-                ),
-            }),
-        }
     }
 }

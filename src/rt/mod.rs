@@ -54,7 +54,7 @@ pub use setup::{
     RtSettings, RtSettingsError, RtSetupOutcome, RtSetupWarning, RtStep, StepKind, StepOutcome,
     apply,
 };
-pub use stats::{LatencyHistogram, Percentiles, STATUS_WINDOW_LEN, SlidingWindow};
+pub use stats::{LatencyHistogram, Percentiles, STATUS_WINDOW_LEN, SlidingWindow, nearest_rank};
 
 use std::fmt;
 

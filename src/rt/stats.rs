@@ -42,7 +42,7 @@ impl fmt::Display for Percentiles {
 }
 
 /// 1-based nearest rank of the `percent`-th percentile of `n >= 1` samples.
-fn nearest_rank(n: usize, percent: usize) -> usize {
+pub fn nearest_rank(n: usize, percent: usize) -> usize {
     (percent * n).div_ceil(100).clamp(1, n)
 }
 

@@ -96,13 +96,6 @@ pub fn footsteps_csv(steps: &[FootstepRecord]) -> String {
     s
 }
 
-/// Writes `value` as pretty JSON to `path` (the reports of the live processes).
-pub fn write_json_report(path: &Path, value: &impl serde::Serialize) -> Result<(), String> {
-    let text = serde_json::to_string_pretty(value).map_err(|e| e.to_string())?;
-    std::fs::write(path, text + "\n")
-        .map_err(|e| format!("{}: cannot write the report: {e}", path.display()))
-}
-
 /// Writes the CSV files and the summary into `dir` (created if needed).
 pub fn write_run(
     dir: &Path,

@@ -12,7 +12,7 @@
 
 use std::time::Instant;
 
-use crate::controller::{ComState, Reference, WalkingController};
+use crate::controller::{ComState, Reference, WalkingController, initial_configuration};
 use crate::fake_robot::{CAPTURE_TOLERANCE_M, SupportGeometry, TrackedSupport};
 use crate::gait::SupportPhase;
 use crate::geometry::{ConvexPolygon, Pose2, Vec2};
@@ -20,6 +20,7 @@ use nalgebra::DVector;
 
 use crate::qp::{QpError, QpProblem, QpSolver, SolveReport};
 use crate::robot::{CostWeights, Foot, Robot};
+use crate::support::SupportPolygon;
 
 use super::plant::LipmPlant;
 use super::record::{FootPose, FootstepRecord, HorizonMean, SupportLabel, TrajectoryRow};
@@ -73,15 +74,6 @@ impl QpSolver for Timed<'_> {
     }
 }
 
-/// The initial standing configuration of `robot`: feet at `(0, +-d/2)`, CoM above its
-/// half-sitting position, at rest.
-pub fn initial_configuration(robot: &Robot) -> (ComState, Pose2, Pose2) {
-    let l = robot.half_sitting_foot_m(Foot::Left);
-    let r = robot.half_sitting_foot_m(Foot::Right);
-    let com = ComState::at_rest(robot.half_sitting_com_m[0], robot.half_sitting_com_m[1]);
-    (com, Pose2::new(l.x, l.y, 0.0), Pose2::new(r.x, r.y, 0.0))
-}
-
 /// Runs `scenario` on `robot`; `progress` is called once per simulated second with the
 /// simulated time and the duration.
 pub fn run(
@@ -108,6 +100,7 @@ pub fn run(
     let per_sample = ctrl.ticks_per_sample();
     let ticks_per_second = (1.0 / dt).round() as u64;
     let h = robot.com_height_m;
+    let mut cop_support = SupportPolygon::of_soles(robot, robot.cop_margin_m);
 
     let mut result = SimResult {
         rows: Vec::with_capacity(total_ticks as usize + 1),
@@ -168,7 +161,7 @@ pub fn run(
         );
         if tick % per_sample == 0 {
             let landed_support = touchdown.map(|td| td.foot.other());
-            let region = sample_region(robot, &reference, landed_support, &before);
+            let region = sample_region(&mut cop_support, &reference, landed_support, &before);
             result.min_cop_margin_m = result.min_cop_margin_m.min(region.signed_distance(cop));
         }
         result
@@ -197,37 +190,24 @@ pub fn run(
     result
 }
 
-/// The constraint polygon of an MPC sample (2.5.1): the shrunk sole of the support foot in
-/// single support (at a touchdown tick, of the foot that carried the step), the shrunk hull of
-/// both soles when standing.
-fn sample_region(
-    robot: &Robot,
+/// The constraint polygon of an MPC sample (2.5.1) in `support` (the shrunk soles): the sole
+/// of the support foot in single support (at a touchdown tick, of the foot that carried the
+/// step, at its pose before), the hull of both soles when standing.
+fn sample_region<'a>(
+    support: &'a mut SupportPolygon,
     reference: &Reference,
     landed_support: Option<Foot>,
     poses_before: &[Pose2; 2],
-) -> ConvexPolygon {
-    let margin = robot.cop_margin_m;
-    let sole = |foot: Foot, pose: &Pose2| robot.sole.polygon(foot, margin).to_world(pose);
-    if let Some(support) = landed_support {
-        let pose = match support {
-            Foot::Left => poses_before[0],
-            Foot::Right => poses_before[1],
-        };
-        return sole(support, &pose);
+) -> &'a ConvexPolygon {
+    if landed_support.is_some() {
+        return support.set(landed_support, poses_before);
     }
+    let feet = [reference.left.pose, reference.right.pose];
     match reference.phase {
-        SupportPhase::Single { support, .. } | SupportPhase::Double { support, .. } => {
-            let pose = match support {
-                Foot::Left => reference.left.pose,
-                Foot::Right => reference.right.pose,
-            };
-            sole(support, &pose)
+        SupportPhase::Single { support: foot, .. } | SupportPhase::Double { support: foot, .. } => {
+            support.set(Some(foot), &feet)
         }
-        SupportPhase::Standing | SupportPhase::Starting { .. } => {
-            let mut pts = sole(Foot::Left, &reference.left.pose).vertices().to_vec();
-            pts.extend(sole(Foot::Right, &reference.right.pose).vertices());
-            ConvexPolygon::hull(&pts).unwrap_or_else(|| sole(Foot::Left, &reference.left.pose))
-        }
+        SupportPhase::Standing | SupportPhase::Starting { .. } => support.set(None, &feet),
     }
 }
 

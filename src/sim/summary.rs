@@ -5,39 +5,8 @@ use serde::Serialize;
 
 use super::record::SupportLabel;
 use super::runner::SimResult;
+use crate::report::PercentilesUs;
 use crate::robot::{CostWeights, Robot};
-
-/// p50 / p99 / max of a sample, microseconds.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
-pub struct Percentiles {
-    /// Median.
-    pub p50: f64,
-    /// 99th percentile (nearest rank).
-    pub p99: f64,
-    /// Maximum.
-    pub max: f64,
-}
-
-impl Percentiles {
-    /// Percentiles of `values` (zeros when empty).
-    pub fn of(values: &[f64]) -> Self {
-        if values.is_empty() {
-            return Self {
-                p50: 0.0,
-                p99: 0.0,
-                max: 0.0,
-            };
-        }
-        let mut v = values.to_vec();
-        v.sort_by(f64::total_cmp);
-        let rank = |q: f64| v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1];
-        Self {
-            p50: rank(0.5),
-            p99: rank(0.99),
-            max: v[v.len() - 1],
-        }
-    }
-}
 
 /// The robot figures used in the run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -90,7 +59,7 @@ pub struct Summary {
     /// Solver used.
     pub solver: String,
     /// QP solve times, microseconds.
-    pub solve_us: Percentiles,
+    pub solve_us: PercentilesUs,
     /// Number of replans solved.
     pub replans: usize,
     /// Replans handed to the fallback solver (Clarabel) because the primary failed.
@@ -145,7 +114,7 @@ impl Summary {
             fell_at_s: r.fell_at_s,
             min_capture_margin_m: r.min_capture_margin_m,
             solver: solver.to_string(),
-            solve_us: Percentiles::of(&r.solve_us),
+            solve_us: PercentilesUs::of(&r.solve_us),
             replans: r.solve_us.len(),
             fallbacks: r.fallbacks,
             push_response: None,
@@ -159,17 +128,5 @@ impl Summary {
             weights: r.weights,
             final_state,
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn nearest_rank_percentiles() {
-        let v: Vec<f64> = (1..=100).map(f64::from).collect();
-        let p = Percentiles::of(&v);
-        assert_eq!((p.p50, p.p99, p.max), (50.0, 99.0, 100.0));
     }
 }

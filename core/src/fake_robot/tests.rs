@@ -10,7 +10,7 @@ const DT: f64 = 0.005;
 fn hrp2() -> Robot {
     Robot::load(std::path::Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/robots/hrp2.toml"
+        "/../robots/hrp2.toml"
     )))
     .expect("robot loads")
 }

@@ -11,7 +11,6 @@
 use crate::gait::{Gait, GaitEvent, GaitPreview, GaitTicks, SupportPhase};
 use crate::geometry::{Pose2, Vec2, rotate};
 use crate::lmpc::{self, Lmpc, LmpcInput, LmpcPlan, LmpcQp, SwingInAir};
-use crate::msg::convert::PlannedStep;
 
 use crate::model::{AxisState, LipmPreview, cop, hold_cop, integrate};
 use crate::orientation::{
@@ -135,6 +134,17 @@ pub struct Touchdown {
     pub final_step: bool,
 }
 
+/// A footstep of the plan in force, as [`WalkingController::planned_footsteps`] gives it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannedStep {
+    /// The foot that lands.
+    pub foot: Foot,
+    /// Where it lands.
+    pub pose: Pose2,
+    /// Time from now to the touchdown, s.
+    pub touchdown_in_s: f64,
+}
+
 /// The plan in force: the jerks and steps of the last successful replan. Its storage is sized
 /// at construction and rewritten by each replan.
 #[derive(Debug, Clone)]
@@ -222,6 +232,15 @@ impl ReplanBuffers {
             velocity_ref: Vec::with_capacity(horizon),
         }
     }
+}
+
+/// The initial standing configuration of `robot`: feet at `(0, +-d/2)`, CoM above its
+/// half-sitting position, at rest.
+pub fn initial_configuration(robot: &Robot) -> (ComState, Pose2, Pose2) {
+    let l = robot.half_sitting_foot_m(Foot::Left);
+    let r = robot.half_sitting_foot_m(Foot::Right);
+    let com = ComState::at_rest(robot.half_sitting_com_m[0], robot.half_sitting_com_m[1]);
+    (com, Pose2::new(l.x, l.y, 0.0), Pose2::new(r.x, r.y, 0.0))
 }
 
 /// The walking controller.

@@ -5,7 +5,7 @@ use serde::Deserialize;
 use super::{ActiveSetSettings, ActiveSetSolver, ClarabelSolver, FallbackSolver, QpSolver};
 
 /// Which QP solver the LMPC uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SolverKind {
     /// The warm-started dual active-set solver, falling back to Clarabel for a QP it cannot

@@ -15,10 +15,11 @@ mod assemble;
 use nalgebra::{DMatrix, DVector};
 
 use crate::gait::{Anchor, GaitPreview, SampleSupport};
-use crate::geometry::{ConvexPolygon, HullScratch, Pose2, Vec2, rotate};
+use crate::geometry::{ConvexPolygon, Pose2, Vec2, rotate};
 use crate::model::{AxisState, LipmPreview};
 use crate::qp::{QpError, QpProblem, QpSolver, SolveReport};
 use crate::robot::{CostWeights, Foot, Robot, SoleGeometry};
+use crate::support::SupportPolygon;
 
 /// The parts of the robot description the QP needs, prepared once.
 #[derive(Debug, Clone, PartialEq)]
@@ -157,12 +158,9 @@ pub struct LmpcQp {
     /// The support region at the replan, where the first interval starts.
     pub region_now: Region,
     /// The polygon of [`RegionShape::Standing`] in this QP (world frame).
-    standing: ConvexPolygon,
+    standing: SupportPolygon,
     /// The solution of the last [`LmpcQp::solve`].
     solution: DVector<f64>,
-    /// Intermediates of the hull of the standing polygon.
-    hull_points: Vec<Vec2>,
-    hull: HullScratch,
     /// Intermediates of the cost.
     cost: assemble::CostScratch,
     /// Intermediates of the CoP rows between supports.
@@ -202,12 +200,6 @@ impl LmpcQp {
         steps: usize,
     ) -> Self {
         let empty = |len: usize| DVector::from_vec(Vec::with_capacity(len));
-        let corners: Vec<Vec2> = lmpc
-            .soles
-            .iter()
-            .flat_map(|s| s.vertices())
-            .copied()
-            .collect();
         Self {
             problem: QpProblem {
                 hessian: DMatrix::from_vec(0, 0, Vec::with_capacity(variables * variables)),
@@ -229,11 +221,8 @@ impl LmpcQp {
                 shape: RegionShape::Standing,
                 reference_local_m: Vec2::zeros(),
             },
-            // Any hull of 8 corners: `hull` sizes its storage for all of them.
-            standing: ConvexPolygon::hull(&corners).unwrap_or_else(|| lmpc.soles[0].clone()),
+            standing: SupportPolygon::new(lmpc.soles.clone()),
             solution: empty(variables),
-            hull_points: Vec::with_capacity(8),
-            hull: HullScratch::with_capacity(8),
             cost: assemble::CostScratch::new(horizon_samples),
             transfer: assemble::TransferScratch::new(horizon_samples),
         }
@@ -327,7 +316,7 @@ impl Lmpc {
         if input.gait.now == SampleSupport::DoubleKnown
             || input.gait.samples.contains(&SampleSupport::DoubleKnown)
         {
-            self.standing_polygon(input, qp);
+            qp.standing.set(None, &[input.left, input.right]);
         }
         qp.region_now = self.region(&input.gait.now, input, &qp.step_anchors);
         qp.regions.clear();
@@ -349,19 +338,6 @@ impl Lmpc {
             position_m: anchor_position(a, x, n, m),
             yaw_rad: a.yaw_rad,
         }));
-    }
-
-    /// The hull of both shrunk soles on the ground now, world frame, into `qp.standing`.
-    fn standing_polygon(&self, input: &LmpcInput, qp: &mut LmpcQp) {
-        let pts = &mut qp.hull_points;
-        pts.clear();
-        for (foot, pose) in [(Foot::Left, &input.left), (Foot::Right, &input.right)] {
-            let sole = &self.soles[foot.index()];
-            pts.extend(sole.vertices().iter().map(|v| pose.to_world(*v)));
-        }
-        if !qp.standing.set_hull(pts, &mut qp.hull) {
-            qp.standing.set_to_world(&self.soles[0], &input.left);
-        }
     }
 
     fn resolve_known(input: &LmpcInput, foot: Foot) -> ResolvedAnchor {

@@ -69,6 +69,7 @@ pub(super) fn problem(lmpc: &Lmpc, input: &LmpcInput, qp: &mut LmpcQp) {
         transfer,
         ..
     } = qp;
+    let standing = standing.polygon();
     zeroed_matrix(&mut problem.hessian, 2 * block, 2 * block);
     zeroed_vector(&mut problem.gradient, 2 * block);
     cost(lmpc, input, m, regions, scratch, problem);
