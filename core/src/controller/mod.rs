@@ -1,0 +1,336 @@
+//! The receding-horizon walking controller: a pure state machine over control ticks. At a
+//! replan it previews the gait and the orientations, builds and solves the LMPC from the given
+//! CoM state, and re-aims the swing foot; at every tick it interpolates the plan (CoM from the
+//! jerks, CoP from (2.39), feet from their polynomials). It never reads a clock: the caller
+//! passes the tick.
+//!
+//! After [`WalkingController::new`], a tick (`advance`, `replan`, `reference`) allocates
+//! nothing: every buffer of a replan is sized at construction from the horizon and
+//! [`crate::lmpc::qp_size_bounds`], and rewritten in place (`tests/controller_alloc.rs`).
+//!
+//! Files: this one holds the controller and its per-tick interpolation; `replan.rs` the steps
+//! of one replan; `plan.rs` the plan in force and the replan buffers; `types.rs` the value
+//! types of its interface.
+
+mod plan;
+mod replan;
+mod types;
+
+pub use types::{
+    COMMAND_EPSILON, ComState, FootState, PlannedStep, Reference, ReplanInfo, Touchdown,
+    VelocityCommand,
+};
+
+use crate::gait::{Gait, GaitEvent, GaitTicks, SupportPhase};
+use crate::geometry::{Pose2, Vec2};
+use crate::lmpc::{self, Lmpc, LmpcQp};
+use crate::model::{LipmPreview, cop, hold_cop, integrate};
+use crate::orientation::{OrientationLimits, TrunkYawProfile};
+use crate::robot::{CostWeights, Foot, Robot};
+use crate::swing::SwingTrajectory;
+
+use plan::{ActivePlan, ReplanBuffers};
+
+/// The initial standing configuration of `robot`: feet at `(0, +-d/2)`, CoM above its
+/// half-sitting position, at rest.
+pub fn initial_configuration(robot: &Robot) -> (ComState, Pose2, Pose2) {
+    let l = robot.half_sitting_foot_m(Foot::Left);
+    let r = robot.half_sitting_foot_m(Foot::Right);
+    let com = ComState::at_rest(robot.half_sitting_com_m[0], robot.half_sitting_com_m[1]);
+    (com, Pose2::new(l.x, l.y, 0.0), Pose2::new(r.x, r.y, 0.0))
+}
+
+/// The walking controller.
+#[derive(Debug, Clone)]
+pub struct WalkingController {
+    lmpc: Lmpc,
+    weights: CostWeights,
+    models: Vec<LipmPreview>,
+    gait: Gait,
+    ticks: GaitTicks,
+    tick_s: f64,
+    horizon: usize,
+    com_height_m: f64,
+    swing_height_m: f64,
+    freeze_ticks: u64,
+    limits: OrientationLimits,
+    feet: [Pose2; 2],
+    swing: Option<SwingTrajectory>,
+    landing_target: Option<Pose2>,
+    trunk: TrunkYawProfile,
+    trunk_tick: u64,
+    plan: ActivePlan,
+    initial_com: ComState,
+    buffers: ReplanBuffers,
+    /// The QP of the last replan, and its solution.
+    qp: LmpcQp,
+}
+
+impl WalkingController {
+    /// A controller standing on `left` and `right` with the CoM in `com`.
+    pub fn new(
+        robot: &Robot,
+        weights: CostWeights,
+        com: ComState,
+        left: Pose2,
+        right: Pose2,
+    ) -> Self {
+        let timing = &robot.timing;
+        let ticks = GaitTicks::from_timing(timing);
+        let tick_s = timing.control_period_s;
+        let models = (1..=ticks.per_sample)
+            .map(|first| {
+                LipmPreview::new(
+                    robot.com_height_m,
+                    timing.sample_period_s,
+                    timing.horizon_samples,
+                    first as f64 * tick_s,
+                )
+            })
+            .collect();
+        let trunk_yaw = 0.5 * (left.yaw_rad + right.yaw_rad);
+        let horizon = timing.horizon_samples;
+        let steps = lmpc::max_previewed_steps(robot, horizon);
+        let lmpc = Lmpc::new(robot);
+        let qp = LmpcQp::with_capacity(&lmpc, horizon, lmpc::qp_size_bounds(robot, horizon), steps);
+        Self {
+            lmpc,
+            weights,
+            models,
+            gait: Gait::standing(ticks),
+            ticks,
+            tick_s,
+            horizon,
+            com_height_m: robot.com_height_m,
+            swing_height_m: robot.swing_height_m,
+            freeze_ticks: (timing.footstep_freeze_s / tick_s).round() as u64,
+            limits: OrientationLimits {
+                hip_yaw: robot.hip_yaw,
+                feet_angle: robot.feet_angle(),
+                step_period_s: ticks.step_period() as f64 * tick_s,
+                min_ramp_s: timing.sample_period_s,
+            },
+            feet: [left, right],
+            swing: None,
+            landing_target: None,
+            trunk: TrunkYawProfile::constant(trunk_yaw, 0.0),
+            trunk_tick: 0,
+            plan: ActivePlan::with_capacity(horizon, steps),
+            initial_com: com,
+            buffers: ReplanBuffers::with_capacity(horizon, steps),
+            qp,
+        }
+    }
+
+    /// Ticks per MPC sample.
+    pub fn ticks_per_sample(&self) -> u64 {
+        self.ticks.per_sample
+    }
+
+    /// The footsteps of the active plan with their feet and touchdown times counted from
+    /// `tick` (control period `tick_s`), soonest first: the plan's first footstep lands at the
+    /// touchdown the plan was made for, the next ones alternate feet at the gait's step
+    /// period.
+    pub fn planned_footsteps(
+        &self,
+        tick: u64,
+        tick_s: f64,
+    ) -> impl Iterator<Item = PlannedStep> + '_ {
+        let steps: &[Pose2] = match (self.gait.phase(), self.plan.first_landing) {
+            (SupportPhase::Standing, _) | (_, None) => &[],
+            _ => self.planned_steps(),
+        };
+        let (first_foot, first_land) = self.plan.first_landing.unwrap_or((Foot::Left, tick));
+        let period = self.ticks.step_period().max(1);
+        // Steps of a plan older than the last touchdown (a replan failed or was not due) have
+        // partly landed already: those are left out.
+        let landed = self.steps_landed_since_plan(tick);
+        steps
+            .iter()
+            .enumerate()
+            .skip(landed)
+            .map(move |(j, pose)| PlannedStep {
+                foot: if j % 2 == 0 {
+                    first_foot
+                } else {
+                    first_foot.other()
+                },
+                pose: *pose,
+                touchdown_in_s: (first_land + j as u64 * period).saturating_sub(tick) as f64
+                    * tick_s,
+            })
+    }
+
+    /// The support phase after the last [`Self::advance`].
+    pub fn phase(&self) -> SupportPhase {
+        self.gait.phase()
+    }
+
+    /// The footsteps of the plan in force (world frame), in time order: the landings of the
+    /// last successful replan. Empty before the first one.
+    pub fn planned_steps(&self) -> &[Pose2] {
+        &self.plan.plan.steps
+    }
+
+    /// Pose of `foot` on the ground (its lift-off pose while it swings).
+    pub fn foot_pose(&self, foot: Foot) -> Pose2 {
+        self.feet[foot.index()]
+    }
+
+    /// Advances the gait to `tick` (call once per tick, in order, before `replan` and
+    /// `reference` of that tick). Returns the touchdown that happened at this tick, if any.
+    pub fn advance(&mut self, tick: u64) -> Option<Touchdown> {
+        match self.gait.advance(tick)? {
+            GaitEvent::Lift { foot } => {
+                let from = self.feet[foot.index()];
+                // Without a replan since the last touchdown, the plan in force (shifted in
+                // time) still says where this step lands.
+                let stale_target = self
+                    .plan
+                    .plan
+                    .steps
+                    .get(self.steps_landed_since_plan(tick))
+                    .filter(|_| self.plan.valid);
+                let target = self
+                    .landing_target
+                    .or(stale_target.copied())
+                    .unwrap_or(from);
+                self.landing_target = Some(target);
+                let (lift_tick, land_tick) = match self.gait.phase() {
+                    SupportPhase::Single {
+                        lift_tick,
+                        land_tick,
+                        ..
+                    } => (lift_tick, land_tick),
+                    _ => (tick, tick + self.ticks.single_support),
+                };
+                self.swing = Some(SwingTrajectory::lift(
+                    lift_tick,
+                    land_tick,
+                    (from.position_m.x, from.position_m.y, from.yaw_rad),
+                    (target.position_m.x, target.position_m.y, target.yaw_rad),
+                    self.tick_s,
+                ));
+                None
+            }
+            GaitEvent::Land { foot, final_step } => {
+                let pose = self
+                    .landing_target
+                    .take()
+                    .unwrap_or(self.feet[foot.index()]);
+                self.feet[foot.index()] = pose;
+                self.swing = None;
+                Some(Touchdown {
+                    foot,
+                    pose,
+                    final_step,
+                })
+            }
+        }
+    }
+
+    /// How many footsteps of the plan in force have landed by `tick` (more than 0 only when
+    /// the plan is older than a touchdown: a replan failed or was not due).
+    fn steps_landed_since_plan(&self, tick: u64) -> usize {
+        match self.plan.first_landing {
+            Some((_, first_land)) if tick >= first_land => {
+                ((tick - first_land) / self.ticks.step_period().max(1) + 1) as usize
+            }
+            _ => 0,
+        }
+    }
+
+    /// The foot currently in the air, if any.
+    fn swinging_foot(&self) -> Option<Foot> {
+        match self.gait.phase() {
+            SupportPhase::Single { support, .. } => Some(support.other()),
+            _ => None,
+        }
+    }
+
+    /// The CoM state the plan in force predicts at `tick` (the initial state before the first
+    /// plan): the model state of the daemon's `feedback = "model"`.
+    pub fn planned_com(&self, tick: u64) -> ComState {
+        self.plan_state(tick).0
+    }
+
+    /// True when `tick` lies past the horizon of the plan in force (never before the first
+    /// plan: the initial standing state needs none).
+    pub fn plan_expired(&self, tick: u64) -> bool {
+        let p = &self.plan;
+        p.valid
+            && tick.saturating_sub(p.start_tick)
+                > p.first_ticks + (self.horizon as u64 - 1) * self.ticks.per_sample
+    }
+
+    /// CoM state and jerk of the plan at `tick`.
+    fn plan_state(&self, tick: u64) -> (ComState, Vec2) {
+        let p = &self.plan;
+        if !p.valid {
+            return (self.initial_com, Vec2::zeros());
+        }
+        let elapsed = tick.saturating_sub(p.start_tick);
+        let per = self.ticks.per_sample;
+        // Interval k starts first_ticks + (k - 1) * per ticks after the replan (k >= 1).
+        let (k, into) = if elapsed < p.first_ticks {
+            (0, elapsed)
+        } else {
+            let after = elapsed - p.first_ticks;
+            (1 + (after / per) as usize, after % per)
+        };
+        let t_s = |ticks: u64| ticks as f64 * self.tick_s;
+        if k >= self.horizon {
+            // Past the horizon: the pendulum with the plan's last CoP held, so that the state
+            // stays a LIPM state (a long QP outage; the daemon's guard keeps that CoP inside
+            // the support polygon).
+            let past = elapsed - p.first_ticks - (self.horizon as u64 - 1) * per;
+            let end = p.boundaries[self.horizon];
+            let h = self.com_height_m;
+            let state = ComState {
+                x: hold_cop(&end.x, h, t_s(past)),
+                y: hold_cop(&end.y, h, t_s(past)),
+            };
+            return (state, Vec2::zeros());
+        }
+        let jerk = Vec2::new(p.plan.jerk_x[k], p.plan.jerk_y[k]);
+        let start = p.boundaries[k];
+        let state = ComState {
+            x: integrate(&start.x, jerk.x, t_s(into)),
+            y: integrate(&start.y, jerk.y, t_s(into)),
+        };
+        (state, jerk)
+    }
+
+    /// The reference at `tick` (after `advance(tick)` and any `replan` at `tick`).
+    pub fn reference(&self, tick: u64) -> Reference {
+        let (com, jerk) = self.plan_state(tick);
+        let dt = self.tick_s;
+        let elapsed = tick.saturating_sub(self.trunk_tick) as f64 * dt;
+        let mut feet = [Foot::Left, Foot::Right].map(|f| FootState {
+            pose: self.feet[f.index()],
+            height_m: 0.0,
+            velocity_m_s: Vec2::zeros(),
+        });
+        if let (Some(foot), Some(sw)) = (self.swinging_foot(), self.swing) {
+            let s = sw.sample(tick, dt, self.swing_height_m);
+            feet[foot.index()] = FootState {
+                pose: Pose2::new(s.position_m[0], s.position_m[1], s.yaw_rad),
+                height_m: s.position_m[2],
+                velocity_m_s: Vec2::new(s.velocity_m_s[0], s.velocity_m_s[1]),
+            };
+        }
+        Reference {
+            cop_m: Vec2::new(
+                cop(&com.x, self.com_height_m),
+                cop(&com.y, self.com_height_m),
+            ),
+            com,
+            jerk_m_s3: jerk,
+            left: feet[0],
+            right: feet[1],
+            trunk_yaw_rad: self.trunk.yaw_at(elapsed),
+            trunk_rate_rad_s: self.trunk.rate_at(elapsed),
+            phase: self.gait.phase(),
+        }
+    }
+}

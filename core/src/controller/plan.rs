@@ -1,0 +1,101 @@
+//! The state a replan leaves behind: the plan in force ([`ActivePlan`]: jerks, steps and the
+//! CoM at each interval boundary) and the inputs of the next replan before its QP
+//! ([`ReplanBuffers`]), both sized at construction and rewritten in place.
+
+use crate::gait::GaitPreview;
+use crate::geometry::Vec2;
+use crate::lmpc::LmpcPlan;
+use crate::model::integrate;
+use crate::orientation::{OrientationPreview, StepTiming};
+use crate::robot::Foot;
+
+use super::ComState;
+
+/// The plan in force: the jerks and steps of the last successful replan. Its storage is sized
+/// at construction and rewritten by each replan.
+#[derive(Debug, Clone)]
+pub(super) struct ActivePlan {
+    /// False until the first successful replan.
+    pub(super) valid: bool,
+    pub(super) start_tick: u64,
+    pub(super) first_ticks: u64,
+    /// CoM state at the start of each interval and at the end of the horizon (N + 1 states),
+    /// integrated once at the replan so that a tick only integrates within its interval.
+    pub(super) boundaries: Vec<ComState>,
+    pub(super) plan: LmpcPlan,
+    /// The foot and touchdown tick of the plan's first footstep.
+    pub(super) first_landing: Option<(Foot, u64)>,
+}
+
+impl ActivePlan {
+    /// No plan yet, with room for `horizon` intervals and `steps` steps.
+    pub(super) fn with_capacity(horizon: usize, steps: usize) -> Self {
+        Self {
+            valid: false,
+            start_tick: 0,
+            first_ticks: 0,
+            boundaries: Vec::with_capacity(horizon + 1),
+            plan: LmpcPlan::with_capacity(horizon, steps),
+            first_landing: None,
+        }
+    }
+
+    /// Starts the plan decoded into `self.plan` at `start_tick` from `com`: integrates its
+    /// interval boundaries.
+    pub(super) fn start(
+        &mut self,
+        start_tick: u64,
+        first_ticks: u64,
+        per_sample: u64,
+        tick_s: f64,
+        com: ComState,
+    ) {
+        self.valid = true;
+        self.start_tick = start_tick;
+        self.first_ticks = first_ticks;
+        self.boundaries.clear();
+        self.boundaries.push(com);
+        let mut state = com;
+        for k in 0..self.plan.jerk_x.len() {
+            let len = if k == 0 { first_ticks } else { per_sample } as f64 * tick_s;
+            state = ComState {
+                x: integrate(&state.x, self.plan.jerk_x[k], len),
+                y: integrate(&state.y, self.plan.jerk_y[k], len),
+            };
+            self.boundaries.push(state);
+        }
+    }
+}
+
+/// The inputs of one replan before the QP, rewritten by each replan (sized at construction).
+#[derive(Debug, Clone)]
+pub(super) struct ReplanBuffers {
+    /// Absolute tick of each sample (N).
+    pub(super) sample_ticks: Vec<u64>,
+    /// The gait over the horizon.
+    pub(super) gait: GaitPreview,
+    /// Position of each previewed step that is frozen before touchdown, by step.
+    pub(super) frozen: Vec<Option<Vec2>>,
+    /// Yaw of each frozen step, by step.
+    pub(super) frozen_yaw: Vec<Option<f64>>,
+    /// Timing of each previewed step, for the orientations.
+    pub(super) timings: Vec<StepTiming>,
+    /// Trunk and step yaws.
+    pub(super) orientation: OrientationPreview,
+    /// Reference CoM velocity at each sample, world frame (N).
+    pub(super) velocity_ref: Vec<Vec2>,
+}
+
+impl ReplanBuffers {
+    pub(super) fn with_capacity(horizon: usize, steps: usize) -> Self {
+        Self {
+            sample_ticks: Vec::with_capacity(horizon),
+            gait: GaitPreview::with_capacity(horizon, steps),
+            frozen: Vec::with_capacity(steps),
+            frozen_yaw: Vec::with_capacity(steps),
+            timings: Vec::with_capacity(steps),
+            orientation: OrientationPreview::with_capacity(steps),
+            velocity_ref: Vec::with_capacity(horizon),
+        }
+    }
+}

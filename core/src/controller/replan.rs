@@ -1,0 +1,226 @@
+//! One replan of the receding horizon, as a list of named steps: preview the gait over the
+//! horizon (2.5), freeze a landing too close to its touchdown, preview the trunk and foot yaws
+//! before the QP (2.4, 2.9.5), rotate the velocity command into the world at each sample
+//! (2.26), build and solve the LMPC's QP (2.52), then commit the result: trunk profile,
+//! landing target, swing re-aim, plan in force.
+
+use crate::geometry::{Vec2, rotate};
+use crate::lmpc::{LmpcInput, SwingInAir};
+use crate::model::LipmPreview;
+use crate::orientation::{self, OrientationInput, StepTiming, SwingYaw};
+use crate::qp::{QpError, QpSolver, SolveReport};
+use crate::robot::Foot;
+
+use super::{ComState, ReplanInfo, VelocityCommand, WalkingController};
+
+impl WalkingController {
+    /// Replans at `tick` from the CoM state `com` under `command`. On a QP failure the
+    /// previous plan stays in force and the error is returned.
+    pub fn replan(
+        &mut self,
+        tick: u64,
+        com: ComState,
+        command: VelocityCommand,
+        solver: &mut dyn QpSolver,
+    ) -> Result<ReplanInfo, QpError> {
+        self.gait
+            .set_command(tick, command.is_walking(), command.first_swing());
+        let first_ticks = self.preview_gait(tick);
+        self.freeze_landing(tick);
+        self.preview_orientations(tick, command);
+        self.set_velocity_reference(first_ticks, command);
+        self.build_qp(tick, first_ticks, com);
+        let report = self.qp.solve(solver)?;
+        self.lmpc.decode(&self.qp, &mut self.plan.plan);
+        self.commit(tick, first_ticks, com);
+        Ok(self.replan_info(first_ticks, com, report))
+    }
+
+    /// The samples of the horizon (the first at the next sample boundary after `tick`) and the
+    /// gait over them; returns the ticks from `tick` to the first sample.
+    fn preview_gait(&mut self, tick: u64) -> u64 {
+        let per = self.ticks.per_sample;
+        let first_tick = (tick / per + 1) * per;
+        let buf = &mut self.buffers;
+        buf.sample_ticks.clear();
+        buf.sample_ticks
+            .extend((0..self.horizon as u64).map(|k| first_tick + k * per));
+        self.gait.preview(&buf.sample_ticks, &mut buf.gait);
+        first_tick - tick
+    }
+
+    /// Which steps are fixed: the landing of a swing too close to touchdown.
+    fn freeze_landing(&mut self, tick: u64) {
+        let swinging = self.swinging_foot();
+        let buf = &mut self.buffers;
+        let steps = buf.gait.steps.len();
+        buf.frozen.clear();
+        buf.frozen.resize(steps, None);
+        buf.frozen_yaw.clear();
+        buf.frozen_yaw.resize(steps, None);
+        if let (Some(first), Some(target)) = (buf.gait.steps.first(), self.landing_target) {
+            let in_air = swinging == Some(first.foot);
+            if in_air && first.land_tick.saturating_sub(tick) <= self.freeze_ticks {
+                buf.frozen[0] = Some(target.position_m);
+                buf.frozen_yaw[0] = Some(target.yaw_rad);
+            }
+        }
+    }
+
+    /// Trunk and step yaws before the QP, into `buffers.orientation`.
+    fn preview_orientations(&mut self, tick: u64, command: VelocityCommand) {
+        let dt = self.tick_s;
+        let rel_s = |t: u64| t.saturating_sub(tick) as f64 * dt;
+        let elapsed = tick.saturating_sub(self.trunk_tick) as f64 * dt;
+        let swinging = self.swinging_foot();
+        let buf = &mut self.buffers;
+        let preview = &buf.gait;
+        let horizon_end_s = rel_s(*buf.sample_ticks.last().unwrap_or(&tick));
+        let step_period_s = self.ticks.step_period() as f64 * dt;
+        let double_support_s = self.ticks.double_support as f64 * dt;
+        buf.timings.clear();
+        buf.timings
+            .extend(preview.steps.iter().enumerate().map(|(j, s)| StepTiming {
+                foot: s.foot,
+                land_s: rel_s(s.land_tick),
+                // It stands through the next step and the double support that ends it.
+                ground_end_s: if s.aligned_stop {
+                    horizon_end_s.max(rel_s(s.land_tick))
+                } else {
+                    rel_s(s.land_tick) + step_period_s + double_support_s
+                },
+                swing_s: s.land_tick.saturating_sub(s.lift_tick) as f64 * dt,
+                aligned_stop: s.aligned_stop,
+                frozen_yaw_rad: buf.frozen_yaw[j],
+            }));
+        let (support_foot, support_end_s) = match preview.steps.first() {
+            Some(s) => (s.foot.other(), rel_s(s.land_tick) + double_support_s),
+            None => (Foot::Left, horizon_end_s),
+        };
+        let swing_yaw = match (swinging, self.swing) {
+            (Some(_), Some(sw)) => {
+                let (yaw_rad, rate_rad_s, acc_rad_s2) =
+                    sw.yaw.eval(tick.saturating_sub(sw.start_tick) as f64 * dt);
+                Some(SwingYaw {
+                    yaw_rad,
+                    rate_rad_s,
+                    acc_rad_s2,
+                })
+            }
+            _ => None,
+        };
+        let wz = if preview.steps.is_empty() {
+            0.0
+        } else {
+            command.wz_rad_s
+        };
+        orientation::preview(
+            &OrientationInput {
+                trunk_yaw_rad: self.trunk.yaw_at(elapsed),
+                trunk_rate_rad_s: self.trunk.rate_at(elapsed),
+                trunk_acc_rad_s2: self.trunk.acc_at(elapsed),
+                support: (
+                    support_foot,
+                    self.feet[support_foot.index()].yaw_rad,
+                    support_end_s,
+                ),
+                other_yaw_rad: self.feet[support_foot.other().index()].yaw_rad,
+                swing_yaw,
+                command_wz_rad_s: wz,
+                steps: &buf.timings,
+            },
+            &self.limits,
+            &mut buf.orientation,
+        );
+    }
+
+    /// The reference CoM velocity at each sample (2.26): the command, given in the trunk
+    /// frame, rotated by the previewed trunk yaw.
+    fn set_velocity_reference(&mut self, first_ticks: u64, command: VelocityCommand) {
+        let model = &self.models[(first_ticks - 1) as usize];
+        let buf = &mut self.buffers;
+        let trunk = &buf.orientation.trunk;
+        buf.velocity_ref.clear();
+        buf.velocity_ref.extend((0..self.horizon).map(|k| {
+            let yaw = trunk.yaw_at(model.sample_time_s(k));
+            rotate(Vec2::new(command.vx_m_s, command.vy_m_s), yaw)
+        }));
+    }
+
+    /// The LMPC's QP from `com` at `tick`, into `self.qp`.
+    fn build_qp(&mut self, tick: u64, first_ticks: u64, com: ComState) {
+        let dt = self.tick_s;
+        let swing = match (self.swinging_foot(), self.swing) {
+            (Some(_), Some(sw)) => {
+                let s = sw.sample(tick, dt, self.swing_height_m);
+                Some(SwingInAir {
+                    position_m: Vec2::new(s.position_m[0], s.position_m[1]),
+                    time_to_land_s: sw.land_tick.saturating_sub(tick) as f64 * dt,
+                })
+            }
+            _ => None,
+        };
+        let buf = &self.buffers;
+        let input = LmpcInput {
+            model: &self.models[(first_ticks - 1) as usize],
+            state_x: com.x,
+            state_y: com.y,
+            gait: &buf.gait,
+            sample_ticks: &buf.sample_ticks,
+            left: self.feet[0],
+            right: self.feet[1],
+            step_yaws_rad: &buf.orientation.step_yaws_rad,
+            frozen_steps: &buf.frozen,
+            velocity_ref: &buf.velocity_ref,
+            weights: self.weights,
+            swing,
+        };
+        self.lmpc.build(&input, &mut self.qp);
+    }
+
+    /// After a solved QP: the trunk profile, the landing target and the swing re-aimed at it
+    /// (unless frozen), and the plan in force started from `com`.
+    fn commit(&mut self, tick: u64, first_ticks: u64, com: ComState) {
+        let dt = self.tick_s;
+        let swinging = self.swinging_foot();
+        let buf = &self.buffers;
+        self.trunk = buf.orientation.trunk;
+        self.trunk_tick = tick;
+        if let (Some(first), Some(pose)) = (buf.gait.steps.first(), self.plan.plan.steps.first()) {
+            self.landing_target = Some(*pose);
+            if swinging == Some(first.foot)
+                && buf.frozen[0].is_none()
+                && let Some(sw) = self.swing
+            {
+                self.swing = Some(sw.reaim(
+                    tick,
+                    (pose.position_m.x, pose.position_m.y, pose.yaw_rad),
+                    dt,
+                ));
+            }
+        }
+        self.plan
+            .start(tick, first_ticks, self.ticks.per_sample, dt, com);
+        self.plan.first_landing = buf.gait.steps.first().map(|s| (s.foot, s.land_tick));
+    }
+
+    /// What the replan from `com` produced.
+    fn replan_info(&self, first_ticks: u64, com: ComState, report: SolveReport) -> ReplanInfo {
+        let end = self.plan.boundaries[self.plan.boundaries.len() - 1];
+        let span = self.model(first_ticks).sample_time_s(self.horizon - 1);
+        ReplanInfo {
+            horizon_mean_velocity_m_s: Vec2::new(
+                (end.x[0] - com.x[0]) / span,
+                (end.y[0] - com.y[0]) / span,
+            ),
+            iterations: report.iterations,
+            fell_back: report.fell_back,
+            rate_limited: self.buffers.orientation.rate_limited,
+        }
+    }
+
+    /// The LIPM preview whose first interval lasts `first_ticks` ticks.
+    fn model(&self, first_ticks: u64) -> &LipmPreview {
+        &self.models[(first_ticks - 1) as usize]
+    }
+}

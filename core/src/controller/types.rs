@@ -1,0 +1,131 @@
+//! The value types of the controller's interface: the command it follows, the CoM and foot
+//! states it plans, the reference it gives at a tick, and what a replan reports.
+
+use crate::gait::SupportPhase;
+use crate::geometry::{Pose2, Vec2};
+use crate::model::AxisState;
+use crate::robot::Foot;
+
+/// Command magnitudes below this count as zero (m/s or rad/s).
+pub const COMMAND_EPSILON: f64 = 1e-6;
+
+/// A velocity command in the trunk frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct VelocityCommand {
+    /// Forward speed, m/s.
+    pub vx_m_s: f64,
+    /// Lateral speed (left positive), m/s.
+    pub vy_m_s: f64,
+    /// Yaw rate, rad/s.
+    pub wz_rad_s: f64,
+}
+
+impl VelocityCommand {
+    /// True when any component is non-zero.
+    pub fn is_walking(&self) -> bool {
+        self.vx_m_s.abs() > COMMAND_EPSILON
+            || self.vy_m_s.abs() > COMMAND_EPSILON
+            || self.wz_rad_s.abs() > COMMAND_EPSILON
+    }
+
+    /// The foot to lift first when starting: towards the commanded lateral side, else towards
+    /// the commanded turn, else the left foot (as in the scenario of Section 2.3.1, where the
+    /// third step begins a single support on the left leg).
+    pub fn first_swing(&self) -> Foot {
+        if self.vy_m_s < -COMMAND_EPSILON {
+            Foot::Right
+        } else if self.vy_m_s > COMMAND_EPSILON {
+            Foot::Left
+        } else if self.wz_rad_s < -COMMAND_EPSILON {
+            Foot::Right
+        } else {
+            Foot::Left
+        }
+    }
+}
+
+/// Horizontal CoM state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ComState {
+    /// Along x: position, velocity, acceleration.
+    pub x: AxisState,
+    /// Along y.
+    pub y: AxisState,
+}
+
+impl ComState {
+    /// At rest at `(x, y)`.
+    pub fn at_rest(x_m: f64, y_m: f64) -> Self {
+        Self {
+            x: AxisState::new(x_m, 0.0, 0.0),
+            y: AxisState::new(y_m, 0.0, 0.0),
+        }
+    }
+}
+
+/// A foot at a tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FootState {
+    /// Ground projection of the ankle and its yaw.
+    pub pose: Pose2,
+    /// Height above the ground, metres.
+    pub height_m: f64,
+    /// Horizontal velocity, m/s.
+    pub velocity_m_s: Vec2,
+}
+
+/// The reference at one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reference {
+    /// Planned CoM state.
+    pub com: ComState,
+    /// Jerk in force until the next tick, (x, y), m/s^3.
+    pub jerk_m_s3: Vec2,
+    /// Planned CoP.
+    pub cop_m: Vec2,
+    /// Left foot.
+    pub left: FootState,
+    /// Right foot.
+    pub right: FootState,
+    /// Trunk yaw, radians.
+    pub trunk_yaw_rad: f64,
+    /// Trunk yaw rate, rad/s.
+    pub trunk_rate_rad_s: f64,
+    /// Support phase.
+    pub phase: SupportPhase,
+}
+
+/// What a successful replan produced (its footsteps: [`WalkingController::planned_steps`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReplanInfo {
+    /// Mean CoM velocity over the horizon (world frame), m/s.
+    pub horizon_mean_velocity_m_s: Vec2,
+    /// Solver iterations.
+    pub iterations: u32,
+    /// True when the primary solver failed and its fallback solved this replan.
+    pub fell_back: bool,
+    /// True when the yaw-rate command had to be reduced to respect the limits.
+    pub rate_limited: bool,
+}
+
+/// A footstep that touched down at a tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Touchdown {
+    /// The foot.
+    pub foot: Foot,
+    /// Where.
+    pub pose: Pose2,
+    /// True for the final step of a stop.
+    pub final_step: bool,
+}
+
+/// A footstep of the plan in force, as [`WalkingController::planned_footsteps`] gives it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannedStep {
+    /// The foot that lands.
+    pub foot: Foot,
+    /// Where it lands.
+    pub pose: Pose2,
+    /// Time from now to the touchdown, s.
+    pub touchdown_in_s: f64,
+}
