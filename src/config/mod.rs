@@ -1,7 +1,7 @@
 //! The walkgen configuration file (`config/walkgen.toml`): one file per robot installation,
 //! read by `walkgen daemon`, `walkgen fake-robot`, `walkgen teleop` and `walkgen demo`. Every
 //! section has defaults, unknown keys are rejected, and [`WalkgenConfig::validate`] names the
-//! offending key. The keys are documented in `config/walkgen.toml` itself and in the README.
+//! offending key. The keys are documented in `config/walkgen.toml` itself and in the README (its configuration table).
 
 use std::path::{Path, PathBuf};
 

@@ -21,7 +21,7 @@
 //!
 //! Linux only: the syscalls are Linux's (`prctl(PR_SET_TIMERSLACK)`, per-thread
 //! `sched_setscheduler(0, ..)`). What this VM can and cannot do, with measured latencies, is in
-//! the project's real-time notes; `scripts/cyclictest_baseline.sh` measures the machine the
+//! the project's real-time notes; `scripts/live.py cyclictest` measures the machine the
 //! daemon will run on.
 //!
 //! A sketch of the loop these pieces are meant for (not compiled: the controller is elsewhere):
