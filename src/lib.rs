@@ -11,6 +11,10 @@
 //!
 //! Where to start reading: `walkgen_core::lmpc` assembles the QP of (2.47)-(2.63);
 //! `docs/architecture.md` draws the layers and one tick's data flow.
+//!
+//! Cargo feature `plots` (on by default): the figures of `walkgen sim` and `walkgen demo`
+//! (`sim::plot`, on plotters). `--no-default-features` builds everything else, the daemon
+//! included, without any plotting code.
 #![warn(missing_docs)]
 
 pub use walkgen_core::{

@@ -20,6 +20,7 @@ use walkgen::teleop::keys::KeyStep;
 use walkgen::qp::SolverKind;
 use walkgen::robot::Robot;
 use walkgen::sim::output::write_run;
+#[cfg(feature = "plots")]
 use walkgen::sim::plot::{PlotInput, write_plots};
 use walkgen::sim::push_response;
 use walkgen::sim::summary::Summary;
@@ -338,20 +339,23 @@ fn sim(
     if !scenario.push.is_empty() {
         summary.push_response = Some(push_response::measure(&scenario, &robot));
     }
-    let mut written =
+    let written =
         write_run(out, &result.rows, &result.footsteps, &summary).map_err(|e| e.to_string())?;
-    let plots = write_plots(
-        out,
-        &PlotInput {
-            rows: &result.rows,
-            footsteps: &result.footsteps,
-            horizon_means: &result.horizon_means,
-            sole: robot.sole,
-            title: &scenario_path.display().to_string(),
-        },
-    )
-    .map_err(|e| e.to_string())?;
-    written.extend(plots);
+    #[cfg(feature = "plots")]
+    let written = {
+        let plots = write_plots(
+            out,
+            &PlotInput {
+                rows: &result.rows,
+                footsteps: &result.footsteps,
+                horizon_means: &result.horizon_means,
+                sole: robot.sole,
+                title: &scenario_path.display().to_string(),
+            },
+        )
+        .map_err(|e| e.to_string())?;
+        [written, plots].concat()
+    };
     // Write with `writeln!` so that a closed pipe (`| head`) is not a panic.
     let mut stdout = std::io::stdout().lock();
     let _ = writeln!(
@@ -371,6 +375,8 @@ fn sim(
     for path in written {
         let _ = writeln!(stdout, "  wrote {}", path.display());
     }
+    #[cfg(not(feature = "plots"))]
+    let _ = writeln!(stdout, "  {}", walkgen::sim::PLOTS_NOT_BUILT);
     if let Some(t_s) = summary.fell_at_s {
         eprintln!(
             "walkgen: warning: the robot fell at t = {t_s:.3} s: its capture point left the one-step capture region (by {:.3} m), so no single step could stop it; the run stops there",

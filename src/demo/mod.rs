@@ -19,6 +19,7 @@ use crate::ipc::{Ipc, IpcSettings, remove_domain};
 use crate::msg::{DaemonStatus, mode};
 use crate::robot::Robot;
 use crate::sim::Scenario;
+#[cfg(feature = "plots")]
 use crate::sim::plot::{PlotInput, write_plots};
 
 pub use summary::DemoSummary;
@@ -281,11 +282,11 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
         &daemon,
         &fake,
     );
-    let mut written =
-        crate::sim::output::write_run(out, &recorder.rows, &recorder.footsteps, &summary)
-            .map_err(|e| e.to_string())?;
-    written.extend(
-        write_plots(
+    let written = crate::sim::output::write_run(out, &recorder.rows, &recorder.footsteps, &summary)
+        .map_err(|e| e.to_string())?;
+    #[cfg(feature = "plots")]
+    let written = {
+        let plots = write_plots(
             out,
             &PlotInput {
                 rows: &recorder.rows,
@@ -295,12 +296,15 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
                 title: &format!("{} (demo, real IPC)", scenario_path.display()),
             },
         )
-        .map_err(|e| e.to_string())?,
-    );
+        .map_err(|e| e.to_string())?;
+        [written, plots].concat()
+    };
     // The ports, the node and then the domain's files go when this scope ends, in that order.
     println!("{}", summary.one_line());
     for path in written {
         println!("  wrote {}", path.display());
     }
+    #[cfg(not(feature = "plots"))]
+    println!("  {}", crate::sim::PLOTS_NOT_BUILT);
     Ok(())
 }

@@ -7,10 +7,12 @@
 //! - `runner.rs`: the simulation loop.
 //! - `qp_log.rs`: the QP sequence of a run, for solver benchmarks and tests.
 //! - `push_response.rs`: how fast a push changes the plan, replanning every tick or sample.
-//! - `record.rs`: the rows it records; `output.rs`: CSV and JSON files; `plot.rs`: figures.
+//! - `record.rs`: the rows it records; `output.rs`: CSV and JSON files; `plot/`: figures, with
+//!   the `plots` cargo feature (on by default).
 
 pub mod output;
 pub mod plant;
+#[cfg(feature = "plots")]
 pub mod plot;
 pub mod push_response;
 pub mod qp_log;
@@ -21,3 +23,8 @@ pub mod summary;
 
 pub use runner::{SimResult, run};
 pub use scenario::{Scenario, ScenarioError};
+
+/// Printed once by `walkgen sim` and `walkgen demo`, after the files they wrote, when built
+/// without the `plots` feature.
+#[cfg(not(feature = "plots"))]
+pub const PLOTS_NOT_BUILT: &str = "no plots: this walkgen was built without the `plots` feature";
