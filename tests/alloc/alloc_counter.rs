@@ -1,7 +1,7 @@
 //! The counting global allocator of the allocation tests: each thread counts its own `alloc`,
 //! `alloc_zeroed` and `realloc` calls, and only while it is armed, so the test harness and the
-//! other tests of the binary, running in parallel threads, do not disturb a count. A test file
-//! registers it with
+//! other tests of the binary, running in parallel threads, do not disturb a count. The
+//! binary registers it once, in `main.rs`:
 //! `#[global_allocator] static GLOBAL: alloc_counter::Counting = alloc_counter::Counting;`.
 
 use std::alloc::{GlobalAlloc, Layout, System};

@@ -3,8 +3,8 @@
 //! of a closed-loop walk on the LIPM plant that stands, starts forward, turns, walks sideways,
 //! stops and stands again, with the real-time solver (active set, Clarabel as fallback).
 
-mod common;
-
+use crate::alloc_counter::armed;
+use crate::common;
 use walkgen::controller::initial_configuration;
 use walkgen::controller::{VelocityCommand, WalkingController};
 use walkgen::gait::SupportPhase;
@@ -13,12 +13,6 @@ use walkgen::lmpc::qp_size_bounds;
 use walkgen::qp::SolverKind;
 use walkgen::robot::Robot;
 use walkgen::sim::plant::LipmPlant;
-
-mod alloc_counter;
-use alloc_counter::armed;
-
-#[global_allocator]
-static GLOBAL: alloc_counter::Counting = alloc_counter::Counting;
 
 /// Ticks before counting starts (standing: the first replans).
 const WARM_UP_TICKS: u64 = 10;
@@ -111,8 +105,8 @@ fn a_controller_tick_allocates_nothing_after_construction() {
     assert!(end.x[0] > 1.2, "forward travel {} m", end.x[0]);
     assert!(max_trunk_yaw > 0.5, "trunk yaw reached {max_trunk_yaw} rad");
     // Sideways travel in the trunk frame: the instantaneous-velocity cost of the default
-    // weights walks sideways well below the 0.1 m/s commanded (see `tests/sim_physics.rs`), and
-    // the forward speed of the turn dies out at its start.
+    // weights walks sideways well below the 0.1 m/s commanded (see
+    // `tests/physics/sim_physics.rs`), and the forward speed of the turn dies out at its start.
     let (start, yaw) = sideways_start;
     let travel = rotate(sideways_end - start, -yaw);
     assert!(

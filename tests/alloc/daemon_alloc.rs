@@ -10,6 +10,7 @@
 use std::num::NonZeroU64;
 use std::path::PathBuf;
 
+use crate::alloc_counter::armed;
 use walkgen::controller;
 use walkgen::daemon::{CoreSettings, DaemonCore, DaemonCycle, DaemonPorts, Feedback};
 use walkgen::fake_robot::TrackedReference;
@@ -18,12 +19,6 @@ use walkgen::msg;
 use walkgen::qp::SolverKind;
 use walkgen::robot::Robot;
 use walkgen::rt::PeriodicSchedule;
-
-mod alloc_counter;
-use alloc_counter::armed;
-
-#[global_allocator]
-static GLOBAL: alloc_counter::Counting = alloc_counter::Counting;
 
 #[test]
 fn a_daemon_tick_allocates_nothing() {

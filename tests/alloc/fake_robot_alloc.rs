@@ -1,18 +1,13 @@
 //! The fake robot allocates nothing per step: a counting global allocator watches it track
 //! the references of a real walk (standing, single and double supports, touchdowns, a push).
 
+use crate::alloc_counter::armed;
 use walkgen::controller::initial_configuration;
 use walkgen::controller::{VelocityCommand, WalkingController};
 use walkgen::fake_robot::{FakeRobot, FakeRobotSettings, TrackedReference};
 use walkgen::geometry::Vec2;
 use walkgen::qp::SolverKind;
 use walkgen::robot::Robot;
-
-mod alloc_counter;
-use alloc_counter::armed;
-
-#[global_allocator]
-static GLOBAL: alloc_counter::Counting = alloc_counter::Counting;
 
 #[test]
 fn stepping_allocates_nothing_after_construction() {

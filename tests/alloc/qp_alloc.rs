@@ -1,19 +1,14 @@
 //! The active-set solver allocates nothing after construction: a counting global allocator
 //! watches thousands of real LMPC solves (the thesis scenario, replanned every tick).
 
-mod common;
-
 use nalgebra::DVector;
+
+use crate::alloc_counter::{armed, unarmed};
+use crate::common;
 use walkgen::qp::{ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpProblem};
 use walkgen::robot::Robot;
 use walkgen::sim::Scenario;
 use walkgen::sim::qp_log::record_qps;
-
-mod alloc_counter;
-use alloc_counter::{armed, unarmed};
-
-#[global_allocator]
-static GLOBAL: alloc_counter::Counting = alloc_counter::Counting;
 
 #[test]
 fn solving_allocates_nothing_after_construction() {

@@ -6,15 +6,11 @@
 
 use std::num::NonZeroU64;
 
+use crate::alloc_counter;
 use walkgen::rt::{
     LatencyHistogram, PeriodicSchedule, STATUS_WINDOW_LEN, SlidingWindow, monotonic_now_ns,
     sleep_until_ns,
 };
-
-mod alloc_counter;
-
-#[global_allocator]
-static GLOBAL: alloc_counter::Counting = alloc_counter::Counting;
 
 /// Allocations made by this thread while running `f`.
 fn allocations_in(f: impl FnOnce()) -> u64 {

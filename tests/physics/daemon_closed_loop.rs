@@ -2,7 +2,7 @@
 //! messages but without IPC: every tick the core gets the newest command and the robot's
 //! estimate, and the robot tracks the reference the core published.
 
-mod common;
+use crate::common;
 
 use walkgen::controller;
 use walkgen::controller::initial_configuration;

@@ -1,3 +1,4 @@
+#![cfg(feature = "plots")]
 //! The figures of a synthetic walk are written as SVG and PNG; empty inputs are errors.
 
 use std::path::{Path, PathBuf};

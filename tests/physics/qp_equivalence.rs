@@ -2,7 +2,7 @@
 //! every shipped scenario, at every MPC sample and at every tick) and on random problems of the
 //! same shape: same optimum, feasible, same first-sample CoP; infeasible problems reported.
 
-mod common;
+use crate::common;
 
 use nalgebra::{DMatrix, DVector};
 use walkgen::model::LipmPreview;

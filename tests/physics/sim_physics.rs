@@ -2,9 +2,7 @@
 //! scenarios (thesis Section 2.3.1 and its variants, rotation, start-stop) and on scenarios
 //! written here.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use walkgen::qp::ClarabelSolver;
 use walkgen::robot::Foot;
 use walkgen::sim::run;
@@ -340,8 +338,8 @@ fn same_inputs_give_bit_identical_outputs() {
 /// The default run (active set, replans every tick) against Clarabel at a 1e-13 gap, the
 /// tightest at which it still converges on these QPs. Rotation (1.1e-6 m) and fig-2.5
 /// (9e-6 m, N = 32, many degenerate active rows) differ by more: there Clarabel's points are
-/// measurably off the optimum (`tests/qp_equivalence.rs` finds the active set's objective lower
-/// on those QPs), so they cannot serve as a 1e-6 reference.
+/// measurably off the optimum (`tests/physics/qp_equivalence.rs` finds the active set's
+/// objective lower on those QPs), so they cannot serve as a 1e-6 reference.
 #[test]
 fn active_set_and_clarabel_runs_agree() {
     for name in ["thesis-2.3.1.toml", "start-stop.toml"] {

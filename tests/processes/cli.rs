@@ -16,6 +16,7 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn sim(scenario: &Path, robot: Option<&Path>, out: &Path) -> Output {
+    let _machine = crate::live::shared();
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_walkgen"));
     cmd.current_dir(root())
         .arg("sim")
@@ -74,9 +75,15 @@ fn sim_writes_the_documented_files_reproducibly() {
         assert!(summary.get(key).is_some(), "summary lacks {key}");
     }
     assert_eq!(summary["robot"]["cop_margin_m"], 0.03);
+    // The figures, with the plots feature (default); without it, none.
     for f in ["top_view", "speed", "cop"] {
         for ext in ["svg", "png"] {
-            assert!(a.join(format!("{f}.{ext}")).metadata().unwrap().len() > 1000);
+            let figure = a.join(format!("{f}.{ext}"));
+            if cfg!(feature = "plots") {
+                assert!(figure.metadata().unwrap().len() > 1000, "{figure:?}");
+            } else {
+                assert!(!figure.exists(), "{figure:?} without the plots feature");
+            }
         }
     }
     // Bit-identical except the measured solve time.

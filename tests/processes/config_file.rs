@@ -84,6 +84,7 @@ fn each_bad_key_or_value_is_named() {
 
 #[test]
 fn every_process_refuses_a_bad_config_at_start() {
+    let _machine = crate::live::shared();
     let dir = std::env::temp_dir().join(format!("wgcfg{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("bad.toml");

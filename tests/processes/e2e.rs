@@ -2,13 +2,11 @@
 //! each test on its own domain (shared memory and root path removed afterwards, even on
 //! failure), bounded in time, with no timing assertions.
 
-mod live;
-
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use live::{Live, repo, signal, wait_for, watch_references};
+use crate::live::{Live, repo, signal, wait_for, watch_references};
 use walkgen::ipc::Ipc;
 use walkgen::msg;
 

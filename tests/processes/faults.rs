@@ -5,10 +5,8 @@
 //! recorded reference stream is checked (no lost reference, tick gaps only where the daemon
 //! counted overruns, every CoP inside its support polygon, the robot never fallen) and the
 //! daemon's status counters are compared with what was injected. A table of inputs tried,
-//! faults injected and reactions seen is printed (`cargo test --release --test faults --
-//! --nocapture`).
-
-mod live;
+//! faults injected and reactions seen is printed (`cargo test --profile test-opt --test
+//! processes faults:: -- --nocapture`).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
@@ -16,7 +14,7 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use live::{Live, signal, wait_for};
+use crate::live::{self, Live, signal, wait_for};
 use walkgen::controller::{self, ComState};
 use walkgen::geometry::{ConvexPolygon, Pose2, Vec2};
 use walkgen::ipc::{Ipc, IpcSettings};
@@ -427,7 +425,7 @@ fn state_at(x_m: f64, stamp_ns: u64, seq: u64) -> msg::ComState {
 #[test]
 fn every_injected_fault_gets_its_reaction_and_nothing_is_lost() {
     let robot = Robot::load(&live::repo().join("robots/hrp2.toml")).unwrap();
-    let mut live = Live::new("faults");
+    let mut live = Live::alone("faults");
     live.use_config(CONFIG);
     let settings = live.settings.clone();
     let mut rows = Vec::new();

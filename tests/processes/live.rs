@@ -1,15 +1,45 @@
 //! Real processes for the end-to-end tests: a private iceoryx2 domain and scratch folder per
 //! test, the `walkgen` binaries started on it, signals, bounded waits. Everything is stopped
 //! and removed on drop, even on failure.
+//!
+//! The tests of this binary that start processes share the machine ([`shared`]), except the
+//! fault-injection suite, which times its faults against a real-time daemon and has the
+//! machine to itself ([`alone`]), as it had when it was a test binary of its own.
 
 #![allow(dead_code)]
 
 use std::path::PathBuf;
 use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::{PoisonError, RwLock, RwLockReadGuard, RwLockWriteGuard};
 use std::time::{Duration, Instant};
 
 use walkgen::ipc::{IpcSettings, remove_domain};
 use walkgen::msg;
+
+/// Held shared by the tests of this binary, exclusively by the one that must run alone.
+static MACHINE: RwLock<()> = RwLock::new(());
+
+/// A test's hold on the machine, released on drop.
+pub struct Machine {
+    _shared: Option<RwLockReadGuard<'static, ()>>,
+    _alone: Option<RwLockWriteGuard<'static, ()>>,
+}
+
+/// The machine shared with the other tests (waits while a test runs [`alone`]).
+pub fn shared() -> Machine {
+    Machine {
+        _shared: Some(MACHINE.read().unwrap_or_else(PoisonError::into_inner)),
+        _alone: None,
+    }
+}
+
+/// The machine to this test alone (waits for the tests holding it [`shared`]).
+pub fn alone() -> Machine {
+    Machine {
+        _shared: None,
+        _alone: Some(MACHINE.write().unwrap_or_else(PoisonError::into_inner)),
+    }
+}
 
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -23,10 +53,22 @@ pub struct Live {
     pub children: Vec<Child>,
     /// The configuration file the processes get (default: `config/walkgen.toml`).
     pub config: PathBuf,
+    /// Released after the processes are stopped (fields drop after [`Drop::drop`]).
+    _machine: Machine,
 }
 
 impl Live {
+    /// A live test that shares the machine.
     pub fn new(name: &str) -> Self {
+        Self::holding(name, shared())
+    }
+
+    /// A live test that has the machine to itself.
+    pub fn alone(name: &str) -> Self {
+        Self::holding(name, alone())
+    }
+
+    fn holding(name: &str, machine: Machine) -> Self {
         let domain = format!("wge{}{name}_", std::process::id());
         let dir = std::env::temp_dir().join(format!("{domain}dir"));
         std::fs::create_dir_all(&dir).unwrap();
@@ -39,6 +81,7 @@ impl Live {
             dir,
             children: Vec::new(),
             config: repo().join("config/walkgen.toml"),
+            _machine: machine,
         }
     }
 

@@ -261,6 +261,7 @@ fn the_python_tracker_client_decodes_the_daemons_references() {
         );
         return;
     }
+    let _machine = crate::live::shared();
     let domain = Domain::new();
     let mut children = Children::default();
     let start = Instant::now();

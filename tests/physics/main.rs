@@ -1,0 +1,19 @@
+//! The pure physics tests, one binary: the simulator, the QP solvers, the robot files, the
+//! plots, the fake robot, the daemon's core in closed loop and under faults, the wire layout,
+//! all in this process on a simulated clock. Nothing here is timing-sensitive, so the tests
+//! share the cores freely.
+//!
+//! Run: `cargo test --profile test-opt --test physics` (one module: add its name as a filter,
+//! e.g. `-- sim_physics`).
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod daemon_closed_loop;
+mod daemon_faults;
+mod fake_robot;
+mod msg_layout;
+mod plots;
+mod qp_equivalence;
+mod robot_files;
+mod sim_physics;

@@ -1,0 +1,17 @@
+//! The tests of real processes, one binary: the `walkgen` binary (`CARGO_BIN_EXE_walkgen`, of
+//! the profile under test) started as a user or a robot integrator would, its command line
+//! and configuration file, the iceoryx2 edge, the live processes end to end, the
+//! fault-injection suite and the Python client. Each test gets its own iceoryx2 domain and
+//! scratch folder (named by this process's id and the test), so they run side by side.
+//!
+//! Run: `cargo test --profile test-opt --test processes`; the Python client, ignored unless
+//! asked for: `cargo test --profile test-opt --test processes -- --ignored python_client`.
+
+mod live;
+
+mod cli;
+mod config_file;
+mod e2e;
+mod faults;
+mod ipc_topics;
+mod python_client;
