@@ -3,8 +3,10 @@
 //! (`scripts/tracker_client.py`, official iceoryx2 bindings) decoding the references. Checks
 //! the decoded values, not timing.
 //!
-//! Skips with a notice when `python3 -c "import iceoryx2"` fails; `.ci/run` installs the
-//! bindings, so in CI it runs.
+//! Ignored by default: it needs the iceoryx2 0.10.0 Python bindings
+//! (`python3 -m pip install iceoryx2==0.10.0`). Asked for (`.ci/run` installs the bindings
+//! and runs it so), it fails, never skips, when `python3` cannot import them:
+//! `cargo test --profile test-opt --test processes -- --ignored python_client`.
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -30,13 +32,21 @@ fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn python_has_iceoryx2() -> bool {
-    Command::new("python3")
-        .args(["-c", "import iceoryx2"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success())
+/// The version of the iceoryx2 Python bindings `python3` imports, or why it cannot.
+fn python_iceoryx2_version() -> Result<String, String> {
+    let out = Command::new("python3")
+        .args([
+            "-c",
+            "import iceoryx2, importlib.metadata as m; print(m.version('iceoryx2'))",
+        ])
+        .stdin(Stdio::null())
+        .output()
+        .map_err(|e| format!("cannot run python3: {e}"))?;
+    if out.status.success() {
+        Ok(String::from_utf8_lossy(&out.stdout).trim().to_owned())
+    } else {
+        Err(String::from_utf8_lossy(&out.stderr).trim().to_owned())
+    }
 }
 
 /// An iceoryx2 domain and root path of this test, and a folder for the children's logs;
@@ -254,12 +264,19 @@ fn logs_of(domain: &Domain) -> String {
 }
 
 #[test]
+#[ignore = "needs the iceoryx2 0.10.0 Python bindings (python3 -m pip install iceoryx2==0.10.0); \
+            run: cargo test --profile test-opt --test processes -- --ignored python_client"]
 fn the_python_tracker_client_decodes_the_daemons_references() {
-    if !python_has_iceoryx2() {
-        eprintln!(
-            "SKIPPED: python3 cannot import iceoryx2 (python3 -m pip install iceoryx2==0.10.0)"
-        );
-        return;
+    match python_iceoryx2_version() {
+        Ok(v) if v == "0.10.0" => {}
+        Ok(v) => panic!(
+            "python3 imports iceoryx2 {v}, the test needs 0.10.0 (the version of the Rust \
+             crate): python3 -m pip install iceoryx2==0.10.0"
+        ),
+        Err(e) => panic!(
+            "python3 cannot import the iceoryx2 Python bindings, which this test needs: \
+             python3 -m pip install iceoryx2==0.10.0\n{e}"
+        ),
     }
     let _machine = crate::live::shared();
     let domain = Domain::new();
