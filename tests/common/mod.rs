@@ -5,11 +5,12 @@
 
 use std::path::{Path, PathBuf};
 
-use walkgen::geometry::{ConvexPolygon, Pose2, Vec2};
+use walkgen::geometry::{Pose2, Vec2};
 use walkgen::model::GRAVITY_M_S2;
 use walkgen::robot::{Foot, Robot};
 use walkgen::sim::record::{SupportLabel, TrajectoryRow};
 use walkgen::sim::{Scenario, SimResult, run};
+use walkgen::support::SupportPolygon;
 
 /// Repository root.
 pub fn root() -> PathBuf {
@@ -46,14 +47,18 @@ fn pose(row: &TrajectoryRow, foot: Foot) -> Pose2 {
     Pose2::new(f.x_m, f.y_m, f.yaw_rad)
 }
 
-fn sole(robot: &Robot, row: &TrajectoryRow, foot: Foot, margin: f64) -> ConvexPolygon {
-    robot.sole.polygon(foot, margin).to_world(&pose(row, foot))
+/// Both feet of `row` (index [`Foot::index`]), as [`SupportPolygon::set`] takes them.
+fn feet_of(row: &TrajectoryRow) -> [Pose2; 2] {
+    [pose(row, Foot::Left), pose(row, Foot::Right)]
 }
 
-fn both_soles(robot: &Robot, row: &TrajectoryRow, margin: f64) -> ConvexPolygon {
-    let mut pts = sole(robot, row, Foot::Left, margin).vertices().to_vec();
-    pts.extend(sole(robot, row, Foot::Right, margin).vertices());
-    ConvexPolygon::hull(&pts).expect("hull")
+/// The stance foot of a support label (`None`: double support).
+fn stance_of(support: SupportLabel) -> Option<Foot> {
+    match support {
+        SupportLabel::Left => Some(Foot::Left),
+        SupportLabel::Right => Some(Foot::Right),
+        SupportLabel::Double => None,
+    }
 }
 
 const TOL: f64 = 1e-6;
@@ -70,13 +75,17 @@ pub fn check_cop(robot: &Robot, r: &SimResult, ticks_per_sample: usize) {
         r.min_capture_margin_m
     );
     let between_steps = double_supports_between_steps(robot, r);
+    // The core's support polygons (the ones the LMPC, the guard and the fake robot use), of
+    // the real soles and of the soles shrunk by the margin.
+    let mut real = SupportPolygon::of_soles(robot, 0.0);
+    let mut shrunk = SupportPolygon::of_soles(robot, robot.cop_margin_m);
     for (i, row) in r.rows.iter().enumerate() {
         let cop = Vec2::new(row.cop_m[0], row.cop_m[1]);
-        let true_region = match row.support {
-            SupportLabel::Left => sole(robot, row, Foot::Left, 0.0),
-            SupportLabel::Right => sole(robot, row, Foot::Right, 0.0),
-            SupportLabel::Double if between_steps[i] => both_soles(robot, row, robot.cop_margin_m),
-            SupportLabel::Double => both_soles(robot, row, 0.0),
+        let (feet, stance) = (feet_of(row), stance_of(row.support));
+        let true_region = if stance.is_none() && between_steps[i] {
+            shrunk.set(None, &feet)
+        } else {
+            real.set(stance, &feet)
         };
         assert!(
             true_region.contains(cop, TOL),
@@ -85,20 +94,16 @@ pub fn check_cop(robot: &Robot, r: &SimResult, ticks_per_sample: usize) {
             row.support,
             true_region.signed_distance(cop)
         );
-        if i % ticks_per_sample == 0 {
-            let shrunk = match row.support {
-                SupportLabel::Left => Some(sole(robot, row, Foot::Left, robot.cop_margin_m)),
-                SupportLabel::Right => Some(sole(robot, row, Foot::Right, robot.cop_margin_m)),
-                SupportLabel::Double => None,
-            };
-            if let Some(p) = shrunk {
-                assert!(
-                    p.contains(cop, TOL),
-                    "sample t = {}: CoP outside the support shrunk by the margin: {}",
-                    row.t_s,
-                    p.signed_distance(cop)
-                );
-            }
+        if i % ticks_per_sample == 0
+            && let Some(foot) = stance
+        {
+            let p = shrunk.set(Some(foot), &feet);
+            assert!(
+                p.contains(cop, TOL),
+                "sample t = {}: CoP outside the support shrunk by the margin: {}",
+                row.t_s,
+                p.signed_distance(cop)
+            );
         }
     }
     assert!(
@@ -243,7 +248,9 @@ pub fn check_ends_standing(robot: &Robot, r: &SimResult) {
         "CoM not between the feet laterally: {com_local:?}"
     );
     assert!(
-        both_soles(robot, last, robot.cop_margin_m).contains(com, TOL),
+        SupportPolygon::of_soles(robot, robot.cop_margin_m)
+            .set(None, &feet_of(last))
+            .contains(com, TOL),
         "CoM not above the double-support polygon"
     );
     let speed = last.com_vel_m_s[0].hypot(last.com_vel_m_s[1]);

@@ -16,11 +16,13 @@ use std::time::{Duration, Instant};
 
 use crate::live::{self, Live, signal, wait_for};
 use walkgen::controller::{self, ComState};
-use walkgen::geometry::{ConvexPolygon, Pose2, Vec2};
+use walkgen::geometry::{Pose2, Vec2};
 use walkgen::ipc::{Ipc, IpcSettings};
+use walkgen::msg::convert::foot_from_code;
 use walkgen::msg::{self, DaemonStatus, WalkingReference};
-use walkgen::robot::{Foot, Robot};
+use walkgen::robot::Robot;
 use walkgen::rt::monotonic_now_ns;
+use walkgen::support::SupportPolygon;
 
 /// The daemon settings of the suite: the defaults, with a longer staleness so that only the
 /// injected stale states are stale on a loaded test machine, and the robot's last state
@@ -291,31 +293,16 @@ fn flood(settings: &IpcSettings, vx: f64, duration: Duration) -> JoinHandle<u64>
 // Independent checks of a reference stream.
 
 /// Signed distance of the CoP to the real support polygon of `r` (positive inside): the
-/// stance sole, or the hull of both soles in double support.
-fn cop_margin_m(robot: &Robot, r: &WalkingReference) -> f64 {
-    let sole = |f: Foot, foot: &msg::FootReference| {
-        robot.sole.polygon(f, 0.0).to_world(&Pose2::new(
-            foot.position_m[0],
-            foot.position_m[1],
-            foot.yaw_rad,
-        ))
+/// stance sole, or the hull of both soles in double support, built by `support` (the core's
+/// [`SupportPolygon`] of the real soles).
+fn cop_margin_m(support: &mut SupportPolygon, r: &WalkingReference) -> f64 {
+    let pose = |foot: &msg::FootReference| {
+        Pose2::new(foot.position_m[0], foot.position_m[1], foot.yaw_rad)
     };
-    let left = sole(Foot::Left, &r.left_foot);
-    let right = sole(Foot::Right, &r.right_foot);
-    let polygon = match r.support {
-        msg::foot::LEFT => left,
-        msg::foot::RIGHT => right,
-        _ => {
-            let pts: Vec<Vec2> = left
-                .vertices()
-                .iter()
-                .chain(right.vertices())
-                .copied()
-                .collect();
-            ConvexPolygon::hull(&pts).unwrap()
-        }
-    };
-    polygon.signed_distance(Vec2::new(r.cop_m[0], r.cop_m[1]))
+    let stance = foot_from_code(r.support);
+    support
+        .set(stance, &[pose(&r.left_foot), pose(&r.right_foot)])
+        .signed_distance(Vec2::new(r.cop_m[0], r.cop_m[1]))
 }
 
 /// What a stream of one daemon's references shows.
@@ -345,8 +332,9 @@ fn check_stream(robot: &Robot, refs: &[WalkingReference]) -> StreamCheck {
         min_cop_margin_m: f64::INFINITY,
         ..Default::default()
     };
+    let mut support = SupportPolygon::of_soles(robot, 0.0);
     for r in refs {
-        c.min_cop_margin_m = c.min_cop_margin_m.min(cop_margin_m(robot, r));
+        c.min_cop_margin_m = c.min_cop_margin_m.min(cop_margin_m(&mut support, r));
     }
     for w in refs.windows(2) {
         if w[1].seq != w[0].seq + 1 {
