@@ -1,7 +1,8 @@
 //! The pure physics tests, one binary: the simulator, the QP solvers, the robot files, the
 //! plots, the fake robot, the daemon's core in closed loop and under faults, the wire layout,
-//! all in this process on a simulated clock. Nothing here is timing-sensitive, so the tests
-//! share the cores freely.
+//! all in this process on a simulated clock, and the digests of `walkgen sim`'s outputs on
+//! every shipped scenario (an offline child process, no IPC, no wall-clock timing in what it
+//! checks). Nothing here is timing-sensitive, so the tests share the cores freely.
 //!
 //! Run: `cargo test --profile test-opt --test physics` (one module: add its name as a filter,
 //! e.g. `-- sim_physics`).
@@ -16,4 +17,5 @@ mod msg_layout;
 mod plots;
 mod qp_equivalence;
 mod robot_files;
+mod sim_digests;
 mod sim_physics;
