@@ -7,7 +7,7 @@
 use std::error::Error;
 use std::path::Path;
 
-use walkgen_core::controller::{VelocityCommand, initial_configuration};
+use walkgen_core::controller::{TrunkVelocity, initial_configuration};
 use walkgen_core::gait::{Gait, GaitPreview, GaitTicks};
 use walkgen_core::geometry::Vec2;
 use walkgen_core::lmpc::{self, Lmpc, LmpcInput, LmpcPlan, LmpcQp};
@@ -24,9 +24,9 @@ fn main() -> Result<(), Box<dyn Error>> {
 
     // Standing in half-sitting; at tick 0 the command asks for 0.3 m/s forward.
     let (com, left, right) = initial_configuration(&robot);
-    let command = VelocityCommand {
+    let command = TrunkVelocity {
         vx_m_s: 0.3,
-        ..VelocityCommand::default()
+        ..TrunkVelocity::default()
     };
     let ticks = GaitTicks::from_timing(timing);
     let mut gait = Gait::standing(ticks);

@@ -12,7 +12,7 @@ use std::time::Duration;
 use clap::{Parser, Subcommand};
 
 use walkgen::config::WalkgenConfig;
-use walkgen::controller::VelocityCommand;
+use walkgen::controller::TrunkVelocity;
 use walkgen::daemon::DaemonExit;
 use walkgen::ipc::Ipc;
 use walkgen::teleop::keys::KeyStep;
@@ -208,7 +208,7 @@ fn teleop(
         return walkgen::teleop::run_scenario(&ipc, &s).map_err(|e| e.to_string());
     }
     if fixed.iter().any(Option::is_some) {
-        let command = VelocityCommand {
+        let command = TrunkVelocity {
             vx_m_s: fixed[0].unwrap_or(0.0),
             vy_m_s: fixed[1].unwrap_or(0.0),
             wz_rad_s: fixed[2].unwrap_or(0.0),

@@ -16,7 +16,7 @@
 //! (shutdown, lost state, failing replans) zeroes the command at once instead: the gait then
 //! plans its stopping steps without waiting for a ramp.
 
-use crate::controller::VelocityCommand;
+use crate::controller::TrunkVelocity;
 use crate::msg;
 use crate::robot::CommandLimits;
 
@@ -65,9 +65,9 @@ pub struct CommandInput {
     timeout_ns: u64,
     publishers: [PublisherSlot; PUBLISHER_SLOTS],
     /// The newest command accepted since the last tick, with its stamp.
-    pending: Option<(u64, VelocityCommand)>,
-    target: VelocityCommand,
-    in_force: VelocityCommand,
+    pending: Option<(u64, TrunkVelocity)>,
+    target: TrunkVelocity,
+    in_force: TrunkVelocity,
     last_valid_ns: Option<u64>,
     last_update_ns: Option<u64>,
     timed_out: bool,
@@ -91,8 +91,8 @@ impl CommandInput {
             timeout_ns,
             publishers: [PublisherSlot::default(); PUBLISHER_SLOTS],
             pending: None,
-            target: VelocityCommand::default(),
-            in_force: VelocityCommand::default(),
+            target: TrunkVelocity::default(),
+            in_force: TrunkVelocity::default(),
             last_valid_ns: None,
             last_update_ns: None,
             timed_out: false,
@@ -118,7 +118,7 @@ impl CommandInput {
         }
         slot.last_seq = c.seq;
         let l = &self.limits;
-        let clamped = VelocityCommand {
+        let clamped = TrunkVelocity {
             vx_m_s: c.vx_m_s.clamp(-l.max_backward_m_s, l.max_forward_m_s),
             vy_m_s: c.vy_m_s.clamp(-l.max_lateral_m_s, l.max_lateral_m_s),
             wz_rad_s: c
@@ -179,7 +179,7 @@ impl CommandInput {
         {
             self.timed_out = true;
             self.counters.timeouts += 1;
-            self.target = VelocityCommand::default();
+            self.target = TrunkVelocity::default();
             fired = true;
         }
         let dt_s = self
@@ -187,7 +187,7 @@ impl CommandInput {
             .map_or(0.0, |t| now_ns.saturating_sub(t) as f64 * 1e-9);
         self.last_update_ns = Some(now_ns);
         if stop {
-            self.in_force = VelocityCommand::default();
+            self.in_force = TrunkVelocity::default();
             return fired;
         }
         let linear_step_m_s = self.limits.linear_acceleration_m_s2 * dt_s;
@@ -200,7 +200,7 @@ impl CommandInput {
     }
 
     /// The command in force (clamped and ramped), trunk frame.
-    pub fn in_force(&self) -> VelocityCommand {
+    pub fn in_force(&self) -> TrunkVelocity {
         self.in_force
     }
 
@@ -226,7 +226,7 @@ mod tests {
         msg::VelocityCommand::new(
             seq,
             stamp_ns,
-            VelocityCommand {
+            TrunkVelocity {
                 vx_m_s: vx,
                 vy_m_s: vy,
                 wz_rad_s: wz,
@@ -302,7 +302,7 @@ mod tests {
         }
         assert!((c.in_force().vx_m_s - (0.3 - 10.0 * a * 0.005)).abs() < 1e-9);
         c.update(410 * TICK, true);
-        assert_eq!(c.in_force(), VelocityCommand::default());
+        assert_eq!(c.in_force(), TrunkVelocity::default());
     }
 
     #[test]

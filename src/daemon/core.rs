@@ -10,7 +10,7 @@
 use serde::Deserialize;
 
 use super::settings::DaemonSettings;
-use crate::controller::{ComState, VelocityCommand, WalkingController, initial_configuration};
+use crate::controller::{LipmState, TrunkVelocity, WalkingController, initial_configuration};
 use crate::gait::SupportPhase;
 use crate::geometry::{Pose2, Vec2};
 use crate::msg::{
@@ -222,7 +222,7 @@ impl DaemonCore {
     }
 
     /// The command in force: clamped and ramped, zero while a stop is in force.
-    pub fn command(&self) -> VelocityCommand {
+    pub fn command(&self) -> TrunkVelocity {
         self.commands.in_force()
     }
 
@@ -443,7 +443,7 @@ impl DaemonCore {
 
     /// The CoM state the current plan predicts at `tick` (the initial state until a plan
     /// exists).
-    fn model_state(&self, tick: u64) -> ComState {
+    fn model_state(&self, tick: u64) -> LipmState {
         self.ctrl.planned_com(tick)
     }
 }

@@ -4,7 +4,7 @@
 //! nothing formats or waits (receiving and sending on iceoryx2 are non-blocking). The one allocation left is iceoryx2's: in 0.10 every
 //! loaned sample allocates a small `Rc` for its shared state
 //! (`port/details/chunk_mut_shared_state.rs`), freed when the sample is sent; see
-//! `tests/daemon_alloc.rs`.
+//! `tests/alloc/daemon_alloc.rs`.
 
 use crate::ipc::{Ipc, IpcError, Receiver, Sender};
 use crate::msg::{self, DaemonStatus, MESSAGE_VERSION, WalkingReference, WindowStats};

@@ -1,7 +1,7 @@
 //! Test-only solver faults: `walkgen daemon --fail-qp-solves FROM:COUNT[:KIND]` wraps the
 //! daemon's solver so that solves number FROM to FROM + COUNT - 1 (counted from 0 since
 //! start) fail with KIND (`infeasible`, the default, `iteration-limit` or `numerical`)
-//! without calling the solver. It exists for the fault-injection suite (`tests/faults.rs`),
+//! without calling the solver. It exists for the fault-injection suite (`tests/processes/faults.rs`),
 //! which must make a real daemon process meet a failing QP; the daemon logs a warning at
 //! start when it is on. A real solver reaches the same code path with the same errors.
 

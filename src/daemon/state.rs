@@ -17,7 +17,7 @@
 //! `state_timeout_ms`: that timeout fires (once per loss, counted) and the daemon brings the
 //! robot to a stop.
 
-use crate::controller::ComState;
+use crate::controller::LipmState;
 use crate::msg;
 
 /// What happened to one received state.
@@ -85,7 +85,7 @@ fn finite(s: &msg::ComState) -> bool {
 /// The measured position and velocity of `s` carried from its stamp to `to_ns` along the
 /// acceleration of `model` (the plan's, that is its CoP (2.39)), with that acceleration: a
 /// late sample costs an extrapolation, not a jump.
-pub fn carry(s: &msg::ComState, to_ns: u64, model: &ComState) -> ComState {
+pub fn carry(s: &msg::ComState, to_ns: u64, model: &LipmState) -> LipmState {
     let mut measured = s.horizontal();
     let dt_s = (to_ns as f64 - s.stamp_ns as f64) * 1e-9;
     for (axis, plan) in [(&mut measured.x, &model.x), (&mut measured.y, &model.y)] {
@@ -197,7 +197,7 @@ mod tests {
             1,
             stamp_ns,
             msg::COM_STATE_VALID,
-            &ComState::at_rest(x_m, 0.0),
+            &LipmState::at_rest(x_m, 0.0),
             0.8,
         )
     }
@@ -287,7 +287,7 @@ mod tests {
 
     #[test]
     fn carrying_extrapolates_along_the_model_acceleration() {
-        let mut m = ComState::at_rest(0.0, 0.0);
+        let mut m = LipmState::at_rest(0.0, 0.0);
         m.x[2] = 1.0;
         let mut s = state(0, 0.0);
         s.velocity_m_s[0] = 0.1;

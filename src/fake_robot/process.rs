@@ -11,7 +11,7 @@ use std::time::Duration;
 use serde::{Deserialize, Serialize};
 
 use crate::config::WalkgenConfig;
-use crate::controller::{ComState, initial_configuration};
+use crate::controller::{LipmState, initial_configuration};
 use crate::daemon::signals;
 use crate::geometry::Vec2;
 use crate::ipc::Ipc;
@@ -53,7 +53,7 @@ impl From<&WalkingReference> for TrackedReference {
             left,
             right,
             support,
-            com: Some(ComState {
+            com: Some(LipmState {
                 x: axis(0),
                 y: axis(1),
             }),

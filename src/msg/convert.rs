@@ -31,7 +31,7 @@ pub fn foot_from_code(code: u32) -> Option<Foot> {
 
 impl VelocityCommand {
     /// A command message with the given sequence number and stamp.
-    pub fn new(seq: u64, stamp_ns: u64, command: controller::VelocityCommand) -> Self {
+    pub fn new(seq: u64, stamp_ns: u64, command: controller::TrunkVelocity) -> Self {
         Self {
             version: MESSAGE_VERSION,
             flags: 0,
@@ -44,8 +44,8 @@ impl VelocityCommand {
     }
 
     /// The command it carries, unchecked.
-    pub fn command(&self) -> controller::VelocityCommand {
-        controller::VelocityCommand {
+    pub fn command(&self) -> controller::TrunkVelocity {
+        controller::TrunkVelocity {
             vx_m_s: self.vx_m_s,
             vy_m_s: self.vy_m_s,
             wz_rad_s: self.wz_rad_s,
@@ -55,7 +55,7 @@ impl VelocityCommand {
 
 impl ComState {
     /// A state message from a horizontal CoM state at height `z_m`.
-    pub fn new(seq: u64, stamp_ns: u64, flags: u32, com: &controller::ComState, z_m: f64) -> Self {
+    pub fn new(seq: u64, stamp_ns: u64, flags: u32, com: &controller::LipmState, z_m: f64) -> Self {
         Self {
             version: MESSAGE_VERSION,
             flags,
@@ -68,8 +68,8 @@ impl ComState {
     }
 
     /// The horizontal CoM state it carries, unchecked.
-    pub fn horizontal(&self) -> controller::ComState {
-        controller::ComState {
+    pub fn horizontal(&self) -> controller::LipmState {
+        controller::LipmState {
             x: AxisState::new(
                 self.position_m[0],
                 self.velocity_m_s[0],

@@ -16,7 +16,7 @@
 //!   and a [`LatencyHistogram`] for whole-run reports.
 //!
 //! Nothing here allocates after construction ([`stats`] and [`schedule`] are checked by a
-//! counting allocator in `tests/rt_alloc.rs`), and nothing here logs: [`setup`] returns what
+//! counting allocator in `tests/alloc/rt_alloc.rs`), and nothing here logs: [`setup`] returns what
 //! happened and the caller logs it with `tracing`, outside the loop.
 //!
 //! Linux only: the syscalls are Linux's (`prctl(PR_SET_TIMERSLACK)`, per-thread

@@ -1,24 +1,24 @@
 //! The simulated robot of `walkgen sim`: a point mass following the LIPM exactly under the
 //! jerk of the reference, with pushes applied as instantaneous CoM velocity increments.
 
-use crate::controller::ComState;
+use crate::controller::LipmState;
 use crate::geometry::Vec2;
 use crate::model::integrate;
 
 /// The simulated CoM.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LipmPlant {
-    state: ComState,
+    state: LipmState,
 }
 
 impl LipmPlant {
     /// A plant in `state`.
-    pub fn new(state: ComState) -> Self {
+    pub fn new(state: LipmState) -> Self {
         Self { state }
     }
 
     /// The current CoM state.
-    pub fn state(&self) -> ComState {
+    pub fn state(&self) -> LipmState {
         self.state
     }
 

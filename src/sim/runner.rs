@@ -12,7 +12,7 @@
 
 use std::time::Instant;
 
-use crate::controller::{ComState, Reference, WalkingController, initial_configuration};
+use crate::controller::{LipmState, Reference, WalkingController, initial_configuration};
 use crate::fake_robot::{CAPTURE_TOLERANCE_M, SupportGeometry, TrackedSupport};
 use crate::gait::SupportPhase;
 use crate::geometry::{ConvexPolygon, Pose2, Vec2};
@@ -231,11 +231,11 @@ fn label(phase: SupportPhase) -> SupportLabel {
 
 fn row(
     t_s: f64,
-    state: &ComState,
+    state: &LipmState,
     cop: Vec2,
     com_height_m: f64,
     reference: &Reference,
-    command: crate::controller::VelocityCommand,
+    command: crate::controller::TrunkVelocity,
     solve_us: Option<f64>,
 ) -> TrajectoryRow {
     let foot = |f: &crate::controller::FootState| FootPose {

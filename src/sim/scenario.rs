@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::controller::VelocityCommand;
+use crate::controller::TrunkVelocity;
 use crate::geometry::Vec2;
 use crate::qp::{QpSolver, SolverKind};
 use crate::robot::{CostWeights, Robot};
@@ -260,12 +260,12 @@ impl Scenario {
     }
 
     /// The command in force at `t_s` (zero before the first entry).
-    pub fn command_at(&self, t_s: f64) -> VelocityCommand {
+    pub fn command_at(&self, t_s: f64) -> TrunkVelocity {
         self.command
             .iter()
             .rev()
             .find(|c| c.t_s <= t_s + 1e-9)
-            .map(|c| VelocityCommand {
+            .map(|c| TrunkVelocity {
                 vx_m_s: c.vx,
                 vy_m_s: c.vy,
                 wz_rad_s: c.wz,
@@ -354,7 +354,7 @@ dvy = 0.15
     #[test]
     fn parses_commands_pushes_and_weight_overrides() {
         let s = Scenario::parse(GOOD, Path::new("s.toml")).unwrap();
-        assert_eq!(s.command_at(0.5), VelocityCommand::default());
+        assert_eq!(s.command_at(0.5), TrunkVelocity::default());
         assert_eq!(s.command_at(1.0).vx_m_s, 0.3);
         assert_eq!(s.command_at(3.0).vy_m_s, -0.2);
         assert_eq!(s.pushes_at(480, 0.005), Vec2::new(0.0, 0.15));

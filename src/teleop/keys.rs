@@ -2,7 +2,7 @@
 //! command by one increment, within limits. The terminal edge ([`super::terminal`]) turns raw
 //! bytes into [`Key`]s.
 
-use crate::controller::VelocityCommand;
+use crate::controller::TrunkVelocity;
 
 /// A key the teleop understands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -81,7 +81,7 @@ pub fn decode(bytes: &[u8], out: &mut Vec<Key>) {
 }
 
 /// The command after `key`.
-pub fn apply(command: VelocityCommand, key: Key, step: &KeyStep) -> VelocityCommand {
+pub fn apply(command: TrunkVelocity, key: Key, step: &KeyStep) -> TrunkVelocity {
     let clamp = |v: f64, max: f64| v.clamp(-max, max);
     let mut c = command;
     match key {
@@ -95,7 +95,7 @@ pub fn apply(command: VelocityCommand, key: Key, step: &KeyStep) -> VelocityComm
         Key::TurnRight => {
             c.wz_rad_s = clamp(c.wz_rad_s - step.yaw_rate_rad_s, step.max_yaw_rate_rad_s)
         }
-        Key::Stop | Key::Quit => c = VelocityCommand::default(),
+        Key::Stop | Key::Quit => c = TrunkVelocity::default(),
     }
     // Keep exact zeros after +/- round trips.
     for v in [&mut c.vx_m_s, &mut c.vy_m_s, &mut c.wz_rad_s] {
@@ -130,7 +130,7 @@ mod tests {
     #[test]
     fn keys_step_the_command_within_limits_and_back_to_exact_zero() {
         let step = KeyStep::default();
-        let mut c = VelocityCommand::default();
+        let mut c = TrunkVelocity::default();
         for _ in 0..20 {
             c = apply(c, Key::Forward, &step);
         }

@@ -9,7 +9,7 @@ pub mod terminal;
 use std::io::Write;
 use std::time::{Duration, Instant};
 
-use crate::controller::VelocityCommand;
+use crate::controller::TrunkVelocity;
 use crate::daemon::signals;
 use crate::ipc::{Ipc, IpcError, Sender};
 use crate::msg::{self, MESSAGE_VERSION};
@@ -35,7 +35,7 @@ impl CommandPublisher {
     }
 
     /// Publishes `command` now.
-    pub fn publish(&mut self, command: VelocityCommand) -> Result<(), IpcError> {
+    pub fn publish(&mut self, command: TrunkVelocity) -> Result<(), IpcError> {
         self.seq += 1;
         let m = msg::VelocityCommand::new(self.seq, monotonic_now_ns(), command);
         self.sender.send(&m).map(|_| ())
@@ -46,7 +46,7 @@ impl CommandPublisher {
 /// then publishes a zero command.
 pub fn run_fixed(
     ipc: &Ipc,
-    command: VelocityCommand,
+    command: TrunkVelocity,
     duration: Option<Duration>,
 ) -> Result<(), IpcError> {
     let mut publisher = CommandPublisher::new(ipc)?;
@@ -55,7 +55,7 @@ pub fn run_fixed(
         publisher.publish(command)?;
         std::thread::sleep(PUBLISH_PERIOD);
     }
-    publisher.publish(VelocityCommand::default())
+    publisher.publish(TrunkVelocity::default())
 }
 
 /// Replays `scenario` from now: the command in force at each moment, and each push once at
@@ -87,7 +87,7 @@ pub fn run_scenario(ipc: &Ipc, scenario: &Scenario) -> Result<(), IpcError> {
             (scenario.duration_s - t_s).max(0.0),
         )));
     }
-    publisher.publish(VelocityCommand::default())
+    publisher.publish(TrunkVelocity::default())
 }
 
 /// Keyboard teleop on the terminal, with a live line showing the command.
@@ -98,7 +98,7 @@ pub fn run_keyboard(ipc: &Ipc, step: &keys::KeyStep) -> Result<(), String> {
     println!(
         "walkgen teleop: w/s or up/down: forward speed, a/d: lateral speed, q/e or left/right: turn, space: stop, x: quit"
     );
-    let mut command = VelocityCommand::default();
+    let mut command = TrunkVelocity::default();
     let mut keys_read = Vec::new();
     let mut buf = [0u8; 64];
     let mut last_publish = Instant::now() - PUBLISH_PERIOD;
@@ -128,6 +128,6 @@ pub fn run_keyboard(ipc: &Ipc, step: &keys::KeyStep) -> Result<(), String> {
     drop(term);
     println!();
     publisher
-        .publish(VelocityCommand::default())
+        .publish(TrunkVelocity::default())
         .map_err(|e| e.to_string())
 }

@@ -6,7 +6,7 @@
 use crate::alloc_counter::armed;
 use crate::common;
 use walkgen::controller::initial_configuration;
-use walkgen::controller::{VelocityCommand, WalkingController};
+use walkgen::controller::{TrunkVelocity, WalkingController};
 use walkgen::gait::SupportPhase;
 use walkgen::geometry::{Vec2, rotate};
 use walkgen::lmpc::qp_size_bounds;
@@ -24,7 +24,7 @@ const SIDEWAYS: std::ops::Range<u64> = SIDEWAYS_START..SIDEWAYS_END;
 
 /// The command at `tick` (5 ms ticks): stand 1 s, forward 6 s, forward turning 5 s, sideways
 /// 5 s, then zero (the robot stops in double support and stands) for 5 s.
-fn command_at(tick: u64) -> VelocityCommand {
+fn command_at(tick: u64) -> TrunkVelocity {
     let (vx_m_s, vy_m_s, wz_rad_s) = match tick {
         0..200 => (0.0, 0.0, 0.0),
         200..1400 => (0.2, 0.0, 0.0),
@@ -32,7 +32,7 @@ fn command_at(tick: u64) -> VelocityCommand {
         SIDEWAYS_START..SIDEWAYS_END => (0.0, 0.1, 0.0),
         _ => (0.0, 0.0, 0.0),
     };
-    VelocityCommand {
+    TrunkVelocity {
         vx_m_s,
         vy_m_s,
         wz_rad_s,

@@ -65,7 +65,7 @@ fn a_daemon_tick_allocates_nothing() {
         cpu_ns += 1_000;
         cpu_ns
     };
-    let command_at = |t_s: f64| controller::VelocityCommand {
+    let command_at = |t_s: f64| controller::TrunkVelocity {
         vx_m_s: if (0.5..8.0).contains(&t_s) { 0.25 } else { 0.0 },
         vy_m_s: 0.0,
         wz_rad_s: if (3.0..6.0).contains(&t_s) { 0.2 } else { 0.0 },
@@ -151,7 +151,7 @@ fn the_pure_core_tick_allocates_nothing() {
     for k in 0..2400u64 {
         let stamp = 1_000_000_000 + k * 5_000_000;
         let t_s = k as f64 * 0.005;
-        let command = controller::VelocityCommand {
+        let command = controller::TrunkVelocity {
             vx_m_s: if (0.5..8.0).contains(&t_s) { 0.25 } else { 0.0 },
             vy_m_s: if (8.0..9.0).contains(&t_s) { 0.1 } else { 0.0 },
             wz_rad_s: if (3.0..6.0).contains(&t_s) { 0.2 } else { 0.0 },

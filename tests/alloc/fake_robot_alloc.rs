@@ -3,7 +3,7 @@
 
 use crate::alloc_counter::armed;
 use walkgen::controller::initial_configuration;
-use walkgen::controller::{VelocityCommand, WalkingController};
+use walkgen::controller::{TrunkVelocity, WalkingController};
 use walkgen::fake_robot::{FakeRobot, FakeRobotSettings, TrackedReference};
 use walkgen::geometry::Vec2;
 use walkgen::qp::SolverKind;
@@ -19,9 +19,9 @@ fn stepping_allocates_nothing_after_construction() {
     let (variables, rows) = walkgen::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
     let mut solver = SolverKind::ActiveSet.build(variables, rows);
     let dt = robot.timing.control_period_s;
-    let walk = VelocityCommand {
+    let walk = TrunkVelocity {
         vx_m_s: 0.2,
-        ..VelocityCommand::default()
+        ..TrunkVelocity::default()
     };
     // The open-loop references of a walk (the controller's own plan as feedback).
     let references: Vec<TrackedReference> = (0..1200u64)
@@ -32,7 +32,7 @@ fn stepping_allocates_nothing_after_construction() {
                 let command = if tick < 800 {
                     walk
                 } else {
-                    VelocityCommand::default()
+                    TrunkVelocity::default()
                 };
                 ctrl.replan(tick, com, command, solver.as_mut())
                     .expect("solves");

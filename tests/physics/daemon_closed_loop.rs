@@ -26,7 +26,7 @@ fn closed_loop(
     settings: FakeRobotSettings,
     feedback: Feedback,
     every_tick: bool,
-    command: impl Fn(f64) -> controller::VelocityCommand,
+    command: impl Fn(f64) -> controller::TrunkVelocity,
     duration_s: f64,
 ) -> Run {
     closed_loop_pushed(
@@ -39,7 +39,7 @@ fn closed_loop_pushed(
     settings: FakeRobotSettings,
     feedback: Feedback,
     every_tick: bool,
-    command: impl Fn(f64) -> controller::VelocityCommand,
+    command: impl Fn(f64) -> controller::TrunkVelocity,
     duration_s: f64,
     push: Option<(f64, walkgen::geometry::Vec2)>,
 ) -> Run {
@@ -92,8 +92,8 @@ fn closed_loop_pushed(
     }
 }
 
-fn forward(t_s: f64) -> controller::VelocityCommand {
-    controller::VelocityCommand {
+fn forward(t_s: f64) -> controller::TrunkVelocity {
+    controller::TrunkVelocity {
         vx_m_s: if (1.0..7.0).contains(&t_s) { 0.3 } else { 0.0 },
         ..Default::default()
     }
@@ -223,7 +223,7 @@ fn pushes_at_every_phase_of_a_step_are_absorbed() {
                 FakeRobotSettings::default(),
                 Feedback::Measured,
                 true,
-                |t| controller::VelocityCommand {
+                |t| controller::TrunkVelocity {
                     vx_m_s: if (0.5..6.0).contains(&t) { 0.2 } else { 0.0 },
                     ..Default::default()
                 },

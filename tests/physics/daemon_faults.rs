@@ -53,7 +53,7 @@ fn run(
         let t_s = tick as f64 * 0.005;
         let stamp = tick * TICK_NS;
         let c = command(t_s).map(|vx| {
-            let v = controller::VelocityCommand {
+            let v = controller::TrunkVelocity {
                 vx_m_s: vx,
                 ..Default::default()
             };
@@ -290,7 +290,7 @@ fn an_overrun_keeps_the_reference_continuous() {
     let mut worst = (0.0, 0);
     for tick in (0..2000u64).filter(|t| !(1001..=1020).contains(t)) {
         let stamp = tick * TICK_NS;
-        let v = controller::VelocityCommand {
+        let v = controller::TrunkVelocity {
             vx_m_s: 0.2,
             ..Default::default()
         };

@@ -3,7 +3,7 @@
 //! the references with its CoP lag and checks them against its real soles.
 
 use walkgen::controller::initial_configuration;
-use walkgen::controller::{ComState, VelocityCommand, WalkingController};
+use walkgen::controller::{LipmState, TrunkVelocity, WalkingController};
 use walkgen::fake_robot::{
     FakeRobot, FakeRobotSettings, FakeRobotStats, TrackedReference, TrackedSupport,
 };
@@ -16,9 +16,9 @@ struct Outcome {
     stats: FakeRobotStats,
     /// Replans whose QP failed.
     qp_failures: usize,
-    initial: ComState,
+    initial: LipmState,
     /// True state at the end.
-    last: ComState,
+    last: LipmState,
     /// Support of the last reference.
     last_support: TrackedSupport,
     /// Largest |CoM - reference CoM| over the run, metres.
@@ -34,7 +34,7 @@ fn hrp2() -> Robot {
 /// velocity increment) applied once.
 fn run(
     settings: FakeRobotSettings,
-    command: VelocityCommand,
+    command: TrunkVelocity,
     stop_s: f64,
     duration_s: f64,
     push: Option<(f64, Vec2)>,
@@ -63,7 +63,7 @@ fn run(
             let c = if walking {
                 command
             } else {
-                VelocityCommand::default()
+                TrunkVelocity::default()
             };
             qp_failures += usize::from(ctrl.replan(tick, estimate, c, solver.as_mut()).is_err());
         }
@@ -87,10 +87,10 @@ fn run(
     }
 }
 
-fn forward(vx_m_s: f64) -> VelocityCommand {
-    VelocityCommand {
+fn forward(vx_m_s: f64) -> TrunkVelocity {
+    TrunkVelocity {
         vx_m_s,
-        ..VelocityCommand::default()
+        ..TrunkVelocity::default()
     }
 }
 

@@ -1,6 +1,7 @@
 //! The pure physics tests, one binary: the simulator, the QP solvers, the robot files, the
 //! plots, the fake robot, the daemon's core in closed loop and under faults, the wire layout,
-//! all in this process on a simulated clock, and the digests of `walkgen sim`'s outputs on
+//! all in this process on a simulated clock; that the core crate stands alone (`cargo tree`,
+//! `cargo check` in a target dir of its own); and the digests of `walkgen sim`'s outputs on
 //! every shipped scenario (an offline child process, no IPC, no wall-clock timing in what it
 //! checks). Nothing here is timing-sensitive, so the tests share the cores freely.
 //!
@@ -10,6 +11,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod core_alone;
 mod daemon_closed_loop;
 mod daemon_faults;
 mod fake_robot;

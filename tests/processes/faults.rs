@@ -15,7 +15,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use crate::live::{self, Live, signal, wait_for};
-use walkgen::controller::{self, ComState};
+use walkgen::controller::{self, LipmState};
 use walkgen::geometry::{Pose2, Vec2};
 use walkgen::ipc::{Ipc, IpcSettings};
 use walkgen::msg::convert::foot_from_code;
@@ -183,7 +183,7 @@ impl Teleop {
             let tx = ipc.command_sender().unwrap();
             let (mut v, mut paused, mut seq) = ((0.0, 0.0, 0.0), false, 0u64);
             let send = |seq: u64, v: (f64, f64, f64)| {
-                let c = controller::VelocityCommand {
+                let c = controller::TrunkVelocity {
                     vx_m_s: v.0,
                     vy_m_s: v.1,
                     wz_rad_s: v.2,
@@ -270,7 +270,7 @@ fn flood(settings: &IpcSettings, vx: f64, duration: Duration) -> JoinHandle<u64>
     std::thread::spawn(move || {
         let ipc = Ipc::join(&settings, "fault-flood").unwrap();
         let tx = ipc.command_sender().unwrap();
-        let c = controller::VelocityCommand {
+        let c = controller::TrunkVelocity {
             vx_m_s: vx,
             ..Default::default()
         };
@@ -405,7 +405,7 @@ fn state_at(x_m: f64, stamp_ns: u64, seq: u64) -> msg::ComState {
         seq,
         stamp_ns,
         msg::COM_STATE_VALID,
-        &ComState::at_rest(x_m, 0.0),
+        &LipmState::at_rest(x_m, 0.0),
         0.814,
     )
 }

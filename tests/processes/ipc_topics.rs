@@ -45,7 +45,7 @@ fn a_command_crosses_unchanged_and_late_subscribers_get_the_newest() {
         VelocityCommand::new(
             seq,
             seq * 10,
-            controller::VelocityCommand {
+            controller::TrunkVelocity {
                 vx_m_s: 0.1 * seq as f64,
                 vy_m_s: -0.05,
                 wz_rad_s: 0.2,
@@ -76,7 +76,7 @@ fn domains_are_isolated() {
     let b = Ipc::join(&d2.0, "daemon").unwrap();
     let tx = a.state_sender().unwrap();
     let rx = b.state_receiver().unwrap();
-    let state = ComState::new(1, 5, 1, &controller::ComState::at_rest(0.1, 0.0), 0.8);
+    let state = ComState::new(1, 5, 1, &controller::LipmState::at_rest(0.1, 0.0), 0.8);
     assert_eq!(tx.send(&state).unwrap(), 0);
     assert_eq!(rx.latest().unwrap(), None);
 }

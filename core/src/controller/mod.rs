@@ -6,7 +6,7 @@
 //!
 //! After [`WalkingController::new`], a tick (`advance`, `replan`, `reference`) allocates
 //! nothing: every buffer of a replan is sized at construction from the horizon and
-//! [`crate::lmpc::qp_size_bounds`], and rewritten in place (`tests/controller_alloc.rs`).
+//! [`crate::lmpc::qp_size_bounds`], and rewritten in place (`tests/alloc/controller_alloc.rs`).
 //!
 //! Files: this one holds the controller and its per-tick interpolation; `replan.rs` the steps
 //! of one replan; `plan.rs` the plan in force and the replan buffers; `types.rs` the value
@@ -17,8 +17,8 @@ mod replan;
 mod types;
 
 pub use types::{
-    COMMAND_EPSILON, ComState, FootState, PlannedStep, Reference, ReplanInfo, Touchdown,
-    VelocityCommand,
+    COMMAND_EPSILON, FootState, LipmState, PlannedStep, Reference, ReplanInfo, Touchdown,
+    TrunkVelocity,
 };
 
 use crate::gait::{Gait, GaitEvent, GaitTicks, SupportPhase};
@@ -33,10 +33,10 @@ use plan::{ActivePlan, ReplanBuffers};
 
 /// The initial standing configuration of `robot`: feet at `(0, +-d/2)`, CoM above its
 /// half-sitting position, at rest.
-pub fn initial_configuration(robot: &Robot) -> (ComState, Pose2, Pose2) {
+pub fn initial_configuration(robot: &Robot) -> (LipmState, Pose2, Pose2) {
     let l = robot.half_sitting_foot_m(Foot::Left);
     let r = robot.half_sitting_foot_m(Foot::Right);
-    let com = ComState::at_rest(robot.half_sitting_com_m[0], robot.half_sitting_com_m[1]);
+    let com = LipmState::at_rest(robot.half_sitting_com_m[0], robot.half_sitting_com_m[1]);
     (com, Pose2::new(l.x, l.y, 0.0), Pose2::new(r.x, r.y, 0.0))
 }
 
@@ -60,7 +60,7 @@ pub struct WalkingController {
     trunk: TrunkYawProfile,
     trunk_tick: u64,
     plan: ActivePlan,
-    initial_com: ComState,
+    initial_com: LipmState,
     buffers: ReplanBuffers,
     /// The QP of the last replan, and its solution.
     qp: LmpcQp,
@@ -71,7 +71,7 @@ impl WalkingController {
     pub fn new(
         robot: &Robot,
         weights: CostWeights,
-        com: ComState,
+        com: LipmState,
         left: Pose2,
         right: Pose2,
     ) -> Self {
@@ -250,7 +250,7 @@ impl WalkingController {
 
     /// The CoM state the plan in force predicts at `tick` (the initial state before the first
     /// plan): the model state of the daemon's `feedback = "model"`.
-    pub fn planned_com(&self, tick: u64) -> ComState {
+    pub fn planned_com(&self, tick: u64) -> LipmState {
         self.plan_state(tick).0
     }
 
@@ -264,7 +264,7 @@ impl WalkingController {
     }
 
     /// CoM state and jerk of the plan at `tick`.
-    fn plan_state(&self, tick: u64) -> (ComState, Vec2) {
+    fn plan_state(&self, tick: u64) -> (LipmState, Vec2) {
         let p = &self.plan;
         if !p.valid {
             return (self.initial_com, Vec2::zeros());
@@ -286,7 +286,7 @@ impl WalkingController {
             let past = elapsed - p.first_ticks - (self.horizon as u64 - 1) * per;
             let end = p.boundaries[self.horizon];
             let h = self.com_height_m;
-            let state = ComState {
+            let state = LipmState {
                 x: hold_cop(&end.x, h, t_s(past)),
                 y: hold_cop(&end.y, h, t_s(past)),
             };
@@ -294,7 +294,7 @@ impl WalkingController {
         }
         let jerk = Vec2::new(p.plan.jerk_x[k], p.plan.jerk_y[k]);
         let start = p.boundaries[k];
-        let state = ComState {
+        let state = LipmState {
             x: integrate(&start.x, jerk.x, t_s(into)),
             y: integrate(&start.y, jerk.y, t_s(into)),
         };

@@ -9,7 +9,7 @@ use crate::model::integrate;
 use crate::orientation::{OrientationPreview, StepTiming};
 use crate::robot::Foot;
 
-use super::ComState;
+use super::LipmState;
 
 /// The plan in force: the jerks and steps of the last successful replan. Its storage is sized
 /// at construction and rewritten by each replan.
@@ -21,7 +21,7 @@ pub(super) struct ActivePlan {
     pub(super) first_ticks: u64,
     /// CoM state at the start of each interval and at the end of the horizon (N + 1 states),
     /// integrated once at the replan so that a tick only integrates within its interval.
-    pub(super) boundaries: Vec<ComState>,
+    pub(super) boundaries: Vec<LipmState>,
     pub(super) plan: LmpcPlan,
     /// The foot and touchdown tick of the plan's first footstep.
     pub(super) first_landing: Option<(Foot, u64)>,
@@ -48,7 +48,7 @@ impl ActivePlan {
         first_ticks: u64,
         per_sample: u64,
         tick_s: f64,
-        com: ComState,
+        com: LipmState,
     ) {
         self.valid = true;
         self.start_tick = start_tick;
@@ -58,7 +58,7 @@ impl ActivePlan {
         let mut state = com;
         for k in 0..self.plan.jerk_x.len() {
             let len = if k == 0 { first_ticks } else { per_sample } as f64 * tick_s;
-            state = ComState {
+            state = LipmState {
                 x: integrate(&state.x, self.plan.jerk_x[k], len),
                 y: integrate(&state.y, self.plan.jerk_y[k], len),
             };

@@ -11,7 +11,7 @@ use crate::orientation::{self, OrientationInput, StepTiming, SwingYaw};
 use crate::qp::{QpError, QpSolver, SolveReport};
 use crate::robot::Foot;
 
-use super::{ComState, ReplanInfo, VelocityCommand, WalkingController};
+use super::{LipmState, ReplanInfo, TrunkVelocity, WalkingController};
 
 impl WalkingController {
     /// Replans at `tick` from the CoM state `com` under `command`. On a QP failure the
@@ -19,8 +19,8 @@ impl WalkingController {
     pub fn replan(
         &mut self,
         tick: u64,
-        com: ComState,
-        command: VelocityCommand,
+        com: LipmState,
+        command: TrunkVelocity,
         solver: &mut dyn QpSolver,
     ) -> Result<ReplanInfo, QpError> {
         self.gait
@@ -68,7 +68,7 @@ impl WalkingController {
     }
 
     /// Trunk and step yaws before the QP, into `buffers.orientation`.
-    fn preview_orientations(&mut self, tick: u64, command: VelocityCommand) {
+    fn preview_orientations(&mut self, tick: u64, command: TrunkVelocity) {
         let dt = self.tick_s;
         let rel_s = |t: u64| t.saturating_sub(tick) as f64 * dt;
         let elapsed = tick.saturating_sub(self.trunk_tick) as f64 * dt;
@@ -136,7 +136,7 @@ impl WalkingController {
 
     /// The reference CoM velocity at each sample (2.26): the command, given in the trunk
     /// frame, rotated by the previewed trunk yaw.
-    fn set_velocity_reference(&mut self, first_ticks: u64, command: VelocityCommand) {
+    fn set_velocity_reference(&mut self, first_ticks: u64, command: TrunkVelocity) {
         let model = &self.models[(first_ticks - 1) as usize];
         let buf = &mut self.buffers;
         let trunk = &buf.orientation.trunk;
@@ -148,7 +148,7 @@ impl WalkingController {
     }
 
     /// The LMPC's QP from `com` at `tick`, into `self.qp`.
-    fn build_qp(&mut self, tick: u64, first_ticks: u64, com: ComState) {
+    fn build_qp(&mut self, tick: u64, first_ticks: u64, com: LipmState) {
         let dt = self.tick_s;
         let swing = match (self.swinging_foot(), self.swing) {
             (Some(_), Some(sw)) => {
@@ -180,7 +180,7 @@ impl WalkingController {
 
     /// After a solved QP: the trunk profile, the landing target and the swing re-aimed at it
     /// (unless frozen), and the plan in force started from `com`.
-    fn commit(&mut self, tick: u64, first_ticks: u64, com: ComState) {
+    fn commit(&mut self, tick: u64, first_ticks: u64, com: LipmState) {
         let dt = self.tick_s;
         let swinging = self.swinging_foot();
         let buf = &self.buffers;
@@ -205,7 +205,7 @@ impl WalkingController {
     }
 
     /// What the replan from `com` produced.
-    fn replan_info(&self, first_ticks: u64, com: ComState, report: SolveReport) -> ReplanInfo {
+    fn replan_info(&self, first_ticks: u64, com: LipmState, report: SolveReport) -> ReplanInfo {
         let end = self.plan.boundaries[self.plan.boundaries.len() - 1];
         let span = self.model(first_ticks).sample_time_s(self.horizon - 1);
         ReplanInfo {

@@ -9,9 +9,10 @@ use crate::robot::Foot;
 /// Command magnitudes below this count as zero (m/s or rad/s).
 pub const COMMAND_EPSILON: f64 = 1e-6;
 
-/// A velocity command in the trunk frame.
+/// The velocity the robot is commanded to walk at, in the trunk frame (the reference of
+/// (2.26)). On the wire it travels as `msg::VelocityCommand`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct VelocityCommand {
+pub struct TrunkVelocity {
     /// Forward speed, m/s.
     pub vx_m_s: f64,
     /// Lateral speed (left positive), m/s.
@@ -20,7 +21,7 @@ pub struct VelocityCommand {
     pub wz_rad_s: f64,
 }
 
-impl VelocityCommand {
+impl TrunkVelocity {
     /// True when any component is non-zero.
     pub fn is_walking(&self) -> bool {
         self.vx_m_s.abs() > COMMAND_EPSILON
@@ -44,16 +45,17 @@ impl VelocityCommand {
     }
 }
 
-/// Horizontal CoM state.
+/// The horizontal state of the LIPM's CoM, `c^x` and `c^y` of (2.35): per axis position,
+/// velocity and acceleration. On the wire a robot's estimate of it travels as `msg::ComState`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ComState {
+pub struct LipmState {
     /// Along x: position, velocity, acceleration.
     pub x: AxisState,
     /// Along y.
     pub y: AxisState,
 }
 
-impl ComState {
+impl LipmState {
     /// At rest at `(x, y)`.
     pub fn at_rest(x_m: f64, y_m: f64) -> Self {
         Self {
@@ -78,7 +80,7 @@ pub struct FootState {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reference {
     /// Planned CoM state.
-    pub com: ComState,
+    pub com: LipmState,
     /// Jerk in force until the next tick, (x, y), m/s^3.
     pub jerk_m_s3: Vec2,
     /// Planned CoP.

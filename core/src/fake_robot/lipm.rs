@@ -8,7 +8,7 @@
 
 use nalgebra::{Matrix4, Vector4};
 
-use crate::controller::ComState;
+use crate::controller::LipmState;
 use crate::geometry::Vec2;
 use crate::model::{AxisState, GRAVITY_M_S2};
 
@@ -30,7 +30,7 @@ pub struct LaggedLipm {
 impl LaggedLipm {
     /// A pendulum of height `com_height_m` in `initial`, its CoP where the initial
     /// acceleration puts it, tracking with the time constant `lag_s` (>= 0).
-    pub fn new(com_height_m: f64, lag_s: f64, initial: &ComState) -> Self {
+    pub fn new(com_height_m: f64, lag_s: f64, initial: &LipmState) -> Self {
         let omega2_s2 = GRAVITY_M_S2 / com_height_m;
         let cop = |s: &AxisState| s[0] - s[2] / omega2_s2;
         Self {
@@ -105,9 +105,9 @@ impl LaggedLipm {
     }
 
     /// The CoM state, its acceleration from the pendulum equation.
-    pub fn state(&self) -> ComState {
+    pub fn state(&self) -> LipmState {
         let acc = (self.position_m - self.cop_m) * self.omega2_s2;
-        ComState {
+        LipmState {
             x: AxisState::new(self.position_m.x, self.velocity_m_s.x, acc.x),
             y: AxisState::new(self.position_m.y, self.velocity_m_s.y, acc.y),
         }
@@ -135,7 +135,7 @@ mod tests {
         let r = Vec2::new(0.03, 0.01);
         // At rest at the origin with the CoP already at r, so that the reference is constant.
         let w2 = GRAVITY_M_S2 / H;
-        let start = ComState {
+        let start = LipmState {
             x: AxisState::new(0.0, 0.0, -w2 * r.x),
             y: AxisState::new(0.0, 0.0, -w2 * r.y),
         };
@@ -161,7 +161,7 @@ mod tests {
     #[test]
     fn with_lag_the_step_matches_a_fine_integration_and_the_cop_lags() {
         let lag = 0.02;
-        let mut p = LaggedLipm::new(H, lag, &ComState::at_rest(0.0, 0.0));
+        let mut p = LaggedLipm::new(H, lag, &LipmState::at_rest(0.0, 0.0));
         let r = Vec2::new(0.05, 0.0);
         let dt = 0.005;
         p.step(r, dt);

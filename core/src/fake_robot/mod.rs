@@ -35,7 +35,7 @@ pub use reference::{TrackedReference, TrackedSupport};
 pub use settings::{FakeRobotSettings, FakeRobotSettingsError, NoiseSettings};
 pub use support::{StepCheck, SupportGeometry};
 
-use crate::controller::ComState;
+use crate::controller::LipmState;
 use crate::geometry::{Pose2, Vec2};
 use crate::robot::{Foot, Robot};
 use crate::support::COP_TOLERANCE_M;
@@ -57,7 +57,7 @@ pub struct EstimatedState {
     /// Time at the end of the step, seconds since the robot was built.
     pub time_s: f64,
     /// Estimated CoM state: true state plus noise.
-    pub com: ComState,
+    pub com: LipmState,
 }
 
 /// What went wrong.
@@ -162,7 +162,7 @@ pub struct FakeRobot {
 impl FakeRobot {
     /// A robot with the geometry and CoM height of `robot` in the CoM state `initial`.
     /// `settings` must have passed [`FakeRobotSettings::validate`].
-    pub fn new(robot: &Robot, settings: FakeRobotSettings, initial: ComState) -> Self {
+    pub fn new(robot: &Robot, settings: FakeRobotSettings, initial: LipmState) -> Self {
         Self {
             body: LaggedLipm::new(robot.com_height_m, settings.cop_lag_s, &initial),
             geometry: SupportGeometry::new(robot),
@@ -260,7 +260,7 @@ impl FakeRobot {
     }
 
     /// The true state plus noise, six normal draws per call.
-    fn measure(&mut self) -> ComState {
+    fn measure(&mut self) -> LipmState {
         let mut com = self.body.state();
         let n = self.noise;
         let stds = [
@@ -277,7 +277,7 @@ impl FakeRobot {
     }
 
     /// The true CoM state (no noise).
-    pub fn true_state(&self) -> ComState {
+    pub fn true_state(&self) -> LipmState {
         self.body.state()
     }
 

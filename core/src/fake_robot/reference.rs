@@ -2,7 +2,7 @@
 //! are and which of them carry the robot. [`TrackedReference`] is built from the controller's
 //! [`Reference`] with `From`, so that the fake robot can be driven by the real controller.
 
-use crate::controller::{ComState, FootState, Reference};
+use crate::controller::{FootState, LipmState, Reference};
 use crate::gait::SupportPhase;
 use crate::geometry::{Pose2, Vec2};
 use crate::robot::Foot;
@@ -61,7 +61,7 @@ pub struct TrackedReference {
     pub support: TrackedSupport,
     /// The planned CoM state, when the planner sends it (the fake robot tracks the CoP; only
     /// its optional stabilizer compares its capture point with this one).
-    pub com: Option<ComState>,
+    pub com: Option<LipmState>,
 }
 
 impl TrackedReference {

@@ -34,7 +34,7 @@ pub struct FakeRobotSettings {
     /// Default 0, the assumption of the LMPC, which does not model the tracker. Measured with
     /// the daemon's core replanning every tick from the measured state, a 0.3 m/s walk of
     /// HRP-2 survives 10 ms of lag without noise and 5 ms with the default noise
-    /// (`tests/daemon_closed_loop.rs`); replanning every 0.1 s it falls from a few ms.
+    /// (`tests/physics/daemon_closed_loop.rs`); replanning every 0.1 s it falls from a few ms.
     #[serde(default = "FakeRobotSettings::default_cop_lag_s")]
     pub cop_lag_s: f64,
     /// Gain `k` of the robot's own stabilizer on the capture point (DCM): the CoP it realizes

@@ -1,5 +1,5 @@
 //! Behaviour of the fake robot on hand-made references (the closed loop with the controller is
-//! in `tests/fake_robot.rs`).
+//! in `tests/physics/fake_robot.rs`).
 
 use super::*;
 use crate::controller::FootState;
@@ -48,7 +48,7 @@ fn standing(robot: &Robot, cop_m: Vec2) -> TrackedReference {
 fn the_actual_cop_lags_a_ramp_by_the_time_constant() {
     let robot = hrp2();
     for lag in [0.0, 0.01, 0.03] {
-        let mut fake = FakeRobot::new(&robot, quiet(lag), ComState::at_rest(0.0, 0.0));
+        let mut fake = FakeRobot::new(&robot, quiet(lag), LipmState::at_rest(0.0, 0.0));
         let rate_m_s = 0.1;
         let mut reference = standing(&robot, Vec2::zeros());
         for k in 0..100 {
@@ -75,7 +75,7 @@ fn noise_is_reproducible_for_a_seed_and_has_the_set_spread() {
             seed,
             ..FakeRobotSettings::default()
         };
-        let mut fake = FakeRobot::new(&robot, settings, ComState::at_rest(0.0, 0.0));
+        let mut fake = FakeRobot::new(&robot, settings, LipmState::at_rest(0.0, 0.0));
         let reference = standing(&robot, Vec2::zeros());
         (0..4000)
             .map(|_| {
@@ -123,7 +123,7 @@ fn noise_is_reproducible_for_a_seed_and_has_the_set_spread() {
 #[test]
 fn a_cop_outside_the_real_support_is_counted_once_per_reference() {
     let robot = hrp2();
-    let mut fake = FakeRobot::new(&robot, quiet(0.0), ComState::at_rest(0.0, 0.0));
+    let mut fake = FakeRobot::new(&robot, quiet(0.0), LipmState::at_rest(0.0, 0.0));
     // Between the feet: inside the double-support hull.
     fake.step(&standing(&robot, Vec2::zeros()), DT);
     assert_eq!(fake.stats().cop_violations, 0);
@@ -171,7 +171,7 @@ fn a_landing_outside_the_step_polygon_or_turned_too_far_is_unreachable() {
         (Pose2::new(0.1, y, robot.max_feet_angle_rad + 1e-3), true),
     ];
     for (landing, unreachable) in cases {
-        let mut fake = FakeRobot::new(&robot, quiet(0.0), ComState::at_rest(0.0, 0.0));
+        let mut fake = FakeRobot::new(&robot, quiet(0.0), LipmState::at_rest(0.0, 0.0));
         let mut r = standing(&robot, Vec2::new(0.0, 0.5 * d));
         r.support = TrackedSupport::SingleLeft;
         r.right.height_m = 0.05;
@@ -209,7 +209,7 @@ fn a_landing_outside_the_step_polygon_or_turned_too_far_is_unreachable() {
 #[test]
 fn a_sideways_push_of_1_5_m_s_fells_the_robot_and_the_fall_is_latched() {
     let robot = hrp2();
-    let mut fake = FakeRobot::new(&robot, quiet(0.0), ComState::at_rest(0.0, 0.0));
+    let mut fake = FakeRobot::new(&robot, quiet(0.0), LipmState::at_rest(0.0, 0.0));
     let r = standing(&robot, Vec2::zeros());
     fake.step(&r, DT);
     fake.push(Vec2::new(0.0, 1.5));
@@ -236,7 +236,7 @@ fn a_sideways_push_of_1_5_m_s_fells_the_robot_and_the_fall_is_latched() {
 #[test]
 fn a_small_push_is_no_fall_but_drifting_without_steps_is() {
     let robot = hrp2();
-    let mut fake = FakeRobot::new(&robot, quiet(0.0), ComState::at_rest(0.0, 0.0));
+    let mut fake = FakeRobot::new(&robot, quiet(0.0), LipmState::at_rest(0.0, 0.0));
     let r = standing(&robot, Vec2::zeros());
     fake.push(Vec2::new(0.1, 0.0));
     // The references keep the CoP under the feet and never step: the CoM drifts forwards.
