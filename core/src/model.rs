@@ -30,6 +30,12 @@ pub fn cop(state: &AxisState, com_height_m: f64) -> f64 {
     state[0] - com_height_m / GRAVITY_M_S2 * state[2]
 }
 
+/// Rate of the CoP of an axis state under the jerk `jerk_m_s3`, (2.39) differentiated:
+/// `z' = c' - (h/g) c'''`, m/s.
+pub fn cop_rate(state: &AxisState, jerk_m_s3: f64, com_height_m: f64) -> f64 {
+    state[1] - com_height_m / GRAVITY_M_S2 * jerk_m_s3
+}
+
 /// Propagates an axis state over `t_s` with its CoP held where `state` puts it: the LIPM
 /// `c'' = (g/h)(c - z)` with a constant `z` (2.39), whose CoM leaves (or approaches) the CoP
 /// along `cosh` and `sinh` of `omega t`, `omega = sqrt(g/h)`. The state stays a LIPM state:

@@ -64,6 +64,8 @@ pub struct CoreSettings {
     pub qp_fault_stop_ns: u64,
     /// Range and rate limits of the velocity command.
     pub command_limits: CommandLimits,
+    /// The tracker's CoP lag the published CoP leads by, s (`daemon.tracker_cop_lag_s`).
+    pub tracker_cop_lag_s: f64,
 }
 
 impl CoreSettings {
@@ -79,6 +81,7 @@ impl CoreSettings {
             command_timeout_ns: d.command_timeout_ms * 1_000_000,
             qp_fault_stop_ns: d.qp_fault_stop_ms * 1_000_000,
             command_limits: robot.command_limits,
+            tracker_cop_lag_s: d.tracker_cop_lag_s,
         }
     }
 
@@ -429,6 +432,14 @@ impl DaemonCore {
             flags |= REFERENCE_COP_CORRECTED;
             self.counters.cop_corrections += 1;
             self.last_error = error_code::COP_CORRECTED;
+        }
+        // The CoP a lagging tracker must be commanded to realize the (checked) plan: it leads
+        // the plan's, saturated at the support polygon as the tracker's is.
+        let lag_s = self.settings.tracker_cop_lag_s;
+        if lag_s > 0.0 {
+            let planned = Vec2::new(out.cop_m[0], out.cop_m[1]);
+            let led = reference.cop_leading_by(lag_s, self.com_height_m) - reference.cop_m;
+            self.guard.clamp_cop(out, planned + led);
         }
         out.seq = 0;
         out.solve_us = 0.0;

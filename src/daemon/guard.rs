@@ -53,6 +53,14 @@ impl CopGuard {
         true
     }
 
+    /// Sets the CoP of `r` to `cop_m`, or to its closest point of the support polygon `r`
+    /// names when outside; the CoM acceleration is left as it is (a commanded CoP that leads
+    /// the planned one, which the acceleration follows).
+    pub fn clamp_cop(&mut self, r: &mut WalkingReference, cop_m: Vec2) {
+        let inside = self.set_polygon(r).closest_point(cop_m);
+        r.cop_m = [inside.x, inside.y];
+    }
+
     /// The support polygon `r` names, world frame.
     fn set_polygon(&mut self, r: &WalkingReference) -> &ConvexPolygon {
         let feet = [pose(&r.left_foot), pose(&r.right_foot)];

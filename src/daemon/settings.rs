@@ -38,6 +38,12 @@ pub struct DaemonSettings {
     /// When every replan has failed for this long (the previous plan, shifted in time, is
     /// published meanwhile), the robot is brought to a stop; ms, below the horizon.
     pub qp_fault_stop_ms: u64,
+    /// Time constant of the first-order lag with which the robot's tracker realizes the
+    /// commanded CoP (its ZMP response), s; the published CoP leads the planned one by it
+    /// (`controller::Reference::cop_leading_by`), clamped to the support polygon, so that the
+    /// lagging tracker realizes the plan. 0: the CoP is published as planned (a tracker that
+    /// realizes it at once: the ideal fake robot).
+    pub tracker_cop_lag_s: f64,
 }
 
 impl Default for DaemonSettings {
@@ -53,6 +59,7 @@ impl Default for DaemonSettings {
             state_timeout_ms: 200,
             state_max_jump_m: 0.05,
             qp_fault_stop_ms: 200,
+            tracker_cop_lag_s: 0.0,
         }
     }
 }
@@ -111,6 +118,12 @@ impl DaemonSettings {
                     "must be in [5, 1000] ms (less than the horizon), got {}",
                     d.qp_fault_stop_ms
                 ),
+            );
+        }
+        if !self.tracker_cop_lag_s.is_finite() || !(0.0..=0.2).contains(&self.tracker_cop_lag_s) {
+            return invalid(
+                "daemon.tracker_cop_lag_s",
+                format!("must be in [0, 0.2] s, got {}", self.tracker_cop_lag_s),
             );
         }
         Ok(())

@@ -43,6 +43,23 @@ fn closed_loop_pushed(
     duration_s: f64,
     push: Option<(f64, walkgen::geometry::Vec2)>,
 ) -> Run {
+    closed_loop_compensated(
+        robot, settings, feedback, every_tick, command, duration_s, push, 0.0,
+    )
+}
+
+/// The loop with the daemon's CoP lead for a tracker lag of `tracker_cop_lag_s`.
+#[allow(clippy::too_many_arguments)]
+fn closed_loop_compensated(
+    robot: &Robot,
+    settings: FakeRobotSettings,
+    feedback: Feedback,
+    every_tick: bool,
+    command: impl Fn(f64) -> controller::TrunkVelocity,
+    duration_s: f64,
+    push: Option<(f64, walkgen::geometry::Vec2)>,
+    tracker_cop_lag_s: f64,
+) -> Run {
     let (variables, rows) = walkgen::lmpc::qp_size_bounds(robot, robot.timing.horizon_samples);
     let mut solver = SolverKind::ActiveSet.build(variables, rows);
     let mut core = DaemonCore::new(
@@ -50,6 +67,7 @@ fn closed_loop_pushed(
         CoreSettings {
             feedback,
             replan_every_tick: every_tick,
+            tracker_cop_lag_s,
             ..CoreSettings::defaults(robot)
         },
     );
@@ -262,4 +280,48 @@ fn an_overrun_over_a_sample_does_not_swallow_its_replan() {
     assert_eq!(core.counters().replans, 2);
     core.tick(23, 23 * 5_000_000, &inputs, solver.as_mut());
     assert_eq!(core.counters().replans, 2);
+}
+
+/// A tracker whose CoP lags: without the daemon's lead the measured loop falls from 0.05 s of
+/// lag (the lag is outside the LMPC's model, and replanning every tick from the measured state
+/// leaves it uncorrected); with the lead of `daemon.tracker_cop_lag_s = 0.05` it walks, without
+/// a violation or a guard correction, against lags from 0.05 to 0.08 s (the lead tolerates a
+/// lag it underestimates by that much), with the default noise. Measured beyond: against
+/// 0.04 s and 0.03 s it walks but stops 0.05 and 0.11 m off the feet's middle (a lead that
+/// overestimates the lag overshoots sideways), against 0.1 s it falls.
+#[test]
+fn measured_feedback_walks_on_a_lagging_tracker_with_the_cop_lead() {
+    let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
+    let settings = |lag: f64| FakeRobotSettings {
+        stabilizer_gain: 0.0,
+        cop_lag_s: lag,
+        noise: NoiseSettings::default(),
+        seed: 7,
+    };
+    let uncompensated = closed_loop(
+        &robot,
+        settings(0.05),
+        Feedback::Measured,
+        true,
+        forward,
+        10.0,
+    );
+    assert!(
+        uncompensated.robot_stats.fallen,
+        "the 0.05 s lag no longer needs the lead: {:?}",
+        uncompensated.robot_stats
+    );
+    for lag in [0.05, 0.06, 0.08] {
+        let run = closed_loop_compensated(
+            &robot,
+            settings(lag),
+            Feedback::Measured,
+            true,
+            forward,
+            10.0,
+            None,
+            0.05,
+        );
+        check(&run, &format!("tracker lag {lag} s, lead 0.05 s"));
+    }
 }

@@ -18,9 +18,28 @@ fn parse(text: &str) -> Result<WalkgenConfig, String> {
 fn the_shipped_config_loads_with_its_documented_defaults() {
     let c = WalkgenConfig::load(&repo().join("config/walkgen.toml")).unwrap();
     let d = WalkgenConfig::default();
-    assert_eq!(c.daemon, d.daemon);
-    assert_eq!(c.rt, d.rt);
-    assert_eq!(c.fake_robot, d.fake_robot);
+    // The shipped file is the defaults but for the plant: a tracker whose CoP lags by 0.05 s
+    // (the fake robot's) and its compensation by the daemon; the code's defaults are the ideal
+    // plant, which the file reaches by setting both to 0.
+    assert_eq!(
+        (c.fake_robot.cop_lag_s, c.daemon.tracker_cop_lag_s),
+        (0.05, 0.05)
+    );
+    assert_eq!(d.daemon.tracker_cop_lag_s, 0.0);
+    let ideal = WalkgenConfig {
+        daemon: walkgen::daemon::DaemonSettings {
+            tracker_cop_lag_s: 0.0,
+            ..c.daemon.clone()
+        },
+        fake_robot: walkgen::fake_robot::FakeRobotSettings {
+            cop_lag_s: d.fake_robot.cop_lag_s,
+            ..c.fake_robot
+        },
+        ..c.clone()
+    };
+    assert_eq!(ideal.daemon, d.daemon);
+    assert_eq!(ideal.rt, d.rt);
+    assert_eq!(ideal.fake_robot, d.fake_robot);
     assert_eq!(c.ipc, d.ipc);
     assert!(c.robot.ends_with("robots/hrp2.toml") && c.robot.exists());
     // An empty file is the defaults, the robot relative to the file's folder.
@@ -38,6 +57,10 @@ fn each_bad_key_or_value_is_named() {
             "daemon.status_period_ms",
         ),
         ("[daemon]\nstate_stale_ms = 0\n", "daemon.state_stale_ms"),
+        (
+            "[daemon]\ntracker_cop_lag_s = 0.5\n",
+            "daemon.tracker_cop_lag_s",
+        ),
         ("[daemon]\nstop_timeout_s = -1.0\n", "daemon.stop_timeout_s"),
         (
             "[daemon]\ncommand_timeout_ms = 0\n",

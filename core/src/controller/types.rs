@@ -3,7 +3,7 @@
 
 use crate::gait::SupportPhase;
 use crate::geometry::{Pose2, Vec2};
-use crate::model::AxisState;
+use crate::model::{AxisState, cop_rate};
 use crate::robot::Foot;
 
 /// Command magnitudes below this count as zero (m/s or rad/s).
@@ -95,6 +95,22 @@ pub struct Reference {
     pub trunk_rate_rad_s: f64,
     /// Support phase.
     pub phase: SupportPhase,
+}
+
+impl Reference {
+    /// The CoP to command to a tracker whose realized CoP follows its command through a
+    /// first-order lag of `lag_s` (`p' = (r - p) / lag_s`, the ZMP response that whole-body
+    /// stabilizers model) so that it realizes this reference's CoP `z`: the lag's inverse,
+    /// `r = z + lag_s z'`, with `z'` from [`cop_rate`]. `lag_s = 0` gives `z`. The result
+    /// may leave the support polygon where the CoP moves fast (a change of support); the
+    /// caller clamps it there, as the tracker saturates it.
+    pub fn cop_leading_by(&self, lag_s: f64, com_height_m: f64) -> Vec2 {
+        let rate = Vec2::new(
+            cop_rate(&self.com.x, self.jerk_m_s3.x, com_height_m),
+            cop_rate(&self.com.y, self.jerk_m_s3.y, com_height_m),
+        );
+        self.cop_m + rate * lag_s
+    }
 }
 
 /// What a successful replan produced (its footsteps: [`WalkingController::planned_steps`]).
