@@ -13,7 +13,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use crate::config::WalkgenConfig;
-use crate::daemon::DaemonReport;
+use crate::daemon::{DaemonReport, Feedback};
 use crate::fake_robot::process::FakeRobotReport;
 use crate::ipc::{Ipc, IpcSettings, remove_domain};
 use crate::msg::{DaemonStatus, mode};
@@ -157,12 +157,14 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
     );
 
     let mut recorder = Recorder::new(&robot);
-    // Wait for the loop to run: the first reference, and a state from the fake robot.
+    // Wait for the loop to run: the first reference computed from a state of the fake robot
+    // (with model feedback, where none is, the first reference).
     let start = Instant::now();
     let mut last_status: Option<DaemonStatus> = None;
+    let from_state = config.daemon.feedback == Feedback::Measured;
     loop {
         if let Some(r) = references.latest().map_err(|e| e.to_string())?
-            && r.state_seq > 0
+            && (r.state_seq > 0 || !from_state)
         {
             break;
         }
@@ -179,7 +181,12 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
         }
         if start.elapsed() > START_TIMEOUT {
             return Err(format!(
-                "no reference computed from a robot state within {} s; see the logs in {}",
+                "no reference{} within {} s; see the logs in {}",
+                if from_state {
+                    " computed from a robot state"
+                } else {
+                    ""
+                },
                 START_TIMEOUT.as_secs(),
                 out.display()
             ));
@@ -281,6 +288,7 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
         &recorder,
         &daemon,
         &fake,
+        config.daemon.feedback,
     );
     let written = crate::sim::output::write_run(out, &recorder.rows, &recorder.footsteps, &summary)
         .map_err(|e| e.to_string())?;

@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use crate::daemon::DaemonReport;
+use crate::daemon::Feedback;
 use crate::fake_robot::process::FakeRobotReport;
 use crate::report::PercentilesUs as Timing;
 use crate::robot::Robot;
@@ -27,8 +28,9 @@ pub struct DemoSummary {
     /// Pushes the fake robot applied.
     pub pushes: u64,
     /// The fake robot's view: from publishing a state to receiving the reference computed
-    /// from it (includes the wait for the daemon's next tick), µs.
-    pub ipc_latency_us: Timing,
+    /// from it (includes the wait for the daemon's next tick), µs; `null` with
+    /// `daemon.feedback = "model"`, where no reference is computed from a state.
+    pub ipc_latency_us: Option<Timing>,
     /// From the daemon's tick wake-up to the fake robot receiving that reference, µs.
     pub reference_delivery_us: Timing,
     /// Wake-up lateness of the daemon's ticks, µs.
@@ -52,6 +54,7 @@ impl DemoSummary {
         recorder: &Recorder,
         daemon: &DaemonReport,
         fake: &FakeRobotReport,
+        feedback: Feedback,
     ) -> Self {
         let result = SimResult {
             rows: recorder.rows.clone(),
@@ -74,7 +77,7 @@ impl DemoSummary {
             fallen: fake.fallen,
             violations: fake.violations,
             pushes: fake.pushes,
-            ipc_latency_us: fake.ipc_latency_us,
+            ipc_latency_us: (feedback == Feedback::Measured).then_some(fake.ipc_latency_us),
             reference_delivery_us: fake.reference_delivery_us,
             tick_lateness_us: daemon.tick_lateness_us,
             tick_time_us: daemon.tick_time_us,
@@ -88,7 +91,7 @@ impl DemoSummary {
     pub fn one_line(&self) -> String {
         let b = &self.base;
         format!(
-            "demo: {} steps, final CoM ({:.3}, {:.3}) m, fallen {}, violations {}, QP failures {}, min CoP margin {:.4} m, ipc latency p50 {:.0} / p99 {:.0} / max {:.0} us, tick lateness p50 {:.0} / p99 {:.0} / max {:.0} us, overruns {}",
+            "demo: {} steps, final CoM ({:.3}, {:.3}) m, fallen {}, violations {}, QP failures {}, min CoP margin {:.4} m, ipc latency {}, tick lateness p50 {:.0} / p99 {:.0} / max {:.0} us, overruns {}",
             b.steps,
             b.final_state.com_m[0],
             b.final_state.com_m[1],
@@ -96,9 +99,10 @@ impl DemoSummary {
             self.violations,
             b.qp_failures,
             b.min_cop_margin_m,
-            self.ipc_latency_us.p50,
-            self.ipc_latency_us.p99,
-            self.ipc_latency_us.max,
+            self.ipc_latency_us.map_or(
+                "n/a (no reference from a state: feedback = model)".to_string(),
+                |l| format!("p50 {:.0} / p99 {:.0} / max {:.0} us", l.p50, l.p99, l.max)
+            ),
             self.tick_lateness_us.p50,
             self.tick_lateness_us.p99,
             self.tick_lateness_us.max,

@@ -17,10 +17,14 @@ fn scenario(dir: &Path, name: &str, text: &str) -> String {
 }
 
 fn demo(live: &Live, scenario_path: &str) -> serde_json::Value {
+    demo_with(live, &repo().join("config/walkgen.toml"), scenario_path)
+}
+
+fn demo_with(live: &Live, config: &Path, scenario_path: &str) -> serde_json::Value {
     let out = live.dir.join("demo");
     let status = Command::new(env!("CARGO_BIN_EXE_walkgen"))
         .args(["demo", "--config"])
-        .arg(repo().join("config/walkgen.toml"))
+        .arg(config)
         .args(["--scenario", scenario_path, "--out"])
         .arg(&out)
         .stdout(Stdio::null())
@@ -60,8 +64,42 @@ fn the_demo_walks_the_commanded_distance_without_violation() {
         "ended at ({x}, {y})"
     );
     assert!(s["steps"].as_u64().unwrap() >= 6, "{s}");
-    assert!(s["min_cop_margin_m"].as_f64().unwrap() > -1e-6, "{s}");
+    // The recorded CoP is the commanded one: it leads the plan by the tracker's lag
+    // (`daemon.tracker_cop_lag_s`) and may use the safety margin, never more than the sole.
+    let margin = s["robot"]["cop_margin_m"].as_f64().unwrap();
+    assert!(
+        s["min_cop_margin_m"].as_f64().unwrap() > -margin - 1e-6,
+        "{s}"
+    );
     assert!(s["ipc_latency_us"]["p50"].as_f64().unwrap() > 0.0, "{s}");
+}
+
+#[test]
+fn the_demo_runs_open_loop_with_model_feedback() {
+    // The way pattern generators run on HRP-2: the plan's own state, the robot's stabilizer
+    // closing the loop. No reference comes from a state, so there is no state latency.
+    let live = Live::new("model");
+    let config = live.dir.join("model.toml");
+    std::fs::write(
+        &config,
+        format!(
+            "robot = {:?}\n[daemon]\nfeedback = \"model\"\ntracker_cop_lag_s = 0.05\n\
+             [fake_robot]\ncop_lag_s = 0.05\nstabilizer_gain = 1.5\n",
+            repo().join("robots/hrp2.toml").display().to_string()
+        ),
+    )
+    .unwrap();
+    let path = scenario(
+        &live.dir,
+        "walk.toml",
+        "duration_s = 7.0\n[[command]]\nt_s = 0.5\nvx = 0.3\n[[command]]\nt_s = 3.5\nvx = 0.0\n",
+    );
+    let s = demo_with(&live, &config, &path);
+    assert_eq!(s["fallen"], false, "{s}");
+    assert_eq!(s["violations"], 0, "{s}");
+    assert_eq!(s["qp_failures"], 0, "{s}");
+    assert!(s["steps"].as_u64().unwrap() >= 4, "{s}");
+    assert!(s["ipc_latency_us"].is_null(), "{s}");
 }
 
 #[test]
