@@ -129,6 +129,11 @@ impl WalkgenConfig {
             FakeRobotSettingsError::Negative { key, value } => {
                 format!("key `fake_robot.{key}`: must be >= 0, got {value}")
             }
+            FakeRobotSettingsError::OutOfRange {
+                key,
+                value,
+                expected,
+            } => format!("key `fake_robot.{key}`: must be {expected}, got {value}"),
         })
     }
 }

@@ -41,21 +41,24 @@ fn stepping_allocates_nothing_after_construction() {
         })
         .collect();
 
-    let mut fake = FakeRobot::new(&robot, FakeRobotSettings::default(), com0);
-    let ((), allocations) = armed(|| {
-        for (k, reference) in references.iter().enumerate() {
-            if k == 600 {
-                fake.push(Vec2::new(0.0, 0.05));
+    // The ideal plant, and the realistic one (lag, saturation, stabilizer, delay, filter).
+    for settings in [FakeRobotSettings::default(), FakeRobotSettings::realistic()] {
+        let mut fake = FakeRobot::new(&robot, settings, com0);
+        let ((), allocations) = armed(|| {
+            for (k, reference) in references.iter().enumerate() {
+                if k == 600 {
+                    fake.push(Vec2::new(0.0, 0.05));
+                }
+                fake.step(reference, dt);
             }
-            fake.step(reference, dt);
-        }
-    });
-    let stats = fake.stats();
-    assert!(stats.touchdowns >= 4, "the walk stepped: {stats:?}");
-    assert_eq!(
-        allocations,
-        0,
-        "allocations over {} steps",
-        references.len()
-    );
+        });
+        let stats = fake.stats();
+        assert!(stats.touchdowns >= 4, "the walk stepped: {stats:?}");
+        assert_eq!(
+            allocations,
+            0,
+            "allocations over {} steps with {settings:?}",
+            references.len()
+        );
+    }
 }

@@ -7,7 +7,9 @@ use crate::common;
 use walkgen::controller;
 use walkgen::controller::initial_configuration;
 use walkgen::daemon::{CoreSettings, DaemonCore, Feedback, TickInputs};
-use walkgen::fake_robot::{FakeRobot, FakeRobotSettings, NoiseSettings, TrackedReference};
+use walkgen::fake_robot::{
+    FakeRobot, FakeRobotSettings, NoiseSettings, StabilizerSettings, TrackedReference,
+};
 use walkgen::msg;
 use walkgen::qp::SolverKind;
 use walkgen::robot::Robot;
@@ -128,10 +130,10 @@ fn measured_feedback_every_tick_walks_without_violation() {
         (0.005, NoiseSettings::default()),
     ] {
         let settings = FakeRobotSettings {
-            stabilizer_gain: 0.0,
             cop_lag_s: lag,
             noise,
             seed: 7,
+            ..FakeRobotSettings::default()
         };
         let run = closed_loop(&robot, settings, Feedback::Measured, true, forward, 10.0);
         check(&run, &format!("lag {lag} s, noise {noise:?}"));
@@ -142,17 +144,24 @@ fn measured_feedback_every_tick_walks_without_violation() {
 fn model_feedback_and_sample_replanning_walk_too() {
     let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
     let settings = FakeRobotSettings {
-        stabilizer_gain: 0.0,
         cop_lag_s: 0.0,
         noise: NoiseSettings::default(),
         seed: 1,
+        ..FakeRobotSettings::default()
     };
     let run = closed_loop(&robot, settings, Feedback::Measured, false, forward, 10.0);
     check(&run, "replanning every 100 ms");
     // Open loop: the daemon ignores the estimate, so the robot's own stabilizer must track
     // the plan (a lagging, noisy robot).
+    // The capture-point gain of 3 the fake robot's proportional stabilizer had before the
+    // pole-placed one: k_zp alone.
     let stabilized = FakeRobotSettings {
-        stabilizer_gain: 3.0,
+        stabilizer: StabilizerSettings {
+            k_zp: Some(3.0),
+            k_zi: Some(0.0),
+            k_zd: Some(0.0),
+            ..StabilizerSettings::on()
+        },
         cop_lag_s: 0.01,
         ..settings
     };
@@ -166,10 +175,10 @@ fn open_loop_without_a_stabilizer_is_not_hidden() {
     // pendulum drifts from the plan, and the fake robot must report it, not pass silently.
     let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
     let settings = FakeRobotSettings {
-        stabilizer_gain: 0.0,
         cop_lag_s: 0.01,
         noise: NoiseSettings::none(),
         seed: 1,
+        ..FakeRobotSettings::default()
     };
     let run = closed_loop(&robot, settings, Feedback::Model, true, forward, 10.0);
     let s = &run.robot_stats;

@@ -204,7 +204,6 @@ fn a_one_millisecond_tracker_lag_and_other_noise_seeds_are_tolerated() {
     // margin; 2 ms of lag already fells the robot for one seed in eight (measured), 1 ms none.
     for seed in 1..=4 {
         let settings = FakeRobotSettings {
-            stabilizer_gain: 0.0,
             cop_lag_s: 0.001,
             seed,
             ..FakeRobotSettings::default()

@@ -70,8 +70,12 @@ fn each_bad_key_or_value_is_named() {
             "fake_robot.noise.velocity_std_m_s",
         ),
         (
-            "[fake_robot]\nstabilizer_gain = -2.0\n",
-            "fake_robot.stabilizer_gain",
+            "[fake_robot.stabilizer]\nintegral_time_s = -2.0\n",
+            "fake_robot.stabilizer.integral_time_s",
+        ),
+        (
+            "[fake_robot]\nvelocity_filter = 1.5\n",
+            "fake_robot.velocity_filter",
         ),
         ("[telemetry]\nport = 1\n", "telemetry"),
         ("robot = 3\n", "robot"),

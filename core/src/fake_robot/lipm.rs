@@ -118,6 +118,19 @@ impl LaggedLipm {
         self.cop_m
     }
 
+    /// The referenced CoP the next step starts its ramp from (the last one received), metres.
+    pub fn cop_reference_m(&self) -> Vec2 {
+        self.cop_ref_m
+    }
+
+    /// Moves the actual CoP and the start of the next ramp at once (a support change: the CoP
+    /// carried into the new support polygon). Without lag the actual CoP is the start of the
+    /// ramp, and `cop_m` is ignored.
+    pub fn set_cops(&mut self, cop_m: Vec2, cop_ref_m: Vec2) {
+        self.cop_m = if self.lag_s == 0.0 { cop_ref_m } else { cop_m };
+        self.cop_ref_m = cop_ref_m;
+    }
+
     /// The instantaneous capture point `c + c' / omega`, world frame, metres.
     pub fn capture_point_m(&self) -> Vec2 {
         self.position_m + self.velocity_m_s / self.omega_s()

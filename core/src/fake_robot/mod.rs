@@ -1,9 +1,26 @@
 //! A fake robot standing in for HRP-2 and its whole-body tracker, pure like the controller:
 //! time is a parameter, nothing is read or written, and a step allocates nothing. For each
 //! [`TrackedReference`] it receives (one per control tick) it integrates its own linear
-//! inverted pendulum over the tick, the actual CoP following the referenced one with a
-//! first-order lag ([`FakeRobotSettings::cop_lag_s`]), and returns its state estimate: the
-//! true CoM state plus seeded Gaussian noise. Pushes are instantaneous CoM velocity increments.
+//! inverted pendulum over the tick and returns its state estimate. The plant is layered, each
+//! layer switched by its settings ([`FakeRobotSettings`]; the default is the ideal plant,
+//! [`FakeRobotSettings::realistic`] the tracker of a real HRP-2):
+//! 1. **Stabilizer** ([`StabilizerSettings`]): the commanded CoP is the referenced one plus a
+//!    PI(D) feedback on the error of the true capture point (DCM) to the referenced one,
+//!    gains placed for the CoP lag.
+//! 2. **CoP response**: the commanded CoP is clamped to the real support polygon
+//!    ([`FakeRobotSettings::saturate_cop`]; the clamp is counted in
+//!    [`FakeRobotStats::cop_saturations`]), then the actual CoP follows it with a first-order
+//!    lag ([`FakeRobotSettings::cop_lag_s`]). The clamp acts on the command, before the lag
+//!    (the tracker cannot command a CoP outside its feet), so the lag, which integrates the
+//!    ramp of the clamped commands exactly ([`lipm`]), keeps the actual CoP inside: the
+//!    polygon is convex and the lagged CoP a convex combination of its start and of the
+//!    commands.
+//! 3. **Sensing**: the true state plus seeded Gaussian noise, the velocity low-pass filtered
+//!    ([`FakeRobotSettings::velocity_filter`]), published
+//!    [`FakeRobotSettings::estimate_delay_ticks`] ticks late. The acceleration is the
+//!    pendulum's, `c'' = omega^2 (c - p)` with the actual CoP `p`.
+//!
+//! Pushes are instantaneous CoM velocity increments.
 //!
 //! It also checks what it is asked to do against its real geometry and counts violations in
 //! [`FakeRobotStats`]:
@@ -14,16 +31,21 @@
 //!   of the foot that carried the swing, must lie in the kinematic step polygon (tolerance
 //!   [`STEP_TOLERANCE_M`]) and the angle between the feet within the robot's limit (tolerance
 //!   [`STEP_YAW_TOLERANCE_RAD`]).
-//! - **Fallen**: the robot has fallen once its (true) instantaneous capture point
-//!   `xi = c + c'/omega` leaves the *one-step capture region*: the convex hull of the current
-//!   support polygon and of every placement of the swing sole in the kinematic step polygon
-//!   (in double support, of both feet's regions: either foot may step). The capture point
-//!   obeys `xi' = omega (xi - p)`, so once it is outside a convex region that contains every
-//!   CoP the robot can realize now and after its next step, it moves away from that region for
-//!   ever: no single step, however fast, can stop the robot. (The capture point leaving the
-//!   stance sole is not a fall: it does so at every step of normal dynamic walking.) The yaw of
-//!   the swing foot relative to the stance foot (at most a few degrees) is ignored in the
-//!   region. Tolerance [`CAPTURE_TOLERANCE_M`]; `fallen` is latched.
+//! - **Fallen**, by either criterion ([`FallReason`]), latched:
+//!   - [`FallReason::CapturePoint`]: its (true) instantaneous capture point
+//!     `xi = c + c'/omega` leaves the *one-step capture region*: the convex hull of the
+//!     current support polygon and of every placement of the swing sole in the kinematic step
+//!     polygon (in double support, of both feet's regions: either foot may step). The capture
+//!     point obeys `xi' = omega (xi - p)`, so once it is outside a convex region that contains
+//!     every CoP the robot can realize now and after its next step, it moves away from that
+//!     region for ever: no single step, however fast, can stop the robot. (The capture point
+//!     leaving the stance sole is not a fall: it does so at every step of normal dynamic
+//!     walking.) The yaw of the swing foot relative to the stance foot (at most a few degrees)
+//!     is ignored in the region. Tolerance [`CAPTURE_TOLERANCE_M`].
+//!   - [`FallReason::CopHeldAtBorder`], hrpsys-base's emergency check: the actual CoP has been
+//!     within [`FakeRobotSettings::cop_check_margin_m`] of the border of the support (or
+//!     beyond it) while the commanded CoP was outside, for longer than
+//!     [`FakeRobotSettings::cop_hold_fall_s`]: the feet are tipping.
 
 mod lipm;
 mod noise;
@@ -32,7 +54,10 @@ mod settings;
 mod support;
 
 pub use reference::{TrackedReference, TrackedSupport};
-pub use settings::{FakeRobotSettings, FakeRobotSettingsError, NoiseSettings};
+pub use settings::{
+    FakeRobotSettings, FakeRobotSettingsError, MAX_ESTIMATE_DELAY_TICKS, NoiseSettings,
+    StabilizerGains, StabilizerSettings,
+};
 pub use support::{StepCheck, SupportGeometry};
 
 use crate::controller::LipmState;
@@ -54,9 +79,11 @@ pub const CAPTURE_TOLERANCE_M: f64 = 1e-6;
 /// What the robot's state estimator reports after a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EstimatedState {
-    /// Time at the end of the step, seconds since the robot was built.
+    /// Time the estimate describes, seconds since the robot was built: the end of the step,
+    /// or with a delay of `d` ticks the end of the step `d` steps before (0 for the initial
+    /// state).
     pub time_s: f64,
-    /// Estimated CoM state: true state plus noise.
+    /// Estimated CoM state: true state plus noise, the velocity filtered.
     pub com: LipmState,
 }
 
@@ -77,6 +104,16 @@ pub enum ViolationKind {
         /// Where it landed relative to the support foot.
         check: StepCheck,
     },
+    /// The actual CoP was held at the border of the support while the commanded one was
+    /// outside, for longer than the set time.
+    CopHeldAtBorder {
+        /// The actual CoP, world frame, metres.
+        cop_m: Vec2,
+        /// The commanded CoP (reference plus stabilizer, before the saturation), metres.
+        commanded_cop_m: Vec2,
+        /// How long it has been held, seconds.
+        held_s: f64,
+    },
     /// The capture point left the one-step capture region.
     Fallen {
         /// The true capture point, world frame, metres.
@@ -84,6 +121,15 @@ pub enum ViolationKind {
         /// Its signed distance to the capture region (negative), metres.
         margin_m: f64,
     },
+}
+
+/// Which fall criterion fired.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FallReason {
+    /// The capture point left the one-step capture region.
+    CapturePoint,
+    /// The CoP was held at the border of the support while the commanded one was outside.
+    CopHeldAtBorder,
 }
 
 /// A violation and when it happened.
@@ -106,8 +152,13 @@ pub struct FakeRobotStats {
     pub touchdowns: u64,
     /// Touchdowns outside the kinematic step polygon or the feet-angle limit.
     pub unreachable_steps: u64,
-    /// True once the capture point has left the one-step capture region (latched).
+    /// Ticks at which the commanded CoP was outside the real support polygon and was clamped
+    /// to it (with [`FakeRobotSettings::saturate_cop`] only).
+    pub cop_saturations: u64,
+    /// True once a fall criterion has fired (latched).
     pub fallen: bool,
+    /// Which criterion fired first.
+    pub fall_reason: Option<FallReason>,
     /// When it did, on the fake robot's clock (seconds of references tracked).
     pub fell_at_s: Option<f64>,
     /// The first violation of any kind.
@@ -127,7 +178,9 @@ impl FakeRobotStats {
             cop_violations: 0,
             touchdowns: 0,
             unreachable_steps: 0,
+            cop_saturations: 0,
             fallen: false,
+            fall_reason: None,
             fell_at_s: None,
             first_violation: None,
             min_cop_margin_m: f64::INFINITY,
@@ -152,29 +205,57 @@ pub struct FakeRobot {
     time_s: f64,
     previous_support: Option<TrackedSupport>,
     stats: FakeRobotStats,
-    stabilizer_gain: f64,
+    settings: FakeRobotSettings,
+    /// The stabilizer's gains, computed once.
+    gains: StabilizerGains,
+    /// The stabilizer's forgotten integral of the DCM error, metre-seconds.
+    integral_m_s: Vec2,
     /// Capture point of the last reference (the target for now), metres.
     reference_capture_m: Option<Vec2>,
     /// The robot's control period, s.
     control_period_s: f64,
+    /// How long the actual CoP has been held at the border with the command outside, s.
+    held_at_border_s: f64,
+    /// The filtered velocity of the estimate, m/s.
+    filtered_velocity_m_s: Vec2,
+    /// The last estimates (time, state), a ring indexed by the number written.
+    history: [(f64, LipmState); HISTORY],
+    /// Estimates written into `history` (the initial state is the first).
+    written: usize,
 }
+
+/// Entries of the estimate delay ring.
+const HISTORY: usize = MAX_ESTIMATE_DELAY_TICKS as usize + 1;
 
 impl FakeRobot {
     /// A robot with the geometry and CoM height of `robot` in the CoM state `initial`.
     /// `settings` must have passed [`FakeRobotSettings::validate`].
     pub fn new(robot: &Robot, settings: FakeRobotSettings, initial: LipmState) -> Self {
+        let body = LaggedLipm::new(robot.com_height_m, settings.cop_lag_s, &initial);
+        let gains = settings.stabilizer.gains(body.omega_s());
         Self {
-            body: LaggedLipm::new(robot.com_height_m, settings.cop_lag_s, &initial),
+            body,
             geometry: SupportGeometry::new(robot),
             noise: settings.noise,
             rng: GaussianNoise::new(settings.seed),
             time_s: 0.0,
             previous_support: None,
             stats: FakeRobotStats::new(),
-            stabilizer_gain: settings.stabilizer_gain,
+            settings,
+            gains,
+            integral_m_s: Vec2::zeros(),
             reference_capture_m: None,
             control_period_s: robot.timing.control_period_s,
+            held_at_border_s: 0.0,
+            filtered_velocity_m_s: Vec2::new(initial.x[1], initial.y[1]),
+            history: [(0.0, initial); HISTORY],
+            written: 1,
         }
+    }
+
+    /// The gains of the stabilizer in force (zero when it is off).
+    pub fn stabilizer_gains(&self) -> StabilizerGains {
+        self.gains
     }
 
     /// Adds `dv_m_s` (world frame) to the CoM velocity, at once.
@@ -182,44 +263,136 @@ impl FakeRobot {
         self.body.push(dv_m_s);
     }
 
-    /// Checks `reference`, tracks it for `dt_s` and returns the state estimate at the end.
+    /// Checks `reference`, tracks it for `dt_s` and returns the state estimate at the end (or,
+    /// with a delay, the one of [`FakeRobotSettings::estimate_delay_ticks`] steps before).
     pub fn step(&mut self, reference: &TrackedReference, dt_s: f64) -> EstimatedState {
         let t = self.time_s;
         let feet = [reference.left.pose, reference.right.pose];
         self.check_cop(t, reference, feet);
         self.check_touchdown(t, reference);
-        let mut cop_m = reference.cop_m;
-        // The last reference's capture point is the target for now only when no reference
-        // was missed in between.
-        if let Some(xi_ref) = self.reference_capture_m
-            && self.stabilizer_gain > 0.0
-            && dt_s <= 1.5 * self.control_period_s
-        {
-            cop_m += (self.body.capture_point_m() - xi_ref) * self.stabilizer_gain;
+        let commanded_m = reference.cop_m + self.stabilizer(reference, dt_s);
+        let commanded_margin_m =
+            self.geometry
+                .support_margin_m(reference.support, feet, commanded_m);
+        let commanded_outside = commanded_margin_m < -COP_TOLERANCE_M;
+        let mut target_m = commanded_m;
+        if self.settings.saturate_cop {
+            let polygon = self.geometry.support_polygon(reference.support, feet);
+            target_m = polygon.closest_point(commanded_m);
+            // After a support change the actual CoP and the start of the ramp may be outside
+            // the new polygon: carried into it (the lifted foot carries nothing).
+            let cop = polygon.closest_point(self.body.cop_m());
+            let start = polygon.closest_point(self.body.cop_reference_m());
+            self.body.set_cops(cop, start);
+            if commanded_outside {
+                self.stats.cop_saturations += 1;
+            }
         }
-        self.body.step(cop_m, dt_s);
+        self.body.step(target_m, dt_s);
         let omega = self.body.omega_s();
         self.reference_capture_m = reference
             .com
             .map(|c| Vec2::new(c.x[0] + c.x[1] / omega, c.y[0] + c.y[1] / omega));
         self.time_s += dt_s;
         self.stats.steps += 1;
+        self.check_cop_held(t, reference, feet, commanded_m, commanded_outside, dt_s);
         let xi = self.body.capture_point_m();
         let margin_m = self.geometry.capture_margin_m(reference.support, feet, xi);
         self.stats.min_capture_margin_m = self.stats.min_capture_margin_m.min(margin_m);
-        if margin_m < -CAPTURE_TOLERANCE_M && !self.stats.fallen {
-            self.stats.fallen = true;
-            self.stats.fell_at_s = Some(self.time_s);
+        if margin_m < -CAPTURE_TOLERANCE_M {
             let kind = ViolationKind::Fallen {
                 capture_point_m: xi,
                 margin_m,
             };
-            self.stats.record(t, kind);
+            self.fall(t, FallReason::CapturePoint, kind);
         }
-        EstimatedState {
-            time_s: self.time_s,
-            com: self.measure(),
+        self.sense()
+    }
+
+    /// The stabilizer's correction of the referenced CoP for this step (zero when it is off,
+    /// before the first reference with a CoM, and after a missed reference: the last
+    /// reference's capture point is the target for now only when none was missed).
+    fn stabilizer(&mut self, reference: &TrackedReference, dt_s: f64) -> Vec2 {
+        let Some(xi_ref) = self.reference_capture_m else {
+            return Vec2::zeros();
+        };
+        if self.gains.is_zero() || dt_s > 1.5 * self.control_period_s {
+            return Vec2::zeros();
         }
+        let g = self.gains;
+        let omega = self.body.omega_s();
+        let error_m = self.body.capture_point_m() - xi_ref;
+        // The forgotten integral I' = e - I / T_i, exact for the error held over the step.
+        let t_i = self.settings.stabilizer.integral_time_s;
+        let decay = (-dt_s / t_i).exp();
+        self.integral_m_s = self.integral_m_s * decay + error_m * (t_i * (1.0 - decay));
+        // The DCM error's rate from the pendulum, with the actual (measured) CoP.
+        let rate_m_s = (error_m - (self.body.cop_m() - reference.cop_m)) * omega;
+        error_m * g.k_zp + self.integral_m_s * g.k_zi + rate_m_s * g.k_zd
+    }
+
+    /// The emergency fall criterion: the actual CoP held at the border while the commanded one
+    /// is outside, for longer than the set time.
+    fn check_cop_held(
+        &mut self,
+        t: f64,
+        reference: &TrackedReference,
+        feet: [Pose2; 2],
+        commanded_m: Vec2,
+        commanded_outside: bool,
+        dt_s: f64,
+    ) {
+        let hold_s = self.settings.cop_hold_fall_s;
+        if hold_s <= 0.0 {
+            return;
+        }
+        let cop_m = self.body.cop_m();
+        let at_border = self
+            .geometry
+            .support_margin_m(reference.support, feet, cop_m)
+            < self.settings.cop_check_margin_m;
+        if !(commanded_outside && at_border) {
+            self.held_at_border_s = 0.0;
+            return;
+        }
+        self.held_at_border_s += dt_s;
+        // The held time is a sum of steps: 1e-9 s absorbs its rounding.
+        if self.held_at_border_s > hold_s + 1e-9 {
+            let kind = ViolationKind::CopHeldAtBorder {
+                cop_m,
+                commanded_cop_m: commanded_m,
+                held_s: self.held_at_border_s,
+            };
+            self.fall(t, FallReason::CopHeldAtBorder, kind);
+        }
+    }
+
+    /// Latches a fall (the first criterion to fire is kept).
+    fn fall(&mut self, t: f64, reason: FallReason, kind: ViolationKind) {
+        if self.stats.fallen {
+            return;
+        }
+        self.stats.fallen = true;
+        self.stats.fall_reason = Some(reason);
+        self.stats.fell_at_s = Some(self.time_s);
+        self.stats.record(t, kind);
+    }
+
+    /// The estimate of this step: noise, the velocity filter, then the delay.
+    fn sense(&mut self) -> EstimatedState {
+        let mut com = self.measure();
+        let a = self.settings.velocity_filter;
+        if a > 0.0 {
+            let v = Vec2::new(com.x[1], com.y[1]);
+            self.filtered_velocity_m_s = self.filtered_velocity_m_s * a + v * (1.0 - a);
+            com.x[1] = self.filtered_velocity_m_s.x;
+            com.y[1] = self.filtered_velocity_m_s.y;
+        }
+        self.history[self.written % HISTORY] = (self.time_s, com);
+        self.written += 1;
+        let delay = self.settings.estimate_delay_ticks as usize;
+        let (time_s, com) = self.history[(self.written - 1).saturating_sub(delay) % HISTORY];
+        EstimatedState { time_s, com }
     }
 
     fn check_cop(&mut self, t: f64, reference: &TrackedReference, feet: [Pose2; 2]) {
@@ -302,5 +475,7 @@ impl FakeRobot {
     }
 }
 
+#[cfg(test)]
+mod layer_tests;
 #[cfg(test)]
 mod tests;

@@ -66,6 +66,11 @@ impl SupportGeometry {
         self.soles.signed_distance_m(support.stance(), &feet, p)
     }
 
+    /// The real support polygon in the world frame (as [`Self::support_margin_m`]).
+    pub fn support_polygon(&mut self, support: TrackedSupport, feet: [Pose2; 2]) -> &ConvexPolygon {
+        self.soles.set(support.stance(), &feet)
+    }
+
     /// Signed distance of `p` to the one-step capture region (positive inside): in single
     /// support the stance foot's region, in double support the hull of both feet's regions.
     pub fn capture_margin_m(&mut self, support: TrackedSupport, feet: [Pose2; 2], p: Vec2) -> f64 {

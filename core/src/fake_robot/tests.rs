@@ -17,10 +17,9 @@ fn hrp2() -> Robot {
 
 fn quiet(cop_lag_s: f64) -> FakeRobotSettings {
     FakeRobotSettings {
-        stabilizer_gain: 0.0,
         cop_lag_s,
         noise: NoiseSettings::none(),
-        seed: 0,
+        ..FakeRobotSettings::default()
     }
 }
 
