@@ -21,6 +21,9 @@ struct Run {
     cop_corrections: u64,
     steps: u64,
     standing: bool,
+    /// Largest distance of the plant's true CoM to the reference CoM at the end of a tick,
+    /// until the plant fell, m.
+    max_tracking_error_m: f64,
 }
 
 fn closed_loop(
@@ -60,6 +63,7 @@ fn closed_loop_pushed(
     let dt = robot.timing.control_period_s;
     let ticks = (duration_s / dt).round() as u64;
     let mut state = msg::ComState::new(1, 1, msg::COM_STATE_VALID, &com0, robot.com_height_m);
+    let mut max_tracking_error_m: f64 = 0.0;
     for tick in 0..ticks {
         let t_s = tick as f64 * dt;
         let stamp = 1_000 + tick * 5_000_000;
@@ -75,6 +79,11 @@ fn closed_loop_pushed(
             body.push(dv);
         }
         let estimate = body.step(&TrackedReference::from(&r), dt);
+        if !body.stats().fallen {
+            let truth = body.true_state();
+            max_tracking_error_m = max_tracking_error_m
+                .max((r.com_position_m[0] - truth.x[0]).hypot(r.com_position_m[1] - truth.y[0]));
+        }
         state = msg::ComState::new(
             tick + 2,
             stamp + 5_000_000,
@@ -91,6 +100,7 @@ fn closed_loop_pushed(
         cop_corrections: core.counters().cop_corrections,
         steps: core.counters().steps,
         standing: core.mode() == msg::mode::STANDING,
+        max_tracking_error_m,
     }
 }
 
@@ -271,4 +281,47 @@ fn an_overrun_over_a_sample_does_not_swallow_its_replan() {
     assert_eq!(core.counters().replans, 2);
     core.tick(23, 23 * 5_000_000, &inputs, solver.as_mut());
     assert_eq!(core.counters().replans, 2);
+}
+
+#[test]
+#[ignore = "a probe of the controller against the realistic plant: prints, asserts nothing"]
+fn probe_falls_and_tracking_error_on_the_realistic_plant_by_lag_feedback_and_stabilizer() {
+    // `cargo test --release --test physics probe_falls -- --ignored --nocapture`
+    let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
+    println!(
+        "10 s, 0.3 m/s forward from 1 to 7 s, FakeRobotSettings::realistic() (seed 7) but the lag"
+    );
+    println!(
+        "| lag s | feedback | stabilizer | fell | reason | at s | max tracking error m | CoP sat. | CoP viol. | QP fail. | standing |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    for lag in [0.0, 0.02, 0.04, 0.05, 0.06] {
+        for feedback in [Feedback::Measured, Feedback::Model] {
+            for stabilizer in [true, false] {
+                let settings = FakeRobotSettings {
+                    cop_lag_s: lag,
+                    stabilizer: StabilizerSettings {
+                        enabled: stabilizer,
+                        ..StabilizerSettings::default()
+                    },
+                    seed: 7,
+                    ..FakeRobotSettings::realistic()
+                };
+                let run = closed_loop(&robot, settings, feedback, true, forward, 10.0);
+                let s = &run.robot_stats;
+                println!(
+                    "| {lag} | {feedback:?} | {} | {} | {} | {} | {:.4} | {} | {} | {} | {} |",
+                    if stabilizer { "on" } else { "off" },
+                    if s.fallen { "FELL" } else { "no" },
+                    s.fall_reason.map_or("-".to_string(), |r| format!("{r:?}")),
+                    s.fell_at_s.map_or("-".to_string(), |t| format!("{t:.3}")),
+                    run.max_tracking_error_m,
+                    s.cop_saturations,
+                    s.cop_violations,
+                    run.qp_failures,
+                    run.standing,
+                );
+            }
+        }
+    }
 }
