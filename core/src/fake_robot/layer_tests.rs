@@ -436,6 +436,18 @@ fn the_emergency_fall_fires_after_the_set_time_at_the_border_and_not_before() {
         Some(ViolationKind::CopOutsideSupport { .. }) => {}
         other => panic!("the referenced CoP was the first violation: {other:?}"),
     }
+    match stats.fall.map(|v| v.kind) {
+        Some(ViolationKind::CopHeldAtBorder {
+            cop_m,
+            commanded_cop_m,
+            held_s,
+        }) => {
+            assert!((cop_m - Vec2::new(toe_m(&robot), d)).norm() < 1e-12);
+            assert_eq!(commanded_cop_m, ahead);
+            assert!((held_s - 21.0 * DT).abs() < 1e-12);
+        }
+        other => panic!("{other:?}"),
+    }
     assert!(
         stats.min_capture_margin_m > 0.0,
         "the capture point did not fire: {stats:?}"
@@ -483,4 +495,8 @@ fn a_capture_point_fall_says_so() {
     fake.push(Vec2::new(0.0, 1.5));
     fake.step(&r, DT);
     assert_eq!(fake.stats().fall_reason, Some(FallReason::CapturePoint));
+    assert!(matches!(
+        fake.stats().fall.map(|v| v.kind),
+        Some(ViolationKind::Fallen { .. })
+    ));
 }

@@ -12,7 +12,7 @@
 //!    [`FakeRobotStats::cop_saturations`]), then the actual CoP follows it with a first-order
 //!    lag ([`FakeRobotSettings::cop_lag_s`]). The clamp acts on the command, before the lag
 //!    (the tracker cannot command a CoP outside its feet), so the lag, which integrates the
-//!    ramp of the clamped commands exactly ([`lipm`]), keeps the actual CoP inside: the
+//!    ramp of the clamped commands exactly (the matrix exponential of `lipm.rs`), keeps the actual CoP inside: the
 //!    polygon is convex and the lagged CoP a convex combination of its start and of the
 //!    commands.
 //! 3. **Sensing**: the true state plus seeded Gaussian noise, the velocity low-pass filtered
@@ -159,6 +159,8 @@ pub struct FakeRobotStats {
     pub fallen: bool,
     /// Which criterion fired first.
     pub fall_reason: Option<FallReason>,
+    /// The fall itself (its time and details), whatever violation came before it.
+    pub fall: Option<Violation>,
     /// When it did, on the fake robot's clock (seconds of references tracked).
     pub fell_at_s: Option<f64>,
     /// The first violation of any kind.
@@ -181,6 +183,7 @@ impl FakeRobotStats {
             cop_saturations: 0,
             fallen: false,
             fall_reason: None,
+            fall: None,
             fell_at_s: None,
             first_violation: None,
             min_cop_margin_m: f64::INFINITY,
@@ -375,6 +378,7 @@ impl FakeRobot {
         self.stats.fallen = true;
         self.stats.fall_reason = Some(reason);
         self.stats.fell_at_s = Some(self.time_s);
+        self.stats.fall = Some(Violation { time_s: t, kind });
         self.stats.record(t, kind);
     }
 

@@ -115,7 +115,12 @@ pub struct FakeRobotSettings {
 ///
 /// `z_cmd = z_ref + k_zp e + k_zi I + k_zd e'`, with `e' = omega (e - (p - z_ref))`
 ///
-/// and `I` the exponentially forgotten integral `I' = e - I / T_i` ([`Self::integral_time_s`]).
+/// and `I` the exponentially forgotten integral `I' = e - I / T_i` ([`Self::integral_time_s`]),
+/// the target `xi_ref` being the capture point of the previous reference (the one for now),
+/// the law skipped after a missed reference. The stabilizer sees the true state and the actual
+/// CoP (the tracker's own estimator and force sensors); the delay, the filter and the noise
+/// are those of the published estimate only. The integral has no anti-windup: under
+/// saturation the CoP is clamped, not the integral.
 /// Converted to the DCM gains of mc_rtc: `K_p = omega (k_zp - 1)`, `K_i = omega T_i k_zi`,
 /// `K_d = omega k_zd`.
 ///
@@ -161,14 +166,14 @@ pub struct StabilizerSettings {
     #[serde(default = "StabilizerSettings::default_integral_time_s")]
     pub integral_time_s: f64,
     /// Explicit `k_zp` (CoP per metre of DCM error), instead of the placed one.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub k_zp: Option<f64>,
     /// Explicit `k_zi` (CoP per metre-second of integrated DCM error, 1/s), instead of the
     /// placed one.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub k_zi: Option<f64>,
     /// Explicit `k_zd` (CoP per m/s of DCM error rate, s), instead of the placed one.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub k_zd: Option<f64>,
 }
 
