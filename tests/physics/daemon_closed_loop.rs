@@ -292,9 +292,9 @@ fn probe_falls_and_tracking_error_on_the_realistic_plant_by_lag_feedback_and_sta
         "10 s, 0.3 m/s forward from 1 to 7 s, FakeRobotSettings::realistic() (seed 7) but the lag"
     );
     println!(
-        "| lag s | feedback | stabilizer | fell | reason | at s | max tracking error m | CoP sat. | CoP viol. | QP fail. | standing |"
+        "| lag s | feedback | stabilizer | fell | reason | at s | max tracking error m | CoP sat. | CoP viol. | QP fail. | steps | final x m |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     for lag in [0.0, 0.02, 0.04, 0.05, 0.06] {
         for feedback in [Feedback::Measured, Feedback::Model] {
             for stabilizer in [true, false] {
@@ -310,7 +310,7 @@ fn probe_falls_and_tracking_error_on_the_realistic_plant_by_lag_feedback_and_sta
                 let run = closed_loop(&robot, settings, feedback, true, forward, 10.0);
                 let s = &run.robot_stats;
                 println!(
-                    "| {lag} | {feedback:?} | {} | {} | {} | {} | {:.4} | {} | {} | {} | {} |",
+                    "| {lag} | {feedback:?} | {} | {} | {} | {} | {:.4} | {} | {} | {} | {} | {:.3} |",
                     if stabilizer { "on" } else { "off" },
                     if s.fallen { "FELL" } else { "no" },
                     s.fall_reason.map_or("-".to_string(), |r| format!("{r:?}")),
@@ -319,9 +319,40 @@ fn probe_falls_and_tracking_error_on_the_realistic_plant_by_lag_feedback_and_sta
                     s.cop_saturations,
                     s.cop_violations,
                     run.qp_failures,
-                    run.standing,
+                    run.steps,
+                    run.final_com_m[0],
                 );
             }
+        }
+    }
+}
+
+#[test]
+#[ignore = "a probe of the controller against the sensing layers: prints, asserts nothing"]
+fn probe_which_sensing_layer_fells_measured_feedback_without_a_stabilizer() {
+    // `cargo test --release --test physics probe_which -- --ignored --nocapture`
+    let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
+    println!("10 s, 0.3 m/s, measured feedback, no stabilizer, saturation on, noise (seed 7)");
+    println!("| lag s | delay ticks | velocity filter | fell | at s | max tracking error m |");
+    println!("|---|---|---|---|---|---|");
+    for lag in [0.0, 0.02, 0.04, 0.05, 0.06] {
+        for (delay, filter) in [(0, 0.0), (1, 0.0), (0, 0.9), (1, 0.9)] {
+            let settings = FakeRobotSettings {
+                cop_lag_s: lag,
+                saturate_cop: true,
+                estimate_delay_ticks: delay,
+                velocity_filter: filter,
+                seed: 7,
+                ..FakeRobotSettings::default()
+            };
+            let run = closed_loop(&robot, settings, Feedback::Measured, true, forward, 10.0);
+            let s = &run.robot_stats;
+            println!(
+                "| {lag} | {delay} | {filter} | {} | {} | {:.4} |",
+                if s.fallen { "FELL" } else { "no" },
+                s.fell_at_s.map_or("-".to_string(), |t| format!("{t:.3}")),
+                run.max_tracking_error_m,
+            );
         }
     }
 }

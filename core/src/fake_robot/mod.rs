@@ -12,9 +12,9 @@
 //!    [`FakeRobotStats::cop_saturations`]), then the actual CoP follows it with a first-order
 //!    lag ([`FakeRobotSettings::cop_lag_s`]). The clamp acts on the command, before the lag
 //!    (the tracker cannot command a CoP outside its feet), so the lag, which integrates the
-//!    ramp of the clamped commands exactly (the matrix exponential of `lipm.rs`), keeps the actual CoP inside: the
-//!    polygon is convex and the lagged CoP a convex combination of its start and of the
-//!    commands.
+//!    ramp of the clamped commands exactly (the matrix exponential of `lipm.rs`), keeps the
+//!    actual CoP inside: the polygon is convex and the lagged CoP a convex combination of its
+//!    start and of the commands.
 //! 3. **Sensing**: the true state plus seeded Gaussian noise, the velocity low-pass filtered
 //!    ([`FakeRobotSettings::velocity_filter`]), published
 //!    [`FakeRobotSettings::estimate_delay_ticks`] ticks late. The acceleration is the
