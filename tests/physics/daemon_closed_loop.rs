@@ -7,7 +7,9 @@ use crate::common;
 use walkgen::controller;
 use walkgen::controller::initial_configuration;
 use walkgen::daemon::{CoreSettings, DaemonCore, Feedback, TickInputs};
-use walkgen::fake_robot::{FakeRobot, FakeRobotSettings, NoiseSettings, TrackedReference};
+use walkgen::fake_robot::{
+    FakeRobot, FakeRobotSettings, NoiseSettings, StabilizerSettings, TrackedReference,
+};
 use walkgen::msg;
 use walkgen::qp::SolverKind;
 use walkgen::robot::Robot;
@@ -19,6 +21,9 @@ struct Run {
     cop_corrections: u64,
     steps: u64,
     standing: bool,
+    /// Largest distance of the plant's true CoM to the reference CoM at the end of a tick,
+    /// until the plant fell, m.
+    max_tracking_error_m: f64,
 }
 
 fn closed_loop(
@@ -76,6 +81,7 @@ fn closed_loop_compensated(
     let dt = robot.timing.control_period_s;
     let ticks = (duration_s / dt).round() as u64;
     let mut state = msg::ComState::new(1, 1, msg::COM_STATE_VALID, &com0, robot.com_height_m);
+    let mut max_tracking_error_m: f64 = 0.0;
     for tick in 0..ticks {
         let t_s = tick as f64 * dt;
         let stamp = 1_000 + tick * 5_000_000;
@@ -91,6 +97,11 @@ fn closed_loop_compensated(
             body.push(dv);
         }
         let estimate = body.step(&TrackedReference::from(&r), dt);
+        if !body.stats().fallen {
+            let truth = body.true_state();
+            max_tracking_error_m = max_tracking_error_m
+                .max((r.com_position_m[0] - truth.x[0]).hypot(r.com_position_m[1] - truth.y[0]));
+        }
         state = msg::ComState::new(
             tick + 2,
             stamp + 5_000_000,
@@ -107,6 +118,7 @@ fn closed_loop_compensated(
         cop_corrections: core.counters().cop_corrections,
         steps: core.counters().steps,
         standing: core.mode() == msg::mode::STANDING,
+        max_tracking_error_m,
     }
 }
 
@@ -146,10 +158,10 @@ fn measured_feedback_every_tick_walks_without_violation() {
         (0.005, NoiseSettings::default()),
     ] {
         let settings = FakeRobotSettings {
-            stabilizer_gain: 0.0,
             cop_lag_s: lag,
             noise,
             seed: 7,
+            ..FakeRobotSettings::default()
         };
         let run = closed_loop(&robot, settings, Feedback::Measured, true, forward, 10.0);
         check(&run, &format!("lag {lag} s, noise {noise:?}"));
@@ -160,17 +172,24 @@ fn measured_feedback_every_tick_walks_without_violation() {
 fn model_feedback_and_sample_replanning_walk_too() {
     let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
     let settings = FakeRobotSettings {
-        stabilizer_gain: 0.0,
         cop_lag_s: 0.0,
         noise: NoiseSettings::default(),
         seed: 1,
+        ..FakeRobotSettings::default()
     };
     let run = closed_loop(&robot, settings, Feedback::Measured, false, forward, 10.0);
     check(&run, "replanning every 100 ms");
     // Open loop: the daemon ignores the estimate, so the robot's own stabilizer must track
     // the plan (a lagging, noisy robot).
+    // The capture-point gain of 3 the fake robot's proportional stabilizer had before the
+    // pole-placed one: k_zp alone.
     let stabilized = FakeRobotSettings {
-        stabilizer_gain: 3.0,
+        stabilizer: StabilizerSettings {
+            k_zp: Some(3.0),
+            k_zi: Some(0.0),
+            k_zd: Some(0.0),
+            ..StabilizerSettings::on()
+        },
         cop_lag_s: 0.01,
         ..settings
     };
@@ -184,10 +203,10 @@ fn open_loop_without_a_stabilizer_is_not_hidden() {
     // pendulum drifts from the plan, and the fake robot must report it, not pass silently.
     let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
     let settings = FakeRobotSettings {
-        stabilizer_gain: 0.0,
         cop_lag_s: 0.01,
         noise: NoiseSettings::none(),
         seed: 1,
+        ..FakeRobotSettings::default()
     };
     let run = closed_loop(&robot, settings, Feedback::Model, true, forward, 10.0);
     let s = &run.robot_stats;
@@ -293,10 +312,10 @@ fn an_overrun_over_a_sample_does_not_swallow_its_replan() {
 fn measured_feedback_walks_on_a_lagging_tracker_with_the_cop_lead() {
     let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
     let settings = |lag: f64| FakeRobotSettings {
-        stabilizer_gain: 0.0,
         cop_lag_s: lag,
         noise: NoiseSettings::default(),
         seed: 7,
+        ..FakeRobotSettings::default()
     };
     let uncompensated = closed_loop(
         &robot,
@@ -323,5 +342,79 @@ fn measured_feedback_walks_on_a_lagging_tracker_with_the_cop_lead() {
             0.05,
         );
         check(&run, &format!("tracker lag {lag} s, lead 0.05 s"));
+    }
+}
+
+#[test]
+#[ignore = "a probe of the controller against the realistic plant: prints, asserts nothing"]
+fn probe_falls_and_tracking_error_on_the_realistic_plant_by_lag_feedback_and_stabilizer() {
+    // `cargo test --release --test physics probe_falls -- --ignored --nocapture`
+    let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
+    println!(
+        "10 s, 0.3 m/s forward from 1 to 7 s, FakeRobotSettings::realistic() (seed 7) but the lag"
+    );
+    println!(
+        "| lag s | feedback | stabilizer | fell | reason | at s | max tracking error m | CoP sat. | CoP viol. | QP fail. | steps | final x m |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for lag in [0.0, 0.02, 0.04, 0.05, 0.06] {
+        for feedback in [Feedback::Measured, Feedback::Model] {
+            for stabilizer in [true, false] {
+                let settings = FakeRobotSettings {
+                    cop_lag_s: lag,
+                    stabilizer: StabilizerSettings {
+                        enabled: stabilizer,
+                        ..StabilizerSettings::default()
+                    },
+                    seed: 7,
+                    ..FakeRobotSettings::realistic()
+                };
+                let run = closed_loop(&robot, settings, feedback, true, forward, 10.0);
+                let s = &run.robot_stats;
+                println!(
+                    "| {lag} | {feedback:?} | {} | {} | {} | {} | {:.4} | {} | {} | {} | {} | {:.3} |",
+                    if stabilizer { "on" } else { "off" },
+                    if s.fallen { "FELL" } else { "no" },
+                    s.fall_reason.map_or("-".to_string(), |r| format!("{r:?}")),
+                    s.fell_at_s.map_or("-".to_string(), |t| format!("{t:.3}")),
+                    run.max_tracking_error_m,
+                    s.cop_saturations,
+                    s.cop_violations,
+                    run.qp_failures,
+                    run.steps,
+                    run.final_com_m[0],
+                );
+            }
+        }
+    }
+}
+
+#[test]
+#[ignore = "a probe of the controller against the sensing layers: prints, asserts nothing"]
+fn probe_which_sensing_layer_fells_measured_feedback_without_a_stabilizer() {
+    // `cargo test --release --test physics probe_which -- --ignored --nocapture`
+    let robot = Robot::load(&common::root().join("robots/hrp2.toml")).unwrap();
+    println!("10 s, 0.3 m/s, measured feedback, no stabilizer, saturation on, noise (seed 7)");
+    println!("| lag s | delay ticks | velocity filter | fell | at s | max tracking error m |");
+    println!("|---|---|---|---|---|---|");
+    for lag in [0.0, 0.02, 0.04, 0.05, 0.06] {
+        for (delay, filter) in [(0, 0.0), (1, 0.0), (0, 0.9), (1, 0.9)] {
+            let settings = FakeRobotSettings {
+                cop_lag_s: lag,
+                saturate_cop: true,
+                estimate_delay_ticks: delay,
+                velocity_filter: filter,
+                seed: 7,
+                ..FakeRobotSettings::default()
+            };
+            let run = closed_loop(&robot, settings, Feedback::Measured, true, forward, 10.0);
+            let s = &run.robot_stats;
+            println!(
+                "| {lag} | {delay} | {filter} | {} | {} | {:.4} |",
+                if s.fallen { "FELL" } else { "no" },
+                s.fell_at_s.map_or("-".to_string(), |t| format!("{t:.3}")),
+                run.max_tracking_error_m,
+            );
+        }
     }
 }

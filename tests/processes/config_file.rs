@@ -18,28 +18,21 @@ fn parse(text: &str) -> Result<WalkgenConfig, String> {
 fn the_shipped_config_loads_with_its_documented_defaults() {
     let c = WalkgenConfig::load(&repo().join("config/walkgen.toml")).unwrap();
     let d = WalkgenConfig::default();
-    // The shipped file is the defaults but for the plant: a tracker whose CoP lags by 0.05 s
-    // (the fake robot's) and its compensation by the daemon; the code's defaults are the ideal
-    // plant, which the file reaches by setting both to 0.
+    // The shipped file is the defaults but for the plant: the realistic tracker of a real
+    // HRP-2 (FakeRobotSettings::realistic()) and the daemon's lead for its CoP lag; the code's
+    // defaults are the ideal plant.
     assert_eq!(
-        (c.fake_robot.cop_lag_s, c.daemon.tracker_cop_lag_s),
-        (0.05, 0.05)
+        c.fake_robot,
+        walkgen::fake_robot::FakeRobotSettings::realistic()
     );
+    assert_eq!(c.daemon.tracker_cop_lag_s, c.fake_robot.cop_lag_s);
     assert_eq!(d.daemon.tracker_cop_lag_s, 0.0);
-    let ideal = WalkgenConfig {
-        daemon: walkgen::daemon::DaemonSettings {
-            tracker_cop_lag_s: 0.0,
-            ..c.daemon.clone()
-        },
-        fake_robot: walkgen::fake_robot::FakeRobotSettings {
-            cop_lag_s: d.fake_robot.cop_lag_s,
-            ..c.fake_robot
-        },
-        ..c.clone()
+    let ideal_daemon = walkgen::daemon::DaemonSettings {
+        tracker_cop_lag_s: 0.0,
+        ..c.daemon.clone()
     };
-    assert_eq!(ideal.daemon, d.daemon);
-    assert_eq!(ideal.rt, d.rt);
-    assert_eq!(ideal.fake_robot, d.fake_robot);
+    assert_eq!(ideal_daemon, d.daemon);
+    assert_eq!(c.rt, d.rt);
     assert_eq!(c.ipc, d.ipc);
     assert!(c.robot.ends_with("robots/hrp2.toml") && c.robot.exists());
     // An empty file is the defaults, the robot relative to the file's folder.
@@ -93,8 +86,12 @@ fn each_bad_key_or_value_is_named() {
             "fake_robot.noise.velocity_std_m_s",
         ),
         (
-            "[fake_robot]\nstabilizer_gain = -2.0\n",
-            "fake_robot.stabilizer_gain",
+            "[fake_robot.stabilizer]\nintegral_time_s = -2.0\n",
+            "fake_robot.stabilizer.integral_time_s",
+        ),
+        (
+            "[fake_robot]\nvelocity_filter = 1.5\n",
+            "fake_robot.velocity_filter",
         ),
         ("[telemetry]\nport = 1\n", "telemetry"),
         ("robot = 3\n", "robot"),

@@ -84,7 +84,7 @@ fn the_demo_runs_open_loop_with_model_feedback() {
         &config,
         format!(
             "robot = {:?}\n[daemon]\nfeedback = \"model\"\ntracker_cop_lag_s = 0.05\n\
-             [fake_robot]\ncop_lag_s = 0.05\nstabilizer_gain = 1.5\n",
+             [fake_robot]\ncop_lag_s = 0.05\n[fake_robot.stabilizer]\nenabled = true\n",
             repo().join("robots/hrp2.toml").display().to_string()
         ),
     )
