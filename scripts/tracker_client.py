@@ -30,7 +30,7 @@ except ImportError:  # pragma: no cover - reported to the user
              "python3 -m pip install iceoryx2==0.10.0")
 
 # The layout version this client understands (walkgen::msg::MESSAGE_VERSION).
-MESSAGE_VERSION = 2
+MESSAGE_VERSION = 3
 MAX_PLANNED_FOOTSTEPS = 8
 
 # WalkingReference.flags bits.
@@ -45,10 +45,14 @@ REFERENCE_FLAGS = {
     1 << 7: "COP_CORRECTED",
     1 << 8: "FAULT_STOP",
     1 << 9: "PLAN_EXPIRED",
+    1 << 10: "FAULT",
 }
 PHASES = {0: "STANDING", 1: "STARTING", 2: "SINGLE", 3: "DOUBLE"}
 FEET = {0: "BOTH", 1: "LEFT", 2: "RIGHT"}
-MODES = {0: "STANDING", 1: "WALKING", 2: "STOPPING", 3: "FAULT"}
+MODES = {0: "STANDING", 1: "WALKING", 2: "STOPPING", 3: "PLAN_STALE", 4: "FAULT"}
+# DaemonStatus.fault_reason values.
+FAULT_REASONS = {0: "NONE", 1: "CAPTURE_POINT_UNREACHABLE", 2: "REPLANS_FAILING",
+                 3: "STATE_DIVERGED"}
 RT_STEPS = ("SCHED_FIFO", "mlockall", "CPU affinity", "timer slack")
 RT_CODES = {0: "skipped", 1: "applied", 2: "refused", 3: "?"}
 
@@ -154,8 +158,10 @@ class DaemonStatus(ctypes.Structure):
         ("rt_setup", ctypes.c_uint32),
         ("last_error", ctypes.c_uint32),
         ("reference_flags", ctypes.c_uint32),
-        ("reserved", ctypes.c_uint32),
+        ("fault_reason", ctypes.c_uint32),
         ("command", ctypes.c_double * 3),
+        ("guard_faults", ctypes.c_uint64),
+        ("references_rejected", ctypes.c_uint64),
     ]
 
     @staticmethod
@@ -168,6 +174,7 @@ assert ctypes.sizeof(FootReference) == 64 and ctypes.alignment(FootReference) ==
 assert ctypes.sizeof(PlannedFootstep) == 40 and ctypes.alignment(PlannedFootstep) == 8
 assert ctypes.sizeof(WalkingReference) == 624 and ctypes.alignment(WalkingReference) == 8
 assert WalkingReference.left_foot.offset == 160 and WalkingReference.phase.offset == 288
+assert ctypes.sizeof(DaemonStatus) == 264 and DaemonStatus.guard_faults.offset == 248
 assert WalkingReference.footsteps.offset == 304
 assert ctypes.sizeof(WindowStats) == 24
 assert ctypes.sizeof(DaemonStatus) == 248 and ctypes.alignment(DaemonStatus) == 8
@@ -284,7 +291,11 @@ def status_dict(s: DaemonStatus) -> dict:
         "rt_setup_steps": rt_setup_names(s.rt_setup),
         "last_error": int(s.last_error),
         "reference_flags": int(s.reference_flags),
+        "fault_reason": int(s.fault_reason),
+        "fault_reason_name": FAULT_REASONS.get(s.fault_reason, str(s.fault_reason)),
         "command": list(s.command),
+        "guard_faults": int(s.guard_faults),
+        "references_rejected": int(s.references_rejected),
     }
 
 
@@ -294,7 +305,7 @@ def status_line(d: dict) -> str:
             f"{d['overruns']} qp_failures {d['qp_failures']} solve p99 "
             f"{d['solve_time']['p99_us']:.0f} us tick p99 {d['tick_time']['p99_us']:.0f} us "
             f"lateness p99 {d['tick_lateness']['p99_us']:.0f} us  rt: {rt}  "
-            f"last_error {d['last_error']}")
+            f"last_error {d['last_error']} fault_reason {d['fault_reason_name']}")
 
 
 def retry(what: str, attempt, deadline_s: float = 2.0):

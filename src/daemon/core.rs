@@ -6,24 +6,37 @@
 //! stop on request, and fills the outgoing [`WalkingReference`] in place after the CoP check
 //! of [`super::guard`]. It reads no clock, does no I/O, and allocates nothing after
 //! [`DaemonCore::new`].
+//!
+//! The guard: when the capture point of the state the QP starts from leaves the one-step
+//! capture region of the current support, when replans have failed for the whole horizon, or
+//! when a reference fails the last check before publishing, the core enters
+//! [`mode::FAULT`] with a [`fault_reason`]: it stops replanning and publishes the frozen
+//! reference ([`CopGuard::freeze`], flag [`REFERENCE_FAULT`]) until a measured state stands
+//! at rest with its capture point inside the feet for [`RECOVER_TICKS`] ticks, or a command
+//! carries [`msg::COMMAND_RESET_FAULT`]; it then stands its controller up again at that state.
 
 use serde::Deserialize;
 
 use super::settings::DaemonSettings;
 use crate::controller::{LipmState, TrunkVelocity, WalkingController, initial_configuration};
+use crate::fake_robot::TrackedSupport;
 use crate::gait::SupportPhase;
 use crate::geometry::{Pose2, Vec2};
 use crate::msg::{
-    self, REFERENCE_COMMAND_TIMEOUT, REFERENCE_COP_CORRECTED, REFERENCE_FAULT_STOP,
-    REFERENCE_FELL_BACK, REFERENCE_FROM_MODEL, REFERENCE_PLAN_EXPIRED, REFERENCE_PLAN_STALE,
-    REFERENCE_REPLANNED, REFERENCE_STATE_LOST, REFERENCE_STOPPING, WalkingReference, error_code,
-    mode,
+    self, REFERENCE_COMMAND_TIMEOUT, REFERENCE_COP_CORRECTED, REFERENCE_FAULT,
+    REFERENCE_FAULT_STOP, REFERENCE_FELL_BACK, REFERENCE_FROM_MODEL, REFERENCE_PLAN_EXPIRED,
+    REFERENCE_PLAN_STALE, REFERENCE_REPLANNED, REFERENCE_STATE_LOST, REFERENCE_STOPPING,
+    WalkingReference, error_code, fault_reason, mode,
 };
 use crate::qp::{QpError, QpSolver};
 use crate::robot::{CommandLimits, CostWeights, Robot};
 
 use super::command::{CommandCounters, CommandInput, CommandVerdict};
-use super::guard::CopGuard;
+use super::guard::{CAPTURE_TOLERANCE_M, CopGuard};
+
+/// Consecutive ticks a measured state must stand at rest on the feet before the guard's fault
+/// ends (0.1 s at 5 ms).
+pub const RECOVER_TICKS: u32 = 20;
 use super::state::{StateCounters, StateInput, StateLimits, StateVerdict, carry};
 
 /// Where the QP's initial state comes from.
@@ -116,6 +129,11 @@ pub struct CoreCounters {
     pub cop_corrections: u64,
     /// Times replans failed for `qp_fault_stop_ns` and the robot was stopped.
     pub fault_stops: u64,
+    /// Times the guard entered [`mode::FAULT`].
+    pub guard_faults: u64,
+    /// References that failed the last check before publishing and were replaced by the
+    /// frozen reference.
+    pub references_rejected: u64,
     /// The command input's counters.
     pub commands: CommandCounters,
     /// The state input's counters.
@@ -150,6 +168,18 @@ pub struct DaemonCore {
     counters: CoreCounters,
     last_error: u32,
     reference: WalkingReference,
+    /// The guard's fault in force, a [`fault_reason`] value.
+    fault: Option<u32>,
+    /// The reason of the last fault ([`fault_reason::NONE`] before the first).
+    fault_reason: u32,
+    /// The reference published while in fault.
+    frozen: WalkingReference,
+    /// The last reference that passed the last check (or the frozen one, in fault).
+    last_good: WalkingReference,
+    /// Consecutive ticks of a measured state standing at rest during the fault.
+    rest_ticks: u32,
+    /// A valid command asked to leave the fault.
+    reset_requested: bool,
 }
 
 fn error_code_of(e: &QpError) -> u32 {
@@ -182,8 +212,15 @@ impl DaemonCore {
                 f.yaw_rad,
             )
         };
+        let ctrl = WalkingController::new(robot, settings.weights, com, moved(left), moved(right));
+        let mut standing = WalkingReference::zeroed();
+        standing.fill(
+            &ctrl.reference(0),
+            robot.com_height_m,
+            ctrl.planned_footsteps(0, robot.timing.control_period_s),
+        );
         Self {
-            ctrl: WalkingController::new(robot, settings.weights, com, moved(left), moved(right)),
+            ctrl,
             settings,
             com_height_m: robot.com_height_m,
             tick_s: robot.timing.control_period_s,
@@ -203,7 +240,24 @@ impl DaemonCore {
             counters: CoreCounters::default(),
             last_error: error_code::NONE,
             reference: WalkingReference::zeroed(),
+            fault: None,
+            fault_reason: fault_reason::NONE,
+            frozen: standing,
+            last_good: standing,
+            rest_ticks: 0,
+            reset_requested: false,
         }
+    }
+
+    /// The guard's fault in force, a [`fault_reason`] value (`None` outside [`mode::FAULT`]).
+    pub fn fault(&self) -> Option<u32> {
+        self.fault
+    }
+
+    /// The reason of the fault in force, or of the last one ([`fault_reason::NONE`] before
+    /// the first): [`msg::DaemonStatus::fault_reason`].
+    pub fn fault_reason(&self) -> u32 {
+        self.fault_reason
     }
 
     /// Asks for a stop: from now on the command is zero; [`Self::stopped`] tells when the
@@ -235,7 +289,7 @@ impl DaemonCore {
     /// True while the daemon itself stops the robot (the command is zeroed at once): a stop
     /// request, a lost state, or failing replans.
     fn imposed_stop(&self) -> bool {
-        self.stop_requested || self.states.lost() || self.fault_stop
+        self.stop_requested || self.states.lost() || self.fault_stop || self.fault.is_some()
     }
 
     /// Counters so far.
@@ -263,6 +317,12 @@ impl DaemonCore {
             CommandVerdict::Clamped => self.last_error = error_code::COMMAND_CLAMPED,
             CommandVerdict::Accepted => {}
         }
+        if matches!(verdict, CommandVerdict::Accepted | CommandVerdict::Clamped)
+            && c.flags & msg::COMMAND_RESET_FAULT != 0
+            && self.fault.is_some()
+        {
+            self.reset_requested = true;
+        }
         verdict
     }
 
@@ -271,8 +331,15 @@ impl DaemonCore {
     pub fn offer_state(&mut self, s: &msg::ComState, tick: u64, now_ns: u64) -> StateVerdict {
         let model = self.model_state(tick);
         let carried = carry(s, now_ns, &model);
+        // In fault the model is parked: any finite, fresh state is taken (the recovery check
+        // needs the robot wherever it is).
+        let in_fault = self.fault.is_some();
         let verdict = self.states.offer(s, now_ns, || {
-            (carried.x[0] - model.x[0]).hypot(carried.y[0] - model.y[0])
+            if in_fault {
+                0.0
+            } else {
+                (carried.x[0] - model.x[0]).hypot(carried.y[0] - model.y[0])
+            }
         });
         match verdict {
             StateVerdict::NonFinite => self.last_error = error_code::STATE_REJECTED,
@@ -290,8 +357,10 @@ impl DaemonCore {
 
     /// The [`mode`] for the status topic.
     pub fn mode(&self) -> u32 {
-        if self.plan_stale {
+        if self.fault.is_some() {
             mode::FAULT
+        } else if self.plan_stale {
+            mode::PLAN_STALE
         } else if self.is_standing() {
             mode::STANDING
         } else if self.command().is_walking() && !self.stop_in_force() {
@@ -327,10 +396,14 @@ impl DaemonCore {
         }
         // Ticks skipped by an overrun still advance the gait, one by one, so that no lift-off
         // or touchdown is lost.
+        // In fault the controller is parked: its gait does not advance.
         let first = self.last_tick.map_or(tick, |t| (t + 1).min(tick));
-        for t in first..=tick {
-            if self.ctrl.advance(t).is_some() {
-                self.counters.steps += 1;
+        let previous_tick = self.last_tick;
+        if self.fault.is_none() {
+            for t in first..=tick {
+                if self.ctrl.advance(t).is_some() {
+                    self.counters.steps += 1;
+                }
             }
         }
         self.last_tick = Some(tick);
@@ -342,6 +415,21 @@ impl DaemonCore {
         }
         if self.commands.update(stamp_ns, self.imposed_stop()) {
             self.last_error = error_code::COMMAND_TIMEOUT;
+        }
+        let mut report = TickReport {
+            replanned: false,
+            qp_error: None,
+        };
+        // The guard's fault: frozen until the robot stands again or a reset.
+        let mut resumed = false;
+        if self.fault.is_some() {
+            if !self.try_leave_fault(stamp_ns) {
+                self.publish_frozen(tick, stamp_ns);
+                return report;
+            }
+            resumed = true;
+            // The controller stands again at this tick: its gait starts here.
+            self.ctrl.advance(tick);
         }
         let command = self.commands.in_force();
 
@@ -360,10 +448,19 @@ impl DaemonCore {
                 (self.model_state(tick), 0, 0)
             }
         };
-        let mut report = TickReport {
-            replanned: false,
-            qp_error: None,
-        };
+        // The capture point of the state the QP starts from, against the one-step capture
+        // region of the current support: outside, no step can stop the robot.
+        let support = TrackedSupport::from(self.ctrl.phase());
+        let feet = [
+            self.ctrl.foot_pose(crate::robot::Foot::Left),
+            self.ctrl.foot_pose(crate::robot::Foot::Right),
+        ];
+        let margin_m = self.guard.capture_margin_m(support, feet, &start);
+        if !(margin_m >= -CAPTURE_TOLERANCE_M) {
+            self.enter_fault(fault_reason::CAPTURE_POINT_UNREACHABLE);
+            self.publish_frozen(tick, stamp_ns);
+            return report;
+        }
         // Every tick, or at each MPC sample, including one an overrun skipped.
         let per = self.ctrl.ticks_per_sample();
         if self.settings.replan_every_tick || (first..=tick).any(|t| t.is_multiple_of(per)) {
@@ -406,7 +503,11 @@ impl DaemonCore {
         if self.plan_stale {
             flags |= REFERENCE_PLAN_STALE;
             if self.ctrl.plan_expired(tick + 1) {
-                flags |= REFERENCE_PLAN_EXPIRED;
+                // Replans failed for the whole horizon: no plan is left to walk on.
+                self.enter_fault(fault_reason::REPLANS_FAILING);
+                self.publish_frozen(tick, stamp_ns);
+                self.reference.flags |= REFERENCE_PLAN_STALE | REFERENCE_PLAN_EXPIRED;
+                return report;
             }
         }
         for (on, bit) in [
@@ -438,7 +539,87 @@ impl DaemonCore {
         out.state_seq = state_seq;
         out.flags = flags;
         out.step_index = self.counters.steps as u32;
+        // The last check: a non-finite or absurd reference is never published. The reference
+        // restarts at the measured state on leaving a fault (no continuity check then).
+        let previous = previous_tick
+            .filter(|_| !resumed)
+            .map(|t| (&self.last_good, tick.saturating_sub(t)));
+        if self.guard.sane(&self.reference, previous) {
+            self.last_good = self.reference;
+        } else {
+            self.counters.references_rejected += 1;
+            self.enter_fault(fault_reason::STATE_DIVERGED);
+            self.publish_frozen(tick, stamp_ns);
+        }
         report
+    }
+
+    /// Enters the guard's fault for `reason`: freezes the last good reference.
+    fn enter_fault(&mut self, reason: u32) {
+        self.fault = Some(reason);
+        self.fault_reason = reason;
+        self.counters.guard_faults += 1;
+        self.last_error = error_code::GUARD_FAULT;
+        self.rest_ticks = 0;
+        self.reset_requested = false;
+        self.frozen = self.guard.freeze(&self.last_good);
+    }
+
+    /// Publishes the frozen reference at `tick`.
+    fn publish_frozen(&mut self, tick: u64, stamp_ns: u64) {
+        let mut flags = REFERENCE_FAULT;
+        for (on, bit) in [
+            (self.stop_requested, REFERENCE_STOPPING),
+            (self.commands.timed_out(), REFERENCE_COMMAND_TIMEOUT),
+            (self.states.lost(), REFERENCE_STATE_LOST),
+        ] {
+            if on {
+                flags |= bit;
+            }
+        }
+        let out = &mut self.reference;
+        *out = self.frozen;
+        out.stamp_ns = stamp_ns;
+        out.tick = tick;
+        out.state_stamp_ns = 0;
+        out.state_seq = 0;
+        out.seq = 0;
+        out.solve_us = 0.0;
+        out.flags = flags;
+        out.step_index = self.counters.steps as u32;
+        self.last_good = self.frozen;
+    }
+
+    /// Leaves the fault when a reset was asked for or a measured state has stood at rest on
+    /// the frozen feet for [`RECOVER_TICKS`] ticks: stands the controller up again there.
+    fn try_leave_fault(&mut self, stamp_ns: u64) -> bool {
+        let f = &self.frozen;
+        let pose = |r: &msg::FootReference| Pose2::new(r.position_m[0], r.position_m[1], r.yaw_rad);
+        let feet = [pose(&f.left_foot), pose(&f.right_foot)];
+        let measured = self.states.fresh(stamp_ns).map(|s| LipmState {
+            x: [s.position_m[0], s.velocity_m_s[0], s.acceleration_m_s2[0]].into(),
+            y: [s.position_m[1], s.velocity_m_s[1], s.acceleration_m_s2[1]].into(),
+        });
+        match measured {
+            Some(com) if self.guard.standing(feet, &com) => self.rest_ticks += 1,
+            _ => self.rest_ticks = 0,
+        }
+        let reset = std::mem::take(&mut self.reset_requested);
+        if !reset && self.rest_ticks < RECOVER_TICKS {
+            return false;
+        }
+        let at = measured.map_or([f.com_position_m[0], f.com_position_m[1]], |c| {
+            [c.x[0], c.y[0]]
+        });
+        self.ctrl
+            .reset_standing(LipmState::at_rest(at[0], at[1]), feet[0], feet[1]);
+        self.fault = None;
+        self.rest_ticks = 0;
+        self.plan_stale = false;
+        self.failing_since_ns = None;
+        self.fault_stop = false;
+        self.states.confirm();
+        true
     }
 
     /// The CoM state the current plan predicts at `tick` (the initial state until a plan

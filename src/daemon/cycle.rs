@@ -269,8 +269,10 @@ impl DaemonCycle {
             rt_setup: self.rt_setup_bits,
             last_error: self.core.last_error(),
             reference_flags: self.core.reference().flags,
-            reserved: 0,
+            fault_reason: self.core.fault_reason(),
             command: [command.vx_m_s, command.vy_m_s, command.wz_rad_s],
+            guard_faults: c.guard_faults,
+            references_rejected: c.references_rejected,
         }
     }
 

@@ -3,19 +3,46 @@
 //! support). A CoP outside (a plan gone wrong, an expired plan) is projected onto the polygon
 //! and the CoM acceleration recomputed from it by (2.39), so that the published reference is
 //! still a LIPM state the tracker can realize. Allocation-free after construction.
+//!
+//! It also holds the rest of the daemon's guard ([`super::core`] decides when to use them):
+//! the capture check of the state the QP starts from (the fake robot's fall criterion,
+//! [`SupportGeometry::capture_margin_m`]), the last check of a reference before it is published
+//! ([`CopGuard::sane`]: finite, near the feet, no absurd speed), the frozen reference of the
+//! fault ([`CopGuard::freeze`]) and the standing check that ends it ([`CopGuard::standing`]).
 
+use crate::controller::LipmState;
+use crate::fake_robot::{SupportGeometry, TrackedSupport};
 use crate::geometry::{ConvexPolygon, Pose2, Vec2};
 use crate::model::GRAVITY_M_S2;
-use crate::msg::{FootReference, WalkingReference, foot};
+use crate::msg::{FootReference, MAX_PLANNED_FOOTSTEPS, PlannedFootstep, WalkingReference, foot};
 use crate::robot::{Foot, Robot};
 use crate::support::{COP_TOLERANCE_M, SupportPolygon};
 
-/// The CoP check of the daemon.
+/// How far outside the one-step capture region the capture point of the QP's initial state
+/// may be before the guard faults, m (a margin for the estimator's noise; the fake robot
+/// counts a fall at 1e-6 m on its true state).
+pub const CAPTURE_TOLERANCE_M: f64 = 0.01;
+/// The farthest a published CoM may be from either foot (horizontally), m.
+pub const MAX_COM_FOOT_DISTANCE_M: f64 = 2.0;
+/// The largest published CoM speed, m/s.
+pub const MAX_COM_SPEED_M_S: f64 = 5.0;
+/// The largest published CoM acceleration, m/s^2.
+pub const MAX_COM_ACCELERATION_M_S2: f64 = 50.0;
+/// The largest CoM step between two consecutive published references, per control tick
+/// between them, m.
+pub const MAX_COM_STEP_M: f64 = 0.05;
+/// A measured CoM slower than this is at rest (the fault ends once it stays so), m/s.
+pub const REST_SPEED_M_S: f64 = 0.05;
+
+/// The CoP check of the daemon, and the rest of its guard.
 #[derive(Debug, Clone)]
 pub struct CopGuard {
     /// The real soles (no safety margin).
     support: SupportPolygon,
+    /// The fake robot's geometry: its one-step capture regions.
+    geometry: SupportGeometry,
     com_height_m: f64,
+    omega_s: f64,
 }
 
 fn pose(f: &FootReference) -> Pose2 {
@@ -27,8 +54,112 @@ impl CopGuard {
     pub fn new(robot: &Robot) -> Self {
         Self {
             support: SupportPolygon::of_soles(robot, 0.0),
+            geometry: SupportGeometry::new(robot),
             com_height_m: robot.com_height_m,
+            omega_s: (GRAVITY_M_S2 / robot.com_height_m).sqrt(),
         }
+    }
+
+    /// The instantaneous capture point `c + c'/omega` of `com`.
+    pub fn capture_point_m(&self, com: &LipmState) -> Vec2 {
+        Vec2::new(
+            com.x[0] + com.x[1] / self.omega_s,
+            com.y[0] + com.y[1] / self.omega_s,
+        )
+    }
+
+    /// Signed distance of the capture point of `com` to the one-step capture region of
+    /// `support` on `feet` (positive inside): the fake robot's fall criterion. NaN when `com`
+    /// is not finite.
+    pub fn capture_margin_m(
+        &mut self,
+        support: TrackedSupport,
+        feet: [Pose2; 2],
+        com: &LipmState,
+    ) -> f64 {
+        let xi = self.capture_point_m(com);
+        self.geometry.capture_margin_m(support, feet, xi)
+    }
+
+    /// True when `com` stands on `feet`: slower than [`REST_SPEED_M_S`], its capture point
+    /// inside the hull of both soles.
+    pub fn standing(&mut self, feet: [Pose2; 2], com: &LipmState) -> bool {
+        let speed = com.x[1].hypot(com.y[1]);
+        let xi = self.capture_point_m(com);
+        speed < REST_SPEED_M_S && self.support.signed_distance_m(None, &feet, xi) >= 0.0
+    }
+
+    /// The last check before publishing `r`: every field finite, the CoM within
+    /// [`MAX_COM_FOOT_DISTANCE_M`] of each foot, its speed and acceleration below
+    /// [`MAX_COM_SPEED_M_S`] and [`MAX_COM_ACCELERATION_M_S2`], and, when `previous` is given
+    /// (the reference published `ticks` ticks before), its position within
+    /// [`MAX_COM_STEP_M`] per tick of the previous one.
+    pub fn sane(&self, r: &WalkingReference, previous: Option<(&WalkingReference, u64)>) -> bool {
+        let feet_finite = |f: &FootReference| {
+            f.position_m
+                .iter()
+                .chain(&f.velocity_m_s)
+                .all(|v| v.is_finite())
+                && f.yaw_rad.is_finite()
+        };
+        let step_finite = |s: &PlannedFootstep| {
+            s.position_m.iter().all(|v| v.is_finite())
+                && s.yaw_rad.is_finite()
+                && s.touchdown_in_s.is_finite()
+        };
+        let finite = r
+            .com_position_m
+            .iter()
+            .chain(&r.com_velocity_m_s)
+            .chain(&r.com_acceleration_m_s2)
+            .chain(&r.cop_m)
+            .all(|v| v.is_finite())
+            && r.trunk_yaw_rad.is_finite()
+            && r.trunk_yaw_rate_rad_s.is_finite()
+            && feet_finite(&r.left_foot)
+            && feet_finite(&r.right_foot)
+            && r.footsteps.iter().all(step_finite);
+        if !finite {
+            return false;
+        }
+        let c = &r.com_position_m;
+        let near = |f: &FootReference| {
+            (c[0] - f.position_m[0]).hypot(c[1] - f.position_m[1]) <= MAX_COM_FOOT_DISTANCE_M
+        };
+        let v = &r.com_velocity_m_s;
+        let a = &r.com_acceleration_m_s2;
+        let continuous = previous.is_none_or(|(p, ticks)| {
+            let p = &p.com_position_m;
+            (c[0] - p[0]).hypot(c[1] - p[1]) <= MAX_COM_STEP_M * ticks.max(1) as f64
+        });
+        near(&r.left_foot)
+            && near(&r.right_foot)
+            && v[0].hypot(v[1]) <= MAX_COM_SPEED_M_S
+            && a[0].hypot(a[1]) <= MAX_COM_ACCELERATION_M_S2
+            && continuous
+    }
+
+    /// The frozen reference of the fault, from the last good reference `r`: its CoM position
+    /// with zero velocity and acceleration, the CoP at the CoM's ground projection clamped
+    /// into the support `r` names, the feet where they are with zero velocity, the trunk
+    /// still, no footstep planned. A posture to hold, not a LIPM state.
+    pub fn freeze(&mut self, r: &WalkingReference) -> WalkingReference {
+        let mut f = *r;
+        f.com_velocity_m_s = [0.0; 3];
+        f.com_acceleration_m_s2 = [0.0; 3];
+        f.cop_m = [f.com_position_m[0], f.com_position_m[1]];
+        f.trunk_yaw_rate_rad_s = 0.0;
+        f.left_foot.velocity_m_s = [0.0; 3];
+        f.right_foot.velocity_m_s = [0.0; 3];
+        f.footstep_count = 0;
+        f.footsteps = [PlannedFootstep::default(); MAX_PLANNED_FOOTSTEPS];
+        f.solve_us = 0.0;
+        let cop = Vec2::new(f.cop_m[0], f.cop_m[1]);
+        if self.margin_m(&f) < 0.0 {
+            let inside = self.support.polygon().closest_point(cop);
+            f.cop_m = [inside.x, inside.y];
+        }
+        f
     }
 
     /// Signed distance of the reference's CoP to its support polygon (positive inside), m.

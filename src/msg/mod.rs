@@ -14,7 +14,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Layout version carried in the first field of every message. A reader must refuse a
 /// message whose version it does not know.
-pub const MESSAGE_VERSION: u32 = 2;
+pub const MESSAGE_VERSION: u32 = 3;
 
 /// Capacity of [`WalkingReference::footsteps`].
 pub const MAX_PLANNED_FOOTSTEPS: usize = 8;
@@ -26,7 +26,7 @@ pub const MAX_PLANNED_FOOTSTEPS: usize = 8;
 pub struct VelocityCommand {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
-    /// Reserved, 0.
+    /// `COMMAND_*` bits: [`COMMAND_RESET_FAULT`]; the other bits are reserved, 0.
     pub flags: u32,
     /// Sequence number of the publisher, from 1.
     pub seq: u64,
@@ -40,6 +40,13 @@ pub struct VelocityCommand {
     pub wz_rad_s: f64,
 }
 const _: () = assert!(core::mem::size_of::<VelocityCommand>() == 48);
+
+/// [`VelocityCommand::flags`]: leave the guard's [`mode::FAULT`] now: the daemon stands up
+/// its controller again on the feet of the frozen reference, the CoM at the newest measured
+/// position (the frozen one without a state), at rest. Taken only from a valid command (finite,
+/// in sequence); ignored outside the fault. If the state is still unrecoverable the guard
+/// faults again at the next tick.
+pub const COMMAND_RESET_FAULT: u32 = 1 << 0;
 
 /// [`ComState::flags`]: the estimate is valid (set by every estimator).
 pub const COM_STATE_VALID: u32 = 1 << 0;
@@ -152,6 +159,13 @@ pub const REFERENCE_FAULT_STOP: u32 = 1 << 8;
 /// [`WalkingReference::flags`]: the plan in force ended (replans failed for its whole
 /// horizon); the reference continues its last state with its last CoP held (the LIPM).
 pub const REFERENCE_PLAN_EXPIRED: u32 = 1 << 9;
+/// [`WalkingReference::flags`]: the guard's fault ([`mode::FAULT`], reason in
+/// [`DaemonStatus::fault_reason`]): the robot can no longer be brought back by walking. The
+/// reference is frozen: the last good CoM position with zero velocity and acceleration, the
+/// CoP at the CoM's ground projection clamped into the support it names, the feet where they
+/// were, no footstep planned. The tracker should hold its posture, damp, and run its own
+/// fall handling; it must not try to realize a LIPM state from it.
+pub const REFERENCE_FAULT: u32 = 1 << 10;
 
 /// The walking reference (topic `reference`), published every control tick. The CoM, CoP,
 /// feet and trunk values are the plan at the END of the tick that computed them, one control
@@ -235,8 +249,14 @@ pub mod mode {
     /// Stepping to a stop: zero command, shutdown requested, a command or state timeout, or
     /// a fault stop.
     pub const STOPPING: u32 = 2;
-    /// The last replan failed; the previous plan, shifted in time, is in force.
-    pub const FAULT: u32 = 3;
+    /// The last replan failed; the previous plan, shifted in time, is in force (the robot
+    /// walks on it; replans are still attempted every sample).
+    pub const PLAN_STALE: u32 = 3;
+    /// The guard's fault: the state can no longer be brought back (reason in
+    /// [`super::DaemonStatus::fault_reason`]); the reference is frozen
+    /// ([`super::REFERENCE_FAULT`]) and no replan is attempted until the robot stands again
+    /// or a [`super::COMMAND_RESET_FAULT`] arrives.
+    pub const FAULT: u32 = 4;
 }
 
 /// p50 / p99 / max of a quantity over a sliding window, µs.
@@ -308,13 +328,34 @@ pub struct DaemonStatus {
     pub last_error: u32,
     /// `flags` of the last reference published (`REFERENCE_*` bits).
     pub reference_flags: u32,
-    /// Reserved, 0.
-    pub reserved: u32,
+    /// Why the daemon is in [`mode::FAULT`], a [`fault_reason`] value; the reason of the last
+    /// fault once it has left it (0 = never faulted).
+    pub fault_reason: u32,
     /// The command in force after clamping and ramping (vx m/s, vy m/s, wz rad/s, trunk
     /// frame).
     pub command: [f64; 3],
+    /// Times the guard entered [`mode::FAULT`].
+    pub guard_faults: u64,
+    /// References that failed the last check before publishing (a non-finite or absurd
+    /// field) and were replaced by the frozen reference.
+    pub references_rejected: u64,
 }
-const _: () = assert!(core::mem::size_of::<DaemonStatus>() == 248);
+const _: () = assert!(core::mem::size_of::<DaemonStatus>() == 264);
+
+/// [`DaemonStatus::fault_reason`] values: why the guard entered [`mode::FAULT`].
+pub mod fault_reason {
+    /// No fault since start.
+    pub const NONE: u32 = 0;
+    /// The capture point of the state the QP starts from (`c + c'/omega`) left the one-step
+    /// capture region of the current support: no step can stop the robot (it is falling).
+    pub const CAPTURE_POINT_UNREACHABLE: u32 = 1;
+    /// Replans failed for the whole horizon of the plan in force: no plan is left.
+    pub const REPLANS_FAILING: u32 = 2;
+    /// A reference about to be published failed the last check (a non-finite field, the CoM
+    /// farther than 2 m from the feet, or an absurd velocity or acceleration): the state
+    /// or the plan diverged.
+    pub const STATE_DIVERGED: u32 = 3;
+}
 
 /// [`DaemonStatus::last_error`] values.
 pub mod error_code {
@@ -348,4 +389,7 @@ pub mod error_code {
     pub const COP_CORRECTED: u32 = 13;
     /// Replans failed for `daemon.qp_fault_stop_ms`; the robot is being stopped.
     pub const FAULT_STOP: u32 = 14;
+    /// The guard entered [`super::mode::FAULT`] (reason in
+    /// [`super::DaemonStatus::fault_reason`]).
+    pub const GUARD_FAULT: u32 = 15;
 }

@@ -32,6 +32,8 @@ struct Seen {
     stats: Option<FakeRobotStats>,
     counters: Option<walkgen::daemon::CoreCounters>,
     modes: Vec<u32>,
+    /// The guard's fault in force after each tick.
+    faults: Vec<Option<u32>>,
 }
 
 /// Runs `duration_s` of 5 ms ticks: `command(t)` is published when `Some`, the robot's state
@@ -73,6 +75,7 @@ fn run(
         }
         seen.phases.push(r.phase);
         seen.modes.push(core.mode());
+        seen.faults.push(core.fault());
         seen.last_errors.push(core.last_error());
         let estimate = body.step(&TrackedReference::from(&r), 0.005);
         state = msg::ComState::new(
@@ -146,7 +149,7 @@ fn short_qp_failures_publish_the_shifted_plan_and_walk_on() {
             seen.last_errors.contains(&code),
             "{kind:?}: no error code {code}"
         );
-        assert!(seen.modes.contains(&msg::mode::FAULT), "{kind:?}");
+        assert!(seen.modes.contains(&msg::mode::PLAN_STALE), "{kind:?}");
         assert_safe(&seen, &format!("{kind:?}"));
         assert!(c.steps >= 10, "{kind:?}: {} steps", c.steps);
         assert_eq!(*seen.phases.last().unwrap(), msg::phase::STANDING);
@@ -185,15 +188,30 @@ fn failures_longer_than_the_fault_stop_delay_stop_the_robot_then_it_walks_on() {
 }
 
 #[test]
-fn failures_past_the_horizon_never_publish_a_cop_outside_the_support() {
+fn failures_past_the_horizon_end_in_the_guards_fault_and_never_publish_a_cop_outside_the_support() {
     let robot = robot();
-    // 2 s of failures while walking: the plan in force (1.6 s) runs out.
+    // 2 s of failures while walking: the plan in force (1.6 s) runs out, and the guard
+    // faults (no plan is left) instead of continuing the plan's last state for ever.
     let mut solver = faulty(3.0, 400, FaultKind::Infeasible, &robot);
     let seen = run(&robot, &mut solver, walk, |_| false, 10.0);
     let c = seen.counters.unwrap();
-    assert_eq!(c.qp_failures, 400);
+    assert_eq!(
+        seen.flag_ticks[bit(msg::REFERENCE_PLAN_EXPIRED)],
+        1,
+        "{:?}",
+        seen.flag_ticks
+    );
+    let expired = seen.first_tick[bit(msg::REFERENCE_PLAN_EXPIRED)].unwrap() as usize;
+    assert_eq!(
+        seen.faults[expired],
+        Some(msg::fault_reason::REPLANS_FAILING)
+    );
+    assert_eq!(seen.modes[expired], msg::mode::FAULT);
+    assert_eq!(seen.last_errors[expired], error_code::GUARD_FAULT);
+    // No replan in fault: the failures stop at the horizon.
+    assert!(c.qp_failures < 400 && c.guard_faults >= 1, "{c:?}");
     assert!(
-        seen.flag_ticks[bit(msg::REFERENCE_PLAN_EXPIRED)] > 0,
+        seen.flag_ticks[bit(msg::REFERENCE_FAULT)] > 0,
         "{:?}",
         seen.flag_ticks
     );
@@ -206,8 +224,10 @@ fn failures_past_the_horizon_never_publish_a_cop_outside_the_support() {
         c.cop_corrections
     );
     eprintln!(
-        "2 s of QP failures: {} ticks expired, {} CoP corrections, fallen {}, {} steps",
-        seen.flag_ticks[bit(msg::REFERENCE_PLAN_EXPIRED)],
+        "2 s of QP failures: {} QP failures, {} ticks in fault, {} CoP corrections, fallen {}, \
+         {} steps",
+        c.qp_failures,
+        seen.flag_ticks[bit(msg::REFERENCE_FAULT)],
         c.cop_corrections,
         s.fallen,
         c.steps

@@ -14,6 +14,7 @@ mod common;
 mod core_alone;
 mod daemon_closed_loop;
 mod daemon_faults;
+mod daemon_guard;
 mod fake_robot;
 mod msg_layout;
 mod plots;

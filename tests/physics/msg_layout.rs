@@ -178,8 +178,10 @@ fn actual_layouts() -> BTreeMap<&'static str, Actual> {
                 rt_setup,
                 last_error,
                 reference_flags,
-                reserved,
-                command
+                fault_reason,
+                command,
+                guard_faults,
+                references_rejected
             }),
         ),
     ])
@@ -190,6 +192,7 @@ fn actual_constants() -> BTreeMap<&'static str, u64> {
     BTreeMap::from([
         ("MESSAGE_VERSION", msg::MESSAGE_VERSION as u64),
         ("MAX_PLANNED_FOOTSTEPS", msg::MAX_PLANNED_FOOTSTEPS as u64),
+        ("COMMAND_RESET_FAULT", msg::COMMAND_RESET_FAULT as u64),
         ("COM_STATE_VALID", msg::COM_STATE_VALID as u64),
         ("COM_STATE_FALLEN", msg::COM_STATE_FALLEN as u64),
         ("REFERENCE_REPLANNED", msg::REFERENCE_REPLANNED as u64),
@@ -208,6 +211,7 @@ fn actual_constants() -> BTreeMap<&'static str, u64> {
         ),
         ("REFERENCE_FAULT_STOP", msg::REFERENCE_FAULT_STOP as u64),
         ("REFERENCE_PLAN_EXPIRED", msg::REFERENCE_PLAN_EXPIRED as u64),
+        ("REFERENCE_FAULT", msg::REFERENCE_FAULT as u64),
         ("foot::BOTH", msg::foot::BOTH as u64),
         ("foot::LEFT", msg::foot::LEFT as u64),
         ("foot::RIGHT", msg::foot::RIGHT as u64),
@@ -218,7 +222,21 @@ fn actual_constants() -> BTreeMap<&'static str, u64> {
         ("mode::STANDING", msg::mode::STANDING as u64),
         ("mode::WALKING", msg::mode::WALKING as u64),
         ("mode::STOPPING", msg::mode::STOPPING as u64),
+        ("mode::PLAN_STALE", msg::mode::PLAN_STALE as u64),
         ("mode::FAULT", msg::mode::FAULT as u64),
+        ("fault_reason::NONE", msg::fault_reason::NONE as u64),
+        (
+            "fault_reason::CAPTURE_POINT_UNREACHABLE",
+            msg::fault_reason::CAPTURE_POINT_UNREACHABLE as u64,
+        ),
+        (
+            "fault_reason::REPLANS_FAILING",
+            msg::fault_reason::REPLANS_FAILING as u64,
+        ),
+        (
+            "fault_reason::STATE_DIVERGED",
+            msg::fault_reason::STATE_DIVERGED as u64,
+        ),
         ("error_code::NONE", msg::error_code::NONE as u64),
         (
             "error_code::QP_INFEASIBLE",
@@ -270,6 +288,10 @@ fn actual_constants() -> BTreeMap<&'static str, u64> {
             msg::error_code::COP_CORRECTED as u64,
         ),
         ("error_code::FAULT_STOP", msg::error_code::FAULT_STOP as u64),
+        (
+            "error_code::GUARD_FAULT",
+            msg::error_code::GUARD_FAULT as u64,
+        ),
     ])
 }
 

@@ -122,6 +122,22 @@ impl WalkingController {
         }
     }
 
+    /// Puts the controller back to standing on `left` and `right` with the CoM in `com`, as
+    /// [`Self::new`] would, without allocating: no step, no plan (the plan in force is
+    /// dropped; [`Self::planned_com`] is `com` until the next successful replan). The
+    /// daemon's guard uses it to leave its fault once the robot stands again.
+    pub fn reset_standing(&mut self, com: LipmState, left: Pose2, right: Pose2) {
+        self.gait = Gait::standing(self.ticks);
+        self.feet = [left, right];
+        self.swing = None;
+        self.landing_target = None;
+        self.trunk = TrunkYawProfile::constant(0.5 * (left.yaw_rad + right.yaw_rad), 0.0);
+        self.trunk_tick = 0;
+        self.plan.valid = false;
+        self.plan.first_landing = None;
+        self.initial_com = com;
+    }
+
     /// Ticks per MPC sample.
     pub fn ticks_per_sample(&self) -> u64 {
         self.ticks.per_sample
