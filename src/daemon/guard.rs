@@ -247,4 +247,61 @@ mod tests {
         // The left sole is at y = +half: the projection lands on its inner edge.
         assert!(r.cop_m[1] > 0.0);
     }
+
+    #[test]
+    fn the_last_check_refuses_non_finite_far_fast_and_jumping_references() {
+        let robot = robot();
+        let g = CopGuard::new(&robot);
+        let r = standing(&robot);
+        assert!(g.sane(&r, None));
+        assert!(g.sane(&r, Some((&r, 1))));
+        let with = |f: &dyn Fn(&mut WalkingReference)| {
+            let mut bad = r;
+            f(&mut bad);
+            bad
+        };
+        for bad in [
+            with(&|b| b.com_position_m[0] = f64::NAN),
+            with(&|b| b.left_foot.yaw_rad = f64::INFINITY),
+            with(&|b| b.footsteps[7].touchdown_in_s = f64::NAN),
+            with(&|b| b.com_position_m[1] = 2.5),
+            with(&|b| b.com_velocity_m_s[0] = 6.0),
+            with(&|b| b.com_acceleration_m_s2[1] = -60.0),
+        ] {
+            assert!(!g.sane(&bad, None), "{bad:?}");
+        }
+        let moved = with(&|b| b.com_position_m[0] += 0.08);
+        assert!(g.sane(&moved, None));
+        assert!(!g.sane(&moved, Some((&r, 1))));
+        assert!(g.sane(&moved, Some((&r, 2))), "two ticks apart");
+    }
+
+    #[test]
+    fn the_frozen_reference_is_at_rest_with_its_cop_inside_its_support() {
+        let robot = robot();
+        let mut g = CopGuard::new(&robot);
+        let mut r = standing(&robot);
+        r.support = foot::LEFT;
+        r.com_position_m = [0.1, 0.0, robot.com_height_m];
+        r.com_velocity_m_s = [0.3, -0.2, 0.0];
+        r.com_acceleration_m_s2 = [1.0, 2.0, 0.0];
+        r.footstep_count = 2;
+        r.footsteps[0].position_m = [0.2, -0.1];
+        let f = g.freeze(&r);
+        assert_eq!(f.com_position_m, r.com_position_m);
+        assert_eq!(f.com_velocity_m_s, [0.0; 3]);
+        assert_eq!(f.com_acceleration_m_s2, [0.0; 3]);
+        assert_eq!(f.footstep_count, 0);
+        assert_eq!(f.footsteps[0], PlannedFootstep::default());
+        assert!(g.margin_m(&f) >= -1e-12, "{:?}", f.cop_m);
+        // The CoM (between the feet) projects outside the left sole: clamped onto its edge.
+        assert!(f.cop_m[1] > 0.0 && (f.cop_m[0] - 0.1).abs() < 0.2);
+        // Standing: at rest with the capture point between the feet; not when moving.
+        let feet = [pose(&r.left_foot), pose(&r.right_foot)];
+        assert!(g.standing(feet, &LipmState::at_rest(0.0, 0.0)));
+        let mut moving = LipmState::at_rest(0.0, 0.0);
+        moving.x[1] = 0.1;
+        assert!(!g.standing(feet, &moving));
+        assert!(!g.standing(feet, &LipmState::at_rest(0.5, 0.0)));
+    }
 }

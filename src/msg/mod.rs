@@ -157,7 +157,8 @@ pub const REFERENCE_COP_CORRECTED: u32 = 1 << 7;
 /// is brought to a stop.
 pub const REFERENCE_FAULT_STOP: u32 = 1 << 8;
 /// [`WalkingReference::flags`]: the plan in force ended (replans failed for its whole
-/// horizon); the reference continues its last state with its last CoP held (the LIPM).
+/// horizon); set on the first frozen reference of the guard's fault that follows
+/// ([`REFERENCE_FAULT`], reason [`fault_reason::REPLANS_FAILING`]).
 pub const REFERENCE_PLAN_EXPIRED: u32 = 1 << 9;
 /// [`WalkingReference::flags`]: the guard's fault ([`mode::FAULT`], reason in
 /// [`DaemonStatus::fault_reason`]): the robot can no longer be brought back by walking. The

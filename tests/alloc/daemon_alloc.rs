@@ -171,3 +171,43 @@ fn the_pure_core_tick_allocates_nothing() {
     assert_eq!(total, 0);
     assert!(core.counters().steps >= 10);
 }
+
+#[test]
+fn the_guards_fault_allocates_nothing() {
+    // A state that runs away (the guard faults), then one at rest on the feet (it recovers
+    // by itself), then a runaway again and a reset command: every tick of the fault path,
+    // entering, frozen, leaving, armed.
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let robot = Robot::load(&root.join("robots/hrp2.toml")).unwrap();
+    let (variables, rows) = walkgen::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
+    let mut solver = SolverKind::ActiveSet.build(variables, rows);
+    let mut core = DaemonCore::new(&robot, CoreSettings::defaults(&robot));
+    let (rest, _, _) = controller::initial_configuration(&robot);
+    let mut total = 0;
+    let mut faults = 0;
+    for k in 0..1200u64 {
+        let stamp = 1_000_000_000 + k * 5_000_000;
+        let t_s = k as f64 * 0.005;
+        let mut com = rest;
+        if (1.0..2.0).contains(&t_s) || (3.0..3.5).contains(&t_s) {
+            com.y[1] = 1.5;
+        }
+        let mut command =
+            msg::VelocityCommand::new(k + 1, stamp, controller::TrunkVelocity::default());
+        if k == 720 {
+            command.flags = msg::COMMAND_RESET_FAULT;
+        }
+        let inputs = walkgen::daemon::TickInputs {
+            command: Some(command),
+            state: Some(msg::ComState::new(k + 1, stamp, 1, &com, 0.814)),
+        };
+        let (_, n) = armed(|| core.tick(k, stamp, &inputs, solver.as_mut()));
+        if k >= 10 {
+            total += n;
+        }
+        faults += u64::from(core.mode() == msg::mode::FAULT);
+    }
+    assert_eq!(total, 0);
+    assert!(faults > 0 && core.mode() != msg::mode::FAULT);
+    assert!(core.counters().guard_faults >= 2, "{:?}", core.counters());
+}
