@@ -456,7 +456,7 @@ impl DaemonCore {
             self.ctrl.foot_pose(crate::robot::Foot::Right),
         ];
         let margin_m = self.guard.capture_margin_m(support, feet, &start);
-        if !(margin_m >= -CAPTURE_TOLERANCE_M) {
+        if margin_m.is_nan() || margin_m < -CAPTURE_TOLERANCE_M {
             self.enter_fault(fault_reason::CAPTURE_POINT_UNREACHABLE);
             self.publish_frozen(tick, stamp_ns);
             return report;
