@@ -174,10 +174,10 @@ assert ctypes.sizeof(FootReference) == 64 and ctypes.alignment(FootReference) ==
 assert ctypes.sizeof(PlannedFootstep) == 40 and ctypes.alignment(PlannedFootstep) == 8
 assert ctypes.sizeof(WalkingReference) == 624 and ctypes.alignment(WalkingReference) == 8
 assert WalkingReference.left_foot.offset == 160 and WalkingReference.phase.offset == 288
-assert ctypes.sizeof(DaemonStatus) == 264 and DaemonStatus.guard_faults.offset == 248
 assert WalkingReference.footsteps.offset == 304
 assert ctypes.sizeof(WindowStats) == 24
-assert ctypes.sizeof(DaemonStatus) == 248 and ctypes.alignment(DaemonStatus) == 8
+assert ctypes.sizeof(DaemonStatus) == 264 and ctypes.alignment(DaemonStatus) == 8
+assert DaemonStatus.guard_faults.offset == 248
 assert DaemonStatus.rt_setup.offset == 208 and DaemonStatus.command.offset == 224
 
 
