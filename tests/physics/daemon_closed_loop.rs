@@ -343,6 +343,21 @@ fn measured_feedback_walks_on_a_lagging_tracker_with_the_cop_lead() {
         );
         check(&run, &format!("tracker lag {lag} s, lead 0.05 s"));
     }
+    // The realistic tracker (saturation, pole-placed DCM stabilizer, one tick of delay, the
+    // velocity filter, lag 0.05 s) with the lead, as the shipped configuration runs them, in
+    // both feedback modes.
+    for feedback in [Feedback::Measured, Feedback::Model] {
+        let realistic = FakeRobotSettings {
+            seed: 7,
+            ..FakeRobotSettings::realistic()
+        };
+        let run =
+            closed_loop_compensated(&robot, realistic, feedback, true, forward, 10.0, None, 0.05);
+        check(
+            &run,
+            &format!("realistic tracker, lead 0.05 s, {feedback:?} feedback"),
+        );
+    }
 }
 
 #[test]
