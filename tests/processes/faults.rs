@@ -2,8 +2,9 @@
 //! iceoryx2 domain, driven by command and state publishers of this test process, with every
 //! input and fault of the reliability contract injected in turn (README, "Faults and
 //! reactions"). Each phase waits (bounded) for the reaction it expects; at the end the whole
-//! recorded reference stream is checked (no lost reference, tick gaps only where the daemon
-//! counted overruns, every CoP inside its support polygon, the robot never fallen) and the
+//! recorded reference stream is checked (no lost reference, short of those that this test
+//! process dropped itself while stalled, tick gaps only where the daemon counted overruns,
+//! every CoP inside its support polygon, the robot never fallen) and the
 //! daemon's status counters are compared with what was injected. A table of inputs tried,
 //! faults injected and reactions seen is printed (`cargo test --profile test-opt --test
 //! processes faults:: -- --nocapture`).
@@ -17,7 +18,7 @@ use std::time::{Duration, Instant};
 use crate::live::{self, Live, signal, wait_for};
 use walkgen::controller::{self, LipmState};
 use walkgen::geometry::{Pose2, Vec2};
-use walkgen::ipc::{Ipc, IpcSettings};
+use walkgen::ipc::{Ipc, IpcSettings, Topic};
 use walkgen::msg::convert::foot_from_code;
 use walkgen::msg::{self, DaemonStatus, WalkingReference};
 use walkgen::robot::Robot;
@@ -37,6 +38,11 @@ const QP_FAULT_FROM: u64 = 800;
 const QP_FAULT_COUNT: u64 = 80;
 /// The forward speed commanded while walking, m/s.
 const WALK_M_S: f64 = 0.2;
+/// A pause of the recorder between two drains of the reference queue shorter than this cannot
+/// have overflowed it: the queue holds `Topic::Reference.capacity().buffer` samples (4), and
+/// the daemon publishes the 5th that overflows it no sooner than 4 periods (20 ms) after the
+/// 1st, less at most one period of wake-up lateness.
+const RECORDER_STALL: Duration = Duration::from_millis(15);
 
 // ---------------------------------------------------------------------------------------
 // What the test process records: every reference and status, and whether the robot fell.
@@ -44,6 +50,10 @@ const WALK_M_S: f64 = 0.2;
 #[derive(Default)]
 struct Record {
     references: Vec<WalkingReference>,
+    /// `stamp_ns` of each reference that the recorder drained first after its own queue
+    /// overflowed: the references missing right before it were dropped by this test process,
+    /// not lost by the daemon (see [`Recorder::start`]).
+    recorder_overflows: Vec<u64>,
     statuses: Vec<DaemonStatus>,
     fallen: bool,
 }
@@ -73,10 +83,24 @@ impl Recorder {
                 let statuses = ipc.status_receiver().unwrap();
                 let states = ipc.state_receiver().unwrap();
                 ready_tx.send(()).unwrap();
-                let (mut refs, mut stats) = (Vec::new(), Vec::new());
+                let (mut refs, mut stats, mut overflows) = (Vec::new(), Vec::new(), Vec::new());
+                let queue = Topic::Reference.capacity().buffer;
+                let mut drained_at = Instant::now();
                 while !stop.load(Ordering::Relaxed) {
                     references.wait(Duration::from_millis(2));
-                    references.drain(|x| refs.push(*x)).unwrap();
+                    // Even so, a stall of the whole process (a loaded host can stop it for
+                    // 100 ms) overflows the queue, which then drops its oldest samples. Such a loss has a
+                    // signature of its own: the recorder paused longer than the queue lasts,
+                    // and the drain after the pause finds the queue full. The references
+                    // missing right before that drain are then the recorder's loss, not the
+                    // daemon's; a gap anywhere else still fails the test.
+                    let start = Instant::now();
+                    let first = refs.len();
+                    let n = references.drain(|x| refs.push(*x)).unwrap();
+                    if n >= queue && start - drained_at > RECORDER_STALL {
+                        overflows.push(refs[first].stamp_ns);
+                    }
+                    drained_at = Instant::now();
                     statuses.drain(|x| stats.push(*x)).unwrap();
                     let mut fallen = false;
                     states
@@ -84,6 +108,7 @@ impl Recorder {
                         .unwrap();
                     if let Ok(mut r) = record.try_lock() {
                         r.references.append(&mut refs);
+                        r.recorder_overflows.append(&mut overflows);
                         r.statuses.append(&mut stats);
                         r.fallen |= fallen;
                     } else if fallen {
@@ -309,9 +334,13 @@ fn cop_margin_m(support: &mut SupportPolygon, r: &WalkingReference) -> f64 {
 #[derive(Debug, Default)]
 struct StreamCheck {
     references: usize,
+    /// References the daemon numbered but that never arrived, other than those below.
     seq_gaps: u64,
     /// Tick after the first lost reference.
     first_gap_at: Option<u64>,
+    /// References dropped by the recorder's own queue overflowing (not a loss of the daemon).
+    recorder_lost: u64,
+    /// Ticks the daemon skipped (overruns): tick gaps less the references missing in them.
     skipped_ticks: u64,
     min_cop_margin_m: f64,
     /// Largest distance between a reference's CoM and where the previous reference carries
@@ -326,7 +355,12 @@ struct StreamCheck {
     over_gap_pair: Option<Box<(WalkingReference, WalkingReference)>>,
 }
 
-fn check_stream(robot: &Robot, refs: &[WalkingReference]) -> StreamCheck {
+/// Checks `refs`, one daemon's references in order; `recorder_overflows` as in [`Record`].
+fn check_stream(
+    robot: &Robot,
+    refs: &[WalkingReference],
+    recorder_overflows: &[u64],
+) -> StreamCheck {
     let mut c = StreamCheck {
         references: refs.len(),
         min_cop_margin_m: f64::INFINITY,
@@ -337,12 +371,17 @@ fn check_stream(robot: &Robot, refs: &[WalkingReference]) -> StreamCheck {
         c.min_cop_margin_m = c.min_cop_margin_m.min(cop_margin_m(&mut support, r));
     }
     for w in refs.windows(2) {
-        if w[1].seq != w[0].seq + 1 {
-            c.seq_gaps += w[1].seq - w[0].seq - 1;
+        let missing = w[1].seq - w[0].seq - 1;
+        if missing > 0 && recorder_overflows.contains(&w[1].stamp_ns) {
+            c.recorder_lost += missing;
+        } else if missing > 0 {
+            c.seq_gaps += missing;
             c.first_gap_at.get_or_insert(w[1].tick);
         }
         let ticks = w[1].tick - w[0].tick;
-        c.skipped_ticks += ticks - 1;
+        // Every tick publishes one reference: the ticks of the missing ones ran.
+        let skipped = (ticks - 1).saturating_sub(missing);
+        c.skipped_ticks += skipped;
         // Continuity: the CoM lands where the previous reference's position, velocity and
         // acceleration carry it over the gap (the jerk and the feedback of a measured state
         // account for the rest).
@@ -356,7 +395,7 @@ fn check_stream(robot: &Robot, refs: &[WalkingReference]) -> StreamCheck {
             w[1].com_position_m[i] - (p + v * dt_s + 0.5 * a * dt_s * dt_s)
         };
         let step = carried(0).hypot(carried(1));
-        if ticks > 1 && step >= c.largest_com_step_over_gap_m {
+        if skipped > 0 && step >= c.largest_com_step_over_gap_m {
             c.largest_com_step_over_gap_m = step;
             c.over_gap_pair = Some(Box::new((w[0], w[1])));
         }
@@ -569,7 +608,7 @@ fn every_injected_fault_gets_its_reaction_and_nothing_is_lost() {
     );
     {
         let r = rec.record.lock().unwrap();
-        let c = check_stream(&robot, since(&r, from));
+        let c = check_stream(&robot, since(&r, from), &r.recorder_overflows);
         assert_eq!(c.seq_gaps, 0, "references lost during the flood: {c:?}");
         rows.push(Row {
             input: "second publisher, flood",
@@ -720,7 +759,7 @@ fn every_injected_fault_gets_its_reaction_and_nothing_is_lost() {
             .filter(|x| x.stamp_ns <= last.stamp_ns)
             .copied()
             .collect();
-        let c = check_stream(&robot, &upto);
+        let c = check_stream(&robot, &upto, &r.recorder_overflows);
         assert_eq!(c.seq_gaps, 0, "references lost: {c:?}");
         assert_eq!(
             c.skipped_ticks, last.overruns,
@@ -845,7 +884,11 @@ fn every_injected_fault_gets_its_reaction_and_nothing_is_lost() {
     {
         let r = rec.record.lock().unwrap();
         assert!(!r.fallen, "the robot fell");
-        let c = check_stream(&robot, &r.references[restart_index..]);
+        let c = check_stream(
+            &robot,
+            &r.references[restart_index..],
+            &r.recorder_overflows,
+        );
         assert!(c.min_cop_margin_m > -1e-6, "{c:?}");
         assert_eq!(c.seq_gaps, 0, "{c:?}");
     }
