@@ -13,7 +13,7 @@ use clap::{Parser, Subcommand};
 
 use walkgen::config::WalkgenConfig;
 use walkgen::controller::TrunkVelocity;
-use walkgen::daemon::DaemonExit;
+use walkgen::daemon::{DaemonExit, Feedback};
 use walkgen::ipc::Ipc;
 use walkgen::teleop::keys::KeyStep;
 
@@ -23,8 +23,8 @@ use walkgen::sim::output::write_run;
 #[cfg(feature = "plots")]
 use walkgen::sim::plot::{PlotInput, write_plots};
 use walkgen::sim::push_response;
-use walkgen::sim::summary::Summary;
-use walkgen::sim::{Scenario, run};
+use walkgen::sim::summary::{Summary, TrackerSummary};
+use walkgen::sim::{Scenario, TrackerSetup, run, run_tracked};
 
 /// The QP solver on the command line (`--solver`), as [`SolverKind`] in the files.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -34,6 +34,33 @@ enum SolverArg {
     ActiveSet,
     /// Clarabel alone.
     Clarabel,
+}
+
+/// The simulated robot of `walkgen sim` (`--plant`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum PlantArg {
+    /// The controller's own model: the CoM integrates the planned jerk exactly.
+    Ideal,
+    /// The daemon's core on the fake robot's realistic plant.
+    Tracker,
+}
+
+/// The daemon's state feedback on the command line (`--feedback`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum FeedbackArg {
+    /// From the robot's estimate.
+    Measured,
+    /// From the plan (open loop).
+    Model,
+}
+
+impl From<FeedbackArg> for Feedback {
+    fn from(arg: FeedbackArg) -> Self {
+        match arg {
+            FeedbackArg::Measured => Feedback::Measured,
+            FeedbackArg::Model => Feedback::Model,
+        }
+    }
 }
 
 impl From<SolverArg> for SolverKind {
@@ -74,6 +101,16 @@ enum Command {
         /// scenario's `replan_every_tick`.
         #[arg(long, value_name = "BOOL")]
         replan_every_tick: Option<bool>,
+        /// The simulated robot: `ideal` (the controller's own model, the thesis'
+        /// simulations) or `tracker` (the daemon's core on the fake robot's realistic plant,
+        /// with the scenario's `[plant]` keys). Default: `tracker` if the scenario has a
+        /// `[plant]` table, else `ideal`.
+        #[arg(long, value_enum)]
+        plant: Option<PlantArg>,
+        /// With the tracker plant: the daemon's state feedback; overrides the scenario's
+        /// `feedback`.
+        #[arg(long, value_enum)]
+        feedback: Option<FeedbackArg>,
     },
     /// The pattern generator: a 5 ms loop reading `cmd_vel` and `com_state`, publishing
     /// `reference` every tick and `status` at 10 Hz. SIGINT/SIGTERM: stop walking, then exit.
@@ -265,6 +302,8 @@ fn main() -> ExitCode {
             out,
             solver,
             replan_every_tick,
+            plant,
+            feedback,
         } => sim(
             &scenario,
             robot.as_deref(),
@@ -272,6 +311,8 @@ fn main() -> ExitCode {
             SimOverrides {
                 solver,
                 replan_every_tick,
+                plant,
+                feedback,
             },
         ),
     };
@@ -288,6 +329,8 @@ fn main() -> ExitCode {
 struct SimOverrides {
     solver: Option<SolverArg>,
     replan_every_tick: Option<bool>,
+    plant: Option<PlantArg>,
+    feedback: Option<FeedbackArg>,
 }
 
 fn sim(
@@ -302,6 +345,9 @@ fn sim(
     }
     if let Some(every) = overrides.replan_every_tick {
         scenario.replan_every_tick = every;
+    }
+    if let Some(feedback) = overrides.feedback {
+        scenario.feedback = feedback.into();
     }
     let robot_path = scenario.robot_path(scenario_path, robot_cli);
     let robot = Robot::load(&robot_path).map_err(|e| e.to_string())?;
@@ -325,7 +371,21 @@ fn sim(
             }
         }
     };
-    let result = run(&scenario, &robot, solver.as_mut(), &mut progress);
+    let plant = overrides.plant.unwrap_or(if scenario.plant.is_some() {
+        PlantArg::Tracker
+    } else {
+        PlantArg::Ideal
+    });
+    let (result, tracker) = match plant {
+        PlantArg::Ideal => (run(&scenario, &robot, solver.as_mut(), &mut progress), None),
+        PlantArg::Tracker => {
+            let setup = TrackerSetup::of(&scenario, &robot)
+                .map_err(|e| format!("{}: {e}", scenario_path.display()))?;
+            let tracked = run_tracked(&scenario, &robot, &setup, solver.as_mut(), &mut progress);
+            let figures = TrackerSummary::of(&tracked, &setup);
+            (tracked.sim, Some(figures))
+        }
+    };
     if interactive && started.elapsed().as_secs_f64() > 2.0 {
         eprintln!();
     }
@@ -336,9 +396,11 @@ fn sim(
         &robot,
         &result,
     );
-    if !scenario.push.is_empty() {
+    // The push response compares the two replanning modes on the ideal plant.
+    if !scenario.push.is_empty() && tracker.is_none() {
         summary.push_response = Some(push_response::measure(&scenario, &robot));
     }
+    summary.tracker = tracker;
     let written =
         write_run(out, &result.rows, &result.footsteps, &summary).map_err(|e| e.to_string())?;
     #[cfg(feature = "plots")]
@@ -372,12 +434,37 @@ fn sim(
         summary.solver,
         summary.final_state.support
     );
+    if let Some(t) = &summary.tracker {
+        let _ = writeln!(
+            stdout,
+            "  tracker plant (CoP lag {} s, stabilizer {}), {} feedback, CoP lead {} s: {} CoP violations, {} unreachable steps, {} CoP saturations, tracking error RMS {:.4} m / max {:.4} m, {} guard faults",
+            t.plant.cop_lag_s,
+            if t.plant.stabilizer.enabled {
+                "on"
+            } else {
+                "off"
+            },
+            t.feedback,
+            t.tracker_cop_lag_s,
+            t.cop_violations,
+            t.unreachable_steps,
+            t.cop_saturations,
+            t.tracking_error.rms_m,
+            t.tracking_error.max_m,
+            t.guard_faults
+        );
+    }
     for path in written {
         let _ = writeln!(stdout, "  wrote {}", path.display());
     }
     #[cfg(not(feature = "plots"))]
     let _ = writeln!(stdout, "  {}", walkgen::sim::PLOTS_NOT_BUILT);
-    if let Some(t_s) = summary.fell_at_s {
+    let tracker_fall = summary.tracker.as_ref().and_then(|t| t.fall_reason);
+    if let (Some(t_s), Some(reason)) = (summary.fell_at_s, tracker_fall) {
+        eprintln!(
+            "walkgen: warning: the robot fell at t = {t_s:.3} s ({reason}); the run stops there"
+        );
+    } else if let Some(t_s) = summary.fell_at_s {
         eprintln!(
             "walkgen: warning: the robot fell at t = {t_s:.3} s: its capture point left the one-step capture region (by {:.3} m), so no single step could stop it; the run stops there",
             -summary.min_capture_margin_m

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::daemon::DaemonSettings;
-use crate::fake_robot::{FakeRobotSettings, FakeRobotSettingsError};
+use crate::fake_robot::FakeRobotSettings;
 use crate::ipc::IpcSettings;
 use crate::rt::RtSettings;
 
@@ -122,18 +122,8 @@ impl WalkgenConfig {
             return invalid("ipc.service_prefix", "must not be empty".into());
         }
         self.rt.validate().map_err(|e| e.to_string())?;
-        self.fake_robot.validate().map_err(|e| match e {
-            FakeRobotSettingsError::NotFinite { key, value } => {
-                format!("key `fake_robot.{key}`: must be finite, got {value}")
-            }
-            FakeRobotSettingsError::Negative { key, value } => {
-                format!("key `fake_robot.{key}`: must be >= 0, got {value}")
-            }
-            FakeRobotSettingsError::OutOfRange {
-                key,
-                value,
-                expected,
-            } => format!("key `fake_robot.{key}`: must be {expected}, got {value}"),
-        })
+        self.fake_robot
+            .validate()
+            .map_err(|e| format!("key `fake_robot.{}`: {}", e.key(), e.reason()))
     }
 }

@@ -37,7 +37,7 @@ use super::guard::{CAPTURE_TOLERANCE_M, CopGuard};
 /// Consecutive ticks a measured state must stand at rest on the feet before the guard's fault
 /// ends (0.1 s at 5 ms).
 pub const RECOVER_TICKS: u32 = 20;
-use super::state::{StateCounters, StateInput, StateLimits, StateVerdict, carry};
+use super::state::{StateCounters, StateInput, StateLimits, StateVerdict, VelocityUnfilter, carry};
 
 /// Where the QP's initial state comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
@@ -79,6 +79,9 @@ pub struct CoreSettings {
     pub command_limits: CommandLimits,
     /// The tracker's CoP lag the published CoP leads by, s (`daemon.tracker_cop_lag_s`).
     pub tracker_cop_lag_s: f64,
+    /// The weight of the robot estimator's velocity filter the daemon undoes
+    /// (`daemon.state_velocity_filter`, [`VelocityUnfilter`]).
+    pub state_velocity_filter: f64,
 }
 
 impl CoreSettings {
@@ -95,6 +98,7 @@ impl CoreSettings {
             qp_fault_stop_ns: d.qp_fault_stop_ms * 1_000_000,
             command_limits: robot.command_limits,
             tracker_cop_lag_s: d.tracker_cop_lag_s,
+            state_velocity_filter: d.state_velocity_filter,
         }
     }
 
@@ -162,6 +166,7 @@ pub struct DaemonCore {
     tick_s: f64,
     commands: CommandInput,
     states: StateInput,
+    unfilter: VelocityUnfilter,
     guard: CopGuard,
     stop_requested: bool,
     plan_stale: bool,
@@ -235,6 +240,7 @@ impl DaemonCore {
                 timeout_ns: settings.state_timeout_ns,
                 max_jump_m: settings.state_max_jump_m,
             }),
+            unfilter: VelocityUnfilter::new(settings.state_velocity_filter),
             guard: CopGuard::new(robot),
             stop_requested: false,
             plan_stale: false,
@@ -332,6 +338,7 @@ impl DaemonCore {
     /// Takes one received CoM state at tick `tick` woken at `now_ns` (before [`Self::tick`]
     /// of that tick); see [`super::state`] for the policy.
     pub fn offer_state(&mut self, s: &msg::ComState, tick: u64, now_ns: u64) -> StateVerdict {
+        let s = &self.unfilter.apply(s);
         let model = self.model_state(tick);
         let carried = carry(s, now_ns, &model);
         // In fault the model is parked: any finite, fresh state is taken (the recovery check

@@ -44,6 +44,11 @@ pub struct DaemonSettings {
     /// lagging tracker realizes the plan. 0: the CoP is published as planned (a tracker that
     /// realizes it at once: the ideal fake robot).
     pub tracker_cop_lag_s: f64,
+    /// The weight `a` of the low-pass filter `v = a v_prev + (1 - a) v_new` that the robot's
+    /// estimator applies to the CoM velocity of `com_state` once per tick, in [0, 1): the
+    /// daemon undoes it before using the state (`daemon::state::VelocityUnfilter`). 0: the
+    /// velocity is taken as published.
+    pub state_velocity_filter: f64,
 }
 
 impl Default for DaemonSettings {
@@ -60,6 +65,7 @@ impl Default for DaemonSettings {
             state_max_jump_m: 0.05,
             qp_fault_stop_ms: 200,
             tracker_cop_lag_s: 0.0,
+            state_velocity_filter: 0.0,
         }
     }
 }
@@ -124,6 +130,13 @@ impl DaemonSettings {
             return invalid(
                 "daemon.tracker_cop_lag_s",
                 format!("must be in [0, 0.2] s, got {}", self.tracker_cop_lag_s),
+            );
+        }
+        let a = self.state_velocity_filter;
+        if !a.is_finite() || !(0.0..0.99).contains(&a) {
+            return invalid(
+                "daemon.state_velocity_filter",
+                format!("must be in [0, 0.99), got {a}"),
             );
         }
         Ok(())

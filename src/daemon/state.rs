@@ -11,6 +11,9 @@
 //!    drifted, so states are taken as they are until a replan from one has succeeded
 //!    ([`StateInput::confirm`]).
 //!
+//! Before the policy, the estimator's velocity filter is undone when the daemon knows it
+//! (`daemon.state_velocity_filter`, [`VelocityUnfilter`]).
+//!
 //! The newest accepted state is used while it is younger than `state_stale_ms`; after that
 //! the daemon runs on its internal model. With measured feedback the state starts lost (no
 //! state yet: the daemon stands) and is lost again when no state is accepted for
@@ -95,6 +98,49 @@ pub fn carry(s: &msg::ComState, to_ns: u64, model: &LipmState) -> LipmState {
         axis[2] = a;
     }
     measured
+}
+
+/// Undoes the first-order low-pass filter `v_f = a v_f_prev + (1 - a) v` that the robot's
+/// estimator applies to the CoM velocity once per tick (hrpsys-base: `a = 0.9` at 5 ms, a lag
+/// of about 45 ms, which the measured loop cannot afford on an unstable pendulum):
+/// `v = (v_f - a v_f_prev) / (1 - a)`, exact when the previous sample is the one of the
+/// previous tick (its `seq` one less), with the noise of the unfiltered velocity. After a gap
+/// in `seq` (a lost sample) the filtered velocity is taken as it is until the next pair.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VelocityUnfilter {
+    /// The filter's weight of the previous estimate, in [0, 1); 0 = no filter.
+    weight: f64,
+    /// `seq` and filtered velocity of the last finite sample.
+    previous: Option<(u64, [f64; 2])>,
+}
+
+impl VelocityUnfilter {
+    /// For an estimator filtering with `weight` (0: states pass unchanged).
+    pub fn new(weight: f64) -> Self {
+        Self {
+            weight,
+            previous: None,
+        }
+    }
+
+    /// `s` with its horizontal velocity unfiltered; remembers it for the next sample.
+    pub fn apply(&mut self, s: &msg::ComState) -> msg::ComState {
+        if self.weight == 0.0 || !finite(s) {
+            return *s;
+        }
+        let filtered = [s.velocity_m_s[0], s.velocity_m_s[1]];
+        let previous = self.previous.replace((s.seq, filtered));
+        let mut out = *s;
+        if let Some((seq, v_prev)) = previous
+            && seq.checked_add(1) == Some(s.seq)
+        {
+            let a = self.weight;
+            for axis in 0..2 {
+                out.velocity_m_s[axis] = (filtered[axis] - a * v_prev[axis]) / (1.0 - a);
+            }
+        }
+        out
+    }
 }
 
 impl StateInput {
@@ -283,6 +329,34 @@ mod tests {
         assert!(!s.lost());
         assert_eq!(offer_at(&mut s, state(0, 0.3), 0), StateVerdict::Accepted);
         assert!((0..1000).all(|t| !s.update(t * 5 * MS)));
+    }
+
+    #[test]
+    fn the_velocity_filter_is_undone_exactly_and_a_gap_passes_the_filtered_value() {
+        let a = 0.9;
+        let mut unfilter = VelocityUnfilter::new(a);
+        let truth = [0.3, -0.1, 0.05, 0.2, 0.2];
+        let mut filtered = 0.0;
+        for (k, v) in truth.iter().enumerate() {
+            filtered = a * filtered + (1.0 - a) * v;
+            let mut s = state(k as u64 * MS, 0.0);
+            s.seq = k as u64 + 1;
+            s.velocity_m_s[0] = filtered;
+            let out = unfilter.apply(&s);
+            if k > 0 {
+                assert!((out.velocity_m_s[0] - v).abs() < 1e-12, "{k}: {out:?}");
+            } else {
+                // No previous sample: the filtered value as it is.
+                assert_eq!(out.velocity_m_s[0], filtered);
+            }
+        }
+        // seq 7 after 5: a lost sample, no inversion.
+        let mut s = state(7 * MS, 0.0);
+        s.seq = 7;
+        s.velocity_m_s[0] = 0.123;
+        assert_eq!(unfilter.apply(&s).velocity_m_s[0], 0.123);
+        // Weight 0: unchanged.
+        assert_eq!(VelocityUnfilter::new(0.0).apply(&s), s);
     }
 
     #[test]

@@ -1,10 +1,16 @@
 //! The offline simulator behind `walkgen sim`: a scenario file (commands and pushes over time)
-//! drives the [`crate::controller::WalkingController`] against a simulated LIPM plant on a
-//! simulated clock, and the run is written as CSV, a JSON summary and plots.
+//! drives the walk on a simulated clock, and the run is written as CSV, a JSON summary and
+//! plots. Two plants (`--plant`):
+//! - **ideal** (the default, the thesis' simulations): the
+//!   [`crate::controller::WalkingController`] alone, its CoM integrating the planned jerk
+//!   exactly (the controller's own model), replanned from that state;
+//! - **tracker**: the daemon's core closed with the fake robot's realistic plant (lag,
+//!   saturation, stabilizer, sensing delay and noise), the loop of the real processes.
 //!
 //! - `scenario.rs`: the scenario format and its validation.
-//! - `plant.rs`: the simulated robot (the LIPM itself, plus pushes).
-//! - `runner.rs`: the simulation loop.
+//! - `plant.rs`: the ideal plant (the LIPM itself, plus pushes).
+//! - `runner.rs`: the simulation loop on the ideal plant.
+//! - `tracked.rs`: the simulation loop on the tracker plant.
 //! - `qp_log.rs`: the QP sequence of a run, for solver benchmarks and tests.
 //! - `push_response.rs`: how fast a push changes the plan, replanning every tick or sample.
 //! - `record.rs`: the rows it records; `output.rs`: CSV and JSON files; `plot/`: figures, with
@@ -20,9 +26,11 @@ pub mod record;
 pub mod runner;
 pub mod scenario;
 pub mod summary;
+pub mod tracked;
 
 pub use runner::{SimResult, run};
 pub use scenario::{Scenario, ScenarioError};
+pub use tracked::{TrackedRun, TrackerSetup, TrackingError, run_tracked};
 
 /// Printed once by `walkgen sim` and `walkgen demo`, after the files they wrote, when built
 /// without the `plots` feature.

@@ -56,9 +56,11 @@ pub struct SimResult {
 }
 
 /// A solver wrapper recording the wall time of each solve.
-struct Timed<'a> {
-    inner: &'a mut dyn QpSolver,
-    last_us: f64,
+pub(super) struct Timed<'a> {
+    /// The solver timed.
+    pub(super) inner: &'a mut dyn QpSolver,
+    /// Wall time of the last solve, microseconds.
+    pub(super) last_us: f64,
 }
 
 impl QpSolver for Timed<'_> {

@@ -18,7 +18,20 @@
 //! t_s = 2.4
 //! dvx = 0.0
 //! dvy = 0.15
+//! feedback = "measured"           # optional, tracker plant only: the daemon's `feedback`,
+//!                                 # "measured" (default) or "model"
+//! tracker_cop_lag_s = 0.05        # optional, tracker plant only: the daemon's CoP lead
+//!                                 # (`daemon.tracker_cop_lag_s`); default the plant's lag
+//! state_velocity_filter = 0.9     # optional, tracker plant only: the estimator's filter the
+//!                                 # daemon undoes (`daemon.state_velocity_filter`); default
+//!                                 # the plant's `velocity_filter`
+//! [plant]                         # optional: run on the tracker plant (`--plant tracker`),
+//! cop_lag_s = 0.03                # the keys of the config's `[fake_robot]` on top of the
+//! [plant.stabilizer]              # realistic HRP-2 tracker (`FakeRobotSettings::realistic`)
+//! enabled = false
 //! ```
+//!
+//! (In a file the top-level keys come before the first table.)
 //!
 //! A relative `robot` path is looked up from the working directory first, then from the
 //! scenario file's directory and its parent. Commands must come in time order.
@@ -28,6 +41,8 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::controller::TrunkVelocity;
+use crate::daemon::Feedback;
+use crate::fake_robot::FakeRobotSettings;
 use crate::geometry::Vec2;
 use crate::qp::{QpSolver, SolverKind};
 use crate::robot::{CostWeights, Robot};
@@ -163,7 +178,25 @@ pub struct Scenario {
     /// Pushes.
     #[serde(default)]
     pub push: Vec<PushEntry>,
+    /// The daemon's state feedback, with the tracker plant.
+    #[serde(default)]
+    pub feedback: Feedback,
+    /// The daemon's CoP lead (`daemon.tracker_cop_lag_s`), with the tracker plant, seconds;
+    /// `None`: the plant's `cop_lag_s`.
+    #[serde(default)]
+    pub tracker_cop_lag_s: Option<f64>,
+    /// The estimator's velocity filter the daemon undoes (`daemon.state_velocity_filter`),
+    /// with the tracker plant; `None`: the plant's `velocity_filter`.
+    #[serde(default)]
+    pub state_velocity_filter: Option<f64>,
+    /// The tracker plant's settings over [`FakeRobotSettings::realistic`] (the keys of the
+    /// config's `[fake_robot]`); present, `walkgen sim` runs on the tracker plant.
+    #[serde(default)]
+    pub plant: Option<toml::Table>,
 }
+
+/// Longest CoP lead accepted, seconds.
+pub const MAX_TRACKER_COP_LAG_S: f64 = 0.5;
 
 /// Replanning every tick is the default: the warm-started active-set solver makes it cheap
 /// (README, performance), and a push is answered at once.
@@ -248,6 +281,24 @@ impl Scenario {
                 check_magnitude(v, max).map_err(|r| invalid(format!("command[{i}].{name}"), r))?;
             }
         }
+        if let Some(lag) = self.tracker_cop_lag_s
+            && !(0.0..=MAX_TRACKER_COP_LAG_S).contains(&lag)
+        {
+            return Err(invalid(
+                "tracker_cop_lag_s".into(),
+                format!("must be in [0, {MAX_TRACKER_COP_LAG_S}] s, got {lag}"),
+            ));
+        }
+        if let Some(a) = self.state_velocity_filter
+            && !(0.0..0.99).contains(&a)
+        {
+            return Err(invalid(
+                "state_velocity_filter".into(),
+                format!("must be in [0, 0.99), got {a}"),
+            ));
+        }
+        self.plant_settings()
+            .map_err(|(key, reason)| invalid(key, reason))?;
         for (i, p) in self.push.iter().enumerate() {
             check_time(p.t_s, self.duration_s, 0.0)
                 .map_err(|r| invalid(format!("push[{i}].t_s"), r))?;
@@ -257,6 +308,24 @@ impl Scenario {
             }
         }
         Ok(())
+    }
+
+    /// The tracker plant of this scenario: [`FakeRobotSettings::realistic`] with the keys of
+    /// its `[plant]` table on top (nested tables merged key by key). An error names the key
+    /// (`plant.…`) and says why.
+    pub fn plant_settings(&self) -> Result<FakeRobotSettings, (String, String)> {
+        let mut merged = toml::Table::try_from(FakeRobotSettings::realistic())
+            .map_err(|e| ("plant".to_string(), e.to_string()))?;
+        if let Some(table) = &self.plant {
+            overlay(&mut merged, table);
+        }
+        let settings: FakeRobotSettings = toml::Value::Table(merged)
+            .try_into()
+            .map_err(|e: toml::de::Error| ("plant".to_string(), e.message().to_string()))?;
+        settings
+            .validate()
+            .map_err(|e| (format!("plant.{}", e.key()), e.reason()))?;
+        Ok(settings)
     }
 
     /// The command in force at `t_s` (zero before the first entry).
@@ -305,6 +374,18 @@ impl Scenario {
             .into_iter()
             .find(|p| p.exists())
             .unwrap_or(wanted)
+    }
+}
+
+/// Writes the keys of `top` into `base`, merging tables that both have.
+fn overlay(base: &mut toml::Table, top: &toml::Table) {
+    for (key, value) in top {
+        match (base.get_mut(key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => overlay(b, t),
+            _ => {
+                base.insert(key.clone(), value.clone());
+            }
+        }
     }
 }
 
@@ -389,6 +470,55 @@ dvy = 0.15
                 .unwrap_err()
                 .to_string();
             assert!(msg.contains("x.toml") && msg.contains(word), "{msg}");
+        }
+    }
+
+    #[test]
+    fn the_plant_table_overrides_the_realistic_tracker_key_by_key() {
+        assert!(
+            Scenario::parse(GOOD, Path::new("s.toml"))
+                .unwrap()
+                .plant
+                .is_none()
+        );
+        let text = format!(
+            "feedback = \"model\"\ntracker_cop_lag_s = 0.02\n{GOOD}[plant]\ncop_lag_s = 0.03\n[plant.stabilizer]\nintegral_time_s = 5.0\n"
+        );
+        let s = Scenario::parse(&text, Path::new("s.toml")).unwrap();
+        assert_eq!(s.feedback, Feedback::Model);
+        assert_eq!(s.tracker_cop_lag_s, Some(0.02));
+        let p = s.plant_settings().unwrap();
+        let r = FakeRobotSettings::realistic();
+        assert_eq!(p.cop_lag_s, 0.03);
+        assert_eq!(p.stabilizer.integral_time_s, 5.0);
+        // The rest is the realistic tracker's, nested keys too.
+        assert_eq!(p.stabilizer.poles, r.stabilizer.poles);
+        assert_eq!(p.stabilizer.zmp_lag_rate_s, r.stabilizer.zmp_lag_rate_s);
+        assert_eq!((p.velocity_filter, p.saturate_cop), (0.9, true));
+        for (table, word) in [
+            ("[plant]\ncop_lag_s = -0.1\n", "plant.cop_lag_s"),
+            ("[plant]\ncop_lagg_s = 0.1\n", "cop_lagg_s"),
+            (
+                "[plant.stabilizer]\npoles = [1.0, -2.0, -3.0]\n",
+                "plant.stabilizer",
+            ),
+        ] {
+            let text = format!("{GOOD}{table}");
+            let msg = Scenario::parse(&text, Path::new("x.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(msg.contains("x.toml") && msg.contains(word), "{msg}");
+        }
+        for (line, key) in [
+            ("tracker_cop_lag_s = 0.9", "tracker_cop_lag_s"),
+            ("state_velocity_filter = 1.0", "state_velocity_filter"),
+            ("feedback = \"estimated\"", "feedback"),
+        ] {
+            let text = format!("{line}\n{GOOD}");
+            let msg = Scenario::parse(&text, Path::new("x.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(msg.contains(key), "{msg}");
         }
     }
 

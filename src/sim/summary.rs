@@ -5,6 +5,9 @@ use serde::Serialize;
 
 use super::record::SupportLabel;
 use super::runner::SimResult;
+use super::tracked::{TrackedRun, TrackerSetup, TrackingError};
+use crate::daemon::Feedback;
+use crate::fake_robot::{FakeRobotSettings, FallReason};
 use crate::report::PercentilesUs;
 use crate::robot::{CostWeights, Robot};
 
@@ -68,6 +71,9 @@ pub struct Summary {
     /// (present when the scenario has pushes).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub push_response: Option<Vec<super::push_response::PushResponse>>,
+    /// The tracker plant's figures (present with `--plant tracker` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tracker: Option<TrackerSummary>,
     /// Robot figures.
     pub robot: RobotFigures,
     /// Weights used.
@@ -118,6 +124,7 @@ impl Summary {
             replans: r.solve_us.len(),
             fallbacks: r.fallbacks,
             push_response: None,
+            tracker: None,
             robot: RobotFigures {
                 com_height_m: robot.com_height_m,
                 sole_length_m: robot.sole.length_m,
@@ -127,6 +134,71 @@ impl Summary {
             },
             weights: r.weights,
             final_state,
+        }
+    }
+}
+
+/// What a run on the tracker plant adds to `summary.json` (key `tracker`): the setup, the
+/// plant's counters and the daemon core's reaction. With it, `min_cop_margin_m` is the
+/// realized CoP's distance to the real soles at every tick (not the planned CoP's to the
+/// shrunk ones at the samples), and `fell_at_s` the plant's fall by either criterion.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrackerSummary {
+    /// The daemon's state feedback: `measured` or `model`.
+    pub feedback: &'static str,
+    /// The daemon's CoP lead, seconds.
+    pub tracker_cop_lag_s: f64,
+    /// The plant's settings (the keys of `[fake_robot]`).
+    pub plant: FakeRobotSettings,
+    /// References whose CoP was outside the real support polygon.
+    pub cop_violations: u64,
+    /// Touchdowns outside the kinematic step polygon or the feet-angle limit.
+    pub unreachable_steps: u64,
+    /// Ticks at which the plant clamped the commanded CoP (reference plus stabilizer) to the
+    /// soles.
+    pub cop_saturations: u64,
+    /// Which fall criterion fired: `capture_point`, `cop_held_at_border`, or `null`.
+    pub fall_reason: Option<&'static str>,
+    /// Reference CoM minus plant CoM, until a fall.
+    pub tracking_error: TrackingError,
+    /// Times the daemon's guard entered its fault.
+    pub guard_faults: u64,
+    /// References whose CoP the guard moved back into the support.
+    pub cop_corrections: u64,
+    /// References the last sanity check refused.
+    pub references_rejected: u64,
+    /// The daemon's mode at the end (`msg::mode`: 0 standing ... 4 fault).
+    pub final_mode: u32,
+    /// The daemon's last fault reason (`msg::fault_reason`, 0 none).
+    pub fault_reason: u32,
+    /// Every published reference was finite.
+    pub references_finite: bool,
+}
+
+impl TrackerSummary {
+    /// The figures of `run`, made with `setup`.
+    pub fn of(run: &TrackedRun, setup: &TrackerSetup) -> Self {
+        Self {
+            feedback: match setup.core.feedback {
+                Feedback::Measured => "measured",
+                Feedback::Model => "model",
+            },
+            tracker_cop_lag_s: setup.core.tracker_cop_lag_s,
+            plant: setup.plant,
+            cop_violations: run.plant.cop_violations,
+            unreachable_steps: run.plant.unreachable_steps,
+            cop_saturations: run.plant.cop_saturations,
+            fall_reason: run.plant.fall_reason.map(|r| match r {
+                FallReason::CapturePoint => "capture_point",
+                FallReason::CopHeldAtBorder => "cop_held_at_border",
+            }),
+            tracking_error: run.tracking,
+            guard_faults: run.core.guard_faults,
+            cop_corrections: run.core.cop_corrections,
+            references_rejected: run.core.references_rejected,
+            final_mode: run.mode,
+            fault_reason: run.fault_reason,
+            references_finite: run.references_finite,
         }
     }
 }

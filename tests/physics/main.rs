@@ -22,3 +22,4 @@ mod qp_equivalence;
 mod robot_files;
 mod sim_digests;
 mod sim_physics;
+mod tracker_matrix;

@@ -19,16 +19,19 @@ fn the_shipped_config_loads_with_its_documented_defaults() {
     let c = WalkgenConfig::load(&repo().join("config/walkgen.toml")).unwrap();
     let d = WalkgenConfig::default();
     // The shipped file is the defaults but for the plant: the realistic tracker of a real
-    // HRP-2 (FakeRobotSettings::realistic()) and the daemon's lead for its CoP lag; the code's
-    // defaults are the ideal plant.
+    // HRP-2 (FakeRobotSettings::realistic()), and the daemon configured for it: the lead for
+    // its CoP lag, its estimator's velocity filter undone; the code's defaults are the ideal
+    // plant.
     assert_eq!(
         c.fake_robot,
         walkgen::fake_robot::FakeRobotSettings::realistic()
     );
     assert_eq!(c.daemon.tracker_cop_lag_s, c.fake_robot.cop_lag_s);
+    assert_eq!(c.daemon.state_velocity_filter, c.fake_robot.velocity_filter);
     assert_eq!(d.daemon.tracker_cop_lag_s, 0.0);
     let ideal_daemon = walkgen::daemon::DaemonSettings {
         tracker_cop_lag_s: 0.0,
+        state_velocity_filter: 0.0,
         ..c.daemon.clone()
     };
     assert_eq!(ideal_daemon, d.daemon);
@@ -55,6 +58,10 @@ fn each_bad_key_or_value_is_named() {
             "daemon.tracker_cop_lag_s",
         ),
         ("[daemon]\nstop_timeout_s = -1.0\n", "daemon.stop_timeout_s"),
+        (
+            "[daemon]\nstate_velocity_filter = 1.0\n",
+            "daemon.state_velocity_filter",
+        ),
         (
             "[daemon]\ncommand_timeout_ms = 0\n",
             "daemon.command_timeout_ms",

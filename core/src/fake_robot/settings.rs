@@ -26,7 +26,7 @@ pub const MAX_ESTIMATE_DELAY_TICKS: u32 = 4;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FakeRobotSettingsError {
     /// A value is NaN or infinite.
-    #[error("key `{key}`: must be finite, got {value}")]
+    #[error("key `{}`: {}", self.key(), self.reason())]
     NotFinite {
         /// The offending key.
         key: &'static str,
@@ -34,7 +34,7 @@ pub enum FakeRobotSettingsError {
         value: f64,
     },
     /// A time constant or standard deviation is negative.
-    #[error("key `{key}`: must be >= 0, got {value}")]
+    #[error("key `{}`: {}", self.key(), self.reason())]
     Negative {
         /// The offending key.
         key: &'static str,
@@ -42,7 +42,7 @@ pub enum FakeRobotSettingsError {
         value: f64,
     },
     /// A value outside its range (other than negative).
-    #[error("key `{key}`: must be {expected}, got {value}")]
+    #[error("key `{}`: {}", self.key(), self.reason())]
     OutOfRange {
         /// The offending key.
         key: &'static str,
@@ -51,6 +51,28 @@ pub enum FakeRobotSettingsError {
         /// The range, in words.
         expected: &'static str,
     },
+}
+
+impl FakeRobotSettingsError {
+    /// The offending key, relative to the settings' table.
+    pub fn key(&self) -> &'static str {
+        match self {
+            Self::NotFinite { key, .. }
+            | Self::Negative { key, .. }
+            | Self::OutOfRange { key, .. } => key,
+        }
+    }
+
+    /// Why the value was rejected, without the key.
+    pub fn reason(&self) -> String {
+        match self {
+            Self::NotFinite { value, .. } => format!("must be finite, got {value}"),
+            Self::Negative { value, .. } => format!("must be >= 0, got {value}"),
+            Self::OutOfRange {
+                value, expected, ..
+            } => format!("must be {expected}, got {value}"),
+        }
+    }
 }
 
 /// How the fake robot tracks the reference and how noisy its estimate is.
@@ -158,7 +180,8 @@ pub struct StabilizerSettings {
     #[serde(default = "StabilizerSettings::default_poles")]
     pub poles: [f64; 3],
     /// The CoP lag rate `omega_z` the gains are placed for, 1/s (> 0). Default 10 (mc_rtc's
-    /// default; the plant's own lag is [`FakeRobotSettings::cop_lag_s`]).
+    /// default); 20 in [`FakeRobotSettings::realistic`], the inverse of its lag
+    /// ([`FakeRobotSettings::cop_lag_s`]): the gains placed for the tracker's own lag.
     #[serde(default = "StabilizerSettings::default_zmp_lag_rate_s")]
     pub zmp_lag_rate_s: f64,
     /// Time constant `T_i` of the forgetting of the integral, seconds (> 0). Default 10
@@ -303,14 +326,21 @@ impl FakeRobotSettings {
 
     /// The tracker of a real HRP-2, with the published figures: a CoP lag of 0.05 s (between
     /// hrpsys-base's 0.04 and 0.055 s), the CoP saturated at the soles, the pole-placed
-    /// stabilizer on (poles -10, -5, -1, lag rate 10, integral forgotten over 10 s), the
+    /// stabilizer on (poles -10, -5, -1, integral forgotten over 10 s) with its gains placed
+    /// for that lag (rate 1 / 0.05 s = 20 /s, as hrpsys-base places its gains with its own
+    /// ZMP delay time constant; mc_rtc's default rate of 10 /s, placed for a lag of 0.1 s,
+    /// lets the open-loop walk fall at lags of 0.05 s and above), the
     /// estimate one tick late with hrpsys-base's velocity filter (0.9) and the default noise,
     /// the emergency fall after 0.1 s at the border (20 mm).
     pub fn realistic() -> Self {
+        const LAG_S: f64 = 0.05;
         Self {
-            cop_lag_s: 0.05,
+            cop_lag_s: LAG_S,
             saturate_cop: true,
-            stabilizer: StabilizerSettings::on(),
+            stabilizer: StabilizerSettings {
+                zmp_lag_rate_s: 1.0 / LAG_S,
+                ..StabilizerSettings::on()
+            },
             estimate_delay_ticks: 1,
             velocity_filter: 0.9,
             ..Self::default()
