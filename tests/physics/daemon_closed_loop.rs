@@ -1,18 +1,19 @@
 //! The daemon's pure core closed-loop with the fake robot's pure core, through the wire
 //! messages but without IPC: every tick the core gets the newest command and the robot's
-//! estimate, and the robot tracks the reference the core published.
+//! estimate, and the robot tracks the reference the core published (the loop of
+//! `walkgen sim --plant tracker`, `walkgen::sim::run_tracked`; the matrix against the
+//! realistic tracker is in `tracker_matrix.rs`).
 
 use crate::common;
 
 use walkgen::controller;
-use walkgen::controller::initial_configuration;
 use walkgen::daemon::{CoreSettings, DaemonCore, Feedback, TickInputs};
-use walkgen::fake_robot::{
-    FakeRobot, FakeRobotSettings, NoiseSettings, StabilizerSettings, TrackedReference,
-};
+use walkgen::fake_robot::{FakeRobotSettings, NoiseSettings, StabilizerSettings};
 use walkgen::msg;
 use walkgen::qp::SolverKind;
 use walkgen::robot::Robot;
+use walkgen::sim::scenario::{CommandEntry, PushEntry};
+use walkgen::sim::{Scenario, TrackerSetup, run_tracked};
 
 struct Run {
     robot_stats: walkgen::fake_robot::FakeRobotStats,
@@ -22,7 +23,7 @@ struct Run {
     steps: u64,
     standing: bool,
     /// Largest distance of the plant's true CoM to the reference CoM at the end of a tick,
-    /// until the plant fell, m.
+    /// until the plant fell (the run stops there), m.
     max_tracking_error_m: f64,
 }
 
@@ -53,7 +54,9 @@ fn closed_loop_pushed(
     )
 }
 
-/// The loop with the daemon's CoP lead for a tracker lag of `tracker_cop_lag_s`.
+/// The loop with the daemon's CoP lead for a tracker lag of `tracker_cop_lag_s`: the loop of
+/// `walkgen sim --plant tracker` ([`walkgen::sim::run_tracked`]), the command function
+/// sampled at every tick into the scenario's commands (the daemon undoes no velocity filter).
 #[allow(clippy::too_many_arguments)]
 fn closed_loop_compensated(
     robot: &Robot,
@@ -65,60 +68,65 @@ fn closed_loop_compensated(
     push: Option<(f64, walkgen::geometry::Vec2)>,
     tracker_cop_lag_s: f64,
 ) -> Run {
-    let (variables, rows) = walkgen::lmpc::qp_size_bounds(robot, robot.timing.horizon_samples);
-    let mut solver = SolverKind::ActiveSet.build(variables, rows);
-    let mut core = DaemonCore::new(
-        robot,
-        CoreSettings {
+    let dt = robot.timing.control_period_s;
+    let mut commands: Vec<CommandEntry> = Vec::new();
+    for tick in 0..=(duration_s / dt).round() as u64 {
+        let t_s = tick as f64 * dt;
+        let c = command(t_s);
+        let entry = CommandEntry {
+            t_s,
+            vx: c.vx_m_s,
+            vy: c.vy_m_s,
+            wz: c.wz_rad_s,
+        };
+        if commands
+            .last()
+            .is_none_or(|l| (l.vx, l.vy, l.wz) != (entry.vx, entry.vy, entry.wz))
+        {
+            commands.push(entry);
+        }
+    }
+    let scenario = Scenario {
+        duration_s,
+        robot: None,
+        horizon_samples: None,
+        solver: SolverKind::ActiveSet,
+        replan_every_tick: every_tick,
+        weights: Default::default(),
+        command: commands,
+        push: push
+            .map(|(t_s, dv)| PushEntry {
+                t_s,
+                dvx: dv.x,
+                dvy: dv.y,
+            })
+            .into_iter()
+            .collect(),
+        feedback,
+        tracker_cop_lag_s: Some(tracker_cop_lag_s),
+        state_velocity_filter: Some(0.0),
+        plant: None,
+    };
+    let setup = TrackerSetup {
+        core: CoreSettings {
             feedback,
             replan_every_tick: every_tick,
             tracker_cop_lag_s,
             ..CoreSettings::defaults(robot)
         },
-    );
-    let (com0, _, _) = initial_configuration(robot);
-    let mut body = FakeRobot::new(robot, settings, com0);
-    let dt = robot.timing.control_period_s;
-    let ticks = (duration_s / dt).round() as u64;
-    let mut state = msg::ComState::new(1, 1, msg::COM_STATE_VALID, &com0, robot.com_height_m);
-    let mut max_tracking_error_m: f64 = 0.0;
-    for tick in 0..ticks {
-        let t_s = tick as f64 * dt;
-        let stamp = 1_000 + tick * 5_000_000;
-        let inputs = TickInputs {
-            command: Some(msg::VelocityCommand::new(tick + 1, stamp, command(t_s))),
-            state: Some(state),
-        };
-        core.tick(tick, stamp, &inputs, solver.as_mut());
-        let r = *core.reference();
-        if let Some((t_push, dv)) = push
-            && (t_push / dt).round() as u64 == tick
-        {
-            body.push(dv);
-        }
-        let estimate = body.step(&TrackedReference::from(&r), dt);
-        if !body.stats().fallen {
-            let truth = body.true_state();
-            max_tracking_error_m = max_tracking_error_m
-                .max((r.com_position_m[0] - truth.x[0]).hypot(r.com_position_m[1] - truth.y[0]));
-        }
-        state = msg::ComState::new(
-            tick + 2,
-            stamp + 5_000_000,
-            msg::COM_STATE_VALID,
-            &estimate.com,
-            robot.com_height_m,
-        );
-    }
-    let truth = body.true_state();
+        plant: settings,
+    };
+    let mut solver = scenario.build_solver(robot);
+    let run = run_tracked(&scenario, robot, &setup, solver.as_mut(), &mut |_, _| {});
+    let last = run.sim.rows.last().expect("no row");
     Run {
-        robot_stats: body.stats(),
-        final_com_m: [truth.x[0], truth.y[0]],
-        qp_failures: core.counters().qp_failures,
-        cop_corrections: core.counters().cop_corrections,
-        steps: core.counters().steps,
-        standing: core.mode() == msg::mode::STANDING,
-        max_tracking_error_m,
+        robot_stats: run.plant,
+        final_com_m: [last.com_m[0], last.com_m[1]],
+        qp_failures: run.core.qp_failures,
+        cop_corrections: run.core.cop_corrections,
+        steps: run.core.steps,
+        standing: run.mode == msg::mode::STANDING,
+        max_tracking_error_m: run.tracking.max_m,
     }
 }
 
