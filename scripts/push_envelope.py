@@ -8,6 +8,7 @@ QP failure), and says how the largest one was taken: by the ankles (every footst
     scripts/push_envelope.py [--scenario scenarios/thesis-2.3.1.toml] [--t-s 2.4]
                              [--directions 8] [--max-m-s 1.0] [--resolution-m-s 0.005]
                              [--out out/push_envelope] [--walkgen target/release/walkgen]
+                             [--plant ideal|tracker] [--feedback measured|model]
 
 The scenario's own pushes are dropped; its robot file is used. Writes OUT/envelope.csv
 (`direction_deg,max_push_m_s,largest_step_change_m,fell_at_s_above`, where the last column is
@@ -16,6 +17,10 @@ that reproduces it. Each bisection step is one `walkgen sim` run (which also run
 simulations of `push_response`); the default, 73 runs on the thesis scenario, took 17 s on a
 2-core machine. The bisection assumes that, in one direction, every push smaller than one
 the robot survives is survived too (it does not check that).
+
+--plant and --feedback are passed to `walkgen sim` (left out when not given, so that the
+scenario decides, as `walkgen sim` does). Against the tracker plant (the summary then has a
+`tracker` object) surviving also requires no `cop_violations` and no `unreachable_steps`.
 
 Exit status: 0 on success, 1 if a run fails (the message of walkgen is printed), 2 on a usage
 error.
@@ -44,6 +49,10 @@ def parse_args():
     p.add_argument("--out", default="out/push_envelope")
     p.add_argument("--walkgen", default=os.path.join(
         os.environ.get("CARGO_TARGET_DIR", "target"), "release", "walkgen"))
+    p.add_argument("--plant", choices=["ideal", "tracker"],
+                   help="passed to walkgen sim (default: as walkgen sim decides)")
+    p.add_argument("--feedback", choices=["measured", "model"],
+                   help="passed to walkgen sim (tracker plant only)")
     return p.parse_args()
 
 
@@ -77,6 +86,10 @@ class Runner:
             f.write(text)
         cmd = [self.args.walkgen, "sim", "--scenario", scenario, "--robot", self.robot,
                "--out", out]
+        if self.args.plant is not None:
+            cmd += ["--plant", self.args.plant]
+        if self.args.feedback is not None:
+            cmd += ["--feedback", self.args.feedback]
         done = subprocess.run(cmd, capture_output=True, text=True)
         if done.returncode != 0:
             sys.stderr.write(done.stderr)
@@ -89,7 +102,11 @@ class Runner:
 
 
 def survives(summary):
-    return summary["fell_at_s"] is None and summary["qp_failures"] == 0
+    if summary["fell_at_s"] is not None or summary["qp_failures"] != 0:
+        return False
+    tracker = summary.get("tracker")
+    return tracker is None or (tracker["cop_violations"] == 0
+                               and tracker["unreachable_steps"] == 0)
 
 
 def main():
