@@ -2,6 +2,8 @@
 //! foot placement and one [`HorizonMean`] per replan. These are the rows of `trajectory.csv`
 //! and `footsteps.csv` and the input of the plots.
 
+use crate::controller::{FootState, LipmState, TrunkVelocity};
+use crate::geometry::Vec2;
 use crate::robot::Foot;
 
 /// Support label of a row: double support, or single support on one foot.
@@ -73,6 +75,47 @@ pub struct TrajectoryRow {
     pub command: [f64; 3],
     /// QP time of the replan done at this row, microseconds.
     pub solve_us: Option<f64>,
+}
+
+impl From<&FootState> for FootPose {
+    fn from(f: &FootState) -> Self {
+        Self {
+            x_m: f.pose.position_m.x,
+            y_m: f.pose.position_m.y,
+            z_m: f.height_m,
+            yaw_rad: f.pose.yaw_rad,
+        }
+    }
+}
+
+impl TrajectoryRow {
+    /// The row at `t_s` of the plant's CoM `state` and CoP `cop_m` (at the height
+    /// `com_height_m`), with the feet, trunk yaw and support of the reference in force, the
+    /// command in force and the solve time of the replan done then.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        t_s: f64,
+        (state, cop_m, com_height_m): (&LipmState, Vec2, f64),
+        [left, right]: [&FootState; 2],
+        trunk_yaw_rad: f64,
+        support: SupportLabel,
+        command: TrunkVelocity,
+        solve_us: Option<f64>,
+    ) -> Self {
+        Self {
+            t_s,
+            com_m: [state.x[0], state.y[0], com_height_m],
+            com_vel_m_s: [state.x[1], state.y[1]],
+            com_acc_m_s2: [state.x[2], state.y[2]],
+            cop_m: [cop_m.x, cop_m.y],
+            left: left.into(),
+            right: right.into(),
+            trunk_yaw_rad,
+            support,
+            command: [command.vx_m_s, command.vy_m_s, command.wz_rad_s],
+            solve_us,
+        }
+    }
 }
 
 /// One foot placement (`footsteps.csv`).

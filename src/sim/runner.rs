@@ -12,7 +12,7 @@
 
 use std::time::Instant;
 
-use crate::controller::{LipmState, Reference, WalkingController, initial_configuration};
+use crate::controller::{Reference, WalkingController, initial_configuration};
 use crate::fake_robot::{CAPTURE_TOLERANCE_M, SupportGeometry, TrackedSupport};
 use crate::gait::SupportPhase;
 use crate::geometry::{ConvexPolygon, Pose2, Vec2};
@@ -23,7 +23,7 @@ use crate::robot::{CostWeights, Foot, Robot};
 use crate::support::SupportPolygon;
 
 use super::plant::LipmPlant;
-use super::record::{FootPose, FootstepRecord, HorizonMean, SupportLabel, TrajectoryRow};
+use super::record::{FootstepRecord, HorizonMean, SupportLabel, TrajectoryRow};
 use super::scenario::Scenario;
 
 /// Everything a run produced.
@@ -166,9 +166,15 @@ pub fn run(
             let region = sample_region(&mut cop_support, &reference, landed_support, &before);
             result.min_cop_margin_m = result.min_cop_margin_m.min(region.signed_distance(cop));
         }
-        result
-            .rows
-            .push(row(t_s, &state, cop, h, &reference, command, solve_us));
+        result.rows.push(TrajectoryRow::new(
+            t_s,
+            (&state, cop, h),
+            [&reference.left, &reference.right],
+            reference.trunk_yaw_rad,
+            label(reference.phase),
+            command,
+            solve_us,
+        ));
         let capture = Vec2::new(
             state.x[0] + state.x[1] / omega,
             state.y[0] + state.y[1] / omega,
@@ -228,35 +234,5 @@ fn label(phase: SupportPhase) -> SupportLabel {
     match phase {
         SupportPhase::Single { support, .. } => SupportLabel::single(support),
         _ => SupportLabel::Double,
-    }
-}
-
-fn row(
-    t_s: f64,
-    state: &LipmState,
-    cop: Vec2,
-    com_height_m: f64,
-    reference: &Reference,
-    command: crate::controller::TrunkVelocity,
-    solve_us: Option<f64>,
-) -> TrajectoryRow {
-    let foot = |f: &crate::controller::FootState| FootPose {
-        x_m: f.pose.position_m.x,
-        y_m: f.pose.position_m.y,
-        z_m: f.height_m,
-        yaw_rad: f.pose.yaw_rad,
-    };
-    TrajectoryRow {
-        t_s,
-        com_m: [state.x[0], state.y[0], com_height_m],
-        com_vel_m_s: [state.x[1], state.y[1]],
-        com_acc_m_s2: [state.x[2], state.y[2]],
-        cop_m: [cop.x, cop.y],
-        left: foot(&reference.left),
-        right: foot(&reference.right),
-        trunk_yaw_rad: reference.trunk_yaw_rad,
-        support: label(reference.phase),
-        command: [command.vx_m_s, command.vy_m_s, command.wz_rad_s],
-        solve_us,
     }
 }

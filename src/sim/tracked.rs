@@ -13,7 +13,7 @@
 
 use serde::Serialize;
 
-use crate::controller::{LipmState, TrunkVelocity, initial_configuration};
+use crate::controller::initial_configuration;
 use crate::daemon::{CoreCounters, CoreSettings, DaemonCore, Feedback, TickInputs};
 use crate::fake_robot::{
     FakeRobot, FakeRobotSettings, FakeRobotStats, SupportGeometry, TrackedReference,
@@ -23,7 +23,7 @@ use crate::msg::{self, WalkingReference};
 use crate::qp::QpSolver;
 use crate::robot::{Foot, Robot};
 
-use super::record::{FootPose, FootstepRecord, SupportLabel, TrajectoryRow};
+use super::record::{FootstepRecord, SupportLabel, TrajectoryRow};
 use super::runner::{SimResult, Timed};
 use super::scenario::Scenario;
 
@@ -178,12 +178,13 @@ pub fn run_tracked(
         let feet = [tracked.left.pose, tracked.right.pose];
         let cop_m = body.cop_m();
         let solve_us = report.replanned.then_some(timed.last_us);
-        sim.rows.push(row(
+        let (left, right) = reference.feet();
+        sim.rows.push(TrajectoryRow::new(
             t_s,
-            &body.true_state(),
-            cop_m,
-            h,
-            &reference,
+            (&body.true_state(), cop_m, h),
+            [&left, &right],
+            reference.trunk_yaw_rad,
+            label(&reference),
             command,
             solve_us,
         ));
@@ -270,39 +271,13 @@ fn footstep(index: usize, foot: Foot, t_s: f64, position_m: Vec2, yaw_rad: f64) 
     }
 }
 
-fn row(
-    t_s: f64,
-    state: &LipmState,
-    cop_m: Vec2,
-    com_height_m: f64,
-    reference: &WalkingReference,
-    command: TrunkVelocity,
-    solve_us: Option<f64>,
-) -> TrajectoryRow {
-    let foot = |f: &msg::FootReference| FootPose {
-        x_m: f.position_m[0],
-        y_m: f.position_m[1],
-        z_m: f.position_m[2],
-        yaw_rad: f.yaw_rad,
-    };
-    let support = match (
+/// The support label of a published reference.
+fn label(reference: &WalkingReference) -> SupportLabel {
+    match (
         reference.phase,
         msg::convert::foot_from_code(reference.support),
     ) {
         (msg::phase::SINGLE, Some(f)) => SupportLabel::single(f),
         _ => SupportLabel::Double,
-    };
-    TrajectoryRow {
-        t_s,
-        com_m: [state.x[0], state.y[0], com_height_m],
-        com_vel_m_s: [state.x[1], state.y[1]],
-        com_acc_m_s2: [state.x[2], state.y[2]],
-        cop_m: [cop_m.x, cop_m.y],
-        left: foot(&reference.left_foot),
-        right: foot(&reference.right_foot),
-        trunk_yaw_rad: reference.trunk_yaw_rad,
-        support,
-        command: [command.vx_m_s, command.vy_m_s, command.wz_rad_s],
-        solve_us,
     }
 }

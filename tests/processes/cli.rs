@@ -15,7 +15,11 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
+/// Runs `walkgen sim`, holding the machine shared: a simulation keeps a core busy, and the
+/// fault suite, which runs alone, must not share the machine with it (starved, its robot's
+/// states arrive stale).
 fn sim(scenario: &Path, robot: Option<&Path>, out: &Path) -> Output {
+    let _machine = crate::live::shared();
     let _machine = crate::live::shared();
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_walkgen"));
     cmd.current_dir(root())

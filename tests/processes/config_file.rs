@@ -111,6 +111,8 @@ fn each_bad_key_or_value_is_named() {
 
 #[test]
 fn every_process_refuses_a_bad_config_at_start() {
+    // Processes: not beside the fault suite, which runs alone.
+    let _machine = crate::live::shared();
     let _machine = crate::live::shared();
     let dir = std::env::temp_dir().join(format!("wgcfg{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
