@@ -23,3 +23,4 @@ mod robot_files;
 mod sim_digests;
 mod sim_physics;
 mod tracker_matrix;
+mod turning;

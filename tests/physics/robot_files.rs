@@ -117,9 +117,16 @@ fn shipped_hrp2_loads_with_published_figures() {
     assert!((robot.hip_yaw.lower_rad + std::f64::consts::FRAC_PI_6).abs() < 1e-6);
     assert!((robot.hip_yaw.upper_rad - std::f64::consts::FRAC_PI_4).abs() < 1e-6);
     assert!((robot.hip_yaw.acceleration_rad_s2 - 1.0).abs() < 1e-12);
-    assert!((robot.max_feet_angle_rad - 5f64.to_radians()).abs() < 1e-12);
-    // Without `max_feet_opening_deg`, the limit is the same both ways.
-    assert_eq!(robot.max_feet_opening_rad, robot.max_feet_angle_rad);
+    // Without `max_feet_angle_deg` and `max_feet_opening_deg`, the collision-free angles of
+    // the soles at the inner edge of the step polygon (0.20 m), 1 cm apart: 37.7 degrees,
+    // the same both ways (the URDF sole is centred under the ankle).
+    let free = robot.sole.collision_free_angles(0.20, 0.01).unwrap();
+    assert_eq!(robot.feet_angle(), free);
+    assert!(
+        (free.together_rad.to_degrees() - 37.7).abs() < 0.05,
+        "{free:?}"
+    );
+    assert_eq!(free.apart_rad, free.together_rad);
     assert_eq!(robot.constraints.swing_speed_max_m_s, None);
     // The step polygon: (0, -0.30) is inside for a left support, (0, +0.30) for a right one.
     assert!(
@@ -321,6 +328,21 @@ fn non_positive_values() {
             )
         },
         "`max_feet_opening_deg`",
+    );
+    expect_error(
+        "colliding_step_polygon",
+        |t| {
+            t.replace(
+                "y_m = [-0.20, -0.30, -0.40, -0.30, -0.20]",
+                "y_m = [-0.10, -0.30, -0.40, -0.30, -0.10]",
+            )
+        },
+        "`step_polygon.y_m`",
+    );
+    expect_error(
+        "negative_clearance",
+        |t| t.replace("sole_clearance_m = 0.01", "sole_clearance_m = -0.01"),
+        "`sole_clearance_m`",
     );
     expect_error(
         "zero_swing_speed",

@@ -106,10 +106,11 @@ fn rotation_turns_the_feet_and_trunk_within_limits() {
 
 #[test]
 fn toes_apart_may_open_wider_and_the_robot_turns_faster() {
-    // With 5 degrees both ways, turning is capped at 10 degrees per two 0.8 s steps
-    // (0.109 rad/s). Allowing the toes to open by 20 degrees (they cannot collide that way)
+    // With jrl-walkgen's 5 degrees both ways (set in the robot), turning is capped at 10
+    // degrees per two 0.8 s steps (0.109 rad/s). Allowing the toes to open by 20 degrees
     // lifts the cap to 25 degrees per two steps, 0.27 rad/s; a 0.25 rad/s command is then
-    // followed, the landings alternating toes apart and toes together.
+    // followed, the landings alternating toes apart and toes together. (The robot file's
+    // default, the collision-free angles, allows more: `turning.rs`.)
     let text = r#"
 duration_s = 16.0
 [[command]]
@@ -123,9 +124,8 @@ t_s = 11.0
         let path = root().join("scenarios").join("inline.toml");
         let scenario = walkgen::sim::Scenario::parse(text, &path).expect("scenario parses");
         let mut robot = walkgen::robot::Robot::load(&root().join("robots/hrp2.toml")).unwrap();
-        if let Some(deg) = opening_deg {
-            robot.max_feet_opening_rad = f64::to_radians(deg);
-        }
+        robot.max_feet_angle_rad = 5f64.to_radians();
+        robot.max_feet_opening_rad = opening_deg.unwrap_or(5.0).to_radians();
         let r = run(
             &scenario,
             &robot,

@@ -14,8 +14,9 @@
 //! com_height_m = 0.814        # required, within 10 % of the URDF half-sitting CoM height
 //! cop_margin_m = 0.03         # required, >= 0, < half the sole width and length
 //! swing_height_m = 0.05       # default 0.05
-//! max_feet_angle_deg = 5.0    # default 5
-//! max_feet_opening_deg = 5.0  # toes apart; default max_feet_angle_deg
+//! sole_clearance_m = 0.01     # default 0.01: the gap kept between the soles
+//! max_feet_angle_deg = 5.0    # toes together; default the collision-free angle
+//! max_feet_opening_deg = 5.0  # toes apart; default the collision-free angle
 //! [half_sitting]              # default empty; joint name = position (rad or m), missing = 0
 //! [timing]                    # every key defaults to the HRP-2 value shown in hrp2.toml
 //! [step_polygon]              # required: x_m, y_m (either orientation)
@@ -66,11 +67,16 @@ pub struct RobotFile {
     /// Swing-foot lift height, metres.
     #[serde(default = "default_swing_height_m")]
     pub swing_height_m: f64,
-    /// Maximum yaw angle between the two feet, degrees.
-    #[serde(default = "default_max_feet_angle_deg")]
-    pub max_feet_angle_deg: f64,
-    /// Maximum yaw angle between the feet when their toes point apart, degrees (default:
-    /// `max_feet_angle_deg`, which then bounds only the toes pointing together).
+    /// Gap kept between the two soles, metres: the collision-free angles between the feet
+    /// ([`SoleGeometry::collision_free_angles`]) keep it at the inner edge of the step polygon.
+    #[serde(default = "default_sole_clearance_m")]
+    pub sole_clearance_m: f64,
+    /// Maximum yaw angle between the two feet with their toes pointing together, degrees
+    /// (default: the collision-free angle).
+    #[serde(default)]
+    pub max_feet_angle_deg: Option<f64>,
+    /// Maximum yaw angle between the feet when their toes point apart, degrees (default: the
+    /// collision-free angle).
     #[serde(default)]
     pub max_feet_opening_deg: Option<f64>,
     /// Half-sitting posture: joint name → position (rad, or m for prismatic joints). Joints not
@@ -101,8 +107,8 @@ pub struct RobotFile {
 fn default_swing_height_m() -> f64 {
     0.05
 }
-fn default_max_feet_angle_deg() -> f64 {
-    5.0
+fn default_sole_clearance_m() -> f64 {
+    0.01
 }
 
 /// The `[timing]` table. Defaults are the HRP-2 values of jrl-walkgen (T = 0.1 s, N = 16,
@@ -254,8 +260,9 @@ impl RobotFile {
         self.positive("com_height_m", self.com_height_m)?;
         self.non_negative("cop_margin_m", self.cop_margin_m)?;
         self.positive("swing_height_m", self.swing_height_m)?;
+        self.non_negative("sole_clearance_m", self.sole_clearance_m)?;
         let angles = [
-            ("max_feet_angle_deg", Some(self.max_feet_angle_deg)),
+            ("max_feet_angle_deg", self.max_feet_angle_deg),
             ("max_feet_opening_deg", self.max_feet_opening_deg),
         ];
         for (key, value) in angles {
@@ -525,6 +532,8 @@ impl RobotFile {
             ));
         }
 
+        let step_polygon_left_support = self.step_polygon()?;
+        let feet_angle = self.feet_angle(&sole, &step_polygon_left_support)?;
         let t = &self.timing;
         let h = &self.hip_yaw;
         Ok(Robot {
@@ -552,18 +561,15 @@ impl RobotFile {
                 steps_before_stop: t.steps_before_stop,
                 footstep_freeze_s: t.footstep_freeze_s,
             },
-            step_polygon_left_support: self.step_polygon()?,
+            step_polygon_left_support,
             hip_yaw: HipYawLimits {
                 lower_rad: h.lower_rad,
                 upper_rad: h.upper_rad,
                 velocity_rad_s: h.velocity_rad_s,
                 acceleration_rad_s2: h.acceleration_rad_s2,
             },
-            max_feet_angle_rad: self.max_feet_angle_deg.to_radians(),
-            max_feet_opening_rad: self
-                .max_feet_opening_deg
-                .unwrap_or(self.max_feet_angle_deg)
-                .to_radians(),
+            max_feet_angle_rad: feet_angle.together_rad,
+            max_feet_opening_rad: feet_angle.apart_rad,
             swing_height_m: self.swing_height_m,
             weights: self.weights,
             constraints: OptionalConstraints {
@@ -571,6 +577,39 @@ impl RobotFile {
                 terminal_capture_point: self.constraints.terminal_capture_point,
             },
             command_limits: self.command_limits,
+        })
+    }
+
+    /// The yaw limits between the feet: the given ones, else the collision-free angles at the
+    /// inner edge of the step polygon (the smallest distance across the support foot it lets
+    /// the other ankle come to).
+    fn feet_angle(
+        &self,
+        sole: &SoleGeometry,
+        step_polygon_left_support: &ConvexPolygon,
+    ) -> Result<super::FeetAngleLimits, RobotError> {
+        let lateral_m = -step_polygon_left_support
+            .vertices()
+            .iter()
+            .map(|v| v.y)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let free = sole
+            .collision_free_angles(lateral_m, self.sole_clearance_m)
+            .ok_or_else(|| {
+                self.invalid(
+                    "step_polygon.y_m",
+                    format!(
+                        "lets the ankles come {} m apart across the support foot, where soles {} m wide are less than sole_clearance_m = {} m apart",
+                        fmt_m(lateral_m),
+                        fmt_m(sole.width_m),
+                        self.sole_clearance_m
+                    ),
+                )
+            })?;
+        let given = |deg: Option<f64>, free_rad: f64| deg.map_or(free_rad, f64::to_radians);
+        Ok(super::FeetAngleLimits {
+            together_rad: given(self.max_feet_angle_deg, free.together_rad),
+            apart_rad: given(self.max_feet_opening_deg, free.apart_rad),
         })
     }
 

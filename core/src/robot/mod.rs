@@ -76,6 +76,52 @@ impl SoleGeometry {
         )
     }
 
+    /// The yaws of a sole landing beside the stance sole, relative to it, up to which the two
+    /// rectangles stay at least `clearance_m` apart whatever the landing position, when the
+    /// landing ankle is at least `lateral_m` from the stance ankle across the stance foot (the
+    /// inner edge of the step polygon (2.62), which the QP enforces in the stance frame): a
+    /// line along the stance foot separates them. Landing on the right of a left stance foot
+    /// at `(0, -lateral_m)`, each landing corner `c` is at `y = -lateral_m + sin(t) c_x +
+    /// cos(t) c_y` for a relative yaw `t` (positive: toes together); the angle grows by 0.01
+    /// degree while the highest corner stays `clearance_m` below the stance sole's lowest
+    /// edge (the other side mirrors it). `None` when even parallel soles are closer.
+    pub fn collision_free_angles(
+        &self,
+        lateral_m: f64,
+        clearance_m: f64,
+    ) -> Option<FeetAngleLimits> {
+        let stance_low_m = self
+            .polygon(Foot::Left, 0.0)
+            .vertices()
+            .iter()
+            .map(|v| v.y)
+            .fold(f64::INFINITY, f64::min);
+        let landing = self.polygon(Foot::Right, 0.0);
+        let clear = |t: f64| {
+            let high_m = landing
+                .vertices()
+                .iter()
+                .map(|c| -lateral_m + t.sin() * c.x + t.cos() * c.y)
+                .fold(f64::NEG_INFINITY, f64::max);
+            stance_low_m - high_m >= clearance_m
+        };
+        if !clear(0.0) {
+            return None;
+        }
+        const STEP_RAD: f64 = 0.01 * std::f64::consts::PI / 180.0;
+        let largest = |sign: f64| {
+            let mut t = 0.0;
+            while t < std::f64::consts::FRAC_PI_2 && clear(sign * (t + STEP_RAD)) {
+                t += STEP_RAD;
+            }
+            t
+        };
+        Some(FeetAngleLimits {
+            together_rad: largest(1.0),
+            apart_rad: largest(-1.0),
+        })
+    }
+
     /// Centre of the sole of `foot` in its own foot frame.
     pub fn center(&self, foot: Foot) -> Vec2 {
         Vec2::new(

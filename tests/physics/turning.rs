@@ -1,0 +1,216 @@
+//! Turning without the feet colliding (issue 14, item 1): the yaw limits between the feet are
+//! the collision-free angles of the soles at the inner edge of the step polygon, so the robot
+//! follows yaw rates that jrl-walkgen's 5 degree limit cuts to 0.109 rad/s, and the soles never
+//! intersect, on any shipped scenario and on seeded random walks.
+
+use crate::common;
+
+use walkgen::geometry::{ConvexPolygon, Pose2, Vec2};
+use walkgen::robot::{Foot, Robot};
+use walkgen::sim::{Scenario, SimResult, run};
+
+fn robot() -> Robot {
+    Robot::load(&common::root().join("robots/hrp2.toml")).unwrap()
+}
+
+/// The sole of `foot` at `pose`, world frame.
+fn sole(robot: &Robot, foot: Foot, pose: &Pose2) -> ConvexPolygon {
+    robot.sole.polygon(foot, 0.0).to_world(pose)
+}
+
+/// The largest gap between the projections of two convex polygons on the edge normals of
+/// either (separating axis theorem): positive when they are apart, by at least that much.
+fn separation_m(a: &ConvexPolygon, b: &ConvexPolygon) -> f64 {
+    let mut best = f64::NEG_INFINITY;
+    for (p, q) in [(a, b), (b, a)] {
+        let v = p.vertices();
+        for i in 0..v.len() {
+            let edge = v[(i + 1) % v.len()] - v[i];
+            let n = Vec2::new(edge.y, -edge.x).normalize();
+            let project = |poly: &ConvexPolygon| {
+                poly.vertices()
+                    .iter()
+                    .map(|x| x.dot(&n))
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| {
+                        (lo.min(d), hi.max(d))
+                    })
+            };
+            let (plo, phi) = project(p);
+            let (qlo, qhi) = project(q);
+            best = best.max(qlo - phi).max(plo - qhi);
+        }
+    }
+    best
+}
+
+/// The smallest sole separation over the rows of a run (both soles in the ground plane, a
+/// swinging foot too), and when.
+fn closest_soles(robot: &Robot, r: &SimResult) -> (f64, f64) {
+    r.rows
+        .iter()
+        .map(|row| {
+            let pose = |f: &walkgen::sim::record::FootPose| Pose2::new(f.x_m, f.y_m, f.yaw_rad);
+            let gap = separation_m(
+                &sole(robot, Foot::Left, &pose(&row.left)),
+                &sole(robot, Foot::Right, &pose(&row.right)),
+            );
+            (gap, row.t_s)
+        })
+        .fold((f64::INFINITY, 0.0), |a, b| if b.0 < a.0 { b } else { a })
+}
+
+fn simulate(text: &str, robot: &Robot) -> SimResult {
+    let scenario = Scenario::parse(text, std::path::Path::new("inline")).unwrap();
+    run(
+        &scenario,
+        robot,
+        scenario.build_solver(robot).as_mut(),
+        &mut |_, _| {},
+    )
+}
+
+#[test]
+fn the_collision_free_angles_keep_the_soles_apart_at_the_inner_edge_of_the_step_polygon() {
+    let robot = robot();
+    let limits = robot.feet_angle();
+    eprintln!(
+        "HRP-2 collision-free angles: toes together {:.2} deg, toes apart {:.2} deg",
+        limits.together_rad.to_degrees(),
+        limits.apart_rad.to_degrees()
+    );
+    // Far wider than jrl-walkgen's 5 degrees; the same both ways, as the sole of hrp2.urdf is
+    // centred under the ankle (toes and heels swing in alike).
+    assert!(limits.together_rad > 30f64.to_radians(), "{limits:?}");
+    assert!(
+        (limits.apart_rad - limits.together_rad).abs() < 1e-9,
+        "{limits:?}"
+    );
+    // The right foot landing anywhere on the inner edge of the polygon of a left support, at
+    // either limit: the soles stay apart by the clearance; one degree further they come
+    // closer than the clearance somewhere.
+    let left = Pose2::new(0.0, 0.0, 0.0);
+    let stance = sole(&robot, Foot::Left, &left);
+    let inner_y = robot
+        .step_polygon(Foot::Left)
+        .vertices()
+        .iter()
+        .map(|v| v.y)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let closest = |yaw: f64| {
+        (-28..=28)
+            .map(|i| {
+                let landing = Pose2::new(i as f64 * 0.01, inner_y, yaw);
+                separation_m(&stance, &sole(&robot, Foot::Right, &landing))
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let (lo, hi) = limits.range(Foot::Right);
+    for yaw in [lo, 0.0, hi] {
+        assert!(closest(yaw) >= 0.01 - 1e-9, "{yaw}: {}", closest(yaw));
+    }
+    for yaw in [lo - 1f64.to_radians(), hi + 1f64.to_radians()] {
+        assert!(closest(yaw) < 0.01, "{yaw}: {}", closest(yaw));
+    }
+}
+
+/// The trunk's mean yaw rate over [6, 11] s of a walk at 0.1 m/s commanded to turn at
+/// `wz_rad_s` from 0.8 s, and the run.
+fn turning(robot: &Robot, wz_rad_s: f64) -> (f64, SimResult) {
+    let text = format!(
+        "duration_s = 16.0\n[[command]]\nt_s = 0.8\nvx = 0.1\nwz = {wz_rad_s}\n[[command]]\nt_s = 12.0\n"
+    );
+    let r = simulate(&text, robot);
+    let yaw_at = |t: f64| {
+        r.rows
+            .iter()
+            .find(|row| row.t_s >= t - 1e-9)
+            .unwrap()
+            .trunk_yaw_rad
+    };
+    ((yaw_at(11.0) - yaw_at(6.0)) / 5.0, r)
+}
+
+#[test]
+fn turning_at_0_2_and_0_3_rad_s_is_followed_without_the_soles_touching() {
+    let robot = robot();
+    for wz in [0.2, 0.3] {
+        let (rate, r) = turning(&robot, wz);
+        let (gap, at) = closest_soles(&robot, &r);
+        eprintln!(
+            "commanded {wz} rad/s: turned at {rate:.4} rad/s, soles at least {gap:.4} m apart ({at} s)"
+        );
+        assert!(r.qp_failures.is_empty(), "{wz}: {:?}", r.qp_failures);
+        assert!(r.fell_at_s.is_none(), "{wz}: fell");
+        assert!((rate - wz).abs() < 0.1 * wz, "{wz}: turned at {rate}");
+        assert!(gap > 0.0, "{wz}: the soles touch at {at} s ({gap} m)");
+    }
+    // jrl-walkgen's 5 degrees both ways cap the rate at 10 degrees per two 0.8 s steps.
+    let mut jrl = robot.clone();
+    jrl.max_feet_angle_rad = 5f64.to_radians();
+    jrl.max_feet_opening_rad = 5f64.to_radians();
+    let (rate, _) = turning(&jrl, 0.2);
+    assert!(rate < 0.115, "{rate}");
+}
+
+#[test]
+fn the_soles_never_intersect_on_any_shipped_scenario() {
+    let robot = robot();
+    let dir = common::root().join("scenarios");
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 8, "{names:?}");
+    for path in names {
+        let scenario = Scenario::load(&path).unwrap();
+        let r = run(
+            &scenario,
+            &robot,
+            scenario.build_solver(&robot).as_mut(),
+            &mut |_, _| {},
+        );
+        let (gap, at) = closest_soles(&robot, &r);
+        assert!(
+            gap > 0.0,
+            "{}: the soles touch at {at} s ({gap} m)",
+            path.display()
+        );
+    }
+}
+
+#[test]
+fn the_soles_never_intersect_on_seeded_random_turning_walks() {
+    let robot = robot();
+    for seed in 1..=4u64 {
+        let mut state = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+        let mut uniform = |lo: f64, hi: f64| {
+            state ^= state >> 12;
+            state ^= state << 25;
+            state ^= state >> 27;
+            let u = (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64;
+            lo + (hi - lo) * u
+        };
+        let mut text = "duration_s = 20.0\n".to_string();
+        let mut t = 0.8;
+        while t < 15.0 {
+            text += &format!(
+                "[[command]]\nt_s = {t:.2}\nvx = {:.3}\nvy = {:.3}\nwz = {:.3}\n",
+                uniform(-0.1, 0.3),
+                uniform(-0.15, 0.15),
+                uniform(-0.4, 0.4)
+            );
+            t += uniform(1.0, 3.0);
+        }
+        text += "[[command]]\nt_s = 15.0\n";
+        let r = simulate(&text, &robot);
+        assert!(r.qp_failures.is_empty(), "seed {seed}: {:?}", r.qp_failures);
+        let (gap, at) = closest_soles(&robot, &r);
+        eprintln!("seed {seed}: soles at least {gap:.4} m apart ({at} s)");
+        assert!(
+            gap > 0.0,
+            "seed {seed}: the soles touch at {at} s ({gap} m)"
+        );
+    }
+}
