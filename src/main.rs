@@ -210,6 +210,8 @@ fn init_logging() {
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
+        // Colour only on a terminal: a redirected stderr (the demo's logs) gets plain text.
+        .with_ansi(std::io::stderr().is_terminal())
         .try_init();
 }
 

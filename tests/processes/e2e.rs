@@ -200,6 +200,12 @@ fn sigterm_while_walking_stops_in_double_support_then_exits_0() {
     let report = live.report("robot.json");
     assert_eq!(report["fallen"], false, "{report}");
     assert_eq!(report["violations"], 0, "{report}");
+    // Their stderr went to files: plain text, no colour escapes.
+    for log in ["daemon", "robot"] {
+        let text = live.log(log);
+        assert!(!text.is_empty(), "{log}.log is empty");
+        assert!(!text.contains('\x1b'), "ANSI escapes in {log}.log:\n{text}");
+    }
 }
 
 #[test]
