@@ -3,10 +3,14 @@
 //!
 //! Policy, in the order applied to every received `walkgen::VelocityCommand`:
 //! 1. a non-finite field: rejected, counted; the last valid command stays in force;
-//! 2. a `seq` not above the last one of the same publisher (iceoryx2 publisher id), repeated
+//! 2. a `stamp_ns` more than `command_stale_ms` before or after the time it is received at:
+//!    rejected as stale, counted (a command sent long ago, or stamped on another clock than
+//!    this machine's `CLOCK_MONOTONIC`); without this rule an old command would win every
+//!    tick where it arrives alone;
+//! 3. a `seq` not above the last one of the same publisher (iceoryx2 publisher id), repeated
 //!    or out of order, or 0: ignored, counted;
-//! 3. out of the robot's `[command_limits]`: clamped component by component, counted;
-//! 4. of the commands accepted since the last tick, the one with the newest `stamp_ns` (from
+//! 4. out of the robot's `[command_limits]`: clamped component by component, counted;
+//! 5. of the commands accepted since the last tick, the one with the newest `stamp_ns` (from
 //!    any publisher) becomes the target.
 //!
 //! Every tick the command in force moves towards the target by at most the configured
@@ -33,6 +37,8 @@ pub enum CommandVerdict {
     Clamped,
     /// Rejected: a field is NaN or infinite.
     NonFinite,
+    /// Rejected: stamped too far from the time it was received at.
+    Stale,
     /// Ignored: its sequence number repeats or goes back.
     OutOfSequence,
 }
@@ -42,6 +48,8 @@ pub enum CommandVerdict {
 pub struct CommandCounters {
     /// Non-finite commands rejected.
     pub rejected: u64,
+    /// Stale commands rejected.
+    pub stale: u64,
     /// Commands clamped.
     pub clamped: u64,
     /// Commands ignored for their sequence number.
@@ -63,6 +71,7 @@ struct PublisherSlot {
 pub struct CommandInput {
     limits: CommandLimits,
     timeout_ns: u64,
+    stale_ns: u64,
     publishers: [PublisherSlot; PUBLISHER_SLOTS],
     /// The newest command accepted since the last tick, with its stamp.
     pending: Option<(u64, TrunkVelocity)>,
@@ -84,11 +93,13 @@ fn approach(value: f64, target: f64, step: f64) -> f64 {
 }
 
 impl CommandInput {
-    /// No command yet (standing), with `limits` and a timeout of `timeout_ns`.
-    pub fn new(limits: CommandLimits, timeout_ns: u64) -> Self {
+    /// No command yet (standing), with `limits`, a timeout of `timeout_ns`, and commands
+    /// stamped farther than `stale_ns` from their receipt rejected.
+    pub fn new(limits: CommandLimits, timeout_ns: u64, stale_ns: u64) -> Self {
         Self {
             limits,
             timeout_ns,
+            stale_ns,
             publishers: [PublisherSlot::default(); PUBLISHER_SLOTS],
             pending: None,
             target: TrunkVelocity::default(),
@@ -110,6 +121,10 @@ impl CommandInput {
         if !finite(c) {
             self.counters.rejected += 1;
             return CommandVerdict::NonFinite;
+        }
+        if c.stamp_ns.abs_diff(now_ns) > self.stale_ns {
+            self.counters.stale += 1;
+            return CommandVerdict::Stale;
         }
         let slot = self.slot(publisher, now_ns);
         if c.seq <= slot.last_seq {
@@ -235,7 +250,7 @@ mod tests {
     }
 
     fn input() -> CommandInput {
-        CommandInput::new(CommandLimits::default(), 500 * MS)
+        CommandInput::new(CommandLimits::default(), 500 * MS, 100 * MS)
     }
 
     /// Ticks `ticks`, publishing `v` = (vx, vy, wz) from publisher 1 at each.
@@ -360,5 +375,38 @@ mod tests {
         assert_eq!(verdict, CommandVerdict::OutOfSequence);
         let verdict = c.offer(11, &cmd(1, 31, 0.1, 0.0, 0.0), 31);
         assert_eq!(verdict, CommandVerdict::Accepted);
+    }
+
+    #[test]
+    fn a_command_stamped_long_ago_or_ahead_is_rejected_as_stale() {
+        let mut c = input();
+        publish(&mut c, 0..400, (0.2, 0.0, 0.0));
+        let now = 400 * TICK;
+        // Stamped 1 s in the past and alone at its tick: before the age limit it won.
+        for (i, stamp) in [now - 1_000 * MS, now + 1_000 * MS, now - 101 * MS]
+            .into_iter()
+            .enumerate()
+        {
+            let verdict = c.offer(1, &cmd(5000 + i as u64, stamp, 0.0, 0.0, 0.0), now);
+            assert_eq!(verdict, CommandVerdict::Stale);
+            c.update(now + i as u64 * TICK, false);
+        }
+        assert!((c.in_force().vx_m_s - 0.2).abs() < 1e-12);
+        assert_eq!(c.counters().stale, 3);
+        assert_eq!(c.counters().rejected, 0);
+        // A rejected command does not advance its publisher's sequence; one within the limit
+        // is taken.
+        assert_eq!(
+            c.offer(1, &cmd(5000, now - 100 * MS, 0.0, 0.0, 0.0), now),
+            CommandVerdict::Accepted
+        );
+        // Only stale commands: the timeout fires as with silence.
+        let mut fired = 0;
+        for t in 401..600u64 {
+            c.offer(1, &cmd(6000 + t, 0, 0.2, 0.0, 0.0), t * TICK);
+            fired += c.update(t * TICK, false) as u32;
+        }
+        assert_eq!(fired, 1);
+        assert!(c.timed_out());
     }
 }

@@ -73,6 +73,9 @@ pub struct CoreSettings {
     pub state_max_jump_m: f64,
     /// No valid command for this long stops the robot, ns.
     pub command_timeout_ns: u64,
+    /// A command stamped farther than this from the tick it is received at (before or
+    /// after) is rejected, ns.
+    pub command_stale_ns: u64,
     /// Replans failing for this long stop the robot, ns.
     pub qp_fault_stop_ns: u64,
     /// Range and rate limits of the velocity command.
@@ -95,6 +98,7 @@ impl CoreSettings {
             state_timeout_ns: d.state_timeout_ms * 1_000_000,
             state_max_jump_m: d.state_max_jump_m,
             command_timeout_ns: d.command_timeout_ms * 1_000_000,
+            command_stale_ns: d.command_stale_ms * 1_000_000,
             qp_fault_stop_ns: d.qp_fault_stop_ms * 1_000_000,
             command_limits: robot.command_limits,
             tracker_cop_lag_s: d.tracker_cop_lag_s,
@@ -233,7 +237,11 @@ impl DaemonCore {
             com_height_m: robot.com_height_m,
             tick_s: robot.timing.control_period_s,
             last_tick: None,
-            commands: CommandInput::new(settings.command_limits, settings.command_timeout_ns),
+            commands: CommandInput::new(
+                settings.command_limits,
+                settings.command_timeout_ns,
+                settings.command_stale_ns,
+            ),
             states: StateInput::new(StateLimits {
                 watch: settings.feedback == Feedback::Measured,
                 stale_ns: settings.state_stale_ns,
@@ -322,6 +330,7 @@ impl DaemonCore {
         let verdict = self.commands.offer(publisher, c, now_ns);
         match verdict {
             CommandVerdict::NonFinite => self.last_error = error_code::COMMAND_REJECTED,
+            CommandVerdict::Stale => self.last_error = error_code::COMMAND_STALE,
             CommandVerdict::OutOfSequence => self.last_error = error_code::COMMAND_IGNORED,
             CommandVerdict::Clamped => self.last_error = error_code::COMMAND_CLAMPED,
             CommandVerdict::Accepted => {}

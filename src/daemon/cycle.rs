@@ -253,7 +253,7 @@ impl DaemonCycle {
             overruns: self.counters.overruns,
             qp_failures: c.qp_failures,
             fallbacks: c.fallbacks,
-            commands_rejected: c.commands.rejected,
+            commands_rejected: c.commands.rejected + c.commands.stale,
             commands_clamped: c.commands.clamped,
             commands_ignored: c.commands.ignored,
             command_timeouts: c.commands.timeouts,

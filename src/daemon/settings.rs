@@ -28,6 +28,9 @@ pub struct DaemonSettings {
     /// Without a valid command for this long the robot is brought to a stop (it stands in
     /// double support); walking resumes with the next valid command, ms.
     pub command_timeout_ms: u64,
+    /// A velocity command stamped farther than this from the tick that receives it (before
+    /// or after) is rejected as stale, ms: a command sent long ago must not win a tick.
+    pub command_stale_ms: u64,
     /// With `feedback = "measured"`: without a valid CoM state for this long the robot is
     /// brought to a stop, ms. States are then taken whatever their distance to the model (it
     /// has drifted meanwhile) until a replan from one succeeds.
@@ -61,6 +64,7 @@ impl Default for DaemonSettings {
             state_stale_ms: 20,
             stop_timeout_s: 10.0,
             command_timeout_ms: 500,
+            command_stale_ms: 100,
             state_timeout_ms: 200,
             state_max_jump_m: 0.05,
             qp_fault_stop_ms: 200,
@@ -100,6 +104,12 @@ impl DaemonSettings {
             return invalid(
                 "daemon.command_timeout_ms",
                 format!("must be in [10, 60000] ms, got {}", d.command_timeout_ms),
+            );
+        }
+        if !(10..=10_000).contains(&d.command_stale_ms) {
+            return invalid(
+                "daemon.command_stale_ms",
+                format!("must be in [10, 10000] ms, got {}", d.command_stale_ms),
             );
         }
         if d.state_timeout_ms < d.state_stale_ms || d.state_timeout_ms > 10_000 {

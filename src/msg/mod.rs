@@ -296,7 +296,7 @@ pub struct DaemonStatus {
     pub qp_failures: u64,
     /// Replans solved by the fallback solver.
     pub fallbacks: u64,
-    /// Commands rejected: a non-finite field.
+    /// Commands rejected: a non-finite field, or stale (`daemon.command_stale_ms`).
     pub commands_rejected: u64,
     /// Commands clamped to the robot's `[command_limits]`.
     pub commands_clamped: u64,
@@ -393,4 +393,8 @@ pub mod error_code {
     /// The guard entered [`super::mode::FAULT`] (reason in
     /// [`super::DaemonStatus::fault_reason`]).
     pub const GUARD_FAULT: u32 = 15;
+    /// A received velocity command was stamped more than `daemon.command_stale_ms` from the
+    /// tick that received it and was rejected (counted in
+    /// [`super::DaemonStatus::commands_rejected`]).
+    pub const COMMAND_STALE: u32 = 16;
 }

@@ -67,6 +67,10 @@ fn each_bad_key_or_value_is_named() {
             "daemon.command_timeout_ms",
         ),
         (
+            "[daemon]\ncommand_stale_ms = 5\n",
+            "daemon.command_stale_ms",
+        ),
+        (
             "[daemon]\nstate_stale_ms = 50\nstate_timeout_ms = 40\n",
             "daemon.state_timeout_ms",
         ),

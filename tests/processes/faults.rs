@@ -189,6 +189,8 @@ enum Order {
     OutOfRange(u64),
     /// Send this many with a repeated or older sequence number.
     OutOfSequence(u64),
+    /// Send this many stamped 1 s in the past.
+    Stale(u64),
     Quit,
 }
 
@@ -207,15 +209,16 @@ impl Teleop {
             let ipc = Ipc::join(&settings, "fault-teleop").unwrap();
             let tx = ipc.command_sender().unwrap();
             let (mut v, mut paused, mut seq) = ((0.0, 0.0, 0.0), false, 0u64);
-            let send = |seq: u64, v: (f64, f64, f64)| {
+            let send_stamped = |seq: u64, stamp_ns: u64, v: (f64, f64, f64)| {
                 let c = controller::TrunkVelocity {
                     vx_m_s: v.0,
                     vy_m_s: v.1,
                     wz_rad_s: v.2,
                 };
-                tx.send(&msg::VelocityCommand::new(seq, monotonic_now_ns(), c))
+                tx.send(&msg::VelocityCommand::new(seq, stamp_ns, c))
                     .unwrap();
             };
+            let send = |seq: u64, v: (f64, f64, f64)| send_stamped(seq, monotonic_now_ns(), v);
             loop {
                 match rx.recv_timeout(Duration::from_millis(20)) {
                     Ok(Order::Velocity(x, y, z)) => v = (x, y, z),
@@ -248,6 +251,17 @@ impl Teleop {
                                 seq.saturating_sub(1 + i)
                             };
                             send(s, (0.0, 0.15, 0.0));
+                            std::thread::sleep(Duration::from_millis(20));
+                        }
+                        done_tx.send(()).unwrap();
+                    }
+                    Ok(Order::Stale(n)) => {
+                        // Alone at their ticks (the periodic command paused meanwhile), with
+                        // a speed that must never be taken.
+                        for _ in 0..n {
+                            seq += 1;
+                            let old_ns = monotonic_now_ns().saturating_sub(1_000_000_000);
+                            send_stamped(seq, old_ns, (0.0, 0.15, 0.0));
                             std::thread::sleep(Duration::from_millis(20));
                         }
                         done_tx.send(()).unwrap();
@@ -597,6 +611,26 @@ fn every_injected_fault_gets_its_reaction_and_nothing_is_lost() {
             .is_some_and(|s| (s.command[0] - WALK_M_S).abs() < 1e-9)
     }));
 
+    // --- Commands stamped 1 s ago: rejected as stale, the last valid one kept.
+    teleop.order(Order::Pause(true));
+    teleop.inject(Order::Stale(5));
+    let s = rec.fresh_status();
+    teleop.order(Order::Pause(false));
+    assert_eq!(s.commands_rejected, 6 + 5, "{s:?}");
+    assert_eq!(s.last_error, msg::error_code::COMMAND_STALE, "{s:?}");
+    assert!(
+        s.command[1].abs() < 1e-9 && (s.command[0] - WALK_M_S).abs() < 1e-9,
+        "a stale command was taken: {s:?}"
+    );
+    rows.push(Row {
+        input: "command stamped 1 s ago",
+        injected: "5 commands (vy 0.15), alone".into(),
+        reaction: format!(
+            "rejected {} in all, command in force still ({:.2}, {:.3}) m/s",
+            s.commands_rejected, s.command[0], s.command[1]
+        ),
+    });
+
     // --- A second publisher flooding at 10 kHz: the newest command wins, nothing is lost.
     let from = rec.len();
     let flooder = flood(&settings, 0.1, Duration::from_millis(1500));
@@ -783,7 +817,7 @@ fn every_injected_fault_gets_its_reaction_and_nothing_is_lost() {
             last.commands_ignored,
             last.command_timeouts
         ),
-        (6, 9, 8, 1),
+        (11, 9, 8, 1),
         "{last:?}"
     );
     assert_eq!(
