@@ -37,6 +37,10 @@ use super::guard::{CAPTURE_TOLERANCE_M, CopGuard};
 /// Consecutive ticks a measured state must stand at rest on the feet before the guard's fault
 /// ends (0.1 s at 5 ms).
 pub const RECOVER_TICKS: u32 = 20;
+/// A standing robot whose CoM moves slower than this, planned and (with measured feedback)
+/// measured, has settled: a requested stop is complete ([`DaemonCore::stopped`]), m/s. At the
+/// first standing reference of a stop from 0.3 m/s the CoM still moves 54-59 mm/s sideways.
+pub const SETTLED_SPEED_M_S: f64 = 0.005;
 use super::state::{StateCounters, StateInput, StateLimits, StateVerdict, VelocityUnfilter, carry};
 
 /// Where the QP's initial state comes from.
@@ -192,6 +196,9 @@ pub struct DaemonCore {
     rest_ticks: u32,
     /// A valid command asked to leave the fault.
     reset_requested: bool,
+    /// At the last tick the CoM moved slower than [`SETTLED_SPEED_M_S`], in the published
+    /// reference and in the state the QP started from.
+    settled: bool,
 }
 
 fn error_code_of(e: &QpError) -> u32 {
@@ -263,6 +270,7 @@ impl DaemonCore {
             last_good: standing,
             rest_ticks: 0,
             reset_requested: false,
+            settled: true,
         }
     }
 
@@ -283,9 +291,11 @@ impl DaemonCore {
         self.stop_requested = true;
     }
 
-    /// True once a requested stop is complete: standing, feet aligned, no step planned.
+    /// True once a requested stop is complete: standing, feet aligned, no step planned, and
+    /// the CoM settled: at the last tick its planned speed and, when the QP started from a
+    /// measured state, its measured speed were below [`SETTLED_SPEED_M_S`].
     pub fn stopped(&self) -> bool {
-        self.stop_requested && self.is_standing()
+        self.stop_requested && self.is_standing() && self.settled
     }
 
     fn is_standing(&self) -> bool {
@@ -566,6 +576,10 @@ impl DaemonCore {
         out.state_seq = state_seq;
         out.flags = flags;
         out.step_index = self.counters.steps as u32;
+        let speed_m_s = |v: [f64; 2]| v[0].hypot(v[1]);
+        let planned_m_s = speed_m_s([out.com_velocity_m_s[0], out.com_velocity_m_s[1]]);
+        let measured_m_s = fresh.map_or(0.0, |_| speed_m_s([start.x[1], start.y[1]]));
+        self.settled = planned_m_s.max(measured_m_s) < SETTLED_SPEED_M_S;
         // The last check: a non-finite or absurd reference is never published. The reference
         // restarts at the measured state on leaving a fault (no continuity check then).
         let previous = previous_tick
@@ -614,6 +628,8 @@ impl DaemonCore {
         out.solve_us = 0.0;
         out.flags = flags;
         out.step_index = self.counters.steps as u32;
+        // The frozen reference is at rest.
+        self.settled = true;
         self.last_good = self.frozen;
     }
 

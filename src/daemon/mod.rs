@@ -15,7 +15,7 @@ pub mod signals;
 pub mod state;
 
 pub use command::{CommandCounters, CommandVerdict};
-pub use core::{CoreCounters, CoreSettings, DaemonCore, Feedback, TickInputs};
+pub use core::{CoreCounters, CoreSettings, DaemonCore, Feedback, SETTLED_SPEED_M_S, TickInputs};
 pub use cycle::{DaemonCycle, DaemonPorts};
 pub use run::{DaemonExit, DaemonReport, run};
 pub use settings::DaemonSettings;

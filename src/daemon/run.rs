@@ -25,7 +25,7 @@ const STATE_WAIT: std::time::Duration = std::time::Duration::from_millis(300);
 /// How the daemon ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DaemonExit {
-    /// Stopped in double support after a signal.
+    /// Stopped in double support after a signal, the CoM settled.
     Stopped,
     /// The stop did not complete within `daemon.stop_timeout_s`.
     StopTimedOut,
@@ -188,7 +188,7 @@ pub fn run(
 }
 
 /// The loop: sleep to the absolute target, run the tick, repeat; after a signal, run until the
-/// core reports the stop complete or `stop_timeout_s` passed.
+/// core reports the stop complete (standing, the CoM settled) or `stop_timeout_s` passed.
 fn tick_loop(cycle: &mut DaemonCycle, period_ns: u64, stop_timeout_s: f64) -> DaemonExit {
     let period = std::num::NonZeroU64::new(period_ns).unwrap_or(std::num::NonZeroU64::MIN);
     let mut schedule = PeriodicSchedule::new(period, monotonic_now_ns() + period_ns);

@@ -355,3 +355,74 @@ fn an_overrun_keeps_the_reference_continuous() {
     assert!(worst.0 < 5e-3, "the reference jumped {worst:?}");
     assert!(!body.stats().fallen);
 }
+
+#[test]
+fn a_requested_stop_completes_once_the_com_has_settled() {
+    // Walking at 0.3 m/s, a stop is requested in single support (SIGTERM in the daemon): the
+    // stop is complete only once the standing CoM has settled, planned and measured, not at
+    // the first standing reference (where it still moved 54-59 mm/s sideways).
+    let robot = robot();
+    let mut solver = active_set(&robot);
+    let mut core = DaemonCore::new(&robot, CoreSettings::defaults(&robot));
+    let (com0, _, _) = initial_configuration(&robot);
+    let mut body = FakeRobot::new(&robot, FakeRobotSettings::default(), com0);
+    let mut state = msg::ComState::new(1, 0, msg::COM_STATE_VALID, &com0, robot.com_height_m);
+    let speed = |v: [f64; 3]| v[0].hypot(v[1]);
+    let (mut first_standing, mut stopped) = (None, None);
+    for tick in 0..4000u64 {
+        let stamp = tick * TICK_NS;
+        let v = controller::TrunkVelocity {
+            vx_m_s: 0.3,
+            ..Default::default()
+        };
+        if tick == 600 {
+            core.request_stop();
+        }
+        let inputs = TickInputs {
+            command: Some(msg::VelocityCommand::new(tick + 1, stamp, v)),
+            state: Some(state),
+        };
+        core.tick(tick, stamp, &inputs, solver.as_mut());
+        let r = *core.reference();
+        let estimate = body.step(&TrackedReference::from(&r), 0.005);
+        state = msg::ComState::new(
+            tick + 2,
+            stamp + TICK_NS,
+            msg::COM_STATE_VALID,
+            &estimate.com,
+            robot.com_height_m,
+        );
+        if tick > 600 && r.phase == msg::phase::STANDING && first_standing.is_none() {
+            first_standing = Some((tick, speed(r.com_velocity_m_s)));
+        }
+        if core.stopped() {
+            let measured = speed(state.velocity_m_s);
+            stopped = Some((tick, speed(r.com_velocity_m_s), measured));
+            break;
+        }
+    }
+    let (standing_tick, standing_m_s) = first_standing.expect("never stood");
+    let (tick, planned_m_s, measured_m_s) = stopped.expect("the stop never completed");
+    assert!(
+        standing_m_s > 0.02,
+        "the CoM was already at rest at the first standing reference: {standing_m_s} m/s"
+    );
+    assert!(
+        tick > standing_tick,
+        "stopped at the first standing reference"
+    );
+    assert!(
+        planned_m_s < walkgen::daemon::SETTLED_SPEED_M_S,
+        "{planned_m_s}"
+    );
+    assert!(measured_m_s < 0.01, "{measured_m_s}");
+    // Bounded well within daemon.stop_timeout_s (10 s after the request).
+    assert!(tick - 600 < 2000, "the stop took {} ticks", tick - 600);
+    eprintln!(
+        "first standing at tick {standing_tick} ({:.1} mm/s), settled at tick {tick} \
+         (planned {:.2} mm/s, measured {:.2} mm/s)",
+        standing_m_s * 1e3,
+        planned_m_s * 1e3,
+        measured_m_s * 1e3
+    );
+}

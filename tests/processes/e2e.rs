@@ -170,6 +170,7 @@ fn sigterm_while_walking_stops_in_double_support_then_exits_0() {
     let mut live = Live::new("term");
     let ipc = Ipc::join(&live.settings, "e2e").unwrap();
     let refs = ipc.reference_receiver().unwrap();
+    let states = ipc.state_receiver().unwrap();
     let daemon = live.start(&["daemon", "--report", &live.path("daemon.json")], "daemon");
     let robot = live.start(
         &["fake-robot", "--report", &live.path("robot.json")],
@@ -190,8 +191,42 @@ fn sigterm_while_walking_stops_in_double_support_then_exits_0() {
     assert_eq!(last.phase, msg::phase::STANDING, "{last:?}");
     assert!(last.flags & msg::REFERENCE_STOPPING != 0);
     assert!(last.step_index > r.step_index, "no stopping steps");
-    let status = wait_for(&mut live.children[daemon], Duration::from_secs(20));
+    // It exits once the CoM has settled, not at the first standing reference (where it still
+    // moved 54-59 mm/s sideways): the last reference and the last state before the exit are
+    // at rest.
+    let speed = |v: [f64; 3]| v[0].hypot(v[1]);
+    let (mut final_ref, mut final_state) = (last, None);
+    let start = Instant::now();
+    let status = loop {
+        refs.wait(Duration::from_millis(20));
+        refs.drain(|r| final_ref = *r).unwrap();
+        states.drain(|s| final_state = Some(*s)).unwrap();
+        if let Some(status) = live.children[daemon].try_wait().unwrap() {
+            break status;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "the daemon did not exit"
+        );
+    };
     assert!(status.success(), "{status}\n{}", live.log("daemon"));
+    assert_eq!(final_ref.phase, msg::phase::STANDING, "{final_ref:?}");
+    assert!(
+        speed(final_ref.com_velocity_m_s) < 0.005,
+        "exited with the planned CoM at {:?} m/s",
+        final_ref.com_velocity_m_s
+    );
+    assert!(
+        speed(last.com_velocity_m_s) > speed(final_ref.com_velocity_m_s),
+        "{last:?}"
+    );
+    let final_state = final_state.expect("no CoM state");
+    // The published velocity is the estimator's, filtered and noisy (1 mm/s).
+    assert!(
+        speed(final_state.velocity_m_s) < 0.01,
+        "exited with the measured CoM at {:?} m/s",
+        final_state.velocity_m_s
+    );
     let daemon_report = live.report("daemon.json");
     assert_eq!(daemon_report["exit"], "stopped");
     assert_eq!(daemon_report["cop_corrections"], 0, "{daemon_report}");
