@@ -13,7 +13,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use crate::config::WalkgenConfig;
-use crate::daemon::{DaemonReport, Feedback};
+use crate::daemon::{DaemonReport, Feedback, SETTLED_SPEED_M_S};
 use crate::fake_robot::process::FakeRobotReport;
 use crate::ipc::{Ipc, IpcSettings, remove_domain};
 use crate::msg::{DaemonStatus, mode};
@@ -28,7 +28,8 @@ use recorder::Recorder;
 
 /// How long the daemon may take to publish its first reference.
 const START_TIMEOUT: Duration = Duration::from_secs(20);
-/// How long the robot may take to stand still after the scenario's end.
+/// How long the robot may take to stand still after the scenario's end: standing, its CoM
+/// slower than [`SETTLED_SPEED_M_S`] (from a stop at 0.3 m/s it takes about 2.5 s).
 const SETTLE_TIMEOUT: Duration = Duration::from_secs(10);
 /// How long a process may take to exit after SIGTERM.
 const EXIT_TIMEOUT: Duration = Duration::from_secs(15);
@@ -250,8 +251,20 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
             scenario_over_at = Some(Instant::now());
         }
         if let Some(at) = scenario_over_at {
+            // Standing is not enough: the CoM still moves at the first standing reference.
             let standing = last_status.is_some_and(|s| s.mode == mode::STANDING);
-            if standing || at.elapsed() > SETTLE_TIMEOUT {
+            let settled = recorder
+                .rows
+                .last()
+                .is_some_and(|r| r.com_vel_m_s[0].hypot(r.com_vel_m_s[1]) < SETTLED_SPEED_M_S);
+            if standing && settled {
+                break;
+            }
+            if at.elapsed() > SETTLE_TIMEOUT {
+                eprintln!(
+                    "demo: the robot did not settle within {} s of the scenario's end",
+                    SETTLE_TIMEOUT.as_secs()
+                );
                 break;
             }
         }

@@ -93,12 +93,12 @@ impl DemoSummary {
         format!(
             "demo: {} steps, final CoM ({:.3}, {:.3}) m, fallen {}, violations {}, QP failures {}, min CoP margin {:.4} m, ipc latency {}, tick lateness p50 {:.0} / p99 {:.0} / max {:.0} us, overruns {}",
             b.steps,
-            b.final_state.com_m[0],
-            b.final_state.com_m[1],
+            shown(b.final_state.com_m[0], 3),
+            shown(b.final_state.com_m[1], 3),
             self.fallen,
             self.violations,
             b.qp_failures,
-            b.min_cop_margin_m,
+            shown(b.min_cop_margin_m, 4),
             self.ipc_latency_us.map_or(
                 "n/a (no reference from a state: feedback = model)".to_string(),
                 |l| format!("p50 {:.0} / p99 {:.0} / max {:.0} us", l.p50, l.p99, l.max)
@@ -108,5 +108,27 @@ impl DemoSummary {
             self.tick_lateness_us.max,
             self.overruns,
         )
+    }
+}
+
+/// `value` rounded to `decimals` places, without the sign of a value that rounds to zero
+/// (`{:.4}` prints -1e-9 as `-0.0000`).
+fn shown(value: f64, decimals: i32) -> f64 {
+    let scale = 10f64.powi(decimals);
+    let rounded = (value * scale).round() / scale;
+    // -0.0 == 0.0: the sign of a zero is dropped.
+    if rounded == 0.0 { 0.0 } else { rounded }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shown;
+
+    #[test]
+    fn a_value_that_rounds_to_zero_prints_without_a_sign() {
+        assert_eq!(format!("{:.4}", shown(-1e-9, 4)), "0.0000");
+        assert_eq!(format!("{:.4}", shown(-0.0, 4)), "0.0000");
+        assert_eq!(format!("{:.4}", shown(-0.00006, 4)), "-0.0001");
+        assert_eq!(format!("{:.3}", shown(1.23449, 3)), "1.234");
     }
 }

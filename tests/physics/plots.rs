@@ -231,6 +231,33 @@ fn synthetic_walk_writes_six_readable_files() {
 }
 
 #[test]
+fn a_series_without_data_has_no_legend_entry() {
+    // The demo records no horizon means: its speed figure must not list "mean over horizon".
+    let steps = footsteps();
+    let rows = rows(&steps);
+    let means = horizon_means(&rows);
+    for (name, means, listed) in [("with", &means[..], true), ("without", &[][..], false)] {
+        let input = PlotInput {
+            rows: &rows,
+            footsteps: &steps,
+            horizon_means: means,
+            sole: sole(),
+            title: "synthetic walk",
+        };
+        let dir = out_dir(&format!("plots_legend_{name}"));
+        write_plots(&dir, &input).expect("plots are written");
+        let svg = std::fs::read_to_string(dir.join("speed.svg")).unwrap();
+        assert!(svg.contains("CoM velocity"), "{name}: no CoM legend");
+        assert_eq!(
+            svg.contains("mean over horizon"),
+            listed,
+            "{name} horizon means"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+#[test]
 fn empty_input_is_an_error_naming_the_figure_and_writes_nothing() {
     let dir = out_dir("plots_empty");
     let input = PlotInput {

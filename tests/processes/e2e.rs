@@ -55,6 +55,9 @@ fn the_demo_walks_the_commanded_distance_without_violation() {
     assert_eq!(s["violations"], 0, "{s}");
     assert_eq!(s["qp_failures"], 0, "{s}");
     assert_eq!(s["final"]["support"], "DS", "{s}");
+    // It ends once the robot stands still, not at the scenario's end.
+    let speed = s["final"]["com_speed_m_s"].as_f64().unwrap();
+    assert!(speed < walkgen::daemon::SETTLED_SPEED_M_S, "{s}");
     // 0.3 m/s for 5 s, with the start and the stop (the offline run of the same command
     // walks 1.45 m).
     let x = s["final"]["com_m"][0].as_f64().unwrap();

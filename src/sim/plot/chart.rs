@@ -85,13 +85,14 @@ pub(super) fn draw_legend<'a, DB: DrawingBackend + 'a>(
 }
 
 /// Draws `lines` as solid polylines (lone points as dots), with a legend entry when `label`
-/// is not empty.
+/// is not empty and there is a line.
 pub(super) fn draw_solid<'a, DB: DrawingBackend + 'a>(
     chart: &mut Chart<'a, DB>,
     lines: &[Vec<Point>],
     style: ShapeStyle,
     label: &str,
 ) -> DrawResult<DB> {
+    let label = legend_label(lines, label);
     let lines = drawable_lines(chart, lines, style);
     // A polyline of one point draws nothing: mark lone points with a dot.
     let lone = lines.iter().filter(|l| l.len() == 1).flatten();
@@ -104,13 +105,25 @@ pub(super) fn draw_solid<'a, DB: DrawingBackend + 'a>(
     Ok(())
 }
 
-/// Draws `lines` as dashed polylines, with a legend entry when `label` is not empty.
+/// `label`, or none (empty) when `lines` has no point: a legend entry without a line says
+/// nothing (the demo's speed figure has no horizon means).
+fn legend_label<'l>(lines: &[Vec<Point>], label: &'l str) -> &'l str {
+    if lines.iter().all(|l| l.is_empty()) {
+        ""
+    } else {
+        label
+    }
+}
+
+/// Draws `lines` as dashed polylines, with a legend entry when `label` is not empty and there
+/// is a line.
 pub(super) fn draw_dashed<'a, DB: DrawingBackend + 'a>(
     chart: &mut Chart<'a, DB>,
     lines: &[Vec<Point>],
     style: ShapeStyle,
     label: &str,
 ) -> DrawResult<DB> {
+    let label = legend_label(lines, label);
     let lines = drawable_lines(chart, lines, style);
     let anno = chart.draw_series(
         lines
