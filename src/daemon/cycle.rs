@@ -33,6 +33,13 @@ impl DaemonPorts {
         })
     }
 
+    /// Drops the commands queued before the loop runs (a teleop started first, while the
+    /// daemon waited for the robot's state): older than `daemon.command_stale_ms` by the first
+    /// tick, they would be counted as rejected. Returns how many.
+    pub fn discard_queued_commands(&self) -> usize {
+        self.commands.drain(|_| {}).unwrap_or(0)
+    }
+
     /// Waits up to `timeout` for a valid CoM state (the robot side publishes while idle) and
     /// returns its horizontal position: where a starting daemon should stand.
     pub fn wait_for_state(&self, timeout: std::time::Duration) -> Option<crate::geometry::Vec2> {
@@ -149,6 +156,11 @@ impl DaemonCycle {
             next_status_tick: 0,
             last_error: None,
         }
+    }
+
+    /// Drops the commands queued before the first tick ([`DaemonPorts::discard_queued_commands`]).
+    pub fn discard_queued_commands(&self) -> usize {
+        self.ports.discard_queued_commands()
     }
 
     /// Records the real-time setup outcome for the status topic.

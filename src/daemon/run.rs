@@ -136,6 +136,10 @@ pub fn run(
         "walkgen daemon running"
     );
 
+    let discarded = cycle.discard_queued_commands();
+    if discarded > 0 {
+        tracing::info!(discarded, "dropped the commands queued before the start");
+    }
     let exit = tick_loop(&mut cycle, period_ns, config.daemon.stop_timeout_s);
 
     let core = cycle.core().counters();

@@ -233,6 +233,8 @@ fn sigterm_while_walking_stops_in_double_support_then_exits_0() {
     let daemon_report = live.report("daemon.json");
     assert_eq!(daemon_report["exit"], "stopped");
     assert_eq!(daemon_report["cop_corrections"], 0, "{daemon_report}");
+    // The teleop's commands queued while the daemon started are dropped, not counted stale.
+    assert_eq!(daemon_report["commands"]["stale"], 0, "{daemon_report}");
     assert!(live.terminate(teleop, Duration::from_secs(10)).success());
     assert!(live.terminate(robot, Duration::from_secs(10)).success());
     let report = live.report("robot.json");
