@@ -15,8 +15,9 @@
 //!
 //! Every tick the command in force moves towards the target by at most the configured
 //! acceleration times the elapsed time, as the start-up limit of (2.66). Without a valid
-//! command for `command_timeout_ms` the target becomes zero, so the robot slows down, steps to
-//! a stop and stands; the next valid command ends the timeout. A stop the daemon imposes
+//! command for `command_timeout_ms` after one that asks to move, the target becomes zero, so the
+//! robot slows down, steps to a stop and stands; the next valid command ends the timeout.
+//! Silence after a zero command (a teleop that ended) is no timeout: the robot stops on it. A stop the daemon imposes
 //! (shutdown, lost state, failing replans) zeroes the command at once instead: the gait then
 //! plans its stopping steps without waiting for a ramp.
 
@@ -188,8 +189,11 @@ impl CommandInput {
             self.target = c;
         }
         let mut fired = false;
+        // Silence after a zero command is the end of a publisher, not a lost one: the robot
+        // stops on that command already.
         if let Some(last) = self.last_valid_ns
             && !self.timed_out
+            && self.target.is_walking()
             && now_ns.saturating_sub(last) > self.timeout_ns
         {
             self.timed_out = true;
@@ -397,7 +401,7 @@ mod tests {
         // A rejected command does not advance its publisher's sequence; one within the limit
         // is taken.
         assert_eq!(
-            c.offer(1, &cmd(5000, now - 100 * MS, 0.0, 0.0, 0.0), now),
+            c.offer(1, &cmd(5000, now - 100 * MS, 0.2, 0.0, 0.0), now),
             CommandVerdict::Accepted
         );
         // Only stale commands: the timeout fires as with silence.
@@ -408,5 +412,19 @@ mod tests {
         }
         assert_eq!(fired, 1);
         assert!(c.timed_out());
+    }
+
+    #[test]
+    fn silence_after_a_zero_command_is_no_timeout() {
+        let mut c = input();
+        publish(&mut c, 0..200, (0.2, 0.0, 0.0));
+        publish(&mut c, 200..205, (0.0, 0.0, 0.0));
+        let fired: u32 = (205..800u64)
+            .map(|t| c.update(t * TICK, false) as u32)
+            .sum();
+        assert_eq!(fired, 0);
+        assert!(!c.timed_out());
+        assert_eq!(c.in_force(), TrunkVelocity::default());
+        assert_eq!(c.counters().timeouts, 0);
     }
 }

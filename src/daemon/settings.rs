@@ -25,8 +25,9 @@ pub struct DaemonSettings {
     /// Upper bound on the graceful stop after SIGINT/SIGTERM, s; past it the daemon exits
     /// anyway (with status 1).
     pub stop_timeout_s: f64,
-    /// Without a valid command for this long the robot is brought to a stop (it stands in
-    /// double support); walking resumes with the next valid command, ms.
+    /// Without a valid command for this long after one asking to move, the robot is brought
+    /// to a stop (it stands in double support); walking resumes with the next valid command,
+    /// ms. Silence after a zero command (a teleop that ended) is no timeout.
     pub command_timeout_ms: u64,
     /// A velocity command stamped farther than this from the tick that receives it (before
     /// or after) is rejected as stale, ms: a command sent long ago must not win a tick.

@@ -18,6 +18,10 @@ use crate::sim::Scenario;
 
 /// How often the command is re-published.
 pub const PUBLISH_PERIOD: Duration = Duration::from_millis(20);
+/// How many times the final zero command is published, [`PUBLISH_PERIOD`] apart: a single
+/// sample sent just before the process exits may never be read (its publisher is gone), and
+/// the daemon would then stop the robot only at its command timeout.
+pub const FINAL_ZERO_COMMANDS: u32 = 5;
 
 /// Publishes commands with increasing sequence numbers.
 pub struct CommandPublisher {
@@ -40,10 +44,23 @@ impl CommandPublisher {
         let m = msg::VelocityCommand::new(self.seq, monotonic_now_ns(), command);
         self.sender.send(&m).map(|_| ())
     }
+
+    /// Ends the publisher's commands: the zero command, [`FINAL_ZERO_COMMANDS`] times
+    /// [`PUBLISH_PERIOD`] apart, so that the daemon reads it while this publisher still
+    /// exists and stops the robot on it (its command timeout then stays silent).
+    pub fn finish(&mut self) -> Result<(), IpcError> {
+        for i in 0..FINAL_ZERO_COMMANDS {
+            if i > 0 {
+                std::thread::sleep(PUBLISH_PERIOD);
+            }
+            self.publish(TrunkVelocity::default())?;
+        }
+        Ok(())
+    }
 }
 
 /// Publishes `command` until `duration` passed (forever when `None`) or a signal arrives,
-/// then publishes a zero command.
+/// then ends with the zero command ([`CommandPublisher::finish`]).
 pub fn run_fixed(
     ipc: &Ipc,
     command: TrunkVelocity,
@@ -55,7 +72,7 @@ pub fn run_fixed(
         publisher.publish(command)?;
         std::thread::sleep(PUBLISH_PERIOD);
     }
-    publisher.publish(TrunkVelocity::default())
+    publisher.finish()
 }
 
 /// Replays `scenario` from now: the command in force at each moment, and each push once at
@@ -87,7 +104,7 @@ pub fn run_scenario(ipc: &Ipc, scenario: &Scenario) -> Result<(), IpcError> {
             (scenario.duration_s - t_s).max(0.0),
         )));
     }
-    publisher.publish(TrunkVelocity::default())
+    publisher.finish()
 }
 
 /// Keyboard teleop on the terminal, with a live line showing the command.
@@ -127,7 +144,5 @@ pub fn run_keyboard(ipc: &Ipc, step: &keys::KeyStep) -> Result<(), String> {
     }
     drop(term);
     println!();
-    publisher
-        .publish(TrunkVelocity::default())
-        .map_err(|e| e.to_string())
+    publisher.finish().map_err(|e| e.to_string())
 }

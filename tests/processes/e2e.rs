@@ -294,3 +294,50 @@ fn the_keyboard_teleop_publishes_what_is_typed() {
     assert_eq!((last.vx_m_s, last.vy_m_s, last.wz_rad_s), (0.0, 0.0, 0.0));
     assert!(seen.windows(2).all(|w| w[1].seq > w[0].seq));
 }
+
+#[test]
+fn a_timed_teleop_ends_with_a_zero_command_not_a_command_timeout() {
+    let mut live = Live::new("tele");
+    let ipc = Ipc::join(&live.settings, "e2e").unwrap();
+    let refs = ipc.reference_receiver().unwrap();
+    let status = ipc.status_receiver().unwrap();
+    let daemon = live.start(&["daemon"], "daemon");
+    let robot = live.start(&["fake-robot"], "robot");
+    let teleop = live.start(&["teleop", "--vx", "0.2", "--duration-s", "3"], "teleop");
+    let r = watch_references(&refs, Duration::from_secs(30), |r| r.step_index >= 2)
+        .expect("no reference");
+    assert!(r.step_index >= 2, "not walking: {r:?}");
+    let exit = wait_for(&mut live.children[teleop], Duration::from_secs(20));
+    assert!(exit.success(), "{exit}\n{}", live.log("teleop"));
+    // The robot stops on the teleop's zero command, then stands past the command timeout
+    // (500 ms) without the timeout firing: the teleop said stop, it did not go silent.
+    let (mut flagged, mut last) = (0, None);
+    let mut standing_since = None;
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(20) {
+        refs.wait(Duration::from_millis(20));
+        refs.drain(|r| flagged += (r.flags & msg::REFERENCE_COMMAND_TIMEOUT != 0) as u32)
+            .unwrap();
+        status.drain(|s| last = Some(*s)).unwrap();
+        let standing = last.is_some_and(|s| s.mode == msg::mode::STANDING);
+        match (standing, standing_since) {
+            (true, None) => standing_since = Some(Instant::now()),
+            (false, _) => standing_since = None,
+            _ => {}
+        }
+        if standing_since.is_some_and(|t| t.elapsed() > Duration::from_millis(1500)) {
+            break;
+        }
+    }
+    let last = last.expect("no status");
+    assert_eq!(last.mode, msg::mode::STANDING, "{last:?}");
+    assert_eq!(last.command_timeouts, 0, "{last:?}");
+    assert_ne!(
+        last.last_error,
+        msg::error_code::COMMAND_TIMEOUT,
+        "{last:?}"
+    );
+    assert_eq!(flagged, 0, "references flagged REFERENCE_COMMAND_TIMEOUT");
+    assert!(live.terminate(daemon, Duration::from_secs(20)).success());
+    assert!(live.terminate(robot, Duration::from_secs(10)).success());
+}
