@@ -258,6 +258,18 @@ pub mod mode {
     /// ([`super::REFERENCE_FAULT`]) and no replan is attempted until the robot stands again
     /// or a [`super::COMMAND_RESET_FAULT`] arrives.
     pub const FAULT: u32 = 4;
+
+    /// The name of a mode value (`"unknown"` for any other value), for logs and live lines.
+    pub fn name(mode: u32) -> &'static str {
+        match mode {
+            STANDING => "STANDING",
+            WALKING => "WALKING",
+            STOPPING => "STOPPING",
+            PLAN_STALE => "PLAN_STALE",
+            FAULT => "FAULT",
+            _ => "unknown",
+        }
+    }
 }
 
 /// p50 / p99 / max of a quantity over a sliding window, µs.

@@ -18,6 +18,8 @@ use crate::sim::Scenario;
 
 /// How often the command is re-published.
 pub const PUBLISH_PERIOD: Duration = Duration::from_millis(20);
+/// The keyboard teleop says no daemon answers once it has heard no status for this long.
+pub const STATUS_SILENCE: Duration = Duration::from_secs(1);
 /// How many times the final zero command is published, [`PUBLISH_PERIOD`] apart: a single
 /// sample sent just before the process exits may never be read (its publisher is gone), and
 /// the daemon would then stop the robot only at its command timeout.
@@ -107,9 +109,44 @@ pub fn run_scenario(ipc: &Ipc, scenario: &Scenario) -> Result<(), IpcError> {
     publisher.finish()
 }
 
-/// Keyboard teleop on the terminal, with a live line showing the command.
+/// What the keyboard teleop shows of the daemon's `status`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DaemonView {
+    /// [`msg::DaemonStatus::mode`].
+    pub mode: u32,
+    /// [`msg::DaemonStatus::command`]: the command in force (vx, vy, wz), trunk frame.
+    pub in_force: [f64; 3],
+}
+
+/// The keyboard teleop's live line: the command `sent`, and what the daemon does with it, from
+/// its newest `status` if one arrived within [`STATUS_SILENCE`] (else `None`): its mode and
+/// the command in force after clamping and ramping.
+pub fn live_line(sent: TrunkVelocity, daemon: Option<DaemonView>) -> String {
+    let sent = format!(
+        "sent vx {:+.2} m/s  vy {:+.2} m/s  wz {:+.2} rad/s",
+        sent.vx_m_s, sent.vy_m_s, sent.wz_rad_s
+    );
+    match daemon {
+        Some(d) => format!(
+            "{sent} | daemon {}, in force vx {:+.2}  vy {:+.2}  wz {:+.2}",
+            msg::mode::name(d.mode),
+            d.in_force[0],
+            d.in_force[1],
+            d.in_force[2]
+        ),
+        None => format!(
+            "{sent} | no daemon answers (no status for {:.0} s)",
+            STATUS_SILENCE.as_secs_f64()
+        ),
+    }
+}
+
+/// Keyboard teleop on the terminal, with a live line showing the command sent and, from the
+/// daemon's `status`, its mode and the command in force ([`live_line`]).
 pub fn run_keyboard(ipc: &Ipc, step: &keys::KeyStep) -> Result<(), String> {
     let mut publisher = CommandPublisher::new(ipc).map_err(|e| e.to_string())?;
+    let status = ipc.status_receiver().map_err(|e| e.to_string())?;
+    let mut heard: Option<(DaemonView, Instant)> = None;
     let mut term = terminal::RawTerminal::enter()
         .map_err(|e| format!("keyboard teleop needs a terminal on stdin: {e}"))?;
     println!(
@@ -136,13 +173,50 @@ pub fn run_keyboard(ipc: &Ipc, step: &keys::KeyStep) -> Result<(), String> {
             publisher.publish(command).map_err(|e| e.to_string())?;
             last_publish = Instant::now();
         }
-        print!(
-            "\r  vx {:+.2} m/s   vy {:+.2} m/s   wz {:+.2} rad/s   ",
-            command.vx_m_s, command.vy_m_s, command.wz_rad_s
-        );
+        if let Some(s) = status.latest().map_err(|e| e.to_string())? {
+            let view = DaemonView {
+                mode: s.mode,
+                in_force: s.command,
+            };
+            heard = Some((view, Instant::now()));
+        }
+        let daemon = heard
+            .as_ref()
+            .filter(|(_, at)| at.elapsed() <= STATUS_SILENCE)
+            .map(|&(view, _)| view);
+        // Clear to the end of the line: the line's length changes with the daemon's state.
+        print!("\r  {}\x1b[K", live_line(command, daemon));
         let _ = std::io::stdout().flush();
     }
     drop(term);
     println!();
     publisher.finish().map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_live_line_shows_the_daemons_mode_and_command_in_force_or_its_silence() {
+        let sent = TrunkVelocity {
+            vx_m_s: 0.3,
+            ..Default::default()
+        };
+        let daemon = DaemonView {
+            mode: msg::mode::WALKING,
+            in_force: [0.12, 0.0, -0.05],
+        };
+        let line = live_line(sent, Some(daemon));
+        assert!(line.starts_with("sent vx +0.30 m/s"), "{line}");
+        assert!(
+            line.ends_with("| daemon WALKING, in force vx +0.12  vy +0.00  wz -0.05"),
+            "{line}"
+        );
+        let line = live_line(sent, None);
+        assert!(
+            line.ends_with("| no daemon answers (no status for 1 s)"),
+            "{line}"
+        );
+    }
 }

@@ -262,7 +262,7 @@ fn the_keyboard_teleop_publishes_what_is_typed() {
     let mut child = Command::new("script")
         .args(["-qfc", &teleop, "/dev/null"])
         .stdin(Stdio::piped())
-        .stdout(Stdio::null())
+        .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
         .expect("script(1) from util-linux");
@@ -284,6 +284,11 @@ fn the_keyboard_teleop_publishes_what_is_typed() {
     type_and_collect(b"x", &mut seen);
     let status = wait_for(&mut child, Duration::from_secs(10));
     assert!(status.success(), "{status}");
+    // Its live line (the terminal's output, a few kB) says that no daemon answers: none runs.
+    let mut screen = String::new();
+    std::io::Read::read_to_string(&mut child.stdout.take().unwrap(), &mut screen).unwrap();
+    assert!(screen.contains("sent vx +0.10 m/s"), "{screen}");
+    assert!(screen.contains("no daemon answers"), "{screen}");
     let has = |vx: f64, wz: f64| {
         seen.iter()
             .any(|c| (c.vx_m_s - vx).abs() < 1e-9 && (c.wz_rad_s - wz).abs() < 1e-9)
