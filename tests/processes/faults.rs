@@ -25,11 +25,12 @@ use walkgen::robot::Robot;
 use walkgen::rt::monotonic_now_ns;
 use walkgen::support::SupportPolygon;
 
-/// The daemon settings of the suite: the defaults, with a longer staleness so that only the
-/// injected stale states are stale on a loaded test machine, and the robot's last state
-/// before the 100 ms overrun is always still fresh after it (not a borderline case).
+/// The daemon settings of the suite: the defaults, with longer staleness limits so that only
+/// the injected stale states and commands are stale on a loaded test machine, and the robot's
+/// last state and the teleop's commands from before the 100 ms overrun are still fresh after
+/// it (not a borderline case: at the default 100 ms one of those commands was rejected).
 const CONFIG: &str = "[daemon]\nstate_stale_ms = 200\nstate_timeout_ms = 400\n\
-                      command_timeout_ms = 500\nqp_fault_stop_ms = 200\n";
+                      command_timeout_ms = 500\ncommand_stale_ms = 200\nqp_fault_stop_ms = 200\n";
 /// The injected QP failures: solves from this index (4 s after the daemon started, a few
 /// steps into the first walk; the phase runs first so that no timing of the others matters)
 /// ...
