@@ -292,6 +292,10 @@ fn actual_constants() -> BTreeMap<&'static str, u64> {
             "error_code::GUARD_FAULT",
             msg::error_code::GUARD_FAULT as u64,
         ),
+        (
+            "error_code::COMMAND_STALE",
+            msg::error_code::COMMAND_STALE as u64,
+        ),
     ])
 }
 
