@@ -33,6 +33,13 @@ impl DaemonPorts {
         })
     }
 
+    /// Drops the commands queued before the loop runs (a teleop started first, while the
+    /// daemon waited for the robot's state): older than `daemon.command_stale_ms` by the first
+    /// tick, they would be counted as rejected. Returns how many.
+    pub fn discard_queued_commands(&self) -> usize {
+        self.commands.drain(|_| {}).unwrap_or(0)
+    }
+
     /// Waits up to `timeout` for a valid CoM state (the robot side publishes while idle) and
     /// returns its horizontal position: where a starting daemon should stand.
     pub fn wait_for_state(&self, timeout: std::time::Duration) -> Option<crate::geometry::Vec2> {
@@ -151,6 +158,11 @@ impl DaemonCycle {
         }
     }
 
+    /// Drops the commands queued before the first tick ([`DaemonPorts::discard_queued_commands`]).
+    pub fn discard_queued_commands(&self) -> usize {
+        self.ports.discard_queued_commands()
+    }
+
     /// Records the real-time setup outcome for the status topic.
     pub fn set_rt_setup_bits(&mut self, bits: u32) {
         self.rt_setup_bits = bits;
@@ -253,7 +265,7 @@ impl DaemonCycle {
             overruns: self.counters.overruns,
             qp_failures: c.qp_failures,
             fallbacks: c.fallbacks,
-            commands_rejected: c.commands.rejected,
+            commands_rejected: c.commands.rejected + c.commands.stale,
             commands_clamped: c.commands.clamped,
             commands_ignored: c.commands.ignored,
             command_timeouts: c.commands.timeouts,

@@ -25,7 +25,7 @@ const STATE_WAIT: std::time::Duration = std::time::Duration::from_millis(300);
 /// How the daemon ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DaemonExit {
-    /// Stopped in double support after a signal.
+    /// Stopped in double support after a signal, the CoM settled.
     Stopped,
     /// The stop did not complete within `daemon.stop_timeout_s`.
     StopTimedOut,
@@ -136,6 +136,10 @@ pub fn run(
         "walkgen daemon running"
     );
 
+    let discarded = cycle.discard_queued_commands();
+    if discarded > 0 {
+        tracing::info!(discarded, "dropped the commands queued before the start");
+    }
     let exit = tick_loop(&mut cycle, period_ns, config.daemon.stop_timeout_s);
 
     let core = cycle.core().counters();
@@ -188,7 +192,7 @@ pub fn run(
 }
 
 /// The loop: sleep to the absolute target, run the tick, repeat; after a signal, run until the
-/// core reports the stop complete or `stop_timeout_s` passed.
+/// core reports the stop complete (standing, the CoM settled) or `stop_timeout_s` passed.
 fn tick_loop(cycle: &mut DaemonCycle, period_ns: u64, stop_timeout_s: f64) -> DaemonExit {
     let period = std::num::NonZeroU64::new(period_ns).unwrap_or(std::num::NonZeroU64::MIN);
     let mut schedule = PeriodicSchedule::new(period, monotonic_now_ns() + period_ns);

@@ -258,6 +258,18 @@ pub mod mode {
     /// ([`super::REFERENCE_FAULT`]) and no replan is attempted until the robot stands again
     /// or a [`super::COMMAND_RESET_FAULT`] arrives.
     pub const FAULT: u32 = 4;
+
+    /// The name of a mode value (`"unknown"` for any other value), for logs and live lines.
+    pub fn name(mode: u32) -> &'static str {
+        match mode {
+            STANDING => "STANDING",
+            WALKING => "WALKING",
+            STOPPING => "STOPPING",
+            PLAN_STALE => "PLAN_STALE",
+            FAULT => "FAULT",
+            _ => "unknown",
+        }
+    }
 }
 
 /// p50 / p99 / max of a quantity over a sliding window, µs.
@@ -296,7 +308,7 @@ pub struct DaemonStatus {
     pub qp_failures: u64,
     /// Replans solved by the fallback solver.
     pub fallbacks: u64,
-    /// Commands rejected: a non-finite field.
+    /// Commands rejected: a non-finite field, or stale (`daemon.command_stale_ms`).
     pub commands_rejected: u64,
     /// Commands clamped to the robot's `[command_limits]`.
     pub commands_clamped: u64,
@@ -393,4 +405,8 @@ pub mod error_code {
     /// The guard entered [`super::mode::FAULT`] (reason in
     /// [`super::DaemonStatus::fault_reason`]).
     pub const GUARD_FAULT: u32 = 15;
+    /// A received velocity command was stamped more than `daemon.command_stale_ms` from the
+    /// tick that received it and was rejected (counted in
+    /// [`super::DaemonStatus::commands_rejected`]).
+    pub const COMMAND_STALE: u32 = 16;
 }

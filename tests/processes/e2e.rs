@@ -55,6 +55,9 @@ fn the_demo_walks_the_commanded_distance_without_violation() {
     assert_eq!(s["violations"], 0, "{s}");
     assert_eq!(s["qp_failures"], 0, "{s}");
     assert_eq!(s["final"]["support"], "DS", "{s}");
+    // It ends once the robot stands still, not at the scenario's end.
+    let speed = s["final"]["com_speed_m_s"].as_f64().unwrap();
+    assert!(speed < walkgen::daemon::SETTLED_SPEED_M_S, "{s}");
     // 0.3 m/s for 5 s, with the start and the stop (the offline run of the same command
     // walks 1.45 m).
     let x = s["final"]["com_m"][0].as_f64().unwrap();
@@ -170,6 +173,7 @@ fn sigterm_while_walking_stops_in_double_support_then_exits_0() {
     let mut live = Live::new("term");
     let ipc = Ipc::join(&live.settings, "e2e").unwrap();
     let refs = ipc.reference_receiver().unwrap();
+    let states = ipc.state_receiver().unwrap();
     let daemon = live.start(&["daemon", "--report", &live.path("daemon.json")], "daemon");
     let robot = live.start(
         &["fake-robot", "--report", &live.path("robot.json")],
@@ -190,16 +194,58 @@ fn sigterm_while_walking_stops_in_double_support_then_exits_0() {
     assert_eq!(last.phase, msg::phase::STANDING, "{last:?}");
     assert!(last.flags & msg::REFERENCE_STOPPING != 0);
     assert!(last.step_index > r.step_index, "no stopping steps");
-    let status = wait_for(&mut live.children[daemon], Duration::from_secs(20));
+    // It exits once the CoM has settled, not at the first standing reference (where it still
+    // moved 54-59 mm/s sideways): the last reference and the last state before the exit are
+    // at rest.
+    let speed = |v: [f64; 3]| v[0].hypot(v[1]);
+    let (mut final_ref, mut final_state) = (last, None);
+    let start = Instant::now();
+    let status = loop {
+        refs.wait(Duration::from_millis(20));
+        refs.drain(|r| final_ref = *r).unwrap();
+        states.drain(|s| final_state = Some(*s)).unwrap();
+        if let Some(status) = live.children[daemon].try_wait().unwrap() {
+            break status;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "the daemon did not exit"
+        );
+    };
     assert!(status.success(), "{status}\n{}", live.log("daemon"));
+    assert_eq!(final_ref.phase, msg::phase::STANDING, "{final_ref:?}");
+    assert!(
+        speed(final_ref.com_velocity_m_s) < 0.005,
+        "exited with the planned CoM at {:?} m/s",
+        final_ref.com_velocity_m_s
+    );
+    assert!(
+        speed(last.com_velocity_m_s) > speed(final_ref.com_velocity_m_s),
+        "{last:?}"
+    );
+    let final_state = final_state.expect("no CoM state");
+    // The published velocity is the estimator's, filtered and noisy (1 mm/s).
+    assert!(
+        speed(final_state.velocity_m_s) < 0.01,
+        "exited with the measured CoM at {:?} m/s",
+        final_state.velocity_m_s
+    );
     let daemon_report = live.report("daemon.json");
     assert_eq!(daemon_report["exit"], "stopped");
     assert_eq!(daemon_report["cop_corrections"], 0, "{daemon_report}");
+    // The teleop's commands queued while the daemon started are dropped, not counted stale.
+    assert_eq!(daemon_report["commands"]["stale"], 0, "{daemon_report}");
     assert!(live.terminate(teleop, Duration::from_secs(10)).success());
     assert!(live.terminate(robot, Duration::from_secs(10)).success());
     let report = live.report("robot.json");
     assert_eq!(report["fallen"], false, "{report}");
     assert_eq!(report["violations"], 0, "{report}");
+    // Their stderr went to files: plain text, no colour escapes.
+    for log in ["daemon", "robot"] {
+        let text = live.log(log);
+        assert!(!text.is_empty(), "{log}.log is empty");
+        assert!(!text.contains('\x1b'), "ANSI escapes in {log}.log:\n{text}");
+    }
 }
 
 #[test]
@@ -216,7 +262,7 @@ fn the_keyboard_teleop_publishes_what_is_typed() {
     let mut child = Command::new("script")
         .args(["-qfc", &teleop, "/dev/null"])
         .stdin(Stdio::piped())
-        .stdout(Stdio::null())
+        .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
         .expect("script(1) from util-linux");
@@ -238,6 +284,11 @@ fn the_keyboard_teleop_publishes_what_is_typed() {
     type_and_collect(b"x", &mut seen);
     let status = wait_for(&mut child, Duration::from_secs(10));
     assert!(status.success(), "{status}");
+    // Its live line (the terminal's output, a few kB) says that no daemon answers: none runs.
+    let mut screen = String::new();
+    std::io::Read::read_to_string(&mut child.stdout.take().unwrap(), &mut screen).unwrap();
+    assert!(screen.contains("sent vx +0.10 m/s"), "{screen}");
+    assert!(screen.contains("no daemon answers"), "{screen}");
     let has = |vx: f64, wz: f64| {
         seen.iter()
             .any(|c| (c.vx_m_s - vx).abs() < 1e-9 && (c.wz_rad_s - wz).abs() < 1e-9)
@@ -247,4 +298,51 @@ fn the_keyboard_teleop_publishes_what_is_typed() {
     let last = seen.last().expect("no command");
     assert_eq!((last.vx_m_s, last.vy_m_s, last.wz_rad_s), (0.0, 0.0, 0.0));
     assert!(seen.windows(2).all(|w| w[1].seq > w[0].seq));
+}
+
+#[test]
+fn a_timed_teleop_ends_with_a_zero_command_not_a_command_timeout() {
+    let mut live = Live::new("tele");
+    let ipc = Ipc::join(&live.settings, "e2e").unwrap();
+    let refs = ipc.reference_receiver().unwrap();
+    let status = ipc.status_receiver().unwrap();
+    let daemon = live.start(&["daemon"], "daemon");
+    let robot = live.start(&["fake-robot"], "robot");
+    let teleop = live.start(&["teleop", "--vx", "0.2", "--duration-s", "3"], "teleop");
+    let r = watch_references(&refs, Duration::from_secs(30), |r| r.step_index >= 2)
+        .expect("no reference");
+    assert!(r.step_index >= 2, "not walking: {r:?}");
+    let exit = wait_for(&mut live.children[teleop], Duration::from_secs(20));
+    assert!(exit.success(), "{exit}\n{}", live.log("teleop"));
+    // The robot stops on the teleop's zero command, then stands past the command timeout
+    // (500 ms) without the timeout firing: the teleop said stop, it did not go silent.
+    let (mut flagged, mut last) = (0, None);
+    let mut standing_since = None;
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(20) {
+        refs.wait(Duration::from_millis(20));
+        refs.drain(|r| flagged += (r.flags & msg::REFERENCE_COMMAND_TIMEOUT != 0) as u32)
+            .unwrap();
+        status.drain(|s| last = Some(*s)).unwrap();
+        let standing = last.is_some_and(|s| s.mode == msg::mode::STANDING);
+        match (standing, standing_since) {
+            (true, None) => standing_since = Some(Instant::now()),
+            (false, _) => standing_since = None,
+            _ => {}
+        }
+        if standing_since.is_some_and(|t| t.elapsed() > Duration::from_millis(1500)) {
+            break;
+        }
+    }
+    let last = last.expect("no status");
+    assert_eq!(last.mode, msg::mode::STANDING, "{last:?}");
+    assert_eq!(last.command_timeouts, 0, "{last:?}");
+    assert_ne!(
+        last.last_error,
+        msg::error_code::COMMAND_TIMEOUT,
+        "{last:?}"
+    );
+    assert_eq!(flagged, 0, "references flagged REFERENCE_COMMAND_TIMEOUT");
+    assert!(live.terminate(daemon, Duration::from_secs(20)).success());
+    assert!(live.terminate(robot, Duration::from_secs(10)).success());
 }
