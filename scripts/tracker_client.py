@@ -52,7 +52,7 @@ FEET = {0: "BOTH", 1: "LEFT", 2: "RIGHT"}
 MODES = {0: "STANDING", 1: "WALKING", 2: "STOPPING", 3: "PLAN_STALE", 4: "FAULT"}
 # DaemonStatus.fault_reason values.
 FAULT_REASONS = {0: "NONE", 1: "CAPTURE_POINT_UNREACHABLE", 2: "REPLANS_FAILING",
-                 3: "STATE_DIVERGED"}
+                 3: "STATE_DIVERGED", 4: "ROBOT_FALLEN"}
 RT_STEPS = ("SCHED_FIFO", "mlockall", "CPU affinity", "timer slack")
 RT_CODES = {0: "skipped", 1: "applied", 2: "refused", 3: "?"}
 

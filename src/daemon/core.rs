@@ -370,8 +370,17 @@ impl DaemonCore {
                 (carried.x[0] - model.x[0]).hypot(carried.y[0] - model.y[0])
             }
         });
+        // A robot that says it fell is lost whatever the feedback mode: the walk stops.
+        if s.flags & msg::COM_STATE_FALLEN != 0
+            && self.fault.is_none()
+            && matches!(verdict, StateVerdict::Accepted | StateVerdict::Reacquired)
+        {
+            self.enter_fault(fault_reason::ROBOT_FALLEN);
+        }
         match verdict {
-            StateVerdict::NonFinite => self.last_error = error_code::STATE_REJECTED,
+            StateVerdict::NonFinite | StateVerdict::Invalid => {
+                self.last_error = error_code::STATE_REJECTED
+            }
             StateVerdict::Stale => self.last_error = error_code::STATE_STALE,
             StateVerdict::Jump => self.last_error = error_code::STATE_JUMP,
             StateVerdict::Accepted | StateVerdict::Reacquired => {}
@@ -639,7 +648,9 @@ impl DaemonCore {
         let f = &self.frozen;
         let pose = |r: &msg::FootReference| Pose2::new(r.position_m[0], r.position_m[1], r.yaw_rad);
         let feet = [pose(&f.left_foot), pose(&f.right_foot)];
-        let measured = self.states.fresh(stamp_ns).map(|s| LipmState {
+        // A robot that still says it has fallen is not standing, wherever its CoM is.
+        let up = |s: &msg::ComState| s.flags & msg::COM_STATE_FALLEN == 0;
+        let measured = self.states.fresh(stamp_ns).filter(up).map(|s| LipmState {
             x: [s.position_m[0], s.velocity_m_s[0], s.acceleration_m_s2[0]].into(),
             y: [s.position_m[1], s.velocity_m_s[1], s.acceleration_m_s2[1]].into(),
         });

@@ -2,7 +2,8 @@
 //! allocation-free; the caller passes the time and the model's prediction.
 //!
 //! Policy for every received `walkgen::ComState`, in order:
-//! 1. a non-finite field: rejected, counted;
+//! 1. a non-finite field, or the `COM_STATE_VALID` flag clear (the estimator says it has no
+//!    estimate): rejected, counted (one count per state, whatever else is wrong with it);
 //! 2. a stamp more than `state_stale_ms` before or after the tick: rejected as stale, counted
 //!    (an old sample, or a clock that is not this machine's `CLOCK_MONOTONIC`);
 //! 3. a position, carried to the tick, farther than `state_max_jump_m` from the model's
@@ -33,6 +34,8 @@ pub enum StateVerdict {
     Reacquired,
     /// Rejected: a field is NaN or infinite.
     NonFinite,
+    /// Rejected: the estimator's `COM_STATE_VALID` flag is clear.
+    Invalid,
     /// Rejected: stamped too far from the tick.
     Stale,
     /// Rejected: too far from the model's prediction.
@@ -55,7 +58,7 @@ pub struct StateLimits {
 /// Counters of [`StateInput`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub struct StateCounters {
-    /// Non-finite states rejected.
+    /// States rejected as non-finite or not valid.
     pub rejected: u64,
     /// States rejected as jumps.
     pub jumped: u64,
@@ -166,6 +169,10 @@ impl StateInput {
         if !finite(s) {
             self.counters.rejected += 1;
             return StateVerdict::NonFinite;
+        }
+        if s.flags & msg::COM_STATE_VALID == 0 {
+            self.counters.rejected += 1;
+            return StateVerdict::Invalid;
         }
         if now_ns.abs_diff(s.stamp_ns) > self.limits.stale_ns {
             self.counters.stale += 1;

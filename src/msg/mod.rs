@@ -368,6 +368,9 @@ pub mod fault_reason {
     /// farther than 2 m from the feet, or an absurd velocity or acceleration): the state
     /// or the plan diverged.
     pub const STATE_DIVERGED: u32 = 3;
+    /// A CoM state accepted from the robot had `COM_STATE_FALLEN` set: its own fall detector
+    /// fired (with either feedback mode).
+    pub const ROBOT_FALLEN: u32 = 4;
 }
 
 /// [`DaemonStatus::last_error`] values.
@@ -384,7 +387,7 @@ pub mod error_code {
     pub const QP_SOLVER_FAILURE: u32 = 4;
     /// A received velocity command had a non-finite field.
     pub const COMMAND_REJECTED: u32 = 5;
-    /// A received CoM state had a non-finite field.
+    /// A received CoM state had a non-finite field or lacked `COM_STATE_VALID`.
     pub const STATE_REJECTED: u32 = 6;
     /// A received velocity command was out of the robot's limits and clamped.
     pub const COMMAND_CLAMPED: u32 = 7;

@@ -6,7 +6,7 @@
 //! it at once.
 
 use walkgen::controller::{self, LipmState, initial_configuration};
-use walkgen::daemon::{CoreSettings, DaemonCore, TickInputs};
+use walkgen::daemon::{CoreSettings, DaemonCore, Feedback, TickInputs};
 use walkgen::fake_robot::{FakeRobot, FakeRobotSettings, TrackedReference};
 use walkgen::geometry::Vec2;
 use walkgen::msg::{self, WalkingReference, error_code, fault_reason, mode};
@@ -44,12 +44,24 @@ struct Loop {
     /// The farthest the CoM got from a foot, m.
     worst_reach_m: f64,
     modes: Vec<u32>,
+    /// The `COM_STATE_*` flags of the states the robot publishes.
+    state_flags: u32,
 }
 
 impl Loop {
     fn new() -> Self {
+        Self::with_feedback(Feedback::Measured)
+    }
+
+    fn with_feedback(feedback: Feedback) -> Self {
         let robot = robot();
-        let core = DaemonCore::new(&robot, CoreSettings::defaults(&robot));
+        let core = DaemonCore::new(
+            &robot,
+            CoreSettings {
+                feedback,
+                ..CoreSettings::defaults(&robot)
+            },
+        );
         let (com0, _, _) = initial_configuration(&robot);
         let body = FakeRobot::new(&robot, FakeRobotSettings::default(), com0);
         let state = msg::ComState::new(1, 0, msg::COM_STATE_VALID, &com0, robot.com_height_m);
@@ -66,6 +78,7 @@ impl Loop {
             worst_step: (0.0, 0),
             worst_reach_m: 0.0,
             modes: Vec::new(),
+            state_flags: msg::COM_STATE_VALID,
         }
     }
 
@@ -87,7 +100,7 @@ impl Loop {
             self.state = msg::ComState::new(
                 self.seq,
                 stamp,
-                msg::COM_STATE_VALID,
+                self.state_flags,
                 &s,
                 self.robot.com_height_m,
             );
@@ -105,7 +118,7 @@ impl Loop {
         self.state = msg::ComState::new(
             self.seq,
             stamp + TICK_NS,
-            msg::COM_STATE_VALID,
+            self.state_flags,
             &estimate.com,
             self.robot.com_height_m,
         );
@@ -327,5 +340,56 @@ fn the_reset_command_leaves_the_fault() {
     assert_eq!(l.core.mode(), mode::WALKING);
     // A reset outside the fault is ignored.
     l.step(Some((0.2, msg::COMMAND_RESET_FAULT)), None);
+    assert_eq!(l.core.mode(), mode::WALKING);
+}
+
+#[test]
+fn a_robot_that_says_it_fell_stops_the_walk_in_either_feedback_mode() {
+    for feedback in [Feedback::Measured, Feedback::Model] {
+        let mut l = Loop::with_feedback(feedback);
+        l.walk_to_mid_single_support(0.2, 2.0);
+        assert_eq!(l.core.mode(), mode::WALKING, "{feedback:?}");
+        // The robot's own fall detector fires: its next state carries FALLEN.
+        l.state_flags = msg::COM_STATE_VALID | msg::COM_STATE_FALLEN;
+        l.step(Some((0.2, 0)), None);
+        let r = l.step(Some((0.2, 0)), None);
+        assert_eq!(l.core.mode(), mode::FAULT, "{feedback:?}");
+        assert_eq!(l.core.fault_reason(), fault_reason::ROBOT_FALLEN);
+        assert_ne!(r.flags & msg::REFERENCE_FAULT, 0);
+        // Standing still while it still says FALLEN is no recovery.
+        let com = l.reset_plant_standing(&r);
+        for _ in 0..40 {
+            l.step(Some((0.0, 0)), Some(com));
+        }
+        assert_eq!(l.core.mode(), mode::FAULT, "{feedback:?}");
+        assert_eq!(l.core.counters().guard_faults, 1);
+        // Up again (the flag clear), standing: the fault ends and the robot walks.
+        l.state_flags = msg::COM_STATE_VALID;
+        for _ in 0..40 {
+            l.step(Some((0.0, 0)), Some(com));
+        }
+        assert_ne!(l.core.mode(), mode::FAULT, "{feedback:?}");
+    }
+}
+
+#[test]
+fn a_state_without_the_valid_flag_is_rejected_and_counted() {
+    let mut l = Loop::new();
+    l.walk_to_mid_single_support(0.2, 2.0);
+    let before = l.core.counters().states.rejected;
+    l.state_flags = 0;
+    l.step(Some((0.2, 0)), None);
+    let valid_seq = l.state.seq - 1;
+    for i in 0..10 {
+        // The last valid state is used while it is fresh (20 ms), then the plan's own.
+        let r = l.step(Some((0.2, 0)), None);
+        assert!(
+            r.state_seq == 0 || (r.state_seq <= valid_seq && i < 4),
+            "tick {i}: a reference from state {} (last valid {valid_seq})",
+            r.state_seq
+        );
+    }
+    assert_eq!(l.core.counters().states.rejected - before, 10);
+    assert_eq!(l.core.last_error(), msg::error_code::STATE_REJECTED);
     assert_eq!(l.core.mode(), mode::WALKING);
 }

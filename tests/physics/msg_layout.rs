@@ -237,6 +237,10 @@ fn actual_constants() -> BTreeMap<&'static str, u64> {
             "fault_reason::STATE_DIVERGED",
             msg::fault_reason::STATE_DIVERGED as u64,
         ),
+        (
+            "fault_reason::ROBOT_FALLEN",
+            msg::fault_reason::ROBOT_FALLEN as u64,
+        ),
         ("error_code::NONE", msg::error_code::NONE as u64),
         (
             "error_code::QP_INFEASIBLE",
