@@ -316,7 +316,7 @@ pub struct DaemonStatus {
     pub commands_ignored: u64,
     /// Times `daemon.command_timeout_ms` passed without a valid command.
     pub command_timeouts: u64,
-    /// CoM states rejected: a non-finite field.
+    /// CoM states rejected: a non-finite field, or `COM_STATE_VALID` clear.
     pub states_rejected: u64,
     /// CoM states rejected: farther than `daemon.state_max_jump_m` from the model's prediction.
     pub states_jumped: u64,
