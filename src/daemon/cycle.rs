@@ -20,16 +20,18 @@ pub struct DaemonPorts {
     states: Receiver<msg::ComState>,
     references: Sender<WalkingReference>,
     status: Sender<DaemonStatus>,
+    robot: Sender<msg::RobotDescription>,
 }
 
 impl DaemonPorts {
-    /// Opens the four topics of the daemon.
+    /// Opens the five topics of the daemon.
     pub fn open(ipc: &Ipc) -> Result<Self, IpcError> {
         Ok(Self {
             commands: ipc.command_receiver()?,
             states: ipc.state_receiver()?,
             references: ipc.reference_sender()?,
             status: ipc.status_sender()?,
+            robot: ipc.robot_sender()?,
         })
     }
 
@@ -105,6 +107,8 @@ pub struct EdgeCounters {
     pub published: u64,
     /// Status messages published.
     pub status_published: u64,
+    /// Robot descriptions published (one with each status once it is set).
+    pub descriptions_published: u64,
 }
 
 /// The tick body and its state.
@@ -120,6 +124,8 @@ pub struct DaemonCycle {
     timing: RunTiming,
     counters: EdgeCounters,
     status_seq: u64,
+    /// Published with each status once set.
+    description: Option<msg::RobotDescription>,
     next_status_tick: u64,
     last_error: Option<QpError>,
 }
@@ -153,6 +159,7 @@ impl DaemonCycle {
             timing: RunTiming::default(),
             counters: EdgeCounters::default(),
             status_seq: 0,
+            description: None,
             next_status_tick: 0,
             last_error: None,
         }
@@ -288,12 +295,26 @@ impl DaemonCycle {
         }
     }
 
+    /// Publishes `description` (its `seq` and `stamp_ns` set here) with every status from
+    /// now on, on the `robot` topic.
+    pub fn set_robot_description(&mut self, description: msg::RobotDescription) {
+        self.description = Some(description);
+    }
+
     fn publish_status(&mut self, stamp_ns: u64) {
         self.status_seq += 1;
         self.counters.status_published += 1;
         let status = self.status(stamp_ns);
         if self.ports.status.send(&status).is_err() {
             self.counters.ipc_errors += 1;
+        }
+        if let Some(d) = &mut self.description {
+            d.seq = self.status_seq;
+            d.stamp_ns = stamp_ns;
+            self.counters.descriptions_published += 1;
+            if self.ports.robot.send(d).is_err() {
+                self.counters.ipc_errors += 1;
+            }
         }
     }
 }

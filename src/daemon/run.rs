@@ -125,6 +125,7 @@ pub fn run(
         tracing::warn!("real-time setup: {warning}");
     }
     cycle.set_rt_setup_bits(outcome.to_bits());
+    cycle.set_robot_description(crate::msg::RobotDescription::of(&robot));
     tracing::info!(
         robot = %config.robot.display(),
         domain = %config.ipc.domain,

@@ -21,7 +21,9 @@ use std::path::PathBuf;
 use iceoryx2::prelude::*;
 use serde::Deserialize;
 
-use crate::msg::{ComState, DaemonStatus, Push, VelocityCommand, WalkingReference};
+use crate::msg::{
+    ComState, DaemonStatus, Push, RobotDescription, VelocityCommand, WalkingReference,
+};
 
 /// Where walkgen's services live.
 #[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
@@ -60,6 +62,8 @@ pub enum Topic {
     Status,
     /// `push`: [`Push`], scripted disturbances for `walkgen fake-robot`.
     Push,
+    /// `robot`: [`RobotDescription`], daemon → anyone, with every status.
+    Robot,
 }
 
 /// Capacities of a topic's publish-subscribe service. Every process uses the same numbers, so
@@ -85,6 +89,7 @@ impl Topic {
             Topic::Reference => "reference",
             Topic::Status => "status",
             Topic::Push => "push",
+            Topic::Robot => "robot",
         }
     }
 
@@ -110,7 +115,7 @@ impl Topic {
                 publishers: 2,
                 subscribers: 4,
             },
-            Topic::Reference | Topic::Status => TopicCapacity {
+            Topic::Reference | Topic::Status | Topic::Robot => TopicCapacity {
                 history: 1,
                 buffer: 4,
                 publishers: 2,
@@ -180,6 +185,16 @@ impl Ipc {
         T: std::fmt::Debug + ZeroCopySend + Copy + 'static,
     {
         ports::open_receiver(&self.node, &self.service_name(topic), topic)
+    }
+
+    /// Robot description sender.
+    pub fn robot_sender(&self) -> Result<Sender<RobotDescription>, IpcError> {
+        self.sender(Topic::Robot)
+    }
+
+    /// Robot description receiver.
+    pub fn robot_receiver(&self) -> Result<Receiver<RobotDescription>, IpcError> {
+        self.receiver(Topic::Robot)
     }
 
     /// Command sender.

@@ -9,7 +9,7 @@ use crate::robot::Foot;
 
 use super::{
     ComState, FootReference, MAX_PLANNED_FOOTSTEPS, MESSAGE_VERSION, PlannedFootstep,
-    VelocityCommand, WalkingReference, foot, phase,
+    RobotDescription, VelocityCommand, WalkingReference, foot, phase,
 };
 
 /// The wire value of a foot.
@@ -90,6 +90,38 @@ fn foot_reference(f: &FootState) -> FootReference {
         yaw_rad: f.pose.yaw_rad,
         velocity_m_s: [f.velocity_m_s.x, f.velocity_m_s.y, 0.0],
         reserved: 0.0,
+    }
+}
+
+impl RobotDescription {
+    /// The description of `robot`, with `seq` and `stamp_ns` 0 (set when published).
+    pub fn of(robot: &crate::robot::Robot) -> Self {
+        let l = &robot.command_limits;
+        let t = &robot.timing;
+        Self {
+            version: MESSAGE_VERSION,
+            flags: 0,
+            seq: 0,
+            stamp_ns: 0,
+            gravity_m_s2: crate::model::GRAVITY_M_S2,
+            com_height_m: robot.com_height_m,
+            control_period_s: t.control_period_s,
+            sample_period_s: t.sample_period_s,
+            single_support_s: t.single_support_s,
+            double_support_s: t.double_support_s,
+            sole_length_m: robot.sole.length_m,
+            sole_width_m: robot.sole.width_m,
+            sole_center_m: [robot.sole.center_offset_m.x, robot.sole.center_offset_m.y],
+            cop_margin_m: robot.cop_margin_m,
+            max_feet_angle_rad: robot.max_feet_angle_rad,
+            max_feet_opening_rad: robot.max_feet_opening_rad,
+            max_forward_m_s: l.max_forward_m_s,
+            max_backward_m_s: l.max_backward_m_s,
+            max_lateral_m_s: l.max_lateral_m_s,
+            max_yaw_rate_rad_s: l.max_yaw_rate_rad_s,
+            linear_acceleration_m_s2: l.linear_acceleration_m_s2,
+            yaw_acceleration_rad_s2: l.yaw_acceleration_rad_s2,
+        }
     }
 }
 

@@ -241,6 +241,61 @@ pub struct Push {
 }
 const _: () = assert!(core::mem::size_of::<Push>() == 40);
 
+/// What a tracker needs to know of the robot the daemon plans for (topic `robot`), from its
+/// robot file and URDF: the LIPM constants, the gait timing, the soles and the command limits.
+/// Published by the daemon with every status (10 Hz), so a late subscriber has it at once.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("walkgen::RobotDescription")]
+#[repr(C)]
+pub struct RobotDescription {
+    /// [`MESSAGE_VERSION`].
+    pub version: u32,
+    /// Reserved, 0.
+    pub flags: u32,
+    /// Sequence number, from 1.
+    pub seq: u64,
+    /// When it was published, ns of `CLOCK_MONOTONIC`.
+    pub stamp_ns: u64,
+    /// The gravity of the LIPM, `cop = com - (h / g) com_acc`, m/s^2.
+    pub gravity_m_s2: f64,
+    /// The LIPM's CoM height `h`, m.
+    pub com_height_m: f64,
+    /// Control period (one reference per period), s.
+    pub control_period_s: f64,
+    /// MPC sampling period, s.
+    pub sample_period_s: f64,
+    /// Single support of a step, s.
+    pub single_support_s: f64,
+    /// Double support between two steps, s.
+    pub double_support_s: f64,
+    /// Sole rectangle length (along the foot's x), m.
+    pub sole_length_m: f64,
+    /// Sole rectangle width, m.
+    pub sole_width_m: f64,
+    /// Centre of the sole rectangle in the left foot's frame (the ankle's ground projection),
+    /// m; the right foot's is mirrored (y negated).
+    pub sole_center_m: [f64; 2],
+    /// How far inside the sole the planned CoP stays, m.
+    pub cop_margin_m: f64,
+    /// Largest yaw between the feet with the toes together, rad.
+    pub max_feet_angle_rad: f64,
+    /// Largest yaw between the feet with the toes apart, rad.
+    pub max_feet_opening_rad: f64,
+    /// Command limits: largest forward speed, m/s.
+    pub max_forward_m_s: f64,
+    /// Largest backward speed (positive), m/s.
+    pub max_backward_m_s: f64,
+    /// Largest lateral speed either side, m/s.
+    pub max_lateral_m_s: f64,
+    /// Largest yaw rate either way, rad/s.
+    pub max_yaw_rate_rad_s: f64,
+    /// Largest change of the commanded linear speed, m/s^2.
+    pub linear_acceleration_m_s2: f64,
+    /// Largest change of the commanded yaw rate, rad/s^2.
+    pub yaw_acceleration_rad_s2: f64,
+}
+const _: () = assert!(core::mem::size_of::<RobotDescription>() == 176);
+
 /// [`DaemonStatus::mode`] values.
 pub mod mode {
     /// Standing in double support, no command.

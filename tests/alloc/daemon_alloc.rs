@@ -57,6 +57,8 @@ fn a_daemon_tick_allocates_nothing() {
         DaemonPorts::open(&ipc).unwrap(),
         20,
     );
+    // The description goes out with every status, as in the daemon.
+    cycle.set_robot_description(walkgen::msg::RobotDescription::of(&robot));
     let period_ns = 5_000_000;
     let t0 = 1_000_000_000;
     let mut schedule = PeriodicSchedule::new(NonZeroU64::new(period_ns).unwrap(), t0);
@@ -112,7 +114,9 @@ fn a_daemon_tick_allocates_nothing() {
         if k >= 10 {
             total += allocations;
             samples += after.published - before.published + after.status_published
-                - before.status_published;
+                - before.status_published
+                + after.descriptions_published
+                - before.descriptions_published;
         }
     }
     assert_eq!(

@@ -9,8 +9,8 @@ use std::mem::{align_of, offset_of, size_of};
 
 use iceoryx2::prelude::ZeroCopySend;
 use walkgen::msg::{
-    self, ComState, DaemonStatus, FootReference, PlannedFootstep, Push, VelocityCommand,
-    WalkingReference, WindowStats,
+    self, ComState, DaemonStatus, FootReference, PlannedFootstep, Push, RobotDescription,
+    VelocityCommand, WalkingReference, WindowStats,
 };
 
 /// One documented field.
@@ -141,6 +141,33 @@ fn actual_layouts() -> BTreeMap<&'static str, Actual> {
                 seq,
                 stamp_ns,
                 delta_velocity_m_s
+            }),
+        ),
+        (
+            "RobotDescription",
+            actual!(RobotDescription {
+                version,
+                flags,
+                seq,
+                stamp_ns,
+                gravity_m_s2,
+                com_height_m,
+                control_period_s,
+                sample_period_s,
+                single_support_s,
+                double_support_s,
+                sole_length_m,
+                sole_width_m,
+                sole_center_m,
+                cop_margin_m,
+                max_feet_angle_rad,
+                max_feet_opening_rad,
+                max_forward_m_s,
+                max_backward_m_s,
+                max_lateral_m_s,
+                max_yaw_rate_rad_s,
+                linear_acceleration_m_s2,
+                yaw_acceleration_rad_s2
             }),
         ),
         (

@@ -346,3 +346,38 @@ fn a_timed_teleop_ends_with_a_zero_command_not_a_command_timeout() {
     assert!(live.terminate(daemon, Duration::from_secs(20)).success());
     assert!(live.terminate(robot, Duration::from_secs(10)).success());
 }
+
+#[test]
+fn a_late_subscriber_gets_the_robot_description() {
+    // A tracker that starts after the daemon learns the robot's facts from `robot` within a
+    // status period: the LIPM constants, the soles and the command limits of the robot file.
+    let mut live = Live::new("robotdesc");
+    live.use_config("[daemon]\nfeedback = \"model\"\n");
+    let daemon = live.start(&["daemon"], "daemon");
+    std::thread::sleep(Duration::from_millis(500));
+    let ipc = Ipc::join(&live.settings, "late-tracker").unwrap();
+    let rx = ipc.robot_receiver().unwrap();
+    let start = Instant::now();
+    let mut got = None;
+    while got.is_none() && start.elapsed() < Duration::from_secs(5) {
+        rx.wait(Duration::from_millis(50));
+        rx.drain(|d| got = Some(*d)).unwrap();
+    }
+    let d = got.unwrap_or_else(|| panic!("no robot description\n{}", live.log("daemon")));
+    let robot = walkgen::robot::Robot::load(&repo().join("robots/hrp2.toml")).unwrap();
+    assert_eq!(
+        d,
+        msg::RobotDescription {
+            seq: d.seq,
+            stamp_ns: d.stamp_ns,
+            ..msg::RobotDescription::of(&robot)
+        }
+    );
+    assert_eq!(
+        (d.version, d.gravity_m_s2, d.com_height_m),
+        (msg::MESSAGE_VERSION, 9.81, 0.814)
+    );
+    assert!(d.seq >= 1 && d.stamp_ns > 0);
+    assert_eq!((d.sole_length_m, d.sole_width_m), (0.2172, 0.138));
+    assert!(live.terminate(daemon, Duration::from_secs(10)).success());
+}
