@@ -4,7 +4,8 @@
 Subscribes to `<service-prefix>/reference` (a `walkgen::WalkingReference` every 5 ms tick) and
 prints each reference, as one JSON object per line (`--json`) or as a human-readable line.
 It sleeps on the topic's event service (the daemon notifies after each sample) and drains the
-subscriber when woken. With `--status` it also prints the daemon's `walkgen::DaemonStatus`.
+subscriber when woken. With `--status` it also prints the daemon's `walkgen::DaemonStatus`,
+with `--robot` the `walkgen::RobotDescription` of topic `robot` once.
 
 The message contract (fields, offsets, units, service settings) is docs/messages.md; the
 ctypes structures below mirror it byte for byte.
@@ -60,6 +61,7 @@ RT_CODES = {0: "skipped", 1: "applied", 2: "refused", 3: "?"}
 # settings as the Rust side, so whichever process creates a service the others can open it.
 REFERENCE_CAPACITY = dict(history=1, buffer=4, publishers=2, subscribers=8)
 STATUS_CAPACITY = dict(history=1, buffer=4, publishers=2, subscribers=8)
+ROBOT_CAPACITY = dict(history=1, buffer=4, publishers=2, subscribers=8)
 MAX_NODES = 16
 
 
@@ -169,6 +171,45 @@ class DaemonStatus(ctypes.Structure):
         return "walkgen::DaemonStatus"
 
 
+class RobotDescription(ctypes.Structure):
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("flags", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("stamp_ns", ctypes.c_uint64),
+        ("gravity_m_s2", ctypes.c_double),
+        ("com_height_m", ctypes.c_double),
+        ("control_period_s", ctypes.c_double),
+        ("sample_period_s", ctypes.c_double),
+        ("single_support_s", ctypes.c_double),
+        ("double_support_s", ctypes.c_double),
+        ("sole_length_m", ctypes.c_double),
+        ("sole_width_m", ctypes.c_double),
+        ("sole_center_m", ctypes.c_double * 2),
+        ("cop_margin_m", ctypes.c_double),
+        ("max_feet_angle_rad", ctypes.c_double),
+        ("max_feet_opening_rad", ctypes.c_double),
+        ("max_forward_m_s", ctypes.c_double),
+        ("max_backward_m_s", ctypes.c_double),
+        ("max_lateral_m_s", ctypes.c_double),
+        ("max_yaw_rate_rad_s", ctypes.c_double),
+        ("linear_acceleration_m_s2", ctypes.c_double),
+        ("yaw_acceleration_rad_s2", ctypes.c_double),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "walkgen::RobotDescription"
+
+
+def robot_dict(d: RobotDescription) -> dict:
+    out = {"type": "robot"}
+    for name, _ in RobotDescription._fields_:
+        value = getattr(d, name)
+        out[name] = list(value) if name == "sole_center_m" else value
+    return out
+
+
 # The sizes and offsets of docs/messages.md (checked there against the Rust structs).
 assert ctypes.sizeof(FootReference) == 64 and ctypes.alignment(FootReference) == 8
 assert ctypes.sizeof(PlannedFootstep) == 40 and ctypes.alignment(PlannedFootstep) == 8
@@ -179,6 +220,8 @@ assert ctypes.sizeof(WindowStats) == 24
 assert ctypes.sizeof(DaemonStatus) == 264 and ctypes.alignment(DaemonStatus) == 8
 assert DaemonStatus.guard_faults.offset == 248
 assert DaemonStatus.rt_setup.offset == 208 and DaemonStatus.command.offset == 224
+assert ctypes.sizeof(RobotDescription) == 176 and ctypes.alignment(RobotDescription) == 8
+assert RobotDescription.sole_center_m.offset == 88
 
 
 class VersionError(Exception):
@@ -376,6 +419,9 @@ def main(argv=None) -> int:
                    help="one JSON object per reference per line")
     p.add_argument("--status", action="store_true",
                    help="also print the daemon status (JSON objects with \"type\": \"status\")")
+    p.add_argument("--robot", action="store_true",
+                   help="also print the robot description of topic `robot` once, when it "
+                        "arrives (a JSON object with \"type\": \"robot\")")
     args = p.parse_args(argv)
 
     stop = []
@@ -402,6 +448,10 @@ def main(argv=None) -> int:
     if args.status:
         status = Topic(node, f"{args.service_prefix}/status", DaemonStatus, STATUS_CAPACITY)
 
+    robot = None
+    if args.robot:
+        robot = Topic(node, f"{args.service_prefix}/robot", RobotDescription, ROBOT_CAPACITY)
+
     received = 0
     last_ref = time.monotonic()
     out = sys.stdout
@@ -426,6 +476,12 @@ def main(argv=None) -> int:
                 if args.count and received >= args.count:
                     out.flush()
                     return 0
+            if robot is not None:
+                for d in robot.drain():
+                    check_version("walkgen::RobotDescription", d)
+                    out.write(json.dumps(robot_dict(d)) + "\n")
+                    robot = None
+                    break
             if status is not None:
                 for s in status.drain():
                     check_version("walkgen::DaemonStatus", s)

@@ -147,6 +147,8 @@ struct Seen {
     last_seq: u64,
     first_tick: u64,
     last_tick: u64,
+    /// The robot description came.
+    robot: bool,
 }
 
 fn f64_at(v: &Value, key: &str, i: usize) -> f64 {
@@ -298,7 +300,14 @@ fn the_python_tracker_client_decodes_the_daemons_references() {
     let mut client = Command::new("python3");
     client
         .arg(repo().join("scripts/tracker_client.py"))
-        .args(["--json", "--count", &COUNT.to_string(), "--timeout-s", "20"])
+        .args([
+            "--json",
+            "--robot",
+            "--count",
+            &COUNT.to_string(),
+            "--timeout-s",
+            "20",
+        ])
         .arg("--domain")
         .arg(&domain.name)
         .arg("--ipc-root")
@@ -343,6 +352,14 @@ fn the_python_tracker_client_decodes_the_daemons_references() {
             Ok(v) => v,
             Err(e) => break Err(format!("not a JSON line ({e}): {line:?}")),
         };
+        if value["type"] == "robot" {
+            // The robot file's facts, once.
+            if seen.robot || value["com_height_m"] != 0.814 || value["sole_width_m"] != 0.138 {
+                break Err(format!("unexpected robot description: {line}"));
+            }
+            seen.robot = true;
+            continue;
+        }
         if value["type"] != "reference" {
             break Err(format!("not a reference: {line}"));
         }
@@ -379,6 +396,9 @@ fn the_python_tracker_client_decodes_the_daemons_references() {
         }
         if seen.references != COUNT {
             return Err(format!("{} references, expected {COUNT}", seen.references));
+        }
+        if !seen.robot {
+            return Err("no robot description".into());
         }
         if seen.standing == 0 {
             return Err("no standing reference before the command".into());
