@@ -55,6 +55,29 @@ pub struct SimResult {
     pub weights: CostWeights,
 }
 
+impl SimResult {
+    /// The result of a run of `ticks` ticks before its first tick: the two initial feet as
+    /// its first footsteps, nothing else recorded yet.
+    pub(super) fn starting(ticks: u64, [left, right]: [&Pose2; 2], weights: CostWeights) -> Self {
+        Self {
+            rows: Vec::with_capacity(ticks as usize + 1),
+            footsteps: vec![
+                footstep(0, Foot::Left, 0.0, left),
+                footstep(1, Foot::Right, 0.0, right),
+            ],
+            horizon_means: Vec::new(),
+            qp_failures: Vec::new(),
+            solve_us: Vec::new(),
+            planned_first_step: Vec::new(),
+            fallbacks: 0,
+            min_cop_margin_m: f64::INFINITY,
+            min_capture_margin_m: f64::INFINITY,
+            fell_at_s: None,
+            weights,
+        }
+    }
+}
+
 /// A solver wrapper recording the wall time of each solve.
 pub(super) struct Timed<'a> {
     /// The solver timed.
@@ -104,22 +127,7 @@ pub fn run(
     let h = robot.com_height_m;
     let mut cop_support = SupportPolygon::of_soles(robot, robot.cop_margin_m);
 
-    let mut result = SimResult {
-        rows: Vec::with_capacity(total_ticks as usize + 1),
-        footsteps: vec![
-            footstep(0, Foot::Left, 0.0, &left0),
-            footstep(1, Foot::Right, 0.0, &right0),
-        ],
-        horizon_means: Vec::new(),
-        qp_failures: Vec::new(),
-        solve_us: Vec::new(),
-        planned_first_step: Vec::new(),
-        fallbacks: 0,
-        min_cop_margin_m: f64::INFINITY,
-        min_capture_margin_m: f64::INFINITY,
-        fell_at_s: None,
-        weights,
-    };
+    let mut result = SimResult::starting(total_ticks, [&left0, &right0], weights);
     let mut geometry = SupportGeometry::new(robot);
     let omega = (crate::model::GRAVITY_M_S2 / h).sqrt();
     for tick in 0..=total_ticks {
@@ -219,7 +227,8 @@ fn sample_region<'a>(
     }
 }
 
-fn footstep(index: usize, foot: Foot, t_s: f64, pose: &Pose2) -> FootstepRecord {
+/// The record of `foot` landing at `pose` at `t_s`, the `index`-th placement of the run.
+pub(super) fn footstep(index: usize, foot: Foot, t_s: f64, pose: &Pose2) -> FootstepRecord {
     FootstepRecord {
         index,
         foot,

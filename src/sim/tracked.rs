@@ -18,13 +18,13 @@ use crate::daemon::{CoreCounters, CoreSettings, DaemonCore, Feedback, TickInputs
 use crate::fake_robot::{
     FakeRobot, FakeRobotSettings, FakeRobotStats, SupportGeometry, TrackedReference,
 };
-use crate::geometry::Vec2;
+use crate::geometry::Pose2;
 use crate::msg::{self, WalkingReference};
 use crate::qp::QpSolver;
 use crate::robot::{Foot, Robot};
 
-use super::record::{FootstepRecord, SupportLabel, TrajectoryRow};
-use super::runner::{SimResult, Timed};
+use super::record::{SupportLabel, TrajectoryRow};
+use super::runner::{SimResult, Timed, footstep};
 use super::scenario::Scenario;
 
 /// The daemon side and the robot side of a tracked run.
@@ -125,22 +125,7 @@ pub fn run_tracked(
     let total_ticks = (scenario.duration_s / dt).round() as u64;
     let ticks_per_second = (1.0 / dt).round() as u64;
     let h = robot.com_height_m;
-    let mut sim = SimResult {
-        rows: Vec::with_capacity(total_ticks as usize + 1),
-        footsteps: vec![
-            footstep(0, Foot::Left, 0.0, left0.position_m, left0.yaw_rad),
-            footstep(1, Foot::Right, 0.0, right0.position_m, right0.yaw_rad),
-        ],
-        horizon_means: Vec::new(),
-        qp_failures: Vec::new(),
-        solve_us: Vec::new(),
-        planned_first_step: Vec::new(),
-        fallbacks: 0,
-        min_cop_margin_m: f64::INFINITY,
-        min_capture_margin_m: f64::INFINITY,
-        fell_at_s: None,
-        weights: setup.core.weights,
-    };
+    let mut sim = SimResult::starting(total_ticks, [&left0, &right0], setup.core.weights);
     let mut state = msg::ComState::new(1, stamp_ns(0, dt), msg::COM_STATE_VALID, &com0, h);
     let (mut squared_sum_m2, mut tracked_ticks) = (0.0, 0u64);
     let mut tracking = TrackingError::default();
@@ -165,14 +150,9 @@ pub fn run_tracked(
         references_finite &= finite(&reference);
         if let Some(landed) = previous.as_ref().and_then(|p| landed_foot(p, &reference)) {
             let f = foot_of(&reference, landed);
+            let pose = Pose2::new(f.position_m[0], f.position_m[1], f.yaw_rad);
             let index = sim.footsteps.len();
-            sim.footsteps.push(footstep(
-                index,
-                landed,
-                t_s,
-                Vec2::new(f.position_m[0], f.position_m[1]),
-                f.yaw_rad,
-            ));
+            sim.footsteps.push(footstep(index, landed, t_s, &pose));
         }
         let tracked = TrackedReference::from(&reference);
         let feet = [tracked.left.pose, tracked.right.pose];
@@ -258,17 +238,6 @@ fn finite(r: &WalkingReference) -> bool {
         .chain(&r.cop_m)
         .chain(feet.iter().flat_map(|f| f.position_m.iter()))
         .all(|v| v.is_finite())
-}
-
-fn footstep(index: usize, foot: Foot, t_s: f64, position_m: Vec2, yaw_rad: f64) -> FootstepRecord {
-    FootstepRecord {
-        index,
-        foot,
-        t_touchdown_s: t_s,
-        x_m: position_m.x,
-        y_m: position_m.y,
-        yaw_rad,
-    }
 }
 
 /// The support label of a published reference.

@@ -256,3 +256,23 @@ pub fn check_ends_standing(robot: &Robot, r: &SimResult) {
     let speed = last.com_vel_m_s[0].hypot(last.com_vel_m_s[1]);
     assert!(speed < 0.03, "still moving at {speed} m/s");
 }
+
+/// A seeded uniform generator (xorshift64*) for the random walks of the tests: the same seed
+/// gives the same walk on every machine.
+pub struct SeededUniform(u64);
+
+impl SeededUniform {
+    /// The generator of `seed` (any value, 0 too).
+    pub fn new(seed: u64) -> Self {
+        Self(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1)
+    }
+
+    /// A number uniform in `[lo, hi)`.
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let u = (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64;
+        lo + (hi - lo) * u
+    }
+}

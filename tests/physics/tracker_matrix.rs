@@ -82,15 +82,8 @@ fn thesis() -> Scenario {
 /// up to 0.1 m/s, turning up to 0.2 rad/s), two pushes of up to 0.06 m/s in any direction,
 /// and a stop 5 s before the end.
 fn random_walk(seed: u64) -> Scenario {
-    let mut rng = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
-    let mut uniform = |lo: f64, hi: f64| {
-        // xorshift64*
-        rng ^= rng >> 12;
-        rng ^= rng << 25;
-        rng ^= rng >> 27;
-        let u = (rng.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * u
-    };
+    let mut rng = common::SeededUniform::new(seed);
+    let mut uniform = |lo: f64, hi: f64| rng.uniform(lo, hi);
     let duration_s = 20.0;
     let mut text = format!("duration_s = {duration_s}\n");
     let mut t = 0.5;

@@ -184,14 +184,8 @@ fn the_soles_never_intersect_on_any_shipped_scenario() {
 fn the_soles_never_intersect_on_seeded_random_turning_walks() {
     let robot = robot();
     for seed in 1..=4u64 {
-        let mut state = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
-        let mut uniform = |lo: f64, hi: f64| {
-            state ^= state >> 12;
-            state ^= state << 25;
-            state ^= state >> 27;
-            let u = (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64;
-            lo + (hi - lo) * u
-        };
+        let mut rng = common::SeededUniform::new(seed);
+        let mut uniform = |lo: f64, hi: f64| rng.uniform(lo, hi);
         let mut text = "duration_s = 20.0\n".to_string();
         let mut t = 0.8;
         while t < 15.0 {
