@@ -17,6 +17,47 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// A seeded random walk: a new command every 1.2 to 2.4 s (forward -0.1 to 0.3 m/s, sideways
+/// up to 0.1 m/s, turning up to 0.2 rad/s), two pushes of up to 0.06 m/s in any direction,
+/// and a stop 5 s before the end.
+pub fn random_walk(seed: u64) -> Scenario {
+    let mut rng = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+    let mut uniform = |lo: f64, hi: f64| {
+        // xorshift64*
+        rng ^= rng >> 12;
+        rng ^= rng << 25;
+        rng ^= rng >> 27;
+        let u = (rng.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64;
+        lo + (hi - lo) * u
+    };
+    let duration_s = 20.0;
+    let mut text = format!("duration_s = {duration_s}\n");
+    let mut t = 0.5;
+    while t < duration_s - 5.0 {
+        text += &format!(
+            "[[command]]\nt_s = {t:.2}\nvx = {:.3}\nvy = {:.3}\nwz = {:.3}\n",
+            uniform(-0.1, 0.3),
+            uniform(-0.1, 0.1),
+            uniform(-0.2, 0.2)
+        );
+        t += uniform(1.2, 2.4);
+    }
+    text += &format!("[[command]]\nt_s = {:.2}\n", duration_s - 5.0);
+    for _ in 0..2 {
+        let (angle, size) = (
+            uniform(-std::f64::consts::PI, std::f64::consts::PI),
+            uniform(0.02, 0.06),
+        );
+        text += &format!(
+            "[[push]]\nt_s = {:.3}\ndvx = {:.4}\ndvy = {:.4}\n",
+            uniform(2.0, duration_s - 6.0),
+            size * angle.cos(),
+            size * angle.sin()
+        );
+    }
+    Scenario::parse(&text, std::path::Path::new(&format!("random-walk-{seed}"))).unwrap()
+}
+
 /// Loads a shipped scenario and its robot, and runs it with the scenario's solver.
 pub fn run_shipped(name: &str) -> (Scenario, Robot, SimResult) {
     let path = root().join("scenarios").join(name);

@@ -18,6 +18,7 @@ mod daemon_guard;
 mod fake_robot;
 mod msg_layout;
 mod plots;
+mod qp_certificate;
 mod qp_equivalence;
 mod robot_files;
 mod sim_digests;

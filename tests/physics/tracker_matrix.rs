@@ -78,47 +78,6 @@ fn thesis() -> Scenario {
     s
 }
 
-/// A seeded random walk: a new command every 1.2 to 2.4 s (forward -0.1 to 0.3 m/s, sideways
-/// up to 0.1 m/s, turning up to 0.2 rad/s), two pushes of up to 0.06 m/s in any direction,
-/// and a stop 5 s before the end.
-fn random_walk(seed: u64) -> Scenario {
-    let mut rng = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
-    let mut uniform = |lo: f64, hi: f64| {
-        // xorshift64*
-        rng ^= rng >> 12;
-        rng ^= rng << 25;
-        rng ^= rng >> 27;
-        let u = (rng.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * u
-    };
-    let duration_s = 20.0;
-    let mut text = format!("duration_s = {duration_s}\n");
-    let mut t = 0.5;
-    while t < duration_s - 5.0 {
-        text += &format!(
-            "[[command]]\nt_s = {t:.2}\nvx = {:.3}\nvy = {:.3}\nwz = {:.3}\n",
-            uniform(-0.1, 0.3),
-            uniform(-0.1, 0.1),
-            uniform(-0.2, 0.2)
-        );
-        t += uniform(1.2, 2.4);
-    }
-    text += &format!("[[command]]\nt_s = {:.2}\n", duration_s - 5.0);
-    for _ in 0..2 {
-        let (angle, size) = (
-            uniform(-std::f64::consts::PI, std::f64::consts::PI),
-            uniform(0.02, 0.06),
-        );
-        text += &format!(
-            "[[push]]\nt_s = {:.3}\ndvx = {:.4}\ndvy = {:.4}\n",
-            uniform(2.0, duration_s - 6.0),
-            size * angle.cos(),
-            size * angle.sin()
-        );
-    }
-    Scenario::parse(&text, std::path::Path::new(&format!("random-walk-{seed}"))).unwrap()
-}
-
 /// What every row must show: no fall, no violation, no QP failure, no guard reaction, the
 /// realized CoP inside the real soles at every tick, the CoM tracked, standing at the end.
 fn check(run: &TrackedRun, what: &str) {
@@ -182,17 +141,17 @@ fn the_thesis_scenario_walks_at_every_lag_in_every_mode() {
 
 #[test]
 fn seeded_random_walk_1_walks_at_every_lag_in_every_mode() {
-    matrix(&random_walk(1), "random walk 1");
+    matrix(&common::random_walk(1), "random walk 1");
 }
 
 #[test]
 fn seeded_random_walk_2_walks_at_every_lag_in_every_mode() {
-    matrix(&random_walk(2), "random walk 2");
+    matrix(&common::random_walk(2), "random walk 2");
 }
 
 #[test]
 fn seeded_random_walk_3_walks_at_every_lag_in_every_mode() {
-    matrix(&random_walk(3), "random walk 3");
+    matrix(&common::random_walk(3), "random walk 3");
 }
 
 /// A 0.2 m/s walk from 0.5 s to 6 s with one push `(dvx, dvy)` at `t_s`.

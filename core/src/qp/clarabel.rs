@@ -26,6 +26,8 @@ pub struct ClarabelSolver {
     cached: Vec<Cached>,
     rebuilds: u64,
     reuses: u64,
+    /// True when the last solve succeeded (its solution is that of the last cached object).
+    solved: bool,
 }
 
 struct Cached {
@@ -62,6 +64,7 @@ impl ClarabelSolver {
             cached: Vec::new(),
             rebuilds: 0,
             reuses: 0,
+            solved: false,
         }
     }
 
@@ -112,6 +115,7 @@ fn to_csc(m: &DMatrix<f64>, upper_only: bool) -> (CscMatrix<f64>, Pattern) {
 
 impl QpSolver for ClarabelSolver {
     fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
+        self.solved = false;
         for (part, values) in [
             ("gradient", qp.gradient.as_slice()),
             ("upper", qp.upper.as_slice()),
@@ -176,6 +180,7 @@ impl QpSolver for ClarabelSolver {
         match sol.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {
                 *x = DVector::from_column_slice(&sol.x);
+                self.solved = true;
                 Ok(SolveReport {
                     objective: qp.objective(x),
                     iterations: sol.iterations,
@@ -200,6 +205,21 @@ impl QpSolver for ClarabelSolver {
 
     fn name(&self) -> &'static str {
         "clarabel"
+    }
+
+    /// Clarabel's `z` (`A x + s = b`, `s >= 0`, `z >= 0`, `P x + q + A' z = 0`: the same sign
+    /// convention); an interior point has no active set.
+    fn dual_solution(&self, multipliers: &mut [f64], active: &mut Vec<usize>) -> bool {
+        let Some(cached) = self.cached.last().filter(|_| self.solved) else {
+            return false;
+        };
+        let z = &cached.solver.solution.z;
+        if z.len() != multipliers.len() {
+            return false;
+        }
+        multipliers.copy_from_slice(z);
+        active.clear();
+        true
     }
 }
 

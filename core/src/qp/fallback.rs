@@ -13,6 +13,8 @@ pub struct FallbackSolver<P, F> {
     fallback: F,
     fallbacks: u64,
     last_primary_error: Option<QpError>,
+    /// True when the fallback solved the last QP.
+    last_by_fallback: bool,
 }
 
 impl<P: QpSolver, F: QpSolver> FallbackSolver<P, F> {
@@ -23,6 +25,7 @@ impl<P: QpSolver, F: QpSolver> FallbackSolver<P, F> {
             fallback,
             fallbacks: 0,
             last_primary_error: None,
+            last_by_fallback: false,
         }
     }
 
@@ -39,6 +42,7 @@ impl<P: QpSolver, F: QpSolver> FallbackSolver<P, F> {
 
 impl<P: QpSolver, F: QpSolver> QpSolver for FallbackSolver<P, F> {
     fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
+        self.last_by_fallback = false;
         match self.primary.solve(qp, x) {
             Ok(report) => Ok(report),
             // Bad data is bad for every solver: report it, do not hand it on.
@@ -46,6 +50,7 @@ impl<P: QpSolver, F: QpSolver> QpSolver for FallbackSolver<P, F> {
             Err(e) => {
                 self.fallbacks += 1;
                 self.last_primary_error = Some(e);
+                self.last_by_fallback = true;
                 let report = self.fallback.solve(qp, x)?;
                 Ok(SolveReport {
                     fell_back: true,
@@ -57,6 +62,14 @@ impl<P: QpSolver, F: QpSolver> QpSolver for FallbackSolver<P, F> {
 
     fn name(&self) -> &'static str {
         self.primary.name()
+    }
+
+    fn dual_solution(&self, multipliers: &mut [f64], active: &mut Vec<usize>) -> bool {
+        if self.last_by_fallback {
+            self.fallback.dual_solution(multipliers, active)
+        } else {
+            self.primary.dual_solution(multipliers, active)
+        }
     }
 }
 

@@ -7,14 +7,17 @@
 //!   `update_*` when the sparsity pattern repeats).
 //!
 //! [`FallbackSolver`] runs the first and hands a replan it cannot solve to the second;
-//! [`SolverKind`] is the configuration choice between them.
+//! [`SolverKind`] is the configuration choice between them. [`kkt_certificate`] checks any
+//! solution against the optimality conditions, independently of the solver.
 
 mod active_set;
+mod certificate;
 mod clarabel;
 mod fallback;
 mod kind;
 
 pub use self::active_set::{ActiveSetSettings, ActiveSetSolver, ActiveSetStats};
+pub use self::certificate::{KktCertificate, kkt_certificate};
 pub use self::clarabel::ClarabelSolver;
 pub use self::fallback::FallbackSolver;
 pub use self::kind::SolverKind;
@@ -159,4 +162,16 @@ pub trait QpSolver {
 
     /// A short name for logs and summaries.
     fn name(&self) -> &'static str;
+
+    /// The dual solution of the last successful solve: writes its multipliers into
+    /// `multipliers` (one per row, `lambda >= 0` with `H x + q + A' lambda = 0`; zero on rows
+    /// off the active set) and the indices of its active rows into `active` (cleared first; an
+    /// interior-point solver has no active set and leaves it empty). Returns false, writing
+    /// nothing, when the solver keeps no multipliers, when the last solve failed, or when
+    /// `multipliers` does not have one entry per row of that QP. Not for the real-time path:
+    /// `active` may grow.
+    fn dual_solution(&self, multipliers: &mut [f64], active: &mut Vec<usize>) -> bool {
+        let _ = (multipliers, active);
+        false
+    }
 }

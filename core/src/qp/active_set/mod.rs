@@ -176,6 +176,9 @@ pub struct ActiveSetSolver {
     warm_keys: Vec<RowKey>,
     /// Dimension of the previous solution (its point seeds the proximal iterations).
     previous_n: usize,
+    /// Rows of the last QP when it was solved (its active set and multipliers are in `set`);
+    /// `None` after a failed solve.
+    solved_rows: Option<usize>,
     stats: ActiveSetStats,
 }
 
@@ -200,6 +203,7 @@ impl ActiveSetSolver {
             work: Workspace::new(n, m),
             warm_keys: Vec::with_capacity(n),
             previous_n: 0,
+            solved_rows: None,
             stats: ActiveSetStats::default(),
         }
     }
@@ -225,6 +229,14 @@ impl ActiveSetSolver {
         self.previous_n = 0;
     }
 
+    /// The active rows of the last successful solve and their multipliers (in the order the
+    /// solver holds them), or `None` when the last solve failed or there was none.
+    pub fn active_set(&self) -> Option<(&[usize], &[f64])> {
+        self.solved_rows?;
+        let q = self.set.q;
+        Some((&self.set.rows[..q], &self.set.lambda[..q]))
+    }
+
     /// Solves `qp` into `x`. Allocates nothing when the problem fits the provisioned
     /// dimensions and `x` already has length n.
     pub fn solve_into(
@@ -233,6 +245,7 @@ impl ActiveSetSolver {
         x: &mut DVector<f64>,
     ) -> Result<SolveReport, QpError> {
         let (n, m) = (qp.num_variables(), qp.num_constraints());
+        self.solved_rows = None;
         if qp.hessian.shape() != (n, n) || qp.constraint_rows.shape() != (n, m) {
             return Err(QpError::SolverFailure {
                 reason: format!(
@@ -342,6 +355,7 @@ impl ActiveSetSolver {
             }
         }
         self.previous_n = n;
+        self.solved_rows = Some(m);
         self.stats.solves += 1;
         self.stats.orthogonal += u64::from(attempt.orthogonal);
         if x.len() != n {
@@ -364,6 +378,22 @@ impl QpSolver for ActiveSetSolver {
 
     fn name(&self) -> &'static str {
         "active-set"
+    }
+
+    fn dual_solution(&self, multipliers: &mut [f64], active: &mut Vec<usize>) -> bool {
+        let Some((rows, lambda)) = self.active_set() else {
+            return false;
+        };
+        if Some(multipliers.len()) != self.solved_rows {
+            return false;
+        }
+        multipliers.iter_mut().for_each(|v| *v = 0.0);
+        active.clear();
+        for (&row, &l) in rows.iter().zip(lambda) {
+            multipliers[row] = l;
+            active.push(row);
+        }
+        true
     }
 }
 
