@@ -32,6 +32,7 @@ use walkgen::qp::{
 use walkgen::robot::Robot;
 use walkgen::sim::Scenario;
 use walkgen::sim::plant::LipmPlant;
+use walkgen::sim::qp_export::problem_json;
 use walkgen::sim::qp_log::record_qps;
 
 const SCENARIOS: [&str; 2] = ["scenarios/thesis-2.3.1.toml", "scenarios/rotation.toml"];
@@ -180,17 +181,7 @@ fn export(dir: &Path, name: &str, problems: &[QpProblem]) -> std::io::Result<Pat
     let path = dir.join(format!("{name}.jsonl"));
     let mut out = std::io::BufWriter::new(std::fs::File::create(&path)?);
     for qp in problems {
-        let h: Vec<f64> = qp.hessian.iter().copied().collect();
-        let a: Vec<f64> = qp.constraint_rows.iter().copied().collect();
-        let line = serde_json::json!({
-            "n": qp.num_variables(),
-            "m": qp.num_constraints(),
-            "H_colmajor": h,
-            "f": qp.gradient.as_slice(),
-            "A_rowmajor": a,
-            "b": qp.upper.as_slice(),
-        });
-        writeln!(out, "{line}")?;
+        writeln!(out, "{}", problem_json(qp))?;
     }
     Ok(path)
 }

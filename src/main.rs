@@ -17,12 +17,14 @@ use walkgen::daemon::{DaemonExit, Feedback};
 use walkgen::ipc::Ipc;
 use walkgen::teleop::keys::KeyStep;
 
-use walkgen::qp::SolverKind;
+use walkgen::qp::{QpSolver, SolverKind};
 use walkgen::robot::Robot;
 use walkgen::sim::output::write_run;
 #[cfg(feature = "plots")]
 use walkgen::sim::plot::{PlotInput, write_plots};
 use walkgen::sim::push_response;
+use walkgen::sim::qp_export::QpExport;
+use walkgen::sim::qp_log::{ObservedSolver, SolvedQp};
 use walkgen::sim::summary::{Summary, TrackerSummary};
 use walkgen::sim::{Scenario, TrackerSetup, run, run_tracked};
 
@@ -111,6 +113,11 @@ enum Command {
         /// `feedback`.
         #[arg(long, value_enum)]
         feedback: Option<FeedbackArg>,
+        /// Writes every QP of the run, with our solution, its active set, multipliers and KKT
+        /// certificate, into DIR/qps.jsonl (created if needed; docs/formats.md, "QP export").
+        /// The solve times then include the export's.
+        #[arg(long, value_name = "DIR")]
+        export_qps: Option<PathBuf>,
     },
     /// The pattern generator: a 5 ms loop reading `cmd_vel` and `com_state`, publishing
     /// `reference` every tick and `status` at 10 Hz. SIGINT/SIGTERM: stop walking, then exit.
@@ -304,6 +311,7 @@ fn main() -> ExitCode {
             replan_every_tick,
             plant,
             feedback,
+            export_qps,
         } => sim(
             &scenario,
             robot.as_deref(),
@@ -313,6 +321,7 @@ fn main() -> ExitCode {
                 replan_every_tick,
                 plant,
                 feedback,
+                export_qps,
             },
         ),
     };
@@ -331,6 +340,8 @@ struct SimOverrides {
     replan_every_tick: Option<bool>,
     plant: Option<PlantArg>,
     feedback: Option<FeedbackArg>,
+    /// `--export-qps`: the folder of `qps.jsonl`.
+    export_qps: Option<PathBuf>,
 }
 
 fn sim(
@@ -352,6 +363,23 @@ fn sim(
     let robot_path = scenario.robot_path(scenario_path, robot_cli);
     let robot = Robot::load(&robot_path).map_err(|e| e.to_string())?;
     let mut solver = scenario.build_solver(&robot);
+    let mut export = match &overrides.export_qps {
+        Some(dir) => Some(QpExport::create(dir).map_err(|e| e.to_string())?),
+        None => None,
+    };
+    let exporting = export.is_some();
+    let mut observer = |solved: SolvedQp| {
+        if let Some(e) = export.as_mut() {
+            e.write(&solved);
+        }
+    };
+    let mut observed;
+    let solving: &mut dyn QpSolver = if exporting {
+        observed = ObservedSolver::new(solver.as_mut(), &mut observer);
+        &mut observed
+    } else {
+        solver.as_mut()
+    };
     let started = Instant::now();
     let mut last_print = Instant::now();
     let interactive = std::io::stderr().is_terminal();
@@ -377,11 +405,11 @@ fn sim(
         PlantArg::Ideal
     });
     let (result, tracker) = match plant {
-        PlantArg::Ideal => (run(&scenario, &robot, solver.as_mut(), &mut progress), None),
+        PlantArg::Ideal => (run(&scenario, &robot, solving, &mut progress), None),
         PlantArg::Tracker => {
             let setup = TrackerSetup::of(&scenario, &robot)
                 .map_err(|e| format!("{}: {e}", scenario_path.display()))?;
-            let tracked = run_tracked(&scenario, &robot, &setup, solver.as_mut(), &mut progress);
+            let tracked = run_tracked(&scenario, &robot, &setup, solving, &mut progress);
             let figures = TrackerSummary::of(&tracked, &setup);
             (tracked.sim, Some(figures))
         }
@@ -389,6 +417,10 @@ fn sim(
     if interactive && started.elapsed().as_secs_f64() > 2.0 {
         eprintln!();
     }
+    let exported = export
+        .map(QpExport::finish)
+        .transpose()
+        .map_err(|e| e.to_string())?;
     let mut summary = Summary::new(
         &scenario_path.display().to_string(),
         scenario.duration_s,
@@ -456,6 +488,9 @@ fn sim(
     }
     for path in written {
         let _ = writeln!(stdout, "  wrote {}", path.display());
+    }
+    if let Some((path, count)) = exported {
+        let _ = writeln!(stdout, "  wrote {} ({count} QPs)", path.display());
     }
     #[cfg(not(feature = "plots"))]
     let _ = writeln!(stdout, "  {}", walkgen::sim::PLOTS_NOT_BUILT);

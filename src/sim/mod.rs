@@ -11,7 +11,8 @@
 //! - `plant.rs`: the ideal plant (the LIPM itself, plus pushes).
 //! - `runner.rs`: the simulation loop on the ideal plant.
 //! - `tracked.rs`: the simulation loop on the tracker plant.
-//! - `qp_log.rs`: the QP sequence of a run, for solver benchmarks and tests.
+//! - `qp_log.rs`: the QP sequence of a run, for solver benchmarks and tests;
+//!   `qp_export.rs`: written to a file with our solutions (`--export-qps`).
 //! - `push_response.rs`: how fast a push changes the plan, replanning every tick or sample.
 //! - `record.rs`: the rows it records; `output.rs`: CSV and JSON files; `plot/`: figures, with
 //!   the `plots` cargo feature (on by default).
@@ -21,6 +22,7 @@ pub mod plant;
 #[cfg(feature = "plots")]
 pub mod plot;
 pub mod push_response;
+pub mod qp_export;
 pub mod qp_log;
 pub mod record;
 pub mod runner;

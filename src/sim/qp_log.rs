@@ -2,7 +2,8 @@
 //! copy of every QP handed to it, and [`record_solved_qps`] keeps what the solver made of each
 //! as well (point, report, multipliers and active set). The solver benchmarks and the solver
 //! equivalence tests replay these sequences; [`ObservedSolver`] hands each one to a callback
-//! as it is solved.
+//! as it is solved, which is how `walkgen sim --export-qps` writes them (see
+//! [`super::qp_export`]).
 
 use nalgebra::DVector;
 

@@ -1,11 +1,12 @@
 //! The tests of real processes, one binary: the `walkgen` binary (`CARGO_BIN_EXE_walkgen`, of
 //! the profile under test) started as a user or a robot integrator would, its command line
 //! and configuration file, the iceoryx2 edge, the live processes end to end, the
-//! fault-injection suite and the Python client. Each test gets its own iceoryx2 domain and
+//! fault-injection suite, the Python client and the QP export (checked with DAQP from Python). Each test gets its own iceoryx2 domain and
 //! scratch folder (named by this process's id and the test), so they run side by side.
 //!
-//! Run: `cargo test --profile test-opt --test processes`; the Python client, ignored unless
-//! asked for: `cargo test --profile test-opt --test processes -- --ignored python_client`.
+//! Run: `cargo test --profile test-opt --test processes`; the Python client and the DAQP check,
+//! ignored unless asked for: `cargo test --profile test-opt --test processes -- --ignored
+//! python_client` (and `qp_export_python`).
 
 mod live;
 
@@ -15,3 +16,4 @@ mod e2e;
 mod faults;
 mod ipc_topics;
 mod python_client;
+mod qp_export;
