@@ -7,7 +7,8 @@ use crate::common;
 use nalgebra::{DMatrix, DVector};
 use walkgen::model::LipmPreview;
 use walkgen::qp::{
-    ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpError, QpProblem, QpSolver,
+    ActiveSetSettings, ActiveSetSolver, ClarabelSolver, FALLBACK_TOLERANCE, QpError, QpProblem,
+    QpSolver, kkt_certificate,
 };
 use walkgen::robot::Robot;
 use walkgen::sim::Scenario;
@@ -305,4 +306,96 @@ fn infeasible_problems_are_reported_as_infeasible() {
         checked += 1;
     }
     assert!(checked > 10);
+}
+
+/// `qp` with the variable bounds `-bound <= x_j <= bound` appended as rows (jrl-walkgen's
+/// "no bound" is 1e8).
+fn with_variable_bounds(qp: &QpProblem, bound: f64) -> QpProblem {
+    let (n, m) = (qp.num_variables(), qp.num_constraints());
+    let mut rows = DMatrix::zeros(n, m + 2 * n);
+    rows.view_mut((0, 0), (n, m)).copy_from(&qp.constraint_rows);
+    let mut upper = DVector::zeros(m + 2 * n);
+    upper.rows_mut(0, m).copy_from(&qp.upper);
+    let mut keys = qp.row_keys.clone();
+    for j in 0..n {
+        rows[(j, m + 2 * j)] = 1.0;
+        rows[(j, m + 2 * j + 1)] = -1.0;
+        upper[m + 2 * j] = bound;
+        upper[m + 2 * j + 1] = bound;
+        keys.extend([u64::MAX - 2 * j as u64, u64::MAX - 2 * j as u64 - 1]);
+    }
+    QpProblem {
+        constraint_rows: rows,
+        upper,
+        row_keys: keys,
+        ..qp.clone()
+    }
+}
+
+/// `qp` with row i and its bound scaled by `scale(i)`.
+fn row_scaled(qp: &QpProblem, scale: impl Fn(usize) -> f64) -> QpProblem {
+    let mut out = qp.clone();
+    for i in 0..qp.num_constraints() {
+        let s = scale(i);
+        out.constraint_rows.column_mut(i).scale_mut(s);
+        out.upper[i] *= s;
+    }
+    out
+}
+
+/// The badly scaled variants of the issue (jrl-walkgen writes "no bound" as +-1e8; rows of
+/// mixed units) on the real QPs of the thesis scenario: the fallback (Clarabel at the
+/// fallback's tolerance) solves every one the active-set solver solves, to the same objective,
+/// with a certified point, and row scaling does not move its point. Before its rows were
+/// normalized, 30 of these 41 bounded QPs ended in `InsufficientProgress`.
+#[test]
+fn the_fallback_solves_the_badly_scaled_variants_the_fast_path_solves() {
+    let (_, recorded) = record("thesis-2.3.1.toml", false);
+    let mut random = Random(14);
+    let mut checked = 0;
+    for (k, base) in recorded.iter().enumerate().step_by(5) {
+        let scales: Vec<f64> = (0..base.num_constraints())
+            .map(|_| 10f64.powf(3.0 * random.next()))
+            .collect();
+        let mut plain = DVector::zeros(0);
+        for (what, qp) in [
+            ("plain", base.clone()),
+            ("scaled rows", row_scaled(base, |i| scales[i])),
+            ("bounds of 1e8", with_variable_bounds(base, 1e8)),
+        ] {
+            let mut exact = ActiveSetSolver::new(ActiveSetSettings::default());
+            let mut x_exact = DVector::zeros(0);
+            let ours = exact
+                .solve(&qp, &mut x_exact)
+                .unwrap_or_else(|e| panic!("QP {k}, {what}: active set: {e}"));
+            let mut fallback = ClarabelSolver::with_tolerance(FALLBACK_TOLERANCE);
+            let mut x = DVector::zeros(0);
+            let theirs = fallback
+                .solve(&qp, &mut x)
+                .unwrap_or_else(|e| panic!("QP {k}, {what}: fallback: {e}"));
+            let rel = (theirs.objective - ours.objective).abs() / ours.objective.abs().max(1e-6);
+            assert!(rel < 1e-9, "QP {k}, {what}: objective off by {rel:e}");
+            let mut lambda = vec![0.0; qp.num_constraints()];
+            assert!(fallback.dual_solution(&mut lambda, &mut Vec::new()));
+            let c = kkt_certificate(&qp, x.as_slice(), &lambda);
+            assert!(
+                c.stationarity.max(c.primal_infeasibility) < 1e-9,
+                "QP {k}, {what}: {c:?}"
+            );
+            // Along the flat jerk directions an interior point stops short of the optimum:
+            // 1e-2 of jerk (m/s^3) at Clarabel's default tolerance, below 1e-2 here.
+            let off = (&x - &x_exact).amax();
+            assert!(off < 1e-2, "QP {k}, {what}: x off by {off:e}");
+            match what {
+                "plain" => plain = x,
+                "scaled rows" => {
+                    let moved = (&x - &plain).amax();
+                    assert!(moved < 1e-7, "QP {k}: row scaling moved x by {moved:e}");
+                }
+                _ => {}
+            }
+        }
+        checked += 1;
+    }
+    assert!(checked > 30);
 }

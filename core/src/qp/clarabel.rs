@@ -2,7 +2,9 @@
 //! reused through `update_P/q/A/b` (Clarabel 0.11 has no warm start: every solve starts from
 //! its own initial iterate). The pattern changes with the gait phase (which samples belong to
 //! which step) and with foot rotations, and repeats with the gait, so one solver object is
-//! kept per pattern seen, up to [`MAX_CACHED_PATTERNS`].
+//! kept per pattern seen, up to [`MAX_CACHED_PATTERNS`]. Each row is normalized before
+//! Clarabel sees it (by the larger of its norm and its bound), so that badly scaled rows and
+//! far "no bound" rows neither stall the solver nor loosen its tolerances.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -15,6 +17,11 @@ use super::{QpError, QpProblem, QpSolver, SolveReport};
 /// Clarabel's own default gap and feasibility tolerance.
 pub const DEFAULT_TOLERANCE: f64 = 1e-8;
 
+/// The tolerance of the fallback behind the active-set solver: tighter than Clarabel's
+/// default, as it stands in for an exact solver (at 1e-8 its point lies up to 1e-2 off the
+/// optimum along the flat jerk directions, at 1e-10 about 1e-3).
+pub const FALLBACK_TOLERANCE: f64 = 1e-10;
+
 /// Most solver objects kept (least recently used dropped first).
 pub const MAX_CACHED_PATTERNS: usize = 64;
 
@@ -26,7 +33,11 @@ pub struct ClarabelSolver {
     cached: Vec<Cached>,
     rebuilds: u64,
     reuses: u64,
-    /// True when the last solve succeeded (its solution is that of the last cached object).
+    /// `1 / max(|a_i|, |b_i|)` of the rows of the last QP (1 for a zero row and bound).
+    row_scale: Vec<f64>,
+    /// The multipliers of the last solution, in the units of the QP's rows.
+    multipliers: Vec<f64>,
+    /// True when the last solve succeeded.
     solved: bool,
 }
 
@@ -64,6 +75,8 @@ impl ClarabelSolver {
             cached: Vec::new(),
             rebuilds: 0,
             reuses: 0,
+            row_scale: Vec::new(),
+            multipliers: Vec::new(),
             solved: false,
         }
     }
@@ -113,23 +126,40 @@ fn to_csc(m: &DMatrix<f64>, upper_only: bool) -> (CscMatrix<f64>, Pattern) {
     (CscMatrix::new(rows, cols, colptr, rowval, nzval), pattern)
 }
 
-impl QpSolver for ClarabelSolver {
-    fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
-        self.solved = false;
-        for (part, values) in [
-            ("gradient", qp.gradient.as_slice()),
-            ("upper", qp.upper.as_slice()),
-            ("constraints", qp.constraint_rows.as_slice()),
-            ("hessian", qp.hessian.as_slice()),
-        ] {
-            if values.iter().any(|v| !v.is_finite()) {
-                return Err(QpError::NonFinite { part });
-            }
-        }
-        let (p, p_pattern) = to_csc(&qp.hessian, true);
-        let (a, a_pattern) = to_csc(&qp.constraints(), false);
-        let q: Vec<f64> = qp.gradient.iter().copied().collect();
-        let b: Vec<f64> = qp.upper.iter().copied().collect();
+/// How one Clarabel solve ended.
+enum Ended {
+    /// Solved (or almost): the point and the multipliers of the normalized rows.
+    Solved {
+        x: Vec<f64>,
+        z: Vec<f64>,
+        iterations: u32,
+    },
+    /// Any other status.
+    Failed(SolverStatus, u32),
+}
+
+/// The end of a solve of `solver`.
+fn ended(solver: &DefaultSolver<f64>) -> Ended {
+    let sol = &solver.solution;
+    match sol.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Ended::Solved {
+            x: sol.x.clone(),
+            z: sol.z.clone(),
+            iterations: sol.iterations,
+        },
+        other => Ended::Failed(other, sol.iterations),
+    }
+}
+
+impl ClarabelSolver {
+    /// Solves with the cached object of this pattern (updated in place) or a new one.
+    fn solve_cached(
+        &mut self,
+        (p, p_pattern): (CscMatrix<f64>, Pattern),
+        (a, a_pattern): (CscMatrix<f64>, Pattern),
+        q: &Vec<f64>,
+        b: &Vec<f64>,
+    ) -> Result<Ended, QpError> {
         let hit = self
             .cached
             .iter()
@@ -141,8 +171,8 @@ impl QpSolver for ClarabelSolver {
                 .solver
                 .update_P(&p.nzval)
                 .and_then(|_| cached.solver.update_A(&a.nzval))
-                .and_then(|_| cached.solver.update_q(&q))
-                .and_then(|_| cached.solver.update_b(&b))
+                .and_then(|_| cached.solver.update_q(q))
+                .and_then(|_| cached.solver.update_b(b))
                 .is_ok();
             if updated {
                 self.cached.push(cached);
@@ -152,13 +182,7 @@ impl QpSolver for ClarabelSolver {
         if reused {
             self.reuses += 1;
         } else {
-            let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(b.len())];
-            let solver =
-                DefaultSolver::new(&p, &q, &a, &b, &cones, self.settings()).map_err(|e| {
-                    QpError::SolverFailure {
-                        reason: format!("setup: {e}"),
-                    }
-                })?;
+            let solver = build(&p, q, &a, b, self.settings())?;
             if self.cached.len() >= MAX_CACHED_PATTERNS {
                 self.cached.remove(0);
             }
@@ -176,28 +200,96 @@ impl QpSolver for ClarabelSolver {
                 reason: "no solver".into(),
             })?;
         cached.solver.solve();
-        let sol = &cached.solver.solution;
-        match sol.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => {
-                *x = DVector::from_column_slice(&sol.x);
+        Ok(ended(&cached.solver))
+    }
+}
+
+/// A Clarabel object for `min 1/2 x' P x + q' x` subject to `A x <= b`.
+fn build(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    settings: DefaultSettings<f64>,
+) -> Result<DefaultSolver<f64>, QpError> {
+    let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(b.len())];
+    DefaultSolver::new(p, q, a, b, &cones, settings).map_err(|e| QpError::SolverFailure {
+        reason: format!("setup: {e}"),
+    })
+}
+
+impl QpSolver for ClarabelSolver {
+    fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
+        self.solved = false;
+        for (part, values) in [
+            ("gradient", qp.gradient.as_slice()),
+            ("upper", qp.upper.as_slice()),
+            ("constraints", qp.constraint_rows.as_slice()),
+            ("hessian", qp.hessian.as_slice()),
+        ] {
+            if values.iter().any(|v| !v.is_finite()) {
+                return Err(QpError::NonFinite { part });
+            }
+        }
+        // Every row and its bound divided by the larger of the row's 2-norm and the bound:
+        // Clarabel's tolerances then mean the same for every row whatever its scale, and a
+        // far bound (1e8 for "no bound", as jrl-walkgen writes them) no longer dominates the
+        // data: with it, equilibration stalled (`InsufficientProgress` after one iteration),
+        // and the feasibility tolerance, relative to the largest bound, let x drift.
+        self.row_scale.clear();
+        self.row_scale
+            .extend(
+                qp.constraint_rows
+                    .column_iter()
+                    .zip(qp.upper.iter())
+                    .map(|(row, b)| {
+                        let size = row.norm().max(b.abs());
+                        if size > 0.0 { 1.0 / size } else { 1.0 }
+                    }),
+            );
+        let mut rows = qp.constraint_rows.clone();
+        for (mut row, &s) in rows.column_iter_mut().zip(&self.row_scale) {
+            row.scale_mut(s);
+        }
+        let b: Vec<f64> = qp
+            .upper
+            .iter()
+            .zip(&self.row_scale)
+            .map(|(v, s)| v * s)
+            .collect();
+        let q: Vec<f64> = qp.gradient.iter().copied().collect();
+        let (p, p_pattern) = to_csc(&qp.hessian, true);
+        let (a, a_pattern) = to_csc(&rows.transpose(), false);
+        let end = self.solve_cached((p, p_pattern), (a, a_pattern), &q, &b)?;
+        match end {
+            Ended::Solved {
+                x: point,
+                z,
+                iterations,
+            } => {
+                *x = DVector::from_vec(point);
+                self.multipliers.clear();
+                self.multipliers
+                    .extend(z.iter().zip(&self.row_scale).map(|(z, s)| z * s));
                 self.solved = true;
                 Ok(SolveReport {
                     objective: qp.objective(x),
-                    iterations: sol.iterations,
+                    iterations,
                     warm_started: false,
                     fell_back: false,
                 })
             }
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                Err(QpError::Infeasible {
-                    rows: qp.num_constraints(),
-                    vars: qp.num_variables(),
-                })
-            }
-            SolverStatus::MaxIterations => Err(QpError::IterationLimit {
-                iterations: sol.iterations,
+            Ended::Failed(
+                SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible,
+                _,
+            ) => Err(QpError::Infeasible {
+                rows: qp.num_constraints(),
+                vars: qp.num_variables(),
             }),
-            other => Err(QpError::SolverFailure {
+            Ended::Failed(SolverStatus::MaxIterations, iterations) => {
+                Err(QpError::IterationLimit { iterations })
+            }
+            Ended::Failed(other, _) => Err(QpError::SolverFailure {
                 reason: format!("{other:?}"),
             }),
         }
@@ -208,16 +300,12 @@ impl QpSolver for ClarabelSolver {
     }
 
     /// Clarabel's `z` (`A x + s = b`, `s >= 0`, `z >= 0`, `P x + q + A' z = 0`: the same sign
-    /// convention); an interior point has no active set.
+    /// convention), scaled back from the normalized rows; an interior point has no active set.
     fn dual_solution(&self, multipliers: &mut [f64], active: &mut Vec<usize>) -> bool {
-        let Some(cached) = self.cached.last().filter(|_| self.solved) else {
-            return false;
-        };
-        let z = &cached.solver.solution.z;
-        if z.len() != multipliers.len() {
+        if !self.solved || self.multipliers.len() != multipliers.len() {
             return false;
         }
-        multipliers.copy_from_slice(z);
+        multipliers.copy_from_slice(&self.multipliers);
         active.clear();
         true
     }

@@ -2,6 +2,7 @@
 
 use serde::Deserialize;
 
+use super::clarabel::FALLBACK_TOLERANCE;
 use super::{ActiveSetSettings, ActiveSetSolver, ClarabelSolver, FallbackSolver, QpSolver};
 
 /// Which QP solver the LMPC uses.
@@ -27,7 +28,7 @@ impl SolverKind {
                     max_constraints,
                     ..ActiveSetSettings::default()
                 }),
-                ClarabelSolver::new(),
+                ClarabelSolver::with_tolerance(FALLBACK_TOLERANCE),
             )),
             Self::Clarabel => Box::new(ClarabelSolver::new()),
         }

@@ -18,7 +18,7 @@ mod kind;
 
 pub use self::active_set::{ActiveSetSettings, ActiveSetSolver, ActiveSetStats};
 pub use self::certificate::{KktCertificate, kkt_certificate};
-pub use self::clarabel::ClarabelSolver;
+pub use self::clarabel::{ClarabelSolver, FALLBACK_TOLERANCE};
 pub use self::fallback::FallbackSolver;
 pub use self::kind::SolverKind;
 
