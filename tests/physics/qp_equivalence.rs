@@ -399,3 +399,58 @@ fn the_fallback_solves_the_badly_scaled_variants_the_fast_path_solves() {
     }
     assert!(checked > 30);
 }
+
+/// The fast path's acceptance test does not depend on the units of the rows: with every row
+/// and its bound scaled (by 1000, by 1e-3, by random factors of 1e-3 to 1e3), the warm-started
+/// solver takes the Gram path as often as on the QPs as assembled, reaches the same point, and
+/// its certificate holds.
+#[test]
+fn row_scaling_keeps_the_fast_path_and_the_optimum() {
+    let (_, recorded) = record("thesis-2.3.1.toml", true);
+    let mut random = Random(1000);
+    let factors: Vec<f64> = (0..256).map(|_| 10f64.powf(3.0 * random.next())).collect();
+    let solve_all = |scale: &dyn Fn(usize) -> f64| {
+        let mut solver = ActiveSetSolver::new(ActiveSetSettings::default());
+        let mut x = DVector::zeros(0);
+        let mut points = Vec::new();
+        let mut worst: f64 = 0.0;
+        for (k, base) in recorded.iter().enumerate() {
+            let qp = row_scaled(base, scale);
+            solver
+                .solve(&qp, &mut x)
+                .unwrap_or_else(|e| panic!("QP {k}: {e}"));
+            let mut lambda = vec![0.0; qp.num_constraints()];
+            assert!(solver.dual_solution(&mut lambda, &mut Vec::new()));
+            worst = worst.max(kkt_certificate(&qp, x.as_slice(), &lambda).worst());
+            points.push(x.clone());
+        }
+        (solver.stats().orthogonal, points, worst)
+    };
+    let (baseline, reference, certificate) = solve_all(&|_| 1.0);
+    println!(
+        "as assembled: {baseline} of {} to the orthogonal method, certificate {certificate:e}",
+        recorded.len()
+    );
+    for (what, scale) in [
+        ("x 1000", &(|_| 1000.0) as &dyn Fn(usize) -> f64),
+        ("x 1e-3", &|_| 1e-3),
+        ("random", &|i| factors[i % factors.len()]),
+    ] {
+        let (orthogonal, points, certificate) = solve_all(scale);
+        let moved = points
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).amax() / b.amax().max(1.0))
+            .fold(0.0_f64, f64::max);
+        println!(
+            "{what}: {orthogonal} to the orthogonal method, x moved {moved:e}, certificate {certificate:e}"
+        );
+        assert!(
+            orthogonal <= baseline + recorded.len() as u64 / 100,
+            "{what}: {orthogonal} solves left the fast path (as assembled: {baseline})"
+        );
+        // (within the tolerance of the acceptance test, along the flat jerk directions)
+        assert!(moved < 5e-8, "{what}: x moved by {moved:e}");
+        assert!(certificate < 1e-9, "{what}: certificate {certificate:e}");
+    }
+}

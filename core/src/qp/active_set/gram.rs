@@ -67,6 +67,8 @@ pub(super) struct GramDual {
 /// What a solve needs besides the problem: the warm candidates and the settings' numbers.
 pub(super) struct GramInput<'a> {
     pub candidates: &'a [usize],
+    /// `1 / |a_i|` of every row: the tolerance applies to distances, not to raw slacks.
+    pub inv_norm: &'a [f64],
     pub max_iterations: u32,
     pub primal_tolerance: f64,
 }
@@ -177,7 +179,10 @@ impl GramDual {
             let mut refinements = 0;
             loop {
                 self.primal(factor, a, b, x, slack);
-                let residual = (0..q).fold(0.0_f64, |r, i| r.max(slack[self.rows[i]].abs()));
+                let residual = (0..q).fold(0.0_f64, |r, i| {
+                    let row = self.rows[i];
+                    r.max(slack[row].abs() * input.inv_norm[row])
+                });
                 if residual <= 0.1 * input.primal_tolerance {
                     break;
                 }
@@ -201,13 +206,13 @@ impl GramDual {
             }
             let mut worst = input.primal_tolerance;
             let mut add = None;
-            for (i, &s) in slack.iter().enumerate() {
+            for (i, (&s, &inv)) in slack.iter().zip(input.inv_norm).enumerate() {
                 if !s.is_finite() {
                     // Non-finite data or arithmetic: the orthogonal method reports it.
                     return Outcome::Undecided;
                 }
-                if s > worst && !active[i] {
-                    worst = s;
+                if s * inv > worst && !active[i] {
+                    worst = s * inv;
                     add = Some(i);
                 }
             }

@@ -1,5 +1,6 @@
 //! The dense vector kernels every path of the solver spends its time in: inner products
-//! written to vectorize, `y += alpha x`, and the slacks `A x - b` of all rows.
+//! written to vectorize, `y += alpha x`, the slacks `A x - b` of all rows and their inverse
+//! norms.
 
 /// `a . b` over the shorter length, with eight independent partial sums so that the loop
 /// vectorizes (a single running sum is a serial chain of additions).
@@ -48,5 +49,20 @@ pub(super) fn slacks(rows: &[f64], b: &[f64], x: &[f64], slack: &mut [f64]) {
     let n = x.len();
     for (i, (s, bi)) in slack.iter_mut().zip(b).enumerate() {
         *s = dot(&rows[i * n..(i + 1) * n], x) - bi;
+    }
+}
+
+/// `inv_norm_i = 1 / |a_i|` (2-norm) for every row, 1 for a zero row, with `rows` as in
+/// [`slacks`]: a slack times it is the distance of `x` from the row's half-space, whatever the
+/// row's scale.
+pub(super) fn inverse_norms(rows: &[f64], n: usize, inv_norm: &mut [f64]) {
+    for (i, v) in inv_norm.iter_mut().enumerate() {
+        let a = &rows[i * n..(i + 1) * n];
+        let norm_sq = dot(a, a);
+        *v = if norm_sq > 0.0 {
+            1.0 / norm_sq.sqrt()
+        } else {
+            1.0
+        };
     }
 }

@@ -27,7 +27,7 @@ use nalgebra::DVector;
 
 use self::factor::{Factor, FactorCache};
 use self::gram::{GramDual, GramInput, Outcome};
-use self::kernels::{all_finite, axpy, dot, slacks};
+use self::kernels::{all_finite, axpy, dot, inverse_norms, slacks};
 use self::working_set::WorkingSet;
 use super::{QpError, QpProblem, QpSolver, RowKey, SolveReport};
 
@@ -47,7 +47,8 @@ pub struct ActiveSetSettings {
     /// in one attempt (warm, then cold); the proximal iterations of a semi-definite Hessian
     /// each get this many.
     pub max_iterations: u32,
-    /// Largest accepted violation `a_i x - b_i` at the solution, in the units of `b`.
+    /// Largest accepted violation at the solution, as a distance: `(a_i x - b_i) / |a_i|`, in
+    /// the units of `x` (so that scaling a row and its bound changes nothing).
     pub primal_tolerance: f64,
     /// Start from the previous problem's active set.
     pub warm_start: bool,
@@ -102,6 +103,8 @@ pub struct ActiveSetStats {
 struct Workspace {
     x: Vec<f64>,
     slack: Vec<f64>,
+    /// `1 / |a_i|` of every row.
+    inv_norm: Vec<f64>,
     normal: Vec<f64>,
     d: Vec<f64>,
     z: Vec<f64>,
@@ -121,6 +124,7 @@ impl Workspace {
         Self {
             x: v(n),
             slack: v(m),
+            inv_norm: v(m),
             normal: v(n),
             d: v(n),
             z: v(n),
@@ -161,6 +165,7 @@ impl Workspace {
             v.resize(n, 0.0);
         }
         self.slack.resize(m, 0.0);
+        self.inv_norm.resize(m, 1.0);
         self.active.resize(m, false);
     }
 }
@@ -279,6 +284,7 @@ impl ActiveSetSolver {
             }
         }
         self.work.size(n, m);
+        inverse_norms(qp.constraint_rows.as_slice(), n, &mut self.work.inv_norm);
         let factor = self.cache.get(qp.hessian.as_slice(), n)?;
 
         // Warm candidates: the rows of this problem carrying the previous active keys.
@@ -429,10 +435,12 @@ fn solve_proximal(
             x,
             slack,
             active,
+            inv_norm,
             ..
         } = work;
         let input = GramInput {
             candidates,
+            inv_norm,
             max_iterations: settings.max_iterations,
             primal_tolerance: settings.primal_tolerance,
         };
@@ -547,18 +555,18 @@ fn solve_once(
     }
 
     loop {
-        // The most violated row.
+        // The most violated row (by its distance, whatever its scale).
         slacks(a, b, &work.x, &mut work.slack);
         let mut add = None;
         let mut worst = settings.primal_tolerance;
-        for (i, &s) in work.slack.iter().enumerate() {
+        for (i, (&s, &inv)) in work.slack.iter().zip(&work.inv_norm).enumerate() {
             if !s.is_finite() {
                 return Err(QpError::Numerical {
                     what: "a constraint slack is not finite",
                 });
             }
-            if s > worst && !work.active[i] {
-                worst = s;
+            if s * inv > worst && !work.active[i] {
+                worst = s * inv;
                 add = Some(i);
             }
         }
@@ -569,7 +577,7 @@ fn solve_once(
                 objective: None,
             });
         };
-        let mut violation = worst;
+        let mut violation = work.slack[row];
         let mut multiplier = 0.0;
         gather(row, &mut work.normal);
         loop {
