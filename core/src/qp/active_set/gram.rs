@@ -18,8 +18,10 @@
 //! The Gram matrix squares the conditioning of the active rows: whenever a pivot is too small
 //! or the iteration misbehaves the caller falls back to the orthogonal method.
 
+use std::cell::Cell;
+
 use super::factor::Factor;
-use super::kernels::{axpy, dot, slacks};
+use super::kernels::{axpy, dot, inverse_norm, slacks};
 use super::working_set::WorkingSet;
 use crate::qp::QpProblem;
 
@@ -67,8 +69,8 @@ pub(super) struct GramDual {
 /// What a solve needs besides the problem: the warm candidates and the settings' numbers.
 pub(super) struct GramInput<'a> {
     pub candidates: &'a [usize],
-    /// `1 / |a_i|` of every row: the tolerance applies to distances, not to raw slacks.
-    pub inv_norm: &'a [f64],
+    /// The memo of [`inverse_norm`]: the tolerance applies to distances, not to raw slacks.
+    pub inv_norm: &'a [Cell<f64>],
     pub max_iterations: u32,
     pub primal_tolerance: f64,
 }
@@ -181,7 +183,7 @@ impl GramDual {
                 self.primal(factor, a, b, x, slack);
                 let residual = (0..q).fold(0.0_f64, |r, i| {
                     let row = self.rows[i];
-                    r.max(slack[row].abs() * input.inv_norm[row])
+                    r.max(slack[row].abs() * inverse_norm(a, n, row, input.inv_norm))
                 });
                 if residual <= 0.1 * input.primal_tolerance {
                     break;
@@ -206,14 +208,17 @@ impl GramDual {
             }
             let mut worst = input.primal_tolerance;
             let mut add = None;
-            for (i, (&s, &inv)) in slack.iter().zip(input.inv_norm).enumerate() {
+            for (i, &s) in slack.iter().enumerate() {
                 if !s.is_finite() {
                     // Non-finite data or arithmetic: the orthogonal method reports it.
                     return Outcome::Undecided;
                 }
-                if s * inv > worst && !active[i] {
-                    worst = s * inv;
-                    add = Some(i);
+                if s > 0.0 && !active[i] {
+                    let distance = s * inverse_norm(a, n, i, input.inv_norm);
+                    if distance > worst {
+                        worst = distance;
+                        add = Some(i);
+                    }
                 }
             }
             let Some(row) = add else {

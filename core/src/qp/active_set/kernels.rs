@@ -1,6 +1,8 @@
 //! The dense vector kernels every path of the solver spends its time in: inner products
-//! written to vectorize, `y += alpha x`, the slacks `A x - b` of all rows and their inverse
-//! norms.
+//! written to vectorize, `y += alpha x`, the slacks `A x - b` of all rows and the inverse
+//! norms of some.
+
+use std::cell::Cell;
 
 /// `a . b` over the shorter length, with eight independent partial sums so that the loop
 /// vectorizes (a single running sum is a serial chain of additions).
@@ -52,17 +54,22 @@ pub(super) fn slacks(rows: &[f64], b: &[f64], x: &[f64], slack: &mut [f64]) {
     }
 }
 
-/// `inv_norm_i = 1 / |a_i|` (2-norm) for every row, 1 for a zero row, with `rows` as in
-/// [`slacks`]: a slack times it is the distance of `x` from the row's half-space, whatever the
-/// row's scale.
-pub(super) fn inverse_norms(rows: &[f64], n: usize, inv_norm: &mut [f64]) {
-    for (i, v) in inv_norm.iter_mut().enumerate() {
-        let a = &rows[i * n..(i + 1) * n];
-        let norm_sq = dot(a, a);
-        *v = if norm_sq > 0.0 {
-            1.0 / norm_sq.sqrt()
-        } else {
-            1.0
-        };
+/// `1 / |a_i|` (2-norm; 1 for a zero row) of row i of `rows` (as in [`slacks`]), computed on
+/// first use into `memo` (0 marks a row not computed yet): a slack times it is the distance of
+/// `x` from the row's half-space, whatever the row's scale. Only violated and active rows are
+/// asked, so a solve computes a handful of norms, not all of them.
+pub(super) fn inverse_norm(rows: &[f64], n: usize, i: usize, memo: &[Cell<f64>]) -> f64 {
+    let known = memo[i].get();
+    if known > 0.0 {
+        return known;
     }
+    let a = &rows[i * n..(i + 1) * n];
+    let norm_sq = dot(a, a);
+    let inv = if norm_sq > 0.0 {
+        1.0 / norm_sq.sqrt()
+    } else {
+        1.0
+    };
+    memo[i].set(inv);
+    inv
 }

@@ -23,11 +23,13 @@ mod gram;
 mod kernels;
 mod working_set;
 
+use std::cell::Cell;
+
 use nalgebra::DVector;
 
 use self::factor::{Factor, FactorCache};
 use self::gram::{GramDual, GramInput, Outcome};
-use self::kernels::{all_finite, axpy, dot, inverse_norms, slacks};
+use self::kernels::{all_finite, axpy, dot, inverse_norm, slacks};
 use self::working_set::WorkingSet;
 use super::{QpError, QpProblem, QpSolver, RowKey, SolveReport};
 
@@ -103,8 +105,8 @@ pub struct ActiveSetStats {
 struct Workspace {
     x: Vec<f64>,
     slack: Vec<f64>,
-    /// `1 / |a_i|` of every row.
-    inv_norm: Vec<f64>,
+    /// `1 / |a_i|` of the rows asked so far in this solve (0: not computed).
+    inv_norm: Vec<Cell<f64>>,
     normal: Vec<f64>,
     d: Vec<f64>,
     z: Vec<f64>,
@@ -124,7 +126,7 @@ impl Workspace {
         Self {
             x: v(n),
             slack: v(m),
-            inv_norm: v(m),
+            inv_norm: Vec::with_capacity(m),
             normal: v(n),
             d: v(n),
             z: v(n),
@@ -165,7 +167,8 @@ impl Workspace {
             v.resize(n, 0.0);
         }
         self.slack.resize(m, 0.0);
-        self.inv_norm.resize(m, 1.0);
+        self.inv_norm.resize(m, Cell::new(0.0));
+        self.inv_norm.iter().for_each(|v| v.set(0.0));
         self.active.resize(m, false);
     }
 }
@@ -284,7 +287,6 @@ impl ActiveSetSolver {
             }
         }
         self.work.size(n, m);
-        inverse_norms(qp.constraint_rows.as_slice(), n, &mut self.work.inv_norm);
         let factor = self.cache.get(qp.hessian.as_slice(), n)?;
 
         // Warm candidates: the rows of this problem carrying the previous active keys.
@@ -559,15 +561,18 @@ fn solve_once(
         slacks(a, b, &work.x, &mut work.slack);
         let mut add = None;
         let mut worst = settings.primal_tolerance;
-        for (i, (&s, &inv)) in work.slack.iter().zip(&work.inv_norm).enumerate() {
+        for (i, &s) in work.slack.iter().enumerate() {
             if !s.is_finite() {
                 return Err(QpError::Numerical {
                     what: "a constraint slack is not finite",
                 });
             }
-            if s * inv > worst && !work.active[i] {
-                worst = s * inv;
-                add = Some(i);
+            if s > 0.0 && !work.active[i] {
+                let distance = s * inverse_norm(a, n, i, &work.inv_norm);
+                if distance > worst {
+                    worst = distance;
+                    add = Some(i);
+                }
             }
         }
         let Some(row) = add else {
