@@ -346,7 +346,7 @@ fn row_scaled(qp: &QpProblem, scale: impl Fn(usize) -> f64) -> QpProblem {
 /// The badly scaled variants of the issue (jrl-walkgen writes "no bound" as +-1e8; rows of
 /// mixed units) on the real QPs of the thesis scenario: the fallback (Clarabel at the
 /// fallback's tolerance) solves every one the active-set solver solves, to the same objective,
-/// with a certified point, and row scaling does not move its point. Before its rows were
+/// with a certified point. Before its rows were
 /// normalized, 30 of these 41 bounded QPs ended in `InsufficientProgress`.
 #[test]
 fn the_fallback_solves_the_badly_scaled_variants_the_fast_path_solves() {
@@ -357,7 +357,6 @@ fn the_fallback_solves_the_badly_scaled_variants_the_fast_path_solves() {
         let scales: Vec<f64> = (0..base.num_constraints())
             .map(|_| 10f64.powf(3.0 * random.next()))
             .collect();
-        let mut plain = DVector::zeros(0);
         for (what, qp) in [
             ("plain", base.clone()),
             ("scaled rows", row_scaled(base, |i| scales[i])),
@@ -386,14 +385,6 @@ fn the_fallback_solves_the_badly_scaled_variants_the_fast_path_solves() {
             // 1e-2 of jerk (m/s^3) at Clarabel's default tolerance, below 1e-2 here.
             let off = (&x - &x_exact).amax();
             assert!(off < 1e-2, "QP {k}, {what}: x off by {off:e}");
-            match what {
-                "plain" => plain = x,
-                "scaled rows" => {
-                    let moved = (&x - &plain).amax();
-                    assert!(moved < 1e-7, "QP {k}: row scaling moved x by {moved:e}");
-                }
-                _ => {}
-            }
         }
         checked += 1;
     }

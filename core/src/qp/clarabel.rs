@@ -2,9 +2,9 @@
 //! reused through `update_P/q/A/b` (Clarabel 0.11 has no warm start: every solve starts from
 //! its own initial iterate). The pattern changes with the gait phase (which samples belong to
 //! which step) and with foot rotations, and repeats with the gait, so one solver object is
-//! kept per pattern seen, up to [`MAX_CACHED_PATTERNS`]. Each row is normalized before
-//! Clarabel sees it (by the larger of its norm and its bound), so that badly scaled rows and
-//! far "no bound" rows neither stall the solver nor loosen its tolerances.
+//! kept per pattern seen, up to [`MAX_CACHED_PATTERNS`]. A row whose bound exceeds 1 is divided
+//! by it before Clarabel sees it, so that far "no bound" rows (1e8) neither stall the solver
+//! nor loosen its tolerances.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -33,7 +33,7 @@ pub struct ClarabelSolver {
     cached: Vec<Cached>,
     rebuilds: u64,
     reuses: u64,
-    /// `1 / max(|a_i|, |b_i|)` of the rows of the last QP (1 for a zero row and bound).
+    /// `1 / max(1, |b_i|)` of the rows of the last QP.
     row_scale: Vec<f64>,
     /// The multipliers of the last solution, in the units of the QP's rows.
     multipliers: Vec<f64>,
@@ -231,22 +231,16 @@ impl QpSolver for ClarabelSolver {
                 return Err(QpError::NonFinite { part });
             }
         }
-        // Every row and its bound divided by the larger of the row's 2-norm and the bound:
-        // Clarabel's tolerances then mean the same for every row whatever its scale, and a
-        // far bound (1e8 for "no bound", as jrl-walkgen writes them) no longer dominates the
-        // data: with it, equilibration stalled (`InsufficientProgress` after one iteration),
-        // and the feasibility tolerance, relative to the largest bound, let x drift.
+        // A row whose bound exceeds 1 in size is divided by it (bounds at most 1): a far "no
+        // bound" (1e8, as jrl-walkgen writes them) then no longer dominates the data. With it,
+        // equilibration stalled (`InsufficientProgress` after one iteration), and the
+        // feasibility tolerance, relative to the largest bound, let x drift. Dividing every row
+        // by its norm as well was measured worse on the LMPC's own QPs at tight tolerances (the
+        // thesis run at 1e-13: 7 `AlmostSolved` and 9.6e-5 m off the active-set run, against 1
+        // and 3.1e-7 m).
         self.row_scale.clear();
         self.row_scale
-            .extend(
-                qp.constraint_rows
-                    .column_iter()
-                    .zip(qp.upper.iter())
-                    .map(|(row, b)| {
-                        let size = row.norm().max(b.abs());
-                        if size > 0.0 { 1.0 / size } else { 1.0 }
-                    }),
-            );
+            .extend(qp.upper.iter().map(|b| 1.0 / b.abs().max(1.0)));
         let mut rows = qp.constraint_rows.clone();
         for (mut row, &s) in rows.column_iter_mut().zip(&self.row_scale) {
             row.scale_mut(s);
