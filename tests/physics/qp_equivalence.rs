@@ -7,7 +7,8 @@ use crate::common;
 use nalgebra::{DMatrix, DVector};
 use walkgen::model::LipmPreview;
 use walkgen::qp::{
-    ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpError, QpProblem, QpSolver,
+    ActiveSetSettings, ActiveSetSolver, ClarabelSolver, FALLBACK_TOLERANCE, QpError, QpProblem,
+    QpSolver, kkt_certificate,
 };
 use walkgen::robot::Robot;
 use walkgen::sim::Scenario;
@@ -305,4 +306,142 @@ fn infeasible_problems_are_reported_as_infeasible() {
         checked += 1;
     }
     assert!(checked > 10);
+}
+
+/// `qp` with the variable bounds `-bound <= x_j <= bound` appended as rows (jrl-walkgen's
+/// "no bound" is 1e8).
+fn with_variable_bounds(qp: &QpProblem, bound: f64) -> QpProblem {
+    let (n, m) = (qp.num_variables(), qp.num_constraints());
+    let mut rows = DMatrix::zeros(n, m + 2 * n);
+    rows.view_mut((0, 0), (n, m)).copy_from(&qp.constraint_rows);
+    let mut upper = DVector::zeros(m + 2 * n);
+    upper.rows_mut(0, m).copy_from(&qp.upper);
+    let mut keys = qp.row_keys.clone();
+    for j in 0..n {
+        rows[(j, m + 2 * j)] = 1.0;
+        rows[(j, m + 2 * j + 1)] = -1.0;
+        upper[m + 2 * j] = bound;
+        upper[m + 2 * j + 1] = bound;
+        keys.extend([u64::MAX - 2 * j as u64, u64::MAX - 2 * j as u64 - 1]);
+    }
+    QpProblem {
+        constraint_rows: rows,
+        upper,
+        row_keys: keys,
+        ..qp.clone()
+    }
+}
+
+/// `qp` with row i and its bound scaled by `scale(i)`.
+fn row_scaled(qp: &QpProblem, scale: impl Fn(usize) -> f64) -> QpProblem {
+    let mut out = qp.clone();
+    for i in 0..qp.num_constraints() {
+        let s = scale(i);
+        out.constraint_rows.column_mut(i).scale_mut(s);
+        out.upper[i] *= s;
+    }
+    out
+}
+
+/// The badly scaled variants of the issue (jrl-walkgen writes "no bound" as +-1e8; rows of
+/// mixed units) on the real QPs of the thesis scenario: the fallback (Clarabel at the
+/// fallback's tolerance) solves every one the active-set solver solves, to the same objective,
+/// with a certified point. Before its rows were
+/// normalized, 30 of these 41 bounded QPs ended in `InsufficientProgress`.
+#[test]
+fn the_fallback_solves_the_badly_scaled_variants_the_fast_path_solves() {
+    let (_, recorded) = record("thesis-2.3.1.toml", false);
+    let mut random = Random(14);
+    let mut checked = 0;
+    for (k, base) in recorded.iter().enumerate().step_by(5) {
+        let scales: Vec<f64> = (0..base.num_constraints())
+            .map(|_| 10f64.powf(3.0 * random.next()))
+            .collect();
+        for (what, qp) in [
+            ("plain", base.clone()),
+            ("scaled rows", row_scaled(base, |i| scales[i])),
+            ("bounds of 1e8", with_variable_bounds(base, 1e8)),
+        ] {
+            let mut exact = ActiveSetSolver::new(ActiveSetSettings::default());
+            let mut x_exact = DVector::zeros(0);
+            let ours = exact
+                .solve(&qp, &mut x_exact)
+                .unwrap_or_else(|e| panic!("QP {k}, {what}: active set: {e}"));
+            let mut fallback = ClarabelSolver::with_tolerance(FALLBACK_TOLERANCE);
+            let mut x = DVector::zeros(0);
+            let theirs = fallback
+                .solve(&qp, &mut x)
+                .unwrap_or_else(|e| panic!("QP {k}, {what}: fallback: {e}"));
+            let rel = (theirs.objective - ours.objective).abs() / ours.objective.abs().max(1e-6);
+            assert!(rel < 1e-9, "QP {k}, {what}: objective off by {rel:e}");
+            let mut lambda = vec![0.0; qp.num_constraints()];
+            assert!(fallback.dual_solution(&mut lambda, &mut Vec::new()));
+            let c = kkt_certificate(&qp, x.as_slice(), &lambda);
+            assert!(
+                c.stationarity.max(c.primal_infeasibility) < 1e-9,
+                "QP {k}, {what}: {c:?}"
+            );
+            // Along the flat jerk directions an interior point stops short of the optimum:
+            // 1e-2 of jerk (m/s^3) at Clarabel's default tolerance, below 1e-2 here.
+            let off = (&x - &x_exact).amax();
+            assert!(off < 1e-2, "QP {k}, {what}: x off by {off:e}");
+        }
+        checked += 1;
+    }
+    assert!(checked > 30);
+}
+
+/// The fast path's acceptance test does not depend on the units of the rows: with every row
+/// and its bound scaled (by 1000, by 1e-3, by random factors of 1e-3 to 1e3), the warm-started
+/// solver takes the Gram path as often as on the QPs as assembled, reaches the same point, and
+/// its certificate holds.
+#[test]
+fn row_scaling_keeps_the_fast_path_and_the_optimum() {
+    let (_, recorded) = record("thesis-2.3.1.toml", true);
+    let mut random = Random(1000);
+    let factors: Vec<f64> = (0..256).map(|_| 10f64.powf(3.0 * random.next())).collect();
+    let solve_all = |scale: &dyn Fn(usize) -> f64| {
+        let mut solver = ActiveSetSolver::new(ActiveSetSettings::default());
+        let mut x = DVector::zeros(0);
+        let mut points = Vec::new();
+        let mut worst: f64 = 0.0;
+        for (k, base) in recorded.iter().enumerate() {
+            let qp = row_scaled(base, scale);
+            solver
+                .solve(&qp, &mut x)
+                .unwrap_or_else(|e| panic!("QP {k}: {e}"));
+            let mut lambda = vec![0.0; qp.num_constraints()];
+            assert!(solver.dual_solution(&mut lambda, &mut Vec::new()));
+            worst = worst.max(kkt_certificate(&qp, x.as_slice(), &lambda).worst());
+            points.push(x.clone());
+        }
+        (solver.stats().orthogonal, points, worst)
+    };
+    let (baseline, reference, certificate) = solve_all(&|_| 1.0);
+    println!(
+        "as assembled: {baseline} of {} to the orthogonal method, certificate {certificate:e}",
+        recorded.len()
+    );
+    for (what, scale) in [
+        ("x 1000", &(|_| 1000.0) as &dyn Fn(usize) -> f64),
+        ("x 1e-3", &|_| 1e-3),
+        ("random", &|i| factors[i % factors.len()]),
+    ] {
+        let (orthogonal, points, certificate) = solve_all(scale);
+        let moved = points
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).amax() / b.amax().max(1.0))
+            .fold(0.0_f64, f64::max);
+        println!(
+            "{what}: {orthogonal} to the orthogonal method, x moved {moved:e}, certificate {certificate:e}"
+        );
+        assert!(
+            orthogonal <= baseline + recorded.len() as u64 / 100,
+            "{what}: {orthogonal} solves left the fast path (as assembled: {baseline})"
+        );
+        // (within the tolerance of the acceptance test, along the flat jerk directions)
+        assert!(moved < 5e-8, "{what}: x moved by {moved:e}");
+        assert!(certificate < 1e-9, "{what}: certificate {certificate:e}");
+    }
 }

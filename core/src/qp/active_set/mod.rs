@@ -23,11 +23,13 @@ mod gram;
 mod kernels;
 mod working_set;
 
+use std::cell::Cell;
+
 use nalgebra::DVector;
 
 use self::factor::{Factor, FactorCache};
 use self::gram::{GramDual, GramInput, Outcome};
-use self::kernels::{all_finite, axpy, dot, slacks};
+use self::kernels::{all_finite, axpy, dot, inverse_norm, slacks};
 use self::working_set::WorkingSet;
 use super::{QpError, QpProblem, QpSolver, RowKey, SolveReport};
 
@@ -47,7 +49,8 @@ pub struct ActiveSetSettings {
     /// in one attempt (warm, then cold); the proximal iterations of a semi-definite Hessian
     /// each get this many.
     pub max_iterations: u32,
-    /// Largest accepted violation `a_i x - b_i` at the solution, in the units of `b`.
+    /// Largest accepted violation at the solution, as a distance: `(a_i x - b_i) / |a_i|`, in
+    /// the units of `x` (so that scaling a row and its bound changes nothing).
     pub primal_tolerance: f64,
     /// Start from the previous problem's active set.
     pub warm_start: bool,
@@ -102,6 +105,8 @@ pub struct ActiveSetStats {
 struct Workspace {
     x: Vec<f64>,
     slack: Vec<f64>,
+    /// `1 / |a_i|` of the rows asked so far in this solve (0: not computed).
+    inv_norm: Vec<Cell<f64>>,
     normal: Vec<f64>,
     d: Vec<f64>,
     z: Vec<f64>,
@@ -121,6 +126,7 @@ impl Workspace {
         Self {
             x: v(n),
             slack: v(m),
+            inv_norm: Vec::with_capacity(m),
             normal: v(n),
             d: v(n),
             z: v(n),
@@ -161,6 +167,8 @@ impl Workspace {
             v.resize(n, 0.0);
         }
         self.slack.resize(m, 0.0);
+        self.inv_norm.resize(m, Cell::new(0.0));
+        self.inv_norm.iter().for_each(|v| v.set(0.0));
         self.active.resize(m, false);
     }
 }
@@ -176,6 +184,9 @@ pub struct ActiveSetSolver {
     warm_keys: Vec<RowKey>,
     /// Dimension of the previous solution (its point seeds the proximal iterations).
     previous_n: usize,
+    /// Rows of the last QP when it was solved (its active set and multipliers are in `set`);
+    /// `None` after a failed solve.
+    solved_rows: Option<usize>,
     stats: ActiveSetStats,
 }
 
@@ -200,6 +211,7 @@ impl ActiveSetSolver {
             work: Workspace::new(n, m),
             warm_keys: Vec::with_capacity(n),
             previous_n: 0,
+            solved_rows: None,
             stats: ActiveSetStats::default(),
         }
     }
@@ -225,6 +237,14 @@ impl ActiveSetSolver {
         self.previous_n = 0;
     }
 
+    /// The active rows of the last successful solve and their multipliers (in the order the
+    /// solver holds them), or `None` when the last solve failed or there was none.
+    pub fn active_set(&self) -> Option<(&[usize], &[f64])> {
+        self.solved_rows?;
+        let q = self.set.q;
+        Some((&self.set.rows[..q], &self.set.lambda[..q]))
+    }
+
     /// Solves `qp` into `x`. Allocates nothing when the problem fits the provisioned
     /// dimensions and `x` already has length n.
     pub fn solve_into(
@@ -233,6 +253,7 @@ impl ActiveSetSolver {
         x: &mut DVector<f64>,
     ) -> Result<SolveReport, QpError> {
         let (n, m) = (qp.num_variables(), qp.num_constraints());
+        self.solved_rows = None;
         if qp.hessian.shape() != (n, n) || qp.constraint_rows.shape() != (n, m) {
             return Err(QpError::SolverFailure {
                 reason: format!(
@@ -342,6 +363,7 @@ impl ActiveSetSolver {
             }
         }
         self.previous_n = n;
+        self.solved_rows = Some(m);
         self.stats.solves += 1;
         self.stats.orthogonal += u64::from(attempt.orthogonal);
         if x.len() != n {
@@ -364,6 +386,22 @@ impl QpSolver for ActiveSetSolver {
 
     fn name(&self) -> &'static str {
         "active-set"
+    }
+
+    fn dual_solution(&self, multipliers: &mut [f64], active: &mut Vec<usize>) -> bool {
+        let Some((rows, lambda)) = self.active_set() else {
+            return false;
+        };
+        if Some(multipliers.len()) != self.solved_rows {
+            return false;
+        }
+        multipliers.iter_mut().for_each(|v| *v = 0.0);
+        active.clear();
+        for (&row, &l) in rows.iter().zip(lambda) {
+            multipliers[row] = l;
+            active.push(row);
+        }
+        true
     }
 }
 
@@ -399,10 +437,12 @@ fn solve_proximal(
             x,
             slack,
             active,
+            inv_norm,
             ..
         } = work;
         let input = GramInput {
             candidates,
+            inv_norm,
             max_iterations: settings.max_iterations,
             primal_tolerance: settings.primal_tolerance,
         };
@@ -517,7 +557,7 @@ fn solve_once(
     }
 
     loop {
-        // The most violated row.
+        // The most violated row (by its distance, whatever its scale).
         slacks(a, b, &work.x, &mut work.slack);
         let mut add = None;
         let mut worst = settings.primal_tolerance;
@@ -527,9 +567,12 @@ fn solve_once(
                     what: "a constraint slack is not finite",
                 });
             }
-            if s > worst && !work.active[i] {
-                worst = s;
-                add = Some(i);
+            if s > 0.0 && !work.active[i] {
+                let distance = s * inverse_norm(a, n, i, &work.inv_norm);
+                if distance > worst {
+                    worst = distance;
+                    add = Some(i);
+                }
             }
         }
         let Some(row) = add else {
@@ -539,7 +582,7 @@ fn solve_once(
                 objective: None,
             });
         };
-        let mut violation = worst;
+        let mut violation = work.slack[row];
         let mut multiplier = 0.0;
         gather(row, &mut work.normal);
         loop {
