@@ -295,7 +295,9 @@ impl DaemonCore {
     /// the CoM settled: at the last tick its planned speed and, when the QP started from a
     /// measured state, its measured speed were below [`SETTLED_SPEED_M_S`].
     pub fn stopped(&self) -> bool {
-        self.stop_requested && self.is_standing() && self.settled
+        // A frozen posture after a fall is no completed stop: the daemon then exits on its
+        // stop timeout, with a failure.
+        self.fault.is_none() && self.stop_requested && self.is_standing() && self.settled
     }
 
     fn is_standing(&self) -> bool {
@@ -370,12 +372,17 @@ impl DaemonCore {
                 (carried.x[0] - model.x[0]).hypot(carried.y[0] - model.y[0])
             }
         });
-        // A robot that says it fell is lost whatever the feedback mode: the walk stops.
-        if s.flags & msg::COM_STATE_FALLEN != 0
-            && self.fault.is_none()
-            && matches!(verdict, StateVerdict::Accepted | StateVerdict::Reacquired)
-        {
-            self.enter_fault(fault_reason::ROBOT_FALLEN);
+        // A robot that says it fell is lost whatever the feedback mode and whatever else is
+        // wrong with its state (a falling CoM is far from the model, an estimator may also
+        // clear VALID): the walk stops, or the fault in force says why from now on.
+        if s.flags & msg::COM_STATE_FALLEN != 0 && self.states.readable(s, now_ns) {
+            match self.fault {
+                None => self.enter_fault(fault_reason::ROBOT_FALLEN),
+                Some(_) => {
+                    self.fault = Some(fault_reason::ROBOT_FALLEN);
+                    self.fault_reason = fault_reason::ROBOT_FALLEN;
+                }
+            }
         }
         match verdict {
             StateVerdict::NonFinite | StateVerdict::Invalid => {
@@ -658,7 +665,12 @@ impl DaemonCore {
             Some(com) if self.guard.standing(feet, &com) => self.rest_ticks += 1,
             _ => self.rest_ticks = 0,
         }
-        let reset = std::mem::take(&mut self.reset_requested);
+        // A reset is refused while the robot still says it has fallen.
+        let fallen = self
+            .states
+            .fresh(stamp_ns)
+            .is_some_and(|s| s.flags & msg::COM_STATE_FALLEN != 0);
+        let reset = std::mem::take(&mut self.reset_requested) && !fallen;
         if !reset && self.rest_ticks < RECOVER_TICKS {
             return false;
         }

@@ -193,6 +193,12 @@ impl StateInput {
         verdict
     }
 
+    /// `s` is finite and stamped within the staleness limit of `now_ns`: worth reading its
+    /// flags, whatever the other checks say of it.
+    pub fn readable(&self, s: &msg::ComState, now_ns: u64) -> bool {
+        finite(s) && now_ns.abs_diff(s.stamp_ns) <= self.limits.stale_ns
+    }
+
     /// A replan from the fresh state succeeded: the state is no longer lost.
     pub fn confirm(&mut self) {
         self.lost = false;

@@ -195,8 +195,10 @@ pub struct Scenario {
     pub plant: Option<toml::Table>,
 }
 
-/// Longest CoP lead accepted, seconds.
-pub const MAX_TRACKER_COP_LAG_S: f64 = 0.5;
+/// Longest CoP lead accepted, seconds (as `daemon.tracker_cop_lag_s`).
+pub const MAX_TRACKER_COP_LAG_S: f64 = 0.2;
+/// Largest velocity-filter weight the daemon undoes (as `daemon.state_velocity_filter`).
+pub const MAX_STATE_VELOCITY_FILTER: f64 = 0.99;
 
 /// Replanning every tick is the default: the warm-started active-set solver makes it cheap
 /// (README, performance), and a push is answered at once.
@@ -290,11 +292,11 @@ impl Scenario {
             ));
         }
         if let Some(a) = self.state_velocity_filter
-            && !(0.0..0.99).contains(&a)
+            && !(0.0..MAX_STATE_VELOCITY_FILTER).contains(&a)
         {
             return Err(invalid(
                 "state_velocity_filter".into(),
-                format!("must be in [0, 0.99), got {a}"),
+                format!("must be in [0, {MAX_STATE_VELOCITY_FILTER}), got {a}"),
             ));
         }
         self.plant_settings()

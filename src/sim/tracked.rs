@@ -25,7 +25,7 @@ use crate::robot::{Foot, Robot};
 
 use super::record::{SupportLabel, TrajectoryRow};
 use super::runner::{SimResult, Timed, footstep};
-use super::scenario::Scenario;
+use super::scenario::{MAX_STATE_VELOCITY_FILTER, MAX_TRACKER_COP_LAG_S, Scenario};
 
 /// The daemon side and the robot side of a tracked run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,15 +46,28 @@ impl TrackerSetup {
         let plant = scenario
             .plant_settings()
             .map_err(|(key, reason)| format!("key `{key}`: {reason}"))?;
+        // The daemon's values taken from the plant must be ones the daemon accepts.
+        let lead_s = scenario.tracker_cop_lag_s.unwrap_or(plant.cop_lag_s);
+        if lead_s > MAX_TRACKER_COP_LAG_S {
+            return Err(format!(
+                "key `tracker_cop_lag_s`: the daemon's CoP lead defaults to `plant.cop_lag_s` = {lead_s} s, above the {MAX_TRACKER_COP_LAG_S} s it accepts: set `tracker_cop_lag_s`"
+            ));
+        }
+        let filter = scenario
+            .state_velocity_filter
+            .unwrap_or(plant.velocity_filter);
+        if filter >= MAX_STATE_VELOCITY_FILTER {
+            return Err(format!(
+                "key `state_velocity_filter`: the filter the daemon undoes defaults to `plant.velocity_filter` = {filter}, not below the {MAX_STATE_VELOCITY_FILTER} it accepts: set `state_velocity_filter`"
+            ));
+        }
         Ok(Self {
             core: CoreSettings {
                 feedback: scenario.feedback,
                 replan_every_tick: scenario.replan_every_tick,
                 weights: scenario.weights.apply(robot.weights),
-                tracker_cop_lag_s: scenario.tracker_cop_lag_s.unwrap_or(plant.cop_lag_s),
-                state_velocity_filter: scenario
-                    .state_velocity_filter
-                    .unwrap_or(plant.velocity_filter),
+                tracker_cop_lag_s: lead_s,
+                state_velocity_filter: filter,
                 ..CoreSettings::defaults(robot)
             },
             plant,
@@ -190,7 +203,7 @@ pub fn run_tracked(
             h,
         );
         previous = Some(reference);
-        if tick % ticks_per_second == 0 {
+        if tick % ticks_per_second.max(1) == 0 {
             progress(t_s, scenario.duration_s);
         }
     }

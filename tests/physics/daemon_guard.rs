@@ -356,12 +356,15 @@ fn a_robot_that_says_it_fell_stops_the_walk_in_either_feedback_mode() {
         assert_eq!(l.core.mode(), mode::FAULT, "{feedback:?}");
         assert_eq!(l.core.fault_reason(), fault_reason::ROBOT_FALLEN);
         assert_ne!(r.flags & msg::REFERENCE_FAULT, 0);
-        // Standing still while it still says FALLEN is no recovery.
+        // Standing still while it still says FALLEN is no recovery, and a reset is refused.
         let com = l.reset_plant_standing(&r);
         for _ in 0..40 {
             l.step(Some((0.0, 0)), Some(com));
         }
+        l.step(Some((0.0, msg::COMMAND_RESET_FAULT)), Some(com));
+        let r = l.step(Some((0.0, 0)), Some(com));
         assert_eq!(l.core.mode(), mode::FAULT, "{feedback:?}");
+        assert_ne!(r.flags & msg::REFERENCE_FAULT, 0);
         assert_eq!(l.core.counters().guard_faults, 1);
         // Up again (the flag clear), standing: the fault ends and the robot walks.
         l.state_flags = msg::COM_STATE_VALID;
@@ -392,4 +395,32 @@ fn a_state_without_the_valid_flag_is_rejected_and_counted() {
     assert_eq!(l.core.counters().states.rejected - before, 10);
     assert_eq!(l.core.last_error(), msg::error_code::STATE_REJECTED);
     assert_eq!(l.core.mode(), mode::WALKING);
+}
+
+#[test]
+fn a_fall_is_reported_even_on_a_state_that_jumps_lacks_valid_or_comes_in_another_fault() {
+    // A falling CoM is far from the model (a jump) and an estimator may clear VALID when it
+    // detects the fall: the flag is read anyway.
+    for (flags, dx_m) in [
+        (msg::COM_STATE_VALID | msg::COM_STATE_FALLEN, 0.5),
+        (msg::COM_STATE_FALLEN, 0.0),
+    ] {
+        let mut l = Loop::new();
+        l.walk_to_mid_single_support(0.2, 2.0);
+        let mut fallen = l.body.true_state();
+        fallen.x[0] += dx_m;
+        l.state_flags = flags;
+        l.step(Some((0.2, 0)), Some(fallen));
+        assert_eq!(l.core.mode(), mode::FAULT, "{flags} {dx_m}");
+        assert_eq!(l.core.fault_reason(), fault_reason::ROBOT_FALLEN);
+    }
+    // Already in a fault for the capture point: the reason becomes the fall, counted once.
+    let (mut l, _) = pushed_to_a_fall(0.5);
+    assert_eq!(l.core.mode(), mode::FAULT);
+    let faults = l.core.counters().guard_faults;
+    l.state_flags = msg::COM_STATE_VALID | msg::COM_STATE_FALLEN;
+    l.step(Some((0.0, 0)), None);
+    l.step(Some((0.0, 0)), None);
+    assert_eq!(l.core.fault_reason(), fault_reason::ROBOT_FALLEN);
+    assert_eq!(l.core.counters().guard_faults, faults);
 }
