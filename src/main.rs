@@ -406,6 +406,11 @@ fn sim(
     } else {
         PlantArg::Ideal
     });
+    if plant == PlantArg::Ideal && overrides.feedback.is_some() {
+        eprintln!(
+            "walkgen: warning: --feedback applies to the tracker plant only (--plant tracker); the ideal plant replans from its own state"
+        );
+    }
     let (result, tracker) = match plant {
         PlantArg::Ideal => (run(&scenario, &robot, solving, &mut progress), None),
         PlantArg::Tracker => {

@@ -123,7 +123,7 @@ impl CoreSettings {
 pub struct TickInputs {
     /// A velocity command, offered as from publisher 0.
     pub command: Option<msg::VelocityCommand>,
-    /// A CoM state.
+    /// A CoM state, offered as from publisher 0.
     pub state: Option<msg::ComState>,
 }
 
@@ -356,10 +356,17 @@ impl DaemonCore {
         verdict
     }
 
-    /// Takes one received CoM state at tick `tick` woken at `now_ns` (before [`Self::tick`]
-    /// of that tick); see [`super::state`] for the policy.
-    pub fn offer_state(&mut self, s: &msg::ComState, tick: u64, now_ns: u64) -> StateVerdict {
-        let s = &self.unfilter.apply(s);
+    /// Takes one received CoM state from `publisher` (its iceoryx2 publisher id) at tick
+    /// `tick` woken at `now_ns` (before [`Self::tick`] of that tick); see [`super::state`] for
+    /// the policy.
+    pub fn offer_state(
+        &mut self,
+        publisher: u128,
+        s: &msg::ComState,
+        tick: u64,
+        now_ns: u64,
+    ) -> StateVerdict {
+        let s = &self.unfilter.apply(publisher, s);
         let model = self.model_state(tick);
         let carried = carry(s, now_ns, &model);
         // In fault the model is parked: any finite, fresh state is taken (the recovery check
@@ -437,7 +444,7 @@ impl DaemonCore {
             self.offer_command(0, &c, stamp_ns);
         }
         if let Some(s) = inputs.state {
-            self.offer_state(&s, tick, stamp_ns);
+            self.offer_state(0, &s, tick, stamp_ns);
         }
         // Ticks skipped by an overrun still advance the gait, one by one, so that no lift-off
         // or touchdown is lost.

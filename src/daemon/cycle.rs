@@ -221,8 +221,8 @@ impl DaemonCycle {
         if self
             .ports
             .states
-            .drain(|s| {
-                core.offer_state(s, wake.tick_index, now_ns);
+            .drain_from(|publisher, s| {
+                core.offer_state(publisher, s, wake.tick_index, now_ns);
             })
             .is_err()
         {

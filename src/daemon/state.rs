@@ -107,14 +107,15 @@ pub fn carry(s: &msg::ComState, to_ns: u64, model: &LipmState) -> LipmState {
 /// estimator applies to the CoM velocity once per tick (hrpsys-base: `a = 0.9` at 5 ms, a lag
 /// of about 45 ms, which the measured loop cannot afford on an unstable pendulum):
 /// `v = (v_f - a v_f_prev) / (1 - a)`, exact when the previous sample is the one of the
-/// previous tick (its `seq` one less), with the noise of the unfiltered velocity. After a gap
-/// in `seq` (a lost sample) the filtered velocity is taken as it is until the next pair.
+/// previous tick (its `seq` one less, from the same publisher), with the noise of the
+/// unfiltered velocity. After a gap in `seq` (a lost sample) or a change of publisher the
+/// filtered velocity is taken as it is until the next pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VelocityUnfilter {
     /// The filter's weight of the previous estimate, in [0, 1); 0 = no filter.
     weight: f64,
-    /// `seq` and filtered velocity of the last finite sample.
-    previous: Option<(u64, [f64; 2])>,
+    /// Publisher, `seq` and filtered velocity of the last finite sample.
+    previous: Option<(u128, u64, [f64; 2])>,
 }
 
 impl VelocityUnfilter {
@@ -126,15 +127,17 @@ impl VelocityUnfilter {
         }
     }
 
-    /// `s` with its horizontal velocity unfiltered; remembers it for the next sample.
-    pub fn apply(&mut self, s: &msg::ComState) -> msg::ComState {
+    /// `s`, from `publisher` (its iceoryx2 publisher id), with its horizontal velocity
+    /// unfiltered; remembers it for the next sample.
+    pub fn apply(&mut self, publisher: u128, s: &msg::ComState) -> msg::ComState {
         if self.weight == 0.0 || !finite(s) {
             return *s;
         }
         let filtered = [s.velocity_m_s[0], s.velocity_m_s[1]];
-        let previous = self.previous.replace((s.seq, filtered));
+        let previous = self.previous.replace((publisher, s.seq, filtered));
         let mut out = *s;
-        if let Some((seq, v_prev)) = previous
+        if let Some((from, seq, v_prev)) = previous
+            && from == publisher
             && seq.checked_add(1) == Some(s.seq)
         {
             let a = self.weight;
@@ -355,7 +358,7 @@ mod tests {
             let mut s = state(k as u64 * MS, 0.0);
             s.seq = k as u64 + 1;
             s.velocity_m_s[0] = filtered;
-            let out = unfilter.apply(&s);
+            let out = unfilter.apply(1, &s);
             if k > 0 {
                 assert!((out.velocity_m_s[0] - v).abs() < 1e-12, "{k}: {out:?}");
             } else {
@@ -367,9 +370,12 @@ mod tests {
         let mut s = state(7 * MS, 0.0);
         s.seq = 7;
         s.velocity_m_s[0] = 0.123;
-        assert_eq!(unfilter.apply(&s).velocity_m_s[0], 0.123);
+        assert_eq!(unfilter.apply(1, &s).velocity_m_s[0], 0.123);
+        // seq 8 from another publisher: no inversion either.
+        s.seq = 8;
+        assert_eq!(unfilter.apply(2, &s).velocity_m_s[0], 0.123);
         // Weight 0: unchanged.
-        assert_eq!(VelocityUnfilter::new(0.0).apply(&s), s);
+        assert_eq!(VelocityUnfilter::new(0.0).apply(1, &s), s);
     }
 
     #[test]
