@@ -51,6 +51,23 @@ pub fn random_walk(seed: u64) -> Scenario {
     Scenario::parse(&text, std::path::Path::new(&format!("random-walk-{seed}"))).unwrap()
 }
 
+/// The shipped scenarios, file names sorted.
+pub fn shipped_scenarios() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(root().join("scenarios"))
+        .expect("scenarios/")
+        .map(|e| {
+            e.expect("scenarios/ entry")
+                .file_name()
+                .to_string_lossy()
+                .into_owned()
+        })
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 8, "scenarios/ lost some: {names:?}");
+    names
+}
+
 /// Loads a shipped scenario and its robot, and runs it with the scenario's solver.
 pub fn run_shipped(name: &str) -> (Scenario, Robot, SimResult) {
     let path = root().join("scenarios").join(name);

@@ -77,18 +77,9 @@ fn shipped(name: &str, every_tick: bool) -> (Scenario, Robot) {
 #[test]
 fn every_solve_of_every_shipped_scenario_is_certified() {
     let mut all = KktCertificate::default();
-    for name in [
-        "thesis-2.3.1.toml",
-        "fig-2.2-velocity-only.toml",
-        "fig-2.3-jerk.toml",
-        "fig-2.4-cop-centering.toml",
-        "fig-2.5-mean-velocity.toml",
-        "rotation.toml",
-        "start-stop.toml",
-        "push.toml",
-    ] {
-        let (scenario, robot) = shipped(name, false);
-        all = all.max(certify(&scenario, &robot, name, true).active_set);
+    for name in common::shipped_scenarios() {
+        let (scenario, robot) = shipped(&name, false);
+        all = all.max(certify(&scenario, &robot, &name, true).active_set);
     }
     println!("worst over the shipped scenarios: {all:?}");
 }

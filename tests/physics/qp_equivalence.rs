@@ -205,17 +205,8 @@ fn check_scenario(name: &str, every_tick: bool) {
 
 #[test]
 fn same_optimum_on_every_shipped_scenario_replanned_every_sample() {
-    for name in [
-        "thesis-2.3.1.toml",
-        "fig-2.2-velocity-only.toml",
-        "fig-2.3-jerk.toml",
-        "fig-2.4-cop-centering.toml",
-        "fig-2.5-mean-velocity.toml",
-        "rotation.toml",
-        "start-stop.toml",
-        "push.toml",
-    ] {
-        check_scenario(name, false);
+    for name in crate::common::shipped_scenarios() {
+        check_scenario(&name, false);
     }
 }
 

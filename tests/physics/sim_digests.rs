@@ -50,23 +50,6 @@ fn sim_bin() -> PathBuf {
     }
 }
 
-/// The shipped scenarios, file names sorted.
-fn scenarios() -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(root().join("scenarios"))
-        .expect("scenarios/")
-        .map(|e| {
-            e.expect("scenarios/ entry")
-                .file_name()
-                .to_string_lossy()
-                .into_owned()
-        })
-        .filter(|n| n.ends_with(".toml"))
-        .collect();
-    names.sort();
-    assert!(!names.is_empty(), "no scenarios/*.toml");
-    names
-}
-
 /// `trajectory.csv` without its `solve_us` column.
 fn csv_without_timing(text: &str, what: &str) -> String {
     let header = text.lines().next().unwrap_or("");
@@ -145,7 +128,7 @@ fn json_without_timing(text: &str, what: &str) -> String {
 /// Runs every scenario through `bin` into `out`, and digests its outputs.
 fn digests_of(bin: &Path, out: &Path) -> Digests {
     let mut digests = Digests::new();
-    for scenario in scenarios() {
+    for scenario in crate::common::shipped_scenarios() {
         let dir = out.join(scenario.trim_end_matches(".toml"));
         let _ = std::fs::remove_dir_all(&dir);
         let run = Command::new(bin)

@@ -155,15 +155,8 @@ fn turning_at_0_2_and_0_3_rad_s_is_followed_without_the_soles_touching() {
 #[test]
 fn the_soles_never_intersect_on_any_shipped_scenario() {
     let robot = robot();
-    let dir = common::root().join("scenarios");
-    let mut names: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    names.sort();
-    assert!(names.len() >= 8, "{names:?}");
-    for path in names {
+    for name in common::shipped_scenarios() {
+        let path = common::root().join("scenarios").join(name);
         let scenario = Scenario::load(&path).unwrap();
         let r = run(
             &scenario,

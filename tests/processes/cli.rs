@@ -1,19 +1,10 @@
 //! `walkgen sim` as a user runs it: output files and their columns, errors on bad files
 //! (a clear message and a non-zero exit, never a panic), and reproducible output.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use crate::live::{repo, scratch};
 
 /// Runs `walkgen sim`, holding the machine shared: a simulation keeps a core busy, and the
 /// fault suite, which runs alone, must not share the machine with it (starved, its robot's
@@ -22,7 +13,7 @@ fn sim(scenario: &Path, robot: Option<&Path>, out: &Path) -> Output {
     let _machine = crate::live::shared();
     let _machine = crate::live::shared();
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_walkgen"));
-    cmd.current_dir(root())
+    cmd.current_dir(repo())
         .arg("sim")
         .arg("--scenario")
         .arg(scenario)
@@ -43,7 +34,7 @@ fn without_solve_us(csv: &str) -> String {
 
 #[test]
 fn sim_writes_the_documented_files_reproducibly() {
-    let scenario = root().join("scenarios/start-stop.toml");
+    let scenario = repo().join("scenarios/start-stop.toml");
     let (a, b) = (scratch("cli_a"), scratch("cli_b"));
     for dir in [&a, &b] {
         let out = sim(&scenario, None, dir);
@@ -116,7 +107,7 @@ fn expect_failure(out: &Output, needles: &[&str]) {
 #[test]
 fn bad_scenarios_fail_with_the_key_named() {
     let dir = scratch("cli_bad");
-    let good = std::fs::read_to_string(root().join("scenarios/thesis-2.3.1.toml")).unwrap();
+    let good = std::fs::read_to_string(repo().join("scenarios/thesis-2.3.1.toml")).unwrap();
     for (name, text, needles) in [
         (
             "unknown.toml",
@@ -152,15 +143,15 @@ fn bad_scenarios_fail_with_the_key_named() {
 #[test]
 fn bad_robot_files_fail_with_the_key_named() {
     let dir = scratch("cli_bad_robot");
-    std::fs::copy(root().join("robots/hrp2.urdf"), dir.join("hrp2.urdf")).unwrap();
-    let good = std::fs::read_to_string(root().join("robots/hrp2.toml")).unwrap();
+    std::fs::copy(repo().join("robots/hrp2.urdf"), dir.join("hrp2.urdf")).unwrap();
+    let good = std::fs::read_to_string(repo().join("robots/hrp2.toml")).unwrap();
     let robot = dir.join("robot.toml");
     std::fs::write(
         &robot,
         good.replace("cop_margin_m = 0.03", "cop_margin_m = -0.01"),
     )
     .unwrap();
-    let scenario = root().join("scenarios/start-stop.toml");
+    let scenario = repo().join("scenarios/start-stop.toml");
     expect_failure(
         &sim(&scenario, Some(&robot), &dir.join("out")),
         &["robot.toml", "cop_margin_m"],

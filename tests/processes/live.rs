@@ -45,6 +45,31 @@ pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// An empty scratch folder `name` under the target's temporary directory.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The version of the Python package `package` after `python3` ran `imports` (a statement
+/// importing what the test needs), or why it could not.
+pub fn python_package(imports: &str, package: &str) -> Result<String, String> {
+    let script =
+        format!("{imports}; import importlib.metadata as m; print(m.version('{package}'))");
+    let out = Command::new("python3")
+        .args(["-c", &script])
+        .stdin(Stdio::null())
+        .output()
+        .map_err(|e| format!("cannot run python3: {e}"))?;
+    if out.status.success() {
+        Ok(String::from_utf8_lossy(&out.stdout).trim().to_owned())
+    } else {
+        Err(String::from_utf8_lossy(&out.stderr).trim().to_owned())
+    }
+}
+
 /// A domain, a scratch folder and the processes of one test; everything is stopped and removed
 /// on drop.
 pub struct Live {

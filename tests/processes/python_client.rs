@@ -17,6 +17,8 @@ use std::time::{Duration, Instant};
 use serde_json::Value;
 use walkgen::msg;
 
+use crate::live::repo;
+
 /// References the client decodes before it exits.
 const COUNT: usize = 600;
 /// References seen standing before the walking command starts.
@@ -27,27 +29,6 @@ const DEADLINE: Duration = Duration::from_secs(60);
 const COM_HEIGHT_M: f64 = 0.814;
 /// How far the CoP may be from the CoM's ground projection while standing, m.
 const STANDING_COP_TOLERANCE_M: f64 = 0.03;
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// The version of the iceoryx2 Python bindings `python3` imports, or why it cannot.
-fn python_iceoryx2_version() -> Result<String, String> {
-    let out = Command::new("python3")
-        .args([
-            "-c",
-            "import iceoryx2, importlib.metadata as m; print(m.version('iceoryx2'))",
-        ])
-        .stdin(Stdio::null())
-        .output()
-        .map_err(|e| format!("cannot run python3: {e}"))?;
-    if out.status.success() {
-        Ok(String::from_utf8_lossy(&out.stdout).trim().to_owned())
-    } else {
-        Err(String::from_utf8_lossy(&out.stderr).trim().to_owned())
-    }
-}
 
 /// An iceoryx2 domain and root path of this test, and a folder for the children's logs;
 /// everything is removed on drop, after the children (declared later, dropped first).
@@ -269,7 +250,7 @@ fn logs_of(domain: &Domain) -> String {
 #[ignore = "needs the iceoryx2 0.10.0 Python bindings (python3 -m pip install iceoryx2==0.10.0); \
             run: cargo test --profile test-opt --test processes -- --ignored python_client"]
 fn the_python_tracker_client_decodes_the_daemons_references() {
-    match python_iceoryx2_version() {
+    match crate::live::python_package("import iceoryx2", "iceoryx2") {
         Ok(v) if v == "0.10.0" => {}
         Ok(v) => panic!(
             "python3 imports iceoryx2 {v}, the test needs 0.10.0 (the version of the Rust \

@@ -13,19 +13,10 @@ use std::process::{Command, Output, Stdio};
 
 use serde_json::Value;
 
+use crate::live::{repo, scratch};
+
 /// The bound on every residual of an exported certificate.
 const CERTIFIED: f64 = 1e-9;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 /// Runs `walkgen sim` on `scenario`, replanning every 100 ms sample (every tick would write
 /// 20 times as many QPs), with `--export-qps dir/qps`, holding the machine shared (see
@@ -35,10 +26,10 @@ fn export(scenario: &str, dir: &Path) -> PathBuf {
     let out: Output = {
         let _machine = crate::live::shared();
         Command::new(env!("CARGO_BIN_EXE_walkgen"))
-            .current_dir(root())
+            .current_dir(repo())
             .arg("sim")
             .arg("--scenario")
-            .arg(root().join("scenarios").join(scenario))
+            .arg(repo().join("scenarios").join(scenario))
             .args(["--replan-every-tick", "false"])
             .arg("--out")
             .arg(dir.join("out"))
@@ -112,27 +103,10 @@ fn sim_exports_every_qp_with_its_solution_and_certificate() {
     }
 }
 
-/// The version of DAQP's Python package `python3` imports, or why it cannot.
-fn python_daqp() -> Result<String, String> {
-    let out = Command::new("python3")
-        .args([
-            "-c",
-            "import daqp, numpy, importlib.metadata as m; print(m.version('daqp'))",
-        ])
-        .stdin(Stdio::null())
-        .output()
-        .map_err(|e| format!("cannot run python3: {e}"))?;
-    if out.status.success() {
-        Ok(String::from_utf8_lossy(&out.stdout).trim().to_owned())
-    } else {
-        Err(String::from_utf8_lossy(&out.stderr).trim().to_owned())
-    }
-}
-
 #[test]
 #[ignore = "needs DAQP's Python package: python3 -m pip install daqp==0.11.0 numpy (.ci/run installs it and runs this test by name)"]
 fn qp_export_python_daqp_finds_our_optimum() {
-    let version = python_daqp().unwrap_or_else(|e| {
+    let version = crate::live::python_package("import daqp, numpy", "daqp").unwrap_or_else(|e| {
         panic!(
             "qp_export_python needs daqp and numpy (python3 -m pip install daqp==0.11.0 numpy): {e}"
         )
@@ -143,7 +117,7 @@ fn qp_export_python_daqp_finds_our_optimum() {
         let dir = scratch(&format!("qp_export_python_{scenario}"));
         let qps = export(scenario, &dir);
         let out = Command::new("python3")
-            .arg(root().join("scripts/check_qps.py"))
+            .arg(repo().join("scripts/check_qps.py"))
             .arg(&qps)
             .stdin(Stdio::null())
             .output()
