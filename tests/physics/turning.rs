@@ -201,3 +201,49 @@ fn the_soles_never_intersect_on_seeded_random_turning_walks() {
         );
     }
 }
+
+#[test]
+fn turning_at_0_3_rad_s_on_the_realistic_tracker_keeps_the_soles_apart() {
+    // The same turn closed through the daemon's core and the realistic HRP-2 tracker (CoP
+    // lag, saturation, stabilizer, delayed filtered estimate), with the daemon configured for
+    // it, in both feedback modes.
+    let robot = robot();
+    let text = "duration_s = 16.0\n[[command]]\nt_s = 0.8\nvx = 0.1\nwz = 0.3\n[[command]]\nt_s = 12.0\n[plant]\n";
+    for feedback in ["measured", "model"] {
+        let scenario = Scenario::parse(
+            &format!("feedback = \"{feedback}\"\n{text}"),
+            std::path::Path::new("inline"),
+        )
+        .unwrap();
+        let setup = walkgen::sim::TrackerSetup::of(&scenario, &robot).unwrap();
+        let run = walkgen::sim::run_tracked(
+            &scenario,
+            &robot,
+            &setup,
+            scenario.build_solver(&robot).as_mut(),
+            &mut |_, _| {},
+        );
+        let p = &run.plant;
+        assert!(!p.fallen, "{feedback}: fell {:?}", p.fall);
+        assert_eq!(
+            p.cop_violations + p.unreachable_steps,
+            0,
+            "{feedback}: {p:?}"
+        );
+        let yaw_at = |t: f64| {
+            run.sim
+                .rows
+                .iter()
+                .find(|row| row.t_s >= t - 1e-9)
+                .unwrap()
+                .trunk_yaw_rad
+        };
+        let rate = (yaw_at(11.0) - yaw_at(6.0)) / 5.0;
+        let (gap, at) = closest_soles(&robot, &run.sim);
+        eprintln!(
+            "{feedback}: turned at {rate:.4} rad/s, soles at least {gap:.4} m apart ({at} s)"
+        );
+        assert!((rate - 0.3).abs() < 0.03, "{feedback}: turned at {rate}");
+        assert!(gap > 0.0, "{feedback}: the soles touch at {at} s ({gap} m)");
+    }
+}
