@@ -147,6 +147,8 @@ impl CopGuard {
         let mut f = *r;
         f.com_velocity_m_s = [0.0; 3];
         f.com_acceleration_m_s2 = [0.0; 3];
+        f.com_mean_velocity_m_s = [0.0; 2];
+        f.com_sway_velocity_m_s = [0.0; 2];
         f.cop_m = [f.com_position_m[0], f.com_position_m[1]];
         f.trunk_yaw_rate_rad_s = 0.0;
         f.left_foot.velocity_m_s = [0.0; 3];

@@ -150,6 +150,8 @@ impl WalkingReference {
             step_index: 0,
             footstep_count: 0,
             footsteps: [PlannedFootstep::default(); MAX_PLANNED_FOOTSTEPS],
+            com_mean_velocity_m_s: [0.0; 2],
+            com_sway_velocity_m_s: [0.0; 2],
         }
     }
 
@@ -168,6 +170,9 @@ impl WalkingReference {
         self.com_velocity_m_s = [com.x[1], com.y[1], 0.0];
         self.com_acceleration_m_s2 = [com.x[2], com.y[2], 0.0];
         self.cop_m = [reference.cop_m.x, reference.cop_m.y];
+        let mean = reference.mean_velocity_m_s;
+        self.com_mean_velocity_m_s = [mean.x, mean.y];
+        self.com_sway_velocity_m_s = [com.x[1] - mean.x, com.y[1] - mean.y];
         self.trunk_yaw_rad = reference.trunk_yaw_rad;
         self.trunk_yaw_rate_rad_s = reference.trunk_rate_rad_s;
         self.left_foot = foot_reference(&reference.left);

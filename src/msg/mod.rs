@@ -14,7 +14,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Layout version carried in the first field of every message. A reader must refuse a
 /// message whose version it does not know.
-pub const MESSAGE_VERSION: u32 = 3;
+pub const MESSAGE_VERSION: u32 = 4;
 
 /// Capacity of [`WalkingReference::footsteps`].
 pub const MAX_PLANNED_FOOTSTEPS: usize = 8;
@@ -219,8 +219,15 @@ pub struct WalkingReference {
     pub footstep_count: u32,
     /// The next planned footsteps, soonest first.
     pub footsteps: [PlannedFootstep; MAX_PLANNED_FOOTSTEPS],
+    /// Mean CoM velocity (x, y) over one period of the lateral sway (two steps) centred on
+    /// this reference: from the CoM referenced one step before to the plan's CoM one step
+    /// after, m/s; the walk's velocity without its sway (thesis (2.67)).
+    pub com_mean_velocity_m_s: [f64; 2],
+    /// Sway velocity (x, y): `com_velocity_m_s - com_mean_velocity_m_s`, m/s; what a visual
+    /// servo integrates to cancel the sway in its error (thesis (2.70)).
+    pub com_sway_velocity_m_s: [f64; 2],
 }
-const _: () = assert!(core::mem::size_of::<WalkingReference>() == 624);
+const _: () = assert!(core::mem::size_of::<WalkingReference>() == 656);
 
 /// A push on the robot (topic `push`): an instantaneous CoM velocity increment, world frame.
 /// Only `walkgen fake-robot` listens; `walkgen teleop --scenario` sends the scenario's pushes.

@@ -23,5 +23,6 @@ mod qp_equivalence;
 mod robot_files;
 mod sim_digests;
 mod sim_physics;
+mod sway;
 mod tracker_matrix;
 mod turning;

@@ -130,7 +130,9 @@ fn actual_layouts() -> BTreeMap<&'static str, Actual> {
                 support,
                 step_index,
                 footstep_count,
-                footsteps
+                footsteps,
+                com_mean_velocity_m_s,
+                com_sway_velocity_m_s
             }),
         ),
         (
@@ -525,5 +527,5 @@ fn the_parser_sees_every_table_row() {
     let expected: usize = actual_layouts().values().map(|a| a.fields.len()).sum();
     assert_eq!(rows, expected);
     assert_eq!(constants.len(), actual_constants().len());
-    assert_eq!(size_of::<WalkingReference>(), 624);
+    assert_eq!(size_of::<WalkingReference>(), 656);
 }

@@ -14,6 +14,7 @@
 
 mod plan;
 mod replan;
+mod sway;
 mod types;
 
 pub use types::{
@@ -30,6 +31,7 @@ use crate::robot::{CostWeights, Foot, Robot};
 use crate::swing::SwingTrajectory;
 
 use plan::{ActivePlan, ReplanBuffers};
+use sway::ComHistory;
 
 /// The initial standing configuration of `robot`: feet at `(0, +-d/2)`, CoM above its
 /// half-sitting position, at rest.
@@ -62,6 +64,10 @@ pub struct WalkingController {
     plan: ActivePlan,
     initial_com: LipmState,
     buffers: ReplanBuffers,
+    /// The referenced CoM positions of the last step (the past half of the sway window).
+    history: ComHistory,
+    /// Half the sway period, one step, ticks.
+    half_sway_ticks: u64,
     /// The QP of the last replan, and its solution.
     qp: LmpcQp,
 }
@@ -118,6 +124,8 @@ impl WalkingController {
             plan: ActivePlan::with_capacity(horizon, steps),
             initial_com: com,
             buffers: ReplanBuffers::with_capacity(horizon, steps),
+            history: ComHistory::new(ticks.step_period() as usize + 1),
+            half_sway_ticks: ticks.step_period(),
             qp,
         }
     }
@@ -136,6 +144,7 @@ impl WalkingController {
         self.plan.valid = false;
         self.plan.first_landing = None;
         self.initial_com = com;
+        self.history.clear();
     }
 
     /// Ticks per MPC sample.
@@ -196,6 +205,26 @@ impl WalkingController {
     /// Advances the gait to `tick` (call once per tick, in order, before `replan` and
     /// `reference` of that tick). Returns the touchdown that happened at this tick, if any.
     pub fn advance(&mut self, tick: u64) -> Option<Touchdown> {
+        self.record_com(tick);
+        self.advance_gait(tick)
+    }
+
+    /// Records the CoM the plan in force references at `tick` (and at the ticks skipped
+    /// since the last call, the last step of them at most).
+    fn record_com(&mut self, tick: u64) {
+        let keep = self.half_sway_ticks + 1;
+        let from = self
+            .history
+            .next_tick()
+            .unwrap_or(tick)
+            .max(tick.saturating_sub(keep));
+        for t in from..=tick {
+            let (com, _) = self.plan_state(t);
+            self.history.record(t, Vec2::new(com.x[0], com.y[0]));
+        }
+    }
+
+    fn advance_gait(&mut self, tick: u64) -> Option<Touchdown> {
         match self.gait.advance(tick)? {
             GaitEvent::Lift { foot } => {
                 let from = self.feet[foot.index()];
@@ -317,6 +346,36 @@ impl WalkingController {
         (state, jerk)
     }
 
+    /// The mean CoM velocity over one sway period centred on `tick`, where the CoM is
+    /// `com`: from the position referenced one step before (or the oldest recorded) to the
+    /// plan's position one step after (or the end of its horizon)
+    /// ([`Reference::mean_velocity_m_s`]).
+    fn mean_velocity(&self, tick: u64, com: &LipmState) -> Vec2 {
+        let p = &self.plan;
+        let here = Vec2::new(com.x[0], com.y[0]);
+        let (past_tick, past) = self
+            .history
+            .at_or_after(tick.saturating_sub(self.half_sway_ticks))
+            .filter(|(t, _)| *t <= tick)
+            .unwrap_or((tick, here));
+        let mut future_tick = tick;
+        if p.valid {
+            let end =
+                p.start_tick + p.first_ticks + (self.horizon as u64 - 1) * self.ticks.per_sample;
+            future_tick = (tick + self.half_sway_ticks).min(end).max(tick);
+        }
+        if future_tick == past_tick {
+            return Vec2::new(com.x[1], com.y[1]);
+        }
+        let future = if future_tick == tick {
+            here
+        } else {
+            let (state, _) = self.plan_state(future_tick);
+            Vec2::new(state.x[0], state.y[0])
+        };
+        (future - past) / ((future_tick - past_tick) as f64 * self.tick_s)
+    }
+
     /// The reference at `tick` (after `advance(tick)` and any `replan` at `tick`).
     pub fn reference(&self, tick: u64) -> Reference {
         let (com, jerk) = self.plan_state(tick);
@@ -340,6 +399,7 @@ impl WalkingController {
                 cop(&com.x, self.com_height_m),
                 cop(&com.y, self.com_height_m),
             ),
+            mean_velocity_m_s: self.mean_velocity(tick, &com),
             com,
             jerk_m_s3: jerk,
             left: feet[0],

@@ -85,6 +85,13 @@ pub struct Reference {
     pub jerk_m_s3: Vec2,
     /// Planned CoP.
     pub cop_m: Vec2,
+    /// Mean CoM velocity over one period of the lateral sway (two steps) centred on this
+    /// tick (world frame), m/s: from the CoM referenced one step before to the plan's CoM one
+    /// step after, over the time between; the walk's velocity without its sway, `c̄̇` of
+    /// (2.67). The sway velocity `ḃ` is the `com` velocity minus this. The window is cut
+    /// where the references began (the start, a reset) and at the end of the plan's horizon;
+    /// without a window at all it is the CoM velocity itself.
+    pub mean_velocity_m_s: Vec2,
     /// Left foot.
     pub left: FootState,
     /// Right foot.
