@@ -6,7 +6,7 @@
 //!
 //! Run: `cargo test --profile test-opt --test processes`; the Python client and the DAQP check,
 //! ignored unless asked for: `cargo test --profile test-opt --test processes -- --ignored
-//! python_client` (and `qp_export_python`).
+//! python_client` (and `qp_export_python`, `visual_servo`).
 
 mod live;
 
@@ -17,3 +17,4 @@ mod faults;
 mod ipc_topics;
 mod python_client;
 mod qp_export;
+mod visual_servo;
