@@ -203,4 +203,45 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> {
     pub fn wait(&self, timeout: Duration) -> bool {
         matches!(self.listener.timed_wait(|_| {}, timeout), Ok(n) if n > 0)
     }
+
+    /// Sleeps until a writer notifies or the absolute CLOCK_MONOTONIC time `deadline_ns`
+    /// passes; a wake-up without a notification (a signal) waits again for the time left.
+    /// Returns true when woken by a notification. Allocation-free: the daemon's state-driven
+    /// loop waits here between its ticks.
+    ///
+    /// It polls the listener's socket with `ppoll` (an hrtimer, as precise as the thread's
+    /// timer slack) rather than calling iceoryx2's `timed_wait`: that sets `SO_RCVTIMEO`, which
+    /// the kernel rounds up to whole jiffies (4 ms at `HZ=250`).
+    pub fn wait_until_ns(&self, deadline_ns: u64) -> bool {
+        // SAFETY: the descriptor belongs to the listener, which outlives this call; it is only
+        // polled, never closed or read here.
+        let fd = unsafe { self.listener.file_descriptor().native_handle() };
+        loop {
+            let left_ns = deadline_ns.saturating_sub(crate::rt::monotonic_now_ns());
+            if left_ns == 0 {
+                return false;
+            }
+            let timeout = libc::timespec {
+                tv_sec: (left_ns / 1_000_000_000) as libc::time_t,
+                tv_nsec: (left_ns % 1_000_000_000) as libc::c_long,
+            };
+            let mut poll = libc::pollfd {
+                fd,
+                events: libc::POLLIN,
+                revents: 0,
+            };
+            // SAFETY: one valid pollfd, a valid timespec, no signal mask.
+            let ready = unsafe { libc::ppoll(&mut poll, 1, &timeout, std::ptr::null()) };
+            // Readable: collect the notifications (which empties the socket). A timeout or
+            // EINTR: the loop checks the time left.
+            if ready > 0 && matches!(self.listener.try_wait(|_| {}), Ok(n) if n > 0) {
+                return true;
+            }
+        }
+    }
+
+    /// Forgets the notifications received so far, leaving the samples queued. Non-blocking.
+    pub fn forget_notifications(&self) {
+        let _ = self.listener.try_wait(|_| {});
+    }
 }

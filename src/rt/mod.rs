@@ -9,6 +9,8 @@
 //! - [`schedule`]: [`PeriodicSchedule`], the pure skip-ahead overrun policy. It takes the wake
 //!   time as a parameter, reads no clock, and says which logical tick to run now, so controller
 //!   time stays equal to wall time after missed ticks.
+//! - [`state_tick`]: [`StateTickSchedule`], the same grid for a tick started by the arrival of
+//!   the robot's state, with a clock watchdog (`daemon.tick = "state"`); pure as well.
 //! - [`setup`]: best-effort real-time setup ([`RtSettings`] → [`apply`] → [`RtSetupOutcome`]):
 //!   SCHED_FIFO, `mlockall`, CPU pinning and timer slack. A refused step is reported, never
 //!   fatal; the outcome packs into a `u32` for a status message and renders warnings for the log.
@@ -46,6 +48,7 @@
 pub mod clock;
 pub mod schedule;
 pub mod setup;
+pub mod state_tick;
 pub mod stats;
 
 pub use clock::{monotonic_now_ns, sleep_until_ns, thread_cpu_now_ns};
@@ -54,6 +57,7 @@ pub use setup::{
     RtSettings, RtSettingsError, RtSetupOutcome, RtSetupWarning, RtStep, StepKind, StepOutcome,
     apply,
 };
+pub use state_tick::{StateTickSchedule, StateWake, TickTrigger};
 pub use stats::{LatencyHistogram, Percentiles, STATUS_WINDOW_LEN, SlidingWindow, nearest_rank};
 
 use std::fmt;

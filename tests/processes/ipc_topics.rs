@@ -80,3 +80,34 @@ fn domains_are_isolated() {
     assert_eq!(tx.send(&state).unwrap(), 0);
     assert_eq!(rx.latest().unwrap(), None);
 }
+
+#[test]
+fn a_state_notification_ends_a_wait_until_a_deadline_and_only_once() {
+    let d = Domain::new();
+    let robot = Ipc::join(&d.0, "robot").unwrap();
+    let daemon = Ipc::join(&d.0, "daemon").unwrap();
+    let tx = robot.state_sender().unwrap();
+    let rx = daemon.state_receiver().unwrap();
+    let now = walkgen::rt::monotonic_now_ns;
+    // Nothing sent: the wait ends at the deadline, not before.
+    let deadline = now() + 2_000_000;
+    assert!(!rx.wait_until_ns(deadline));
+    assert!(now() >= deadline);
+    // A state sent before the wait ends it at once, and the sample stays queued.
+    let state = ComState::new(1, 5, 1, &controller::LipmState::at_rest(0.1, 0.0), 0.8);
+    tx.send(&state).unwrap();
+    assert!(rx.wait_until_ns(now() + 10_000_000_000));
+    // Its notification is consumed: the next wait runs to its deadline.
+    assert!(!rx.wait_until_ns(now() + 1_000_000));
+    // Forgotten notifications end no wait; the samples stay for the tick to drain.
+    tx.send(&state).unwrap();
+    rx.forget_notifications();
+    assert!(!rx.wait_until_ns(now() + 1_000_000));
+    let mut seen = 0;
+    rx.drain(|s| {
+        assert_eq!(*s, state);
+        seen += 1;
+    })
+    .unwrap();
+    assert_eq!(seen, 2);
+}
