@@ -1,8 +1,13 @@
-//! `walkgen fake-robot`: the process around [`FakeRobot`]. Event-driven: it sleeps until the
-//! daemon notifies a reference, steps its LIPM once per received reference (over the ticks
-//! the reference advanced), applies the pushes that arrived on `push`, and publishes its noisy
-//! estimate on `com_state`. It also records the loop latency (its state's stamp to the receipt
-//! of the reference computed from it) and writes a report at exit.
+//! `walkgen fake-robot`: the process around [`FakeRobot`]. Clock-driven, as a whole-body
+//! tracker is: on its own absolute 5 ms cycle ([`PeriodicSchedule`], no drift) it takes the
+//! newest reference received (holding the last one when none came), steps its LIPM over the
+//! period ending at the cycle's target, applies the pushes that arrived on `push`, and
+//! publishes its noisy estimate on `com_state`, stamped with that target, notifying the
+//! readers (a daemon with `daemon.tick = "state"` ticks on it). Between cycles it sleeps on the
+//! reference topic, so that it receives each reference when it arrives: it records the loop
+//! latency (publishing a state to receiving the reference computed from it, which carries the
+//! state's stamp) and the delivery (the daemon's tick to the receipt), and writes a report at
+//! exit. Without a daemon it publishes its estimate every 100 ms, not simulated forward.
 
 use std::collections::VecDeque;
 use std::path::Path;
@@ -19,7 +24,7 @@ use crate::model::AxisState;
 use crate::msg::{self, COM_STATE_FALLEN, COM_STATE_VALID, MESSAGE_VERSION, WalkingReference};
 use crate::report::{self, PercentilesUs};
 use crate::robot::Robot;
-use crate::rt::{LatencyHistogram, monotonic_now_ns};
+use crate::rt::{LatencyHistogram, PeriodicSchedule, monotonic_now_ns};
 
 use super::{FakeRobot, TrackedReference, TrackedSupport};
 
@@ -64,9 +69,14 @@ impl From<&WalkingReference> for TrackedReference {
 /// The report of a fake-robot run (`--report FILE`, JSON).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FakeRobotReport {
-    /// References received and tracked.
+    /// References received (fresh ones, of a known version).
     pub references: u64,
-    /// References whose CoP left the real support polygon.
+    /// Cycles the plant was stepped (every 5 ms while a daemon publishes).
+    pub cycles: u64,
+    /// Of those, cycles without a new reference, in which the last one was held.
+    pub held_cycles: u64,
+    /// Cycles whose referenced CoP left the real support polygon (a held reference is
+    /// checked again).
     pub cop_violations: u64,
     /// Touchdowns seen.
     pub touchdowns: u64,
@@ -90,13 +100,78 @@ pub struct FakeRobotReport {
     pub bad_versions: u64,
     /// Smallest signed distance of a referenced CoP to the real support polygon, m.
     pub min_cop_margin_m: f64,
-    /// From publishing a state to receiving the reference computed from it, µs (includes
-    /// the wait for the daemon's next tick).
+    /// From publishing a state to receiving the reference computed from it, µs (with
+    /// `daemon.tick = "clock"` it includes the wait for the daemon's next tick).
     pub ipc_latency_us: PercentilesUs,
     /// From the daemon's tick wake-up to receiving its reference, µs.
     pub reference_delivery_us: PercentilesUs,
     /// Final true CoM position (x, y), m.
     pub final_com_m: [f64; 2],
+}
+
+/// The references of one cycle, taken as they arrive (their receipt ends the latencies).
+struct Inbox {
+    /// The newest reference of a version we know, newer than every one before.
+    newest: Option<WalkingReference>,
+    /// Fresh references received.
+    received: u64,
+    last_tick: Option<u64>,
+    last_stamp_ns: u64,
+    gaps: u64,
+    bad_versions: u64,
+    latency: LatencyHistogram,
+    delivery: LatencyHistogram,
+    /// Stamps of the states published and when they were published, to match a reference's
+    /// `state_stamp_ns`.
+    sent: VecDeque<(u64, u64)>,
+    scratch: Vec<WalkingReference>,
+}
+
+impl Inbox {
+    /// Drains the reference queue; each fresh reference is counted, timed on receipt and
+    /// kept if it is the newest.
+    fn drain(&mut self, references: &crate::ipc::Receiver<WalkingReference>) -> Result<(), String> {
+        self.scratch.clear();
+        references
+            .drain(|r| self.scratch.push(*r))
+            .map_err(|e| e.to_string())?;
+        let now = monotonic_now_ns();
+        for r in &self.scratch {
+            if r.version != MESSAGE_VERSION {
+                self.bad_versions += 1;
+                continue;
+            }
+            // A repeat (the history after our own restart) is no newer than the last one; a
+            // restarted daemon counts its ticks from 0 again but stamps them later.
+            if r.stamp_ns <= self.last_stamp_ns {
+                continue;
+            }
+            if matches!(self.last_tick, Some(t) if r.tick > t + 1) {
+                self.gaps += 1;
+            }
+            self.last_tick = Some(r.tick);
+            self.last_stamp_ns = r.stamp_ns;
+            self.received += 1;
+            self.delivery.record_ns(now.saturating_sub(r.stamp_ns));
+            if r.state_stamp_ns != 0
+                && let Some(&(_, published_ns)) = self
+                    .sent
+                    .iter()
+                    .find(|(stamp, _)| *stamp == r.state_stamp_ns)
+            {
+                self.latency.record_ns(now.saturating_sub(published_ns));
+            }
+            self.newest = Some(*r);
+        }
+        Ok(())
+    }
+
+    fn record_sent(&mut self, stamp_ns: u64, published_ns: u64) {
+        if self.sent.len() == self.sent.capacity() {
+            self.sent.pop_front();
+        }
+        self.sent.push_back((stamp_ns, published_ns));
+    }
 }
 
 /// Runs the fake robot until SIGINT/SIGTERM; writes `report` if given.
@@ -108,21 +183,32 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
     let states = ipc.state_sender().map_err(|e| e.to_string())?;
     signals::install().map_err(|e| format!("cannot install the signal handlers: {e}"))?;
     let tick_s = robot.timing.control_period_s;
+    let period_ns = (tick_s * 1e9).round() as u64;
     let z_m = robot.com_height_m;
 
+    let mut inbox = Inbox {
+        newest: None,
+        received: 0,
+        last_tick: None,
+        last_stamp_ns: 0,
+        gaps: 0,
+        bad_versions: 0,
+        latency: LatencyHistogram::new(),
+        delivery: LatencyHistogram::new(),
+        sent: VecDeque::with_capacity(64),
+        scratch: Vec::with_capacity(16),
+    };
     // A robot does not teleport: if a daemon is already running (this process restarted),
     // its newest reference (the topic's history) says where the robot is.
     let (half_sitting, _, _) = initial_configuration(&robot);
-    let mut last_tick: Option<u64> = None;
-    let mut last_stamp_ns = 0;
     let mut com0 = half_sitting;
     if references.wait(RESYNC_WAIT)
         && let Some(r) = references.latest().map_err(|e| e.to_string())?
         && r.version == MESSAGE_VERSION
     {
         com0 = TrackedReference::from(&r).com.unwrap_or(half_sitting);
-        last_tick = Some(r.tick);
-        last_stamp_ns = r.stamp_ns;
+        inbox.last_tick = Some(r.tick);
+        inbox.last_stamp_ns = r.stamp_ns;
         tracing::info!(
             tick = r.tick,
             x_m = com0.x[0],
@@ -131,113 +217,95 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         );
     }
     let mut body = FakeRobot::new(&robot, config.fake_robot, com0);
-    let mut seq = 1;
-    states
-        .send(&msg::ComState::new(
-            seq,
-            monotonic_now_ns(),
-            COM_STATE_VALID,
-            &com0,
-            z_m,
-        ))
-        .map_err(|e| e.to_string())?;
     tracing::info!(domain = %config.ipc.domain, "walkgen fake-robot running");
 
-    let mut latency = LatencyHistogram::new();
-    let mut delivery = LatencyHistogram::new();
-    // Stamps of the states published and when they were published, to match a reference's
-    // `state_stamp_ns`.
-    let mut sent: VecDeque<(u64, u64)> = VecDeque::with_capacity(64);
-    let (mut gaps, mut bad_versions, mut pushes_applied) = (0, 0, 0);
-    let mut received: Vec<WalkingReference> = Vec::with_capacity(16);
+    let period = std::num::NonZeroU64::new(period_ns).unwrap_or(std::num::NonZeroU64::MIN);
+    let mut schedule = PeriodicSchedule::new(period, monotonic_now_ns());
+    let mut seq = 0;
+    let mut pushes_applied = 0;
+    let (mut cycles, mut held_cycles) = (0u64, 0u64);
     let mut was_fallen = false;
     let mut last_estimate = com0;
-    let mut last_sent_ns = monotonic_now_ns();
-    let mut last_reference_ns = last_sent_ns;
+    // The reference being tracked, and when it arrived.
+    let mut in_force: Option<TrackedReference> = None;
+    let mut last_reference_ns = monotonic_now_ns();
+    let mut last_sent_ns = 0;
     // The time the last estimate is valid at; `None` while the robot stands where it started
     // (no reference yet), which is valid at any time.
     let mut estimate_stamp_ns: Option<u64> = None;
     while !signals::stop_requested() {
-        references.wait(IDLE_PUBLISH);
+        // Until the cycle's target, receive the references as they come.
+        let target_ns = schedule.next_target_ns();
+        while references.wait_until_ns(target_ns) {
+            inbox.drain(&references)?;
+        }
+        let now = monotonic_now_ns();
+        let wake = schedule.on_wake(now);
+        let cycle_ns = schedule.first_target_ns() + wake.tick_index * period_ns;
+        inbox.drain(&references)?;
         pushes
             .drain(|p| {
                 body.push(Vec2::new(p.delta_velocity_m_s[0], p.delta_velocity_m_s[1]));
                 pushes_applied += 1;
             })
             .map_err(|e| e.to_string())?;
-        received.clear();
-        references
-            .drain(|r| received.push(*r))
-            .map_err(|e| e.to_string())?;
-        let now = monotonic_now_ns();
-        if !received.is_empty() {
+        let fresh = inbox.newest.take();
+        if let Some(r) = &fresh {
+            in_force = Some(TrackedReference::from(r));
             last_reference_ns = now;
         }
-        let since = |t: u64| Duration::from_nanos(now.saturating_sub(t));
-        if since(last_reference_ns) >= IDLE_AFTER && since(last_sent_ns) >= IDLE_PUBLISH {
-            // Not simulated forward without references: stamped with its own time.
-            seq += 1;
-            let flags = COM_STATE_VALID | if was_fallen { COM_STATE_FALLEN } else { 0 };
-            let stamp = estimate_stamp_ns.unwrap_or(now);
-            states
-                .send(&msg::ComState::new(seq, stamp, flags, &last_estimate, z_m))
-                .map_err(|e| e.to_string())?;
-            last_sent_ns = now;
-        }
-        for r in &received {
-            if r.version != MESSAGE_VERSION {
-                bad_versions += 1;
-                continue;
-            }
-            // A repeat (the history after our own restart) is no newer than the last one; a
-            // restarted daemon counts its ticks from 0 again but stamps them later.
-            if r.stamp_ns <= last_stamp_ns {
-                continue;
-            }
-            let ticks = match last_tick {
-                Some(t) if r.tick > t => r.tick - t,
-                _ => 1,
-            };
-            last_stamp_ns = r.stamp_ns;
-            delivery.record_ns(now.saturating_sub(r.stamp_ns));
-            if r.state_stamp_ns != 0
-                && let Some(&(_, published_ns)) =
-                    sent.iter().find(|(stamp, _)| *stamp == r.state_stamp_ns)
+        let idle = Duration::from_nanos(now.saturating_sub(last_reference_ns)) >= IDLE_AFTER;
+        let reference = in_force.as_ref().filter(|_| !idle);
+        let Some(reference) = reference else {
+            // No daemon (none yet, or none for IDLE_AFTER): the estimate is published every
+            // IDLE_PUBLISH, not simulated forward, stamped with the time it is valid at.
+            if last_sent_ns == 0
+                || Duration::from_nanos(now.saturating_sub(last_sent_ns)) >= IDLE_PUBLISH
             {
-                latency.record_ns(now.saturating_sub(published_ns));
+                seq += 1;
+                let flags = COM_STATE_VALID | if was_fallen { COM_STATE_FALLEN } else { 0 };
+                let stamp = estimate_stamp_ns.unwrap_or(cycle_ns);
+                states
+                    .send(&msg::ComState::new(seq, stamp, flags, &last_estimate, z_m))
+                    .map_err(|e| e.to_string())?;
+                last_sent_ns = monotonic_now_ns();
             }
-            if ticks > 1 {
-                gaps += 1;
-            }
-            last_tick = Some(r.tick);
-            let estimate = body.step(&TrackedReference::from(r), ticks as f64 * tick_s);
-            last_estimate = estimate.com;
-            let fallen = body.stats().fallen;
-            if fallen && !was_fallen {
-                was_fallen = true;
-                tracing::error!(t_s = estimate.time_s, "the robot fell");
-            }
-            seq += 1;
-            // The state is stamped with the time it is valid at: the end of the tick the
-            // reference was for (one period after its stamp, whatever the gap before it).
-            let stamp = r.stamp_ns + (tick_s * 1e9) as u64;
-            estimate_stamp_ns = Some(stamp);
-            let flags = COM_STATE_VALID | if fallen { COM_STATE_FALLEN } else { 0 };
-            states
-                .send(&msg::ComState::new(seq, stamp, flags, &estimate.com, z_m))
-                .map_err(|e| e.to_string())?;
-            if sent.len() == sent.capacity() {
-                sent.pop_front();
-            }
-            last_sent_ns = monotonic_now_ns();
-            sent.push_back((stamp, last_sent_ns));
+            continue;
+        };
+        // Tracked over the period that ends at this cycle's target (and over the cycles this
+        // one skipped); without a new reference the last one is held, as a tracker does.
+        cycles += 1;
+        held_cycles += u64::from(fresh.is_none());
+        let estimate = body.step(reference, (1 + wake.skipped_ticks) as f64 * tick_s);
+        last_estimate = estimate.com;
+        let fallen = body.stats().fallen;
+        if fallen && !was_fallen {
+            was_fallen = true;
+            tracing::error!(t_s = estimate.time_s, "the robot fell");
         }
+        seq += 1;
+        // Stamped with the time it is valid at: the target of this cycle.
+        estimate_stamp_ns = Some(cycle_ns);
+        let flags = COM_STATE_VALID | if fallen { COM_STATE_FALLEN } else { 0 };
+        states
+            .send(&msg::ComState::new(
+                seq,
+                cycle_ns,
+                flags,
+                &estimate.com,
+                z_m,
+            ))
+            .map_err(|e| e.to_string())?;
+        last_sent_ns = monotonic_now_ns();
+        inbox.record_sent(cycle_ns, last_sent_ns);
     }
 
     let s = body.stats();
     let truth = body.true_state();
     let out = FakeRobotReport {
-        references: s.steps,
+        references: inbox.received,
+        cycles,
+        held_cycles,
         cop_violations: s.cop_violations,
         touchdowns: s.touchdowns,
         unreachable_steps: s.unreachable_steps,
@@ -247,11 +315,11 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         min_capture_margin_m: s.min_capture_margin_m,
         first_violation: s.first_violation.map(|v| format!("{v:?}")),
         pushes: pushes_applied,
-        reference_gaps: gaps,
-        bad_versions,
+        reference_gaps: inbox.gaps,
+        bad_versions: inbox.bad_versions,
         min_cop_margin_m: s.min_cop_margin_m,
-        ipc_latency_us: PercentilesUs::of_histogram(&latency),
-        reference_delivery_us: PercentilesUs::of_histogram(&delivery),
+        ipc_latency_us: PercentilesUs::of_histogram(&inbox.latency),
+        reference_delivery_us: PercentilesUs::of_histogram(&inbox.delivery),
         final_com_m: [truth.x[0], truth.y[0]],
     };
     tracing::info!(
