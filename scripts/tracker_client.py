@@ -31,7 +31,7 @@ except ImportError:  # pragma: no cover - reported to the user
              "python3 -m pip install iceoryx2==0.10.0")
 
 # The layout version this client understands (walkgen::msg::MESSAGE_VERSION).
-MESSAGE_VERSION = 3
+MESSAGE_VERSION = 4
 MAX_PLANNED_FOOTSTEPS = 8
 
 # WalkingReference.flags bits.
@@ -164,6 +164,7 @@ class DaemonStatus(ctypes.Structure):
         ("command", ctypes.c_double * 3),
         ("guard_faults", ctypes.c_uint64),
         ("references_rejected", ctypes.c_uint64),
+        ("clock_fallback_ticks", ctypes.c_uint64),
     ]
 
     @staticmethod
@@ -217,7 +218,7 @@ assert ctypes.sizeof(WalkingReference) == 624 and ctypes.alignment(WalkingRefere
 assert WalkingReference.left_foot.offset == 160 and WalkingReference.phase.offset == 288
 assert WalkingReference.footsteps.offset == 304
 assert ctypes.sizeof(WindowStats) == 24
-assert ctypes.sizeof(DaemonStatus) == 264 and ctypes.alignment(DaemonStatus) == 8
+assert ctypes.sizeof(DaemonStatus) == 272 and ctypes.alignment(DaemonStatus) == 8
 assert DaemonStatus.guard_faults.offset == 248
 assert DaemonStatus.rt_setup.offset == 208 and DaemonStatus.command.offset == 224
 assert ctypes.sizeof(RobotDescription) == 176 and ctypes.alignment(RobotDescription) == 8
@@ -339,6 +340,7 @@ def status_dict(s: DaemonStatus) -> dict:
         "command": list(s.command),
         "guard_faults": int(s.guard_faults),
         "references_rejected": int(s.references_rejected),
+        "clock_fallback_ticks": int(s.clock_fallback_ticks),
     }
 
 

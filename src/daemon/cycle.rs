@@ -109,6 +109,9 @@ pub struct EdgeCounters {
     pub status_published: u64,
     /// Robot descriptions published (one with each status once it is set).
     pub descriptions_published: u64,
+    /// With `daemon.tick = "state"`: ticks the watchdog ran on the clock because no state
+    /// arrived within half a period after their target.
+    pub clock_fallback_ticks: u64,
 }
 
 /// The tick body and its state.
@@ -168,6 +171,23 @@ impl DaemonCycle {
     /// Drops the commands queued before the first tick ([`DaemonPorts::discard_queued_commands`]).
     pub fn discard_queued_commands(&self) -> usize {
         self.ports.discard_queued_commands()
+    }
+
+    /// Sleeps until a `com_state` is notified (true) or the absolute time `deadline_ns`
+    /// passes (false); the state stays queued for the tick. Allocation-free.
+    pub fn wait_for_state_until(&self, deadline_ns: u64) -> bool {
+        self.ports.states.wait_until_ns(deadline_ns)
+    }
+
+    /// Forgets the `com_state` notifications so far (the states stay queued for the next
+    /// tick): states that came before a tick's window must not start it.
+    pub fn forget_state_notifications(&self) {
+        self.ports.states.forget_notifications();
+    }
+
+    /// Counts a tick that the state-driven loop's watchdog runs on the clock.
+    pub fn count_clock_fallback(&mut self) {
+        self.counters.clock_fallback_ticks += 1;
     }
 
     /// Records the real-time setup outcome for the status topic.
@@ -292,6 +312,7 @@ impl DaemonCycle {
             command: [command.vx_m_s, command.vy_m_s, command.wz_rad_s],
             guard_faults: c.guard_faults,
             references_rejected: c.references_rejected,
+            clock_fallback_ticks: self.counters.clock_fallback_ticks,
         }
     }
 

@@ -18,5 +18,5 @@ pub use command::{CommandCounters, CommandVerdict};
 pub use core::{CoreCounters, CoreSettings, DaemonCore, Feedback, SETTLED_SPEED_M_S, TickInputs};
 pub use cycle::{DaemonCycle, DaemonPorts};
 pub use run::{DaemonExit, DaemonReport, run};
-pub use settings::DaemonSettings;
+pub use settings::{DaemonSettings, TickSource};
 pub use state::{StateCounters, StateVerdict};

@@ -1,5 +1,6 @@
 //! `walkgen daemon`: start-up (robot, solver, ports, real-time setup), the fixed-period loop
-//! on an absolute clock, the graceful stop on SIGINT/SIGTERM, and the report at exit. Logs are
+//! on an absolute grid (started by the clock or by the robot's state, `daemon.tick`), the
+//! graceful stop on SIGINT/SIGTERM, and the report at exit. Logs are
 //! written before and after the loop, never inside it.
 
 use std::path::Path;
@@ -10,17 +11,23 @@ use crate::config::WalkgenConfig;
 use crate::ipc::Ipc;
 use crate::report::{self, PercentilesUs};
 use crate::robot::Robot;
-use crate::rt::{self, PeriodicSchedule, monotonic_now_ns, sleep_until_ns};
+use crate::rt::{
+    self, PeriodicSchedule, StateTickSchedule, TickTrigger, monotonic_now_ns, sleep_until_ns,
+};
 
 use super::command::CommandCounters;
 use super::core::{CoreSettings, DaemonCore, Feedback};
 use super::cycle::{DaemonCycle, DaemonPorts};
 use super::fault_injection::{FaultySolver, QpFaults};
+use super::settings::TickSource;
 use super::signals;
 use super::state::StateCounters;
 
 /// How long a starting daemon waits for the robot's CoM state to stand where the robot is.
 const STATE_WAIT: std::time::Duration = std::time::Duration::from_millis(300);
+/// With `daemon.tick = "state"`, how long the loop waits for a state to set its grid's phase:
+/// longer than the 100 ms at which a fake robot without a daemon publishes.
+const STATE_PHASE_WAIT: std::time::Duration = std::time::Duration::from_millis(150);
 
 /// How the daemon ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -38,6 +45,11 @@ pub struct DaemonReport {
     pub ticks: u64,
     /// Ticks missed by overruns.
     pub overruns: u64,
+    /// What started the ticks (`daemon.tick`): `"clock"` or `"state"`.
+    pub tick: String,
+    /// With `daemon.tick = "state"`: ticks run on the clock because no state arrived within
+    /// half a period after their target (0 with `"clock"`).
+    pub clock_fallback_ticks: u64,
     /// Replans.
     pub replans: u64,
     /// Failed replans.
@@ -131,6 +143,7 @@ pub fn run(
         domain = %config.ipc.domain,
         service_prefix = %config.ipc.service_prefix,
         feedback = ?config.daemon.feedback,
+        tick = ?config.daemon.tick,
         replan_every_tick = config.daemon.replan_every_tick,
         solver = ?config.daemon.solver,
         period_ms = period_ns as f64 * 1e-6,
@@ -141,7 +154,10 @@ pub fn run(
     if discarded > 0 {
         tracing::info!(discarded, "dropped the commands queued before the start");
     }
-    let exit = tick_loop(&mut cycle, period_ns, config.daemon.stop_timeout_s);
+    let exit = match config.daemon.tick {
+        TickSource::Clock => clock_loop(&mut cycle, period_ns, config.daemon.stop_timeout_s),
+        TickSource::State => state_loop(&mut cycle, period_ns, config.daemon.stop_timeout_s),
+    };
 
     let core = cycle.core().counters();
     let edge = cycle.counters();
@@ -165,6 +181,12 @@ pub fn run(
         let report = DaemonReport {
             ticks: core.ticks,
             overruns: edge.overruns,
+            tick: match config.daemon.tick {
+                TickSource::Clock => "clock",
+                TickSource::State => "state",
+            }
+            .into(),
+            clock_fallback_ticks: edge.clock_fallback_ticks,
             replans: core.replans,
             qp_failures: core.qp_failures,
             fallbacks: core.fallbacks,
@@ -192,9 +214,30 @@ pub fn run(
     Ok(exit)
 }
 
-/// The loop: sleep to the absolute target, run the tick, repeat; after a signal, run until the
-/// core reports the stop complete (standing, the CoM settled) or `stop_timeout_s` passed.
-fn tick_loop(cycle: &mut DaemonCycle, period_ns: u64, stop_timeout_s: f64) -> DaemonExit {
+/// After a signal: run until the core reports the stop complete (standing, the CoM settled)
+/// or `stop_timeout_s` passed. `stop_deadline_ns` is set at the first tick after the signal.
+fn stop_progress(
+    cycle: &mut DaemonCycle,
+    now_ns: u64,
+    stop_timeout_s: f64,
+    stop_deadline_ns: &mut Option<u64>,
+) -> Option<DaemonExit> {
+    if signals::stop_requested() && stop_deadline_ns.is_none() {
+        cycle.core_mut().request_stop();
+        *stop_deadline_ns = Some(now_ns + (stop_timeout_s * 1e9) as u64);
+    }
+    if cycle.core().stopped() {
+        return Some(DaemonExit::Stopped);
+    }
+    if stop_deadline_ns.is_some_and(|d| now_ns >= d) {
+        return Some(DaemonExit::StopTimedOut);
+    }
+    None
+}
+
+/// `daemon.tick = "clock"`: sleep to the absolute target, run the tick, repeat, until
+/// [`stop_progress`] ends it.
+fn clock_loop(cycle: &mut DaemonCycle, period_ns: u64, stop_timeout_s: f64) -> DaemonExit {
     let period = std::num::NonZeroU64::new(period_ns).unwrap_or(std::num::NonZeroU64::MIN);
     let mut schedule = PeriodicSchedule::new(period, monotonic_now_ns() + period_ns);
     let mut stop_deadline_ns: Option<u64> = None;
@@ -205,15 +248,52 @@ fn tick_loop(cycle: &mut DaemonCycle, period_ns: u64, stop_timeout_s: f64) -> Da
         let now_ns = monotonic_now_ns();
         let wake = schedule.on_wake(now_ns);
         cycle.run(&wake, now_ns, &mut cpu_clock);
-        if signals::stop_requested() && stop_deadline_ns.is_none() {
-            cycle.core_mut().request_stop();
-            stop_deadline_ns = Some(now_ns + (stop_timeout_s * 1e9) as u64);
+        if let Some(exit) = stop_progress(cycle, now_ns, stop_timeout_s, &mut stop_deadline_ns) {
+            return exit;
         }
-        if cycle.core().stopped() {
-            return DaemonExit::Stopped;
+    }
+}
+
+/// `daemon.tick = "state"`: each tick runs when a `com_state` arrives inside its window, or on
+/// the clock at the window's end (counted), on the absolute grid of [`StateTickSchedule`]. The
+/// grid's phase is the arrival of the first state (waited for up to [`STATE_PHASE_WAIT`];
+/// without one, one period from now), so that the robot's states arrive in the middle of
+/// their windows.
+fn state_loop(cycle: &mut DaemonCycle, period_ns: u64, stop_timeout_s: f64) -> DaemonExit {
+    let period = std::num::NonZeroU64::new(period_ns).unwrap_or(std::num::NonZeroU64::MIN);
+    cycle.forget_state_notifications();
+    let wait_ns = STATE_PHASE_WAIT.as_nanos() as u64;
+    let mut first_state = cycle.wait_for_state_until(monotonic_now_ns() + wait_ns);
+    let start_ns = monotonic_now_ns();
+    let first_target_ns = start_ns + if first_state { 0 } else { period_ns };
+    let mut schedule = StateTickSchedule::new(period, first_target_ns);
+    let mut stop_deadline_ns: Option<u64> = None;
+    let mut cpu_clock = rt::thread_cpu_now_ns;
+    loop {
+        // The first state, already waited for, runs tick 0 at once.
+        let arrived = std::mem::take(&mut first_state) || {
+            let opens_ns = schedule.window_opens_ns();
+            if monotonic_now_ns() < opens_ns {
+                let _ = sleep_until_ns(opens_ns);
+                // States that came before the window wait for the tick; they do not start it.
+                cycle.forget_state_notifications();
+            }
+            cycle.wait_for_state_until(schedule.deadline_ns())
+        };
+        let now_ns = monotonic_now_ns();
+        let woken = if arrived {
+            schedule.on_state(now_ns)
+        } else {
+            Some(schedule.on_deadline(now_ns))
+        };
+        // `None`: only for a state before the window, which the sleep above rules out.
+        let Some(woken) = woken else { continue };
+        if woken.trigger == TickTrigger::Clock {
+            cycle.count_clock_fallback();
         }
-        if stop_deadline_ns.is_some_and(|d| now_ns >= d) {
-            return DaemonExit::StopTimedOut;
+        cycle.run(&woken.wake, now_ns, &mut cpu_clock);
+        if let Some(exit) = stop_progress(cycle, now_ns, stop_timeout_s, &mut stop_deadline_ns) {
+            return exit;
         }
     }
 }

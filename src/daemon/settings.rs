@@ -7,12 +7,28 @@ use crate::qp::SolverKind;
 
 use super::core::Feedback;
 
+/// What starts a tick of the daemon (`daemon.tick`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TickSource {
+    /// The daemon's own absolute 5 ms clock: a state waits for the next tick (up to a period).
+    #[default]
+    Clock,
+    /// The arrival of a `com_state`, on the same absolute grid (at most one tick per period,
+    /// `rt::StateTickSchedule`); without a state within half a period after a tick's target
+    /// (1.5 periods after the previous tick) the tick runs on the clock and is counted
+    /// (`clock_fallback_ticks`). For a robot whose tracker's cycle is the clock.
+    State,
+}
+
 /// `[daemon]`: the pattern generator process.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DaemonSettings {
     /// Where the QP's initial state comes from: `"measured"` or `"model"`.
     pub feedback: Feedback,
+    /// What starts a tick: `"clock"` or `"state"`.
+    pub tick: TickSource,
     /// Replan at every 5 ms tick (true) or at every 100 ms MPC sample (false).
     pub replan_every_tick: bool,
     /// QP solver: `"active-set"` or `"clarabel"`.
@@ -59,6 +75,7 @@ impl Default for DaemonSettings {
     fn default() -> Self {
         Self {
             feedback: Feedback::Measured,
+            tick: TickSource::Clock,
             replan_every_tick: true,
             solver: SolverKind::ActiveSet,
             status_period_ms: 100,

@@ -28,7 +28,8 @@ pub struct DemoSummary {
     /// Pushes the fake robot applied.
     pub pushes: u64,
     /// The fake robot's view: from publishing a state to receiving the reference computed
-    /// from it (includes the wait for the daemon's next tick), µs; `null` with
+    /// from it (with `daemon.tick = "clock"` it includes the wait for the daemon's next
+    /// tick), µs; `null` with
     /// `daemon.feedback = "model"`, where no reference is computed from a state.
     pub ipc_latency_us: Option<Timing>,
     /// From the daemon's tick wake-up to the fake robot receiving that reference, µs.
@@ -39,6 +40,10 @@ pub struct DemoSummary {
     pub tick_time_us: Timing,
     /// Ticks the daemon missed (overruns).
     pub overruns: u64,
+    /// What started the daemon's ticks (`daemon.tick`): `"clock"` or `"state"`.
+    pub tick: String,
+    /// With `daemon.tick = "state"`: ticks the daemon ran on the clock for want of a state.
+    pub clock_fallback_ticks: u64,
     /// Ticks missing in the references the demo received.
     pub missing_reference_ticks: u64,
     /// The daemon's real-time setup.
@@ -82,6 +87,8 @@ impl DemoSummary {
             tick_lateness_us: daemon.tick_lateness_us,
             tick_time_us: daemon.tick_time_us,
             overruns: daemon.overruns,
+            tick: daemon.tick.clone(),
+            clock_fallback_ticks: daemon.clock_fallback_ticks,
             missing_reference_ticks: recorder.missing_ticks,
             rt_setup: daemon.rt_setup.clone(),
         }
@@ -91,7 +98,7 @@ impl DemoSummary {
     pub fn one_line(&self) -> String {
         let b = &self.base;
         format!(
-            "demo: {} steps, final CoM ({:.3}, {:.3}) m, fallen {}, violations {}, QP failures {}, min CoP margin {:.4} m, ipc latency {}, tick lateness p50 {:.0} / p99 {:.0} / max {:.0} us, overruns {}",
+            "demo: {} steps, final CoM ({:.3}, {:.3}) m, fallen {}, violations {}, QP failures {}, min CoP margin {:.4} m, ipc latency {}, tick lateness p50 {:.0} / p99 {:.0} / max {:.0} us, overruns {}, tick on the {} ({} on the clock)",
             b.steps,
             shown(b.final_state.com_m[0], 3),
             shown(b.final_state.com_m[1], 3),
@@ -107,6 +114,8 @@ impl DemoSummary {
             self.tick_lateness_us.p99,
             self.tick_lateness_us.max,
             self.overruns,
+            self.tick,
+            self.clock_fallback_ticks,
         )
     }
 }

@@ -14,7 +14,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Layout version carried in the first field of every message. A reader must refuse a
 /// message whose version it does not know.
-pub const MESSAGE_VERSION: u32 = 3;
+pub const MESSAGE_VERSION: u32 = 4;
 
 /// Capacity of [`WalkingReference::footsteps`].
 pub const MAX_PLANNED_FOOTSTEPS: usize = 8;
@@ -407,8 +407,11 @@ pub struct DaemonStatus {
     /// References that failed the last check before publishing (a non-finite or absurd
     /// field) and were replaced by the frozen reference.
     pub references_rejected: u64,
+    /// With `daemon.tick = "state"`: ticks run on the clock because no CoM state arrived
+    /// within half a period after their target (always 0 with `"clock"`).
+    pub clock_fallback_ticks: u64,
 }
-const _: () = assert!(core::mem::size_of::<DaemonStatus>() == 264);
+const _: () = assert!(core::mem::size_of::<DaemonStatus>() == 272);
 
 /// [`DaemonStatus::fault_reason`] values: why the guard entered [`mode::FAULT`].
 pub mod fault_reason {

@@ -1,6 +1,7 @@
 //! The daemon's tick allocates nothing of its own: the whole tick body (receive the newest
 //! command and state from iceoryx2, replan, interpolate, publish the reference, update the
-//! statistics, publish the status) over thousands of ticks of a walk, on real iceoryx2 ports.
+//! statistics, publish the status) and the state-driven loop's wait for the state, over
+//! thousands of ticks of a walk, on real iceoryx2 ports.
 //! Counted with a global allocator that counts only on this thread while armed.
 //!
 //! iceoryx2 0.10 allocates one small `Rc` per loaned sample (the sample's shared state,
@@ -87,7 +88,9 @@ fn a_daemon_tick_allocates_nothing() {
                 .send(&msg::VelocityCommand::new(k + 1, now_ns, command_at(t_s)))
                 .unwrap();
         }
+        let mut state_sent = false;
         if let Some(r) = references.latest().unwrap() {
+            state_sent = true;
             let com = TrackedReference::from(&r).com.unwrap();
             states
                 .send(&msg::ComState::new(
@@ -109,7 +112,16 @@ fn a_daemon_tick_allocates_nothing() {
         };
         let wake = schedule.on_wake(schedule.next_target_ns() + late);
         let before = cycle.counters();
-        let ((), allocations) = armed(|| cycle.run(&wake, now_ns, &mut cpu_clock));
+        // With `daemon.tick = "state"` the loop also waits for the state's notification and
+        // forgets the early ones: counted too (the wait returns at once, a state is pending).
+        let (arrived, allocations) = armed(|| {
+            let arrived = state_sent
+                && cycle.wait_for_state_until(walkgen::rt::monotonic_now_ns() + 10_000_000_000);
+            cycle.forget_state_notifications();
+            cycle.run(&wake, now_ns, &mut cpu_clock);
+            arrived
+        });
+        assert_eq!(arrived, state_sent, "tick {k}");
         let after = cycle.counters();
         if k >= 10 {
             total += allocations;

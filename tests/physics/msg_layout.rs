@@ -208,7 +208,8 @@ fn actual_layouts() -> BTreeMap<&'static str, Actual> {
                 fault_reason,
                 command,
                 guard_faults,
-                references_rejected
+                references_rejected,
+                clock_fallback_ticks
             }),
         ),
     ])

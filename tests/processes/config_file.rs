@@ -48,6 +48,7 @@ fn each_bad_key_or_value_is_named() {
     for (text, key) in [
         ("[daemon]\nreplan_every_tik = true\n", "replan_every_tik"),
         ("[daemon]\nfeedback = \"estimated\"\n", "feedback"),
+        ("[daemon]\ntick = \"sensor\"\n", "tick"),
         (
             "[daemon]\nstatus_period_ms = 0\n",
             "daemon.status_period_ms",

@@ -75,6 +75,10 @@ fn the_demo_walks_the_commanded_distance_without_violation() {
         "{s}"
     );
     assert!(s["ipc_latency_us"]["p50"].as_f64().unwrap() > 0.0, "{s}");
+    assert_eq!(
+        (&s["tick"], &s["clock_fallback_ticks"]),
+        (&"clock".into(), &0.into())
+    );
 }
 
 #[test]
@@ -103,6 +107,59 @@ fn the_demo_runs_open_loop_with_model_feedback() {
     assert_eq!(s["qp_failures"], 0, "{s}");
     assert!(s["steps"].as_u64().unwrap() >= 4, "{s}");
     assert!(s["ipc_latency_us"].is_null(), "{s}");
+}
+
+#[test]
+fn the_demo_walks_with_the_tick_started_by_the_robot_state() {
+    // The shipped configuration with `daemon.tick = "state"`: the daemon ticks on the fake
+    // robot's states (its own 5 ms clock), the clock only as a watchdog.
+    let live = Live::new("statetick");
+    let shipped = std::fs::read_to_string(repo().join("config/walkgen.toml")).unwrap();
+    let text = shipped
+        .replacen(
+            "robot = \"../robots/hrp2.toml\"",
+            &format!(
+                "robot = {:?}",
+                repo().join("robots/hrp2.toml").display().to_string()
+            ),
+            1,
+        )
+        .replacen("tick = \"clock\"", "tick = \"state\"", 1);
+    assert!(
+        text.contains("tick = \"state\""),
+        "the shipped file changed"
+    );
+    let config = live.dir.join("state.toml");
+    std::fs::write(&config, text).unwrap();
+    let path = scenario(
+        &live.dir,
+        "walk.toml",
+        "duration_s = 7.0\n[[command]]\nt_s = 0.5\nvx = 0.3\n[[command]]\nt_s = 3.5\nvx = 0.0\n",
+    );
+    let s = demo_with(&live, &config, &path);
+    assert_eq!(s["tick"], "state", "{s}");
+    assert_eq!(s["fallen"], false, "{s}");
+    assert_eq!(s["violations"], 0, "{s}");
+    assert_eq!(s["qp_failures"], 0, "{s}");
+    assert_eq!(s["final"]["support"], "DS", "{s}");
+    assert!(s["steps"].as_u64().unwrap() >= 4, "{s}");
+    let x = s["final"]["com_m"][0].as_f64().unwrap();
+    assert!((0.6..1.3).contains(&x), "ended at x {x}");
+    // Every reference is computed from a state: the watchdog fires only when the robot (a
+    // SCHED_OTHER process) misses its cycle, a handful of ticks at most on a loaded machine.
+    let daemon = live.report("demo/daemon-report.json");
+    let ticks = daemon["ticks"].as_u64().unwrap();
+    let fallbacks = s["clock_fallback_ticks"].as_u64().unwrap();
+    assert!(
+        fallbacks * 20 < ticks,
+        "{fallbacks} clock ticks of {ticks}\n{s}"
+    );
+    assert_eq!(daemon["clock_fallback_ticks"].as_u64(), Some(fallbacks));
+    let robot = live.report("demo/fake-robot-report.json");
+    assert!(
+        robot["ipc_latency_us"]["p50"].as_f64().unwrap() > 0.0,
+        "{robot}"
+    );
 }
 
 #[test]
