@@ -287,6 +287,10 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         // Stamped with the time it is valid at: the target of this cycle.
         estimate_stamp_ns = Some(cycle_ns);
         let flags = COM_STATE_VALID | if fallen { COM_STATE_FALLEN } else { 0 };
+        // The latency starts before the send: a SCHED_FIFO daemon woken by it may preempt
+        // this process and publish its reference before the send returns.
+        last_sent_ns = monotonic_now_ns();
+        inbox.record_sent(cycle_ns, last_sent_ns);
         states
             .send(&msg::ComState::new(
                 seq,
@@ -296,8 +300,6 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
                 z_m,
             ))
             .map_err(|e| e.to_string())?;
-        last_sent_ns = monotonic_now_ns();
-        inbox.record_sent(cycle_ns, last_sent_ns);
     }
 
     let s = body.stats();
