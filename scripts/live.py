@@ -729,6 +729,7 @@ def bench(args, walkgen):
         "reference_delivery_us": robot["reference_delivery_us"],
         "state_to_reference_us": robot["ipc_latency_us"],
         "overruns": daemon["overruns"], "ticks": daemon["ticks"],
+        "tick": daemon.get("tick"), "clock_fallback_ticks": daemon.get("clock_fallback_ticks"),
         "missing_reference_ticks": summary.get("missing_reference_ticks"),
         "rt_setup": daemon["rt_setup"], "daemon_exit": daemon["exit"],
         "demo_exit_status": rc,
@@ -747,7 +748,9 @@ def bench(args, walkgen):
         print(f"  {name:<44} {f1(p['p50']):>9} {f1(p['p99']):>9} {f1(p['max']):>9}")
 
     pol = f"SCHED_FIFO {prio}" if prio else "SCHED_OTHER"
-    print(f"\nwalkgen live bench: {seconds} s walking at vx 0.2 m/s, 5 ms period, {pol}")
+    print(f"\nwalkgen live bench: {seconds} s walking at vx 0.2 m/s, 5 ms period, {pol}, "
+          f"tick on the {daemon.get('tick', 'clock')} "
+          f"({f1(daemon.get('clock_fallback_ticks'))} ticks on the clock for want of a state)")
     print(f"  {'':<44} {'p50':>9} {'p99':>9} {'max':>9}   (µs)")
     row("daemon tick wake-up lateness", lat)
     if ct:

@@ -100,7 +100,7 @@ pub struct FakeRobotReport {
     pub bad_versions: u64,
     /// Smallest signed distance of a referenced CoP to the real support polygon, m.
     pub min_cop_margin_m: f64,
-    /// From publishing a state to receiving the reference computed from it, µs (with
+    /// From publishing a state to receiving the first reference computed from it, µs (with
     /// `daemon.tick = "clock"` it includes the wait for the daemon's next tick).
     pub ipc_latency_us: PercentilesUs,
     /// From the daemon's tick wake-up to receiving its reference, µs.
@@ -153,11 +153,14 @@ impl Inbox {
             self.last_stamp_ns = r.stamp_ns;
             self.received += 1;
             self.delivery.record_ns(now.saturating_sub(r.stamp_ns));
+            // Each state once, at the first reference computed from it: a later one from
+            // the same state (the daemon ticked without a newer one) is not its latency.
             if r.state_stamp_ns != 0
-                && let Some(&(_, published_ns)) = self
+                && let Some(i) = self
                     .sent
                     .iter()
-                    .find(|(stamp, _)| *stamp == r.state_stamp_ns)
+                    .position(|(stamp, _)| *stamp == r.state_stamp_ns)
+                && let Some((_, published_ns)) = self.sent.remove(i)
             {
                 self.latency.record_ns(now.saturating_sub(published_ns));
             }
