@@ -308,6 +308,28 @@ mod tests {
     }
 
     #[test]
+    fn states_jittering_across_a_window_edge_alternate_with_clock_ticks() {
+        let mut s = schedule();
+        // A robot whose phase is half a period off the grid, 10 us of jitter either side.
+        let arrivals: Vec<u64> = (0..20)
+            .map(|i| T0 + i * P + P / 2 + if i % 2 == 0 { 0 } else { 20_000 } - 10_000)
+            .collect();
+        let wakes = drive(&mut s, &arrivals, T0 + 19 * P + P / 2);
+        // Never a skipped tick nor two in a window; every other tick on the clock.
+        assert_eq!(wakes.len(), 20);
+        assert_consecutive(&wakes);
+        for (i, w) in wakes.iter().enumerate() {
+            let expected = if i % 2 == 0 {
+                TickTrigger::State
+            } else {
+                TickTrigger::Clock
+            };
+            assert_eq!(w.trigger, expected, "tick {i}");
+        }
+        assert_eq!((s.clock_ticks(), s.missed_ticks()), (10, 0));
+    }
+
+    #[test]
     fn a_late_wake_skips_ahead_on_the_grid() {
         let mut s = schedule();
         s.on_state(T0);
