@@ -142,6 +142,7 @@ def status_dict(s: DaemonStatus) -> dict:
         "command": list(s.command),
         "guard_faults": int(s.guard_faults),
         "references_rejected": int(s.references_rejected),
+        "clock_fallback_ticks": int(s.clock_fallback_ticks),
     }
 
 

@@ -156,6 +156,7 @@ class DaemonStatus(ctypes.Structure):
         ("command", ctypes.c_double * 3),
         ("guard_faults", ctypes.c_uint64),
         ("references_rejected", ctypes.c_uint64),
+        ("clock_fallback_ticks", ctypes.c_uint64),
     ]
 
     @staticmethod
@@ -236,7 +237,7 @@ assert WalkingReference.left_foot.offset == 160 and WalkingReference.phase.offse
 assert WalkingReference.footsteps.offset == 304
 assert WalkingReference.com_sway_velocity_m_s.offset == 640
 assert ctypes.sizeof(WindowStats) == 24
-assert ctypes.sizeof(DaemonStatus) == 264 and ctypes.alignment(DaemonStatus) == 8
+assert ctypes.sizeof(DaemonStatus) == 272 and ctypes.alignment(DaemonStatus) == 8
 assert DaemonStatus.guard_faults.offset == 248
 assert DaemonStatus.rt_setup.offset == 208 and DaemonStatus.command.offset == 224
 assert ctypes.sizeof(RobotDescription) == 176 and ctypes.alignment(RobotDescription) == 8

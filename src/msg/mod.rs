@@ -414,8 +414,11 @@ pub struct DaemonStatus {
     /// References that failed the last check before publishing (a non-finite or absurd
     /// field) and were replaced by the frozen reference.
     pub references_rejected: u64,
+    /// With `daemon.tick = "state"`: ticks run on the clock because no CoM state arrived
+    /// within half a period after their target (always 0 with `"clock"`).
+    pub clock_fallback_ticks: u64,
 }
-const _: () = assert!(core::mem::size_of::<DaemonStatus>() == 264);
+const _: () = assert!(core::mem::size_of::<DaemonStatus>() == 272);
 
 /// [`DaemonStatus::fault_reason`] values: why the guard entered [`mode::FAULT`].
 pub mod fault_reason {
