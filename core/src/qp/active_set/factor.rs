@@ -219,6 +219,10 @@ fn resize(v: &mut Vec<f64>, len: usize) {
 #[derive(Debug, Clone)]
 pub(super) struct FactorCache {
     entries: Vec<Entry>,
+    /// The fingerprint of each entry's Hessian (`None`: the entry is empty), apart from the
+    /// entries so that a lookup reads a few contiguous cache lines rather than one or two per
+    /// entry.
+    hashes: Vec<Option<u64>>,
     clock: u64,
     scratch: Scratch,
     hits: u64,
@@ -227,15 +231,12 @@ pub(super) struct FactorCache {
 
 #[derive(Debug, Clone)]
 struct Entry {
-    /// Fingerprint of the Hessian's diagonal.
-    hash: u64,
     /// The lower triangle of the Hessian it was built from, each column down to its last
     /// non-zero (`hessian_end`), packed.
     hessian: Vec<f64>,
     hessian_end: Vec<usize>,
     factor: Factor,
     used: u64,
-    valid: bool,
 }
 
 impl FactorCache {
@@ -243,15 +244,14 @@ impl FactorCache {
     pub fn new(slots: usize, n: usize) -> Self {
         let entries = (0..slots.max(1))
             .map(|_| Entry {
-                hash: 0,
                 hessian: Vec::with_capacity(n * (n + 1) / 2),
                 hessian_end: Vec::with_capacity(n),
                 factor: Factor::with_capacity(n),
                 used: 0,
-                valid: false,
             })
             .collect();
         Self {
+            hashes: vec![None; slots.max(1)],
             entries,
             clock: 0,
             scratch: Scratch {
@@ -273,10 +273,12 @@ impl FactorCache {
     pub fn get(&mut self, h: &[f64], n: usize) -> Result<&Factor, QpError> {
         self.clock += 1;
         let hash = hash_diagonal(h, n);
-        let hit = self
-            .entries
-            .iter()
-            .position(|e| e.valid && e.hash == hash && e.factor.n == n && e.same_hessian(h, n));
+        let hit = (0..self.hashes.len()).find(|&i| {
+            self.hashes[i] == Some(hash) && {
+                let e = &self.entries[i];
+                e.factor.n == n && e.same_hessian(h, n)
+            }
+        });
         let index = match hit {
             Some(i) => {
                 self.hits += 1;
@@ -284,19 +286,15 @@ impl FactorCache {
             }
             None => {
                 self.misses += 1;
-                let i = self
-                    .entries
-                    .iter()
-                    .enumerate()
-                    .min_by_key(|(_, e)| if e.valid { e.used } else { 0 })
-                    .map(|(i, _)| i)
+                let i = (0..self.entries.len())
+                    .min_by_key(|&i| self.hashes[i].map_or(0, |_| self.entries[i].used))
                     .unwrap_or(0);
                 let entry = &mut self.entries[i];
-                entry.valid = false;
+                // Empty until the factor is complete (a failed factorization leaves it empty).
+                self.hashes[i] = None;
                 entry.factor.compute(h, n, &mut self.scratch)?;
                 entry.store_hessian(h, n);
-                entry.hash = hash;
-                entry.valid = true;
+                self.hashes[i] = Some(hash);
                 i
             }
         };
