@@ -21,7 +21,8 @@
 use std::cell::Cell;
 
 use super::factor::Factor;
-use super::kernels::{axpy, dot, inverse_norm, slacks};
+use super::kernels::{axpy, dot, inverse_norm};
+use super::support::RowSupport;
 use super::working_set::WorkingSet;
 use crate::qp::QpProblem;
 
@@ -96,7 +97,8 @@ impl GramDual {
     }
 
     /// Solves `qp` from `input.candidates`; on success writes the point into `x`, the slacks
-    /// into `slack`, the active flags into `active` and the set into `set`.
+    /// into `slack` (computed through `support`), the active flags into `active` and the set
+    /// into `set`.
     #[allow(clippy::too_many_arguments)]
     pub fn solve(
         &mut self,
@@ -104,7 +106,7 @@ impl GramDual {
         qp: &QpProblem,
         input: &GramInput,
         x: &mut [f64],
-        slack: &mut [f64],
+        (slack, support): (&mut [f64], &mut RowSupport),
         active: &mut [bool],
         set: &mut WorkingSet,
     ) -> Outcome {
@@ -180,7 +182,7 @@ impl GramDual {
             // checked and the multipliers refined (up to twice) when they do not hold tightly.
             let mut refinements = 0;
             loop {
-                self.primal(factor, a, b, x, slack);
+                self.primal(factor, (a, b), x, slack, support);
                 let residual = (0..q).fold(0.0_f64, |r, i| {
                     let row = self.rows[i];
                     r.max(slack[row].abs() * inverse_norm(a, n, row, input.inv_norm))
@@ -289,7 +291,14 @@ impl GramDual {
     }
 
     /// `w = -c - M_W' lambda`, `x = U w` and the slacks `A x - b`.
-    fn primal(&mut self, factor: &Factor, a: &[f64], b: &[f64], x: &mut [f64], slack: &mut [f64]) {
+    fn primal(
+        &mut self,
+        factor: &Factor,
+        (a, b): (&[f64], &[f64]),
+        x: &mut [f64],
+        slack: &mut [f64],
+        support: &mut RowSupport,
+    ) {
         let (n, q) = (self.n, self.q);
         for (wi, ci) in self.w[..n].iter_mut().zip(&self.c) {
             *wi = -ci;
@@ -303,7 +312,7 @@ impl GramDual {
             );
         }
         factor.apply_inverse_t(&self.w, x);
-        slacks(a, b, x, slack);
+        support.slacks(a, b, x, slack);
     }
 
     /// The stationary multipliers of the face `W` into `target`:

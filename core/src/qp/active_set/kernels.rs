@@ -10,18 +10,46 @@ pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
     let len = a.len().min(b.len());
     let (a, b) = (&a[..len], &b[..len]);
     let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let tail: f64 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
+    let tail = tail_dot(ca.remainder(), cb.remainder());
     let mut acc = [0.0_f64; 8];
     for (x, y) in ca.zip(cb) {
         for i in 0..8 {
             acc[i] += x[i] * y[i];
         }
     }
+    reduce(&acc, tail)
+}
+
+/// [`dot`] when only the chunks of eight entries of `a` whose bit is set in `chunks` (chunk c
+/// holds entries `8c..8c + 8`) and the tail after the last whole chunk can be non-zero: the
+/// other chunks would add products that are zero to the partial sums, which changes none of
+/// their bits (with `b` finite), so the result is bitwise [`dot`]'s. `a` and `b` have the same
+/// length, with at most 64 whole chunks.
+pub(super) fn masked_dot(a: &[f64], b: &[f64], chunks: u64) -> f64 {
+    let whole = a.len() / 8 * 8;
+    let tail = tail_dot(&a[whole..], &b[whole..]);
+    let mut acc = [0.0_f64; 8];
+    let mut bits = chunks;
+    while bits != 0 {
+        let at = bits.trailing_zeros() as usize * 8;
+        bits &= bits - 1;
+        let (x, y) = (&a[at..at + 8], &b[at..at + 8]);
+        for i in 0..8 {
+            acc[i] += x[i] * y[i];
+        }
+    }
+    reduce(&acc, tail)
+}
+
+/// The products after the last whole chunk, summed in order.
+#[inline(always)]
+fn tail_dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The partial sums of [`dot`] added pairwise, then the tail.
+#[inline(always)]
+fn reduce(acc: &[f64; 8], tail: f64) -> f64 {
     ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
 }
 

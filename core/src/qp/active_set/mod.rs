@@ -21,6 +21,7 @@
 mod factor;
 mod gram;
 mod kernels;
+mod support;
 mod working_set;
 
 use std::cell::Cell;
@@ -29,7 +30,8 @@ use nalgebra::DVector;
 
 use self::factor::{Factor, FactorCache};
 use self::gram::{GramDual, GramInput, Outcome};
-use self::kernels::{all_finite, axpy, dot, inverse_norm, slacks};
+use self::kernels::{all_finite, axpy, dot, inverse_norm};
+use self::support::RowSupport;
 use self::working_set::WorkingSet;
 use super::{QpError, QpProblem, QpSolver, RowKey, SolveReport};
 
@@ -117,6 +119,7 @@ struct Workspace {
     prox_center: Vec<f64>,
     active: Vec<bool>,
     candidates: Vec<usize>,
+    support: RowSupport,
     gram: GramDual,
 }
 
@@ -137,6 +140,7 @@ impl Workspace {
             prox_center: v(n),
             active: Vec::with_capacity(m),
             candidates: Vec::with_capacity(n),
+            support: RowSupport::with_capacity(m),
             gram: GramDual::with_capacity(n),
         }
     }
@@ -170,6 +174,7 @@ impl Workspace {
         self.inv_norm.resize(m, Cell::new(0.0));
         self.inv_norm.iter().for_each(|v| v.set(0.0));
         self.active.resize(m, false);
+        self.support.reset();
     }
 }
 
@@ -438,6 +443,7 @@ fn solve_proximal(
             slack,
             active,
             inv_norm,
+            support,
             ..
         } = work;
         let input = GramInput {
@@ -449,7 +455,7 @@ fn solve_proximal(
         if let Outcome::Solved {
             iterations,
             objective,
-        } = gram.solve(factor, qp, &input, x, slack, active, set)
+        } = gram.solve(factor, qp, &input, x, (slack, support), active, set)
         {
             return Ok(Attempt {
                 iterations,
@@ -558,7 +564,7 @@ fn solve_once(
 
     loop {
         // The most violated row (by its distance, whatever its scale).
-        slacks(a, b, &work.x, &mut work.slack);
+        work.support.slacks(a, b, &work.x, &mut work.slack);
         let mut add = None;
         let mut worst = settings.primal_tolerance;
         for (i, &s) in work.slack.iter().enumerate() {
