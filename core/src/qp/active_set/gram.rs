@@ -60,6 +60,9 @@ pub(super) struct GramDual {
     rows: Vec<usize>,
     lambda: Vec<f64>,
     target: Vec<f64>,
+    /// `L^-1 (-(b_W + M_W c))`, valid in its first `forward_done` entries.
+    forward: Vec<f64>,
+    forward_done: usize,
     scratch: Vec<f64>,
     c: Vec<f64>,
     w: Vec<f64>,
@@ -88,6 +91,8 @@ impl GramDual {
             rows: Vec::with_capacity(n),
             lambda: v(n),
             target: v(n),
+            forward: v(n),
+            forward_done: 0,
             scratch: v(n),
             c: v(n),
             w: v(n),
@@ -113,6 +118,7 @@ impl GramDual {
         let n = qp.num_variables();
         self.n = n;
         self.q = 0;
+        self.forward_done = 0;
         for v in [&mut self.m_rows, &mut self.chol] {
             v.resize(n * n, 0.0);
         }
@@ -121,6 +127,7 @@ impl GramDual {
             &mut self.inv_diag,
             &mut self.lambda,
             &mut self.target,
+            &mut self.forward,
             &mut self.scratch,
             &mut self.c,
             &mut self.w,
@@ -317,11 +324,20 @@ impl GramDual {
 
     /// The stationary multipliers of the face `W` into `target`:
     /// `M_W M_W' t = -(b_W + M_W c)`.
+    /// The forward substitution `L y = -(b_W + M_W c)` is kept between iterations: an
+    /// appended row extends it by one entry, a removal at k invalidates it from k (as DAQP does
+    /// with its LDL' factor); only the back substitution is redone in full.
     fn face_multipliers(&mut self, b: &[f64]) {
-        for i in 0..self.q {
-            self.target[i] = -(b[self.rows[i]] + self.m_c[i]);
+        let (n, q) = (self.n, self.q);
+        for i in self.forward_done..q {
+            self.forward[i] = -(b[self.rows[i]] + self.m_c[i]);
+            self.forward[i] = (self.forward[i]
+                - dot(&self.chol[i * n..i * n + i], &self.forward[..i]))
+                * self.inv_diag[i];
         }
-        solve_gram(&self.chol, &self.inv_diag, self.n, self.q, &mut self.target);
+        self.forward_done = q;
+        self.target[..q].copy_from_slice(&self.forward[..q]);
+        backward(&self.chol, &self.inv_diag, n, q, &mut self.target);
     }
 
     /// Joins a dependent `row`: with `m_row = M_W' p` (p from the factor), the multipliers move
@@ -373,6 +389,7 @@ impl GramDual {
     /// the factor takes the rank-one update with the removed column.
     fn remove(&mut self, k: usize) {
         let (n, q) = (self.n, self.q);
+        self.forward_done = self.forward_done.min(k);
         let v = &mut self.scratch;
         for i in (k + 1)..q {
             v[i - k - 1] = self.chol[i * n + k];
@@ -414,6 +431,11 @@ fn solve_gram(chol: &[f64], inv_diag: &[f64], n: usize, q: usize, v: &mut [f64])
     for i in 0..q {
         v[i] = (v[i] - dot(&chol[i * n..i * n + i], &v[..i])) * inv_diag[i];
     }
+    backward(chol, inv_diag, n, q, v);
+}
+
+/// Solves `L' y = v` in place (the second half of [`solve_gram`]).
+fn backward(chol: &[f64], inv_diag: &[f64], n: usize, q: usize, v: &mut [f64]) {
     for i in (0..q).rev() {
         v[i] *= inv_diag[i];
         let vi = v[i];
