@@ -319,8 +319,11 @@ impl Entry {
         }
     }
 
-    /// True when `h`'s lower triangle equals the stored one, zeros included.
+    /// True when `h`'s lower triangle equals the stored one bit for bit, zeros included (a
+    /// `-0.0` where the stored one has `0.0` is a miss, which only costs a factorization).
+    /// Bits are compared without branches, so the comparison of a hit vectorizes.
     fn same_hessian(&self, h: &[f64], n: usize) -> bool {
+        const MAGNITUDE: u64 = !(1 << 63);
         if self.hessian_end.len() != n {
             return false;
         }
@@ -328,8 +331,15 @@ impl Entry {
         for c in 0..n {
             let col = &h[c * n..(c + 1) * n];
             let end = self.hessian_end[c];
-            if col[c..end] != self.hessian[at..at + end - c] || col[end..].iter().any(|v| *v != 0.0)
-            {
+            let stored = &self.hessian[at..at + end - c];
+            let differ = col[c..end]
+                .iter()
+                .zip(stored)
+                .fold(0, |d, (x, y)| d | (x.to_bits() ^ y.to_bits()));
+            let below = col[end..]
+                .iter()
+                .fold(0, |d, v| d | (v.to_bits() & MAGNITUDE));
+            if differ | below != 0 {
                 return false;
             }
             at += end - c;
