@@ -254,3 +254,130 @@ fn storage_grows_to_the_largest_dimensions_once() {
     }
     assert_eq!(s.stats().grown, 1);
 }
+
+/// The worst KKT residual of the last solve of `s`, which produced `x` for `p`.
+fn kkt_worst(s: &ActiveSetSolver, p: &QpProblem, x: &DVector<f64>) -> f64 {
+    let mut lambda = vec![0.0; p.num_constraints()];
+    assert!(s.dual_solution(&mut lambda, &mut Vec::new()));
+    crate::qp::kkt_certificate(p, x.as_slice(), &lambda).worst()
+}
+
+/// A box `lo <= x <= hi` on the chosen variables as rows with one non-zero each (the slacks
+/// then skip every chunk of eight entries but one), after the rows of `p`.
+fn with_box(p: &QpProblem, vars: &[usize], lo: f64, hi: f64) -> QpProblem {
+    let m = p.num_constraints();
+    let mut a = p.constraints().resize_vertically(m + 2 * vars.len(), 0.0);
+    let mut b: Vec<f64> = p.upper.iter().copied().collect();
+    for (k, &j) in vars.iter().enumerate() {
+        a[(m + 2 * k, j)] = 1.0;
+        a[(m + 2 * k + 1, j)] = -1.0;
+        b.extend([hi, -lo]);
+    }
+    qp(p.hessian.clone(), p.gradient.as_slice(), a, &b)
+}
+
+/// Bounds alone, on every variable of problems wide enough for several chunks and a tail, with
+/// a gradient that pushes many of them active: KKT to rounding, Clarabel's objective.
+#[test]
+fn bounds_only_problems_satisfy_the_kkt_conditions() {
+    let mut s = solver_for(20, 80);
+    let all: Vec<usize> = (0..20).collect();
+    for seed in 0..40 {
+        let base = random_qp(100 + seed, 20, 0);
+        let p = with_box(&base, &all, -0.3, 0.2);
+        let mut x = DVector::zeros(20);
+        let r = s.solve_into(&p, &mut x).unwrap();
+        assert!(kkt_worst(&s, &p, &x) < 1e-12, "seed {seed}");
+        assert!(
+            r.iterations > 1,
+            "seed {seed}: the masked slacks were not used"
+        );
+        let mut x_ref = DVector::zeros(20);
+        let r_ref = ClarabelSolver::new().solve(&p, &mut x_ref).unwrap();
+        assert!(r.objective <= r_ref.objective + 1e-9 * r_ref.objective.abs().max(1.0));
+    }
+}
+
+/// A bound and general rows on the same variable, and the same bound twice (once scaled, so
+/// dependent on the first): KKT to rounding.
+#[test]
+fn a_bound_and_a_row_on_the_same_variable_satisfy_the_kkt_conditions() {
+    let mut s = solver_for(20, 80);
+    for seed in 0..40 {
+        let base = random_qp(200 + seed, 20, 6);
+        let mut p = with_box(&base, &[3, 12, 19], -0.05, 0.05);
+        let m = p.num_constraints();
+        // 2 x3 <= 0.1 (the bound again) and x3 + x12 <= 0.02.
+        let mut a = p.constraints().resize_vertically(m + 2, 0.0);
+        a[(m, 3)] = 2.0;
+        a[(m + 1, 3)] = 1.0;
+        a[(m + 1, 12)] = 1.0;
+        let mut b: Vec<f64> = p.upper.iter().copied().collect();
+        b.extend([0.1, 0.02]);
+        p = qp(p.hessian.clone(), p.gradient.as_slice(), a, &b);
+        let mut x = DVector::zeros(20);
+        s.solve_into(&p, &mut x).unwrap();
+        assert!(kkt_worst(&s, &p, &x) < 1e-12, "seed {seed}");
+    }
+}
+
+/// Contradicting bounds on one variable (x5 <= -1 and x5 >= 1) among feasible rows.
+#[test]
+fn infeasible_bounds_are_reported() {
+    let base = random_qp(300, 20, 6);
+    let mut p = with_box(&base, &[5], 1.0, -1.0);
+    assert_eq!(p.upper[p.num_constraints() - 2], -1.0);
+    let err = solver_for(20, 80)
+        .solve_into(&p, &mut DVector::zeros(20))
+        .unwrap_err();
+    assert!(matches!(err, QpError::Infeasible { .. }), "{err:?}");
+    // The same with the bounds first.
+    p = with_box(&random_qp(301, 20, 0), &[5], 1.0, -1.0);
+    let err = solver_for(20, 80)
+        .solve_into(&p, &mut DVector::zeros(20))
+        .unwrap_err();
+    assert!(matches!(err, QpError::Infeasible { .. }), "{err:?}");
+}
+
+/// A receding sequence of box-constrained problems: the warm start takes the active bounds of
+/// the previous solution, reaches the cold start's point, and satisfies the KKT conditions.
+#[test]
+fn warm_starts_with_bounds_active_reach_the_cold_point() {
+    let mut warm = solver_for(20, 80);
+    let mut cold = ActiveSetSolver::new(ActiveSetSettings {
+        warm_start: false,
+        ..*warm.settings()
+    });
+    let base = with_box(
+        &random_qp(400, 20, 4),
+        &(0..20).collect::<Vec<_>>(),
+        -0.1,
+        0.1,
+    );
+    for k in 0..30 {
+        let mut p = base.clone();
+        let t = f64::from(k);
+        for j in 0..20 {
+            p.gradient[j] += 2.0 * (0.3 * t + j as f64).sin();
+        }
+        let (mut xw, mut xc) = (DVector::zeros(20), DVector::zeros(20));
+        let rw = warm.solve_into(&p, &mut xw).unwrap();
+        cold.solve_into(&p, &mut xc).unwrap();
+        assert!((&xw - &xc).amax() < 1e-10, "step {k}");
+        assert!(kkt_worst(&warm, &p, &xw) < 1e-12, "step {k}");
+        let (active, _) = warm.active_set().unwrap();
+        assert!(active.len() > 3, "step {k}: {} active", active.len());
+        if k > 0 {
+            assert!(rw.warm_started, "step {k}");
+        }
+    }
+}
+
+fn solver_for(n: usize, m: usize) -> ActiveSetSolver {
+    ActiveSetSolver::new(ActiveSetSettings {
+        max_variables: n,
+        max_constraints: m,
+        cache_slots: 4,
+        ..ActiveSetSettings::default()
+    })
+}
