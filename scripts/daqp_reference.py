@@ -9,7 +9,10 @@ Usage:
 
 Each .jsonl line is one QP (n, m, H_colmajor, f, A_rowmajor, b) of: minimize 1/2 x'Hx + f'x
 subject to A x <= b. DAQP is called cold on each (its Python API has no warm start), and its
-internal `solve_time` is reported (p50 / p99 / max, microseconds) with its iteration count.
+internal `solve_time` is reported (p50 / p99 / max, microseconds) with its iteration count,
+then its `solve_time + setup_time` (p50 / p99): the setup (the factor of H, the rows of A in
+its metric, their normalization) is not in `solve_time`, while walkgen's cold time includes
+everything but the factorization of a Hessian its cache has seen.
 """
 import json
 import math
@@ -37,9 +40,12 @@ def main():
     if not files:
         sys.exit(f"daqp_reference: no .jsonl files in {folder}")
     print("# DAQP", getattr(daqp, "__version__", "0.11.0"), "cold, internal solve_time, microseconds")
-    print(f"{'sequence':<28} {'QPs':>6} {'fail':>5} {'p50_us':>9} {'p99_us':>9} {'max_us':>9} {'iter':>7}")
+    print(
+        f"{'sequence':<28} {'QPs':>6} {'fail':>5} {'p50_us':>9} {'p99_us':>9} {'max_us':>9} {'iter':>7}"
+        f" {'+setup_p50':>11} {'+setup_p99':>11}"
+    )
     for path in files:
-        times, iters, fails = [], [], 0
+        times, totals, iters, fails = [], [], [], 0
         for line in path.read_text().splitlines():
             qp = json.loads(line)
             n, m = qp["n"], qp["m"]
@@ -54,6 +60,7 @@ def main():
                 fails += 1
                 continue
             times.append(info["solve_time"] * 1e6)
+            totals.append((info["solve_time"] + info["setup_time"]) * 1e6)
             iters.append(info["iterations"])
         if not times:
             print(f"{path.stem:<28} {0:>6} {fails:>5}")
@@ -61,6 +68,7 @@ def main():
         print(
             f"{path.stem:<28} {len(times) + fails:>6} {fails:>5} {quantile(times, 0.5):>9.1f} "
             f"{quantile(times, 0.99):>9.1f} {max(times):>9.1f} {sum(iters) / len(iters):>7.1f}"
+            f" {quantile(totals, 0.5):>11.1f} {quantile(totals, 0.99):>11.1f}"
         )
 
 
