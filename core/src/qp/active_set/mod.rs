@@ -9,6 +9,9 @@
 //!   to confirm infeasibility, and for semi-definite Hessians;
 //! - the inverse Cholesky factor of `H` comes from a cache keyed by the Hessian ([`factor`]),
 //!   so a Hessian seen before (the same gait phase) costs no factorization;
+//! - the slacks of all rows, recomputed after every addition and most of a cold solve's time,
+//!   skip the chunks of the rows that are zero ([`support`]; the LMPC's rows are sparse, and a
+//!   simple bound is a row with one non-zero), bit for bit the dense products;
 //! - the warm start takes the rows of the new problem whose [`RowKey`] was active in the
 //!   previous solution (the same edge of the same absolute sample, so the horizon's shift by
 //!   one sample needs no relabelling); a dual method stays correct from any such start, a good
