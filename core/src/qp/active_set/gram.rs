@@ -21,7 +21,8 @@
 use std::cell::Cell;
 
 use super::factor::Factor;
-use super::kernels::{axpy, dot, inverse_norm, slacks};
+use super::kernels::{axpy, dot, inverse_norm};
+use super::support::RowSupport;
 use super::working_set::WorkingSet;
 use crate::qp::QpProblem;
 
@@ -59,6 +60,9 @@ pub(super) struct GramDual {
     rows: Vec<usize>,
     lambda: Vec<f64>,
     target: Vec<f64>,
+    /// `L^-1 (-(b_W + M_W c))`, valid in its first `forward_done` entries.
+    forward: Vec<f64>,
+    forward_done: usize,
     scratch: Vec<f64>,
     c: Vec<f64>,
     w: Vec<f64>,
@@ -87,6 +91,8 @@ impl GramDual {
             rows: Vec::with_capacity(n),
             lambda: v(n),
             target: v(n),
+            forward: v(n),
+            forward_done: 0,
             scratch: v(n),
             c: v(n),
             w: v(n),
@@ -96,7 +102,8 @@ impl GramDual {
     }
 
     /// Solves `qp` from `input.candidates`; on success writes the point into `x`, the slacks
-    /// into `slack`, the active flags into `active` and the set into `set`.
+    /// into `slack` (computed through `support`), the active flags into `active` and the set
+    /// into `set`.
     #[allow(clippy::too_many_arguments)]
     pub fn solve(
         &mut self,
@@ -104,13 +111,14 @@ impl GramDual {
         qp: &QpProblem,
         input: &GramInput,
         x: &mut [f64],
-        slack: &mut [f64],
+        (slack, support): (&mut [f64], &mut RowSupport),
         active: &mut [bool],
         set: &mut WorkingSet,
     ) -> Outcome {
         let n = qp.num_variables();
         self.n = n;
         self.q = 0;
+        self.forward_done = 0;
         for v in [&mut self.m_rows, &mut self.chol] {
             v.resize(n * n, 0.0);
         }
@@ -119,6 +127,7 @@ impl GramDual {
             &mut self.inv_diag,
             &mut self.lambda,
             &mut self.target,
+            &mut self.forward,
             &mut self.scratch,
             &mut self.c,
             &mut self.w,
@@ -180,7 +189,7 @@ impl GramDual {
             // checked and the multipliers refined (up to twice) when they do not hold tightly.
             let mut refinements = 0;
             loop {
-                self.primal(factor, a, b, x, slack);
+                self.primal(factor, (a, b), x, slack, support);
                 let residual = (0..q).fold(0.0_f64, |r, i| {
                     let row = self.rows[i];
                     r.max(slack[row].abs() * inverse_norm(a, n, row, input.inv_norm))
@@ -289,7 +298,14 @@ impl GramDual {
     }
 
     /// `w = -c - M_W' lambda`, `x = U w` and the slacks `A x - b`.
-    fn primal(&mut self, factor: &Factor, a: &[f64], b: &[f64], x: &mut [f64], slack: &mut [f64]) {
+    fn primal(
+        &mut self,
+        factor: &Factor,
+        (a, b): (&[f64], &[f64]),
+        x: &mut [f64],
+        slack: &mut [f64],
+        support: &mut RowSupport,
+    ) {
         let (n, q) = (self.n, self.q);
         for (wi, ci) in self.w[..n].iter_mut().zip(&self.c) {
             *wi = -ci;
@@ -303,16 +319,25 @@ impl GramDual {
             );
         }
         factor.apply_inverse_t(&self.w, x);
-        slacks(a, b, x, slack);
+        support.slacks(a, b, x, slack);
     }
 
     /// The stationary multipliers of the face `W` into `target`:
     /// `M_W M_W' t = -(b_W + M_W c)`.
+    /// The forward substitution `L y = -(b_W + M_W c)` is kept between iterations: an
+    /// appended row extends it by one entry, a removal at k invalidates it from k (as DAQP does
+    /// with its LDL' factor); only the back substitution is redone in full.
     fn face_multipliers(&mut self, b: &[f64]) {
-        for i in 0..self.q {
-            self.target[i] = -(b[self.rows[i]] + self.m_c[i]);
+        let (n, q) = (self.n, self.q);
+        for i in self.forward_done..q {
+            self.forward[i] = -(b[self.rows[i]] + self.m_c[i]);
+            self.forward[i] = (self.forward[i]
+                - dot(&self.chol[i * n..i * n + i], &self.forward[..i]))
+                * self.inv_diag[i];
         }
-        solve_gram(&self.chol, &self.inv_diag, self.n, self.q, &mut self.target);
+        self.forward_done = q;
+        self.target[..q].copy_from_slice(&self.forward[..q]);
+        backward(&self.chol, &self.inv_diag, n, q, &mut self.target);
     }
 
     /// Joins a dependent `row`: with `m_row = M_W' p` (p from the factor), the multipliers move
@@ -364,6 +389,7 @@ impl GramDual {
     /// the factor takes the rank-one update with the removed column.
     fn remove(&mut self, k: usize) {
         let (n, q) = (self.n, self.q);
+        self.forward_done = self.forward_done.min(k);
         let v = &mut self.scratch;
         for i in (k + 1)..q {
             v[i - k - 1] = self.chol[i * n + k];
@@ -405,6 +431,11 @@ fn solve_gram(chol: &[f64], inv_diag: &[f64], n: usize, q: usize, v: &mut [f64])
     for i in 0..q {
         v[i] = (v[i] - dot(&chol[i * n..i * n + i], &v[..i])) * inv_diag[i];
     }
+    backward(chol, inv_diag, n, q, v);
+}
+
+/// Solves `L' y = v` in place (the second half of [`solve_gram`]).
+fn backward(chol: &[f64], inv_diag: &[f64], n: usize, q: usize, v: &mut [f64]) {
     for i in (0..q).rev() {
         v[i] *= inv_diag[i];
         let vi = v[i];

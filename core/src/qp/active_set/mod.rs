@@ -9,6 +9,9 @@
 //!   to confirm infeasibility, and for semi-definite Hessians;
 //! - the inverse Cholesky factor of `H` comes from a cache keyed by the Hessian ([`factor`]),
 //!   so a Hessian seen before (the same gait phase) costs no factorization;
+//! - the slacks of all rows, recomputed after every addition and most of a cold solve's time,
+//!   skip the chunks of the rows that are zero ([`support`]; the LMPC's rows are sparse, and a
+//!   simple bound is a row with one non-zero), bit for bit the dense products;
 //! - the warm start takes the rows of the new problem whose [`RowKey`] was active in the
 //!   previous solution (the same edge of the same absolute sample, so the horizon's shift by
 //!   one sample needs no relabelling); a dual method stays correct from any such start, a good
@@ -21,6 +24,7 @@
 mod factor;
 mod gram;
 mod kernels;
+mod support;
 mod working_set;
 
 use std::cell::Cell;
@@ -29,7 +33,8 @@ use nalgebra::DVector;
 
 use self::factor::{Factor, FactorCache};
 use self::gram::{GramDual, GramInput, Outcome};
-use self::kernels::{all_finite, axpy, dot, inverse_norm, slacks};
+use self::kernels::{all_finite, axpy, dot, inverse_norm};
+use self::support::RowSupport;
 use self::working_set::WorkingSet;
 use super::{QpError, QpProblem, QpSolver, RowKey, SolveReport};
 
@@ -117,6 +122,7 @@ struct Workspace {
     prox_center: Vec<f64>,
     active: Vec<bool>,
     candidates: Vec<usize>,
+    support: RowSupport,
     gram: GramDual,
 }
 
@@ -137,6 +143,7 @@ impl Workspace {
             prox_center: v(n),
             active: Vec::with_capacity(m),
             candidates: Vec::with_capacity(n),
+            support: RowSupport::with_capacity(m),
             gram: GramDual::with_capacity(n),
         }
     }
@@ -170,6 +177,7 @@ impl Workspace {
         self.inv_norm.resize(m, Cell::new(0.0));
         self.inv_norm.iter().for_each(|v| v.set(0.0));
         self.active.resize(m, false);
+        self.support.reset();
     }
 }
 
@@ -438,6 +446,7 @@ fn solve_proximal(
             slack,
             active,
             inv_norm,
+            support,
             ..
         } = work;
         let input = GramInput {
@@ -449,7 +458,7 @@ fn solve_proximal(
         if let Outcome::Solved {
             iterations,
             objective,
-        } = gram.solve(factor, qp, &input, x, slack, active, set)
+        } = gram.solve(factor, qp, &input, x, (slack, support), active, set)
         {
             return Ok(Attempt {
                 iterations,
@@ -558,7 +567,7 @@ fn solve_once(
 
     loop {
         // The most violated row (by its distance, whatever its scale).
-        slacks(a, b, &work.x, &mut work.slack);
+        work.support.slacks(a, b, &work.x, &mut work.slack);
         let mut add = None;
         let mut worst = settings.primal_tolerance;
         for (i, &s) in work.slack.iter().enumerate() {
