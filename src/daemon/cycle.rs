@@ -6,7 +6,7 @@
 //! (`port/details/chunk_mut_shared_state.rs`), freed when the sample is sent; see
 //! `tests/alloc/daemon_alloc.rs`.
 
-use crate::ipc::{Ipc, IpcError, Receiver, Sender};
+use crate::ipc::{Ipc, IpcError, Receiver, Sender, Topic, Waking};
 use crate::msg::{self, DaemonStatus, MESSAGE_VERSION, WalkingReference, WindowStats};
 use crate::qp::{QpError, QpProblem, QpSolver, SolveReport};
 use crate::rt::{LatencyHistogram, Percentiles, STATUS_WINDOW_LEN, SlidingWindow, Wake};
@@ -24,11 +24,16 @@ pub struct DaemonPorts {
 }
 
 impl DaemonPorts {
-    /// Opens the five topics of the daemon.
-    pub fn open(ipc: &Ipc) -> Result<Self, IpcError> {
+    /// Opens the five topics of the daemon. The commands are polled (the daemon never waits
+    /// for one); the states are too unless they start the ticks (`states`:
+    /// [`Waking::Notified`] with `daemon.tick = "state"`).
+    pub fn open(ipc: &Ipc, states: Waking) -> Result<Self, IpcError> {
         Ok(Self {
-            commands: ipc.command_receiver()?,
-            states: ipc.state_receiver()?,
+            commands: ipc.polled_receiver(Topic::CmdVel)?,
+            states: match states {
+                Waking::Notified => ipc.state_receiver()?,
+                Waking::Polled => ipc.polled_receiver(Topic::ComState)?,
+            },
             references: ipc.reference_sender()?,
             status: ipc.status_sender()?,
             robot: ipc.robot_sender()?,

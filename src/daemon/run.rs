@@ -8,7 +8,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::config::WalkgenConfig;
-use crate::ipc::Ipc;
+use crate::ipc::{Ipc, Waking};
 use crate::report::{self, PercentilesUs};
 use crate::robot::Robot;
 use crate::rt::{
@@ -111,7 +111,11 @@ pub fn run(
     let d = &config.daemon;
     let settings = CoreSettings::from_config(d, &robot);
     let ipc = Ipc::join(&config.ipc, "walkgen-daemon").map_err(|e| e.to_string())?;
-    let ports = DaemonPorts::open(&ipc).map_err(|e| e.to_string())?;
+    let states = match config.daemon.tick {
+        TickSource::Clock => Waking::Polled,
+        TickSource::State => Waking::Notified,
+    };
+    let ports = DaemonPorts::open(&ipc, states).map_err(|e| e.to_string())?;
     // A restarted daemon starts standing where the robot is, not at the origin.
     let standing_at = match d.feedback {
         Feedback::Measured => ports.wait_for_state(STATE_WAIT),

@@ -15,8 +15,8 @@ use std::time::{Duration, Instant};
 use crate::config::WalkgenConfig;
 use crate::daemon::{DaemonReport, Feedback, SETTLED_SPEED_M_S};
 use crate::fake_robot::process::FakeRobotReport;
-use crate::ipc::{Ipc, IpcSettings, remove_domain};
-use crate::msg::{DaemonStatus, mode};
+use crate::ipc::{Ipc, IpcSettings, POLL_PERIOD, Topic, remove_domain};
+use crate::msg::{DaemonStatus, WalkingReference, mode};
 use crate::robot::Robot;
 use crate::sim::Scenario;
 #[cfg(feature = "plots")]
@@ -78,7 +78,9 @@ fn spawn(
 }
 
 /// Sends SIGTERM and waits up to `timeout`; kills after that. Returns the exit code.
-fn terminate(child: &mut Child, timeout: Duration) -> Option<i32> {
+/// SIGTERM to `child`, then up to `timeout` for its exit, calling `meanwhile` every
+/// millisecond (the recorder keeps draining what a stopping daemon still publishes).
+fn terminate(child: &mut Child, timeout: Duration, meanwhile: &mut dyn FnMut()) -> Option<i32> {
     if let Ok(Some(status)) = child.try_wait() {
         return status.code();
     }
@@ -90,7 +92,8 @@ fn terminate(child: &mut Child, timeout: Duration) -> Option<i32> {
         if let Ok(Some(status)) = child.try_wait() {
             return status.code();
         }
-        std::thread::sleep(Duration::from_millis(20));
+        meanwhile();
+        std::thread::sleep(POLL_PERIOD);
     }
     let _ = child.kill();
     child.wait().ok().and_then(|s| s.code())
@@ -121,9 +124,17 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
         root_path: Some(root.clone()),
     });
     let ipc = Ipc::join(&owned.0, "walkgen-demo").map_err(|e| e.to_string())?;
-    let references = ipc.reference_receiver().map_err(|e| e.to_string())?;
-    let commands = ipc.command_receiver().map_err(|e| e.to_string())?;
-    let status = ipc.status_receiver().map_err(|e| e.to_string())?;
+    // Polled, all three: a listener on `reference` would cost the daemon's tick a wake-up of
+    // this process (one datagram per listener and tick), which a recorder does not need.
+    let references = ipc
+        .polled_receiver::<WalkingReference>(Topic::Reference)
+        .map_err(|e| e.to_string())?;
+    let commands = ipc
+        .polled_receiver(Topic::CmdVel)
+        .map_err(|e| e.to_string())?;
+    let status = ipc
+        .polled_receiver::<DaemonStatus>(Topic::Status)
+        .map_err(|e| e.to_string())?;
 
     let common: Vec<String> = vec![
         "--config".into(),
@@ -272,12 +283,19 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
             return Err("the scenario did not end (teleop still running)".into());
         }
     }
-    let daemon_exit = terminate(&mut children.0[0].1, EXIT_TIMEOUT);
-    // The last references published while stopping.
-    references
-        .drain(|r| recorder.on_reference(r))
-        .map_err(|e| e.to_string())?;
-    let robot_exit = terminate(&mut children.0[1].1, EXIT_TIMEOUT);
+    // The references a stopping daemon still publishes, until it exits.
+    let mut drain_error = None;
+    let mut drain = || {
+        if let Err(e) = references.drain(|r| recorder.on_reference(r)) {
+            drain_error = Some(e.to_string());
+        }
+    };
+    let daemon_exit = terminate(&mut children.0[0].1, EXIT_TIMEOUT, &mut drain);
+    drain();
+    if let Some(e) = drain_error {
+        return Err(e);
+    }
+    let robot_exit = terminate(&mut children.0[1].1, EXIT_TIMEOUT, &mut || {});
     if daemon_exit != Some(0) {
         return Err(format!(
             "walkgen daemon exited with {daemon_exit:?}; see {}",

@@ -14,7 +14,7 @@ mod error;
 mod ports;
 
 pub use error::IpcError;
-pub use ports::{Receiver, Sender};
+pub use ports::{POLL_PERIOD, Receiver, Sender, Waking};
 
 use std::path::PathBuf;
 
@@ -184,7 +184,21 @@ impl Ipc {
     where
         T: std::fmt::Debug + ZeroCopySend + Copy + 'static,
     {
-        ports::open_receiver(&self.node, &self.service_name(topic), topic)
+        ports::open_receiver(
+            &self.node,
+            &self.service_name(topic),
+            topic,
+            Waking::Notified,
+        )
+    }
+
+    /// A receiver on `topic` that only polls ([`Waking::Polled`]: no listener, so the writers'
+    /// notifications do not reach it).
+    pub fn polled_receiver<T>(&self, topic: Topic) -> Result<Receiver<T>, IpcError>
+    where
+        T: std::fmt::Debug + ZeroCopySend + Copy + 'static,
+    {
+        ports::open_receiver(&self.node, &self.service_name(topic), topic, Waking::Polled)
     }
 
     /// Robot description sender.
@@ -237,9 +251,10 @@ impl Ipc {
         self.sender(Topic::Push)
     }
 
-    /// Push receiver.
+    /// Push receiver, polled (the fake robot takes the pushes at its cycle, it never waits
+    /// for one).
     pub fn push_receiver(&self) -> Result<Receiver<Push>, IpcError> {
-        self.receiver(Topic::Push)
+        self.polled_receiver(Topic::Push)
     }
 
     /// Status receiver.

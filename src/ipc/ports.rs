@@ -1,5 +1,9 @@
 //! Typed sender and receiver over a topic: a publish-subscribe port plus the event port of the
 //! same service name. Opening them may allocate and retry; sending and receiving do not.
+//!
+//! A receiver that waits for its writers holds a listener; one that only polls (the daemon's
+//! commands, and its states when its clock starts the ticks) holds none, so that the writers'
+//! notifications cost nobody a system call: a notifier sends one datagram per listener.
 
 use std::fmt::Debug;
 use std::time::Duration;
@@ -32,7 +36,8 @@ pub struct Sender<T: Debug + ZeroCopySend + Copy + 'static> {
 pub struct Receiver<T: Debug + ZeroCopySend + Copy + 'static> {
     topic: &'static str,
     subscriber: Subscriber<ipc::Service, T, ()>,
-    listener: Listener<ipc::Service>,
+    /// `None` for a polled receiver ([`Waking::Polled`]).
+    listener: Option<Listener<ipc::Service>>,
     _services: (
         publish_subscribe::PortFactory<ipc::Service, T, ()>,
         event::PortFactory<ipc::Service>,
@@ -126,10 +131,25 @@ where
     })
 }
 
+/// Whether a [`Receiver`] can sleep until its writers notify.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Waking {
+    /// With a listener: [`Receiver::wait`] and [`Receiver::wait_until_ns`] sleep until a
+    /// notification; every drain also reads the pending notifications.
+    Notified,
+    /// Without a listener: the writers' notifications do not reach it, and its waits sleep
+    /// [`POLL_PERIOD`] at most before the caller drains again.
+    Polled,
+}
+
+/// How long a polled receiver's wait sleeps at most.
+pub const POLL_PERIOD: Duration = Duration::from_millis(1);
+
 pub(super) fn open_receiver<T>(
     node: &Node<ipc::Service>,
     service: &str,
     topic: Topic,
+    wake_mode: Waking,
 ) -> Result<Receiver<T>, IpcError>
 where
     T: Debug + ZeroCopySend + Copy + 'static,
@@ -137,8 +157,13 @@ where
     let (data, wake) = open_services::<T>(node, service, topic)?;
     let subscriber = retry(|| data.subscriber_builder().create())
         .map_err(|e| port_error("subscriber", service, e))?;
-    let listener = retry(|| wake.listener_builder().create())
-        .map_err(|e| port_error("listener", service, e))?;
+    let listener = match wake_mode {
+        Waking::Notified => Some(
+            retry(|| wake.listener_builder().create())
+                .map_err(|e| port_error("listener", service, e))?,
+        ),
+        Waking::Polled => None,
+    };
     Ok(Receiver {
         topic: topic.name(),
         subscriber,
@@ -178,7 +203,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> {
     /// per publisher port: a restarted process has a new one).
     pub fn drain_from(&self, mut each: impl FnMut(u128, &T)) -> Result<usize, IpcError> {
         let topic = self.topic;
-        let _ = self.listener.try_wait(|_| {});
+        self.forget_notifications();
         let mut count = 0;
         while let Some(sample) = self
             .subscriber
@@ -199,23 +224,36 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> {
     }
 
     /// Sleeps until a writer notifies or `timeout` passes (for event-driven processes, never
-    /// in the daemon's tick). Returns true when woken by a notification.
+    /// in the daemon's tick). Returns true when woken by a notification. A polled receiver
+    /// sleeps `timeout` or [`POLL_PERIOD`], the shorter, and returns false.
     pub fn wait(&self, timeout: Duration) -> bool {
-        matches!(self.listener.timed_wait(|_| {}, timeout), Ok(n) if n > 0)
+        match &self.listener {
+            Some(listener) => matches!(listener.timed_wait(|_| {}, timeout), Ok(n) if n > 0),
+            None => {
+                std::thread::sleep(timeout.min(POLL_PERIOD));
+                false
+            }
+        }
     }
 
     /// Sleeps until a writer notifies or the absolute CLOCK_MONOTONIC time `deadline_ns`
     /// passes; a wake-up without a notification (a signal) waits again for the time left.
     /// Returns true when woken by a notification. Allocation-free: the daemon's state-driven
-    /// loop waits here between its ticks.
+    /// loop waits here between its ticks. A polled receiver sleeps until the deadline or for
+    /// [`POLL_PERIOD`], the sooner, and returns false.
     ///
     /// It polls the listener's socket with `ppoll` (an hrtimer, as precise as the thread's
     /// timer slack) rather than calling iceoryx2's `timed_wait`: that sets `SO_RCVTIMEO`, which
     /// the kernel rounds up to whole jiffies (4 ms at `HZ=250`).
     pub fn wait_until_ns(&self, deadline_ns: u64) -> bool {
+        let Some(listener) = &self.listener else {
+            let left_ns = deadline_ns.saturating_sub(crate::rt::monotonic_now_ns());
+            std::thread::sleep(Duration::from_nanos(left_ns).min(POLL_PERIOD));
+            return false;
+        };
         // SAFETY: the descriptor belongs to the listener, which outlives this call; it is only
         // polled, never closed or read here.
-        let fd = unsafe { self.listener.file_descriptor().native_handle() };
+        let fd = unsafe { listener.file_descriptor().native_handle() };
         loop {
             let left_ns = deadline_ns.saturating_sub(crate::rt::monotonic_now_ns());
             if left_ns == 0 {
@@ -234,14 +272,17 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> {
             let ready = unsafe { libc::ppoll(&mut poll, 1, &timeout, std::ptr::null()) };
             // Readable: collect the notifications (which empties the socket). A timeout or
             // EINTR: the loop checks the time left.
-            if ready > 0 && matches!(self.listener.try_wait(|_| {}), Ok(n) if n > 0) {
+            if ready > 0 && matches!(listener.try_wait(|_| {}), Ok(n) if n > 0) {
                 return true;
             }
         }
     }
 
-    /// Forgets the notifications received so far, leaving the samples queued. Non-blocking.
+    /// Forgets the notifications received so far, leaving the samples queued. Non-blocking;
+    /// nothing to do for a polled receiver.
     pub fn forget_notifications(&self) {
-        let _ = self.listener.try_wait(|_| {});
+        if let Some(listener) = &self.listener {
+            let _ = listener.try_wait(|_| {});
+        }
     }
 }

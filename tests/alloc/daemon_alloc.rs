@@ -15,7 +15,7 @@ use crate::alloc_counter::armed;
 use walkgen::controller;
 use walkgen::daemon::{CoreSettings, DaemonCore, DaemonCycle, DaemonPorts, Feedback};
 use walkgen::fake_robot::TrackedReference;
-use walkgen::ipc::{Ipc, IpcSettings, remove_domain};
+use walkgen::ipc::{Ipc, IpcSettings, Waking, remove_domain};
 use walkgen::msg;
 use walkgen::qp::SolverKind;
 use walkgen::robot::Robot;
@@ -55,7 +55,7 @@ fn a_daemon_tick_allocates_nothing() {
     let mut cycle = DaemonCycle::new(
         core,
         SolverKind::ActiveSet.build(variables, rows),
-        DaemonPorts::open(&ipc).unwrap(),
+        DaemonPorts::open(&ipc, Waking::Notified).unwrap(),
         20,
     );
     // The description goes out with every status, as in the daemon.
