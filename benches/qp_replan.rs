@@ -14,7 +14,9 @@
 //! (warm starts see the real predecessor), [`REPEATS`] rounds, modes interleaved, samples
 //! pooled; each QP is read once before its solve is timed, as it is in cache when the LMPC has
 //! just built it. Then the whole controller tick (advance, replan, interpolate) with replans every
-//! tick, p50 / p99 / max.
+//! tick, and the whole daemon core tick on the realistic tracker, p50 / p99 / max.
+//!
+//! `cargo bench --bench qp_replan -- ticks` prints the two tick tables only.
 //!
 //! With `WALKGEN_EXPORT_QPS=DIR` the sequences are also written as JSON lines for
 //! `scripts/daqp_reference.py` (DAQP's own time on the same QPs).
@@ -26,14 +28,17 @@ use std::time::Instant;
 use nalgebra::DVector;
 use walkgen::controller::WalkingController;
 use walkgen::controller::initial_configuration;
+use walkgen::daemon::{DaemonCore, TickInputs};
+use walkgen::fake_robot::{FakeRobot, TrackedReference};
+use walkgen::msg::{COM_STATE_VALID, ComState, VelocityCommand};
 use walkgen::qp::{
     ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpError, QpProblem, QpSolver, SolveReport,
 };
 use walkgen::robot::Robot;
-use walkgen::sim::Scenario;
 use walkgen::sim::plant::LipmPlant;
 use walkgen::sim::qp_export::problem_json;
 use walkgen::sim::qp_log::record_qps;
+use walkgen::sim::{Scenario, TrackerSetup};
 
 const SCENARIOS: [&str; 2] = ["scenarios/thesis-2.3.1.toml", "scenarios/rotation.toml"];
 const REPEATS: usize = 3;
@@ -176,6 +181,39 @@ fn tick_times(path: &Path) -> Pool {
     pool
 }
 
+/// The daemon's whole pure tick ([`DaemonCore::tick`]: input policies, watchdogs, advance,
+/// replan every tick, guard, CoP lead, the wire reference) closed with the realistic fake
+/// robot as in `walkgen sim --plant tracker`, measured feedback; the IPC is not in it.
+fn core_tick_times(path: &Path) -> Pool {
+    let (scenario, robot) = load(path);
+    let setup = TrackerSetup::of(&scenario, &robot).expect("the scenario's tracker setup");
+    let mut core = DaemonCore::new(&robot, setup.core);
+    let (com, _, _) = initial_configuration(&robot);
+    let mut body = FakeRobot::new(&robot, setup.plant, com);
+    let mut solver = scenario.build_solver(&robot);
+    let dt = robot.timing.control_period_s;
+    let h = robot.com_height_m;
+    let stamp = |tick: u64| 1_000 + (tick as f64 * dt * 1e9).round() as u64;
+    let mut state = ComState::new(1, stamp(0), COM_STATE_VALID, &com, h);
+    let mut pool = Pool::default();
+    for tick in 0..=(scenario.duration_s / dt).round() as u64 {
+        body.push(scenario.pushes_at(tick, dt));
+        let command = scenario.command_at(tick as f64 * dt);
+        let inputs = TickInputs {
+            command: Some(VelocityCommand::new(tick + 1, stamp(tick), command)),
+            state: Some(state),
+        };
+        let start = Instant::now();
+        let report = core.tick(tick, stamp(tick), &inputs, solver.as_mut());
+        let reference = *core.reference();
+        pool.us.push(start.elapsed().as_secs_f64() * 1e6);
+        pool.failures += usize::from(report.qp_error.is_some());
+        let estimate = body.step(&TrackedReference::from(&reference), dt);
+        state = ComState::new(tick + 2, stamp(tick + 1), COM_STATE_VALID, &estimate.com, h);
+    }
+    pool
+}
+
 fn export(dir: &Path, name: &str, problems: &[QpProblem]) -> std::io::Result<PathBuf> {
     std::fs::create_dir_all(dir)?;
     let path = dir.join(format!("{name}.jsonl"));
@@ -202,7 +240,9 @@ fn main() {
         "{:<28} {:<7} {:<16} {:>6} {:>5} {:>9} {:>9} {:>9} {:>7}",
         "scenario", "replan", "mode", "QPs", "fail", "p50_us", "p99_us", "max_us", "iter"
     );
-    for rel in SCENARIOS {
+    // `cargo bench --bench qp_replan -- ticks`: the tick tables only.
+    let solvers = !std::env::args().any(|a| a == "ticks");
+    for rel in SCENARIOS.iter().filter(|_| solvers) {
         let path = root.join(rel);
         for every_tick in [false, true] {
             let problems = record(&path, every_tick);
@@ -255,6 +295,22 @@ fn main() {
         let pool = tick_times(&root.join(rel));
         println!(
             "{:<28} tick    {:>6} ticks, {} failed replans: p50 {:.1} us, p99 {:.1} us, max {:.1} us",
+            rel,
+            pool.us.len(),
+            pool.failures,
+            pool.quantile(0.5),
+            pool.quantile(0.99),
+            pool.max()
+        );
+    }
+    println!();
+    println!(
+        "# whole daemon core tick (policies, advance, replan every tick, guard, wire reference; no IPC), realistic tracker"
+    );
+    for rel in SCENARIOS {
+        let pool = core_tick_times(&root.join(rel));
+        println!(
+            "{:<28} core    {:>6} ticks, {} failed replans: p50 {:.1} us, p99 {:.1} us, max {:.1} us",
             rel,
             pool.us.len(),
             pool.failures,
