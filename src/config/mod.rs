@@ -60,6 +60,11 @@ pub struct WalkgenConfig {
     /// `[fake_robot]`.
     #[serde(default)]
     pub fake_robot: FakeRobotSettings,
+    /// `[fake_robot_rt]`: real-time setup of the fake robot's loop, the keys of `[rt]` (a
+    /// tracker runs in a real-time thread); absent, the fake robot stays SCHED_OTHER and sets
+    /// nothing up.
+    #[serde(default)]
+    pub fake_robot_rt: Option<RtSettings>,
 }
 
 fn default_robot() -> PathBuf {
@@ -74,6 +79,7 @@ impl Default for WalkgenConfig {
             daemon: DaemonSettings::default(),
             rt: RtSettings::default(),
             fake_robot: FakeRobotSettings::default(),
+            fake_robot_rt: None,
         }
     }
 }
@@ -122,6 +128,9 @@ impl WalkgenConfig {
             return invalid("ipc.service_prefix", "must not be empty".into());
         }
         self.rt.validate().map_err(|e| e.to_string())?;
+        if let Some(rt) = &self.fake_robot_rt {
+            rt.validate_in("fake_robot_rt").map_err(|e| e.to_string())?;
+        }
         self.fake_robot
             .validate()
             .map_err(|e| format!("key `fake_robot.{}`: {}", e.key(), e.reason()))

@@ -185,6 +185,11 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
     let pushes = ipc.push_receiver().map_err(|e| e.to_string())?;
     let states = ipc.state_sender().map_err(|e| e.to_string())?;
     signals::install().map_err(|e| format!("cannot install the signal handlers: {e}"))?;
+    if let Some(settings) = &config.fake_robot_rt {
+        for warning in crate::rt::apply(settings).warnings() {
+            tracing::warn!("real-time setup: {warning}");
+        }
+    }
     let tick_s = robot.timing.control_period_s;
     let period_ns = (tick_s * 1e9).round() as u64;
     let z_m = robot.com_height_m;

@@ -75,56 +75,70 @@ impl RtSettings {
 
     /// Checks the ranges that deserialization cannot, naming the offending key.
     pub fn validate(&self) -> Result<(), RtSettingsError> {
+        self.validate_in("rt")
+    }
+
+    /// As [`Self::validate`] for the same keys in the table `table` (`fake_robot_rt`).
+    pub fn validate_in(&self, table: &'static str) -> Result<(), RtSettingsError> {
         if let Some(value) = self.fifo_priority
             && !(1..=99).contains(&value)
         {
-            return Err(RtSettingsError::FifoPriorityOutOfRange { value });
+            return Err(RtSettingsError::FifoPriorityOutOfRange { table, value });
         }
         if let Some(value) = self.cpu
             && value >= CPU_SETSIZE
         {
-            return Err(RtSettingsError::CpuOutOfRange { value });
+            return Err(RtSettingsError::CpuOutOfRange { table, value });
         }
         if self.timer_slack_ns == Some(0) {
-            return Err(RtSettingsError::ZeroTimerSlack);
+            return Err(RtSettingsError::ZeroTimerSlack { table });
         }
         Ok(())
     }
 }
 
-/// Largest CPU index + 1 that a `cpu_set_t` holds.
+/// CPU_SETSIZE as a usize.
 const CPU_SETSIZE: usize = libc::CPU_SETSIZE as usize;
 
-/// An invalid `[rt]` table, found by [`RtSettings::validate`].
+/// An invalid `[rt]` (or `[fake_robot_rt]`) table, found by [`RtSettings::validate`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum RtSettingsError {
-    /// `rt.fifo_priority` is outside the SCHED_FIFO range 1..=99.
-    #[error("key `rt.fifo_priority`: {value} is outside 1..=99 (use `false` to stay SCHED_OTHER)")]
+    /// `fifo_priority` is outside the SCHED_FIFO range 1..=99.
+    #[error(
+        "key `{table}.fifo_priority`: {value} is outside 1..=99 (use `false` to stay SCHED_OTHER)"
+    )]
     FifoPriorityOutOfRange {
+        /// The table, `rt` or `fake_robot_rt`.
+        table: &'static str,
         /// The value found.
         value: u8,
     },
-    /// `rt.cpu` does not fit in a `cpu_set_t` (`CPU_SETSIZE`, 1024 with glibc).
-    #[error("key `rt.cpu`: CPU {value} is beyond CPU_SETSIZE ({CPU_SETSIZE})")]
+    /// `cpu` does not fit in a `cpu_set_t` (`CPU_SETSIZE`, 1024 with glibc).
+    #[error("key `{table}.cpu`: CPU {value} is beyond CPU_SETSIZE ({CPU_SETSIZE})")]
     CpuOutOfRange {
+        /// The table, `rt` or `fake_robot_rt`.
+        table: &'static str,
         /// The value found.
         value: usize,
     },
-    /// `rt.timer_slack_ns` is 0, which `PR_SET_TIMERSLACK` reads as "reset to the default".
+    /// `timer_slack_ns` is 0, which `PR_SET_TIMERSLACK` reads as "reset to the default".
     #[error(
-        "key `rt.timer_slack_ns`: 0 would reset the slack to the default; use 1 for the \
+        "key `{table}.timer_slack_ns`: 0 would reset the slack to the default; use 1 for the \
          smallest slack or `false` to keep the inherited one"
     )]
-    ZeroTimerSlack,
+    ZeroTimerSlack {
+        /// The table, `rt` or `fake_robot_rt`.
+        table: &'static str,
+    },
 }
 
 impl RtSettingsError {
     /// The configuration key at fault, e.g. `"rt.fifo_priority"`.
-    pub fn key(&self) -> &'static str {
+    pub fn key(&self) -> String {
         match self {
-            Self::FifoPriorityOutOfRange { .. } => "rt.fifo_priority",
-            Self::CpuOutOfRange { .. } => "rt.cpu",
-            Self::ZeroTimerSlack => "rt.timer_slack_ns",
+            Self::FifoPriorityOutOfRange { table, .. } => format!("{table}.fifo_priority"),
+            Self::CpuOutOfRange { table, .. } => format!("{table}.cpu"),
+            Self::ZeroTimerSlack { table } => format!("{table}.timer_slack_ns"),
         }
     }
 }

@@ -37,6 +37,12 @@ fn the_shipped_config_loads_with_its_documented_defaults() {
     assert_eq!(ideal_daemon, d.daemon);
     assert_eq!(c.rt, d.rt);
     assert_eq!(c.ipc, d.ipc);
+    // The tracker's stand-in runs real-time, one priority below the daemon; by default nothing.
+    assert_eq!(d.fake_robot_rt, None);
+    assert_eq!(
+        c.fake_robot_rt.and_then(|rt| rt.fifo_priority),
+        d.rt.fifo_priority.map(|p| p - 1)
+    );
     assert!(c.robot.ends_with("robots/hrp2.toml") && c.robot.exists());
     // An empty file is the defaults, the robot relative to the file's folder.
     let e = parse("").unwrap();
@@ -90,6 +96,15 @@ fn each_bad_key_or_value_is_named() {
         ("[daemon]\ncommand_timeout_ms = -5\n", "command_timeout_ms"),
         ("[daemon]\nsolver = \"osqp\"\n", "solver"),
         ("[rt]\nfifo_priority = 120\n", "rt.fifo_priority"),
+        (
+            "[fake_robot_rt]\nfifo_priority = 0\n",
+            "fake_robot_rt.fifo_priority",
+        ),
+        (
+            "[fake_robot_rt]\ntimer_slack_ns = 0\n",
+            "fake_robot_rt.timer_slack_ns",
+        ),
+        ("[fake_robot_rt]\npriority = 40\n", "priority"),
         ("[ipc]\ndomain = \"a/b\"\n", "ipc.domain"),
         ("[ipc]\nservice_prefix = \"\"\n", "ipc.service_prefix"),
         ("[fake_robot]\ncop_lag_s = -0.1\n", "fake_robot.cop_lag_s"),
