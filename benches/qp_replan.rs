@@ -289,34 +289,32 @@ fn main() {
             );
         }
     }
-    println!();
-    println!("# whole controller tick (advance + replan every tick + reference), scenario solver");
-    for rel in SCENARIOS {
-        let pool = tick_times(&root.join(rel));
-        println!(
-            "{:<28} tick    {:>6} ticks, {} failed replans: p50 {:.1} us, p99 {:.1} us, max {:.1} us",
-            rel,
-            pool.us.len(),
-            pool.failures,
-            pool.quantile(0.5),
-            pool.quantile(0.99),
-            pool.max()
-        );
-    }
-    println!();
-    println!(
-        "# whole daemon core tick (policies, advance, replan every tick, guard, wire reference; no IPC), realistic tracker"
-    );
-    for rel in SCENARIOS {
-        let pool = core_tick_times(&root.join(rel));
-        println!(
-            "{:<28} core    {:>6} ticks, {} failed replans: p50 {:.1} us, p99 {:.1} us, max {:.1} us",
-            rel,
-            pool.us.len(),
-            pool.failures,
-            pool.quantile(0.5),
-            pool.quantile(0.99),
-            pool.max()
-        );
+    let tables: [(&str, &str, fn(&Path) -> Pool); 2] = [
+        (
+            "whole controller tick (advance + replan every tick + reference), scenario solver",
+            "tick",
+            tick_times,
+        ),
+        (
+            "whole daemon core tick (policies, advance, replan every tick, guard, wire reference; no IPC), realistic tracker",
+            "core",
+            core_tick_times,
+        ),
+    ];
+    for (title, label, times) in tables {
+        println!();
+        println!("# {title}");
+        for rel in SCENARIOS {
+            let pool = times(&root.join(rel));
+            println!(
+                "{:<28} {label:<7} {:>6} ticks, {} failed replans: p50 {:.1} us, p99 {:.1} us, max {:.1} us",
+                rel,
+                pool.us.len(),
+                pool.failures,
+                pool.quantile(0.5),
+                pool.quantile(0.99),
+                pool.max()
+            );
+        }
     }
 }

@@ -294,23 +294,30 @@ def retry(what: str, attempt, deadline_s: float = 2.0):
             time.sleep(0.01)
 
 
+def open_services(node, name: str, payload, cap: dict):
+    """The publish-subscribe service `name` with the walkgen settings `cap`, and the event
+    service of the same name."""
+    service_name = iox2.ServiceName.new(name)
+    service = retry(name, lambda: (
+        node.service_builder(service_name)
+        .publish_subscribe(payload)
+        .history_size(cap["history"])
+        .subscriber_max_buffer_size(cap["buffer"])
+        .max_publishers(cap["publishers"])
+        .max_subscribers(cap["subscribers"])
+        .max_nodes(MAX_NODES)
+        .enable_safe_overflow(True)
+        .open_or_create()))
+    event = retry(f"{name} (event)", lambda: (
+        node.service_builder(service_name).event().max_nodes(MAX_NODES).open_or_create()))
+    return service, event
+
+
 class Topic:
     """A subscriber and a listener on one walkgen topic."""
 
     def __init__(self, node, name: str, payload, cap: dict):
-        service_name = iox2.ServiceName.new(name)
-        self.service = retry(name, lambda: (
-            node.service_builder(service_name)
-            .publish_subscribe(payload)
-            .history_size(cap["history"])
-            .subscriber_max_buffer_size(cap["buffer"])
-            .max_publishers(cap["publishers"])
-            .max_subscribers(cap["subscribers"])
-            .max_nodes(MAX_NODES)
-            .enable_safe_overflow(True)
-            .open_or_create()))
-        self.event = retry(f"{name} (event)", lambda: (
-            node.service_builder(service_name).event().max_nodes(MAX_NODES).open_or_create()))
+        self.service, self.event = open_services(node, name, payload, cap)
         self.subscriber = retry(f"{name} subscriber",
                                 lambda: self.service.subscriber_builder().create())
         self.listener = retry(f"{name} listener",
@@ -335,20 +342,7 @@ class Writer:
     and wakes the topic's listeners."""
 
     def __init__(self, node, name: str, payload, cap: dict):
-        service_name = iox2.ServiceName.new(name)
-        self.payload = payload
-        self.service = retry(name, lambda: (
-            node.service_builder(service_name)
-            .publish_subscribe(payload)
-            .history_size(cap["history"])
-            .subscriber_max_buffer_size(cap["buffer"])
-            .max_publishers(cap["publishers"])
-            .max_subscribers(cap["subscribers"])
-            .max_nodes(MAX_NODES)
-            .enable_safe_overflow(True)
-            .open_or_create()))
-        self.event = retry(f"{name} (event)", lambda: (
-            node.service_builder(service_name).event().max_nodes(MAX_NODES).open_or_create()))
+        self.service, self.event = open_services(node, name, payload, cap)
         self.publisher = retry(f"{name} publisher",
                                lambda: self.service.publisher_builder().create())
         self.notifier = retry(f"{name} notifier",
