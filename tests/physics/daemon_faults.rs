@@ -1,8 +1,10 @@
 //! The daemon's reactions to faults, on its pure core closed-loop with the fake robot's pure
-//! core (no IPC, simulated clock): failing replans of each kind, for less than the fault-stop
+//! core as the realistic tracker of the shipped configuration, the daemon configured for it
+//! (no IPC, simulated clock): failing replans of each kind, for less than the fault-stop
 //! delay, for more, and for longer than the horizon; silent command and state topics. Every
 //! reference published is checked: its CoP inside its support polygon (the daemon's guard),
-//! and the robot never falls.
+//! and the robot never falls, but for failures longer than the horizon, after which a robot
+//! that fell says so (`COM_STATE_FALLEN`) and the daemon stays in its fault.
 
 use walkgen::controller;
 use walkgen::controller::initial_configuration;
@@ -17,6 +19,20 @@ const TICK_NS: u64 = 5_000_000;
 
 fn robot() -> Robot {
     Robot::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/hrp2.toml")).unwrap()
+}
+
+/// The plant: the realistic tracker ([`FakeRobotSettings::realistic`]).
+fn plant() -> FakeRobotSettings {
+    FakeRobotSettings::realistic()
+}
+
+/// The daemon's core configured for [`plant`], as the shipped file is.
+fn core_settings(robot: &Robot) -> CoreSettings {
+    CoreSettings {
+        tracker_cop_lag_s: plant().cop_lag_s,
+        state_velocity_filter: plant().velocity_filter,
+        ..CoreSettings::defaults(robot)
+    }
 }
 
 /// What the loop saw.
@@ -34,6 +50,8 @@ struct Seen {
     modes: Vec<u32>,
     /// The guard's fault in force after each tick.
     faults: Vec<Option<u32>>,
+    /// Whether each tick attempted a replan (solved or failed).
+    replan_attempts: Vec<bool>,
 }
 
 /// Runs `duration_s` of 5 ms ticks: `command(t)` is published when `Some`, the robot's state
@@ -45,9 +63,9 @@ fn run(
     state_lost: impl Fn(f64) -> bool,
     duration_s: f64,
 ) -> Seen {
-    let mut core = DaemonCore::new(robot, CoreSettings::defaults(robot));
+    let mut core = DaemonCore::new(robot, core_settings(robot));
     let (com0, _, _) = initial_configuration(robot);
-    let mut body = FakeRobot::new(robot, FakeRobotSettings::default(), com0);
+    let mut body = FakeRobot::new(robot, plant(), com0);
     let mut state = msg::ComState::new(1, 0, msg::COM_STATE_VALID, &com0, robot.com_height_m);
     let mut seen = Seen::default();
     let ticks = (duration_s / 0.005).round() as u64;
@@ -65,7 +83,9 @@ fn run(
             command: c,
             state: (!state_lost(t_s)).then_some(state),
         };
-        core.tick(tick, stamp, &inputs, solver);
+        let report = core.tick(tick, stamp, &inputs, solver);
+        seen.replan_attempts
+            .push(report.replanned || report.qp_error.is_some());
         let r = *core.reference();
         for bit in 0..16 {
             if r.flags & (1 << bit) != 0 {
@@ -78,10 +98,16 @@ fn run(
         seen.faults.push(core.fault());
         seen.last_errors.push(core.last_error());
         let estimate = body.step(&TrackedReference::from(&r), 0.005);
+        // As `walkgen fake-robot` publishes it: a fallen robot says so.
+        let fallen = if body.stats().fallen {
+            msg::COM_STATE_FALLEN
+        } else {
+            0
+        };
         state = msg::ComState::new(
             tick + 2,
             stamp + TICK_NS,
-            msg::COM_STATE_VALID,
+            msg::COM_STATE_VALID | fallen,
             &estimate.com,
             robot.com_height_m,
         );
@@ -208,8 +234,16 @@ fn failures_past_the_horizon_end_in_the_guards_fault_and_never_publish_a_cop_out
     );
     assert_eq!(seen.modes[expired], msg::mode::FAULT);
     assert_eq!(seen.last_errors[expired], error_code::GUARD_FAULT);
-    // No replan in fault: the failures stop at the horizon.
-    assert!(c.qp_failures < 400 && c.guard_faults >= 1, "{c:?}");
+    // No replan in fault: a tick that starts and ends in the fault attempts none.
+    assert!(c.guard_faults >= 1, "{c:?}");
+    let replanned_in_fault: Vec<usize> = (1..seen.faults.len())
+        .filter(|&t| seen.faults[t - 1].is_some() && seen.faults[t].is_some())
+        .filter(|&t| seen.replan_attempts[t])
+        .collect();
+    assert!(
+        replanned_in_fault.is_empty(),
+        "replans attempted in the fault at ticks {replanned_in_fault:?}"
+    );
     assert!(
         seen.flag_ticks[bit(msg::REFERENCE_FAULT)] > 0,
         "{:?}",
@@ -223,6 +257,11 @@ fn failures_past_the_horizon_end_in_the_guards_fault_and_never_publish_a_cop_out
         seen.flag_ticks[bit(msg::REFERENCE_COP_CORRECTED)],
         c.cop_corrections
     );
+    // Two seconds without a plan can topple the robot; one that says it fell keeps the daemon
+    // in its fault.
+    if s.fallen {
+        assert_eq!(seen.modes.last(), Some(&msg::mode::FAULT));
+    }
     eprintln!(
         "2 s of QP failures: {} QP failures, {} ticks in fault, {} CoP corrections, fallen {}, \
          {} steps",
@@ -293,22 +332,31 @@ fn a_silent_state_topic_stops_the_robot_and_states_coming_back_resume_the_walk()
 
 #[test]
 fn an_overrun_keeps_the_reference_continuous() {
-    // Ticks 1001..=1020 are skipped (a 100 ms stall of the daemon); the robot got no
-    // reference meanwhile, so its newest state is from before the stall. With a staleness
-    // limit above the stall that state is used, carried to the tick along the plan's acceleration.
+    // Ticks 1001..=1020 are skipped (a 100 ms stall of the daemon and of the robot's
+    // estimator): the tracker holds the last reference every 5 ms and the robot moves on, but
+    // no state is published, so the newest state is from before the stall. With a staleness
+    // limit above the stall that state is used, carried to the tick along the plan's
+    // acceleration, and the references stay continuous, after the stall too, when the fresh
+    // states show where the robot went meanwhile.
     let robot = robot();
     let mut solver = active_set(&robot);
     let settings = CoreSettings {
         state_stale_ns: 150_000_000,
-        ..CoreSettings::defaults(&robot)
+        ..core_settings(&robot)
     };
     let mut core = DaemonCore::new(&robot, settings);
     let (com0, _, _) = initial_configuration(&robot);
-    let mut body = FakeRobot::new(&robot, FakeRobotSettings::default(), com0);
+    let mut body = FakeRobot::new(&robot, plant(), com0);
     let mut state = msg::ComState::new(1, 0, msg::COM_STATE_VALID, &com0, robot.com_height_m);
     let mut previous: Option<msg::WalkingReference> = None;
     let mut worst = (0.0, 0);
-    for tick in (0..2000u64).filter(|t| !(1001..=1020).contains(t)) {
+    let stall = 1001..=1020u64;
+    for tick in 0..2000u64 {
+        if stall.contains(&tick) {
+            let held = previous.expect("a reference before the stall");
+            body.step(&TrackedReference::from(&held), 0.005);
+            continue;
+        }
         let stamp = tick * TICK_NS;
         let v = controller::TrunkVelocity {
             vx_m_s: 0.2,
@@ -320,17 +368,8 @@ fn an_overrun_keeps_the_reference_continuous() {
         };
         core.tick(tick, stamp, &inputs, solver.as_mut());
         let r = *core.reference();
-        if tick == 1021 {
-            assert_eq!(
-                r.flags & msg::REFERENCE_FROM_MODEL,
-                0,
-                "the state was not used"
-            );
-        }
-        // The robot tracks each reference over the time since the previous one.
-        let ticks = previous.map_or(1, |p| r.tick - p.tick);
         if let Some(p) = previous {
-            let dt = ticks as f64 * 0.005;
+            let dt = (r.tick - p.tick) as f64 * 0.005;
             let e = |i: usize| {
                 r.com_position_m[i]
                     - (p.com_position_m[i]
@@ -338,12 +377,19 @@ fn an_overrun_keeps_the_reference_continuous() {
                         + 0.5 * p.com_acceleration_m_s2[i] * dt * dt)
             };
             let step = e(0).hypot(e(1));
+            if tick == 1021 {
+                assert_eq!(
+                    r.flags & msg::REFERENCE_FROM_MODEL,
+                    0,
+                    "the state was not used"
+                );
+            }
             if step > worst.0 {
                 worst = (step, r.tick);
             }
         }
         previous = Some(r);
-        let estimate = body.step(&TrackedReference::from(&r), ticks as f64 * 0.005);
+        let estimate = body.step(&TrackedReference::from(&r), 0.005);
         state = msg::ComState::new(
             tick + 2,
             stamp + TICK_NS,
@@ -353,7 +399,8 @@ fn an_overrun_keeps_the_reference_continuous() {
         );
     }
     assert!(worst.0 < 5e-3, "the reference jumped {worst:?}");
-    assert!(!body.stats().fallen);
+    let s = body.stats();
+    assert!(!s.fallen && s.cop_violations == 0, "{s:?}");
 }
 
 #[test]
@@ -363,9 +410,9 @@ fn a_requested_stop_completes_once_the_com_has_settled() {
     // the first standing reference (where it still moved 54-59 mm/s sideways).
     let robot = robot();
     let mut solver = active_set(&robot);
-    let mut core = DaemonCore::new(&robot, CoreSettings::defaults(&robot));
+    let mut core = DaemonCore::new(&robot, core_settings(&robot));
     let (com0, _, _) = initial_configuration(&robot);
-    let mut body = FakeRobot::new(&robot, FakeRobotSettings::default(), com0);
+    let mut body = FakeRobot::new(&robot, plant(), com0);
     let mut state = msg::ComState::new(1, 0, msg::COM_STATE_VALID, &com0, robot.com_height_m);
     let speed = |v: [f64; 3]| v[0].hypot(v[1]);
     let (mut first_standing, mut stopped) = (None, None);

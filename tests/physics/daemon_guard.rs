@@ -1,5 +1,6 @@
-//! The daemon's guard, on its pure core closed-loop with the fake robot's pure core (no IPC,
-//! simulated clock): a push far beyond the push envelope ends in `mode::FAULT` with a reason,
+//! The daemon's guard, on its pure core closed-loop with the fake robot's pure core as the
+//! realistic tracker of the shipped configuration (CoP lag, saturation, stabilizer, delayed,
+//! filtered and noisy estimate; the daemon configured for it), no IPC, simulated clock: a push far beyond the push envelope ends in `mode::FAULT` with a reason,
 //! every reference published on the way finite, continuous and with its CoP inside its
 //! support; diverging states never produce an absurd reference; once the plant is reset
 //! standing the daemon leaves the fault by itself and walks again; the reset command leaves
@@ -21,6 +22,11 @@ const MAX_STEP_M: f64 = 1e-2;
 
 fn robot() -> Robot {
     Robot::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/hrp2.toml")).unwrap()
+}
+
+/// The plant: the realistic tracker ([`FakeRobotSettings::realistic`]).
+fn plant() -> FakeRobotSettings {
+    FakeRobotSettings::realistic()
 }
 
 fn active_set(robot: &Robot) -> Box<dyn QpSolver> {
@@ -59,11 +65,14 @@ impl Loop {
             &robot,
             CoreSettings {
                 feedback,
+                // Configured for its tracker, as the shipped file is.
+                tracker_cop_lag_s: plant().cop_lag_s,
+                state_velocity_filter: plant().velocity_filter,
                 ..CoreSettings::defaults(&robot)
             },
         );
         let (com0, _, _) = initial_configuration(&robot);
-        let body = FakeRobot::new(&robot, FakeRobotSettings::default(), com0);
+        let body = FakeRobot::new(&robot, plant(), com0);
         let state = msg::ComState::new(1, 0, msg::COM_STATE_VALID, &com0, robot.com_height_m);
         let solver = active_set(&robot);
         Self {
@@ -179,7 +188,7 @@ impl Loop {
     /// fake robot tracks the reference's CoP).
     fn reset_plant_standing(&mut self, r: &WalkingReference) -> LipmState {
         let com = LipmState::at_rest(r.cop_m[0], r.cop_m[1]);
-        self.body = FakeRobot::new(&self.robot, FakeRobotSettings::default(), com);
+        self.body = FakeRobot::new(&self.robot, plant(), com);
         com
     }
 }
