@@ -111,3 +111,28 @@ fn a_state_notification_ends_a_wait_until_a_deadline_and_only_once() {
     .unwrap();
     assert_eq!(seen, 2);
 }
+
+#[test]
+fn a_polled_receiver_gets_every_sample_and_never_sleeps_on_notifications() {
+    let d = Domain::new();
+    let robot = Ipc::join(&d.0, "robot").unwrap();
+    let daemon = Ipc::join(&d.0, "daemon").unwrap();
+    let tx = robot.state_sender().unwrap();
+    let polled = daemon
+        .polled_receiver::<ComState>(walkgen::ipc::Topic::ComState)
+        .unwrap();
+    let notified = daemon.state_receiver().unwrap();
+    let state = |seq| ComState::new(seq, 5, 1, &controller::LipmState::at_rest(0.1, 0.0), 0.8);
+    for seq in 1..=3 {
+        assert_eq!(tx.send(&state(seq)).unwrap(), 2);
+    }
+    // The notified one wakes; the polled one has no listener, so its wait is a short poll
+    // (POLL_PERIOD, not the 10 s asked) that reports no notification.
+    assert!(notified.wait(std::time::Duration::from_secs(10)));
+    assert!(!polled.wait(std::time::Duration::from_secs(10)));
+    assert!(!polled.wait_until_ns(walkgen::rt::monotonic_now_ns() + 10_000_000_000));
+    let mut seen = Vec::new();
+    assert_eq!(polled.drain(|s| seen.push(s.seq)).unwrap(), 3);
+    assert_eq!(seen, vec![1, 2, 3]);
+    assert_eq!(notified.latest().unwrap().map(|s| s.seq), Some(3));
+}
