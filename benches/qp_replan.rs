@@ -214,6 +214,9 @@ fn core_tick_times(path: &Path) -> Pool {
     pool
 }
 
+/// A tick table: its title, its row label and what it times.
+type TickTable = (&'static str, &'static str, fn(&Path) -> Pool);
+
 fn export(dir: &Path, name: &str, problems: &[QpProblem]) -> std::io::Result<PathBuf> {
     std::fs::create_dir_all(dir)?;
     let path = dir.join(format!("{name}.jsonl"));
@@ -289,7 +292,7 @@ fn main() {
             );
         }
     }
-    let tables: [(&str, &str, fn(&Path) -> Pool); 2] = [
+    let tables: [TickTable; 2] = [
         (
             "whole controller tick (advance + replan every tick + reference), scenario solver",
             "tick",
