@@ -22,7 +22,7 @@ use std::cell::Cell;
 
 use super::factor::Factor;
 use super::kernels::{axpy, dot, inverse_norm};
-use super::support::RowSupport;
+use super::support::ColumnSlacks;
 use super::working_set::WorkingSet;
 use crate::qp::QpProblem;
 
@@ -111,7 +111,7 @@ impl GramDual {
         qp: &QpProblem,
         input: &GramInput,
         x: &mut [f64],
-        (slack, support): (&mut [f64], &mut RowSupport),
+        (slack, support): (&mut [f64], &mut ColumnSlacks),
         active: &mut [bool],
         set: &mut WorkingSet,
     ) -> Outcome {
@@ -304,7 +304,7 @@ impl GramDual {
         (a, b): (&[f64], &[f64]),
         x: &mut [f64],
         slack: &mut [f64],
-        support: &mut RowSupport,
+        support: &mut ColumnSlacks,
     ) {
         let (n, q) = (self.n, self.q);
         for (wi, ci) in self.w[..n].iter_mut().zip(&self.c) {

@@ -9,9 +9,9 @@
 //!   to confirm infeasibility, and for semi-definite Hessians;
 //! - the inverse Cholesky factor of `H` comes from a cache keyed by the Hessian ([`factor`]),
 //!   so a Hessian seen before (the same gait phase) costs no factorization;
-//! - the slacks of all rows, recomputed after every addition and most of a cold solve's time,
-//!   skip the chunks of the rows that are zero ([`support`]; the LMPC's rows are sparse, and a
-//!   simple bound is a row with one non-zero), bit for bit the dense products;
+//! - the slacks of all rows, recomputed from `x` after every addition and most of a cold
+//!   solve's time, are formed by the columns of `A`, each over the rows it acts on
+//!   ([`support`]; the LMPC's rows are sparse, and a jerk only acts on the later samples);
 //! - the warm start takes the rows of the new problem whose [`RowKey`] was active in the
 //!   previous solution (the same edge of the same absolute sample, so the horizon's shift by
 //!   one sample needs no relabelling); a dual method stays correct from any such start, a good
@@ -34,7 +34,7 @@ use nalgebra::DVector;
 use self::factor::{Factor, FactorCache};
 use self::gram::{GramDual, GramInput, Outcome};
 use self::kernels::{all_finite, axpy, dot, inverse_norm};
-use self::support::RowSupport;
+use self::support::ColumnSlacks;
 use self::working_set::WorkingSet;
 use super::{QpError, QpProblem, QpSolver, RowKey, SolveReport};
 
@@ -122,7 +122,7 @@ struct Workspace {
     prox_center: Vec<f64>,
     active: Vec<bool>,
     candidates: Vec<usize>,
-    support: RowSupport,
+    support: ColumnSlacks,
     gram: GramDual,
 }
 
@@ -143,7 +143,7 @@ impl Workspace {
             prox_center: v(n),
             active: Vec::with_capacity(m),
             candidates: Vec::with_capacity(n),
-            support: RowSupport::with_capacity(m),
+            support: ColumnSlacks::with_capacity(n, m),
             gram: GramDual::with_capacity(n),
         }
     }

@@ -1,41 +1,62 @@
-//! The slacks `A x - b` of all rows, which every iteration of both methods recomputes, over
-//! the non-zero parts of the rows only. The LMPC's rows are sparse: a CoP row at sample k sees
-//! the first k jerks of each axis and one footstep, a step row two footsteps, a simple bound
-//! one variable. Each row's chunks of eight entries (the unit of [`kernels::dot`]) that hold a
-//! non-zero are found once per solve, and each later slack is [`kernels::masked_dot`] over them:
-//! on the thesis walk 1.8 of the 4 chunks of a row, 2.7 on the rotation walk.
+//! The slacks `A x - b` of all rows, which every iteration of both methods recomputes, by the
+//! columns of `A`: `s = -b + sum_j x_j A[:, j]`, each column over the rows where it is not zero.
 //!
-//! A bound `x_j <= b` (a row with one non-zero) is thus one chunk, part of what DAQP
-//! (Arnström, Bemporad and Axehill 2022) gains by keeping simple bounds apart from the general
-//! rows; here it falls out of the general rows, whatever their pattern. The slacks are bitwise
-//! those of the dense product, so the solver's path and solution do not change.
+//! The rows of `A` are stored one after the other (row i at `i * n`), and a slack per row is an
+//! inner product of 36 entries, most of them zero (the LMPC's rows are sparse: a CoP row at
+//! sample k sees the first k jerks of each axis and one footstep), which ends in a reduction
+//! and a tail whatever its length. The same product by columns is `n` updates `s += x_j a_j`
+//! of contiguous entries, with no reduction at all, and a column is zero outside a range of
+//! rows once the rows are sorted by their first non-zero column: a jerk at sample k only acts
+//! on the samples after k, and without rotation the rows of the x axis and those of the y axis
+//! (interleaved in `A`) make two blocks. So on the second pass of a solve `A` is transposed
+//! once, in that order, with the range of each column, and every later pass is those updates.
+//! It is the product a dual method needs for its slacks (Goldfarb and Idnani 1983; DAQP,
+//! Arnström, Bemporad and Axehill 2022, forms `A` in the metric of `H^-1` for the same
+//! purpose), but here every pass recomputes the slacks from `x` and `b`: no rounding
+//! accumulates from one iteration to the next, whatever the number of iterations.
 //!
-//! The first pass of a solve is dense and the chunks are found on the second: a warm start
-//! that is already optimal computes the slacks once and never pays for the scan.
+//! The first pass of a solve is the row-wise product of [`kernels::slacks`]: a warm start that
+//! is already optimal computes the slacks once and never pays for the transposition.
 //!
-//! [`kernels::dot`]: super::kernels::dot
-//! [`kernels::masked_dot`]: super::kernels::masked_dot
+//! [`kernels::slacks`]: super::kernels::slacks
 
-use super::kernels::{masked_dot, slacks};
+use super::kernels::{axpy, slacks};
 
-/// Rows of more whole chunks than a mask has bits are computed densely.
-const MAX_CHUNKS: usize = 64;
-
-/// Which chunks of each row of one problem hold a non-zero, and the slack passes done.
+/// `A` by columns, its rows reordered, and the slack passes done in this solve.
 #[derive(Debug, Clone)]
-pub(super) struct RowSupport {
+pub(super) struct ColumnSlacks {
     /// Slack passes in this solve.
     passes: u32,
-    /// Bit c of row i's mask: chunk c (entries `8c..8c + 8`) of the row holds a non-zero.
-    masks: Vec<u64>,
+    /// The rows in the order of the columns: position p holds row `order[p]`. Rows are sorted
+    /// (stably) by their first non-zero column, so that the rows that see the x axis and those
+    /// that see the y axis only, interleaved in `A`, each make one contiguous block.
+    order: Vec<usize>,
+    /// Reordered `A` column-major: column j (the coefficients of `x_j`) at `j * m`, entry p
+    /// the coefficient in row `order[p]`.
+    columns: Vec<f64>,
+    /// The positions `lo..hi` outside which column j is zero (`lo == hi`: all zero).
+    ranges: Vec<(usize, usize)>,
+    /// `-b` in the order of the columns, then the slacks of a pass in that order.
+    minus_b: Vec<f64>,
+    sums: Vec<f64>,
+    /// The first non-zero column of each row (n: none), and rows per first non-zero column
+    /// (scratch of the sort).
+    first: Vec<usize>,
+    counts: Vec<usize>,
 }
 
-impl RowSupport {
-    /// Room for `m` rows.
-    pub fn with_capacity(m: usize) -> Self {
+impl ColumnSlacks {
+    /// Room for `n` variables and `m` rows.
+    pub fn with_capacity(n: usize, m: usize) -> Self {
         Self {
             passes: 0,
-            masks: Vec::with_capacity(m),
+            order: Vec::with_capacity(m),
+            columns: Vec::with_capacity(n * m),
+            ranges: Vec::with_capacity(n),
+            minus_b: Vec::with_capacity(m),
+            sums: Vec::with_capacity(m),
+            first: Vec::with_capacity(m),
+            counts: Vec::with_capacity(n + 3),
         }
     }
 
@@ -44,36 +65,80 @@ impl RowSupport {
         self.passes = 0;
     }
 
-    /// `slack_i = a_i . x - b_i` for every row, with `rows` the rows of `A` (row i at `i * n`),
-    /// bitwise equal to [`slacks`] for a finite `x`.
+    /// `slack_i = a_i . x - b_i` for every row, with `rows` the rows of `A` (row i at `i * n`).
+    /// A non-finite entry of `A` makes its row's slack non-finite, as in the row-wise product
+    /// (its column's range includes it, and `x_j * inf` is not finite even for `x_j = 0`).
     pub fn slacks(&mut self, rows: &[f64], b: &[f64], x: &[f64], slack: &mut [f64]) {
-        let n = x.len();
+        let (n, m) = (x.len(), b.len());
         self.passes += 1;
-        if self.passes == 1 || n / 8 > MAX_CHUNKS {
+        if self.passes == 1 {
             slacks(rows, b, x, slack);
             return;
         }
         if self.passes == 2 {
-            self.build(rows, n, b.len());
+            self.build(rows, b, n);
         }
-        for (i, ((s, bi), &mask)) in slack.iter_mut().zip(b).zip(&self.masks).enumerate() {
-            *s = masked_dot(&rows[i * n..(i + 1) * n], x, mask) - bi;
+        self.sums.copy_from_slice(&self.minus_b);
+        for (j, (&xj, &(lo, hi))) in x.iter().zip(&self.ranges).enumerate() {
+            axpy(
+                xj,
+                &self.columns[j * m + lo..j * m + hi],
+                &mut self.sums[lo..hi],
+            );
+        }
+        for (&row, &s) in self.order.iter().zip(&self.sums) {
+            slack[row] = s;
         }
     }
 
-    /// The masks of the `m` rows of `n` entries. A NaN or an infinity is not zero: its chunk
-    /// is kept, and its slack is not finite as the dense one.
-    fn build(&mut self, rows: &[f64], n: usize, m: usize) {
-        self.masks.clear();
-        for i in 0..m {
+    /// The order, the columns and their ranges of the rows of `n` entries with bounds `b`. A NaN
+    /// or an infinity is not zero: it lies in its column's range.
+    fn build(&mut self, rows: &[f64], b: &[f64], n: usize) {
+        let m = b.len();
+        // A stable counting sort by first non-zero column (n for a zero row).
+        self.first.clear();
+        self.first.extend((0..m).map(|i| {
             let row = &rows[i * n..(i + 1) * n];
-            let mask = row
-                .chunks_exact(8)
-                .enumerate()
-                .filter(|(_, chunk)| chunk.iter().any(|v| *v != 0.0))
-                .fold(0_u64, |mask, (c, _)| mask | 1 << c);
-            self.masks.push(mask);
+            row.iter().position(|&v| v != 0.0).unwrap_or(n)
+        }));
+        self.counts.clear();
+        self.counts.resize(n + 3, 0);
+        for &f in &self.first {
+            self.counts[f + 2] += 1;
         }
+        for k in 2..n + 3 {
+            self.counts[k] += self.counts[k - 1];
+        }
+        self.order.clear();
+        self.order.resize(m, 0);
+        for (i, &f) in self.first.iter().enumerate() {
+            let slot = &mut self.counts[f + 1];
+            self.order[*slot] = i;
+            *slot += 1;
+        }
+        self.columns.clear();
+        self.columns.resize(n * m, 0.0);
+        self.ranges.clear();
+        self.ranges.resize(n, (m, 0));
+        self.minus_b.clear();
+        for (p, &i) in self.order.iter().enumerate() {
+            self.minus_b.push(-b[i]);
+            let f = self.first[i];
+            let row = &rows[i * n + f..(i + 1) * n];
+            for (j, (&v, range)) in row.iter().zip(&mut self.ranges[f..]).enumerate() {
+                let j = j + f;
+                if v != 0.0 {
+                    self.columns[j * m + p] = v;
+                    range.0 = range.0.min(p);
+                    range.1 = p + 1;
+                }
+            }
+        }
+        for range in &mut self.ranges {
+            range.0 = range.0.min(range.1);
+        }
+        self.sums.clear();
+        self.sums.resize(m, 0.0);
     }
 }
 
@@ -81,11 +146,10 @@ impl RowSupport {
 mod tests {
     use super::*;
 
-    /// Every pass gives the dense slacks bit for bit, on rows with no, one, scattered and dense
-    /// non-zeros (and a tail after the last whole chunk), and a row with a NaN still gives a
-    /// NaN.
+    /// Every pass gives the row-wise slacks (to rounding), on rows with no, one, scattered and
+    /// dense non-zeros, columns that are all zero, and a row with a NaN still gives a NaN.
     #[test]
-    fn masked_slacks_are_the_dense_ones() {
+    fn column_slacks_are_the_row_ones() {
         let n = 29;
         let patterns: [&[usize]; 6] = [
             &[],
@@ -108,17 +172,19 @@ mod tests {
         let x: Vec<f64> = (0..n).map(|j| (j as f64 * 0.9).cos() * 1e3).collect();
         let mut want = vec![0.0; m];
         slacks(&rows, &b, &x, &mut want);
-        let mut support = RowSupport::with_capacity(m);
+        let mut support = ColumnSlacks::with_capacity(n, m);
         let mut got = vec![0.0; m];
         for _ in 0..3 {
             support.slacks(&rows, &b, &x, &mut got);
             for (g, w) in got.iter().zip(&want) {
-                assert_eq!(g.to_bits(), w.to_bits(), "{got:?} vs {want:?}");
+                assert!((g - w).abs() <= 1e-12 * 1e4, "{got:?} vs {want:?}");
             }
         }
-        assert_eq!(support.masks[0], 0);
-        assert_eq!(support.masks[1], 0b1);
-        assert_eq!(support.masks[4], 0);
+        // Rows by first non-zero column: 2, 3, 1, 5, 4, then the zero row 0.
+        assert_eq!(support.order, [2, 3, 1, 5, 4, 0]);
+        assert_eq!(support.ranges[7], (2, 3));
+        assert_eq!(support.ranges[8], (0, 0));
+        assert_eq!(support.ranges[5], (0, 2));
         rows[5 * n + 15] = f64::NAN;
         support.reset();
         for _ in 0..2 {

@@ -263,7 +263,7 @@ fn kkt_worst(s: &ActiveSetSolver, p: &QpProblem, x: &DVector<f64>) -> f64 {
 }
 
 /// A box `lo <= x <= hi` on the chosen variables as rows with one non-zero each (the slacks
-/// then skip every chunk of eight entries but one), after the rows of `p`.
+/// then see one column each), after the rows of `p`.
 fn with_box(p: &QpProblem, vars: &[usize], lo: f64, hi: f64) -> QpProblem {
     let m = p.num_constraints();
     let mut a = p.constraints().resize_vertically(m + 2 * vars.len(), 0.0);
@@ -290,7 +290,7 @@ fn bounds_only_problems_satisfy_the_kkt_conditions() {
         assert!(kkt_worst(&s, &p, &x) < 1e-12, "seed {seed}");
         assert!(
             r.iterations > 1,
-            "seed {seed}: the masked slacks were not used"
+            "seed {seed}: the column slacks were not used"
         );
         let mut x_ref = DVector::zeros(20);
         let r_ref = ClarabelSolver::new().solve(&p, &mut x_ref).unwrap();
