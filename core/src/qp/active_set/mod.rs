@@ -177,7 +177,6 @@ impl Workspace {
         self.inv_norm.resize(m, Cell::new(0.0));
         self.inv_norm.iter().for_each(|v| v.set(0.0));
         self.active.resize(m, false);
-        self.support.reset();
     }
 }
 
@@ -316,6 +315,7 @@ impl ActiveSetSolver {
             }
         }
         let warm = !work.candidates.is_empty();
+        work.support.reset(warm);
         if warm {
             self.stats.warm_starts += 1;
         }

@@ -8,30 +8,32 @@
 //! of contiguous entries, with no reduction at all, and a column is zero outside a range of
 //! rows once the rows are sorted by their first non-zero column: a jerk at sample k only acts
 //! on the samples after k, and without rotation the rows of the x axis and those of the y axis
-//! (interleaved in `A`) make two blocks. So on the [`FIRST_COLUMN_PASS`]th pass of a solve `A`
-//! is transposed once, in that order, with the range of each column, and every later pass is those updates.
+//! (interleaved in `A`) make two blocks. So on the second pass of a cold solve (the
+//! [`WARM_COLUMN_PASS`]th of a warm one) `A` is transposed once, in that order, with the range of each column, and every later pass is those updates.
 //! It is the product a dual method needs for its slacks (Goldfarb and Idnani 1983; DAQP,
 //! Arnström, Bemporad and Axehill 2022, forms `A` in the metric of `H^-1` for the same
 //! purpose), but here every pass recomputes the slacks from `x` and `b`: no rounding
 //! accumulates from one iteration to the next, whatever the number of iterations.
 //!
-//! The passes before are the row-wise product of [`kernels::slacks`]: a warm start that is
-//! optimal at once or after a few iterations never pays for the transposition.
+//! The passes before are the row-wise product of [`kernels::slacks`]: the transposition costs
+//! about as much as a few such passes, which a cold solve (about 23 passes on the LMPC)
+//! amortizes and a warm one (one pass when replanning every tick, up to four at the sample
+//! boundaries and when replanning every sample) would not.
 //!
 //! [`kernels::slacks`]: super::kernels::slacks
 
 use super::kernels::{axpy, slacks};
 
-/// The first slack pass of a solve made by columns: the transposition costs about as much as
-/// a few row-wise passes, so the solves of a warm start (one to three passes when replanning
-/// every sample) never make it, and a cold one (about 23 passes) makes it early.
-const FIRST_COLUMN_PASS: u32 = 4;
+/// The first slack pass of a warm solve made by columns (a cold one: the second).
+const WARM_COLUMN_PASS: u32 = 8;
 
 /// `A` by columns, its rows reordered, and the slack passes done in this solve.
 #[derive(Debug, Clone)]
 pub(super) struct ColumnSlacks {
     /// Slack passes in this solve.
     passes: u32,
+    /// The first pass made by columns.
+    first_column_pass: u32,
     /// The rows in the order of the columns: position p holds row `order[p]`. Rows are sorted
     /// (stably) by their first non-zero column, so that the rows that see the x axis and those
     /// that see the y axis only, interleaved in `A`, each make one contiguous block.
@@ -55,6 +57,7 @@ impl ColumnSlacks {
     pub fn with_capacity(n: usize, m: usize) -> Self {
         Self {
             passes: 0,
+            first_column_pass: 2,
             order: Vec::with_capacity(m),
             columns: Vec::with_capacity(n * m),
             ranges: Vec::with_capacity(n),
@@ -65,9 +68,10 @@ impl ColumnSlacks {
         }
     }
 
-    /// Forgets the rows: the next pass is the first of a new solve.
-    pub fn reset(&mut self) {
+    /// Forgets the rows: the next pass is the first of a new solve, warm-started or not.
+    pub fn reset(&mut self, warm: bool) {
         self.passes = 0;
+        self.first_column_pass = if warm { WARM_COLUMN_PASS } else { 2 };
     }
 
     /// `slack_i = a_i . x - b_i` for every row, with `rows` the rows of `A` (row i at `i * n`).
@@ -76,11 +80,11 @@ impl ColumnSlacks {
     pub fn slacks(&mut self, rows: &[f64], b: &[f64], x: &[f64], slack: &mut [f64]) {
         let (n, m) = (x.len(), b.len());
         self.passes += 1;
-        if self.passes < FIRST_COLUMN_PASS {
+        if self.passes < self.first_column_pass {
             slacks(rows, b, x, slack);
             return;
         }
-        if self.passes == FIRST_COLUMN_PASS {
+        if self.passes == self.first_column_pass {
             self.build(rows, b, n);
         }
         self.sums.copy_from_slice(&self.minus_b);
@@ -179,7 +183,7 @@ mod tests {
         slacks(&rows, &b, &x, &mut want);
         let mut support = ColumnSlacks::with_capacity(n, m);
         let mut got = vec![0.0; m];
-        for _ in 0..FIRST_COLUMN_PASS + 2 {
+        for _ in 0..3 {
             support.slacks(&rows, &b, &x, &mut got);
             for (g, w) in got.iter().zip(&want) {
                 assert!((g - w).abs() <= 1e-12 * 1e4, "{got:?} vs {want:?}");
@@ -191,8 +195,8 @@ mod tests {
         assert_eq!(support.ranges[8], (0, 0));
         assert_eq!(support.ranges[5], (0, 2));
         rows[5 * n + 15] = f64::NAN;
-        support.reset();
-        for _ in 0..FIRST_COLUMN_PASS + 1 {
+        support.reset(false);
+        for _ in 0..2 {
             support.slacks(&rows, &b, &x, &mut got);
             assert!(got[5].is_nan() && got[4].is_finite());
         }
