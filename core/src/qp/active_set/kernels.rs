@@ -20,6 +20,27 @@ pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
     reduce(&acc, tail)
 }
 
+/// [`dot`] when only the chunks of eight entries of `a` whose bit is set in `chunks` (chunk c
+/// holds entries `8c..8c + 8`) and the tail after the last whole chunk can be non-zero: the
+/// other chunks would add products that are zero to the partial sums, which changes none of
+/// their bits (with `b` finite), so the result is bitwise [`dot`]'s. `a` and `b` have the same
+/// length, with at most 64 whole chunks.
+pub(super) fn masked_dot(a: &[f64], b: &[f64], chunks: u64) -> f64 {
+    let whole = a.len() / 8 * 8;
+    let tail = tail_dot(&a[whole..], &b[whole..]);
+    let mut acc = [0.0_f64; 8];
+    let mut bits = chunks;
+    while bits != 0 {
+        let at = bits.trailing_zeros() as usize * 8;
+        bits &= bits - 1;
+        let (x, y) = (&a[at..at + 8], &b[at..at + 8]);
+        for i in 0..8 {
+            acc[i] += x[i] * y[i];
+        }
+    }
+    reduce(&acc, tail)
+}
+
 /// The products after the last whole chunk, summed in order.
 #[inline(always)]
 fn tail_dot(a: &[f64], b: &[f64]) -> f64 {

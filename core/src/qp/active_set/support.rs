@@ -8,32 +8,37 @@
 //! of contiguous entries, with no reduction at all, and a column is zero outside a range of
 //! rows once the rows are sorted by their first non-zero column: a jerk at sample k only acts
 //! on the samples after k, and without rotation the rows of the x axis and those of the y axis
-//! (interleaved in `A`) make two blocks. So on the second pass of a cold solve (the
-//! [`WARM_COLUMN_PASS`]th of a warm one) `A` is transposed once, in that order, with the range of each column, and every later pass is those updates.
-//! It is the product a dual method needs for its slacks (Goldfarb and Idnani 1983; DAQP,
-//! Arnström, Bemporad and Axehill 2022, forms `A` in the metric of `H^-1` for the same
+//! (interleaved in `A`) make two blocks. So on the second pass of a cold solve `A` is
+//! transposed once, in that order, with the range of each column, and every later pass is those
+//! updates. It is the product a dual method needs for its slacks (Goldfarb and Idnani 1983;
+//! DAQP, Arnström, Bemporad and Axehill 2022, forms `A` in the metric of `H^-1` for the same
 //! purpose), but here every pass recomputes the slacks from `x` and `b`: no rounding
 //! accumulates from one iteration to the next, whatever the number of iterations.
 //!
-//! The passes before are the row-wise product of [`kernels::slacks`]: the transposition costs
-//! about as much as a few such passes, which a cold solve (about 23 passes on the LMPC)
-//! amortizes and a warm one (one pass when replanning every tick, up to four at the sample
-//! boundaries and when replanning every sample) would not.
+//! The transposition costs about as much as a few row-wise passes, which a cold solve (about
+//! 23 passes on the LMPC) amortizes and a warm one (one pass when replanning every tick, two to
+//! four at the sample boundaries and when replanning every sample) does not. A warm solve keeps
+//! the row-wise products: the first pass dense ([`kernels::slacks`]), the later ones over the
+//! chunks of eight entries of each row that hold a non-zero ([`kernels::masked_dot`], found on
+//! the second pass), bit for bit the dense products.
 //!
 //! [`kernels::slacks`]: super::kernels::slacks
+//! [`kernels::masked_dot`]: super::kernels::masked_dot
 
-use super::kernels::{axpy, slacks};
+use super::kernels::{axpy, masked_dot, slacks};
 
-/// The first slack pass of a warm solve made by columns (a cold one: the second).
-const WARM_COLUMN_PASS: u32 = 8;
+/// Rows of more whole chunks than a mask has bits are computed densely (warm solves).
+const MAX_CHUNKS: usize = 64;
 
 /// `A` by columns, its rows reordered, and the slack passes done in this solve.
 #[derive(Debug, Clone)]
 pub(super) struct ColumnSlacks {
     /// Slack passes in this solve.
     passes: u32,
-    /// The first pass made by columns.
-    first_column_pass: u32,
+    /// The solve is warm-started: its later passes use `masks`, not the columns.
+    warm: bool,
+    /// Bit c of row i's mask: chunk c (entries `8c..8c + 8`) of the row holds a non-zero.
+    masks: Vec<u64>,
     /// The rows in the order of the columns: position p holds row `order[p]`. Rows are sorted
     /// (stably) by their first non-zero column, so that the rows that see the x axis and those
     /// that see the y axis only, interleaved in `A`, each make one contiguous block.
@@ -57,7 +62,8 @@ impl ColumnSlacks {
     pub fn with_capacity(n: usize, m: usize) -> Self {
         Self {
             passes: 0,
-            first_column_pass: 2,
+            warm: false,
+            masks: Vec::with_capacity(m),
             order: Vec::with_capacity(m),
             columns: Vec::with_capacity(n * m),
             ranges: Vec::with_capacity(n),
@@ -71,7 +77,7 @@ impl ColumnSlacks {
     /// Forgets the rows: the next pass is the first of a new solve, warm-started or not.
     pub fn reset(&mut self, warm: bool) {
         self.passes = 0;
-        self.first_column_pass = if warm { WARM_COLUMN_PASS } else { 2 };
+        self.warm = warm;
     }
 
     /// `slack_i = a_i . x - b_i` for every row, with `rows` the rows of `A` (row i at `i * n`).
@@ -80,11 +86,20 @@ impl ColumnSlacks {
     pub fn slacks(&mut self, rows: &[f64], b: &[f64], x: &[f64], slack: &mut [f64]) {
         let (n, m) = (x.len(), b.len());
         self.passes += 1;
-        if self.passes < self.first_column_pass {
+        if self.passes == 1 || (self.warm && n / 8 > MAX_CHUNKS) {
             slacks(rows, b, x, slack);
             return;
         }
-        if self.passes == self.first_column_pass {
+        if self.warm {
+            if self.passes == 2 {
+                self.build_masks(rows, n, m);
+            }
+            for (i, ((s, bi), &mask)) in slack.iter_mut().zip(b).zip(&self.masks).enumerate() {
+                *s = masked_dot(&rows[i * n..(i + 1) * n], x, mask) - bi;
+            }
+            return;
+        }
+        if self.passes == 2 {
             self.build(rows, b, n);
         }
         self.sums.copy_from_slice(&self.minus_b);
@@ -97,6 +112,21 @@ impl ColumnSlacks {
         }
         for (&row, &s) in self.order.iter().zip(&self.sums) {
             slack[row] = s;
+        }
+    }
+
+    /// The masks of the `m` rows of `n` entries. A NaN or an infinity is not zero: its chunk
+    /// is kept, and its slack is not finite as the dense one.
+    fn build_masks(&mut self, rows: &[f64], n: usize, m: usize) {
+        self.masks.clear();
+        for i in 0..m {
+            let row = &rows[i * n..(i + 1) * n];
+            let mask = row
+                .chunks_exact(8)
+                .enumerate()
+                .filter(|(_, chunk)| chunk.iter().any(|v| *v != 0.0))
+                .fold(0_u64, |mask, (c, _)| mask | 1 << c);
+            self.masks.push(mask);
         }
     }
 
@@ -155,8 +185,9 @@ impl ColumnSlacks {
 mod tests {
     use super::*;
 
-    /// Every pass gives the row-wise slacks (to rounding), on rows with no, one, scattered and
-    /// dense non-zeros, columns that are all zero, and a row with a NaN still gives a NaN.
+    /// Every pass gives the row-wise slacks (to rounding by columns, bitwise when warm), on rows
+    /// with no, one, scattered and dense non-zeros, columns that are all zero, and a row with a
+    /// NaN still gives a NaN.
     #[test]
     fn column_slacks_are_the_row_ones() {
         let n = 29;
@@ -194,11 +225,22 @@ mod tests {
         assert_eq!(support.ranges[7], (2, 3));
         assert_eq!(support.ranges[8], (0, 0));
         assert_eq!(support.ranges[5], (0, 2));
-        rows[5 * n + 15] = f64::NAN;
-        support.reset(false);
-        for _ in 0..2 {
+        // A warm solve's passes are the row-wise products bit for bit.
+        support.reset(true);
+        for _ in 0..3 {
             support.slacks(&rows, &b, &x, &mut got);
-            assert!(got[5].is_nan() && got[4].is_finite());
+            for (g, w) in got.iter().zip(&want) {
+                assert_eq!(g.to_bits(), w.to_bits(), "{got:?} vs {want:?}");
+            }
+        }
+        assert_eq!(support.masks[..2], [0, 0b1]);
+        rows[5 * n + 15] = f64::NAN;
+        for warm in [false, true] {
+            support.reset(warm);
+            for _ in 0..3 {
+                support.slacks(&rows, &b, &x, &mut got);
+                assert!(got[5].is_nan() && got[4].is_finite());
+            }
         }
     }
 }
