@@ -9,9 +9,11 @@
 //!   to confirm infeasibility, and for semi-definite Hessians;
 //! - the inverse Cholesky factor of `H` comes from a cache keyed by the Hessian ([`factor`]),
 //!   so a Hessian seen before (the same gait phase) costs no factorization;
-//! - the slacks of all rows, recomputed from `x` after every addition and most of a cold
-//!   solve's time, are formed by the columns of `A`, each over the rows it acts on
-//!   ([`support`]; the LMPC's rows are sparse, and a jerk only acts on the later samples);
+//! - the slacks of all rows, recomputed from `x` after every addition and the largest part of
+//!   a cold solve's time, are formed in a cold solve by the columns of `A`, each over the rows
+//!   it acts on, and in a warm one (a few passes, too few to pay for transposing `A`) by row
+//!   products over the chunks of each row that hold a non-zero ([`support`]; the LMPC's rows
+//!   are sparse, and a jerk only acts on the later samples);
 //! - the warm start takes the rows of the new problem whose [`RowKey`] was active in the
 //!   previous solution (the same edge of the same absolute sample, so the horizon's shift by
 //!   one sample needs no relabelling); a dual method stays correct from any such start, a good
