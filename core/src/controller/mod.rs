@@ -9,8 +9,9 @@
 //! [`crate::lmpc::qp_size_bounds`], and rewritten in place (`tests/alloc/controller_alloc.rs`).
 //!
 //! Files: this one holds the controller and its per-tick interpolation; `replan.rs` the steps
-//! of one replan; `plan.rs` the plan in force and the replan buffers; `types.rs` the value
-//! types of its interface.
+//! of one replan; `plan.rs` the plan in force and the replan buffers; `sway.rs` the CoM
+//! positions referenced over the last step (the past half of the window of the mean velocity,
+//! (2.67)); `types.rs` the value types of its interface.
 
 mod plan;
 mod replan;
