@@ -1,6 +1,6 @@
 //! `walkgen daemon`, the pattern generator as a service: [`core`] is the pure tick (inputs in,
 //! reference out) with its input policies [`command`] and [`state`] and the last check
-//! [`guard`], and its settings [`settings`] (`[daemon]` of the configuration file); [`cycle`] wraps it with the iceoryx2 ports and timing statistics, [`run`] is the
+//! [`guard`], and its settings [`settings`] (`[daemon]` of the configuration file); [`cycle`] wraps it with the iceoryx2 ports and timing statistics, [`run()`] is the
 //! fixed-period loop with its start-up and shutdown, [`signals`] the SIGINT/SIGTERM handling,
 //! [`fault_injection`] the test-only solver faults of `walkgen daemon --fail-qp-solves`.
 

@@ -120,7 +120,7 @@ impl Reference {
     }
 }
 
-/// What a successful replan produced (its footsteps: [`WalkingController::planned_steps`]).
+/// What a successful replan produced (its footsteps: [`super::WalkingController::planned_steps`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReplanInfo {
     /// Mean CoM velocity over the horizon (world frame), m/s.
@@ -144,7 +144,7 @@ pub struct Touchdown {
     pub final_step: bool,
 }
 
-/// A footstep of the plan in force, as [`WalkingController::planned_footsteps`] gives it.
+/// A footstep of the plan in force, as [`super::WalkingController::planned_footsteps`] gives it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlannedStep {
     /// The foot that lands.
