@@ -1,7 +1,8 @@
 """The walkgen wire messages and services for Python, over the official iceoryx2 bindings.
 
-The ctypes structures mirror docs/messages.md byte for byte (the asserts at the end check the
-sizes and offsets of that contract); `open_node`, `Topic` and `Writer` open the walkgen
+The ctypes structures mirror docs/messages.md byte for byte (the asserts at the end check
+sizes and offsets; tests/physics/msg_layout.rs checks every class, field, type and offset
+against the Rust messages); `open_node`, `Topic` and `Writer` open the walkgen
 services with the settings of `Topic::capacity` in src/ipc/mod.rs. Used by
 scripts/tracker_client.py and scripts/visual_servo.py.
 
@@ -52,6 +53,7 @@ STATUS_CAPACITY = dict(history=1, buffer=4, publishers=2, subscribers=8)
 ROBOT_CAPACITY = dict(history=1, buffer=4, publishers=2, subscribers=8)
 COMMAND_CAPACITY = dict(history=1, buffer=16, publishers=4, subscribers=4)
 COM_STATE_CAPACITY = dict(history=1, buffer=4, publishers=2, subscribers=4)
+PUSH_CAPACITY = dict(history=0, buffer=16, publishers=4, subscribers=4)
 MAX_NODES = 16
 
 
@@ -213,6 +215,20 @@ class VelocityCommand(ctypes.Structure):
         return "walkgen::VelocityCommand"
 
 
+class Push(ctypes.Structure):
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("flags", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("stamp_ns", ctypes.c_uint64),
+        ("delta_velocity_m_s", ctypes.c_double * 2),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "walkgen::Push"
+
+
 class ComState(ctypes.Structure):
     _fields_ = [
         ("version", ctypes.c_uint32),
@@ -243,6 +259,7 @@ assert DaemonStatus.rt_setup.offset == 208 and DaemonStatus.command.offset == 22
 assert ctypes.sizeof(RobotDescription) == 176 and ctypes.alignment(RobotDescription) == 8
 assert RobotDescription.sole_center_m.offset == 88
 assert ctypes.sizeof(VelocityCommand) == 48 and ctypes.sizeof(ComState) == 96
+assert ctypes.sizeof(Push) == 40
 
 
 class VersionError(Exception):

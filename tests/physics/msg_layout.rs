@@ -2,7 +2,9 @@
 //! message tables and its constants table and checks them against the Rust definitions in
 //! `walkgen::msg`: type names, sizes, alignments, every field's offset and size, the C and Rust
 //! type columns, that the fields tile each struct without a gap (so no field is left out), and
-//! every constant's value. A change on either side alone fails here.
+//! every constant's value. A change on either side alone fails here. The Python mirror of the
+//! messages (`scripts/walkgen_msgs.py`) is checked the same way: every class, field, ctypes
+//! type and C offset against the Rust struct, and every topic's capacities.
 
 use std::collections::BTreeMap;
 use std::mem::{align_of, offset_of, size_of};
@@ -529,4 +531,147 @@ fn the_parser_sees_every_table_row() {
     assert_eq!(rows, expected);
     assert_eq!(constants.len(), actual_constants().len());
     assert_eq!(size_of::<WalkingReference>(), 656);
+}
+
+/// One field of a `ctypes.Structure` in `scripts/walkgen_msgs.py`: its name, its element type
+/// and its array length (1 for a scalar).
+#[derive(Debug)]
+struct PyField {
+    name: String,
+    element: String,
+    count: usize,
+}
+
+/// The `_fields_` and the `type_name()` of every `ctypes.Structure` class of the Python
+/// mirror, by class name.
+fn python_layouts() -> BTreeMap<String, (Vec<PyField>, Option<String>)> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/walkgen_msgs.py");
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let mut classes = BTreeMap::new();
+    let mut current: Option<String> = None;
+    let mut in_fields = false;
+    for line in text.lines() {
+        let trimmed = line.trim();
+        if let Some(rest) = line.strip_prefix("class ") {
+            current = rest.strip_suffix("(ctypes.Structure):").map(str::to_string);
+            if let Some(name) = &current {
+                classes.insert(name.clone(), (Vec::new(), None));
+            }
+            in_fields = false;
+            continue;
+        }
+        let Some(name) = &current else { continue };
+        let entry = classes.get_mut(name).unwrap();
+        if trimmed == "_fields_ = [" {
+            in_fields = true;
+        } else if in_fields && trimmed == "]" {
+            in_fields = false;
+        } else if in_fields {
+            // ("name", ctypes.c_double * 3),
+            let inner = trimmed
+                .strip_prefix("(\"")
+                .and_then(|t| t.strip_suffix("),"))
+                .unwrap_or_else(|| panic!("{path}: unexpected field line {trimmed:?}"));
+            let (field, ty) = inner.split_once("\", ").unwrap();
+            let (element, count) = match ty.split_once(" * ") {
+                Some((e, n)) => (
+                    e,
+                    match n {
+                        "MAX_PLANNED_FOOTSTEPS" => msg::MAX_PLANNED_FOOTSTEPS,
+                        n => n.parse().unwrap_or_else(|_| panic!("{path}: count {n:?}")),
+                    },
+                ),
+                None => (ty, 1),
+            };
+            entry.0.push(PyField {
+                name: field.into(),
+                element: element.trim_start_matches("ctypes.").into(),
+                count,
+            });
+        } else if let Some(t) = trimmed
+            .strip_prefix("return \"")
+            .and_then(|t| t.strip_suffix('"'))
+        {
+            entry.1 = Some(t.to_string());
+        }
+    }
+    classes
+}
+
+#[test]
+fn the_python_mirror_has_every_message_with_the_rust_layout() {
+    let rust = actual_layouts();
+    let python = python_layouts();
+    assert_eq!(
+        python.keys().map(String::as_str).collect::<Vec<_>>(),
+        rust.keys().copied().collect::<Vec<_>>(),
+        "the ctypes classes of scripts/walkgen_msgs.py and the Rust messages"
+    );
+    // (size, alignment) of a ctypes element type, a nested class from its Rust struct.
+    let element = |ty: &str| match ty {
+        "c_uint32" => (4, 4),
+        "c_uint64" | "c_double" => (8, 8),
+        nested => {
+            let a = rust
+                .get(nested)
+                .unwrap_or_else(|| panic!("unknown ctypes type {nested}"));
+            (a.size, a.alignment)
+        }
+    };
+    for (name, (fields, type_name)) in &python {
+        let actual = &rust[name.as_str()];
+        assert_eq!(
+            type_name.as_deref(),
+            Some(actual.type_name),
+            "{name}.type_name()"
+        );
+        let names: Vec<&str> = fields.iter().map(|f| f.name.as_str()).collect();
+        let rust_names: Vec<&str> = actual.fields.iter().map(|f| f.0).collect();
+        assert_eq!(names, rust_names, "the fields of {name}, in order");
+        // The C layout of the ctypes fields: each at the next multiple of its alignment.
+        let mut offset: usize = 0;
+        let mut alignment: usize = 1;
+        for (field, (rust_field, rust_offset, rust_size)) in fields.iter().zip(&actual.fields) {
+            let (size, align) = element(&field.element);
+            offset = offset.next_multiple_of(align);
+            alignment = alignment.max(align);
+            assert_eq!(
+                (offset, size * field.count),
+                (*rust_offset, *rust_size),
+                "{name}.{rust_field}: offset and size in Python, then in Rust"
+            );
+            offset += size * field.count;
+        }
+        assert_eq!(
+            offset.next_multiple_of(alignment),
+            actual.size,
+            "{name}: size"
+        );
+    }
+}
+
+#[test]
+fn the_python_mirror_opens_every_topic_with_the_rust_capacities() {
+    use walkgen::ipc::Topic;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/walkgen_msgs.py");
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    for (topic, constant) in [
+        (Topic::CmdVel, "COMMAND_CAPACITY"),
+        (Topic::ComState, "COM_STATE_CAPACITY"),
+        (Topic::Reference, "REFERENCE_CAPACITY"),
+        (Topic::Status, "STATUS_CAPACITY"),
+        (Topic::Push, "PUSH_CAPACITY"),
+        (Topic::Robot, "ROBOT_CAPACITY"),
+    ] {
+        let c = topic.capacity();
+        let expected = format!(
+            "{constant} = dict(history={}, buffer={}, publishers={}, subscribers={})",
+            c.history, c.buffer, c.publishers, c.subscribers
+        );
+        assert!(
+            text.lines().any(|l| l == expected),
+            "{path} should have `{expected}` for topic {}",
+            topic.name()
+        );
+    }
 }
