@@ -39,7 +39,8 @@ zero commands until the daemon reports STANDING and the CoM has settled. The sto
 CoM over the feet, which the law does not see; if the error standing is more than twice the
 tolerance, the client serves again from there (`approaches` counts them). Standing within it,
 the client prints one JSON summary line (also written to `--summary FILE`) and exits 0.
-`--csv FILE` writes the time series.
+`--csv FILE` writes the time series. `--self-check` checks (2.64) and (2.65) numerically for
+this interaction matrix and exits (tests/processes/visual_servo.rs runs it).
 
     pip install iceoryx2==0.10.0
     python3 scripts/visual_servo.py --domain iox2_ --target 1.2 0.3 0.3
@@ -156,6 +157,40 @@ def place_target(args, com_xy, yaw):
     return (com_xy[0] + c * x - s * y, com_xy[1] + s * x + c * y, yaw + heading)
 
 
+def self_check() -> int:
+    """Checks, on seeded random poses, targets and velocities, that (2.64) holds for the
+    interaction matrix of the module docstring (the features' finite difference over a short
+    motion of the camera at velocity k is L k) and that the law's closed form is (2.65)
+    (L k = -lambda e). Prints the largest errors; 0 when both are below their tolerances."""
+    import random
+    rng = random.Random(20261218)
+    worst_rate, worst_law = 0.0, 0.0
+    dt = 1e-6
+    for _ in range(1000):
+        com = (rng.uniform(-2, 2), rng.uniform(-2, 2))
+        yaw = rng.uniform(-3, 3)
+        target = (rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-3, 3))
+        k = (rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-0.5, 0.5))
+        p = features(com, yaw, target)
+        # The camera moves at k, given in its own frame, for dt.
+        c, s = math.cos(yaw), math.sin(yaw)
+        moved = (com[0] + (c * k[0] - s * k[1]) * dt, com[1] + (s * k[0] + c * k[1]) * dt)
+        q = features(moved, yaw + k[2] * dt, target)
+        rate = [(q[i] - p[i]) / dt for i in range(3)]
+        lk = (-k[0] + p[1] * k[2], -k[1] - p[0] * k[2], -k[2])
+        worst_rate = max(worst_rate, max(abs(rate[i] - lk[i]) for i in range(3)))
+        e = (rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1))
+        gain = rng.uniform(0.1, 2.0)
+        v = control_law(p, e, gain)
+        lv = (-v[0] + p[1] * v[2], -v[1] - p[0] * v[2], -v[2])
+        worst_law = max(worst_law, max(abs(lv[i] + gain * e[i]) for i in range(3)))
+    ok = worst_rate < 1e-4 and worst_law < 1e-12
+    print(json.dumps({"type": "self_check", "ok": ok,
+                      "interaction_matrix_max_error": worst_rate,
+                      "law_max_error": worst_law}))
+    return 0 if ok else 1
+
+
 def wait_for_robot(robot_topic, args, stop):
     """The robot description, which the daemon publishes with every status (10 Hz)."""
     end = time.monotonic() + args.startup_timeout_s
@@ -202,7 +237,12 @@ def main(argv=None) -> int:
                    help="exit 2 when no daemon or robot answers within this long (default 5)")
     p.add_argument("--summary", default=None, help="also write the JSON summary here")
     p.add_argument("--csv", default=None, help="write the time series here")
+    p.add_argument("--self-check", action="store_true",
+                   help="check the interaction matrix and the law numerically, then exit "
+                        "(0 when they hold); no daemon needed")
     args = p.parse_args(argv)
+    if args.self_check:
+        return self_check()
     for name in ("gain", "rate_hz", "tolerance_m", "tolerance_deg", "distance_m"):
         value = getattr(args, name)
         if not (math.isfinite(value) and value > 0):

@@ -124,3 +124,24 @@ fn the_visual_servo_brings_the_robot_to_its_target_with_and_without_the_sway_cor
          {with:.4} m/s with it, {without:.4} m/s without"
     );
 }
+
+#[test]
+#[ignore = "needs the iceoryx2 0.10.0 Python bindings (python3 -m pip install iceoryx2==0.10.0); \
+            run: cargo test --profile test-opt --test processes -- --ignored visual_servo"]
+fn the_visual_servos_interaction_matrix_and_law_hold_numerically() {
+    require_bindings();
+    let out = Command::new("python3")
+        .arg(repo().join("scripts/visual_servo.py"))
+        .arg("--self-check")
+        .stdin(Stdio::null())
+        .output()
+        .expect("run python3 scripts/visual_servo.py --self-check");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "(2.64) or (2.65) does not hold in scripts/visual_servo.py: {stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let check: Value = serde_json::from_str(stdout.trim()).expect("one JSON line");
+    assert_eq!(check["ok"], true, "{check}");
+}
