@@ -26,7 +26,8 @@ import time
 from walkgen_msgs import (
     FAULT_REASONS, FEET, MODES, PHASES, REFERENCE_CAPACITY,
     REFERENCE_FLAGS, ROBOT_CAPACITY, RT_CODES, RT_STEPS, STATUS_CAPACITY, DaemonStatus,
-    RobotDescription, Topic, VersionError, WalkingReference, check_version, iox2, open_node)
+    RobotDescription, Topic, VersionError, WalkingReference, add_ipc_arguments, check_version,
+    iox2, open_node)
 
 
 def robot_dict(d: RobotDescription) -> dict:
@@ -157,14 +158,7 @@ def status_line(d: dict) -> str:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--domain", default="iox2_",
-                   help="iceoryx2 domain (global prefix), as `ipc.domain` / `walkgen --domain`"
-                        " (default iox2_)")
-    p.add_argument("--ipc-root", default=None,
-                   help="iceoryx2 root path, as `ipc.root_path` / `walkgen --ipc-root` "
-                        "(default: the iceoryx2 default, /tmp/iceoryx2/)")
-    p.add_argument("--service-prefix", default="walkgen",
-                   help="first part of the service names (default walkgen)")
+    add_ipc_arguments(p)
     p.add_argument("--count", type=int, default=0,
                    help="stop after this many references (default 0: until SIGINT/SIGTERM)")
     p.add_argument("--timeout-s", type=float, default=5.0,

@@ -60,8 +60,8 @@ import time
 from walkgen_msgs import (
     COM_STATE_CAPACITY, COMMAND_CAPACITY, MESSAGE_VERSION, MODES, REFERENCE_CAPACITY,
     ROBOT_CAPACITY, STATUS_CAPACITY, ComState, DaemonStatus, RobotDescription, Topic,
-    VelocityCommand, VersionError, WalkingReference, Writer, check_version, monotonic_ns,
-    open_node)
+    VelocityCommand, VersionError, WalkingReference, Writer, add_ipc_arguments, check_version,
+    monotonic_ns, open_node)
 
 STANDING = 0
 # Standing, the CoM counts as settled below this speed, m/s, for this long, s.
@@ -204,9 +204,7 @@ def wait_for_robot(robot_topic, args, stop):
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--domain", default="iox2_", help="iceoryx2 domain (default iox2_)")
-    p.add_argument("--ipc-root", default=None, help="iceoryx2 root path (default: iceoryx2's)")
-    p.add_argument("--service-prefix", default="walkgen", help="service prefix (default walkgen)")
+    add_ipc_arguments(p)
     p.add_argument("--target", type=float, nargs=3, default=[1.2, 0.3, 0.3],
                    metavar=("X_M", "Y_M", "YAW_RAD"),
                    help="the target's pose in the world frame, or with --relative in the "

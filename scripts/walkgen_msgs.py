@@ -292,6 +292,18 @@ def open_node(name: str, domain: str, ipc_root=None):
             .create(iox2.ServiceType.Ipc))
 
 
+def add_ipc_arguments(parser) -> None:
+    """`--domain`, `--ipc-root` and `--service-prefix`, as `walkgen` takes them."""
+    parser.add_argument("--domain", default="iox2_",
+                        help="iceoryx2 domain (global prefix), as `ipc.domain` / "
+                             "`walkgen --domain` (default iox2_)")
+    parser.add_argument("--ipc-root", default=None,
+                        help="iceoryx2 root path, as `ipc.root_path` / `walkgen --ipc-root` "
+                             "(default: the iceoryx2 default, /tmp/iceoryx2/)")
+    parser.add_argument("--service-prefix", default="walkgen",
+                        help="first part of the service names (default walkgen)")
+
+
 def monotonic_ns() -> int:
     """CLOCK_MONOTONIC in ns, the clock of every `stamp_ns`."""
     return time.clock_gettime_ns(time.CLOCK_MONOTONIC)

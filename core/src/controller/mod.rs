@@ -67,8 +67,6 @@ pub struct WalkingController {
     buffers: ReplanBuffers,
     /// The referenced CoM positions of the last step (the past half of the sway window).
     history: ComHistory,
-    /// Half the sway period, one step, ticks.
-    half_sway_ticks: u64,
     /// The QP of the last replan, and its solution.
     qp: LmpcQp,
 }
@@ -126,7 +124,6 @@ impl WalkingController {
             initial_com: com,
             buffers: ReplanBuffers::with_capacity(horizon, steps),
             history: ComHistory::new(ticks.step_period() as usize + 1),
-            half_sway_ticks: ticks.step_period(),
             qp,
         }
     }
@@ -213,7 +210,7 @@ impl WalkingController {
     /// Records the CoM the plan in force references at `tick` (and at the ticks skipped
     /// since the last call, the last step of them at most).
     fn record_com(&mut self, tick: u64) {
-        let keep = self.half_sway_ticks + 1;
+        let keep = self.half_sway_ticks() + 1;
         let from = self
             .history
             .next_tick()
@@ -347,6 +344,11 @@ impl WalkingController {
         (state, jerk)
     }
 
+    /// Half the period of the lateral sway: one step, ticks.
+    fn half_sway_ticks(&self) -> u64 {
+        self.ticks.step_period()
+    }
+
     /// The mean CoM velocity over one sway period centred on `tick`, where the CoM is
     /// `com`: from the position referenced one step before (or the oldest recorded) to the
     /// plan's position one step after (or the end of its horizon)
@@ -356,14 +358,14 @@ impl WalkingController {
         let here = Vec2::new(com.x[0], com.y[0]);
         let (past_tick, past) = self
             .history
-            .at_or_after(tick.saturating_sub(self.half_sway_ticks))
+            .at_or_after(tick.saturating_sub(self.half_sway_ticks()))
             .filter(|(t, _)| *t <= tick)
             .unwrap_or((tick, here));
         let mut future_tick = tick;
         if p.valid {
             let end =
                 p.start_tick + p.first_ticks + (self.horizon as u64 - 1) * self.ticks.per_sample;
-            future_tick = (tick + self.half_sway_ticks).min(end).max(tick);
+            future_tick = (tick + self.half_sway_ticks()).min(end).max(tick);
         }
         if future_tick == past_tick {
             return Vec2::new(com.x[1], com.y[1]);
