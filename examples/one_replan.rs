@@ -67,6 +67,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             velocity_ref: &velocity_ref,
             weights: robot.weights,
             swing: None,
+            final_stance: None,
         },
         &mut qp,
     );

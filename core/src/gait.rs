@@ -220,6 +220,15 @@ impl Gait {
         }
     }
 
+    /// Makes the walk end after `landings` more touchdowns (the swing in the air counted, at
+    /// least one), the last of them the final step of a stop: a footstep plan that ends
+    /// standing. Call after [`Self::set_command`] of the same tick; a standing gait ignores it.
+    pub fn stop_after_landings(&mut self, landings: u32) {
+        if self.phase != SupportPhase::Standing {
+            self.stop_after = Some(landings.max(1));
+        }
+    }
+
     /// Advances to `tick` (called once per control tick, in order) and reports what happened.
     pub fn advance(&mut self, tick: u64) -> Option<GaitEvent> {
         let (phase, stop, event) = step_phase(&self.ticks, self.phase, self.stop_after, tick);

@@ -27,8 +27,10 @@
 
 pub mod controller;
 pub mod fake_robot;
+pub mod footstep_plan;
 pub mod gait;
 pub mod geometry;
+pub mod goal;
 pub mod lmpc;
 pub mod model;
 pub mod orientation;

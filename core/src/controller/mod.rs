@@ -9,28 +9,33 @@
 //! [`crate::lmpc::qp_size_bounds`], and rewritten in place (`tests/alloc/controller_alloc.rs`).
 //!
 //! Files: this one holds the controller and its per-tick interpolation; `replan.rs` the steps
-//! of one replan; `plan.rs` the plan in force and the replan buffers; `sway.rs` the CoM
+//! of one replan; `footsteps.rs` the footstep plan in force (2.1.2); `plan.rs` the plan in force and the replan buffers; `sway.rs` the CoM
 //! positions referenced over the last step (the past half of the window of the mean velocity,
 //! (2.67)); `types.rs` the value types of its interface.
 
+mod footsteps;
 mod plan;
 mod replan;
 mod sway;
 mod types;
 
+pub use footsteps::NextFreeStep;
 pub use types::{
     COMMAND_EPSILON, FootState, LipmState, PlannedStep, Reference, ReplanInfo, Touchdown,
     TrunkVelocity,
 };
 
+use crate::footstep_plan::PlanLimits;
 use crate::gait::{Gait, GaitEvent, GaitTicks, SupportPhase};
 use crate::geometry::{Pose2, Vec2};
+use crate::goal::{GOAL_FEET_MARGIN_M, GoalLimits};
 use crate::lmpc::{self, Lmpc, LmpcQp};
 use crate::model::{LipmPreview, cop, hold_cop, integrate};
 use crate::orientation::{OrientationLimits, TrunkYawProfile};
 use crate::robot::{CostWeights, Foot, Robot};
 use crate::swing::SwingTrajectory;
 
+use footsteps::{GoalInForce, PlanInForce};
 use plan::{ActivePlan, ReplanBuffers};
 use sway::ComHistory;
 
@@ -69,6 +74,14 @@ pub struct WalkingController {
     history: ComHistory,
     /// The QP of the last replan, and its solution.
     qp: LmpcQp,
+    /// The footstep plan in force, if any.
+    footsteps: Option<PlanInForce>,
+    /// The goal in force, if the plan in force leads to one.
+    goal: Option<GoalInForce>,
+    /// What a footstep plan is checked against, and a goal's plan bounded by.
+    goal_limits: GoalLimits,
+    /// Footsteps landed since construction.
+    landings: u64,
 }
 
 impl WalkingController {
@@ -97,6 +110,12 @@ impl WalkingController {
         let horizon = timing.horizon_samples;
         let steps = lmpc::max_previewed_steps(robot, horizon);
         let lmpc = Lmpc::new(robot);
+        let goal_limits = GoalLimits {
+            plan: PlanLimits::of(robot),
+            command: robot.command_limits,
+            feet_distance_m: lmpc.stop_feet_distance_m() + GOAL_FEET_MARGIN_M,
+            step_period_s: ticks.step_period() as f64 * tick_s,
+        };
         let qp = LmpcQp::with_capacity(&lmpc, horizon, lmpc::qp_size_bounds(robot, horizon), steps);
         Self {
             lmpc,
@@ -125,13 +144,18 @@ impl WalkingController {
             buffers: ReplanBuffers::with_capacity(horizon, steps),
             history: ComHistory::new(ticks.step_period() as usize + 1),
             qp,
+            footsteps: None,
+            goal: None,
+            goal_limits,
+            landings: 0,
         }
     }
 
     /// Puts the controller back to standing on `left` and `right` with the CoM in `com`, as
     /// [`Self::new`] would, without allocating: no step, no plan (the plan in force is
-    /// dropped; [`Self::planned_com`] is `com` until the next successful replan). The
-    /// daemon's guard uses it to leave its fault once the robot stands again.
+    /// dropped, and so is a footstep plan; [`Self::planned_com`] is `com` until the next
+    /// successful replan). The daemon's guard uses it to leave its fault once the robot
+    /// stands again.
     pub fn reset_standing(&mut self, com: LipmState, left: Pose2, right: Pose2) {
         self.gait = Gait::standing(self.ticks);
         self.feet = [left, right];
@@ -143,6 +167,8 @@ impl WalkingController {
         self.plan.first_landing = None;
         self.initial_com = com;
         self.history.clear();
+        self.footsteps = None;
+        self.goal = None;
     }
 
     /// Ticks per MPC sample.
@@ -263,6 +289,7 @@ impl WalkingController {
                     .unwrap_or(self.feet[foot.index()]);
                 self.feet[foot.index()] = pose;
                 self.swing = None;
+                self.landings += 1;
                 Some(Touchdown {
                     foot,
                     pose,

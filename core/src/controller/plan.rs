@@ -78,6 +78,9 @@ pub(super) struct ReplanBuffers {
     pub(super) frozen: Vec<Option<Vec2>>,
     /// Yaw of each frozen step, by step.
     pub(super) frozen_yaw: Vec<Option<f64>>,
+    /// True when the landing of the swing in the air is frozen before its touchdown (the
+    /// swing is no longer re-aimed).
+    pub(super) landing_frozen: bool,
     /// Timing of each previewed step, for the orientations.
     pub(super) timings: Vec<StepTiming>,
     /// Trunk and step yaws.
@@ -93,6 +96,7 @@ impl ReplanBuffers {
             gait: GaitPreview::with_capacity(horizon, steps),
             frozen: Vec::with_capacity(steps),
             frozen_yaw: Vec::with_capacity(steps),
+            landing_frozen: false,
             timings: Vec::with_capacity(steps),
             orientation: OrientationPreview::with_capacity(steps),
             velocity_ref: Vec::with_capacity(horizon),

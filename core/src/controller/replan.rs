@@ -1,5 +1,6 @@
-//! One replan of the receding horizon, as a list of named steps: preview the gait over the
-//! horizon (2.5), freeze a landing too close to its touchdown, preview the trunk and foot yaws
+//! One replan of the receding horizon, as a list of named steps: apply the command (velocity
+//! or footstep plan) to the gait, preview the gait over the horizon (2.5), freeze a landing too
+//! close to its touchdown, fix the footsteps a plan gives, preview the trunk and foot yaws
 //! before the QP (2.4, 2.9.5), rotate the velocity command into the world at each sample
 //! (2.26), build and solve the LMPC's QP (2.52), then commit the result: trunk profile,
 //! landing target, swing re-aim, plan in force.
@@ -14,8 +15,9 @@ use crate::robot::Foot;
 use super::{LipmState, ReplanInfo, TrunkVelocity, WalkingController};
 
 impl WalkingController {
-    /// Replans at `tick` from the CoM state `com` under `command`. On a QP failure the
-    /// previous plan stays in force and the error is returned.
+    /// Replans at `tick` from the CoM state `com` under `command` and the footstep plan in
+    /// force ([`Self::set_footstep_plan`]; the command then applies beyond its footholds).
+    /// On a QP failure the previous plan stays in force and the error is returned.
     pub fn replan(
         &mut self,
         tick: u64,
@@ -23,10 +25,11 @@ impl WalkingController {
         command: TrunkVelocity,
         solver: &mut dyn QpSolver,
     ) -> Result<ReplanInfo, QpError> {
-        self.gait
-            .set_command(tick, command.is_walking(), command.first_swing());
+        self.set_gait_command(tick, command);
         let first_ticks = self.preview_gait(tick);
         self.freeze_landing(tick);
+        self.fix_planned_steps();
+        let command = self.plan_steering(tick, command);
         self.preview_orientations(tick, command);
         self.set_velocity_reference(first_ticks, command);
         self.build_qp(tick, first_ticks, com);
@@ -58,11 +61,13 @@ impl WalkingController {
         buf.frozen.resize(steps, None);
         buf.frozen_yaw.clear();
         buf.frozen_yaw.resize(steps, None);
+        buf.landing_frozen = false;
         if let (Some(first), Some(target)) = (buf.gait.steps.first(), self.landing_target) {
             let in_air = swinging == Some(first.foot);
             if in_air && first.land_tick.saturating_sub(tick) <= self.freeze_ticks {
                 buf.frozen[0] = Some(target.position_m);
                 buf.frozen_yaw[0] = Some(target.yaw_rad);
+                buf.landing_frozen = true;
             }
         }
     }
@@ -134,17 +139,25 @@ impl WalkingController {
         );
     }
 
-    /// The reference CoM velocity at each sample (2.26): the command, given in the trunk
-    /// frame, rotated by the previewed trunk yaw.
+    /// The reference CoM velocity at each sample (2.26): the footstep plan's where it
+    /// gives one, else the command, given in the trunk frame, rotated by the previewed trunk
+    /// yaw.
     fn set_velocity_reference(&mut self, first_ticks: u64, command: TrunkVelocity) {
         let model = &self.models[(first_ticks - 1) as usize];
-        let buf = &mut self.buffers;
-        let trunk = &buf.orientation.trunk;
-        buf.velocity_ref.clear();
-        buf.velocity_ref.extend((0..self.horizon).map(|k| {
-            let yaw = trunk.yaw_at(model.sample_time_s(k));
-            rotate(Vec2::new(command.vx_m_s, command.vy_m_s), yaw)
+        let mut velocity_ref = std::mem::take(&mut self.buffers.velocity_ref);
+        velocity_ref.clear();
+        velocity_ref.extend((0..self.horizon).map(|k| {
+            self.plan_velocity(self.buffers.sample_ticks[k])
+                .unwrap_or_else(|| {
+                    let yaw = self
+                        .buffers
+                        .orientation
+                        .trunk
+                        .yaw_at(model.sample_time_s(k));
+                    rotate(Vec2::new(command.vx_m_s, command.vy_m_s), yaw)
+                })
         }));
+        self.buffers.velocity_ref = velocity_ref;
     }
 
     /// The LMPC's QP from `com` at `tick`, into `self.qp`.
@@ -174,6 +187,7 @@ impl WalkingController {
             velocity_ref: &buf.velocity_ref,
             weights: self.weights,
             swing,
+            final_stance: self.planned_final_stance(),
         };
         self.lmpc.build(&input, &mut self.qp);
     }
@@ -189,7 +203,7 @@ impl WalkingController {
         if let (Some(first), Some(pose)) = (buf.gait.steps.first(), self.plan.plan.steps.first()) {
             self.landing_target = Some(*pose);
             if swinging == Some(first.foot)
-                && buf.frozen[0].is_none()
+                && !buf.landing_frozen
                 && let Some(sw) = self.swing
             {
                 self.swing = Some(sw.reaim(

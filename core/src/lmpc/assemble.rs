@@ -4,7 +4,7 @@
 
 use nalgebra::{DMatrix, DVector, Dim, Matrix, Storage};
 
-use super::{Lmpc, LmpcInput, LmpcQp, Region, ResolvedAnchor, shape_polygon};
+use super::{Lmpc, LmpcInput, LmpcQp, Region, ResolvedAnchor, WorldShapes, shape_polygon};
 use crate::geometry::{ConvexPolygon, HullScratch, Vec2, Weighted, rotate};
 use crate::model::{AxisState, GRAVITY_M_S2};
 use crate::qp::{QpProblem, RowKey};
@@ -64,12 +64,12 @@ pub(super) fn problem(lmpc: &Lmpc, input: &LmpcInput, qp: &mut LmpcQp) {
         step_anchors: steps,
         regions,
         region_now,
-        standing,
+        world,
         cost: scratch,
         transfer,
         ..
     } = qp;
-    let standing = standing.polygon();
+    let world: &WorldShapes = world;
     zeroed_matrix(&mut problem.hessian, 2 * block, 2 * block);
     zeroed_vector(&mut problem.gradient, 2 * block);
     cost(lmpc, input, m, regions, scratch, problem);
@@ -82,13 +82,13 @@ pub(super) fn problem(lmpc: &Lmpc, input: &LmpcInput, qp: &mut LmpcQp) {
         .copy_from(&x_cols.rows(0, block));
 
     let mut rows = Rows::take(problem, 2 * block);
-    cop_rows(lmpc, input, n, m, regions, standing, &mut rows);
+    cop_rows(lmpc, input, n, m, regions, world, &mut rows);
     transfer_rows(
         lmpc,
         input,
         (n, m),
         (region_now, regions),
-        standing,
+        world,
         transfer,
         &mut rows,
     );
@@ -103,7 +103,7 @@ pub(super) fn problem(lmpc: &Lmpc, input: &LmpcInput, qp: &mut LmpcQp) {
             n,
             m,
             regions,
-            standing,
+            world,
             &mut scratch.row,
             &mut rows,
         );
@@ -348,7 +348,7 @@ fn cop_rows(
     n: usize,
     m: usize,
     regions: &[Region],
-    standing: &ConvexPolygon,
+    world: &WorldShapes,
     rows: &mut Rows,
 ) {
     let md = input.model;
@@ -359,7 +359,7 @@ fn cop_rows(
             (md.s_z.row(k) * input.state_y)[0],
         );
         let tick = input.sample_ticks[k];
-        let polygon = shape_polygon(lmpc, standing, region.shape);
+        let polygon = shape_polygon(lmpc, world, region.shape);
         region_rows(
             n,
             m,
@@ -391,7 +391,7 @@ fn transfer_rows(
     input: &LmpcInput,
     (n, m): (usize, usize),
     (region_now, regions): (&Region, &[Region]),
-    standing: &ConvexPolygon,
+    world: &WorldShapes,
     scratch: &mut TransferScratch,
     rows: &mut Rows,
 ) {
@@ -407,8 +407,8 @@ fn transfer_rows(
         let tau = md.sample_time_s(i) - if i == 0 { 0.0 } else { md.sample_time_s(i - 1) };
         let tick = input.sample_ticks[i];
         let pair = [
-            (start, shape_polygon(lmpc, standing, start.shape)),
-            (end, shape_polygon(lmpc, standing, end.shape)),
+            (start, shape_polygon(lmpc, world, start.shape)),
+            (end, shape_polygon(lmpc, world, end.shape)),
         ];
         let coef = &mut scratch.coef;
         // P1 = z_s + (tau/3) v_s - (tau h / 3g) u_i.
@@ -606,7 +606,7 @@ fn capture_point_rows(
     n: usize,
     m: usize,
     regions: &[Region],
-    standing: &ConvexPolygon,
+    world: &WorldShapes,
     coef: &mut DVector<f64>,
     rows: &mut Rows,
 ) {
@@ -627,7 +627,7 @@ fn capture_point_rows(
     };
     let constant = Vec2::new(free(&input.state_x), free(&input.state_y));
     let tick = input.sample_ticks[k];
-    let polygon = shape_polygon(lmpc, standing, region.shape);
+    let polygon = shape_polygon(lmpc, world, region.shape);
     region_rows(
         n,
         m,

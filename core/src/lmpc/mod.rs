@@ -76,6 +76,11 @@ pub struct LmpcInput<'a> {
     pub weights: CostWeights,
     /// The foot in the air, when the first step is already swinging.
     pub swing: Option<SwingInAir>,
+    /// Where the feet stand after the final step of a stop when a footstep plan places that
+    /// step (left, right; world frame): the double support after it is the hull of both
+    /// soles there ([`RegionShape::PlannedStance`]) instead of the aligned one. `None` under
+    /// a velocity command.
+    pub final_stance: Option<[Pose2; 2]>,
 }
 
 /// Upper bounds on the size of the QPs of `robot` with a horizon of `horizon_samples`:
@@ -120,6 +125,9 @@ pub enum RegionShape {
     Aligned(Foot),
     /// Both soles on the ground now (standing double support, world frame).
     Standing,
+    /// Both soles where a footstep plan ends (the double support after its final step,
+    /// world frame).
+    PlannedStance,
 }
 
 impl RegionShape {
@@ -157,8 +165,8 @@ pub struct LmpcQp {
     pub regions: Vec<Region>,
     /// The support region at the replan, where the first interval starts.
     pub region_now: Region,
-    /// The polygon of [`RegionShape::Standing`] in this QP (world frame).
-    standing: SupportPolygon,
+    /// The polygons of the world-frame shapes in this QP.
+    world: WorldShapes,
     /// The solution of the last [`LmpcQp::solve`].
     solution: DVector<f64>,
     /// Intermediates of the cost.
@@ -221,7 +229,10 @@ impl LmpcQp {
                 shape: RegionShape::Standing,
                 reference_local_m: Vec2::zeros(),
             },
-            standing: SupportPolygon::new(lmpc.soles.clone()),
+            world: WorldShapes {
+                standing: SupportPolygon::new(lmpc.soles.clone()),
+                planned_stance: SupportPolygon::new(lmpc.soles.clone()),
+            },
             solution: empty(variables),
             cost: assemble::CostScratch::new(horizon_samples),
             transfer: assemble::TransferScratch::new(horizon_samples),
@@ -241,16 +252,25 @@ impl LmpcQp {
     }
 }
 
-/// The polygon of `shape`, `standing` being the one of [`RegionShape::Standing`].
+/// The world-frame polygons of one QP: the standing double support now
+/// ([`RegionShape::Standing`]) and where a footstep plan ends ([`RegionShape::PlannedStance`]).
+#[derive(Debug, Clone)]
+struct WorldShapes {
+    standing: SupportPolygon,
+    planned_stance: SupportPolygon,
+}
+
+/// The polygon of `shape`, `world` holding those given in the world frame.
 fn shape_polygon<'a>(
     lmpc: &'a Lmpc,
-    standing: &'a ConvexPolygon,
+    world: &'a WorldShapes,
     shape: RegionShape,
 ) -> &'a ConvexPolygon {
     match shape {
         RegionShape::Sole(foot) => &lmpc.soles[foot.index()],
         RegionShape::Aligned(foot) => &lmpc.aligned[foot.index()].0,
-        RegionShape::Standing => standing,
+        RegionShape::Standing => world.standing.polygon(),
+        RegionShape::PlannedStance => world.planned_stance.polygon(),
     }
 }
 
@@ -297,6 +317,12 @@ impl Lmpc {
         }
     }
 
+    /// The lateral distance of the feet side by side after a stop, metres: the
+    /// half-sitting distance moved into the step polygon.
+    pub fn stop_feet_distance_m(&self) -> f64 {
+        self.stop_feet_distance_m
+    }
+
     /// Where the final aligned step lands, in the frame of the foot `beside` it.
     pub fn aligned_offset_local(&self, beside: Foot) -> Vec2 {
         aligned_offset_local(self.stop_feet_distance_m, beside)
@@ -316,7 +342,10 @@ impl Lmpc {
         if input.gait.now == SampleSupport::DoubleKnown
             || input.gait.samples.contains(&SampleSupport::DoubleKnown)
         {
-            qp.standing.set(None, &[input.left, input.right]);
+            qp.world.standing.set(None, &[input.left, input.right]);
+        }
+        if let Some(stance) = &input.final_stance {
+            qp.world.planned_stance.set(None, stance);
         }
         qp.region_now = self.region(&input.gait.now, input, &qp.step_anchors);
         qp.regions.clear();
@@ -417,6 +446,20 @@ impl Lmpc {
                     * (input.left.to_world(self.sole.center(Foot::Left))
                         + input.right.to_world(self.sole.center(Foot::Right))),
             },
+            SampleSupport::DoubleAligned { .. } if input.final_stance.is_some() => {
+                let [left, right] = input.final_stance.unwrap_or([input.left, input.right]);
+                Region {
+                    anchor: ResolvedAnchor {
+                        var: None,
+                        offset_m: Vec2::zeros(),
+                        yaw_rad: 0.0,
+                    },
+                    shape: RegionShape::PlannedStance,
+                    reference_local_m: 0.5
+                        * (left.to_world(self.sole.center(Foot::Left))
+                            + right.to_world(self.sole.center(Foot::Right))),
+                }
+            }
             SampleSupport::DoubleAligned { foot, anchor } => Region {
                 anchor: Self::resolve(input, anchor, steps),
                 shape: RegionShape::Aligned(foot),

@@ -1,0 +1,365 @@
+//! The footstep plan in force (2.1.2): where it starts, how it maps onto the steps a replan
+//! previews, and what it asks of the gait, the cost and the trunk.
+//!
+//! Footsteps are numbered from 1 in the order they land (the reference's `step_index` after
+//! a touchdown is the number of the footstep that landed). A plan starts at the next
+//! footstep that can still change: the swing in the air, unless its landing is frozen before
+//! the touchdown (then the one after it), or the next lift-off. Each previewed step the plan
+//! covers is fixed at its foothold, position and yaw, in the QP (it stops being a decision
+//! variable, as in 2.1.2); the steps beyond the plan stay free. A plan that ends with
+//! [`PlanEnd::Stop`] makes its last foothold the final step of a stop, and the double support
+//! after it is the hull of the soles where the plan leaves them. Its CoM velocity reference
+//! (2.26) at a sample is half the stride of the footstep that lands next (from where that
+//! foot stood to its foothold) per step period; its trunk turns towards the mean yaw of the
+//! next two planned footholds.
+
+use crate::footstep_plan::{
+    Foothold, FootstepPlan, MAX_FOOTHOLDS, PlanEnd, PlanFrame, PlanRejection, wrap_rad,
+};
+use crate::gait::SupportPhase;
+use crate::geometry::{Pose2, Vec2};
+use crate::goal::{GoalRejection, stance_between};
+use crate::robot::Foot;
+
+use super::{TrunkVelocity, WalkingController};
+
+/// A plan taken by the controller: its footholds in the world frame and the number of the
+/// footstep its first foothold is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct PlanInForce {
+    pub(super) plan: FootstepPlan,
+    pub(super) first_step: u64,
+}
+
+impl PlanInForce {
+    /// The number of its last footstep.
+    fn last_step(&self) -> u64 {
+        self.first_step + self.plan.footholds().len() as u64 - 1
+    }
+
+    /// The foothold of footstep `number`, if the plan covers it.
+    fn foothold(&self, number: u64) -> Option<&Foothold> {
+        let i = number.checked_sub(self.first_step)?;
+        self.plan.footholds().get(i as usize)
+    }
+}
+
+/// A goal taken by the controller: where (world frame), and whether the plan in force
+/// reaches it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct GoalInForce {
+    pub(super) goal: Pose2,
+    pub(super) complete: bool,
+}
+
+/// The foot to lift first from standing on `feet` (left, right) towards the stance `goal`:
+/// the velocity command's rule ([`TrunkVelocity::first_swing`]) for the way to it.
+fn first_towards(feet: &[Pose2; 2], goal: &Pose2) -> Foot {
+    let now = stance_between(&feet[0], &feet[1]);
+    let way = now.to_local(goal.position_m);
+    TrunkVelocity {
+        vx_m_s: way.x,
+        vy_m_s: way.y,
+        wz_rad_s: wrap_rad(goal.yaw_rad - now.yaw_rad),
+    }
+    .first_swing()
+}
+
+/// The next footstep a plan can start at, as [`WalkingController::next_free_step`] gives it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NextFreeStep {
+    /// Its number (footsteps count from 1 in landing order).
+    pub number: u64,
+    /// The foot that must make it; `None` standing, where a plan chooses the first foot.
+    pub foot: Option<Foot>,
+}
+
+impl WalkingController {
+    /// Takes `plan` at `tick`: its footholds, given in `frame`, become the footsteps from
+    /// `first_step` on (`None`: the next footstep that can still change,
+    /// [`Self::next_free_step`]). A plan already in force is replaced. On a rejection
+    /// nothing changes.
+    pub fn set_footstep_plan(
+        &mut self,
+        tick: u64,
+        plan: &FootstepPlan,
+        frame: PlanFrame,
+        first_step: Option<u64>,
+    ) -> Result<(), PlanRejection> {
+        let first = plan.footholds().first().ok_or(PlanRejection::Empty)?;
+        let next = self.next_free_step(tick);
+        match first_step {
+            Some(k) if k < next.number => {
+                return Err(PlanRejection::InThePast {
+                    first_step: k,
+                    next_free: next.number,
+                });
+            }
+            Some(k) if k > next.number => {
+                return Err(PlanRejection::Ahead {
+                    first_step: k,
+                    next_free: next.number,
+                });
+            }
+            _ => {}
+        }
+        let support_foot = next.foot.unwrap_or(first.foot).other();
+        let support = (support_foot, self.support_pose_of_next_step(support_foot));
+        let world = match frame {
+            PlanFrame::World => *plan,
+            PlanFrame::Support => plan.placed_in(&support.1),
+        };
+        self.goal_limits.plan.check(&world, support, next.foot)?;
+        self.footsteps = Some(PlanInForce {
+            plan: world,
+            first_step: next.number,
+        });
+        self.goal = None;
+        Ok(())
+    }
+
+    /// Takes `goal`, a stance to stand on (the midpoint between the feet and their yaw) given
+    /// in `frame` ([`PlanFrame::Support`]: relative to the stance between the feet now), at
+    /// `tick`: it becomes the footstep plan of [`crate::goal`] from the next footstep that can
+    /// still change, replanned as the robot walks when the goal is farther than one plan
+    /// holds. On a rejection nothing changes.
+    pub fn set_goal(
+        &mut self,
+        tick: u64,
+        goal: Pose2,
+        frame: PlanFrame,
+    ) -> Result<(), GoalRejection> {
+        let feet = self.feet_after_frozen_landing();
+        let world = match frame {
+            PlanFrame::World => goal,
+            PlanFrame::Support => {
+                let now = stance_between(&feet[0], &feet[1]);
+                Pose2 {
+                    position_m: now.to_world(goal.position_m),
+                    yaw_rad: now.yaw_rad + goal.yaw_rad,
+                }
+            }
+        };
+        let first = self
+            .next_free_step(tick)
+            .foot
+            .unwrap_or_else(|| first_towards(&feet, &world));
+        let to_goal = self.goal_limits.plan(feet, first, world)?;
+        self.set_footstep_plan(tick, &to_goal.plan, PlanFrame::World, None)
+            .map_err(GoalRejection::Plan)?;
+        self.goal = Some(GoalInForce {
+            goal: world,
+            complete: to_goal.complete,
+        });
+        Ok(())
+    }
+
+    /// The goal in force (world frame), if the plan in force leads to one.
+    pub fn goal(&self) -> Option<Pose2> {
+        self.goal.map(|g| g.goal)
+    }
+
+    /// Drops the footstep plan (and goal) in force: the footsteps it fixed are free again
+    /// (except a landing frozen before its touchdown), under the velocity command.
+    pub fn clear_footstep_plan(&mut self) {
+        self.footsteps = None;
+        self.goal = None;
+    }
+
+    /// The feet (left, right), the one in the air where it lands when that landing is
+    /// frozen.
+    fn feet_after_frozen_landing(&self) -> [Pose2; 2] {
+        let mut feet = self.feet;
+        if let (Some(foot), Some(target)) = (self.swinging_foot(), self.landing_target)
+            && self.buffers.landing_frozen
+        {
+            feet[foot.index()] = target;
+        }
+        feet
+    }
+
+    /// Plans the next part of the way to a goal farther than one plan holds, once fewer than
+    /// half a plan of its footholds are left to land.
+    fn extend_goal_plan(&mut self, tick: u64) {
+        let (Some(goal), Some(p)) = (self.goal, self.footsteps) else {
+            return;
+        };
+        let left = p.last_step().saturating_sub(self.landings) as usize;
+        if goal.complete || left >= MAX_FOOTHOLDS / 2 {
+            return;
+        }
+        // On a rejection the part in force stays, and the next replan tries again.
+        let _ = self.set_goal(tick, goal.goal, PlanFrame::World);
+    }
+
+    /// The footstep plan in force (world frame) and the number of its first footstep.
+    pub fn footstep_plan(&self) -> Option<(&FootstepPlan, u64)> {
+        self.footsteps.as_ref().map(|p| (&p.plan, p.first_step))
+    }
+
+    /// Footsteps landed since construction (not reset by [`Self::reset_standing`]).
+    pub fn steps_landed(&self) -> u64 {
+        self.landings
+    }
+
+    /// The next footstep that can still change at `tick`, where a plan starts: the swing in
+    /// the air unless its landing is frozen (within `footstep_freeze_s` of its touchdown),
+    /// else the next lift-off.
+    pub fn next_free_step(&self, tick: u64) -> NextFreeStep {
+        let next = self.landings + 1;
+        match self.gait.phase() {
+            SupportPhase::Standing => NextFreeStep {
+                number: next,
+                foot: None,
+            },
+            SupportPhase::Starting { support, .. } | SupportPhase::Double { support, .. } => {
+                NextFreeStep {
+                    number: next,
+                    foot: Some(support.other()),
+                }
+            }
+            SupportPhase::Single {
+                support, land_tick, ..
+            } => {
+                if land_tick.saturating_sub(tick) > self.freeze_ticks {
+                    NextFreeStep {
+                        number: next,
+                        foot: Some(support.other()),
+                    }
+                } else {
+                    NextFreeStep {
+                        number: next + 1,
+                        foot: Some(support),
+                    }
+                }
+            }
+        }
+    }
+
+    /// Where `support` stands while the next free footstep swings: on the ground, or, when
+    /// it is the foot in the air (whose landing is then frozen), where it lands.
+    fn support_pose_of_next_step(&self, support: Foot) -> Pose2 {
+        match (self.swinging_foot(), self.landing_target) {
+            (Some(foot), Some(target)) if foot == support => target,
+            _ => self.feet[support.index()],
+        }
+    }
+
+    /// Applies the command at a replan: the plan's walk while it has footholds to land
+    /// (ending standing after the last one for [`PlanEnd::Stop`]), else the velocity command.
+    pub(super) fn set_gait_command(&mut self, tick: u64, command: TrunkVelocity) {
+        if self
+            .footsteps
+            .is_some_and(|p| p.last_step() <= self.landings)
+        {
+            // Every foothold has landed: the plan is done.
+            self.footsteps = None;
+        }
+        self.extend_goal_plan(tick);
+        let Some(p) = self.footsteps else {
+            self.gait
+                .set_command(tick, command.is_walking(), command.first_swing());
+            return;
+        };
+        let first_foot = p.plan.footholds()[0].foot;
+        self.gait.set_command(tick, true, first_foot);
+        if p.plan.end == PlanEnd::Stop {
+            let left = p.last_step() - self.landings;
+            self.gait
+                .stop_after_landings(left.min(u32::MAX as u64) as u32);
+        }
+    }
+
+    /// Fixes each previewed step the plan covers at its foothold (after the freeze of
+    /// [`Self::replan`], which it leaves as it is).
+    pub(super) fn fix_planned_steps(&mut self) {
+        let Some(p) = self.footsteps else {
+            return;
+        };
+        let buf = &mut self.buffers;
+        for (j, step) in buf.gait.steps.iter().enumerate() {
+            let number = self.landings + 1 + j as u64;
+            if buf.frozen[j].is_some() {
+                continue;
+            }
+            if let Some(f) = p.foothold(number).filter(|f| f.foot == step.foot) {
+                buf.frozen[j] = Some(f.pose.position_m);
+                buf.frozen_yaw[j] = Some(f.pose.yaw_rad);
+            }
+        }
+    }
+
+    /// The feet after the final step of a plan that ends standing, when the horizon reaches
+    /// it (left, right).
+    pub(super) fn planned_final_stance(&self) -> Option<[Pose2; 2]> {
+        let p = self.footsteps.filter(|p| p.plan.end == PlanEnd::Stop)?;
+        let last = self.buffers.gait.steps.last()?;
+        let reaches_end = self.landings + self.buffers.gait.steps.len() as u64 == p.last_step();
+        if !(last.aligned_stop && reaches_end) {
+            return None;
+        }
+        let mut stance = self.feet;
+        if let (Some(foot), Some(target)) = (self.swinging_foot(), self.landing_target) {
+            stance[foot.index()] = target;
+        }
+        for f in p.plan.footholds() {
+            stance[f.foot.index()] = f.pose;
+        }
+        Some(stance)
+    }
+
+    /// The command a plan steers by: the velocity command with, while planned footholds lie
+    /// ahead in the horizon, the trunk yaw rate that turns the trunk to the mean yaw of the
+    /// next two by the time the second lands (at least one step period away).
+    pub(super) fn plan_steering(&self, tick: u64, command: TrunkVelocity) -> TrunkVelocity {
+        if self.footsteps.is_none() {
+            return command;
+        }
+        let buf = &self.buffers;
+        let mut planned = buf
+            .gait
+            .steps
+            .iter()
+            .zip(&buf.frozen_yaw)
+            .filter_map(|(s, yaw)| yaw.map(|y| (s.land_tick, y)));
+        let Some((_, first_yaw)) = planned.next() else {
+            return command;
+        };
+        let period_s = self.ticks.step_period() as f64 * self.tick_s;
+        let (target, in_s) = match planned.next() {
+            Some((land, yaw)) => (
+                first_yaw + 0.5 * wrap_rad(yaw - first_yaw),
+                (land.saturating_sub(tick) as f64 * self.tick_s).max(period_s),
+            ),
+            None => (first_yaw, period_s),
+        };
+        let elapsed_s = tick.saturating_sub(self.trunk_tick) as f64 * self.tick_s;
+        TrunkVelocity {
+            wz_rad_s: wrap_rad(target - self.trunk.yaw_at(elapsed_s)) / in_s,
+            ..command
+        }
+    }
+
+    /// The plan's CoM velocity reference at a sample of tick `sample_tick` (world frame):
+    /// half the stride of the footstep that lands next, per step period; zero after the
+    /// final step of a plan that ends standing; `None` where the plan does not say (that
+    /// footstep is free), and the command applies.
+    pub(super) fn plan_velocity(&self, sample_tick: u64) -> Option<Vec2> {
+        let p = self.footsteps?;
+        let buf = &self.buffers;
+        let steps = &buf.gait.steps;
+        let Some(j) = steps.iter().position(|s| s.land_tick >= sample_tick) else {
+            return (p.plan.end == PlanEnd::Stop && self.planned_final_stance().is_some())
+                .then(Vec2::zeros);
+        };
+        let landing = buf.frozen[j]?;
+        // Where that foot stood: its previous previewed landing, else where it is now.
+        let foot = steps[j].foot;
+        let start = match steps[..j].iter().rposition(|s| s.foot == foot) {
+            Some(i) => buf.frozen[i]?,
+            None => self.feet[foot.index()].position_m,
+        };
+        let period_s = self.ticks.step_period() as f64 * self.tick_s;
+        Some((landing - start) / (2.0 * period_s))
+    }
+}
