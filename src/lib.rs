@@ -2,8 +2,8 @@
 //!
 //! The linear model predictive controller (LMPC) of A. Herdt, *Model predictive control of a
 //! humanoid robot* (2012), chapter 2, lives in the pure core crate `walkgen-core`, re-exported
-//! here module by module (`controller`, `gait`, `geometry`, `lmpc`, `model`, `orientation`,
-//! `qp`, `robot`, `support`, `swing`, and the physics of the `fake_robot`). This crate is the
+//! here module by module (`controller`, `footstep_plan`, `gait`, `geometry`, `goal`, `lmpc`,
+//! `model`, `orientation`, `qp`, `robot`, `support`, `swing`, and the physics of the `fake_robot`). This crate is the
 //! edge around it: the daemon ([`daemon`]: its pure tick in `daemon::core`, its loop in
 //! `daemon::run`), the wire messages ([`msg`]) and their iceoryx2 ports ([`ipc`]), the periodic
 //! loop ([`rt`]: clock, schedule, real-time setup, statistics), the offline simulator
@@ -18,7 +18,8 @@
 #![warn(missing_docs)]
 
 pub use walkgen_core::{
-    controller, gait, geometry, lmpc, model, orientation, qp, robot, support, swing,
+    controller, footstep_plan, gait, geometry, goal, lmpc, model, orientation, qp, robot, support,
+    swing,
 };
 
 pub mod config;
@@ -27,6 +28,7 @@ pub mod demo;
 pub mod fake_robot;
 pub mod ipc;
 pub mod msg;
+pub mod plan_spec;
 pub mod report;
 pub mod rt;
 pub mod sim;
