@@ -24,7 +24,7 @@ import sys
 import time
 
 from walkgen_msgs import (
-    FAULT_REASONS, FEET, MODES, PHASES, REFERENCE_CAPACITY,
+    COMMAND_SOURCES, FAULT_REASONS, FEET, MODES, PHASES, PLAN_REJECTIONS, REFERENCE_CAPACITY,
     REFERENCE_FLAGS, ROBOT_CAPACITY, RT_CODES, RT_STEPS, STATUS_CAPACITY, DaemonStatus,
     RobotDescription, Topic, VersionError, WalkingReference, add_ipc_arguments, check_version,
     iox2, open_node)
@@ -144,6 +144,15 @@ def status_dict(s: DaemonStatus) -> dict:
         "guard_faults": int(s.guard_faults),
         "references_rejected": int(s.references_rejected),
         "clock_fallback_ticks": int(s.clock_fallback_ticks),
+        "plans_accepted": int(s.plans_accepted),
+        "plans_rejected": int(s.plans_rejected),
+        "goals_accepted": int(s.goals_accepted),
+        "goals_rejected": int(s.goals_rejected),
+        "plan_rejection": int(s.plan_rejection),
+        "plan_rejection_name": PLAN_REJECTIONS.get(s.plan_rejection, str(s.plan_rejection)),
+        "plan_rejection_index": int(s.plan_rejection_index),
+        "command_source": int(s.command_source),
+        "command_source_name": COMMAND_SOURCES.get(s.command_source, str(s.command_source)),
     }
 
 

@@ -20,8 +20,9 @@ except ImportError:  # pragma: no cover - reported to the user
 
 
 # The layout version this client understands (walkgen::msg::MESSAGE_VERSION).
-MESSAGE_VERSION = 4
+MESSAGE_VERSION = 5
 MAX_PLANNED_FOOTSTEPS = 8
+MAX_FOOTHOLDS = 32
 
 # WalkingReference.flags bits.
 REFERENCE_FLAGS = {
@@ -43,6 +44,24 @@ MODES = {0: "STANDING", 1: "WALKING", 2: "STOPPING", 3: "PLAN_STALE", 4: "FAULT"
 # DaemonStatus.fault_reason values.
 FAULT_REASONS = {0: "NONE", 1: "CAPTURE_POINT_UNREACHABLE", 2: "REPLANS_FAILING",
                  3: "STATE_DIVERGED", 4: "ROBOT_FALLEN"}
+# DaemonStatus.command_source values.
+COMMAND_SOURCES = {0: "VELOCITY", 1: "PLAN", 2: "GOAL"}
+# DaemonStatus.plan_rejection values.
+PLAN_REJECTIONS = {
+    0: "NONE", 1: "EMPTY", 2: "TOO_MANY", 3: "NON_FINITE", 4: "WRONG_FIRST_FOOT",
+    5: "NOT_ALTERNATING", 6: "CROSSING_FEET", 7: "OUTSIDE_STEP_POLYGON", 8: "FEET_ANGLE",
+    9: "IN_THE_PAST", 10: "AHEAD", 11: "BAD_FOOT", 12: "BAD_FRAME", 13: "BAD_END",
+    14: "HEIGHT_UNSUPPORTED", 15: "DURATION_UNSUPPORTED", 16: "GOAL_UNREACHABLE", 17: "STALE",
+    18: "OUT_OF_SEQUENCE", 19: "VERSION", 20: "BAD_FLAGS", 21: "STOP_IN_FORCE", 22: "SUPERSEDED",
+}
+# VelocityCommand.flags bits.
+COMMAND_RESET_FAULT = 1 << 0
+COMMAND_OVERRIDE_PLAN = 1 << 1
+# FootstepPlan.frame / GoalPose.frame and FootstepPlan.end values.
+PLAN_FRAME_WORLD = 0
+PLAN_FRAME_SUPPORT = 1
+PLAN_END_STOP = 0
+PLAN_END_CONTINUE = 1
 RT_STEPS = ("SCHED_FIFO", "mlockall", "CPU affinity", "timer slack")
 RT_CODES = {0: "skipped", 1: "applied", 2: "refused", 3: "?"}
 
@@ -54,6 +73,8 @@ ROBOT_CAPACITY = dict(history=1, buffer=4, publishers=2, subscribers=8)
 COMMAND_CAPACITY = dict(history=1, buffer=16, publishers=4, subscribers=4)
 COM_STATE_CAPACITY = dict(history=1, buffer=4, publishers=2, subscribers=4)
 PUSH_CAPACITY = dict(history=0, buffer=16, publishers=4, subscribers=4)
+PLAN_CAPACITY = dict(history=1, buffer=8, publishers=4, subscribers=4)
+GOAL_CAPACITY = dict(history=1, buffer=8, publishers=4, subscribers=4)
 MAX_NODES = 16
 
 
@@ -159,6 +180,14 @@ class DaemonStatus(ctypes.Structure):
         ("guard_faults", ctypes.c_uint64),
         ("references_rejected", ctypes.c_uint64),
         ("clock_fallback_ticks", ctypes.c_uint64),
+        ("plans_accepted", ctypes.c_uint64),
+        ("plans_rejected", ctypes.c_uint64),
+        ("goals_accepted", ctypes.c_uint64),
+        ("goals_rejected", ctypes.c_uint64),
+        ("plan_rejection", ctypes.c_uint32),
+        ("plan_rejection_index", ctypes.c_uint32),
+        ("command_source", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
     ]
 
     @staticmethod
@@ -245,6 +274,56 @@ class ComState(ctypes.Structure):
         return "walkgen::ComState"
 
 
+class Foothold(ctypes.Structure):
+    _fields_ = [
+        ("position_m", ctypes.c_double * 3),
+        ("yaw_rad", ctypes.c_double),
+        ("step_duration_s", ctypes.c_double),
+        ("foot", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "walkgen::Foothold"
+
+
+class FootstepPlan(ctypes.Structure):
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("flags", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("stamp_ns", ctypes.c_uint64),
+        ("frame", ctypes.c_uint32),
+        ("end", ctypes.c_uint32),
+        ("first_step", ctypes.c_uint64),
+        ("count", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+        ("footholds", Foothold * MAX_FOOTHOLDS),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "walkgen::FootstepPlan"
+
+
+class GoalPose(ctypes.Structure):
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("flags", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("stamp_ns", ctypes.c_uint64),
+        ("frame", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+        ("position_m", ctypes.c_double * 2),
+        ("yaw_rad", ctypes.c_double),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "walkgen::GoalPose"
+
+
 # The sizes and offsets of docs/messages.md (checked there against the Rust structs).
 assert ctypes.sizeof(FootReference) == 64 and ctypes.alignment(FootReference) == 8
 assert ctypes.sizeof(PlannedFootstep) == 40 and ctypes.alignment(PlannedFootstep) == 8
@@ -253,7 +332,10 @@ assert WalkingReference.left_foot.offset == 160 and WalkingReference.phase.offse
 assert WalkingReference.footsteps.offset == 304
 assert WalkingReference.com_sway_velocity_m_s.offset == 640
 assert ctypes.sizeof(WindowStats) == 24
-assert ctypes.sizeof(DaemonStatus) == 272 and ctypes.alignment(DaemonStatus) == 8
+assert ctypes.sizeof(DaemonStatus) == 320 and ctypes.alignment(DaemonStatus) == 8
+assert DaemonStatus.plans_accepted.offset == 272 and DaemonStatus.command_source.offset == 312
+assert ctypes.sizeof(Foothold) == 48 and ctypes.sizeof(FootstepPlan) == 1584
+assert FootstepPlan.footholds.offset == 48 and ctypes.sizeof(GoalPose) == 56
 assert DaemonStatus.guard_faults.offset == 248
 assert DaemonStatus.rt_setup.offset == 208 and DaemonStatus.command.offset == 224
 assert ctypes.sizeof(RobotDescription) == 176 and ctypes.alignment(RobotDescription) == 8

@@ -19,7 +19,9 @@
 //! robot slows down, steps to a stop and stands; the next valid command ends the timeout.
 //! Silence after a zero command (a teleop that ended) is no timeout: the robot stops on it. A stop the daemon imposes
 //! (shutdown, lost state, failing replans) zeroes the command at once instead: the gait then
-//! plans its stopping steps without waiting for a ramp.
+//! plans its stopping steps without waiting for a ramp. When a footstep plan or goal is taken
+//! the command gives way ([`CommandInput::yield_to_plan`]); commands keep being taken, and
+//! apply once a plan that ends with `PLAN_END_CONTINUE` has ended.
 
 use crate::controller::TrunkVelocity;
 use crate::msg;
@@ -67,13 +69,68 @@ struct PublisherSlot {
     used: bool,
 }
 
+/// The last sequence number of each of the [`PUBLISHER_SLOTS`] publishers heard last, to
+/// refuse repeated or reordered messages per publisher (commands here; plans and goals in
+/// [`super::plan_input`]).
+#[derive(Debug, Clone)]
+pub(super) struct Sequences {
+    slots: [PublisherSlot; PUBLISHER_SLOTS],
+}
+
+impl Sequences {
+    /// No publisher heard yet.
+    pub(super) fn new() -> Self {
+        Self {
+            slots: [PublisherSlot::default(); PUBLISHER_SLOTS],
+        }
+    }
+
+    /// Takes `seq` from `publisher` heard at `now_ns`: true when it is above the last one of
+    /// that publisher (which it then becomes), false for a repeat, a step back or 0. A new
+    /// publisher replaces the one heard from longest ago.
+    pub(super) fn advance(&mut self, publisher: u128, seq: u64, now_ns: u64) -> bool {
+        let slot = self.slot(publisher, now_ns);
+        if seq <= slot.last_seq {
+            return false;
+        }
+        slot.last_seq = seq;
+        true
+    }
+
+    /// The slot of `publisher`, claiming the least recently heard one for a new publisher.
+    fn slot(&mut self, publisher: u128, now_ns: u64) -> &mut PublisherSlot {
+        let i = self
+            .slots
+            .iter()
+            .position(|s| s.used && s.id == publisher)
+            .unwrap_or_else(|| {
+                let (i, _) = self
+                    .slots
+                    .iter()
+                    .enumerate()
+                    .min_by_key(|(_, s)| (s.used, s.last_heard_ns))
+                    .unwrap_or((0, &self.slots[0]));
+                self.slots[i] = PublisherSlot {
+                    id: publisher,
+                    last_seq: 0,
+                    last_heard_ns: now_ns,
+                    used: true,
+                };
+                i
+            });
+        let slot = &mut self.slots[i];
+        slot.last_heard_ns = now_ns;
+        slot
+    }
+}
+
 /// The command side of the daemon's state.
 #[derive(Debug, Clone)]
 pub struct CommandInput {
     limits: CommandLimits,
     timeout_ns: u64,
     stale_ns: u64,
-    publishers: [PublisherSlot; PUBLISHER_SLOTS],
+    publishers: Sequences,
     /// The newest command accepted since the last tick, with its stamp.
     pending: Option<(u64, TrunkVelocity)>,
     target: TrunkVelocity,
@@ -101,7 +158,7 @@ impl CommandInput {
             limits,
             timeout_ns,
             stale_ns,
-            publishers: [PublisherSlot::default(); PUBLISHER_SLOTS],
+            publishers: Sequences::new(),
             pending: None,
             target: TrunkVelocity::default(),
             in_force: TrunkVelocity::default(),
@@ -127,12 +184,10 @@ impl CommandInput {
             self.counters.stale += 1;
             return CommandVerdict::Stale;
         }
-        let slot = self.slot(publisher, now_ns);
-        if c.seq <= slot.last_seq {
+        if !self.publishers.advance(publisher, c.seq, now_ns) {
             self.counters.ignored += 1;
             return CommandVerdict::OutOfSequence;
         }
-        slot.last_seq = c.seq;
         let l = &self.limits;
         let clamped = TrunkVelocity {
             vx_m_s: c.vx_m_s.clamp(-l.max_backward_m_s, l.max_forward_m_s),
@@ -153,32 +208,6 @@ impl CommandInput {
         self.last_valid_ns = Some(now_ns);
         self.timed_out = false;
         verdict
-    }
-
-    /// The slot of `publisher`, claiming the least recently heard one for a new publisher.
-    fn slot(&mut self, publisher: u128, now_ns: u64) -> &mut PublisherSlot {
-        let i = self
-            .publishers
-            .iter()
-            .position(|s| s.used && s.id == publisher)
-            .unwrap_or_else(|| {
-                let (i, _) = self
-                    .publishers
-                    .iter()
-                    .enumerate()
-                    .min_by_key(|(_, s)| (s.used, s.last_heard_ns))
-                    .unwrap_or((0, &self.publishers[0]));
-                self.publishers[i] = PublisherSlot {
-                    id: publisher,
-                    last_seq: 0,
-                    last_heard_ns: now_ns,
-                    used: true,
-                };
-                i
-            });
-        let slot = &mut self.publishers[i];
-        slot.last_heard_ns = now_ns;
-        slot
     }
 
     /// Advances to `now_ns`: the newest accepted command becomes the target, the timeout is
@@ -221,6 +250,16 @@ impl CommandInput {
     /// The command in force (clamped and ramped), trunk frame.
     pub fn in_force(&self) -> TrunkVelocity {
         self.in_force
+    }
+
+    /// Gives way to a footstep plan or goal just taken: the command in force, the target and
+    /// the command accepted since the last tick become zero, so that a velocity stream must
+    /// ask again for its command to apply after the plan; the timeout is cleared.
+    pub fn yield_to_plan(&mut self) {
+        self.pending = None;
+        self.target = TrunkVelocity::default();
+        self.in_force = TrunkVelocity::default();
+        self.timed_out = false;
     }
 
     /// True while no valid command arrived for the timeout.

@@ -14,6 +14,15 @@
 //! reference ([`CopGuard::freeze`], flag [`REFERENCE_FAULT`]) until a measured state stands
 //! at rest with its capture point inside the feet for [`RECOVER_TICKS`] ticks, or a command
 //! carries [`msg::COMMAND_RESET_FAULT`]; it then stands its controller up again at that state.
+//!
+//! Footstep plans and goal poses ([`super::plan_input`]): one that passes the message policy
+//! is handed to the controller at the next tick, after the gait has advanced to it, unless the
+//! core imposes a stop; taken, it drives the walk ([`msg::command_source`] `PLAN` or `GOAL`)
+//! and the velocity command gives way (zeroed: the stream must ask again). A valid command
+//! with [`msg::COMMAND_OVERRIDE_PLAN`] cancels the plan or goal in force; one without never
+//! does. Every imposed stop (a stop request, a lost state, failing replans, the guard's fault,
+//! and so its reset) drops the plan or goal; when the controller drops a finished plan the
+//! source is the velocity command again.
 
 use serde::Deserialize;
 
@@ -33,6 +42,9 @@ use crate::robot::{CommandLimits, CostWeights, Robot};
 
 use super::command::{CommandCounters, CommandInput, CommandVerdict};
 use super::guard::{CAPTURE_TOLERANCE_M, CopGuard};
+use super::plan_input::{PlanCounters, PlanInput, PlanVerdict, Request, RequestKind};
+use crate::msg::convert::RejectionCode;
+use crate::msg::{command_source, plan_rejection};
 
 /// Consecutive ticks a measured state must stand at rest on the feet before the guard's fault
 /// ends (0.1 s at 5 ms).
@@ -153,6 +165,8 @@ pub struct CoreCounters {
     pub commands: CommandCounters,
     /// The state input's counters.
     pub states: StateCounters,
+    /// The plan input's counters.
+    pub plans: PlanCounters,
 }
 
 /// What one tick did.
@@ -174,6 +188,9 @@ pub struct DaemonCore {
     tick_s: f64,
     commands: CommandInput,
     states: StateInput,
+    plans: PlanInput,
+    /// What the robot walks by, a [`command_source`] value.
+    source: u32,
     unfilter: VelocityUnfilter,
     guard: CopGuard,
     stop_requested: bool,
@@ -249,6 +266,8 @@ impl DaemonCore {
                 settings.command_timeout_ns,
                 settings.command_stale_ns,
             ),
+            plans: PlanInput::new(settings.command_stale_ns),
+            source: command_source::VELOCITY,
             states: StateInput::new(StateLimits {
                 watch: settings.feedback == Feedback::Measured,
                 stale_ns: settings.state_stale_ns,
@@ -289,6 +308,33 @@ impl DaemonCore {
     /// robot stands in double support.
     pub fn request_stop(&mut self) {
         self.stop_requested = true;
+        self.drop_plan();
+    }
+
+    /// Drops the plan or goal in force (and one waiting for the tick): the velocity command
+    /// drives again.
+    fn drop_plan(&mut self) {
+        if let Some(kind) = self.plans.cancel_pending() {
+            self.last_error = kind.error_code();
+        }
+        self.ctrl.clear_footstep_plan();
+        self.source = command_source::VELOCITY;
+    }
+
+    /// What the robot walks by: a [`command_source`] value.
+    pub fn command_source(&self) -> u32 {
+        self.source
+    }
+
+    /// The reason of the last refused plan or goal ([`plan_rejection::NONE`] before the
+    /// first) and the foothold at fault.
+    pub fn plan_rejection(&self) -> RejectionCode {
+        self.plans.last_rejection()
+    }
+
+    /// The controller, to read the plan or goal in force and the feet.
+    pub fn controller(&self) -> &WalkingController {
+        &self.ctrl
     }
 
     /// True once a requested stop is complete: standing, feet aligned, no step planned, and
@@ -326,6 +372,7 @@ impl DaemonCore {
         CoreCounters {
             commands: self.commands.counters(),
             states: self.states.counters(),
+            plans: self.plans.counters(),
             ..self.counters
         }
     }
@@ -347,13 +394,78 @@ impl DaemonCore {
             CommandVerdict::Clamped => self.last_error = error_code::COMMAND_CLAMPED,
             CommandVerdict::Accepted => {}
         }
-        if matches!(verdict, CommandVerdict::Accepted | CommandVerdict::Clamped)
-            && c.flags & msg::COMMAND_RESET_FAULT != 0
-            && self.fault.is_some()
-        {
+        let valid = matches!(verdict, CommandVerdict::Accepted | CommandVerdict::Clamped);
+        if valid && c.flags & msg::COMMAND_RESET_FAULT != 0 && self.fault.is_some() {
             self.reset_requested = true;
         }
+        if valid && c.flags & msg::COMMAND_OVERRIDE_PLAN != 0 {
+            self.drop_plan();
+        }
         verdict
+    }
+
+    /// Takes one received footstep plan from `publisher` at the tick woken at `now_ns`
+    /// (before [`Self::tick`] of that tick); see [`super::plan_input`] for the policy. A plan
+    /// that passes it goes to the controller in that tick, which may still refuse it
+    /// ([`Self::plan_rejection`], the counters).
+    pub fn offer_plan(
+        &mut self,
+        publisher: u128,
+        m: &msg::FootstepPlan,
+        now_ns: u64,
+    ) -> PlanVerdict {
+        let verdict = self.plans.offer_plan(publisher, m, now_ns);
+        self.note_plan_verdict(verdict, RequestKind::Plan);
+        verdict
+    }
+
+    /// Takes one received goal pose, as [`Self::offer_plan`] a plan.
+    pub fn offer_goal(&mut self, publisher: u128, m: &msg::GoalPose, now_ns: u64) -> PlanVerdict {
+        let verdict = self.plans.offer_goal(publisher, m, now_ns);
+        self.note_plan_verdict(verdict, RequestKind::Goal);
+        verdict
+    }
+
+    fn note_plan_verdict(&mut self, verdict: PlanVerdict, kind: RequestKind) {
+        match verdict {
+            PlanVerdict::Rejected(_) => self.last_error = kind.error_code(),
+            PlanVerdict::Superseding { replaced } => self.last_error = replaced.error_code(),
+            PlanVerdict::Pending => {}
+        }
+    }
+
+    /// Hands the plan or goal waiting for this tick to the controller (the gait advanced to
+    /// `tick`), unless the core imposes a stop.
+    fn take_plan_request(&mut self, tick: u64) {
+        let Some(request) = self.plans.take_pending() else {
+            return;
+        };
+        let kind = request.kind();
+        let outcome = if self.imposed_stop() {
+            Err(RejectionCode::of(plan_rejection::STOP_IN_FORCE))
+        } else {
+            match request {
+                Request::Plan(p) => self
+                    .ctrl
+                    .set_footstep_plan(tick, &p.plan, p.frame, p.first_step)
+                    .map_err(|e| RejectionCode::from(&e)),
+                Request::Goal { pose, frame } => self
+                    .ctrl
+                    .set_goal(tick, pose, frame)
+                    .map_err(|e| RejectionCode::from(&e)),
+            }
+        };
+        match outcome {
+            Ok(()) => {
+                self.plans.count_accepted(kind);
+                self.commands.yield_to_plan();
+                self.source = kind.source();
+            }
+            Err(why) => {
+                self.plans.count_rejected(kind, why);
+                self.last_error = kind.error_code();
+            }
+        }
     }
 
     /// Takes one received CoM state from `publisher` (its iceoryx2 publisher id) at tick
@@ -407,15 +519,21 @@ impl DaemonCore {
         self.last_error
     }
 
-    /// The [`mode`] for the status topic.
+    /// The [`mode`] for the status topic: [`mode::WALKING`] while a plan or goal in force is
+    /// walked, or a non-zero command without a stop in force.
     pub fn mode(&self) -> u32 {
+        let walking = if self.ctrl.footstep_plan().is_some() {
+            !self.imposed_stop()
+        } else {
+            self.command().is_walking() && !self.stop_in_force()
+        };
         if self.fault.is_some() {
             mode::FAULT
         } else if self.plan_stale {
             mode::PLAN_STALE
         } else if self.is_standing() {
             mode::STANDING
-        } else if self.command().is_walking() && !self.stop_in_force() {
+        } else if walking {
             mode::WALKING
         } else {
             mode::STOPPING
@@ -468,6 +586,12 @@ impl DaemonCore {
         if self.commands.update(stamp_ns, self.imposed_stop()) {
             self.last_error = error_code::COMMAND_TIMEOUT;
         }
+        // An imposed stop drops the plan in force; otherwise a plan received since the last
+        // tick is handed over now, on the gait as it stands at this tick.
+        if self.imposed_stop() && self.source != command_source::VELOCITY {
+            self.drop_plan();
+        }
+        self.take_plan_request(tick);
         let mut report = TickReport {
             replanned: false,
             qp_error: None,
@@ -574,6 +698,10 @@ impl DaemonCore {
         }
         // The reference is the plan at the end of this tick: the state the tracker is to
         // reach by the next one (the plan at `tick` itself is where the robot already is).
+        // A finished plan is dropped by the controller at its replan.
+        if self.ctrl.footstep_plan().is_none() {
+            self.source = command_source::VELOCITY;
+        }
         let reference = self.ctrl.reference(tick + 1);
         let steps = self.ctrl.planned_footsteps(tick, self.tick_s);
         let out = &mut self.reference;
@@ -620,6 +748,7 @@ impl DaemonCore {
 
     /// Enters the guard's fault for `reason`: freezes the last good reference.
     fn enter_fault(&mut self, reason: u32) {
+        self.drop_plan();
         self.fault = Some(reason);
         self.fault_reason = reason;
         self.counters.guard_faults += 1;

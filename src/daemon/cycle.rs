@@ -1,5 +1,5 @@
-//! One control tick with its I/O: pass every command and state received since the last tick
-//! through the core's input policies, run the [`DaemonCore`], publish the reference, keep the
+//! One control tick with its I/O: pass every command, state, footstep plan and goal received
+//! since the last tick through the core's input policies, run the [`DaemonCore`], publish the reference, keep the
 //! timing statistics and publish the status when due. Everything here is preallocated and
 //! nothing formats or waits (receiving and sending on iceoryx2 are non-blocking). The one allocation left is iceoryx2's: in 0.10 every
 //! loaned sample allocates a small `Rc` for its shared state
@@ -18,18 +18,22 @@ use super::core::{DaemonCore, TickInputs};
 pub struct DaemonPorts {
     commands: Receiver<msg::VelocityCommand>,
     states: Receiver<msg::ComState>,
+    plans: Receiver<msg::FootstepPlan>,
+    goals: Receiver<msg::GoalPose>,
     references: Sender<WalkingReference>,
     status: Sender<DaemonStatus>,
     robot: Sender<msg::RobotDescription>,
 }
 
 impl DaemonPorts {
-    /// Opens the five topics of the daemon. The commands are polled (the daemon never waits
-    /// for one); the states are too unless they start the ticks (`states`:
+    /// Opens the seven topics of the daemon. The commands, plans and goals are polled (the
+    /// daemon never waits for one); the states are too unless they start the ticks (`states`:
     /// [`Waking::Notified`] with `daemon.tick = "state"`).
     pub fn open(ipc: &Ipc, states: Waking) -> Result<Self, IpcError> {
         Ok(Self {
             commands: ipc.polled_receiver(Topic::CmdVel)?,
+            plans: ipc.plan_receiver()?,
+            goals: ipc.goal_receiver()?,
             states: match states {
                 Waking::Notified => ipc.state_receiver()?,
                 Waking::Polled => ipc.polled_receiver(Topic::ComState)?,
@@ -253,6 +257,26 @@ impl DaemonCycle {
         {
             self.counters.ipc_errors += 1;
         }
+        if self
+            .ports
+            .plans
+            .drain_from(|publisher, p| {
+                core.offer_plan(publisher, p, now_ns);
+            })
+            .is_err()
+        {
+            self.counters.ipc_errors += 1;
+        }
+        if self
+            .ports
+            .goals
+            .drain_from(|publisher, g| {
+                core.offer_goal(publisher, g, now_ns);
+            })
+            .is_err()
+        {
+            self.counters.ipc_errors += 1;
+        }
         let inputs = TickInputs::default();
         let mut timed = TimedSolver {
             inner: self.solver.as_mut(),
@@ -288,6 +312,7 @@ impl DaemonCycle {
     pub fn status(&mut self, stamp_ns: u64) -> DaemonStatus {
         let c = self.core.counters();
         let command = self.core.command();
+        let rejection = self.core.plan_rejection();
         DaemonStatus {
             version: MESSAGE_VERSION,
             mode: self.core.mode(),
@@ -318,6 +343,14 @@ impl DaemonCycle {
             guard_faults: c.guard_faults,
             references_rejected: c.references_rejected,
             clock_fallback_ticks: self.counters.clock_fallback_ticks,
+            plans_accepted: c.plans.plans_accepted,
+            plans_rejected: c.plans.plans_rejected,
+            goals_accepted: c.plans.goals_accepted,
+            goals_rejected: c.plans.goals_rejected,
+            plan_rejection: rejection.code,
+            plan_rejection_index: rejection.wire_index(),
+            command_source: self.core.command_source(),
+            reserved: 0,
         }
     }
 

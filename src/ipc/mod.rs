@@ -22,7 +22,8 @@ use iceoryx2::prelude::*;
 use serde::Deserialize;
 
 use crate::msg::{
-    ComState, DaemonStatus, Push, RobotDescription, VelocityCommand, WalkingReference,
+    ComState, DaemonStatus, FootstepPlan, GoalPose, Push, RobotDescription, VelocityCommand,
+    WalkingReference,
 };
 
 /// Where walkgen's services live.
@@ -49,7 +50,7 @@ impl Default for IpcSettings {
     }
 }
 
-/// The five topics.
+/// The topics.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Topic {
     /// `cmd_vel`: [`VelocityCommand`], teleop → daemon.
@@ -64,6 +65,10 @@ pub enum Topic {
     Push,
     /// `robot`: [`RobotDescription`], daemon → anyone, with every status.
     Robot,
+    /// `footstep_plan`: [`FootstepPlan`], planner or teleop → daemon.
+    FootstepPlan,
+    /// `goal`: [`GoalPose`], planner or teleop → daemon.
+    Goal,
 }
 
 /// Capacities of a topic's publish-subscribe service. Every process uses the same numbers, so
@@ -90,16 +95,25 @@ impl Topic {
             Topic::Status => "status",
             Topic::Push => "push",
             Topic::Robot => "robot",
+            Topic::FootstepPlan => "footstep_plan",
+            Topic::Goal => "goal",
         }
     }
 
     /// Capacities: commands may come from several publishers (the newest wins) and arrive in
-    /// bursts; states and references come from one process at a time (two during a restart).
+    /// bursts; states and references come from one process at a time (two during a restart);
+    /// plans and goals come rarely, from a few planners, and the daemon reads every one.
     pub fn capacity(self) -> TopicCapacity {
         match self {
             Topic::CmdVel => TopicCapacity {
                 history: 1,
                 buffer: 16,
+                publishers: 4,
+                subscribers: 4,
+            },
+            Topic::FootstepPlan | Topic::Goal => TopicCapacity {
+                history: 1,
+                buffer: 8,
                 publishers: 4,
                 subscribers: 4,
             },
@@ -255,6 +269,26 @@ impl Ipc {
     /// for one).
     pub fn push_receiver(&self) -> Result<Receiver<Push>, IpcError> {
         self.polled_receiver(Topic::Push)
+    }
+
+    /// Footstep plan sender.
+    pub fn plan_sender(&self) -> Result<Sender<FootstepPlan>, IpcError> {
+        self.sender(Topic::FootstepPlan)
+    }
+
+    /// Footstep plan receiver, polled (the daemon takes plans at its tick).
+    pub fn plan_receiver(&self) -> Result<Receiver<FootstepPlan>, IpcError> {
+        self.polled_receiver(Topic::FootstepPlan)
+    }
+
+    /// Goal sender.
+    pub fn goal_sender(&self) -> Result<Sender<GoalPose>, IpcError> {
+        self.sender(Topic::Goal)
+    }
+
+    /// Goal receiver, polled.
+    pub fn goal_receiver(&self) -> Result<Receiver<GoalPose>, IpcError> {
+        self.polled_receiver(Topic::Goal)
     }
 
     /// Status receiver.

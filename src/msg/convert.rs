@@ -2,14 +2,18 @@
 //! the layouts so that `mod.rs` reads as the contract it is.
 
 use crate::controller::{self, FootState, PlannedStep, Reference};
+use crate::footstep_plan::{self as core_plan, PlanEnd, PlanFrame, PlanRejection};
 use crate::gait::SupportPhase;
 use crate::geometry::Pose2;
+use crate::goal::GoalRejection;
 use crate::model::AxisState;
 use crate::robot::Foot;
 
 use super::{
-    ComState, FootReference, MAX_PLANNED_FOOTSTEPS, MESSAGE_VERSION, PlannedFootstep,
-    RobotDescription, VelocityCommand, WalkingReference, foot, phase,
+    ComState, FootReference, Foothold, FootstepPlan, GoalPose, MAX_FOOTHOLDS,
+    MAX_PLANNED_FOOTSTEPS, MESSAGE_VERSION, PLAN_END_CONTINUE, PLAN_END_STOP, PLAN_FRAME_SUPPORT,
+    PLAN_FRAME_WORLD, PlannedFootstep, RobotDescription, VelocityCommand, WalkingReference, foot,
+    phase, plan_rejection,
 };
 
 /// The wire value of a foot.
@@ -213,5 +217,334 @@ impl WalkingReference {
     /// Left and right foot as the controller's types.
     pub fn feet(&self) -> (FootState, FootState) {
         (foot_state(&self.left_foot), foot_state(&self.right_foot))
+    }
+}
+
+/// Why a `walkgen::FootstepPlan` or `walkgen::GoalPose` message does not make a core plan or
+/// goal: its form. Whether the robot can walk it is the controller's check
+/// ([`PlanRejection`], [`GoalRejection`]) when the daemon hands it over.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MessageRejection {
+    /// `version` is not [`MESSAGE_VERSION`].
+    Version {
+        /// The version the message carries.
+        found: u32,
+    },
+    /// `flags` or a `reserved` field is not 0.
+    Flags,
+    /// `frame` is no `PLAN_FRAME_*` value.
+    Frame {
+        /// The value received.
+        code: u32,
+    },
+    /// `end` is no `PLAN_END_*` value.
+    End {
+        /// The value received.
+        code: u32,
+    },
+    /// `count` is 0.
+    Empty,
+    /// `count` is above [`MAX_FOOTHOLDS`].
+    TooMany {
+        /// The value received.
+        count: u32,
+    },
+    /// A foothold's `foot` names no foot.
+    Foot {
+        /// The foothold, from 0.
+        index: usize,
+        /// The value received.
+        code: u32,
+    },
+    /// A foothold's coordinate, yaw or step duration (or the goal's pose, `index` `None`) is
+    /// NaN or infinite.
+    NonFinite {
+        /// The foothold, from 0; `None` for a goal.
+        index: Option<usize>,
+    },
+    /// A foothold's ground height is not 0: only flat ground is planned for.
+    Height {
+        /// The foothold, from 0.
+        index: usize,
+        /// The height received, m.
+        z_m: f64,
+    },
+    /// A foothold's step duration is not 0 (the gait's): the gait's durations are fixed.
+    Duration {
+        /// The foothold, from 0.
+        index: usize,
+        /// The duration received, s.
+        duration_s: f64,
+    },
+}
+
+impl std::fmt::Display for MessageRejection {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Self::Version { found } => {
+                write!(f, "message version {found}, expected {MESSAGE_VERSION}")
+            }
+            Self::Flags => write!(f, "flags or a reserved field is not 0"),
+            Self::Frame { code } => write!(f, "frame {code} is no PLAN_FRAME_* value"),
+            Self::End { code } => write!(f, "end {code} is no PLAN_END_* value"),
+            Self::Empty => write!(f, "the plan has no foothold"),
+            Self::TooMany { count } => write!(f, "{count} footholds, at most {MAX_FOOTHOLDS}"),
+            Self::Foot { index, code } => write!(f, "foothold {index}: foot {code} is no foot"),
+            Self::NonFinite { index: Some(i) } => write!(f, "foothold {i} is not finite"),
+            Self::NonFinite { index: None } => write!(f, "the goal pose is not finite"),
+            Self::Height { index, z_m } => write!(
+                f,
+                "foothold {index}: ground height {z_m} m, only flat ground (0) is supported"
+            ),
+            Self::Duration { index, duration_s } => write!(
+                f,
+                "foothold {index}: step duration {duration_s} s, only the gait's (0) is supported"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for MessageRejection {}
+
+/// A [`plan_rejection`] code and the foothold at fault (`None`: none in particular), as
+/// [`super::DaemonStatus`] reports a refusal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RejectionCode {
+    /// A [`plan_rejection`] value.
+    pub code: u32,
+    /// The foothold at fault, from 0.
+    pub index: Option<usize>,
+}
+
+impl RejectionCode {
+    /// A code without a foothold.
+    pub fn of(code: u32) -> Self {
+        Self { code, index: None }
+    }
+
+    /// [`super::DaemonStatus::plan_rejection_index`]: the index, or `u32::MAX` for none.
+    pub fn wire_index(&self) -> u32 {
+        self.index
+            .map_or(u32::MAX, |i| i.min(u32::MAX as usize - 1) as u32)
+    }
+}
+
+impl From<&MessageRejection> for RejectionCode {
+    fn from(r: &MessageRejection) -> Self {
+        use plan_rejection as c;
+        let (code, index) = match *r {
+            MessageRejection::Version { .. } => (c::VERSION, None),
+            MessageRejection::Flags => (c::BAD_FLAGS, None),
+            MessageRejection::Frame { .. } => (c::BAD_FRAME, None),
+            MessageRejection::End { .. } => (c::BAD_END, None),
+            MessageRejection::Empty => (c::EMPTY, None),
+            MessageRejection::TooMany { .. } => (c::TOO_MANY, None),
+            MessageRejection::Foot { index, .. } => (c::BAD_FOOT, Some(index)),
+            MessageRejection::NonFinite { index } => (c::NON_FINITE, index),
+            MessageRejection::Height { index, .. } => (c::HEIGHT_UNSUPPORTED, Some(index)),
+            MessageRejection::Duration { index, .. } => (c::DURATION_UNSUPPORTED, Some(index)),
+        };
+        Self { code, index }
+    }
+}
+
+impl From<&PlanRejection> for RejectionCode {
+    fn from(r: &PlanRejection) -> Self {
+        use plan_rejection as c;
+        let (code, index) = match *r {
+            PlanRejection::Empty => (c::EMPTY, None),
+            PlanRejection::TooMany { .. } => (c::TOO_MANY, None),
+            PlanRejection::NonFinite { index } => (c::NON_FINITE, Some(index)),
+            PlanRejection::WrongFirstFoot { .. } => (c::WRONG_FIRST_FOOT, Some(0)),
+            PlanRejection::NotAlternating { index } => (c::NOT_ALTERNATING, Some(index)),
+            PlanRejection::CrossingFeet { index } => (c::CROSSING_FEET, Some(index)),
+            PlanRejection::OutsideStepPolygon { index, .. } => {
+                (c::OUTSIDE_STEP_POLYGON, Some(index))
+            }
+            PlanRejection::FeetAngle { index, .. } => (c::FEET_ANGLE, Some(index)),
+            PlanRejection::InThePast { .. } => (c::IN_THE_PAST, None),
+            PlanRejection::Ahead { .. } => (c::AHEAD, None),
+        };
+        Self { code, index }
+    }
+}
+
+impl From<&GoalRejection> for RejectionCode {
+    fn from(r: &GoalRejection) -> Self {
+        match r {
+            GoalRejection::NonFinite => Self::of(plan_rejection::NON_FINITE),
+            GoalRejection::Unreachable(why) => Self {
+                code: plan_rejection::GOAL_UNREACHABLE,
+                index: RejectionCode::from(why).index,
+            },
+            GoalRejection::Plan(why) => why.into(),
+        }
+    }
+}
+
+fn frame_from_code(code: u32) -> Result<PlanFrame, MessageRejection> {
+    match code {
+        PLAN_FRAME_WORLD => Ok(PlanFrame::World),
+        PLAN_FRAME_SUPPORT => Ok(PlanFrame::Support),
+        _ => Err(MessageRejection::Frame { code }),
+    }
+}
+
+fn frame_code(frame: PlanFrame) -> u32 {
+    match frame {
+        PlanFrame::World => PLAN_FRAME_WORLD,
+        PlanFrame::Support => PLAN_FRAME_SUPPORT,
+    }
+}
+
+/// A plan message made a core plan: the plan, its frame and its first footstep (`None`: the
+/// next that can still change).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanRequest {
+    /// The footholds and the end.
+    pub plan: core_plan::FootstepPlan,
+    /// The frame of the footholds.
+    pub frame: PlanFrame,
+    /// The footstep number of the first foothold, `None` for the next that can change.
+    pub first_step: Option<u64>,
+}
+
+impl FootstepPlan {
+    /// The message of `plan` in `frame` from footstep `first_step` (`None`: the next that
+    /// can still change), with the given sequence number and stamp.
+    pub fn new(
+        seq: u64,
+        stamp_ns: u64,
+        plan: &core_plan::FootstepPlan,
+        frame: PlanFrame,
+        first_step: Option<u64>,
+    ) -> Self {
+        let mut footholds = [Foothold::default(); MAX_FOOTHOLDS];
+        for (slot, f) in footholds.iter_mut().zip(plan.footholds()) {
+            *slot = Foothold {
+                position_m: [f.pose.position_m.x, f.pose.position_m.y, 0.0],
+                yaw_rad: f.pose.yaw_rad,
+                step_duration_s: 0.0,
+                foot: foot_code(f.foot),
+                reserved: 0,
+            };
+        }
+        Self {
+            version: MESSAGE_VERSION,
+            flags: 0,
+            seq,
+            stamp_ns,
+            frame: frame_code(frame),
+            end: match plan.end {
+                PlanEnd::Stop => PLAN_END_STOP,
+                PlanEnd::Continue => PLAN_END_CONTINUE,
+            },
+            first_step: first_step.unwrap_or(0),
+            count: plan.footholds().len() as u32,
+            reserved: 0,
+            footholds,
+        }
+    }
+
+    /// The core plan it carries, or why its form is refused: version, flags and reserved
+    /// fields, frame, end, count, then foothold by foothold its foot, finiteness, height and
+    /// step duration. Allocation-free.
+    pub fn to_request(&self) -> Result<PlanRequest, MessageRejection> {
+        if self.version != MESSAGE_VERSION {
+            return Err(MessageRejection::Version {
+                found: self.version,
+            });
+        }
+        if self.flags != 0 || self.reserved != 0 {
+            return Err(MessageRejection::Flags);
+        }
+        let frame = frame_from_code(self.frame)?;
+        let end = match self.end {
+            PLAN_END_STOP => PlanEnd::Stop,
+            PLAN_END_CONTINUE => PlanEnd::Continue,
+            code => return Err(MessageRejection::End { code }),
+        };
+        let count = self.count as usize;
+        if count == 0 {
+            return Err(MessageRejection::Empty);
+        }
+        if count > MAX_FOOTHOLDS {
+            return Err(MessageRejection::TooMany { count: self.count });
+        }
+        let mut plan = core_plan::FootstepPlan::new(end);
+        for (index, f) in self.footholds[..count].iter().enumerate() {
+            let Some(which) = foot_from_code(f.foot) else {
+                return Err(MessageRejection::Foot {
+                    index,
+                    code: f.foot,
+                });
+            };
+            if f.reserved != 0 {
+                return Err(MessageRejection::Flags);
+            }
+            let finite = f.position_m.iter().all(|v| v.is_finite())
+                && f.yaw_rad.is_finite()
+                && f.step_duration_s.is_finite();
+            if !finite {
+                return Err(MessageRejection::NonFinite { index: Some(index) });
+            }
+            if f.position_m[2] != 0.0 {
+                return Err(MessageRejection::Height {
+                    index,
+                    z_m: f.position_m[2],
+                });
+            }
+            if f.step_duration_s != 0.0 {
+                return Err(MessageRejection::Duration {
+                    index,
+                    duration_s: f.step_duration_s,
+                });
+            }
+            // At most MAX_FOOTHOLDS pushes: cannot fail.
+            let _ = plan.push(core_plan::Foothold {
+                foot: which,
+                pose: Pose2::new(f.position_m[0], f.position_m[1], f.yaw_rad),
+            });
+        }
+        Ok(PlanRequest {
+            plan,
+            frame,
+            first_step: (self.first_step > 0).then_some(self.first_step),
+        })
+    }
+}
+
+impl GoalPose {
+    /// The message of the stance `goal` in `frame`, with the given sequence number and stamp.
+    pub fn new(seq: u64, stamp_ns: u64, goal: Pose2, frame: PlanFrame) -> Self {
+        Self {
+            version: MESSAGE_VERSION,
+            flags: 0,
+            seq,
+            stamp_ns,
+            frame: frame_code(frame),
+            reserved: 0,
+            position_m: [goal.position_m.x, goal.position_m.y],
+            yaw_rad: goal.yaw_rad,
+        }
+    }
+
+    /// The stance and frame it carries, or why its form is refused (version, flags and
+    /// reserved, frame, finiteness).
+    pub fn to_goal(&self) -> Result<(Pose2, PlanFrame), MessageRejection> {
+        if self.version != MESSAGE_VERSION {
+            return Err(MessageRejection::Version {
+                found: self.version,
+            });
+        }
+        if self.flags != 0 || self.reserved != 0 {
+            return Err(MessageRejection::Flags);
+        }
+        let frame = frame_from_code(self.frame)?;
+        let [x, y] = self.position_m;
+        if !(x.is_finite() && y.is_finite() && self.yaw_rad.is_finite()) {
+            return Err(MessageRejection::NonFinite { index: None });
+        }
+        Ok((Pose2::new(x, y, self.yaw_rad), frame))
     }
 }

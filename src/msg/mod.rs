@@ -14,10 +14,14 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Layout version carried in the first field of every message. A reader must refuse a
 /// message whose version it does not know.
-pub const MESSAGE_VERSION: u32 = 4;
+pub const MESSAGE_VERSION: u32 = 5;
 
 /// Capacity of [`WalkingReference::footsteps`].
 pub const MAX_PLANNED_FOOTSTEPS: usize = 8;
+
+/// Capacity of [`FootstepPlan::footholds`] (the core's
+/// [`MAX_FOOTHOLDS`](crate::footstep_plan::MAX_FOOTHOLDS)).
+pub const MAX_FOOTHOLDS: usize = crate::footstep_plan::MAX_FOOTHOLDS;
 
 /// A velocity command in the trunk frame (topic `cmd_vel`).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
@@ -26,7 +30,8 @@ pub const MAX_PLANNED_FOOTSTEPS: usize = 8;
 pub struct VelocityCommand {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
-    /// `COMMAND_*` bits: [`COMMAND_RESET_FAULT`]; the other bits are reserved, 0.
+    /// `COMMAND_*` bits: [`COMMAND_RESET_FAULT`], [`COMMAND_OVERRIDE_PLAN`]; the other bits
+    /// are reserved, 0.
     pub flags: u32,
     /// Sequence number of the publisher, from 1.
     pub seq: u64,
@@ -47,6 +52,12 @@ const _: () = assert!(core::mem::size_of::<VelocityCommand>() == 48);
 /// in sequence); ignored outside the fault. If the state is still unrecoverable the guard
 /// faults again at the next tick.
 pub const COMMAND_RESET_FAULT: u32 = 1 << 0;
+/// [`VelocityCommand::flags`]: this command overrides the footstep plan or goal in force: a
+/// valid command (finite, fresh, in sequence) with this bit cancels it and applies at once.
+/// A command without it never cancels a plan (an idle teleop or a visual servo does not fight
+/// a planner): it is still taken, and applies once a plan ending with
+/// [`PLAN_END_CONTINUE`] has ended.
+pub const COMMAND_OVERRIDE_PLAN: u32 = 1 << 1;
 
 /// [`ComState::flags`]: the estimate is valid (set by every estimator).
 pub const COM_STATE_VALID: u32 = 1 << 0;
@@ -303,6 +314,96 @@ pub struct RobotDescription {
 }
 const _: () = assert!(core::mem::size_of::<RobotDescription>() == 176);
 
+/// [`FootstepPlan::frame`] and [`GoalPose::frame`]: the world frame of the references.
+pub const PLAN_FRAME_WORLD: u32 = 0;
+/// [`FootstepPlan::frame`]: relative to the foot that carries the robot while the first
+/// foothold's foot swings, where it stands (or, in the air, will land) when the plan is taken;
+/// [`GoalPose::frame`]: relative to the stance between the feet (their midpoint and mean yaw)
+/// when the goal is taken.
+pub const PLAN_FRAME_SUPPORT: u32 = 1;
+/// [`FootstepPlan::end`]: stand on the last two footholds (the last one is the final step of
+/// a stop).
+pub const PLAN_END_STOP: u32 = 0;
+/// [`FootstepPlan::end`]: go on under the velocity command after the last foothold.
+pub const PLAN_END_CONTINUE: u32 = 1;
+
+/// One foothold of a [`FootstepPlan`].
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("walkgen::Foothold")]
+#[repr(C)]
+pub struct Foothold {
+    /// Ankle ground projection x, y, and the ground height z, m. z must be 0 in this version
+    /// (the LMPC walks on flat ground).
+    pub position_m: [f64; 3],
+    /// Yaw, rad.
+    pub yaw_rad: f64,
+    /// Duration of this step, s; 0 = the gait's. The gait's durations are fixed in this
+    /// version: any other value is refused.
+    pub step_duration_s: f64,
+    /// [`foot::LEFT`] or [`foot::RIGHT`].
+    pub foot: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
+}
+const _: () = assert!(core::mem::size_of::<Foothold>() == 48);
+
+/// A footstep plan (topic `footstep_plan`): footholds in time order, alternating feet, one
+/// per step of the gait, from the next footstep that can still change. Taken or refused as a
+/// whole; see `docs/messages.md` for the policy and the reasons of a refusal.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("walkgen::FootstepPlan")]
+#[repr(C)]
+pub struct FootstepPlan {
+    /// [`MESSAGE_VERSION`].
+    pub version: u32,
+    /// Reserved, 0.
+    pub flags: u32,
+    /// Sequence number of the publisher, from 1.
+    pub seq: u64,
+    /// When the plan was issued, ns of `CLOCK_MONOTONIC`.
+    pub stamp_ns: u64,
+    /// [`PLAN_FRAME_WORLD`] or [`PLAN_FRAME_SUPPORT`].
+    pub frame: u32,
+    /// [`PLAN_END_STOP`] or [`PLAN_END_CONTINUE`].
+    pub end: u32,
+    /// The number of the footstep the first foothold is (footsteps count from 1 in landing
+    /// order, the reference's `step_index` is the last landed); 0 = the next one that can
+    /// still change.
+    pub first_step: u64,
+    /// Valid entries of `footholds`, 1 to [`MAX_FOOTHOLDS`].
+    pub count: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
+    /// The footholds, soonest first.
+    pub footholds: [Foothold; MAX_FOOTHOLDS],
+}
+const _: () = assert!(core::mem::size_of::<FootstepPlan>() == 1584);
+
+/// A goal pose (topic `goal`): a stance to stand on, the midpoint between the feet and their
+/// yaw. The daemon turns it into a footstep plan that ends standing on it.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("walkgen::GoalPose")]
+#[repr(C)]
+pub struct GoalPose {
+    /// [`MESSAGE_VERSION`].
+    pub version: u32,
+    /// Reserved, 0.
+    pub flags: u32,
+    /// Sequence number of the publisher, from 1.
+    pub seq: u64,
+    /// When the goal was issued, ns of `CLOCK_MONOTONIC`.
+    pub stamp_ns: u64,
+    /// [`PLAN_FRAME_WORLD`] or [`PLAN_FRAME_SUPPORT`].
+    pub frame: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
+    /// Stance x, y, m.
+    pub position_m: [f64; 2],
+    /// Stance yaw, rad.
+    pub yaw_rad: f64,
+}
+const _: () = assert!(core::mem::size_of::<GoalPose>() == 56);
+
 /// [`DaemonStatus::mode`] values.
 pub mod mode {
     /// Standing in double support, no command.
@@ -417,8 +518,25 @@ pub struct DaemonStatus {
     /// With `daemon.tick = "state"`: ticks run on the clock because no CoM state arrived
     /// within half a period after their target (always 0 with `"clock"`).
     pub clock_fallback_ticks: u64,
+    /// Footstep plans taken.
+    pub plans_accepted: u64,
+    /// Footstep plans refused (the reason of the last refusal of a plan or goal in
+    /// `plan_rejection`).
+    pub plans_rejected: u64,
+    /// Goal poses taken.
+    pub goals_accepted: u64,
+    /// Goal poses refused.
+    pub goals_rejected: u64,
+    /// Why the last plan or goal was refused, a [`plan_rejection`] value (0 = none yet).
+    pub plan_rejection: u32,
+    /// The foothold at fault in that refusal, from 0 (`u32::MAX`: none in particular).
+    pub plan_rejection_index: u32,
+    /// What the robot walks by, a [`command_source`] value.
+    pub command_source: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
 }
-const _: () = assert!(core::mem::size_of::<DaemonStatus>() == 272);
+const _: () = assert!(core::mem::size_of::<DaemonStatus>() == 320);
 
 /// [`DaemonStatus::fault_reason`] values: why the guard entered [`mode::FAULT`].
 pub mod fault_reason {
@@ -477,4 +595,84 @@ pub mod error_code {
     /// tick that received it and was rejected (counted in
     /// [`super::DaemonStatus::commands_rejected`]).
     pub const COMMAND_STALE: u32 = 16;
+    /// A received footstep plan was refused (why in [`super::DaemonStatus::plan_rejection`]).
+    pub const PLAN_REJECTED: u32 = 17;
+    /// A received goal pose was refused (why in [`super::DaemonStatus::plan_rejection`]).
+    pub const GOAL_REJECTED: u32 = 18;
+}
+
+/// [`DaemonStatus::command_source`] values: what the robot walks by.
+pub mod command_source {
+    /// The velocity command of `cmd_vel` (also while standing with nothing in force).
+    pub const VELOCITY: u32 = 0;
+    /// A footstep plan of `footstep_plan`.
+    pub const PLAN: u32 = 1;
+    /// The plan to a goal pose of `goal`.
+    pub const GOAL: u32 = 2;
+
+    /// The name of a command source value (`"unknown"` for any other value).
+    pub fn name(source: u32) -> &'static str {
+        match source {
+            VELOCITY => "VELOCITY",
+            PLAN => "PLAN",
+            GOAL => "GOAL",
+            _ => "unknown",
+        }
+    }
+}
+
+/// [`DaemonStatus::plan_rejection`] values: why a footstep plan or goal pose was refused. A
+/// refused plan or goal changes nothing: the plan, goal or velocity command in force stays.
+/// The codes up to [`AHEAD`](plan_rejection::AHEAD) are the core's checks
+/// (`walkgen::footstep_plan::PlanRejection`).
+pub mod plan_rejection {
+    /// Nothing refused yet.
+    pub const NONE: u32 = 0;
+    /// `count` is 0.
+    pub const EMPTY: u32 = 1;
+    /// `count` is above [`super::MAX_FOOTHOLDS`].
+    pub const TOO_MANY: u32 = 2;
+    /// A foothold's coordinate, yaw or step duration, or the goal's pose, is NaN or infinite.
+    pub const NON_FINITE: u32 = 3;
+    /// The first foothold is not for the foot that swings next.
+    pub const WRONG_FIRST_FOOT: u32 = 4;
+    /// Two consecutive footholds are for the same foot.
+    pub const NOT_ALTERNATING: u32 = 5;
+    /// A foothold is on the wrong side of the foot before it: the legs would cross.
+    pub const CROSSING_FEET: u32 = 6;
+    /// A foothold is outside the kinematic step polygon of the foot before it (2.62).
+    pub const OUTSIDE_STEP_POLYGON: u32 = 7;
+    /// The yaw between a foothold and the foot before it is beyond the feet-angle limits.
+    pub const FEET_ANGLE: u32 = 8;
+    /// `first_step` names a footstep that has landed or whose landing is frozen.
+    pub const IN_THE_PAST: u32 = 9;
+    /// `first_step` is later than the next footstep that can still change.
+    pub const AHEAD: u32 = 10;
+    /// A foothold's `foot` is neither [`super::foot::LEFT`] nor [`super::foot::RIGHT`].
+    pub const BAD_FOOT: u32 = 11;
+    /// `frame` is neither [`super::PLAN_FRAME_WORLD`] nor [`super::PLAN_FRAME_SUPPORT`].
+    pub const BAD_FRAME: u32 = 12;
+    /// `end` is neither [`super::PLAN_END_STOP`] nor [`super::PLAN_END_CONTINUE`].
+    pub const BAD_END: u32 = 13;
+    /// A foothold's ground height `position_m[2]` is not 0 (flat ground only).
+    pub const HEIGHT_UNSUPPORTED: u32 = 14;
+    /// A foothold's `step_duration_s` is not 0 (the gait's durations are fixed).
+    pub const DURATION_UNSUPPORTED: u32 = 15;
+    /// No plan of at most `walkgen::goal::MAX_GOAL_STEPS` footsteps reaches the goal; the
+    /// index is the foothold at fault in the longest plan tried.
+    pub const GOAL_UNREACHABLE: u32 = 16;
+    /// Stamped farther than `daemon.command_stale_ms` from the tick that received it.
+    pub const STALE: u32 = 17;
+    /// Its `seq` is not above the last one of the same publisher on the same topic.
+    pub const OUT_OF_SEQUENCE: u32 = 18;
+    /// Its `version` is not [`super::MESSAGE_VERSION`].
+    pub const VERSION: u32 = 19;
+    /// `flags` or a `reserved` field is not 0.
+    pub const BAD_FLAGS: u32 = 20;
+    /// The daemon imposes a stop (shutdown, lost state, failing replans, the guard's
+    /// fault): no plan or goal is taken until it ends.
+    pub const STOP_IN_FORCE: u32 = 21;
+    /// A newer plan or goal, or a command with [`super::COMMAND_OVERRIDE_PLAN`], arrived
+    /// before the tick that would have taken it.
+    pub const SUPERSEDED: u32 = 22;
 }

@@ -11,8 +11,8 @@ use std::mem::{align_of, offset_of, size_of};
 
 use iceoryx2::prelude::ZeroCopySend;
 use walkgen::msg::{
-    self, ComState, DaemonStatus, FootReference, PlannedFootstep, Push, RobotDescription,
-    VelocityCommand, WalkingReference, WindowStats,
+    self, ComState, DaemonStatus, FootReference, Foothold, FootstepPlan, GoalPose, PlannedFootstep,
+    Push, RobotDescription, VelocityCommand, WalkingReference, WindowStats,
 };
 
 /// One documented field.
@@ -138,6 +138,44 @@ fn actual_layouts() -> BTreeMap<&'static str, Actual> {
             }),
         ),
         (
+            "Foothold",
+            actual!(Foothold {
+                position_m,
+                yaw_rad,
+                step_duration_s,
+                foot,
+                reserved
+            }),
+        ),
+        (
+            "FootstepPlan",
+            actual!(FootstepPlan {
+                version,
+                flags,
+                seq,
+                stamp_ns,
+                frame,
+                end,
+                first_step,
+                count,
+                reserved,
+                footholds
+            }),
+        ),
+        (
+            "GoalPose",
+            actual!(GoalPose {
+                version,
+                flags,
+                seq,
+                stamp_ns,
+                frame,
+                reserved,
+                position_m,
+                yaw_rad
+            }),
+        ),
+        (
             "Push",
             actual!(Push {
                 version,
@@ -213,7 +251,15 @@ fn actual_layouts() -> BTreeMap<&'static str, Actual> {
                 command,
                 guard_faults,
                 references_rejected,
-                clock_fallback_ticks
+                clock_fallback_ticks,
+                plans_accepted,
+                plans_rejected,
+                goals_accepted,
+                goals_rejected,
+                plan_rejection,
+                plan_rejection_index,
+                command_source,
+                reserved
             }),
         ),
     ])
@@ -224,7 +270,13 @@ fn actual_constants() -> BTreeMap<&'static str, u64> {
     BTreeMap::from([
         ("MESSAGE_VERSION", msg::MESSAGE_VERSION as u64),
         ("MAX_PLANNED_FOOTSTEPS", msg::MAX_PLANNED_FOOTSTEPS as u64),
+        ("MAX_FOOTHOLDS", msg::MAX_FOOTHOLDS as u64),
         ("COMMAND_RESET_FAULT", msg::COMMAND_RESET_FAULT as u64),
+        ("COMMAND_OVERRIDE_PLAN", msg::COMMAND_OVERRIDE_PLAN as u64),
+        ("PLAN_FRAME_WORLD", msg::PLAN_FRAME_WORLD as u64),
+        ("PLAN_FRAME_SUPPORT", msg::PLAN_FRAME_SUPPORT as u64),
+        ("PLAN_END_STOP", msg::PLAN_END_STOP as u64),
+        ("PLAN_END_CONTINUE", msg::PLAN_END_CONTINUE as u64),
         ("COM_STATE_VALID", msg::COM_STATE_VALID as u64),
         ("COM_STATE_FALLEN", msg::COM_STATE_FALLEN as u64),
         ("REFERENCE_REPLANNED", msg::REFERENCE_REPLANNED as u64),
@@ -331,6 +383,100 @@ fn actual_constants() -> BTreeMap<&'static str, u64> {
         (
             "error_code::COMMAND_STALE",
             msg::error_code::COMMAND_STALE as u64,
+        ),
+        (
+            "error_code::PLAN_REJECTED",
+            msg::error_code::PLAN_REJECTED as u64,
+        ),
+        (
+            "error_code::GOAL_REJECTED",
+            msg::error_code::GOAL_REJECTED as u64,
+        ),
+        (
+            "command_source::VELOCITY",
+            msg::command_source::VELOCITY as u64,
+        ),
+        ("command_source::PLAN", msg::command_source::PLAN as u64),
+        ("command_source::GOAL", msg::command_source::GOAL as u64),
+        ("plan_rejection::NONE", msg::plan_rejection::NONE as u64),
+        ("plan_rejection::EMPTY", msg::plan_rejection::EMPTY as u64),
+        (
+            "plan_rejection::TOO_MANY",
+            msg::plan_rejection::TOO_MANY as u64,
+        ),
+        (
+            "plan_rejection::NON_FINITE",
+            msg::plan_rejection::NON_FINITE as u64,
+        ),
+        (
+            "plan_rejection::WRONG_FIRST_FOOT",
+            msg::plan_rejection::WRONG_FIRST_FOOT as u64,
+        ),
+        (
+            "plan_rejection::NOT_ALTERNATING",
+            msg::plan_rejection::NOT_ALTERNATING as u64,
+        ),
+        (
+            "plan_rejection::CROSSING_FEET",
+            msg::plan_rejection::CROSSING_FEET as u64,
+        ),
+        (
+            "plan_rejection::OUTSIDE_STEP_POLYGON",
+            msg::plan_rejection::OUTSIDE_STEP_POLYGON as u64,
+        ),
+        (
+            "plan_rejection::FEET_ANGLE",
+            msg::plan_rejection::FEET_ANGLE as u64,
+        ),
+        (
+            "plan_rejection::IN_THE_PAST",
+            msg::plan_rejection::IN_THE_PAST as u64,
+        ),
+        ("plan_rejection::AHEAD", msg::plan_rejection::AHEAD as u64),
+        (
+            "plan_rejection::BAD_FOOT",
+            msg::plan_rejection::BAD_FOOT as u64,
+        ),
+        (
+            "plan_rejection::BAD_FRAME",
+            msg::plan_rejection::BAD_FRAME as u64,
+        ),
+        (
+            "plan_rejection::BAD_END",
+            msg::plan_rejection::BAD_END as u64,
+        ),
+        (
+            "plan_rejection::HEIGHT_UNSUPPORTED",
+            msg::plan_rejection::HEIGHT_UNSUPPORTED as u64,
+        ),
+        (
+            "plan_rejection::DURATION_UNSUPPORTED",
+            msg::plan_rejection::DURATION_UNSUPPORTED as u64,
+        ),
+        (
+            "plan_rejection::GOAL_UNREACHABLE",
+            msg::plan_rejection::GOAL_UNREACHABLE as u64,
+        ),
+        ("plan_rejection::STALE", msg::plan_rejection::STALE as u64),
+        (
+            "plan_rejection::OUT_OF_SEQUENCE",
+            msg::plan_rejection::OUT_OF_SEQUENCE as u64,
+        ),
+        (
+            "plan_rejection::VERSION",
+            msg::plan_rejection::VERSION as u64,
+        ),
+        (
+            "plan_rejection::BAD_FLAGS",
+            msg::plan_rejection::BAD_FLAGS as u64,
+        ),
+        (
+            "plan_rejection::STOP_IN_FORCE",
+            msg::plan_rejection::STOP_IN_FORCE as u64,
+        ),
+        (
+            "plan_rejection::SUPERSEDED",
+            msg::plan_rejection::SUPERSEDED as u64,
         ),
     ])
 }
@@ -578,6 +724,7 @@ fn python_layouts() -> BTreeMap<String, (Vec<PyField>, Option<String>)> {
                     e,
                     match n {
                         "MAX_PLANNED_FOOTSTEPS" => msg::MAX_PLANNED_FOOTSTEPS,
+                        "MAX_FOOTHOLDS" => msg::MAX_FOOTHOLDS,
                         n => n.parse().unwrap_or_else(|_| panic!("{path}: count {n:?}")),
                     },
                 ),
@@ -662,6 +809,8 @@ fn the_python_mirror_opens_every_topic_with_the_rust_capacities() {
         (Topic::Status, "STATUS_CAPACITY"),
         (Topic::Push, "PUSH_CAPACITY"),
         (Topic::Robot, "ROBOT_CAPACITY"),
+        (Topic::FootstepPlan, "PLAN_CAPACITY"),
+        (Topic::Goal, "GOAL_CAPACITY"),
     ] {
         let c = topic.capacity();
         let expected = format!(
