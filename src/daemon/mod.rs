@@ -10,6 +10,8 @@ pub mod cycle;
 pub mod fault_injection;
 pub mod guard;
 pub mod plan_input;
+#[cfg(test)]
+mod plan_tests;
 pub mod run;
 pub mod settings;
 pub mod signals;
