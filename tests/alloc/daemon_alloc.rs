@@ -1,7 +1,8 @@
 //! The daemon's tick allocates nothing of its own: the whole tick body (receive the newest
 //! command and state from iceoryx2, replan, interpolate, publish the reference, update the
 //! statistics, publish the status) and the state-driven loop's wait for the state, over
-//! thousands of ticks of a walk, on real iceoryx2 ports.
+//! thousands of ticks of a walk, on real iceoryx2 ports, with a footstep plan and a goal
+//! received and walked on the way.
 //! Counted with a global allocator that counts only on this thread while armed.
 //!
 //! iceoryx2 0.10 allocates one small `Rc` per loaned sample (the sample's shared state,
@@ -15,6 +16,7 @@ use crate::alloc_counter::armed;
 use walkgen::controller;
 use walkgen::daemon::{CoreSettings, DaemonCore, DaemonCycle, DaemonPorts, Feedback};
 use walkgen::fake_robot::TrackedReference;
+use walkgen::footstep_plan::{Foothold, FootstepPlan, PlanEnd, PlanFrame};
 use walkgen::ipc::{Ipc, IpcSettings, Waking, remove_domain};
 use walkgen::msg;
 use walkgen::qp::SolverKind;
@@ -42,6 +44,8 @@ fn a_daemon_tick_allocates_nothing() {
     let commands = peer.command_sender().unwrap();
     let states = peer.state_sender().unwrap();
     let references = peer.reference_receiver().unwrap();
+    let plans = peer.plan_sender().unwrap();
+    let goals = peer.goal_sender().unwrap();
 
     let (variables, rows) = walkgen::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
     let core = DaemonCore::new(
@@ -87,6 +91,15 @@ fn a_daemon_tick_allocates_nothing() {
             commands
                 .send(&msg::VelocityCommand::new(k + 1, now_ns, command_at(t_s)))
                 .unwrap();
+        }
+        // A footstep plan while walking, a goal while stopping.
+        if k == 1300 {
+            plans.send(&plan_message(cycle.core(), k, now_ns)).unwrap();
+        }
+        if k == 1900 {
+            let goal = walkgen::geometry::Pose2::new(0.3, 0.0, 0.0);
+            let g = msg::GoalPose::new(1, now_ns, goal, PlanFrame::Support);
+            goals.send(&g).unwrap();
         }
         let mut state_sent = false;
         if let Some(r) = references.latest().unwrap() {
@@ -146,6 +159,31 @@ fn a_daemon_tick_allocates_nothing() {
     assert!(last_x > 1.0, "walked {last_x} m");
     assert_eq!(counters.qp_failures, 0);
     assert!(cycle.counters().overruns >= 2);
+    assert_eq!(
+        (counters.plans.plans_accepted, counters.plans.goals_accepted),
+        (1, 1),
+        "{:?}",
+        cycle.core().plan_rejection()
+    );
+}
+
+/// A plan of six footholds from the next footstep that can still change, in the frame of its
+/// support foot, ending with [`PlanEnd::Continue`]: the strides of the 0.25 m/s walk it
+/// takes over (a plan that brakes harder than the robot can is no concern of this test).
+fn plan_message(core: &DaemonCore, tick: u64, now_ns: u64) -> msg::FootstepPlan {
+    let first = core.controller().next_free_step(tick).foot.unwrap();
+    let mut plan = FootstepPlan::new(PlanEnd::Continue);
+    for i in 0..6 {
+        let foot = if i % 2 == 0 { first } else { first.other() };
+        let y = if foot == first {
+            first.side_sign() * 0.22
+        } else {
+            0.0
+        };
+        let pose = walkgen::geometry::Pose2::new(0.2 * (i + 1) as f64, y, 0.0);
+        plan.push(Foothold { foot, pose }).unwrap();
+    }
+    msg::FootstepPlan::new(1, now_ns, &plan, PlanFrame::Support, None)
 }
 
 #[test]
@@ -176,7 +214,20 @@ fn the_pure_core_tick_allocates_nothing() {
             command: Some(msg::VelocityCommand::new(k + 1, stamp, command)),
             state,
         };
-        let (report, n) = armed(|| core.tick(k, stamp, &inputs, solver.as_mut()));
+        let plan = (k == 1300).then(|| plan_message(&core, k, stamp));
+        let goal = (k == 1900).then(|| {
+            let goal = walkgen::geometry::Pose2::new(0.3, 0.0, 0.0);
+            msg::GoalPose::new(1, stamp, goal, PlanFrame::Support)
+        });
+        let (report, n) = armed(|| {
+            if let Some(p) = &plan {
+                core.offer_plan(1, p, stamp);
+            }
+            if let Some(g) = &goal {
+                core.offer_goal(1, g, stamp);
+            }
+            core.tick(k, stamp, &inputs, solver.as_mut())
+        });
         assert!(report.qp_error.is_none());
         if k >= 10 {
             total += n;
@@ -186,6 +237,13 @@ fn the_pure_core_tick_allocates_nothing() {
     }
     assert_eq!(total, 0);
     assert!(core.counters().steps >= 10);
+    let plans = core.counters().plans;
+    assert_eq!(
+        (plans.plans_accepted, plans.goals_accepted),
+        (1, 1),
+        "{:?}",
+        core.plan_rejection()
+    );
 }
 
 #[test]
