@@ -440,8 +440,12 @@ fn sim(
         summary.push_response = Some(push_response::measure(&scenario, &robot));
     }
     summary.tracker = tracker;
-    let written =
-        write_run(out, &result.rows, &result.footsteps, &summary).map_err(|e| e.to_string())?;
+    let written = write_run(
+        out,
+        (&result.rows, &result.footsteps, &result.planned_footholds),
+        &summary,
+    )
+    .map_err(|e| e.to_string())?;
     #[cfg(feature = "plots")]
     let written = {
         let plots = write_plots(
@@ -449,6 +453,7 @@ fn sim(
             &PlotInput {
                 rows: &result.rows,
                 footsteps: &result.footsteps,
+                planned: &result.planned_footholds,
                 horizon_means: &result.horizon_means,
                 sole: robot.sole,
                 title: &scenario_path.display().to_string(),

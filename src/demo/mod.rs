@@ -321,8 +321,9 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
         &fake,
         config.daemon.feedback,
     );
-    let written = crate::sim::output::write_run(out, &recorder.rows, &recorder.footsteps, &summary)
-        .map_err(|e| e.to_string())?;
+    let written =
+        crate::sim::output::write_run(out, (&recorder.rows, &recorder.footsteps, &[]), &summary)
+            .map_err(|e| e.to_string())?;
     #[cfg(feature = "plots")]
     let written = {
         let plots = write_plots(
@@ -330,6 +331,7 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
             &PlotInput {
                 rows: &recorder.rows,
                 footsteps: &recorder.footsteps,
+                planned: &[],
                 horizon_means: &[],
                 sole: robot.sole,
                 title: &format!("{} (demo, real IPC)", scenario_path.display()),

@@ -64,6 +64,8 @@ impl DemoSummary {
         let result = SimResult {
             rows: recorder.rows.clone(),
             footsteps: recorder.footsteps.clone(),
+            planned_footholds: Vec::new(),
+            steering_rejections: Vec::new(),
             horizon_means: Vec::new(),
             qp_failures: Vec::new(),
             solve_us: recorder.solve_us.clone(),

@@ -18,6 +18,7 @@
 //!   the `plots` cargo feature (on by default).
 
 pub mod output;
+pub mod plan_check;
 pub mod plant;
 #[cfg(feature = "plots")]
 pub mod plot;

@@ -1,11 +1,11 @@
-//! Writes a run to disk: `trajectory.csv`, `footsteps.csv` and `summary.json`, with the
-//! columns documented in the README. Floats are written with Rust's shortest round-trip
+//! Writes a run to disk: `trajectory.csv`, `footsteps.csv`, `plans.csv` and `summary.json`,
+//! with the columns documented in `docs/formats.md`. Floats are written with Rust's shortest round-trip
 //! formatting, so equal runs give byte-identical files (except the measured `solve_us`).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::record::{FootstepRecord, TrajectoryRow};
+use super::record::{FootstepRecord, PlannedFootholdRecord, TrajectoryRow};
 use crate::robot::Foot;
 
 /// Header of `trajectory.csv`.
@@ -13,6 +13,9 @@ pub const TRAJECTORY_HEADER: &str = "t_s,com_x,com_y,com_z,com_vx,com_vy,com_ax,
 
 /// Header of `footsteps.csv`.
 pub const FOOTSTEPS_HEADER: &str = "index,foot,t_touchdown_s,x,y,yaw";
+
+/// Header of `plans.csv`.
+pub const PLANS_HEADER: &str = "t_taken_s,source,step,foot,x,y,yaw";
 
 /// A file could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -83,14 +86,43 @@ pub fn footsteps_csv(steps: &[FootstepRecord]) -> String {
     let mut s = String::from(FOOTSTEPS_HEADER);
     s.push('\n');
     for f in steps {
-        let foot = match f.foot {
-            Foot::Left => "LEFT",
-            Foot::Right => "RIGHT",
-        };
         let _ = writeln!(
             s,
             "{},{},{},{},{},{}",
-            f.index, foot, f.t_touchdown_s, f.x_m, f.y_m, f.yaw_rad
+            f.index,
+            foot_name(f.foot),
+            f.t_touchdown_s,
+            f.x_m,
+            f.y_m,
+            f.yaw_rad
+        );
+    }
+    s
+}
+
+/// The CSV spelling of a foot.
+fn foot_name(foot: Foot) -> &'static str {
+    match foot {
+        Foot::Left => "LEFT",
+        Foot::Right => "RIGHT",
+    }
+}
+
+/// The text of `plans.csv`.
+pub fn plans_csv(planned: &[PlannedFootholdRecord]) -> String {
+    let mut s = String::from(PLANS_HEADER);
+    s.push('\n');
+    for p in planned {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{}",
+            p.t_taken_s,
+            p.source,
+            p.step,
+            foot_name(p.foot),
+            p.x_m,
+            p.y_m,
+            p.yaw_rad
         );
     }
     s
@@ -99,8 +131,11 @@ pub fn footsteps_csv(steps: &[FootstepRecord]) -> String {
 /// Writes the CSV files and the summary into `dir` (created if needed).
 pub fn write_run(
     dir: &Path,
-    rows: &[TrajectoryRow],
-    steps: &[FootstepRecord],
+    (rows, steps, planned): (
+        &[TrajectoryRow],
+        &[FootstepRecord],
+        &[PlannedFootholdRecord],
+    ),
     summary: &impl serde::Serialize,
 ) -> Result<Vec<PathBuf>, OutputError> {
     std::fs::create_dir_all(dir).map_err(|source| OutputError {
@@ -112,6 +147,7 @@ pub fn write_run(
     Ok(vec![
         write(dir.join("trajectory.csv"), &trajectory_csv(rows))?,
         write(dir.join("footsteps.csv"), &footsteps_csv(steps))?,
+        write(dir.join("plans.csv"), &plans_csv(planned))?,
         write(dir.join("summary.json"), &(json + "\n"))?,
     ])
 }

@@ -135,6 +135,45 @@ pub struct FootstepRecord {
     pub yaw_rad: f64,
 }
 
+/// A foothold of a footstep plan the controller took (a `[[plan]]` entry or the plan of a
+/// `[[goal]]`), world frame: a row of `plans.csv`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannedFootholdRecord {
+    /// When the plan was taken, seconds.
+    pub t_taken_s: f64,
+    /// What it came from: `plan[i]` or `goal[i]` of the scenario.
+    pub source: PlanSource,
+    /// The number of the footstep it is (footsteps count from 1 as they land; the initial
+    /// feet are placements 0 and 1 of `footsteps.csv`, so footstep `n` is placement `n + 1`).
+    pub step: u64,
+    /// Which foot.
+    pub foot: Foot,
+    /// Ankle ground projection x, metres.
+    pub x_m: f64,
+    /// Ankle ground projection y, metres.
+    pub y_m: f64,
+    /// Yaw, radians.
+    pub yaw_rad: f64,
+}
+
+/// The scenario entry a plan came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlanSource {
+    /// `plan[i]`.
+    Plan(usize),
+    /// `goal[i]`.
+    Goal(usize),
+}
+
+impl std::fmt::Display for PlanSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Plan(i) => write!(f, "plan[{i}]"),
+            Self::Goal(i) => write!(f, "goal[{i}]"),
+        }
+    }
+}
+
 /// The mean CoM velocity over the horizon of one replan, world frame, as in Fig. 2.5.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HorizonMean {

@@ -23,8 +23,10 @@ use crate::robot::{CostWeights, Foot, Robot};
 use crate::support::SupportPolygon;
 
 use super::plant::LipmPlant;
-use super::record::{FootstepRecord, HorizonMean, SupportLabel, TrajectoryRow};
-use super::scenario::Scenario;
+use super::record::{
+    FootstepRecord, HorizonMean, PlanSource, PlannedFootholdRecord, SupportLabel, TrajectoryRow,
+};
+use super::scenario::{Scenario, Steering};
 
 /// Everything a run produced.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,6 +35,10 @@ pub struct SimResult {
     pub rows: Vec<TrajectoryRow>,
     /// Foot placements, the two initial feet first.
     pub footsteps: Vec<FootstepRecord>,
+    /// The footholds of every footstep plan taken (a goal's too, each part of it).
+    pub planned_footholds: Vec<PlannedFootholdRecord>,
+    /// Plans and goals refused, with the time and the reason (naming the entry).
+    pub steering_rejections: Vec<(f64, String)>,
     /// Mean velocity over the horizon of each replan.
     pub horizon_means: Vec<HorizonMean>,
     /// Replans whose QP failed, with the time and the reason.
@@ -65,6 +71,8 @@ impl SimResult {
                 footstep(0, Foot::Left, 0.0, left),
                 footstep(1, Foot::Right, 0.0, right),
             ],
+            planned_footholds: Vec::new(),
+            steering_rejections: Vec::new(),
             horizon_means: Vec::new(),
             qp_failures: Vec::new(),
             solve_us: Vec::new(),
@@ -130,6 +138,7 @@ pub fn run(
     let mut result = SimResult::starting(total_ticks, [&left0, &right0], weights);
     let mut geometry = SupportGeometry::new(robot);
     let omega = (crate::model::GRAVITY_M_S2 / h).sqrt();
+    let mut recorded_first = None;
     for tick in 0..=total_ticks {
         let t_s = tick as f64 * dt;
         plant.push(scenario.pushes_at(tick, dt));
@@ -140,6 +149,10 @@ pub fn run(
             result
                 .footsteps
                 .push(footstep(index, td.foot, t_s, &td.pose));
+        }
+        for entry in scenario.steering_at(tick, dt) {
+            steer(&mut ctrl, tick, t_s, entry, &mut result);
+            recorded_first = ctrl.footstep_plan().map(|(_, first)| first);
         }
         let command = scenario.command_at(t_s);
         let mut solve_us = None;
@@ -162,6 +175,7 @@ pub fn run(
                 }
                 Err(e) => result.qp_failures.push((t_s, e.to_string())),
             }
+            record_goal_part(&ctrl, t_s, &mut recorded_first, &mut result);
         }
         let reference = ctrl.reference(tick);
         let state = plant.state();
@@ -204,6 +218,95 @@ pub fn run(
         }
     }
     result
+}
+
+/// Applies a scenario's steering entry to the controller at `tick`: a command entry drops a
+/// plan or goal in force; a plan or goal is taken, its footholds recorded, or its refusal.
+fn steer(
+    ctrl: &mut WalkingController,
+    tick: u64,
+    t_s: f64,
+    entry: Steering,
+    result: &mut SimResult,
+) {
+    let (source, taken) = match entry {
+        Steering::Command => {
+            ctrl.clear_footstep_plan();
+            return;
+        }
+        Steering::Plan(i, spec) => (
+            PlanSource::Plan(i),
+            spec.to_plan(&format!("plan[{i}]"))
+                .and_then(|(plan, frame, first)| {
+                    ctrl.set_footstep_plan(tick, &plan, frame, first)
+                        .map_err(|e| (format!("plan[{i}]"), e.to_string()))
+                }),
+        ),
+        Steering::Goal(i, spec) => (
+            PlanSource::Goal(i),
+            spec.to_goal(&format!("goal[{i}]"))
+                .and_then(|(goal, frame)| {
+                    ctrl.set_goal(tick, goal, frame)
+                        .map_err(|e| (format!("goal[{i}]"), e.to_string()))
+                }),
+        ),
+    };
+    match taken {
+        Ok(()) => record_plan(ctrl, t_s, source, result),
+        Err((key, why)) => result
+            .steering_rejections
+            .push((t_s, format!("{key}: {why}"))),
+    }
+}
+
+/// After a replan: when the controller planned the next part of the way to a far goal,
+/// records it under the goal's source. `recorded_first` is the first footstep of the plan
+/// recorded last.
+fn record_goal_part(
+    ctrl: &WalkingController,
+    t_s: f64,
+    recorded_first: &mut Option<u64>,
+    result: &mut SimResult,
+) {
+    let (Some((_, first)), Some(last)) = (ctrl.footstep_plan(), result.planned_footholds.last())
+    else {
+        return;
+    };
+    if ctrl.goal().is_some()
+        && matches!(last.source, PlanSource::Goal(_))
+        && *recorded_first != Some(first)
+    {
+        record_plan(ctrl, t_s, last.source, result);
+        *recorded_first = Some(first);
+    }
+}
+
+/// Records the footholds of the plan in force, taken at `t_s` from `source`.
+pub(super) fn record_plan(
+    ctrl: &WalkingController,
+    t_s: f64,
+    source: PlanSource,
+    result: &mut SimResult,
+) {
+    let Some((plan, first_step)) = ctrl.footstep_plan() else {
+        return;
+    };
+    result
+        .planned_footholds
+        .extend(
+            plan.footholds()
+                .iter()
+                .enumerate()
+                .map(|(i, f)| PlannedFootholdRecord {
+                    t_taken_s: t_s,
+                    source,
+                    step: first_step + i as u64,
+                    foot: f.foot,
+                    x_m: f.pose.position_m.x,
+                    y_m: f.pose.position_m.y,
+                    yaw_rad: f.pose.yaw_rad,
+                }),
+        );
 }
 
 /// The constraint polygon of an MPC sample (2.5.1) in `support` (the shrunk soles): the sole

@@ -18,6 +18,14 @@
 //! t_s = 2.4
 //! dvx = 0.0
 //! dvy = 0.15
+//! [[plan]]                        # a footstep plan taken at t_s (format: `crate::plan_spec`)
+//! t_s = 6.0
+//! footholds = [ { foot = "left", x = 1.2, y = 0.105 }, { foot = "right", x = 1.4, y = -0.1 } ]
+//! [[goal]]                        # a stance to walk to and stand on, taken at t_s
+//! t_s = 9.0
+//! x = 2.0
+//! y = 0.5
+//! yaw = 0.5
 //! feedback = "measured"           # optional, tracker plant only: the daemon's `feedback`,
 //!                                 # "measured" (default) or "model"
 //! tracker_cop_lag_s = 0.05        # optional, tracker plant only: the daemon's CoP lead
@@ -34,7 +42,13 @@
 //! (In a file the top-level keys come before the first table.)
 //!
 //! A relative `robot` path is looked up from the working directory first, then from the
-//! scenario file's directory and its parent. Commands must come in time order.
+//! scenario file's directory and its parent. Commands must come in time order, and so must
+//! plans and goals.
+//!
+//! Steering: a `[[command]]`, `[[plan]]` or `[[goal]]` entry replaces the one in force at its
+//! time (the command's as sent with `COMMAND_OVERRIDE_PLAN`); at the same tick they apply in
+//! that order. While a plan or goal is in force the velocity command is zero (a plan that
+//! ends with `continue` then stops after its footholds unless a later command entry comes).
 
 use std::path::{Path, PathBuf};
 
@@ -44,6 +58,7 @@ use crate::controller::TrunkVelocity;
 use crate::daemon::Feedback;
 use crate::fake_robot::FakeRobotSettings;
 use crate::geometry::Vec2;
+use crate::plan_spec::{GoalSpec, PlanSpec, check_entry_time};
 use crate::qp::{QpSolver, SolverKind};
 use crate::robot::{CostWeights, Robot};
 
@@ -178,6 +193,12 @@ pub struct Scenario {
     /// Pushes.
     #[serde(default)]
     pub push: Vec<PushEntry>,
+    /// Footstep plans, in time order.
+    #[serde(default)]
+    pub plan: Vec<PlanSpec>,
+    /// Goal poses, in time order.
+    #[serde(default)]
+    pub goal: Vec<GoalSpec>,
     /// The daemon's state feedback, with the tracker plant.
     #[serde(default)]
     pub feedback: Feedback,
@@ -301,6 +322,8 @@ impl Scenario {
         }
         self.plant_settings()
             .map_err(|(key, reason)| invalid(key, reason))?;
+        self.validate_steering()
+            .map_err(|(key, reason)| invalid(key, reason))?;
         for (i, p) in self.push.iter().enumerate() {
             check_time(p.t_s, self.duration_s, 0.0)
                 .map_err(|r| invalid(format!("push[{i}].t_s"), r))?;
@@ -330,18 +353,60 @@ impl Scenario {
         Ok(settings)
     }
 
-    /// The command in force at `t_s` (zero before the first entry).
+    /// Plans and goals: their form, and their times in order.
+    fn validate_steering(&self) -> Result<(), (String, String)> {
+        let mut previous_t = 0.0;
+        for (i, p) in self.plan.iter().enumerate() {
+            let key = format!("plan[{i}]");
+            check_entry_time(&key, p.t_s, self.duration_s)?;
+            in_order(&key, p.t_s, previous_t)?;
+            previous_t = p.t_s;
+            p.to_plan(&key)?;
+        }
+        previous_t = 0.0;
+        for (i, g) in self.goal.iter().enumerate() {
+            let key = format!("goal[{i}]");
+            check_entry_time(&key, g.t_s, self.duration_s)?;
+            in_order(&key, g.t_s, previous_t)?;
+            previous_t = g.t_s;
+            g.to_goal(&key)?;
+        }
+        Ok(())
+    }
+
+    /// The command in force at `t_s`: the last command entry, zero before the first or when a
+    /// plan or goal entry came after it.
     pub fn command_at(&self, t_s: f64) -> TrunkVelocity {
-        self.command
+        let due = |t: f64| t <= t_s + 1e-9;
+        let Some(c) = self.command.iter().rev().find(|c| due(c.t_s)) else {
+            return TrunkVelocity::default();
+        };
+        let steered_since = self.plan.iter().any(|p| due(p.t_s) && p.t_s > c.t_s)
+            || self.goal.iter().any(|g| due(g.t_s) && g.t_s > c.t_s);
+        if steered_since {
+            return TrunkVelocity::default();
+        }
+        TrunkVelocity {
+            vx_m_s: c.vx,
+            vy_m_s: c.vy,
+            wz_rad_s: c.wz,
+        }
+    }
+
+    /// The steering entries taken at control tick `tick` of period `tick_s` (each at the tick
+    /// nearest its time), in the order they apply: commands, plans, goals.
+    pub fn steering_at(&self, tick: u64, tick_s: f64) -> impl Iterator<Item = Steering<'_>> {
+        let at = move |t_s: f64| (t_s / tick_s).round() as u64 == tick;
+        let commands = self
+            .command
             .iter()
-            .rev()
-            .find(|c| c.t_s <= t_s + 1e-9)
-            .map(|c| TrunkVelocity {
-                vx_m_s: c.vx,
-                vy_m_s: c.vy,
-                wz_rad_s: c.wz,
-            })
-            .unwrap_or_default()
+            .filter(move |c| at(c.t_s))
+            .map(|_| Steering::Command);
+        let plans = self.plan.iter().enumerate().filter(move |(_, p)| at(p.t_s));
+        let goals = self.goal.iter().enumerate().filter(move |(_, g)| at(g.t_s));
+        commands
+            .chain(plans.map(|(i, p)| Steering::Plan(i, p)))
+            .chain(goals.map(|(i, g)| Steering::Goal(i, g)))
     }
 
     /// The pushes applied at control tick `tick` of period `tick_s` (a push at `t_s` acts at
@@ -389,6 +454,27 @@ fn overlay(base: &mut toml::Table, top: &toml::Table) {
             }
         }
     }
+}
+
+/// What a scenario steers with at a tick ([`Scenario::steering_at`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Steering<'a> {
+    /// A command entry: it replaces a plan or goal in force.
+    Command,
+    /// Plan entry `i`.
+    Plan(usize, &'a PlanSpec),
+    /// Goal entry `i`.
+    Goal(usize, &'a GoalSpec),
+}
+
+fn in_order(key: &str, t_s: f64, not_before_s: f64) -> Result<(), (String, String)> {
+    if t_s < not_before_s {
+        return Err((
+            format!("{key}.t_s"),
+            format!("entries must be in time order: {t_s} s comes after {not_before_s} s"),
+        ));
+    }
+    Ok(())
 }
 
 fn check_time(t_s: f64, duration_s: f64, not_before_s: f64) -> Result<(), String> {

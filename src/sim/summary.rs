@@ -67,6 +67,10 @@ pub struct Summary {
     pub replans: usize,
     /// Replans handed to the fallback solver (Clarabel) because the primary failed.
     pub fallbacks: usize,
+    /// Footstep plans and goals: how closely their footholds landed, and those refused
+    /// (present when the scenario has plans or goals).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plans: Option<super::plan_check::PlanRealization>,
     /// Replanning every tick or every sample, and the response to each push in both modes
     /// (present when the scenario has pushes).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -123,6 +127,15 @@ impl Summary {
             solve_us: PercentilesUs::of(&r.solve_us),
             replans: r.solve_us.len(),
             fallbacks: r.fallbacks,
+            plans: (!r.planned_footholds.is_empty() || !r.steering_rejections.is_empty()).then(
+                || {
+                    super::plan_check::plan_realization(
+                        &r.planned_footholds,
+                        &r.footsteps,
+                        &r.steering_rejections,
+                    )
+                },
+            ),
             push_response: None,
             tracker: None,
             robot: RobotFigures {

@@ -189,6 +189,7 @@ fn synthetic_walk_writes_six_readable_files() {
     let input = PlotInput {
         rows: &rows,
         footsteps: &steps,
+        planned: &[],
         horizon_means: &means,
         sole: sole(),
         title: "synthetic walk",
@@ -240,6 +241,7 @@ fn a_series_without_data_has_no_legend_entry() {
         let input = PlotInput {
             rows: &rows,
             footsteps: &steps,
+            planned: &[],
             horizon_means: means,
             sole: sole(),
             title: "synthetic walk",
@@ -263,6 +265,7 @@ fn empty_input_is_an_error_naming_the_figure_and_writes_nothing() {
     let input = PlotInput {
         rows: &[],
         footsteps: &[],
+        planned: &[],
         horizon_means: &[],
         sole: sole(),
         title: "empty",
@@ -278,6 +281,7 @@ fn empty_input_is_an_error_naming_the_figure_and_writes_nothing() {
     let steps = footsteps();
     let input = PlotInput {
         footsteps: &steps,
+        planned: &[],
         ..input
     };
     let err = write_plots(&dir, &input).expect_err("no rows");
@@ -298,6 +302,7 @@ fn all_nan_rows_are_an_error_not_a_panic() {
     let input = PlotInput {
         rows: &rows,
         footsteps: &steps,
+        planned: &[],
         horizon_means: &[],
         sole: sole(),
         title: "",
@@ -316,6 +321,7 @@ fn a_single_row_without_footsteps_still_plots() {
     let input = PlotInput {
         rows: &rows[..1],
         footsteps: &[],
+        planned: &[],
         horizon_means: &[],
         sole: sole(),
         title: "one row",

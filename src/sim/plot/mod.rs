@@ -36,7 +36,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::robot::SoleGeometry;
-use crate::sim::record::{FootstepRecord, HorizonMean, TrajectoryRow};
+use crate::sim::record::{FootstepRecord, HorizonMean, PlannedFootholdRecord, TrajectoryRow};
 
 use chart::DrawResult;
 use cop::CopFigure;
@@ -79,6 +79,8 @@ pub struct PlotInput<'a> {
     pub rows: &'a [TrajectoryRow],
     /// The foot placements, the two initial feet included.
     pub footsteps: &'a [FootstepRecord],
+    /// The footholds of the footstep plans taken.
+    pub planned: &'a [PlannedFootholdRecord],
     /// The mean CoM velocity over the horizon of every replan, in time order.
     pub horizon_means: &'a [HorizonMean],
     /// Sole rectangle, to draw the footprints and the support polygons.

@@ -1,6 +1,7 @@
 //! `top_view`, Fig. 2.2 (left) of Herdt's thesis: the walk seen from above at equal axis scale,
 //! with the footprints (the sole at every foot placement, the two initial feet included), the
-//! ankle paths, the CoP path and the CoM path. The figure's height follows the aspect of the
+//! footholds of the footstep plans taken (dashed, blue), the ankle paths, the CoP path and the
+//! CoM path. The figure's height follows the aspect of the
 //! walk, within bounds.
 
 use plotters::coord::Shift;
@@ -14,18 +15,20 @@ use super::data::{
 };
 use super::style::{
     ANKLE_GREY, CAPTION_FONT_SIZE, CAPTION_HEIGHT_ESTIMATE, COM_RED, FIGURE_SIZE, FONT,
-    FOOTPRINT_GREY, MARGIN, TOP_VIEW_HEIGHT, X_LABEL_AREA, Y_LABEL_AREA,
+    FOOTPRINT_GREY, MARGIN, REFERENCE_BLUE, TOP_VIEW_HEIGHT, X_LABEL_AREA, Y_LABEL_AREA,
 };
 use super::{Figure, PlotError, PlotInput};
 use crate::geometry::Pose2;
+use crate::robot::Foot;
 use crate::robot::SoleGeometry;
-use crate::sim::record::FootstepRecord;
 
 /// The prepared top view.
 pub(super) struct TopView {
     caption: String,
     /// Closed outlines of the footprints.
     footprints: Lines,
+    /// Closed outlines of the planned footholds.
+    planned: Lines,
     left_ankle: Lines,
     right_ankle: Lines,
     cop: Lines,
@@ -42,13 +45,18 @@ impl TopView {
         let footprints: Lines = input
             .footsteps
             .iter()
-            .flat_map(|f| footprint_outline(&input.sole, f))
+            .flat_map(|f| footprint_outline(&input.sole, f.foot, (f.x_m, f.y_m, f.yaw_rad)))
+            .collect();
+        let planned: Lines = input
+            .planned
+            .iter()
+            .flat_map(|f| footprint_outline(&input.sole, f.foot, (f.x_m, f.y_m, f.yaw_rad)))
             .collect();
         let left_ankle = finite_lines(rows.iter().map(|r| (r.left.x_m, r.left.y_m)));
         let right_ankle = finite_lines(rows.iter().map(|r| (r.right.x_m, r.right.y_m)));
         let cop = finite_lines(rows.iter().map(|r| (r.cop_m[0], r.cop_m[1])));
         let com = finite_lines(rows.iter().map(|r| (r.com_m[0], r.com_m[1])));
-        let spans: Vec<_> = [&footprints, &left_ankle, &right_ankle, &cop, &com]
+        let spans: Vec<_> = [&footprints, &planned, &left_ankle, &right_ankle, &cop, &com]
             .into_iter()
             .map(|l| lines_span(l))
             .collect();
@@ -60,6 +68,7 @@ impl TopView {
         Ok(TopView {
             caption: caption(input.title, "top view"),
             footprints,
+            planned,
             left_ankle,
             right_ankle,
             cop,
@@ -70,13 +79,18 @@ impl TopView {
     }
 }
 
-/// The closed outline of the sole at a foot placement; `None` when the pose is not finite.
-fn footprint_outline(sole: &SoleGeometry, step: &FootstepRecord) -> Option<Vec<Point>> {
-    if !(step.x_m.is_finite() && step.y_m.is_finite() && step.yaw_rad.is_finite()) {
+/// The closed outline of the sole of `foot` at `(x, y, yaw)`; `None` when the pose is not
+/// finite.
+fn footprint_outline(
+    sole: &SoleGeometry,
+    foot: Foot,
+    (x_m, y_m, yaw_rad): (f64, f64, f64),
+) -> Option<Vec<Point>> {
+    if !(x_m.is_finite() && y_m.is_finite() && yaw_rad.is_finite()) {
         return None;
     }
-    let pose = Pose2::new(step.x_m, step.y_m, step.yaw_rad);
-    let polygon = sole_in_world(sole, step.foot, &pose);
+    let pose = Pose2::new(x_m, y_m, yaw_rad);
+    let polygon = sole_in_world(sole, foot, &pose);
     let vertices = polygon.vertices();
     let mut outline: Vec<Point> = vertices.iter().map(|v| (v.x, v.y)).collect();
     outline.extend(vertices.first().map(|v| (v.x, v.y)));
@@ -129,6 +143,12 @@ impl Figure for TopView {
             FOOTPRINT_GREY.stroke_width(1),
             "footprints",
         )?;
+        draw_dashed(
+            &mut chart,
+            &self.planned,
+            REFERENCE_BLUE.stroke_width(1),
+            "planned footholds",
+        )?;
         let ankle = ANKLE_GREY.stroke_width(1);
         draw_dashed(&mut chart, &self.left_ankle, ankle, "ankle paths")?;
         draw_dashed(&mut chart, &self.right_ankle, ankle, "")?;
@@ -136,6 +156,7 @@ impl Figure for TopView {
         draw_solid(&mut chart, &self.com, COM_RED.stroke_width(2), "CoM")?;
         let all = [
             &self.footprints,
+            &self.planned,
             &self.left_ankle,
             &self.right_ankle,
             &self.cop,
