@@ -102,6 +102,8 @@ fn closed_loop_compensated(
             })
             .into_iter()
             .collect(),
+        plan: Vec::new(),
+        goal: Vec::new(),
         feedback,
         tracker_cop_lag_s: Some(tracker_cop_lag_s),
         state_velocity_filter: Some(0.0),
