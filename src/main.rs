@@ -14,6 +14,8 @@ use clap::{Parser, Subcommand};
 use walkgen::config::WalkgenConfig;
 use walkgen::controller::TrunkVelocity;
 use walkgen::daemon::{DaemonExit, Feedback};
+use walkgen::footstep_plan::PlanFrame;
+use walkgen::geometry::Pose2;
 use walkgen::ipc::Ipc;
 use walkgen::teleop::keys::KeyStep;
 
@@ -145,7 +147,9 @@ enum Command {
         report: Option<PathBuf>,
     },
     /// Publishes velocity commands on `cmd_vel`: from the keyboard (default), a fixed
-    /// `--vx/--vy/--wz`, or a scenario replayed on the wall clock (its pushes go to `push`).
+    /// `--vx/--vy/--wz`, or a scenario replayed on the wall clock (its pushes go to `push`,
+    /// its plans and goals to `footstep_plan` and `goal`); or sends a plan file (`--plan`) or
+    /// a goal (`--goal`) and waits until the daemon stands with nothing in force.
     Teleop {
         #[command(flatten)]
         common: Common,
@@ -158,12 +162,25 @@ enum Command {
         /// Yaw rate, rad/s (fixed command).
         #[arg(long, allow_negative_numbers = true)]
         wz: Option<f64>,
-        /// How long to publish a fixed command, s (default: until SIGINT/SIGTERM).
+        /// How long to publish a fixed command, or to wait for a plan or goal to be walked, s
+        /// (default: until SIGINT/SIGTERM, or until the daemon stands).
         #[arg(long)]
         duration_s: Option<f64>,
-        /// Replays this scenario file (commands and pushes) from now.
+        /// Replays this scenario file (commands, pushes, plans and goals) from now.
         #[arg(long, conflicts_with_all = ["vx", "vy", "wz"])]
         scenario: Option<PathBuf>,
+        /// Sends the `[[plan]]` entries of this TOML file, each at its `t_s` after the start,
+        /// then prints the daemon's progress until it stands with no plan in force.
+        #[arg(long, value_name = "FILE", conflicts_with_all = ["vx", "vy", "wz", "scenario", "goal"])]
+        plan: Option<PathBuf>,
+        /// Sends one goal stance (midpoint between the feet and their yaw; m, m, rad), world
+        /// frame unless --relative, then waits as --plan does.
+        #[arg(long, num_args = 3, value_names = ["X", "Y", "YAW"], allow_negative_numbers = true,
+              conflicts_with_all = ["vx", "vy", "wz", "scenario"])]
+        goal: Option<Vec<f64>>,
+        /// The --goal is relative to the stance between the feet when the daemon takes it.
+        #[arg(long, requires = "goal")]
+        relative: bool,
     },
     /// Runs the daemon, the fake robot and a scripted teleop as separate processes on an
     /// isolated iceoryx2 domain, records what the tracker side received, and writes the same
@@ -240,18 +257,56 @@ fn daemon(
     }
 }
 
-fn teleop(
-    common: &Common,
+/// What `walkgen teleop` sends.
+struct TeleopArgs<'a> {
     fixed: [Option<f64>; 3],
     duration_s: Option<f64>,
-    scenario: Option<&Path>,
-) -> Result<(), String> {
+    scenario: Option<&'a Path>,
+    plan: Option<&'a Path>,
+    goal: Option<(Pose2, PlanFrame)>,
+}
+
+fn teleop(common: &Common, args: TeleopArgs) -> Result<(), String> {
+    let TeleopArgs {
+        fixed,
+        duration_s,
+        scenario,
+        plan,
+        goal,
+    } = args;
     let config = common.load()?;
+    // Read the files before joining, so that a bad one fails without touching iceoryx2.
+    let plans = plan
+        .map(walkgen::teleop::plans::PlanFile::load)
+        .transpose()
+        .map_err(|e| e.to_string())?;
+    if let Some((g, _)) = goal
+        && ![g.position_m.x, g.position_m.y, g.yaw_rad]
+            .iter()
+            .all(|v| v.is_finite())
+    {
+        return Err("--goal X Y YAW must be finite numbers".into());
+    }
     walkgen::daemon::signals::install().map_err(|e| e.to_string())?;
     let ipc = Ipc::join(&config.ipc, "walkgen-teleop").map_err(|e| e.to_string())?;
     if let Some(path) = scenario {
         let s = Scenario::load(path).map_err(|e| e.to_string())?;
-        return walkgen::teleop::run_scenario(&ipc, &s).map_err(|e| e.to_string());
+        return walkgen::teleop::run_scenario(&ipc, &s);
+    }
+    let duration = match duration_s {
+        Some(d) if d.is_finite() && d > 0.0 => Some(Duration::from_secs_f64(d)),
+        Some(d) => {
+            return Err(format!(
+                "--duration-s must be a positive number of seconds, got {d}"
+            ));
+        }
+        None => None,
+    };
+    if let Some(plans) = plans {
+        return walkgen::teleop::plans::run_plans(&ipc, &plans, duration);
+    }
+    if let Some((g, frame)) = goal {
+        return walkgen::teleop::plans::run_goal(&ipc, g, frame, duration);
     }
     if fixed.iter().any(Option::is_some) {
         let command = TrunkVelocity {
@@ -265,15 +320,6 @@ fn teleop(
         {
             return Err("--vx, --vy and --wz must be finite numbers".into());
         }
-        let duration = match duration_s {
-            Some(d) if d.is_finite() && d > 0.0 => Some(Duration::from_secs_f64(d)),
-            Some(d) => {
-                return Err(format!(
-                    "--duration-s must be a positive number of seconds, got {d}"
-                ));
-            }
-            None => None,
-        };
         return walkgen::teleop::run_fixed(&ipc, command, duration).map_err(|e| e.to_string());
     }
     walkgen::teleop::run_keyboard(&ipc, &KeyStep::default())
@@ -299,7 +345,26 @@ fn main() -> ExitCode {
             wz,
             duration_s,
             scenario,
-        } => teleop(&common, [vx, vy, wz], duration_s, scenario.as_deref()),
+            plan,
+            goal,
+            relative,
+        } => teleop(
+            &common,
+            TeleopArgs {
+                fixed: [vx, vy, wz],
+                duration_s,
+                scenario: scenario.as_deref(),
+                plan: plan.as_deref(),
+                goal: goal.map(|g| {
+                    let frame = if relative {
+                        PlanFrame::Support
+                    } else {
+                        PlanFrame::World
+                    };
+                    (Pose2::new(g[0], g[1], g[2]), frame)
+                }),
+            },
+        ),
         Command::Demo {
             config,
             scenario,

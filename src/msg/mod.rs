@@ -675,4 +675,34 @@ pub mod plan_rejection {
     /// A newer plan or goal, or a command with [`super::COMMAND_OVERRIDE_PLAN`], arrived
     /// before the tick that would have taken it.
     pub const SUPERSEDED: u32 = 22;
+
+    /// The name of a refusal code (`"unknown"` for any other value), for logs and live lines.
+    pub fn name(code: u32) -> &'static str {
+        match code {
+            NONE => "NONE",
+            EMPTY => "EMPTY",
+            TOO_MANY => "TOO_MANY",
+            NON_FINITE => "NON_FINITE",
+            WRONG_FIRST_FOOT => "WRONG_FIRST_FOOT",
+            NOT_ALTERNATING => "NOT_ALTERNATING",
+            CROSSING_FEET => "CROSSING_FEET",
+            OUTSIDE_STEP_POLYGON => "OUTSIDE_STEP_POLYGON",
+            FEET_ANGLE => "FEET_ANGLE",
+            IN_THE_PAST => "IN_THE_PAST",
+            AHEAD => "AHEAD",
+            BAD_FOOT => "BAD_FOOT",
+            BAD_FRAME => "BAD_FRAME",
+            BAD_END => "BAD_END",
+            HEIGHT_UNSUPPORTED => "HEIGHT_UNSUPPORTED",
+            DURATION_UNSUPPORTED => "DURATION_UNSUPPORTED",
+            GOAL_UNREACHABLE => "GOAL_UNREACHABLE",
+            STALE => "STALE",
+            OUT_OF_SEQUENCE => "OUT_OF_SEQUENCE",
+            VERSION => "VERSION",
+            BAD_FLAGS => "BAD_FLAGS",
+            STOP_IN_FORCE => "STOP_IN_FORCE",
+            SUPERSEDED => "SUPERSEDED",
+            _ => "unknown",
+        }
+    }
 }

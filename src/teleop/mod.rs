@@ -1,9 +1,14 @@
 //! `walkgen teleop`: publishes velocity commands on `cmd_vel`, from the keyboard, from a fixed
 //! `--vx --vy --wz`, or by replaying a scenario file on the wall clock (its pushes go to the
-//! `push` topic for `walkgen fake-robot`). Commands are re-published at [`PUBLISH_PERIOD`] so
-//! that a daemon started later, or one watching for a silent publisher, always has a fresh one.
+//! `push` topic for `walkgen fake-robot`, its footstep plans and goals to `footstep_plan` and
+//! `goal`); [`plans`] sends a plan file or one goal and watches the daemon walk it. Commands
+//! are re-published at [`PUBLISH_PERIOD`] so that a daemon started later, or one watching for
+//! a silent publisher, always has a fresh one. A command the operator (a key) or the scenario
+//! (a command entry) has just changed carries [`msg::COMMAND_OVERRIDE_PLAN`]: it cancels a
+//! plan or goal in force; the re-published ones do not.
 
 pub mod keys;
+pub mod plans;
 pub mod terminal;
 
 use std::io::Write;
@@ -42,8 +47,14 @@ impl CommandPublisher {
 
     /// Publishes `command` now.
     pub fn publish(&mut self, command: TrunkVelocity) -> Result<(), IpcError> {
+        self.publish_flagged(command, 0)
+    }
+
+    /// Publishes `command` now with `flags` (`COMMAND_*` bits).
+    pub fn publish_flagged(&mut self, command: TrunkVelocity, flags: u32) -> Result<(), IpcError> {
         self.seq += 1;
-        let m = msg::VelocityCommand::new(self.seq, monotonic_now_ns(), command);
+        let mut m = msg::VelocityCommand::new(self.seq, monotonic_now_ns(), command);
+        m.flags = flags;
         self.sender.send(&m).map(|_| ())
     }
 
@@ -77,36 +88,71 @@ pub fn run_fixed(
     publisher.finish()
 }
 
-/// Replays `scenario` from now: the command in force at each moment, and each push once at
-/// its time. Ends after the scenario's duration (or on a signal) with a zero command.
-pub fn run_scenario(ipc: &Ipc, scenario: &Scenario) -> Result<(), IpcError> {
-    let mut publisher = CommandPublisher::new(ipc)?;
-    let pushes = ipc.push_sender()?;
+/// Replays `scenario` from now: the command in force at each moment (with
+/// [`msg::COMMAND_OVERRIDE_PLAN`] when a command entry has just taken effect, as a command
+/// entry replaces a plan in `walkgen sim`), each push, plan and goal once at its time. Ends
+/// after the scenario's duration (or on a signal) with a zero command.
+pub fn run_scenario(ipc: &Ipc, scenario: &Scenario) -> Result<(), String> {
+    let e = |e: IpcError| e.to_string();
+    let mut publisher = CommandPublisher::new(ipc).map_err(e)?;
+    let mut planner = plans::PlanPublisher::new(ipc).map_err(e)?;
+    let pushes = ipc.push_sender().map_err(e)?;
     let mut next_push = 0;
+    let (mut next_plan, mut next_goal) = (0, 0);
+    let mut entries_in_force = 0;
     let start = Instant::now();
     loop {
         let t_s = start.elapsed().as_secs_f64();
         if signals::stop_requested() || t_s > scenario.duration_s {
             break;
         }
-        publisher.publish(scenario.command_at(t_s))?;
+        let entries = scenario.command.iter().filter(|c| c.t_s <= t_s).count();
+        let flags = if entries > entries_in_force {
+            msg::COMMAND_OVERRIDE_PLAN
+        } else {
+            0
+        };
+        entries_in_force = entries;
+        publisher
+            .publish_flagged(scenario.command_at(t_s), flags)
+            .map_err(e)?;
+        while let Some(p) = scenario.plan.get(next_plan)
+            && p.t_s <= t_s
+        {
+            let key = format!("plan[{next_plan}]");
+            let (plan, frame, first) = p.to_plan(&key).map_err(|(k, why)| format!("{k}: {why}"))?;
+            planner
+                .send_plan(&msg::FootstepPlan::new(0, 0, &plan, frame, first))
+                .map_err(e)?;
+            next_plan += 1;
+        }
+        while let Some(g) = scenario.goal.get(next_goal)
+            && g.t_s <= t_s
+        {
+            let key = format!("goal[{next_goal}]");
+            let (goal, frame) = g.to_goal(&key).map_err(|(k, why)| format!("{k}: {why}"))?;
+            planner.send_goal(goal, frame).map_err(e)?;
+            next_goal += 1;
+        }
         while let Some(p) = scenario.push.get(next_push)
             && p.t_s <= t_s
         {
             next_push += 1;
-            pushes.send(&msg::Push {
-                version: MESSAGE_VERSION,
-                flags: 0,
-                seq: next_push as u64,
-                stamp_ns: monotonic_now_ns(),
-                delta_velocity_m_s: [p.dvx, p.dvy],
-            })?;
+            pushes
+                .send(&msg::Push {
+                    version: MESSAGE_VERSION,
+                    flags: 0,
+                    seq: next_push as u64,
+                    stamp_ns: monotonic_now_ns(),
+                    delta_velocity_m_s: [p.dvx, p.dvy],
+                })
+                .map_err(e)?;
         }
         std::thread::sleep(PUBLISH_PERIOD.min(Duration::from_secs_f64(
             (scenario.duration_s - t_s).max(0.0),
         )));
     }
-    publisher.finish()
+    publisher.finish().map_err(e)
 }
 
 /// What the keyboard teleop shows of the daemon's `status`.
@@ -150,7 +196,7 @@ pub fn run_keyboard(ipc: &Ipc, step: &keys::KeyStep) -> Result<(), String> {
     let mut term = terminal::RawTerminal::enter()
         .map_err(|e| format!("keyboard teleop needs a terminal on stdin: {e}"))?;
     println!(
-        "walkgen teleop: w/s or up/down: forward speed, a/d: lateral speed, q/e or left/right: turn, space: stop, x: quit"
+        "walkgen teleop: w/s or up/down: forward speed, a/d: lateral speed, q/e or left/right: turn, space: stop, x: quit (a key cancels a footstep plan or goal in force)"
     );
     let mut command = TrunkVelocity::default();
     let mut keys_read = Vec::new();
@@ -160,6 +206,13 @@ pub fn run_keyboard(ipc: &Ipc, step: &keys::KeyStep) -> Result<(), String> {
         let n = term.read(&mut buf, PUBLISH_PERIOD.as_millis() as i32);
         keys_read.clear();
         keys::decode(&buf[..n], &mut keys_read);
+        // A key the operator pressed overrides a plan or goal in force (space, the stop,
+        // too); the re-published command does not.
+        let flags = if keys_read.is_empty() {
+            0
+        } else {
+            msg::COMMAND_OVERRIDE_PLAN
+        };
         for &key in &keys_read {
             command = keys::apply(command, key, step);
             if key == keys::Key::Quit {
@@ -170,7 +223,9 @@ pub fn run_keyboard(ipc: &Ipc, step: &keys::KeyStep) -> Result<(), String> {
             break;
         }
         if last_publish.elapsed() >= PUBLISH_PERIOD || !keys_read.is_empty() {
-            publisher.publish(command).map_err(|e| e.to_string())?;
+            publisher
+                .publish_flagged(command, flags)
+                .map_err(|e| e.to_string())?;
             last_publish = Instant::now();
         }
         if let Some(s) = status.latest().map_err(|e| e.to_string())? {

@@ -15,6 +15,7 @@ mod config_file;
 mod e2e;
 mod faults;
 mod ipc_topics;
+mod plans;
 mod python_client;
 mod qp_export;
 mod visual_servo;
