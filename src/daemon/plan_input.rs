@@ -55,6 +55,8 @@ impl RequestKind {
 }
 
 /// A plan or goal that passed the message policy, for the controller at the next tick.
+// Stored inline, as the plan itself is: boxing the large variant would allocate in the tick.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Request {
     /// A footstep plan.

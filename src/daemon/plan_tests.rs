@@ -318,7 +318,8 @@ fn every_bad_plan_is_refused_with_its_reason_and_the_plan_in_force_stays() {
 
     // Refused by the controller, at the tick (the foot that swings next is read again for
     // each: it changes as the robot walks).
-    let cases: [(&str, fn(Foot) -> FootstepPlan, u32, Option<usize>); 4] = [
+    type Case = (&'static str, fn(Foot) -> FootstepPlan, u32, Option<usize>);
+    let cases: [Case; 4] = [
         (
             "wrong first foot",
             |swing| straight(swing.other(), 4, PlanEnd::Stop),
