@@ -47,9 +47,13 @@ fn pose(f: &msg::FootReference) -> Pose2 {
 
 impl Rig {
     fn new() -> Self {
+        Self::with(Feedback::Model)
+    }
+
+    fn with(feedback: Feedback) -> Self {
         let robot = robot();
         let settings = CoreSettings {
-            feedback: Feedback::Model,
+            feedback,
             ..CoreSettings::defaults(&robot)
         };
         let (variables, rows) = crate::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
@@ -147,6 +151,26 @@ impl Rig {
             self.command(vx_m_s, flags);
             self.run(1);
         }
+    }
+
+    /// Offers the reference's CoM as the measured state (a perfect tracker).
+    fn measure(&mut self) {
+        let r = *self.core.reference();
+        let axis = |i: usize| {
+            [
+                r.com_position_m[i],
+                r.com_velocity_m_s[i],
+                r.com_acceleration_m_s2[i],
+            ]
+            .into()
+        };
+        let com = crate::controller::LipmState {
+            x: axis(0),
+            y: axis(1),
+        };
+        let seq = self.tick + 1;
+        let m = msg::ComState::new(seq, self.now_ns(), msg::COM_STATE_VALID, &com, 0.814);
+        self.core.offer_state(3, &m, self.tick, self.now_ns());
     }
 
     fn feet(&self) -> [Pose2; 2] {
@@ -551,4 +575,35 @@ fn switching_velocity_plan_goal_velocity_at_every_phase_keeps_the_cop_in_the_sol
             -rig.worst_cop_m
         );
     }
+}
+
+#[test]
+fn a_lost_state_drops_the_plan_in_force() {
+    let mut rig = Rig::with(Feedback::Measured);
+    for _ in 0..10 {
+        rig.measure();
+        rig.run(1);
+    }
+    let m = rig.plan_message(&straight(Foot::Left, 12, PlanEnd::Stop), PlanFrame::Support);
+    rig.offer_plan(&m);
+    for _ in 0..400 {
+        rig.measure();
+        rig.run(1);
+    }
+    assert_eq!(rig.core.command_source(), command_source::PLAN);
+    // No state for longer than daemon.state_timeout_ms: the imposed stop drops the plan.
+    rig.run(60);
+    assert_eq!(rig.core.last_error(), error_code::STATE_TIMEOUT);
+    assert!(rig.core.controller().footstep_plan().is_none());
+    assert_eq!(rig.core.command_source(), command_source::VELOCITY);
+    assert_eq!(rig.core.mode(), mode::STOPPING);
+    // And no plan is taken until the states come back.
+    let m = rig.plan_message(&straight(Foot::Left, 4, PlanEnd::Stop), PlanFrame::Support);
+    rig.offer_plan(&m);
+    rig.run(1);
+    assert_eq!(
+        rig.core.plan_rejection().code,
+        plan_rejection::STOP_IN_FORCE
+    );
+    assert_eq!(rig.core.counters().plans.plans_rejected, 1);
 }
