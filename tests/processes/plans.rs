@@ -3,7 +3,8 @@
 //! --plan FILE` as separate processes. The feet of the `reference` topic after each
 //! touchdown land on the plan's footholds within 1e-6 m, the daemon's `status` counts the
 //! plan taken, and a plan with a foothold outside the step polygon is refused with its reason
-//! and index (the teleop exits with an error naming it) while the robot keeps standing.
+//! and index (the teleop exits with an error naming it) while the robot keeps standing; then
+//! `walkgen teleop --goal X Y YAW --relative` brings the robot to stand on the goal.
 
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -49,6 +50,17 @@ fn teleop_recording(
     let text =
         String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
     (status.success(), text, touchdowns)
+}
+
+/// The next reference published.
+fn fresh_reference(rx: &walkgen::ipc::Receiver<msg::WalkingReference>) -> msg::WalkingReference {
+    let start = Instant::now();
+    let mut newest = None;
+    while newest.is_none() && start.elapsed() < Duration::from_secs(2) {
+        rx.wait(Duration::from_millis(50));
+        newest = rx.latest().unwrap();
+    }
+    newest.expect("no reference")
 }
 
 fn latest_status(rx: &walkgen::ipc::Receiver<msg::DaemonStatus>) -> msg::DaemonStatus {
@@ -183,6 +195,41 @@ fn a_plan_sent_over_iceoryx2_is_walked_onto_its_footholds_and_a_bad_one_refused(
         "{s:?}"
     );
     assert_eq!(s.mode, mode::STANDING);
+
+    // A goal relative to the stance: `teleop --goal` ends once the robot stands on it.
+    let feet = |r: &msg::WalkingReference| {
+        [&r.left_foot, &r.right_foot]
+            .map(|f| Pose2::new(f.position_m[0], f.position_m[1], f.yaw_rad))
+    };
+    let [l, r] = feet(&fresh_reference(&references));
+    let stance = walkgen::goal::stance_between(&l, &r);
+    let (ok, out, _) = teleop_recording(
+        &live,
+        &references,
+        &[
+            "--goal",
+            "0.3",
+            "0.1",
+            "0.2",
+            "--relative",
+            "--duration-s",
+            "30",
+        ],
+        Duration::from_secs(40),
+    );
+    assert!(ok, "teleop --goal failed:\n{out}\n{}", live.log("daemon"));
+    assert!(out.contains("source GOAL"), "{out}");
+    let [l, r] = feet(&fresh_reference(&references));
+    let reached = walkgen::goal::stance_between(&l, &r);
+    let goal = Pose2 {
+        position_m: stance.to_world(walkgen::geometry::Vec2::new(0.3, 0.1)),
+        yaw_rad: stance.yaw_rad + 0.2,
+    };
+    let err_m = (reached.position_m - goal.position_m).norm();
+    assert!(err_m < 0.02, "stance {err_m} m from the goal\n{out}");
+    assert!((reached.yaw_rad - goal.yaw_rad).abs() < 2f64.to_radians());
+    let s = latest_status(&status);
+    assert_eq!((s.goals_accepted, s.goals_rejected), (1, 0), "{s:?}");
     let exit = live.terminate(daemon, Duration::from_secs(15));
     assert!(exit.success(), "{}", live.log("daemon"));
 }
