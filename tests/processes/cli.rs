@@ -1,4 +1,4 @@
-//! `walkgen sim` as a user runs it: output files and their columns, errors on bad files
+//! `walkgen sim` (and `walkgen teleop --plan/--goal`) as a user runs it: output files and their columns, errors on bad files
 //! (a clear message and a non-zero exit, never a panic), and reproducible output.
 
 use std::path::Path;
@@ -161,4 +161,42 @@ fn bad_robot_files_fail_with_the_key_named() {
         &sim(&scenario, Some(&robot), &dir.join("out")),
         &["robot.toml", "l_sole_typo"],
     );
+}
+
+#[test]
+fn teleop_refuses_a_bad_plan_file_or_goal_before_joining_iceoryx2() {
+    let dir = scratch("cli_bad_plan");
+    let plan = dir.join("plan.toml");
+    let teleop = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_walkgen"))
+            .current_dir(repo())
+            .arg("teleop")
+            .args(args)
+            // A domain of its own: nothing of this test may reach a running daemon.
+            .args(["--domain", "wgcli_bad_plan_", "--ipc-root"])
+            .arg(dir.join("iox"))
+            .output()
+            .unwrap()
+    };
+    let path = plan.display().to_string();
+    for (text, needles) in [
+        (
+            "[[plan]]\nfootholds = [{ foot = \"left\", x = nan, y = 0.2 }]\n",
+            vec!["plan.toml", "plan[0].footholds[0].x"],
+        ),
+        (
+            "[[plan]]\nfootholds = [{ foot = \"middle\", x = 0.1, y = 0.2 }]\n",
+            vec!["plan.toml", "middle"],
+        ),
+        (
+            "[[plan]]\nt_s = 1.0\nfootholds = []\n",
+            vec!["plan[0].footholds"],
+        ),
+    ] {
+        std::fs::write(&plan, text).unwrap();
+        expect_failure(&teleop(&["--plan", &path]), &needles);
+    }
+    expect_failure(&teleop(&["--goal", "1.0", "nan", "0.0"]), &["--goal"]);
+    // Nothing was created on the private domain: the bad input stopped it first.
+    assert!(!dir.join("iox").exists());
 }
