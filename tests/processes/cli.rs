@@ -1,5 +1,6 @@
-//! `walkgen sim` (and `walkgen teleop --plan/--goal`) as a user runs it: output files and their columns, errors on bad files
-//! (a clear message and a non-zero exit, never a panic), and reproducible output.
+//! `walkgen sim` (and `walkgen teleop --plan/--goal`) as a user runs it: output files and
+//! their columns, errors on bad files (a clear message and a non-zero exit, never a panic),
+//! and reproducible output.
 
 use std::path::Path;
 use std::process::{Command, Output};
