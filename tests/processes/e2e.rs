@@ -438,3 +438,78 @@ fn a_late_subscriber_gets_the_robot_description() {
     assert_eq!((d.sole_length_m, d.sole_width_m), (0.2172, 0.138));
     assert!(live.terminate(daemon, Duration::from_secs(10)).success());
 }
+
+/// The last two footholds of a demo's `footsteps.csv` (foot, x, y, yaw), and the first two.
+fn first_and_last_feet(live: &Live) -> ([(f64, f64, f64); 2], [(f64, f64, f64); 2]) {
+    let text = std::fs::read_to_string(live.dir.join("demo/footsteps.csv")).unwrap();
+    let rows: Vec<(f64, f64, f64)> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<f64> = l.split(',').skip(3).map(|v| v.parse().unwrap()).collect();
+            (c[0], c[1], c[2])
+        })
+        .collect();
+    let n = rows.len();
+    ([rows[0], rows[1]], [rows[n - 2], rows[n - 1]])
+}
+
+#[test]
+fn the_demo_sends_a_scenarios_goal_and_a_command_entry_overrides_its_plan() {
+    // A goal relative to the stance: the robot ends standing on it, exactly.
+    let live = Live::new("goal");
+    let path = scenario(
+        &live.dir,
+        "goal.toml",
+        "duration_s = 9.0\n[[goal]]\nt_s = 0.5\nframe = \"support\"\nx = 0.6\ny = 0.2\nyaw = 0.3\n",
+    );
+    let s = demo(&live, &path);
+    assert_eq!(
+        (&s["fallen"], &s["violations"]),
+        (&false.into(), &0.into()),
+        "{s}"
+    );
+    let (start, end) = first_and_last_feet(&live);
+    let mid = |f: [(f64, f64, f64); 2]| ((f[0].0 + f[1].0) / 2.0, (f[0].1 + f[1].1) / 2.0);
+    let (s0, s1) = (mid(start), mid(end));
+    let err_m = (s1.0 - s0.0 - 0.6).hypot(s1.1 - s0.1 - 0.2);
+    assert!(err_m < 0.01, "stance {s1:?} from {s0:?}: {err_m} m off");
+    assert!((end[0].2 - 0.3).abs() < 1e-6 && (end[1].2 - 0.3).abs() < 1e-6);
+
+    // A long sideways plan, then a command entry: it carries the override, the plan is
+    // cancelled, and the robot walks forward instead.
+    let live = Live::new("override");
+    let footholds: Vec<String> = (0..10)
+        .map(|i| {
+            let (foot, y) = if i % 2 == 0 {
+                ("left", 0.32 + 0.05 * i as f64)
+            } else {
+                ("right", 0.1 + 0.05 * (i - 1) as f64)
+            };
+            format!("{{ foot = \"{foot}\", x = 0.0, y = {y} }}")
+        })
+        .collect();
+    let path = scenario(
+        &live.dir,
+        "override.toml",
+        &format!(
+            "duration_s = 9.0\n[[command]]\nt_s = 3.0\nvx = 0.3\n[[command]]\nt_s = 6.0\nvx = 0.0\n\
+             [[plan]]\nt_s = 0.5\nframe = \"support\"\nfootholds = [{}]\n",
+            footholds.join(", ")
+        ),
+    );
+    let s = demo(&live, &path);
+    assert_eq!(
+        (&s["fallen"], &s["violations"]),
+        (&false.into(), &0.into()),
+        "{s}"
+    );
+    let x = s["final"]["com_m"][0].as_f64().unwrap();
+    let y = s["final"]["com_m"][1].as_f64().unwrap();
+    // The plan alone ends half a metre to the left, without moving forward.
+    assert!(
+        x > 0.4,
+        "the command did not take over: ended at ({x}, {y})"
+    );
+    assert!(y < 0.2, "the plan was not cancelled: ended at ({x}, {y})");
+}
