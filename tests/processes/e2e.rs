@@ -439,10 +439,13 @@ fn a_late_subscriber_gets_the_robot_description() {
     assert!(live.terminate(daemon, Duration::from_secs(10)).success());
 }
 
-/// The last two footholds of a demo's `footsteps.csv` (foot, x, y, yaw), and the first two.
-fn first_and_last_feet(live: &Live) -> ([(f64, f64, f64); 2], [(f64, f64, f64); 2]) {
+/// A foot placement of `footsteps.csv`: x, y, yaw.
+type Placement = (f64, f64, f64);
+
+/// The first two and the last two foot placements of a demo's `footsteps.csv`.
+fn first_and_last_feet(live: &Live) -> ([Placement; 2], [Placement; 2]) {
     let text = std::fs::read_to_string(live.dir.join("demo/footsteps.csv")).unwrap();
-    let rows: Vec<(f64, f64, f64)> = text
+    let rows: Vec<Placement> = text
         .lines()
         .skip(1)
         .map(|l| {
@@ -470,7 +473,7 @@ fn the_demo_sends_a_scenarios_goal_and_a_command_entry_overrides_its_plan() {
         "{s}"
     );
     let (start, end) = first_and_last_feet(&live);
-    let mid = |f: [(f64, f64, f64); 2]| ((f[0].0 + f[1].0) / 2.0, (f[0].1 + f[1].1) / 2.0);
+    let mid = |f: [Placement; 2]| ((f[0].0 + f[1].0) / 2.0, (f[0].1 + f[1].1) / 2.0);
     let (s0, s1) = (mid(start), mid(end));
     let err_m = (s1.0 - s0.0 - 0.6).hypot(s1.1 - s0.1 - 0.2);
     assert!(err_m < 0.01, "stance {s1:?} from {s0:?}: {err_m} m off");
