@@ -111,6 +111,9 @@ pub enum PlanRejection {
         /// The first footstep number a plan can still start at.
         next_free: u64,
     },
+    /// The LMPC cannot walk the plan from the state it was taken in: its first QP had no
+    /// solution (the CoM cannot be brought over the footholds in time).
+    Unwalkable,
     /// The plan starts later than the next footstep that can still change: a plan must
     /// start there.
     Ahead {
@@ -156,6 +159,10 @@ impl std::fmt::Display for PlanRejection {
             } => write!(
                 f,
                 "the plan starts at footstep {first_step}, but the first that can still change is {next_free}"
+            ),
+            Self::Unwalkable => write!(
+                f,
+                "the LMPC cannot walk the plan from the state it was taken in (its first QP is infeasible)"
             ),
             Self::Ahead {
                 first_step,

@@ -6,8 +6,9 @@
 //! yaw) starts at the stance of the foot that supports the first footstep. Each footstep
 //! moves it towards the goal, in its own frame, by the remaining displacement and turn
 //! clamped to one step period at the command limits (forward or backward, lateral, yaw
-//! rate), with the forward and lateral increments growing by at most the command's linear
-//! acceleration per step from rest; the foot lands beside the new stance, half the feet
+//! rate), with the forward and lateral increments changing by at most the command's linear
+//! acceleration over a step from those the robot walks at (from its CoM velocity when the
+//! goal is taken, so a goal behind a walking robot first slows it down); the foot lands beside the new stance, half the feet
 //! distance to its side. Sideways the feet step to rather than over: only the foot on the
 //! goal's side moves the stance across, the other closes beside it. A footstep that fails
 //! [`PlanLimits::check`] is retried with its increments shrunk by 0.8, up to
@@ -103,12 +104,15 @@ const ARRIVED: f64 = 1e-12;
 
 impl GoalLimits {
     /// The plan from the feet `feet` (left, right; a foot in the air where it will land) to
-    /// stand at `goal` (world frame), the first footstep made by `first`.
+    /// stand at `goal` (world frame), the first footstep made by `first`, the robot walking
+    /// at `velocity_m_s` (world frame; the first increments change it by at most the
+    /// command's acceleration).
     pub fn plan(
         &self,
         feet: [Pose2; 2],
         first: Foot,
         goal: Pose2,
+        velocity_m_s: Vec2,
     ) -> Result<GoalPlan, GoalRejection> {
         let finite = goal.position_m.x.is_finite()
             && goal.position_m.y.is_finite()
@@ -123,7 +127,9 @@ impl GoalLimits {
         };
         let mut stance = stance_of(support, &previous.pose, self.feet_distance_m);
         let mut plan = FootstepPlan::new(PlanEnd::Stop);
-        let mut speed = Vec2::zeros();
+        // The increment per footstep the robot walks at: sideways, per leading footstep.
+        let walking = rotate(velocity_m_s, -stance.yaw_rad) * self.step_period_s;
+        let mut speed = Vec2::new(walking.x, 2.0 * walking.y);
         // Footsteps in a row that landed beside the goal: two, and the robot stands on it.
         let mut on_goal = 0;
         for k in 0..MAX_GOAL_STEPS {
@@ -155,9 +161,9 @@ impl GoalLimits {
     }
 
     /// Footstep `k` (from 0) by `foot` after `previous`: the stance moved towards `goal` by
-    /// the largest increment within the limits (and within the command's acceleration from
-    /// the increment `speed` of the last footstep), shrunk until the footstep passes the
-    /// check. Returns the new stance and increment, and the footstep.
+    /// the increment nearest to the way left within the limits and within the command's
+    /// acceleration of the increment `speed` of the last footstep, shrunk until the footstep
+    /// passes the check. Returns the new stance and increment, and the footstep.
     fn next_footstep(
         &self,
         k: usize,
@@ -180,19 +186,15 @@ impl GoalLimits {
             0.0
         };
         let ramp = c.linear_acceleration_m_s2 * t * t;
-        let bound = |v: f64, lo: f64, hi: f64| v.clamp(lo, hi);
-        let mut increment = Vec2::new(
-            bound(
-                remaining.x,
-                -(c.max_backward_m_s * t).min(speed.x.abs() + ramp),
-                (c.max_forward_m_s * t).min(speed.x.abs() + ramp),
-            ),
-            bound(
-                remaining.y,
-                -lateral_max.min(speed.y.abs() + 2.0 * ramp),
-                lateral_max.min(speed.y.abs() + 2.0 * ramp),
-            ),
-        );
+        // Within the limits, and within the acceleration of the last increment.
+        let around = |last: f64, change: f64, most_negative: f64, most_positive: f64| {
+            let lo = (last - change).clamp(-most_negative, most_positive);
+            let hi = (last + change).clamp(-most_negative, most_positive);
+            (lo, hi)
+        };
+        let (x_lo, x_hi) = around(speed.x, ramp, c.max_backward_m_s * t, c.max_forward_m_s * t);
+        let (y_lo, y_hi) = around(speed.y, 2.0 * ramp, lateral_max, lateral_max);
+        let mut increment = Vec2::new(remaining.x.clamp(x_lo, x_hi), remaining.y.clamp(y_lo, y_hi));
         let turn_max = c.max_yaw_rate_rad_s * t;
         let mut turn_step = turn.clamp(-turn_max, turn_max);
         let mut last = PlanRejection::Empty;
@@ -279,7 +281,7 @@ mod tests {
             } else {
                 Foot::Left
             };
-            let g = limits.plan(feet, first, goal).unwrap();
+            let g = limits.plan(feet, first, goal, Vec2::zeros()).unwrap();
             assert!(
                 g.complete,
                 "{goal:?}: {} footsteps",
@@ -310,12 +312,17 @@ mod tests {
     fn a_far_goal_is_planned_in_parts_and_a_bad_one_refused() {
         let (limits, feet) = limits();
         let g = limits
-            .plan(feet, Foot::Left, Pose2::new(12.0, 0.0, 0.0))
+            .plan(feet, Foot::Left, Pose2::new(12.0, 0.0, 0.0), Vec2::zeros())
             .unwrap();
         assert!(!g.complete);
         assert_eq!(g.plan.footholds().len(), MAX_FOOTHOLDS);
         assert_eq!(
-            limits.plan(feet, Foot::Left, Pose2::new(f64::NAN, 0.0, 0.0)),
+            limits.plan(
+                feet,
+                Foot::Left,
+                Pose2::new(f64::NAN, 0.0, 0.0),
+                Vec2::zeros()
+            ),
             Err(GoalRejection::NonFinite)
         );
     }

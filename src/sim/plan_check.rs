@@ -1,6 +1,7 @@
 //! How closely a run landed the footholds its plans gave: each footstep that landed against
-//! the foothold the newest plan taken before its touchdown gave it (footstep `n` is placement
-//! `n + 1` of `footsteps.csv`, the initial feet being placements 0 and 1).
+//! the foothold the plan in force at its touchdown gave it (footstep `n` is placement `n + 1`
+//! of `footsteps.csv`, the initial feet being placements 0 and 1). A foothold whose plan was
+//! replaced before it landed is not counted.
 
 use serde::Serialize;
 
@@ -41,6 +42,7 @@ pub fn plan_realization(
             .iter()
             .rev()
             .find(|p| p.step == step && p.t_taken_s < landed.t_touchdown_s)
+            .filter(|p| p.t_dropped_s.is_none_or(|t| t >= landed.t_touchdown_s))
         else {
             continue;
         };

@@ -141,6 +141,9 @@ pub struct FootstepRecord {
 pub struct PlannedFootholdRecord {
     /// When the plan was taken, seconds.
     pub t_taken_s: f64,
+    /// When it stopped being in force before its footholds had all landed (a command, plan or
+    /// goal replaced it), seconds.
+    pub t_dropped_s: Option<f64>,
     /// What it came from: `plan[i]` or `goal[i]` of the scenario.
     pub source: PlanSource,
     /// The number of the footstep it is (footsteps count from 1 as they land; the initial

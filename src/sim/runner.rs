@@ -12,7 +12,7 @@
 
 use std::time::Instant;
 
-use crate::controller::{Reference, WalkingController, initial_configuration};
+use crate::controller::{Reference, TrunkVelocity, WalkingController, initial_configuration};
 use crate::fake_robot::{CAPTURE_TOLERANCE_M, SupportGeometry, TrackedSupport};
 use crate::gait::SupportPhase;
 use crate::geometry::{ConvexPolygon, Pose2, Vec2};
@@ -139,6 +139,8 @@ pub fn run(
     let mut geometry = SupportGeometry::new(robot);
     let omega = (crate::model::GRAVITY_M_S2 / h).sqrt();
     let mut recorded_first = None;
+    let mut steered = false;
+    let mut steered_before = false;
     for tick in 0..=total_ticks {
         let t_s = tick as f64 * dt;
         plant.push(scenario.pushes_at(tick, dt));
@@ -151,10 +153,16 @@ pub fn run(
                 .push(footstep(index, td.foot, t_s, &td.pose));
         }
         for entry in scenario.steering_at(tick, dt) {
-            steer(&mut ctrl, tick, t_s, entry, &mut result);
+            steered_before = steered;
+            steered = steer(&mut ctrl, tick, t_s, entry, &mut result).unwrap_or(steered);
             recorded_first = ctrl.footstep_plan().map(|(_, first)| first);
         }
-        let command = scenario.command_at(t_s);
+        // A plan or goal taken zeroes the velocity command until the next command entry.
+        let command = if steered {
+            TrunkVelocity::default()
+        } else {
+            scenario.command_at(t_s)
+        };
         let mut solve_us = None;
         if scenario.replan_every_tick || tick % per_sample == 0 {
             match ctrl.replan(tick, plant.state(), command, &mut timed) {
@@ -174,6 +182,10 @@ pub fn run(
                     });
                 }
                 Err(e) => result.qp_failures.push((t_s, e.to_string())),
+            }
+            if let Some(why) = ctrl.take_plan_rejection() {
+                unrecord_refused(t_s, &why.to_string(), &mut result);
+                steered = steered_before;
             }
             record_goal_part(&ctrl, t_s, &mut recorded_first, &mut result);
         }
@@ -222,17 +234,20 @@ pub fn run(
 
 /// Applies a scenario's steering entry to the controller at `tick`: a command entry drops a
 /// plan or goal in force; a plan or goal is taken, its footholds recorded, or its refusal.
+/// Returns whether the velocity command is now zeroed by a plan or goal (`None`: a refusal
+/// changed nothing).
 fn steer(
     ctrl: &mut WalkingController,
     tick: u64,
     t_s: f64,
     entry: Steering,
     result: &mut SimResult,
-) {
+) -> Option<bool> {
     let (source, taken) = match entry {
         Steering::Command => {
             ctrl.clear_footstep_plan();
-            return;
+            drop_plans(t_s, result);
+            return Some(false);
         }
         Steering::Plan(i, spec) => (
             PlanSource::Plan(i),
@@ -252,10 +267,45 @@ fn steer(
         ),
     };
     match taken {
-        Ok(()) => record_plan(ctrl, t_s, source, result),
-        Err((key, why)) => result
-            .steering_rejections
-            .push((t_s, format!("{key}: {why}"))),
+        Ok(()) => {
+            drop_plans(t_s, result);
+            record_plan(ctrl, t_s, source, result);
+            Some(true)
+        }
+        Err((key, why)) => {
+            result
+                .steering_rejections
+                .push((t_s, format!("{key}: {why}")));
+            None
+        }
+    }
+}
+
+/// A plan taken at `t_s` and refused at its first replan (`why`): its footholds are
+/// forgotten, those it replaced are in force again, and the refusal is recorded under its
+/// source.
+fn unrecord_refused(t_s: f64, why: &str, result: &mut SimResult) {
+    let Some(source) = result.planned_footholds.last().map(|f| f.source) else {
+        return;
+    };
+    result
+        .planned_footholds
+        .retain(|f| !(f.t_taken_s == t_s && f.source == source));
+    for f in &mut result.planned_footholds {
+        if f.t_dropped_s == Some(t_s) {
+            f.t_dropped_s = None;
+        }
+    }
+    result
+        .steering_rejections
+        .push((t_s, format!("{source}: {why}")));
+}
+
+/// Marks the footholds recorded so far as no longer in force from `t_s` (those that had not
+/// landed by then).
+fn drop_plans(t_s: f64, result: &mut SimResult) {
+    for f in &mut result.planned_footholds {
+        f.t_dropped_s.get_or_insert(t_s);
     }
 }
 
@@ -276,7 +326,9 @@ fn record_goal_part(
         && matches!(last.source, PlanSource::Goal(_))
         && *recorded_first != Some(first)
     {
-        record_plan(ctrl, t_s, last.source, result);
+        let source = last.source;
+        drop_plans(t_s, result);
+        record_plan(ctrl, t_s, source, result);
         *recorded_first = Some(first);
     }
 }
@@ -299,6 +351,7 @@ pub(super) fn record_plan(
                 .enumerate()
                 .map(|(i, f)| PlannedFootholdRecord {
                     t_taken_s: t_s,
+                    t_dropped_s: None,
                     source,
                     step: first_step + i as u64,
                     foot: f.foot,

@@ -47,8 +47,9 @@
 //!
 //! Steering: a `[[command]]`, `[[plan]]` or `[[goal]]` entry replaces the one in force at its
 //! time (the command's as sent with `COMMAND_OVERRIDE_PLAN`); at the same tick they apply in
-//! that order. While a plan or goal is in force the velocity command is zero (a plan that
-//! ends with `continue` then stops after its footholds unless a later command entry comes).
+//! that order. A plan or goal taken zeroes the velocity command until the next command entry
+//! (a plan that ends with `continue` then stops after its footholds unless a command entry
+//! comes); one refused changes nothing.
 
 use std::path::{Path, PathBuf};
 
@@ -374,23 +375,19 @@ impl Scenario {
         Ok(())
     }
 
-    /// The command in force at `t_s`: the last command entry, zero before the first or when a
-    /// plan or goal entry came after it.
+    /// The last command entry at `t_s` (zero before the first). A plan or goal taken since
+    /// zeroes it for the robot (the runners keep track of that, as a refused one does not).
     pub fn command_at(&self, t_s: f64) -> TrunkVelocity {
-        let due = |t: f64| t <= t_s + 1e-9;
-        let Some(c) = self.command.iter().rev().find(|c| due(c.t_s)) else {
-            return TrunkVelocity::default();
-        };
-        let steered_since = self.plan.iter().any(|p| due(p.t_s) && p.t_s > c.t_s)
-            || self.goal.iter().any(|g| due(g.t_s) && g.t_s > c.t_s);
-        if steered_since {
-            return TrunkVelocity::default();
-        }
-        TrunkVelocity {
-            vx_m_s: c.vx,
-            vy_m_s: c.vy,
-            wz_rad_s: c.wz,
-        }
+        self.command
+            .iter()
+            .rev()
+            .find(|c| c.t_s <= t_s + 1e-9)
+            .map(|c| TrunkVelocity {
+                vx_m_s: c.vx,
+                vy_m_s: c.vy,
+                wz_rad_s: c.wz,
+            })
+            .unwrap_or_default()
     }
 
     /// The steering entries taken at control tick `tick` of period `tick_s` (each at the tick

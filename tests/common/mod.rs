@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use walkgen::geometry::{Pose2, Vec2};
+use walkgen::geometry::{ConvexPolygon, Pose2, Vec2};
 use walkgen::model::GRAVITY_M_S2;
 use walkgen::robot::{Foot, Robot};
 use walkgen::sim::record::{SupportLabel, TrajectoryRow};
@@ -221,7 +221,8 @@ pub fn check_dynamics(robot: &Robot, r: &SimResult, push_ticks: &[usize]) {
 }
 
 /// Each landed step inside the kinematic polygon of the foot it lands beside; the feet never
-/// cross; yaws within the feet-angle and hip-yaw limits.
+/// cross (the right ankle to the right of the left foot) and the soles never intersect;
+/// yaws within the feet-angle and hip-yaw limits.
 pub fn check_feet(robot: &Robot, r: &SimResult) {
     let mut last = [None, None];
     for f in &r.footsteps {
@@ -245,11 +246,9 @@ pub fn check_feet(robot: &Robot, r: &SimResult) {
         let l = pose(row, Foot::Left);
         let rt = pose(row, Foot::Right);
         let local = l.to_local(rt.position_m);
-        assert!(
-            local.y < -0.1,
-            "t = {}: feet crossed or collide: {local:?}",
-            row.t_s
-        );
+        assert!(local.y < 0.0, "t = {}: feet crossed: {local:?}", row.t_s);
+        let gap = separation_m(&sole(robot, Foot::Left, &l), &sole(robot, Foot::Right, &rt));
+        assert!(gap > 0.0, "t = {}: the soles intersect ({gap} m)", row.t_s);
         // Left yaw minus right yaw: positive with the toes apart.
         let opening = l.yaw_rad - rt.yaw_rad;
         assert!(
@@ -269,6 +268,52 @@ pub fn check_feet(robot: &Robot, r: &SimResult) {
             );
         }
     }
+}
+
+/// The sole of `foot` at `pose`, world frame.
+pub fn sole(robot: &Robot, foot: Foot, pose: &Pose2) -> ConvexPolygon {
+    robot.sole.polygon(foot, 0.0).to_world(pose)
+}
+
+/// The largest gap between the projections of two convex polygons on the edge normals of
+/// either (separating axis theorem): positive when they are apart, by at least that much.
+pub fn separation_m(a: &ConvexPolygon, b: &ConvexPolygon) -> f64 {
+    let mut best = f64::NEG_INFINITY;
+    for (p, q) in [(a, b), (b, a)] {
+        let v = p.vertices();
+        for i in 0..v.len() {
+            let edge = v[(i + 1) % v.len()] - v[i];
+            let n = Vec2::new(edge.y, -edge.x).normalize();
+            let project = |poly: &ConvexPolygon| {
+                poly.vertices()
+                    .iter()
+                    .map(|x| x.dot(&n))
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| {
+                        (lo.min(d), hi.max(d))
+                    })
+            };
+            let (plo, phi) = project(p);
+            let (qlo, qhi) = project(q);
+            best = best.max(qlo - phi).max(plo - qhi);
+        }
+    }
+    best
+}
+
+/// The smallest sole separation over the rows of a run (both soles in the ground plane, a
+/// swinging foot too), and when.
+pub fn closest_soles(robot: &Robot, r: &SimResult) -> (f64, f64) {
+    r.rows
+        .iter()
+        .map(|row| {
+            let pose = |f: &walkgen::sim::record::FootPose| Pose2::new(f.x_m, f.y_m, f.yaw_rad);
+            let gap = separation_m(
+                &sole(robot, Foot::Left, &pose(&row.left)),
+                &sole(robot, Foot::Right, &pose(&row.right)),
+            );
+            (gap, row.t_s)
+        })
+        .fold((f64::INFINITY, 0.0), |a, b| if b.0 < a.0 { b } else { a })
 }
 
 /// Row at time `t_s`.

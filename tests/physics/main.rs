@@ -16,6 +16,7 @@ mod daemon_closed_loop;
 mod daemon_faults;
 mod daemon_guard;
 mod fake_robot;
+mod footstep_plans;
 mod msg_layout;
 mod plots;
 mod qp_certificate;

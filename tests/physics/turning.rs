@@ -3,60 +3,14 @@
 //! follows yaw rates that jrl-walkgen's 5 degree limit cuts to 0.109 rad/s, and the soles never
 //! intersect, on any shipped scenario and on seeded random walks.
 
-use crate::common;
+use crate::common::{self, closest_soles, separation_m, sole};
 
-use walkgen::geometry::{ConvexPolygon, Pose2, Vec2};
+use walkgen::geometry::{Pose2, Vec2};
 use walkgen::robot::{Foot, Robot};
 use walkgen::sim::{Scenario, SimResult, run};
 
 fn robot() -> Robot {
     Robot::load(&common::root().join("robots/hrp2.toml")).unwrap()
-}
-
-/// The sole of `foot` at `pose`, world frame.
-fn sole(robot: &Robot, foot: Foot, pose: &Pose2) -> ConvexPolygon {
-    robot.sole.polygon(foot, 0.0).to_world(pose)
-}
-
-/// The largest gap between the projections of two convex polygons on the edge normals of
-/// either (separating axis theorem): positive when they are apart, by at least that much.
-fn separation_m(a: &ConvexPolygon, b: &ConvexPolygon) -> f64 {
-    let mut best = f64::NEG_INFINITY;
-    for (p, q) in [(a, b), (b, a)] {
-        let v = p.vertices();
-        for i in 0..v.len() {
-            let edge = v[(i + 1) % v.len()] - v[i];
-            let n = Vec2::new(edge.y, -edge.x).normalize();
-            let project = |poly: &ConvexPolygon| {
-                poly.vertices()
-                    .iter()
-                    .map(|x| x.dot(&n))
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| {
-                        (lo.min(d), hi.max(d))
-                    })
-            };
-            let (plo, phi) = project(p);
-            let (qlo, qhi) = project(q);
-            best = best.max(qlo - phi).max(plo - qhi);
-        }
-    }
-    best
-}
-
-/// The smallest sole separation over the rows of a run (both soles in the ground plane, a
-/// swinging foot too), and when.
-fn closest_soles(robot: &Robot, r: &SimResult) -> (f64, f64) {
-    r.rows
-        .iter()
-        .map(|row| {
-            let pose = |f: &walkgen::sim::record::FootPose| Pose2::new(f.x_m, f.y_m, f.yaw_rad);
-            let gap = separation_m(
-                &sole(robot, Foot::Left, &pose(&row.left)),
-                &sole(robot, Foot::Right, &pose(&row.right)),
-            );
-            (gap, row.t_s)
-        })
-        .fold((f64::INFINITY, 0.0), |a, b| if b.0 < a.0 { b } else { a })
 }
 
 fn simulate(text: &str, robot: &Robot) -> SimResult {

@@ -3,8 +3,11 @@
 //!
 //! Footsteps are numbered from 1 in the order they land (the reference's `step_index` after
 //! a touchdown is the number of the footstep that landed). A plan starts at the next
-//! footstep that can still change: the swing in the air, unless its landing is frozen before
-//! the touchdown (then the one after it), or the next lift-off. Each previewed step the plan
+//! footstep that has not lifted off: a swing in the air keeps the landing it has (it is held
+//! there from the plan on, so the plan's first foothold stays checked against it), which
+//! keeps every foothold change away from a touchdown. A plan the LMPC cannot walk from the
+//! state it is taken in (its first QP is infeasible) is dropped again at that replan, which
+//! is redone under the plan before it ([`PlanRejection::Unwalkable`]). Each previewed step the plan
 //! covers is fixed at its foothold, position and yaw, in the QP (it stops being a decision
 //! variable, as in 2.1.2); the steps beyond the plan stay free. A plan that ends with
 //! [`PlanEnd::Stop`] makes its last foothold the final step of a stop, and the double support
@@ -44,6 +47,14 @@ impl PlanInForce {
     }
 }
 
+/// What a plan just taken replaced, restored if the LMPC cannot walk it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Rollback {
+    footsteps: Option<PlanInForce>,
+    goal: Option<GoalInForce>,
+    gait: crate::gait::Gait,
+}
+
 /// A goal taken by the controller: where (world frame), and whether the plan in force
 /// reaches it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -81,13 +92,13 @@ impl WalkingController {
     /// nothing changes.
     pub fn set_footstep_plan(
         &mut self,
-        tick: u64,
+        _tick: u64,
         plan: &FootstepPlan,
         frame: PlanFrame,
         first_step: Option<u64>,
     ) -> Result<(), PlanRejection> {
         let first = plan.footholds().first().ok_or(PlanRejection::Empty)?;
-        let next = self.next_free_step(tick);
+        let next = self.next_free_step();
         match first_step {
             Some(k) if k < next.number => {
                 return Err(PlanRejection::InThePast {
@@ -110,6 +121,7 @@ impl WalkingController {
             PlanFrame::Support => plan.placed_in(&support.1),
         };
         self.goal_limits.plan.check(&world, support, next.foot)?;
+        self.keep_for_rollback();
         self.footsteps = Some(PlanInForce {
             plan: world,
             first_step: next.number,
@@ -129,7 +141,7 @@ impl WalkingController {
         goal: Pose2,
         frame: PlanFrame,
     ) -> Result<(), GoalRejection> {
-        let feet = self.feet_after_frozen_landing();
+        let feet = self.feet_after_landing();
         let world = match frame {
             PlanFrame::World => goal,
             PlanFrame::Support => {
@@ -141,12 +153,19 @@ impl WalkingController {
             }
         };
         let first = self
-            .next_free_step(tick)
+            .next_free_step()
             .foot
             .unwrap_or_else(|| first_towards(&feet, &world));
-        let to_goal = self.goal_limits.plan(feet, first, world)?;
+        let (com, _) = self.plan_state(tick);
+        let velocity = self.mean_velocity(tick, &com);
+        let to_goal = self.goal_limits.plan(feet, first, world, velocity)?;
+        let rollback = self.rollback;
         self.set_footstep_plan(tick, &to_goal.plan, PlanFrame::World, None)
             .map_err(GoalRejection::Plan)?;
+        // A goal replanning itself keeps the rollback of the plan before the goal.
+        if rollback.is_some() {
+            self.rollback = rollback;
+        }
         self.goal = Some(GoalInForce {
             goal: world,
             complete: to_goal.complete,
@@ -166,16 +185,48 @@ impl WalkingController {
         self.goal = None;
     }
 
-    /// The feet (left, right), the one in the air where it lands when that landing is
-    /// frozen.
-    fn feet_after_frozen_landing(&self) -> [Pose2; 2] {
+    /// The feet (left, right), the one in the air where it lands.
+    fn feet_after_landing(&self) -> [Pose2; 2] {
         let mut feet = self.feet;
-        if let (Some(foot), Some(target)) = (self.swinging_foot(), self.landing_target)
-            && self.buffers.landing_frozen
-        {
+        if let (Some(foot), Some(target)) = (self.swinging_foot(), self.landing_target) {
             feet[foot.index()] = target;
         }
         feet
+    }
+
+    /// Keeps what a plan taken now replaces, until its first replan says whether the LMPC
+    /// can walk it.
+    fn keep_for_rollback(&mut self) {
+        if self.rollback.is_none() {
+            self.rollback = Some(Rollback {
+                footsteps: self.footsteps,
+                goal: self.goal,
+                gait: self.gait,
+            });
+        }
+    }
+
+    /// After the first replan under a plan just taken: `solved` keeps it; otherwise the plan
+    /// (or goal) before it comes back, the refusal is kept for
+    /// [`Self::take_plan_rejection`], and true says the replan is to be redone.
+    pub(super) fn settle_new_plan(&mut self, solved: bool) -> bool {
+        let Some(before) = self.rollback.take() else {
+            return false;
+        };
+        if solved {
+            return false;
+        }
+        self.footsteps = before.footsteps;
+        self.goal = before.goal;
+        self.gait = before.gait;
+        self.late_rejection = Some(PlanRejection::Unwalkable);
+        true
+    }
+
+    /// A plan (or goal) taken earlier and refused since, at its first replan: the LMPC could
+    /// not walk it from the state then ([`PlanRejection::Unwalkable`]). Reading it clears it.
+    pub fn take_plan_rejection(&mut self) -> Option<PlanRejection> {
+        self.late_rejection.take()
     }
 
     /// Plans the next part of the way to a goal farther than one plan holds, once fewer than
@@ -202,10 +253,8 @@ impl WalkingController {
         self.landings
     }
 
-    /// The next footstep that can still change at `tick`, where a plan starts: the swing in
-    /// the air unless its landing is frozen (within `footstep_freeze_s` of its touchdown),
-    /// else the next lift-off.
-    pub fn next_free_step(&self, tick: u64) -> NextFreeStep {
+    /// The next footstep that has not lifted off, where a plan starts.
+    pub fn next_free_step(&self) -> NextFreeStep {
         let next = self.landings + 1;
         match self.gait.phase() {
             SupportPhase::Standing => NextFreeStep {
@@ -218,26 +267,15 @@ impl WalkingController {
                     foot: Some(support.other()),
                 }
             }
-            SupportPhase::Single {
-                support, land_tick, ..
-            } => {
-                if land_tick.saturating_sub(tick) > self.freeze_ticks {
-                    NextFreeStep {
-                        number: next,
-                        foot: Some(support.other()),
-                    }
-                } else {
-                    NextFreeStep {
-                        number: next + 1,
-                        foot: Some(support),
-                    }
-                }
-            }
+            SupportPhase::Single { support, .. } => NextFreeStep {
+                number: next + 1,
+                foot: Some(support),
+            },
         }
     }
 
     /// Where `support` stands while the next free footstep swings: on the ground, or, when
-    /// it is the foot in the air (whose landing is then frozen), where it lands.
+    /// it is the foot in the air, where it lands.
     fn support_pose_of_next_step(&self, support: Foot) -> Pose2 {
         match (self.swinging_foot(), self.landing_target) {
             (Some(foot), Some(target)) if foot == support => target,
@@ -271,12 +309,23 @@ impl WalkingController {
     }
 
     /// Fixes each previewed step the plan covers at its foothold (after the freeze of
-    /// [`Self::replan`], which it leaves as it is).
+    /// [`Self::replan`], which it leaves as it is), and holds the landing of a swing in the
+    /// air that the plan does not cover where it is.
     pub(super) fn fix_planned_steps(&mut self) {
         let Some(p) = self.footsteps else {
             return;
         };
+        let in_air = self.swinging_foot();
         let buf = &mut self.buffers;
+        if let (Some(first), Some(target)) = (buf.gait.steps.first(), self.landing_target)
+            && in_air == Some(first.foot)
+            && p.first_step > self.landings + 1
+            && buf.frozen[0].is_none()
+        {
+            buf.frozen[0] = Some(target.position_m);
+            buf.frozen_yaw[0] = Some(target.yaw_rad);
+            buf.landing_frozen = true;
+        }
         for (j, step) in buf.gait.steps.iter().enumerate() {
             let number = self.landings + 1 + j as u64;
             if buf.frozen[j].is_some() {

@@ -35,7 +35,7 @@ use crate::orientation::{OrientationLimits, TrunkYawProfile};
 use crate::robot::{CostWeights, Foot, Robot};
 use crate::swing::SwingTrajectory;
 
-use footsteps::{GoalInForce, PlanInForce};
+use footsteps::{GoalInForce, PlanInForce, Rollback};
 use plan::{ActivePlan, ReplanBuffers};
 use sway::ComHistory;
 
@@ -82,6 +82,10 @@ pub struct WalkingController {
     goal_limits: GoalLimits,
     /// Footsteps landed since construction.
     landings: u64,
+    /// What a plan taken since the last replan replaced.
+    rollback: Option<Rollback>,
+    /// A plan refused at its first replan, until read.
+    late_rejection: Option<crate::footstep_plan::PlanRejection>,
 }
 
 impl WalkingController {
@@ -148,6 +152,8 @@ impl WalkingController {
             goal: None,
             goal_limits,
             landings: 0,
+            rollback: None,
+            late_rejection: None,
         }
     }
 
@@ -169,6 +175,7 @@ impl WalkingController {
         self.history.clear();
         self.footsteps = None;
         self.goal = None;
+        self.rollback = None;
     }
 
     /// Ticks per MPC sample.

@@ -17,8 +17,25 @@ use super::{LipmState, ReplanInfo, TrunkVelocity, WalkingController};
 impl WalkingController {
     /// Replans at `tick` from the CoM state `com` under `command` and the footstep plan in
     /// force ([`Self::set_footstep_plan`]; the command then applies beyond its footholds).
-    /// On a QP failure the previous plan stays in force and the error is returned.
+    /// A plan taken since the last replan whose QP fails is refused and the replan redone
+    /// under the one before ([`Self::take_plan_rejection`]). On a QP failure the previous
+    /// plan stays in force and the error is returned.
     pub fn replan(
+        &mut self,
+        tick: u64,
+        com: LipmState,
+        command: TrunkVelocity,
+        solver: &mut dyn QpSolver,
+    ) -> Result<ReplanInfo, QpError> {
+        let outcome = self.replan_once(tick, com, command, solver);
+        if self.settle_new_plan(outcome.is_ok()) {
+            return self.replan_once(tick, com, command, solver);
+        }
+        outcome
+    }
+
+    /// One replan, as [`Self::replan`] without the check of a plan just taken.
+    fn replan_once(
         &mut self,
         tick: u64,
         com: LipmState,
