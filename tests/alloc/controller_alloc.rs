@@ -127,3 +127,100 @@ fn a_controller_tick_allocates_nothing_after_construction() {
         total_ticks - WARM_UP_TICKS
     );
 }
+
+/// Taking a footstep plan or a goal and walking them allocates nothing either: a plan from
+/// standing, a far goal taken while it is walked (planned in parts as the robot goes), a
+/// refused plan, then the velocity command again and a stop.
+#[test]
+fn plans_and_goals_allocate_nothing() {
+    use walkgen::footstep_plan::{Foothold, FootstepPlan, PlanEnd, PlanFrame};
+    use walkgen::geometry::Pose2;
+    use walkgen::robot::Foot;
+
+    let robot = Robot::load(&common::root().join("robots/hrp2.toml")).expect("robot loads");
+    let (com, left, right) = initial_configuration(&robot);
+    let mut ctrl = WalkingController::new(&robot, robot.weights, com, left, right);
+    let (variables, rows) = qp_size_bounds(&robot, robot.timing.horizon_samples);
+    let mut solver = SolverKind::ActiveSet.build(variables, rows);
+    let mut plant = LipmPlant::new(com);
+    let dt = robot.timing.control_period_s;
+    let mut plan = FootstepPlan::new(PlanEnd::Continue);
+    for (foot, x, y) in [
+        (Foot::Left, 0.15, 0.105),
+        (Foot::Right, 0.3, -0.1),
+        (Foot::Left, 0.45, 0.1),
+    ] {
+        plan.push(Foothold {
+            foot,
+            pose: Pose2::new(x, y, 0.0),
+        })
+        .unwrap();
+    }
+    let mut bad = plan;
+    bad.push(Foothold {
+        foot: Foot::Left,
+        pose: Pose2::new(0.5, 0.1, 0.0),
+    })
+    .unwrap();
+    let (mut allocations, mut failures, mut touchdowns) = (0, 0, 0);
+    let (mut taken, mut refused) = (0, 0);
+    for tick in 0..9000u64 {
+        let ((), n) = armed(|| {
+            if let Some(_td) = ctrl.advance(tick) {
+                touchdowns += 1;
+            }
+            let outcome = match tick {
+                20 => Some(
+                    ctrl.set_footstep_plan(tick, &plan, PlanFrame::World, None)
+                        .is_ok(),
+                ),
+                400 => Some(
+                    ctrl.set_goal(tick, Pose2::new(6.0, 1.0, 0.5), PlanFrame::World)
+                        .is_ok(),
+                ),
+                800 => Some(
+                    ctrl.set_footstep_plan(tick, &bad, PlanFrame::World, None)
+                        .is_ok(),
+                ),
+                7000 => {
+                    ctrl.clear_footstep_plan();
+                    None
+                }
+                _ => None,
+            };
+            match outcome {
+                Some(true) => taken += 1,
+                Some(false) => refused += 1,
+                None => {}
+            }
+            let command = if (7000..8000).contains(&tick) {
+                TrunkVelocity {
+                    vx_m_s: 0.1,
+                    ..Default::default()
+                }
+            } else {
+                TrunkVelocity::default()
+            };
+            if ctrl
+                .replan(tick, plant.state(), command, solver.as_mut())
+                .is_err()
+            {
+                failures += 1;
+            }
+            let reference = ctrl.reference(tick);
+            plant.step(reference.jerk_m_s3, dt);
+        });
+        if tick >= WARM_UP_TICKS {
+            allocations += n;
+        }
+    }
+    assert_eq!((taken, refused, failures), (2, 1, 0));
+    assert!(
+        touchdowns > 25,
+        "{touchdowns} touchdowns: the goal was walked"
+    );
+    let end = plant.state();
+    assert!(end.x[0] > 5.0, "walked to the goal and on: {}", end.x[0]);
+    assert_eq!(ctrl.reference(8999).phase, SupportPhase::Standing);
+    assert_eq!(allocations, 0, "{allocations} allocations");
+}

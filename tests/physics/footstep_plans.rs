@@ -10,7 +10,6 @@ use walkgen::sim::SimResult;
 use walkgen::sim::plan_check::plan_realization;
 use walkgen::sim::record::SupportLabel;
 
-const DT: f64 = 0.005;
 const TICKS_PER_SAMPLE: usize = 20;
 
 /// A plan entry at `t_s` of `footholds` (foot, x, y, yaw), world frame unless `extra` says.

@@ -5,7 +5,7 @@
 
 use crate::common::{self, closest_soles, separation_m, sole};
 
-use walkgen::geometry::{Pose2, Vec2};
+use walkgen::geometry::Pose2;
 use walkgen::robot::{Foot, Robot};
 use walkgen::sim::{Scenario, SimResult, run};
 
