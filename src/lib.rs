@@ -3,8 +3,8 @@
 //! The linear model predictive controller (LMPC) of A. Herdt, *Model predictive control of a
 //! humanoid robot* (2012), chapter 2, lives in the pure core crate `walkgen-core`, re-exported
 //! here module by module (`controller`, `footstep_plan`, `gait`, `geometry`, `goal`, `lmpc`,
-//! `model`, `orientation`, `qp`, `robot`, `support`, `swing`, and the physics of the `fake_robot`). This crate is the
-//! edge around it: the daemon ([`daemon`]: its pure tick in `daemon::core`, its loop in
+//! `model`, `orientation`, `qp`, `robot`, `support`, `swing`, and the physics of the
+//! `fake_robot`). This crate is the edge around it: the daemon ([`daemon`]: its pure tick in `daemon::core`, its loop in
 //! `daemon::run`), the wire messages ([`msg`]) and their iceoryx2 ports ([`ipc`]), the periodic
 //! loop ([`rt`]: clock, schedule, real-time setup, statistics), the offline simulator
 //! ([`sim`]), the fake robot's process, the teleop, the demo and the CLI in `main.rs`.
