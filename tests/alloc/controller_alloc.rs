@@ -39,15 +39,30 @@ fn command_at(tick: u64) -> TrunkVelocity {
     }
 }
 
-#[test]
-fn a_controller_tick_allocates_nothing_after_construction() {
+/// HRP-2 standing in half-sitting: its controller, the real-time solver, the LIPM plant, and
+/// the control period.
+fn standing_robot() -> (
+    WalkingController,
+    Box<dyn walkgen::qp::QpSolver>,
+    LipmPlant,
+    f64,
+) {
     let robot = Robot::load(&common::root().join("robots/hrp2.toml")).expect("robot loads");
     let (com, left, right) = initial_configuration(&robot);
-    let mut ctrl = WalkingController::new(&robot, robot.weights, com, left, right);
+    let ctrl = WalkingController::new(&robot, robot.weights, com, left, right);
     let (variables, rows) = qp_size_bounds(&robot, robot.timing.horizon_samples);
-    let mut solver = SolverKind::ActiveSet.build(variables, rows);
-    let mut plant = LipmPlant::new(com);
-    let dt = robot.timing.control_period_s;
+    let solver = SolverKind::ActiveSet.build(variables, rows);
+    (
+        ctrl,
+        solver,
+        LipmPlant::new(com),
+        robot.timing.control_period_s,
+    )
+}
+
+#[test]
+fn a_controller_tick_allocates_nothing_after_construction() {
+    let (mut ctrl, mut solver, mut plant, dt) = standing_robot();
     let total_ticks = 4400;
 
     let mut allocations = 0;
@@ -137,13 +152,7 @@ fn plans_and_goals_allocate_nothing() {
     use walkgen::geometry::Pose2;
     use walkgen::robot::Foot;
 
-    let robot = Robot::load(&common::root().join("robots/hrp2.toml")).expect("robot loads");
-    let (com, left, right) = initial_configuration(&robot);
-    let mut ctrl = WalkingController::new(&robot, robot.weights, com, left, right);
-    let (variables, rows) = qp_size_bounds(&robot, robot.timing.horizon_samples);
-    let mut solver = SolverKind::ActiveSet.build(variables, rows);
-    let mut plant = LipmPlant::new(com);
-    let dt = robot.timing.control_period_s;
+    let (mut ctrl, mut solver, mut plant, dt) = standing_robot();
     let mut plan = FootstepPlan::new(PlanEnd::Continue);
     for (foot, x, y) in [
         (Foot::Left, 0.15, 0.105),
