@@ -339,3 +339,87 @@ fn check_realized_after_refusal(robot: &Robot, r: &SimResult) {
     let p = plan_realization(&r.planned_footholds, &r.footsteps, &[]);
     assert!(p.max_position_error_m < 1e-9);
 }
+
+/// A solver that fails its next solve when told to, and otherwise solves with the real one.
+struct FailingOnce {
+    inner: Box<dyn walkgen::qp::QpSolver>,
+    fail_next: bool,
+}
+
+impl walkgen::qp::QpSolver for FailingOnce {
+    fn solve(
+        &mut self,
+        qp: &walkgen::qp::QpProblem,
+        x: &mut nalgebra::DVector<f64>,
+    ) -> Result<walkgen::qp::SolveReport, walkgen::qp::QpError> {
+        if std::mem::take(&mut self.fail_next) {
+            return Err(walkgen::qp::QpError::Infeasible {
+                rows: qp.upper.len(),
+                vars: qp.num_variables(),
+            });
+        }
+        self.inner.solve(qp, x)
+    }
+
+    fn name(&self) -> &'static str {
+        "failing-once"
+    }
+}
+
+#[test]
+fn a_plan_whose_first_qp_fails_is_refused_and_the_walk_goes_on_under_the_one_before() {
+    use walkgen::controller::{TrunkVelocity, WalkingController, initial_configuration};
+    use walkgen::footstep_plan::{Foothold, FootstepPlan, PlanEnd, PlanFrame, PlanRejection};
+    let robot = Robot::load(&root().join("robots/hrp2.toml")).unwrap();
+    let (com, left, right) = initial_configuration(&robot);
+    let mut ctrl = WalkingController::new(&robot, robot.weights, com, left, right);
+    let (variables, rows) = walkgen::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
+    let mut solver = FailingOnce {
+        inner: walkgen::qp::SolverKind::ActiveSet.build(variables, rows),
+        fail_next: false,
+    };
+    let plan = |x: f64| {
+        FootstepPlan::from_footholds(
+            &[
+                Foothold {
+                    foot: Foot::Left,
+                    pose: Pose2::new(x, 0.105, 0.0),
+                },
+                Foothold {
+                    foot: Foot::Right,
+                    pose: Pose2::new(x, -0.1, 0.0),
+                },
+            ],
+            PlanEnd::Stop,
+        )
+        .unwrap()
+    };
+    let mut state = com;
+    let mut landed = Vec::new();
+    for tick in 0..1600u64 {
+        if let Some(td) = ctrl.advance(tick) {
+            landed.push(td.pose);
+        }
+        if tick == 10 {
+            ctrl.set_footstep_plan(tick, &plan(0.2), PlanFrame::World, None)
+                .unwrap();
+        }
+        if tick == 20 {
+            // Taken, then refused at its first replan (whose QP fails).
+            ctrl.set_footstep_plan(tick, &plan(0.25), PlanFrame::World, None)
+                .unwrap();
+            solver.fail_next = true;
+        }
+        ctrl.replan(tick, state, TrunkVelocity::default(), &mut solver)
+            .expect("the replan is redone under the plan before");
+        let rejection = ctrl.take_plan_rejection();
+        assert_eq!(rejection.is_some(), tick == 20, "tick {tick}");
+        if let Some(why) = rejection {
+            assert_eq!(why, PlanRejection::Unwalkable);
+            assert!(why.to_string().contains("cannot walk"));
+        }
+        state = ctrl.planned_com(tick + 1);
+    }
+    let xs: Vec<f64> = landed.iter().map(|p| p.position_m.x).collect();
+    assert_eq!(xs, [0.2, 0.2], "the first plan was walked");
+}

@@ -53,6 +53,7 @@ pub(super) struct Rollback {
     footsteps: Option<PlanInForce>,
     goal: Option<GoalInForce>,
     gait: crate::gait::Gait,
+    silent: bool,
 }
 
 /// A goal taken by the controller: where (world frame), and whether the plan in force
@@ -121,7 +122,7 @@ impl WalkingController {
             PlanFrame::Support => plan.placed_in(&support.1),
         };
         self.goal_limits.plan.check(&world, support, next.foot)?;
-        self.keep_for_rollback();
+        self.keep_for_rollback(false);
         self.footsteps = Some(PlanInForce {
             plan: world,
             first_step: next.number,
@@ -195,13 +196,15 @@ impl WalkingController {
     }
 
     /// Keeps what a plan taken now replaces, until its first replan says whether the LMPC
-    /// can walk it.
-    fn keep_for_rollback(&mut self) {
+    /// can walk it; `silent` for the next part of a goal's way, whose refusal is not
+    /// reported (the part in force goes on, and the next touchdown tries again).
+    fn keep_for_rollback(&mut self, silent: bool) {
         if self.rollback.is_none() {
             self.rollback = Some(Rollback {
                 footsteps: self.footsteps,
                 goal: self.goal,
                 gait: self.gait,
+                silent,
             });
         }
     }
@@ -219,7 +222,11 @@ impl WalkingController {
         self.footsteps = before.footsteps;
         self.goal = before.goal;
         self.gait = before.gait;
-        self.late_rejection = Some(PlanRejection::Unwalkable);
+        if before.silent {
+            self.goal_part_refused_at = Some(self.landings);
+        } else {
+            self.late_rejection = Some(PlanRejection::Unwalkable);
+        }
         true
     }
 
@@ -229,18 +236,24 @@ impl WalkingController {
         self.late_rejection.take()
     }
 
-    /// Plans the next part of the way to a goal farther than one plan holds, once fewer than
-    /// half a plan of its footholds are left to land.
-    fn extend_goal_plan(&mut self, tick: u64) {
+    /// Before a replan: plans the next part of the way to a goal farther than one plan
+    /// holds, once fewer than half a plan of its footholds are left to land (at most once
+    /// per touchdown: a part refused is tried again after the next one).
+    pub(super) fn extend_goal_plan(&mut self, tick: u64) {
         let (Some(goal), Some(p)) = (self.goal, self.footsteps) else {
             return;
         };
         let left = p.last_step().saturating_sub(self.landings) as usize;
-        if goal.complete || left >= MAX_FOOTHOLDS / 2 {
+        let refused_now = self.goal_part_refused_at == Some(self.landings);
+        if goal.complete || left >= MAX_FOOTHOLDS / 2 || refused_now {
             return;
         }
-        // On a rejection the part in force stays, and the next replan tries again.
-        let _ = self.set_goal(tick, goal.goal, PlanFrame::World);
+        self.keep_for_rollback(true);
+        if self.set_goal(tick, goal.goal, PlanFrame::World).is_err() {
+            // Refused before any QP: the part in force goes on.
+            self.rollback = None;
+            self.goal_part_refused_at = Some(self.landings);
+        }
     }
 
     /// The footstep plan in force (world frame) and the number of its first footstep.
@@ -293,7 +306,6 @@ impl WalkingController {
             // Every foothold has landed: the plan is done.
             self.footsteps = None;
         }
-        self.extend_goal_plan(tick);
         let Some(p) = self.footsteps else {
             self.gait
                 .set_command(tick, command.is_walking(), command.first_swing());

@@ -86,6 +86,8 @@ pub struct WalkingController {
     rollback: Option<Rollback>,
     /// A plan refused at its first replan, until read.
     late_rejection: Option<crate::footstep_plan::PlanRejection>,
+    /// The touchdown count when the next part of a goal's way was last refused.
+    goal_part_refused_at: Option<u64>,
 }
 
 impl WalkingController {
@@ -154,6 +156,7 @@ impl WalkingController {
             landings: 0,
             rollback: None,
             late_rejection: None,
+            goal_part_refused_at: None,
         }
     }
 

@@ -27,6 +27,7 @@ impl WalkingController {
         command: TrunkVelocity,
         solver: &mut dyn QpSolver,
     ) -> Result<ReplanInfo, QpError> {
+        self.extend_goal_plan(tick);
         let outcome = self.replan_once(tick, com, command, solver);
         if self.settle_new_plan(outcome.is_ok()) {
             return self.replan_once(tick, com, command, solver);
