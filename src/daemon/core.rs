@@ -17,8 +17,10 @@
 //!
 //! Footstep plans and goal poses ([`super::plan_input`]): one that passes the message policy
 //! is handed to the controller at the next tick, after the gait has advanced to it, unless the
-//! core imposes a stop; taken, it drives the walk ([`msg::command_source`] `PLAN` or `GOAL`)
-//! and the velocity command gives way (zeroed: the stream must ask again). A valid command
+//! core imposes a stop; taken, it drives the walk ([`msg::command_source`] `PLAN` or `GOAL`).
+//! Its first replan settles it: solved, it is accepted and the velocity command gives way
+//! (zeroed: the stream must ask again); infeasible, the controller restores what was in force
+//! and it is refused (`UNWALKABLE`). A valid command
 //! with [`msg::COMMAND_OVERRIDE_PLAN`] cancels the plan or goal in force; one without never
 //! does. Every imposed stop (a stop request, a lost state, failing replans, the guard's fault,
 //! and so its reset) drops the plan or goal; when the controller drops a finished plan the
@@ -191,6 +193,9 @@ pub struct DaemonCore {
     plans: PlanInput,
     /// What the robot walks by, a [`command_source`] value.
     source: u32,
+    /// A plan or goal taken and not yet through its first replan: its kind and the command
+    /// source before it.
+    tentative: Option<(RequestKind, u32)>,
     unfilter: VelocityUnfilter,
     guard: CopGuard,
     stop_requested: bool,
@@ -268,6 +273,7 @@ impl DaemonCore {
             ),
             plans: PlanInput::new(settings.command_stale_ns),
             source: command_source::VELOCITY,
+            tentative: None,
             states: StateInput::new(StateLimits {
                 watch: settings.feedback == Feedback::Measured,
                 stale_ns: settings.state_stale_ns,
@@ -308,13 +314,14 @@ impl DaemonCore {
     /// robot stands in double support.
     pub fn request_stop(&mut self) {
         self.stop_requested = true;
-        self.drop_plan();
+        self.drop_plan(plan_rejection::STOP_IN_FORCE);
     }
 
-    /// Drops the plan or goal in force (and one waiting for the tick): the velocity command
-    /// drives again.
-    fn drop_plan(&mut self) {
-        if let Some(kind) = self.plans.cancel_pending() {
+    /// Drops the plan or goal in force: the velocity command drives again. One taken at this
+    /// tick and not yet through its first replan is refused for `why`.
+    fn drop_plan(&mut self, why: u32) {
+        if let Some((kind, _)) = self.tentative.take() {
+            self.plans.count_rejected(kind, RejectionCode::of(why));
             self.last_error = kind.error_code();
         }
         self.ctrl.clear_footstep_plan();
@@ -399,7 +406,11 @@ impl DaemonCore {
             self.reset_requested = true;
         }
         if valid && c.flags & msg::COMMAND_OVERRIDE_PLAN != 0 {
-            self.drop_plan();
+            // The override also cancels a plan or goal waiting for the tick.
+            if let Some(kind) = self.plans.cancel_pending() {
+                self.last_error = kind.error_code();
+            }
+            self.drop_plan(plan_rejection::SUPERSEDED);
         }
         verdict
     }
@@ -457,13 +468,42 @@ impl DaemonCore {
         };
         match outcome {
             Ok(()) => {
-                self.plans.count_accepted(kind);
-                self.commands.yield_to_plan();
+                // Taken until its first replan says whether the LMPC can walk it
+                // ([`Self::settle_plan_request`]); one taken before and not yet replanned
+                // under is replaced unreplanned.
+                let mut previous = self.source;
+                if let Some((old, before)) = self.tentative.take() {
+                    self.plans
+                        .count_rejected(old, RejectionCode::of(plan_rejection::SUPERSEDED));
+                    previous = before;
+                }
+                self.tentative = Some((kind, previous));
                 self.source = kind.source();
             }
             Err(why) => {
                 self.plans.count_rejected(kind, why);
                 self.last_error = kind.error_code();
+            }
+        }
+    }
+
+    /// After a replan: the plan or goal taken before it is accepted (counted, the velocity
+    /// command gives way), or, when its first QP failed, refused ([`plan_rejection::UNWALKABLE`]):
+    /// the controller then restored what was in force before, and so is the command source.
+    fn settle_plan_request(&mut self) {
+        let late = self.ctrl.take_plan_rejection();
+        let Some((kind, previous)) = self.tentative.take() else {
+            return;
+        };
+        match late {
+            Some(why) => {
+                self.plans.count_rejected(kind, RejectionCode::from(&why));
+                self.last_error = kind.error_code();
+                self.source = previous;
+            }
+            None => {
+                self.plans.count_accepted(kind);
+                self.commands.yield_to_plan();
             }
         }
     }
@@ -589,7 +629,7 @@ impl DaemonCore {
         // An imposed stop drops the plan in force; otherwise a plan received since the last
         // tick is handed over now, on the gait as it stands at this tick.
         if self.imposed_stop() && self.source != command_source::VELOCITY {
-            self.drop_plan();
+            self.drop_plan(plan_rejection::STOP_IN_FORCE);
         }
         self.take_plan_request(tick);
         let mut report = TickReport {
@@ -675,6 +715,7 @@ impl DaemonCore {
                     report.qp_error = Some(e);
                 }
             }
+            self.settle_plan_request();
         }
         if self.plan_stale {
             flags |= REFERENCE_PLAN_STALE;
@@ -748,7 +789,7 @@ impl DaemonCore {
 
     /// Enters the guard's fault for `reason`: freezes the last good reference.
     fn enter_fault(&mut self, reason: u32) {
-        self.drop_plan();
+        self.drop_plan(plan_rejection::STOP_IN_FORCE);
         self.fault = Some(reason);
         self.fault_reason = reason;
         self.counters.guard_faults += 1;

@@ -271,7 +271,7 @@ fn every_bad_plan_is_refused_with_its_reason_and_the_plan_in_force_stays() {
         rig.run(1);
     }
     rig.run(40);
-    let swing = rig.core.controller().next_free_step(rig.tick).foot.unwrap();
+    let swing = rig.core.controller().next_free_step().foot.unwrap();
     let fresh = straight(swing, 4, PlanEnd::Stop);
 
     // Refused by the message policy, at once.
@@ -381,7 +381,7 @@ fn every_bad_plan_is_refused_with_its_reason_and_the_plan_in_force_stays() {
     ];
     for (what, plan, code, index) in cases {
         let before = rig.core.counters().plans.plans_rejected;
-        let swing = rig.core.controller().next_free_step(rig.tick).foot.unwrap();
+        let swing = rig.core.controller().next_free_step().foot.unwrap();
         let m = rig.plan_message(&plan(swing), PlanFrame::Support);
         assert_eq!(rig.offer_plan(&m), PlanVerdict::Pending, "{what}");
         rig.run(1);
@@ -498,7 +498,7 @@ fn only_a_command_with_the_override_flag_cancels_a_plan() {
     assert!((rig.core.command().vx_m_s - 0.1).abs() < 1e-12);
     assert_eq!(rig.core.counters().plans.plans_rejected, 0);
     // A plan zeroes the command in force: the stream must ask again.
-    let next = rig.core.controller().next_free_step(rig.tick);
+    let next = rig.core.controller().next_free_step();
     let m = rig.plan_message(
         &straight(next.foot.unwrap(), 4, PlanEnd::Stop),
         PlanFrame::Support,
@@ -528,7 +528,14 @@ fn switching_velocity_plan_goal_velocity_at_every_phase_keeps_the_cop_in_the_sol
         let mut rig = Rig::new();
         rig.walk(400 + phase_ticks, 0.15, 0);
         let in_single = matches!(rig.core.controller().phase(), SupportPhase::Single { .. });
-        let next = rig.core.controller().next_free_step(rig.tick);
+        // The foot a plan must start with changes at a lift-off: not at the next tick.
+        while matches!(
+            rig.core.controller().phase(),
+            SupportPhase::Double { lift_tick, .. } if lift_tick == rig.tick
+        ) {
+            rig.walk(1, 0.15, 0);
+        }
+        let next = rig.core.controller().next_free_step();
         let m = rig.plan_message(
             &straight(next.foot.unwrap(), 8, PlanEnd::Stop),
             PlanFrame::Support,
@@ -606,4 +613,43 @@ fn a_lost_state_drops_the_plan_in_force() {
         plan_rejection::STOP_IN_FORCE
     );
     assert_eq!(rig.core.counters().plans.plans_rejected, 1);
+}
+
+#[test]
+fn a_plan_whose_first_qp_fails_is_refused_and_the_command_before_stays() {
+    use super::fault_injection::{FaultKind, FaultySolver, QpFaults};
+    let mut rig = Rig::new();
+    rig.walk(300, 0.1, 0);
+    while matches!(
+        rig.core.controller().phase(),
+        SupportPhase::Double { lift_tick, .. } if lift_tick == rig.tick
+    ) {
+        rig.walk(1, 0.1, 0);
+    }
+    // The next solve, the first under the plan, fails; the redo under the command succeeds.
+    let solver = std::mem::replace(&mut rig.solver, SolverKind::Clarabel.build(1, 1));
+    let faults = QpFaults {
+        from_solve: 0,
+        count: 1,
+        kind: FaultKind::Infeasible,
+    };
+    rig.solver = Box::new(FaultySolver::new(solver, faults));
+    let next = rig.core.controller().next_free_step();
+    let m = rig.plan_message(
+        &straight(next.foot.unwrap(), 6, PlanEnd::Stop),
+        PlanFrame::Support,
+    );
+    assert_eq!(rig.offer_plan(&m), PlanVerdict::Pending);
+    rig.walk(1, 0.1, 0);
+    let c = rig.core.counters();
+    assert_eq!((c.plans.plans_accepted, c.plans.plans_rejected), (0, 1));
+    assert_eq!(rig.core.plan_rejection().code, plan_rejection::UNWALKABLE);
+    assert_eq!(rig.core.last_error(), error_code::PLAN_REJECTED);
+    assert_eq!(rig.core.command_source(), command_source::VELOCITY);
+    assert!(rig.core.controller().footstep_plan().is_none());
+    // The command in force was not given away: the walk goes on under it.
+    assert!((rig.core.command().vx_m_s - 0.1).abs() < 1e-12);
+    rig.walk(200, 0.1, 0);
+    assert_eq!(rig.core.mode(), mode::WALKING);
+    assert_eq!(rig.core.counters().qp_failures, 0);
 }

@@ -363,6 +363,7 @@ impl From<&PlanRejection> for RejectionCode {
             }
             PlanRejection::FeetAngle { index, .. } => (c::FEET_ANGLE, Some(index)),
             PlanRejection::InThePast { .. } => (c::IN_THE_PAST, None),
+            PlanRejection::Unwalkable => (c::UNWALKABLE, None),
             PlanRejection::Ahead { .. } => (c::AHEAD, None),
         };
         Self { code, index }

@@ -675,6 +675,9 @@ pub mod plan_rejection {
     /// A newer plan or goal, or a command with [`super::COMMAND_OVERRIDE_PLAN`], arrived
     /// before the tick that would have taken it.
     pub const SUPERSEDED: u32 = 22;
+    /// Taken, then refused at its first replan: the LMPC found no way to walk it from the
+    /// state then (its QP was infeasible); the plan, goal or command before it was restored.
+    pub const UNWALKABLE: u32 = 23;
 
     /// The name of a refusal code (`"unknown"` for any other value), for logs and live lines.
     pub fn name(code: u32) -> &'static str {
@@ -702,6 +705,7 @@ pub mod plan_rejection {
             BAD_FLAGS => "BAD_FLAGS",
             STOP_IN_FORCE => "STOP_IN_FORCE",
             SUPERSEDED => "SUPERSEDED",
+            UNWALKABLE => "UNWALKABLE",
             _ => "unknown",
         }
     }

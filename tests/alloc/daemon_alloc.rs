@@ -94,7 +94,7 @@ fn a_daemon_tick_allocates_nothing() {
         }
         // A footstep plan while walking, a goal while stopping.
         if k == 1300 {
-            plans.send(&plan_message(cycle.core(), k, now_ns)).unwrap();
+            plans.send(&plan_message(cycle.core(), now_ns)).unwrap();
         }
         if k == 1900 {
             let goal = walkgen::geometry::Pose2::new(0.3, 0.0, 0.0);
@@ -170,8 +170,8 @@ fn a_daemon_tick_allocates_nothing() {
 /// A plan of six footholds from the next footstep that can still change, in the frame of its
 /// support foot, ending with [`PlanEnd::Continue`]: the strides of the 0.25 m/s walk it
 /// takes over (a plan that brakes harder than the robot can is no concern of this test).
-fn plan_message(core: &DaemonCore, tick: u64, now_ns: u64) -> msg::FootstepPlan {
-    let first = core.controller().next_free_step(tick).foot.unwrap();
+fn plan_message(core: &DaemonCore, now_ns: u64) -> msg::FootstepPlan {
+    let first = core.controller().next_free_step().foot.unwrap();
     let mut plan = FootstepPlan::new(PlanEnd::Continue);
     for i in 0..6 {
         let foot = if i % 2 == 0 { first } else { first.other() };
@@ -214,7 +214,7 @@ fn the_pure_core_tick_allocates_nothing() {
             command: Some(msg::VelocityCommand::new(k + 1, stamp, command)),
             state,
         };
-        let plan = (k == 1300).then(|| plan_message(&core, k, stamp));
+        let plan = (k == 1300).then(|| plan_message(&core, stamp));
         let goal = (k == 1900).then(|| {
             let goal = walkgen::geometry::Pose2::new(0.3, 0.0, 0.0);
             msg::GoalPose::new(1, stamp, goal, PlanFrame::Support)

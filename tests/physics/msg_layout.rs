@@ -478,6 +478,10 @@ fn actual_constants() -> BTreeMap<&'static str, u64> {
             "plan_rejection::SUPERSEDED",
             msg::plan_rejection::SUPERSEDED as u64,
         ),
+        (
+            "plan_rejection::UNWALKABLE",
+            msg::plan_rejection::UNWALKABLE as u64,
+        ),
     ])
 }
 
