@@ -99,7 +99,7 @@ pub enum PlanVerdict {
 /// (once its tick has run).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct PlanCounters {
-    /// Footstep plans taken by the controller.
+    /// Footstep plans taken by the controller, their first replan solved.
     pub plans_accepted: u64,
     /// Footstep plans refused, by the message policy, the core or the controller.
     pub plans_rejected: u64,

@@ -518,7 +518,7 @@ pub struct DaemonStatus {
     /// With `daemon.tick = "state"`: ticks run on the clock because no CoM state arrived
     /// within half a period after their target (always 0 with `"clock"`).
     pub clock_fallback_ticks: u64,
-    /// Footstep plans taken.
+    /// Footstep plans taken (the controller's checks passed and its first replan solved).
     pub plans_accepted: u64,
     /// Footstep plans refused (the reason of the last refusal of a plan or goal in
     /// `plan_rejection`).
