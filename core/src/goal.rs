@@ -12,7 +12,7 @@
 //! distance to its side. Sideways the feet step to rather than over: only the foot on the
 //! goal's side moves the stance across, the other closes beside it. A footstep that fails
 //! [`PlanLimits::check`] is retried with its increments shrunk by 0.8, up to
-//! [`SHRINK_TRIES`] times. Once an increment reaches the goal the stance is the goal itself,
+//! 24 times. Once an increment reaches the goal the stance is the goal itself,
 //! and the plan ends when two footsteps in a row stand beside it: the feet side by side on
 //! the goal, exactly. A goal farther than a plan holds gets its first [`MAX_FOOTHOLDS`](crate::footstep_plan::MAX_FOOTHOLDS)
 //! footholds, and the controller plans the rest as the robot walks them
@@ -26,14 +26,24 @@ use crate::geometry::{Pose2, Vec2, rotate};
 pub const GOAL_FEET_MARGIN_M: f64 = 0.005;
 use crate::robot::{CommandLimits, Foot};
 
-/// Most footsteps a goal may need; farther goals are refused.
+/// Most footsteps a plan to a goal may take before the goal is reached; a goal it cannot
+/// reach within them is refused.
 pub const MAX_GOAL_STEPS: usize = 512;
+
+/// Farthest goal accepted, metres from where the robot stands (a goal is a place to walk to
+/// nearby; a farther one is a unit or frame mistake).
+pub const MAX_GOAL_DISTANCE_M: f64 = 50.0;
 
 /// Why a goal was refused.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum GoalRejection {
     /// A coordinate or the yaw is NaN or infinite.
     NonFinite,
+    /// Farther than [`MAX_GOAL_DISTANCE_M`] from the stance now.
+    TooFar {
+        /// Its distance, metres.
+        distance_m: f64,
+    },
     /// No plan of at most [`MAX_GOAL_STEPS`] footsteps reaches it; the rejection of the
     /// longest one tried.
     Unreachable(PlanRejection),
@@ -45,6 +55,10 @@ impl std::fmt::Display for GoalRejection {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::NonFinite => write!(f, "the goal pose is not finite"),
+            Self::TooFar { distance_m } => write!(
+                f,
+                "the goal is {distance_m:.1} m away, farther than {MAX_GOAL_DISTANCE_M} m"
+            ),
             Self::Unreachable(why) => write!(
                 f,
                 "no plan of at most {MAX_GOAL_STEPS} footsteps reaches the goal: {why}"
@@ -119,6 +133,10 @@ impl GoalLimits {
             && goal.yaw_rad.is_finite();
         if !finite {
             return Err(GoalRejection::NonFinite);
+        }
+        let distance_m = (goal.position_m - 0.5 * (feet[0].position_m + feet[1].position_m)).norm();
+        if distance_m > MAX_GOAL_DISTANCE_M {
+            return Err(GoalRejection::TooFar { distance_m });
         }
         let support = first.other();
         let mut previous = Foothold {

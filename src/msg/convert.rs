@@ -374,6 +374,7 @@ impl From<&GoalRejection> for RejectionCode {
     fn from(r: &GoalRejection) -> Self {
         match r {
             GoalRejection::NonFinite => Self::of(plan_rejection::NON_FINITE),
+            GoalRejection::TooFar { .. } => Self::of(plan_rejection::GOAL_UNREACHABLE),
             GoalRejection::Unreachable(why) => Self {
                 code: plan_rejection::GOAL_UNREACHABLE,
                 index: RejectionCode::from(why).index,

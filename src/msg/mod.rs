@@ -658,8 +658,9 @@ pub mod plan_rejection {
     pub const HEIGHT_UNSUPPORTED: u32 = 14;
     /// A foothold's `step_duration_s` is not 0 (the gait's durations are fixed).
     pub const DURATION_UNSUPPORTED: u32 = 15;
-    /// No plan of at most `walkgen::goal::MAX_GOAL_STEPS` footsteps reaches the goal; the
-    /// index is the foothold at fault in the longest plan tried.
+    /// The goal is farther than `walkgen::goal::MAX_GOAL_DISTANCE_M` (50 m), or no plan of
+    /// at most `walkgen::goal::MAX_GOAL_STEPS` footsteps reaches it; the index is then the
+    /// foothold at fault in the longest plan tried.
     pub const GOAL_UNREACHABLE: u32 = 16;
     /// Stamped farther than `daemon.command_stale_ms` from the tick that received it.
     pub const STALE: u32 = 17;

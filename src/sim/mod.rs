@@ -28,6 +28,7 @@ pub mod qp_log;
 pub mod record;
 pub mod runner;
 pub mod scenario;
+mod steering;
 pub mod summary;
 pub mod tracked;
 

@@ -24,9 +24,10 @@ use crate::support::SupportPolygon;
 
 use super::plant::LipmPlant;
 use super::record::{
-    FootstepRecord, HorizonMean, PlanSource, PlannedFootholdRecord, SupportLabel, TrajectoryRow,
+    FootstepRecord, HorizonMean, PlannedFootholdRecord, SupportLabel, TrajectoryRow,
 };
-use super::scenario::{Scenario, Steering};
+use super::scenario::Scenario;
+use super::steering::{record_goal_part, steer, unrecord_refused};
 
 /// Everything a run produced.
 #[derive(Debug, Clone, PartialEq)]
@@ -230,136 +231,6 @@ pub fn run(
         }
     }
     result
-}
-
-/// Applies a scenario's steering entry to the controller at `tick`: a command entry drops a
-/// plan or goal in force; a plan or goal is taken, its footholds recorded, or its refusal.
-/// Returns whether the velocity command is now zeroed by a plan or goal (`None`: a refusal
-/// changed nothing).
-fn steer(
-    ctrl: &mut WalkingController,
-    tick: u64,
-    t_s: f64,
-    entry: Steering,
-    result: &mut SimResult,
-) -> Option<bool> {
-    let (source, taken) = match entry {
-        Steering::Command => {
-            ctrl.clear_footstep_plan();
-            drop_plans(t_s, result);
-            return Some(false);
-        }
-        Steering::Plan(i, spec) => (
-            PlanSource::Plan(i),
-            spec.to_plan(&format!("plan[{i}]"))
-                .and_then(|(plan, frame, first)| {
-                    ctrl.set_footstep_plan(tick, &plan, frame, first)
-                        .map_err(|e| (format!("plan[{i}]"), e.to_string()))
-                }),
-        ),
-        Steering::Goal(i, spec) => (
-            PlanSource::Goal(i),
-            spec.to_goal(&format!("goal[{i}]"))
-                .and_then(|(goal, frame)| {
-                    ctrl.set_goal(tick, goal, frame)
-                        .map_err(|e| (format!("goal[{i}]"), e.to_string()))
-                }),
-        ),
-    };
-    match taken {
-        Ok(()) => {
-            drop_plans(t_s, result);
-            record_plan(ctrl, t_s, source, result);
-            Some(true)
-        }
-        Err((key, why)) => {
-            result
-                .steering_rejections
-                .push((t_s, format!("{key}: {why}")));
-            None
-        }
-    }
-}
-
-/// A plan taken at `t_s` and refused at its first replan (`why`): its footholds are
-/// forgotten, those it replaced are in force again, and the refusal is recorded under its
-/// source.
-fn unrecord_refused(t_s: f64, why: &str, result: &mut SimResult) {
-    let Some(source) = result.planned_footholds.last().map(|f| f.source) else {
-        return;
-    };
-    result
-        .planned_footholds
-        .retain(|f| !(f.t_taken_s == t_s && f.source == source));
-    for f in &mut result.planned_footholds {
-        if f.t_dropped_s == Some(t_s) {
-            f.t_dropped_s = None;
-        }
-    }
-    result
-        .steering_rejections
-        .push((t_s, format!("{source}: {why}")));
-}
-
-/// Marks the footholds recorded so far as no longer in force from `t_s` (those that had not
-/// landed by then).
-fn drop_plans(t_s: f64, result: &mut SimResult) {
-    for f in &mut result.planned_footholds {
-        f.t_dropped_s.get_or_insert(t_s);
-    }
-}
-
-/// After a replan: when the controller planned the next part of the way to a far goal,
-/// records it under the goal's source. `recorded_first` is the first footstep of the plan
-/// recorded last.
-fn record_goal_part(
-    ctrl: &WalkingController,
-    t_s: f64,
-    recorded_first: &mut Option<u64>,
-    result: &mut SimResult,
-) {
-    let (Some((_, first)), Some(last)) = (ctrl.footstep_plan(), result.planned_footholds.last())
-    else {
-        return;
-    };
-    if ctrl.goal().is_some()
-        && matches!(last.source, PlanSource::Goal(_))
-        && *recorded_first != Some(first)
-    {
-        let source = last.source;
-        drop_plans(t_s, result);
-        record_plan(ctrl, t_s, source, result);
-        *recorded_first = Some(first);
-    }
-}
-
-/// Records the footholds of the plan in force, taken at `t_s` from `source`.
-pub(super) fn record_plan(
-    ctrl: &WalkingController,
-    t_s: f64,
-    source: PlanSource,
-    result: &mut SimResult,
-) {
-    let Some((plan, first_step)) = ctrl.footstep_plan() else {
-        return;
-    };
-    result
-        .planned_footholds
-        .extend(
-            plan.footholds()
-                .iter()
-                .enumerate()
-                .map(|(i, f)| PlannedFootholdRecord {
-                    t_taken_s: t_s,
-                    t_dropped_s: None,
-                    source,
-                    step: first_step + i as u64,
-                    foot: f.foot,
-                    x_m: f.pose.position_m.x,
-                    y_m: f.pose.position_m.y,
-                    yaw_rad: f.pose.yaw_rad,
-                }),
-        );
 }
 
 /// The constraint polygon of an MPC sample (2.5.1) in `support` (the shrunk soles): the sole

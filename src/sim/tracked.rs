@@ -5,8 +5,9 @@
 //! of `walkgen daemon` and `walkgen fake-robot` without the processes and the IPC, and the
 //! closed loop of the tests.
 //!
-//! Per tick: the scenario's pushes act on the plant; the core takes the command in force and
-//! the robot's newest estimate, replans and publishes its reference (the plan at the end of
+//! Per tick: the scenario's pushes act on the plant; the core takes the command in force (and
+//! the scenario's plans and goals as messages, `sim::steering`) and the
+//! robot's newest estimate, replans and publishes its reference (the plan at the end of
 //! the tick); a row records the plant's true CoM and realized CoP at the start of the tick with
 //! the reference's feet; the plant tracks the reference over the tick and returns its estimate,
 //! which the core gets at the next tick. The run stops at the tick the plant falls.
@@ -26,6 +27,7 @@ use crate::robot::{Foot, Robot};
 use super::record::{SupportLabel, TrajectoryRow};
 use super::runner::{SimResult, Timed, footstep};
 use super::scenario::{MAX_STATE_VELOCITY_FILTER, MAX_TRACKER_COP_LAG_S, Scenario};
+use super::steering::CoreSteering;
 
 /// The daemon side and the robot side of a tracked run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -144,16 +146,20 @@ pub fn run_tracked(
     let mut tracking = TrackingError::default();
     let mut references_finite = true;
     let mut previous: Option<WalkingReference> = None;
+    let mut steering = CoreSteering::default();
     for tick in 0..=total_ticks {
         let t_s = tick as f64 * dt;
         body.push(scenario.pushes_at(tick, dt));
-        let command = scenario.command_at(t_s);
         let stamp = stamp_ns(tick, dt);
+        let (command, flags) = steering.offer(&mut core, scenario, (tick, dt, stamp), &mut sim);
+        let mut velocity = msg::VelocityCommand::new(tick + 1, stamp, command);
+        velocity.flags |= flags;
         let inputs = TickInputs {
-            command: Some(msg::VelocityCommand::new(tick + 1, stamp, command)),
+            command: Some(velocity),
             state: (setup.core.feedback == Feedback::Measured).then_some(state),
         };
         let report = core.tick(tick, stamp, &inputs, &mut timed);
+        steering.settle(&core, t_s, flags != 0, &mut sim);
         if let Some(e) = report.qp_error {
             sim.qp_failures.push((t_s, e.to_string()));
         } else if report.replanned {

@@ -423,3 +423,90 @@ fn a_plan_whose_first_qp_fails_is_refused_and_the_walk_goes_on_under_the_one_bef
     let xs: Vec<f64> = landed.iter().map(|p| p.position_m.x).collect();
     assert_eq!(xs, [0.2, 0.2], "the first plan was walked");
 }
+
+/// Runs `text` on the realistic tracker plant (the daemon's core and the fake robot, CoP lag,
+/// stabilizer, delay, noise), the plans and goals sent as messages.
+fn run_on_tracker(text: &str) -> walkgen::sim::TrackedRun {
+    let scenario =
+        walkgen::sim::Scenario::parse(text, std::path::Path::new("inline-tracker")).unwrap();
+    let robot = Robot::load(&root().join("robots/hrp2.toml")).unwrap();
+    let setup = walkgen::sim::TrackerSetup::of(&scenario, &robot).unwrap();
+    let mut solver = scenario.build_solver(&robot);
+    walkgen::sim::run_tracked(&scenario, &robot, &setup, solver.as_mut(), &mut |_, _| {})
+}
+
+/// No fall, no QP failure, no guard fault or CoP correction, the realized CoP inside the real
+/// soles at every tick, and every planned foothold landed exactly.
+fn check_tracked(run: &walkgen::sim::TrackedRun, what: &str) {
+    let r = &run.sim;
+    assert_eq!(r.fell_at_s, None, "{what}: fell");
+    assert!(r.qp_failures.is_empty(), "{what}: {:?}", r.qp_failures);
+    assert_eq!(run.core.guard_faults, 0, "{what}");
+    assert_eq!(run.core.cop_corrections, 0, "{what}");
+    assert!(
+        r.min_cop_margin_m > 0.0,
+        "{what}: CoP margin {}",
+        r.min_cop_margin_m
+    );
+    let p = plan_realization(&r.planned_footholds, &r.footsteps, &[]);
+    assert!(p.max_position_error_m < 1e-9, "{what}: {p:?}");
+}
+
+#[test]
+fn on_the_realistic_tracker_goals_are_reached_and_switches_keep_the_cop_in_the_soles() {
+    // Goals from standing and from walking (forward, turning).
+    for (commands, t, goal) in [
+        ("", 0.5, (1.0, -0.4, -0.8)),
+        ("[[command]]\nt_s = 0.5\nvx = 0.25\n", 3.0, (0.2, 0.6, 1.5)),
+        (
+            "[[command]]\nt_s = 0.5\nvx = 0.1\nwz = 0.3\n",
+            4.1,
+            (1.5, 1.5, 2.5),
+        ),
+    ] {
+        let text = format!(
+            "duration_s = 25.0\n{commands}[[goal]]\nt_s = {t}\nx = {}\ny = {}\nyaw = {}\n",
+            goal.0, goal.1, goal.2
+        );
+        let run = run_on_tracker(&text);
+        check_tracked(&run, &format!("goal {goal:?}"));
+        let r = &run.sim;
+        assert!(
+            r.steering_rejections.is_empty(),
+            "{:?}",
+            r.steering_rejections
+        );
+        let last = r.rows.last().unwrap();
+        assert_eq!(last.support, SupportLabel::Double);
+        let mid = Vec2::new(
+            0.5 * (last.left.x_m + last.right.x_m),
+            0.5 * (last.left.y_m + last.right.y_m),
+        );
+        let yaw = 0.5 * (last.left.yaw_rad + last.right.yaw_rad);
+        assert!(
+            (mid - Vec2::new(goal.0, goal.1)).norm() < 0.02,
+            "{goal:?}: {mid:?}"
+        );
+        assert!(walkgen::footstep_plan::wrap_rad(yaw - goal.2).abs() < 2f64.to_radians());
+        let speed = last.com_vel_m_s[0].hypot(last.com_vel_m_s[1]);
+        assert!(speed < 0.03, "{goal:?}: still moving at {speed} m/s");
+    }
+    // Velocity, goal, velocity again, at ten phases of a step.
+    for phase in 0..10 {
+        let shift = phase as f64 * 0.08;
+        let text = format!(
+            "duration_s = 16.0\n[[command]]\nt_s = 0.5\nvx = 0.2\n[[command]]\nt_s = {}\nvx = 0.15\nwz = 0.1\n[[command]]\nt_s = 11.0\n[[goal]]\nt_s = {}\nframe = \"support\"\nx = 0.5\ny = -0.2\nyaw = -0.3\n",
+            6.5 + shift,
+            2.5 + shift
+        );
+        let run = run_on_tracker(&text);
+        check_tracked(&run, &format!("phase {phase}"));
+        assert!(
+            run.sim.steering_rejections.is_empty(),
+            "{:?}",
+            run.sim.steering_rejections
+        );
+        let p = plan_realization(&run.sim.planned_footholds, &run.sim.footsteps, &[]);
+        assert!(p.footholds_landed >= 3, "phase {phase}: {p:?}");
+    }
+}

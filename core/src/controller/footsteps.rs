@@ -180,8 +180,22 @@ impl WalkingController {
     }
 
     /// Drops the footstep plan (and goal) in force: the footsteps it fixed are free again
-    /// (except a landing frozen before its touchdown), under the velocity command.
+    /// (except a landing frozen before its touchdown), under the velocity command. A plan
+    /// that ends standing whose last footstep has lifted off is not dropped but completes:
+    /// the CoM is already on its way to rest between the last two footholds, and walking on
+    /// from there without the start's double support would leave it behind (the velocity
+    /// command then starts a new walk from standing).
     pub fn clear_footstep_plan(&mut self) {
+        self.rollback = None;
+        let finishing = self.footsteps.is_some_and(|p| {
+            p.plan.end == PlanEnd::Stop
+                && p.last_step() == self.landings + 1
+                && self.swinging_foot().is_some()
+        });
+        if finishing {
+            self.goal = None;
+            return;
+        }
         self.footsteps = None;
         self.goal = None;
     }
