@@ -262,6 +262,19 @@ impl CommandInput {
         self.timed_out = false;
     }
 
+    /// Takes over from a footstep plan the robot walks at `walking` (trunk frame): the
+    /// command in force starts there, clamped to the limits, and ramps from it to the target,
+    /// so that an override neither brakes the walk at once nor jumps to its command.
+    pub fn resume_from(&mut self, walking: TrunkVelocity) {
+        let l = &self.limits;
+        let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
+        self.in_force = TrunkVelocity {
+            vx_m_s: finite(walking.vx_m_s).clamp(-l.max_backward_m_s, l.max_forward_m_s),
+            vy_m_s: finite(walking.vy_m_s).clamp(-l.max_lateral_m_s, l.max_lateral_m_s),
+            wz_rad_s: finite(walking.wz_rad_s).clamp(-l.max_yaw_rate_rad_s, l.max_yaw_rate_rad_s),
+        };
+    }
+
     /// True while no valid command arrived for the timeout.
     pub fn timed_out(&self) -> bool {
         self.timed_out

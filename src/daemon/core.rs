@@ -328,6 +328,21 @@ impl DaemonCore {
         self.source = command_source::VELOCITY;
     }
 
+    /// The velocity the last reference walks at, in the trunk frame: its mean CoM velocity
+    /// over the sway rotated by the trunk yaw, and the trunk's yaw rate.
+    fn walking_velocity(&self) -> TrunkVelocity {
+        let r = &self.reference;
+        let v = crate::geometry::rotate(
+            Vec2::new(r.com_mean_velocity_m_s[0], r.com_mean_velocity_m_s[1]),
+            -r.trunk_yaw_rad,
+        );
+        TrunkVelocity {
+            vx_m_s: v.x,
+            vy_m_s: v.y,
+            wz_rad_s: r.trunk_yaw_rate_rad_s,
+        }
+    }
+
     /// What the robot walks by: a [`command_source`] value.
     pub fn command_source(&self) -> u32 {
         self.source
@@ -409,6 +424,9 @@ impl DaemonCore {
             // The override also cancels a plan or goal waiting for the tick.
             if let Some(kind) = self.plans.cancel_pending() {
                 self.last_error = kind.error_code();
+            }
+            if self.ctrl.footstep_plan().is_some() {
+                self.commands.resume_from(self.walking_velocity());
             }
             self.drop_plan(plan_rejection::SUPERSEDED);
         }

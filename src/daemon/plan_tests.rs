@@ -490,10 +490,20 @@ fn only_a_command_with_the_override_flag_cancels_a_plan() {
         "the command is still taken"
     );
     assert_eq!(rig.core.counters().commands.ignored, 0);
-    // With the flag: the plan is cancelled and the command applies.
-    rig.walk(1, 0.1, msg::COMMAND_OVERRIDE_PLAN);
+    // With the flag: the plan is cancelled and the command applies, ramped from the speed
+    // the plan walked at (footholds 0.1 m apart every 0.8 s step: 0.125 m/s), not from the
+    // 0.2 m/s the stream had ramped to nor from zero.
+    let walked = rig.core.reference().com_mean_velocity_m_s[0];
+    assert!(
+        (walked - 0.125).abs() < 0.02,
+        "the plan walks at {walked} m/s"
+    );
+    rig.walk(1, 0.25, msg::COMMAND_OVERRIDE_PLAN);
     assert!(rig.core.controller().footstep_plan().is_none());
     assert_eq!(rig.core.command_source(), command_source::VELOCITY);
+    let resumed = rig.core.command().vx_m_s;
+    assert!((resumed - walked).abs() < 0.01, "resumed at {resumed} m/s");
+    rig.walk(1, 0.1, msg::COMMAND_OVERRIDE_PLAN);
     rig.walk(400, 0.1, 0);
     assert!((rig.core.command().vx_m_s - 0.1).abs() < 1e-12);
     assert_eq!(rig.core.counters().plans.plans_rejected, 0);
