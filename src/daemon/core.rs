@@ -476,7 +476,7 @@ impl DaemonCore {
             match request {
                 Request::Plan(p) => self
                     .ctrl
-                    .set_footstep_plan(tick, &p.plan, p.frame, p.first_step)
+                    .set_footstep_plan(&p.plan, p.frame, p.first_step)
                     .map_err(|e| RejectionCode::from(&e)),
                 Request::Goal { pose, frame } => self
                     .ctrl

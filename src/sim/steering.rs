@@ -35,7 +35,7 @@ pub(super) fn steer(
             PlanSource::Plan(i),
             spec.to_plan(&format!("plan[{i}]"))
                 .and_then(|(plan, frame, first)| {
-                    ctrl.set_footstep_plan(tick, &plan, frame, first)
+                    ctrl.set_footstep_plan(&plan, frame, first)
                         .map_err(|e| (format!("plan[{i}]"), e.to_string()))
                 }),
         ),

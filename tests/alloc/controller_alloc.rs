@@ -180,17 +180,14 @@ fn plans_and_goals_allocate_nothing() {
             }
             let outcome = match tick {
                 20 => Some(
-                    ctrl.set_footstep_plan(tick, &plan, PlanFrame::World, None)
+                    ctrl.set_footstep_plan(&plan, PlanFrame::World, None)
                         .is_ok(),
                 ),
                 400 => Some(
                     ctrl.set_goal(tick, Pose2::new(6.0, 1.0, 0.5), PlanFrame::World)
                         .is_ok(),
                 ),
-                800 => Some(
-                    ctrl.set_footstep_plan(tick, &bad, PlanFrame::World, None)
-                        .is_ok(),
-                ),
+                800 => Some(ctrl.set_footstep_plan(&bad, PlanFrame::World, None).is_ok()),
                 7000 => {
                     ctrl.clear_footstep_plan();
                     None

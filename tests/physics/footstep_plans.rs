@@ -401,12 +401,12 @@ fn a_plan_whose_first_qp_fails_is_refused_and_the_walk_goes_on_under_the_one_bef
             landed.push(td.pose);
         }
         if tick == 10 {
-            ctrl.set_footstep_plan(tick, &plan(0.2), PlanFrame::World, None)
+            ctrl.set_footstep_plan(&plan(0.2), PlanFrame::World, None)
                 .unwrap();
         }
         if tick == 20 {
             // Taken, then refused at its first replan (whose QP fails).
-            ctrl.set_footstep_plan(tick, &plan(0.25), PlanFrame::World, None)
+            ctrl.set_footstep_plan(&plan(0.25), PlanFrame::World, None)
                 .unwrap();
             solver.fail_next = true;
         }

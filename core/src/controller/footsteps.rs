@@ -87,13 +87,12 @@ pub struct NextFreeStep {
 }
 
 impl WalkingController {
-    /// Takes `plan` at `tick`: its footholds, given in `frame`, become the footsteps from
+    /// Takes `plan`: its footholds, given in `frame`, become the footsteps from
     /// `first_step` on (`None`: the next footstep that can still change,
     /// [`Self::next_free_step`]). A plan already in force is replaced. On a rejection
     /// nothing changes.
     pub fn set_footstep_plan(
         &mut self,
-        _tick: u64,
         plan: &FootstepPlan,
         frame: PlanFrame,
         first_step: Option<u64>,
@@ -161,7 +160,7 @@ impl WalkingController {
         let velocity = self.mean_velocity(tick, &com);
         let to_goal = self.goal_limits.plan(feet, first, world, velocity)?;
         let rollback = self.rollback;
-        self.set_footstep_plan(tick, &to_goal.plan, PlanFrame::World, None)
+        self.set_footstep_plan(&to_goal.plan, PlanFrame::World, None)
             .map_err(GoalRejection::Plan)?;
         // A goal replanning itself keeps the rollback of the plan before the goal.
         if rollback.is_some() {
