@@ -329,3 +329,42 @@ fn a_single_row_without_footsteps_still_plots() {
     let written = write_plots(&out_dir("plots_single"), &input).expect("one row is enough");
     assert_eq!(written.len(), 6);
 }
+
+#[test]
+fn planned_footholds_are_drawn_dashed_in_the_top_view_when_a_plan_was_taken() {
+    use walkgen::sim::record::{PlanSource, PlannedFootholdRecord};
+    let steps = footsteps();
+    let rows = rows(&steps);
+    let means = horizon_means(&rows);
+    // Each placement after the initial feet planned 2 cm off where it landed.
+    let planned: Vec<PlannedFootholdRecord> = steps[2..]
+        .iter()
+        .map(|f| PlannedFootholdRecord {
+            t_taken_s: 0.0,
+            t_dropped_s: None,
+            source: PlanSource::Plan(0),
+            step: (f.index - 1) as u64,
+            foot: f.foot,
+            x_m: f.x_m + 0.02,
+            y_m: f.y_m,
+            yaw_rad: f.yaw_rad,
+        })
+        .collect();
+    for (name, planned, listed) in [("with", &planned[..], true), ("without", &[][..], false)] {
+        let input = PlotInput {
+            rows: &rows,
+            footsteps: &steps,
+            planned,
+            horizon_means: &means,
+            sole: sole(),
+            title: "synthetic walk",
+        };
+        let dir = out_dir(&format!("plots_planned_{name}"));
+        write_plots(&dir, &input).expect("plots are written");
+        let svg = std::fs::read_to_string(dir.join("top_view.svg")).unwrap();
+        assert_eq!(svg.contains("planned footholds"), listed, "{name}: legend");
+        // The dashed outlines are in the reference blue.
+        assert_eq!(svg.contains("#1E3CDC"), listed, "{name}: blue outlines");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
