@@ -113,7 +113,8 @@ unsafe fn publish<T: Copy>(
 
 /// Opens a client on `domain` (NULL: `iox2_`), `root_path` (NULL: the iceoryx2 default) and
 /// `service_prefix` (NULL: `walkgen`) with the `WALKGEN_PORT_*` bits of `ports`, and stores
-/// the handle in `*out`. Allocates; the other calls do not.
+/// the handle in `*out`. Allocates; the other calls do not (but for iceoryx2's `Rc` per
+/// published sample).
 ///
 /// # Safety
 /// The strings are NULL or NUL-terminated; `out` is valid for a write.

@@ -1,7 +1,7 @@
 //! The client behind the C handle: one iceoryx2 node on a domain and root path, and the ports
 //! its caller asked for ([`Ports`]), over walkgen's own [`walkgen::ipc`] services, so the
-//! capacities and the type names are walkgen's by construction. Opening allocates; taking,
-//! waiting and publishing do not.
+//! capacities and the type names are walkgen's by construction. Opening allocates; taking and
+//! waiting do not, publishing only iceoryx2 0.10's `Rc` per loaned sample.
 
 use std::time::Duration;
 

@@ -255,7 +255,8 @@ pub fn ports() -> [(&'static str, u32, &'static str); 7] {
 const API: &str = r#"/* ---- The client API (walkgen-client). ----
  * Every function returns a WALKGEN_* result code (>= 0: an outcome, < 0: a failure whose
  * message walkgen_last_error_message gives) and never lets a panic out. A client is used from
- * the thread that opened it. After walkgen_open nothing allocates. */
+ * the thread that opened it. After walkgen_open the library allocates nothing of its own;
+ * iceoryx2 0.10 allocates one small Rc per published sample, freed at the send. */
 
 /** An open client: an iceoryx2 node and the ports asked for. */
 typedef struct WalkgenClient WalkgenClient;

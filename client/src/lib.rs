@@ -6,7 +6,8 @@
 //! - [`abi`]: the `walkgen_*` functions: open a client on a domain and root path, take the
 //!   newest reference or wait for the next one, take the status and the robot description,
 //!   publish a CoM state or a velocity command. Integer result codes ([`error::Code`]), no
-//!   panic across the boundary, no allocation after opening.
+//!   panic across the boundary, no allocation of its own after opening (iceoryx2 0.10
+//!   allocates one `Rc` per published sample).
 //! - [`header`]: `include/walkgen.h`, generated from the Rust types and checked against them
 //!   by compiling it (`tests/header.rs`).
 //! - [`client`]: the Rust client behind the handle.
