@@ -2,7 +2,7 @@
 //! runs the call inside `catch_unwind` (a panic becomes [`Code::Panic`], never an unwind into
 //! C) and returns a [`Code`]; the message of the last failure on the calling thread is kept
 //! for [`walkgen_last_error_message`]. Each topic's function is one line over a generic
-//! helper ([`take_into`], [`publish`]), so a new topic adds a line or two here.
+//! helper (`take_into`, `publish`), so a new topic adds a line or two here.
 
 use std::cell::RefCell;
 use std::ffi::{CStr, c_char};
