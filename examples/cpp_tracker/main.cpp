@@ -11,7 +11,8 @@
 //               [--latency-out FILE]
 //
 // --count 0 (the default) runs until SIGINT/SIGTERM; --no-state only reads (to measure the
-// latency next to another tracker); --latency-out writes one latency per line, ns.
+// latency next to another tracker, following the references without integrating);
+// --latency-out writes one latency per line, ns.
 // SPDX-License-Identifier: MIT OR Apache-2.0
 
 #include <algorithm>
@@ -143,18 +144,19 @@ int main(int argc, char **argv) {
         r = **got;
         last_reference_ns = now;
         latency_ns.push_back(now - r.stamp_ns);
-        if (references == 0) {
-            // Start where the plan is.
+        if (references > 0 && r.seq != last_seq + 1) {
+            gaps += r.seq - last_seq - 1;
+            max_gap = std::max(max_gap, r.seq - last_seq - 1);
+        }
+        if (references == 0 || !args.publish_state) {
+            // Start where the plan is; without publishing nobody closes the loop, so the
+            // unstable LIPM is not integrated open loop: it is the reference.
             for (int i = 0; i < 2; ++i) {
                 x[i] = r.com_position_m[i];
                 v[i] = r.com_velocity_m_s[i];
                 cop[i] = r.cop_m[i];
             }
         } else {
-            if (r.seq != last_seq + 1) {
-                gaps += r.seq - last_seq - 1;
-                max_gap = std::max(max_gap, r.seq - last_seq - 1);
-            }
             const double period = (r.tick - last_tick) * dt;
             for (int i = 0; i < 2; ++i) {
                 lipm_step(x[i], v[i], w, cop[i], r.cop_m[i], period);
