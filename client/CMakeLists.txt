@@ -13,6 +13,8 @@ find_package(Threads REQUIRED)
 set(WALKGEN_CLIENT_LIBRARY "" CACHE FILEPATH
     "A prebuilt libwalkgen_client.a (empty: build it here with cargo)")
 set(WALKGEN_CARGO_PROFILE "release" CACHE STRING "cargo profile of the library build")
+set(WALKGEN_CARGO_TARGET_DIR "${CMAKE_CURRENT_BINARY_DIR}/cargo" CACHE PATH
+    "cargo's target directory for the library build (the workspace's reuses its artifacts)")
 
 if(WALKGEN_CLIENT_LIBRARY)
     set(walkgen_client_archive "${WALKGEN_CLIENT_LIBRARY}")
@@ -23,7 +25,7 @@ else()
         message(FATAL_ERROR "walkgen-client: cargo not found; install a Rust toolchain, or set "
                             "WALKGEN_CLIENT_LIBRARY to a prebuilt libwalkgen_client.a")
     endif()
-    set(walkgen_cargo_target "${CMAKE_CURRENT_BINARY_DIR}/cargo")
+    set(walkgen_cargo_target "${WALKGEN_CARGO_TARGET_DIR}")
     if(WALKGEN_CARGO_PROFILE STREQUAL "dev")
         set(walkgen_profile_dir debug)
     else()
