@@ -2,9 +2,10 @@
 //! (`WALKGEN_BLESS=1` rewrites it), `gcc` compiles a program that prints every struct's
 //! `sizeof`/`alignof`, every field's `offsetof`/`sizeof`, every constant and result code from
 //! the header, and its output must equal the same lines from `size_of`/`offset_of!` and the
-//! Rust constants; `g++` compiles the header and `walkgen.hpp` as C++17; and every constant
-//! docs/messages.md lists is in the header. Without `gcc`/`g++` the tests fail (`.ci/run`
-//! installs them).
+//! Rust constants; `g++` compiles the header and `walkgen.hpp` as C++17; a C program linked
+//! with the static library calls every function through the header's prototypes; and every
+//! constant docs/messages.md lists is in the header. Without `gcc`/`g++` the tests fail
+//! (`.ci/run` installs them).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -137,4 +138,91 @@ fn every_documented_constant_is_in_the_header() {
         constants.len(),
         "the header has constants the docs lack"
     );
+}
+
+/// A C program over the real ABI: every function, through the header's prototypes.
+const C_CALLS: &str = r#"#include <stdio.h>
+#include <string.h>
+#include "walkgen.h"
+#define CHECK(call, want) do { int32_t rc_ = (call); if (rc_ != (want)) { \
+    char m_[256]; walkgen_last_error_message(m_, sizeof m_); \
+    printf("%s: %s, want %s (%s)\n", #call, walkgen_error_name(rc_), #want, m_); return 1; } \
+    } while (0)
+int main(int argc, char **argv) {
+    WalkgenClient *c = NULL;
+    WalkgenWalkingReference r;
+    WalkgenDaemonStatus s;
+    WalkgenRobotDescription d;
+    WalkgenComState state;
+    WalkgenVelocityCommand command;
+    memset(&state, 0, sizeof state);
+    memset(&command, 0, sizeof command);
+    if (argc != 3) return 2;
+    CHECK(walkgen_open("no/domain", NULL, NULL, WALKGEN_PORTS_TRACKER, &c),
+          WALKGEN_ERR_INVALID_ARGUMENT);
+    if (walkgen_last_error_message(NULL, 0) == 0) return 3;
+    CHECK(walkgen_take_reference(NULL, &r), WALKGEN_ERR_NULL_ARGUMENT);
+    CHECK(walkgen_open(argv[1], argv[2], NULL, WALKGEN_PORT_REFERENCE | WALKGEN_PORT_STATUS |
+                       WALKGEN_PORT_ROBOT | WALKGEN_PORT_COM_STATE, &c), WALKGEN_OK);
+    CHECK(walkgen_take_reference(c, &r), WALKGEN_NO_DATA);
+    CHECK(walkgen_wait_reference(c, 1000000, &r), WALKGEN_TIMEOUT);
+    CHECK(walkgen_take_status(c, &s), WALKGEN_NO_DATA);
+    CHECK(walkgen_take_robot(c, &d), WALKGEN_NO_DATA);
+    state.seq = 1;
+    state.stamp_ns = walkgen_monotonic_now_ns();
+    CHECK(walkgen_publish_com_state(c, &state), WALKGEN_OK);
+    CHECK(walkgen_publish_velocity_command(c, &command), WALKGEN_ERR_PORT_NOT_OPEN);
+    walkgen_close(c);
+    walkgen_close(NULL);
+    printf("%s\n", walkgen_error_name(WALKGEN_ERR_PANIC));
+    return 0;
+}
+"#;
+
+#[test]
+fn a_c_program_calls_every_function_through_the_header() {
+    // The static library of this build, beside this test binary in `deps/`.
+    let exe = std::env::current_exe().unwrap();
+    let archive = exe.parent().unwrap().join("libwalkgen_client.a");
+    assert!(archive.is_file(), "no {}", archive.display());
+    let dir = scratch("header_calls");
+    std::fs::write(dir.join("calls.c"), C_CALLS).unwrap();
+    let include = format!("-I{}", include_dir().display());
+    let archive = archive.display().to_string();
+    compile(
+        "gcc",
+        &[
+            "-std=c11",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            &include,
+            "calls.c",
+            &archive,
+            "-lpthread",
+            "-ldl",
+            "-lm",
+            "-lrt",
+            "-lutil",
+            "-o",
+            "calls",
+        ],
+        &dir,
+    );
+    let domain = format!("wgch{}_", std::process::id());
+    let root = dir.join("iox");
+    let out = Command::new(dir.join("calls"))
+        .arg(&domain)
+        .arg(&root)
+        .output()
+        .unwrap();
+    walkgen::ipc::remove_domain(&walkgen::ipc::IpcSettings {
+        domain,
+        service_prefix: "walkgen".into(),
+        root_path: Some(root),
+    });
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}\n{stdout}", out.status);
+    assert_eq!(stdout, "WALKGEN_ERR_PANIC\n");
 }
