@@ -2,8 +2,8 @@
 //! (`WALKGEN_BLESS=1` rewrites it), `gcc` compiles a program that prints every struct's
 //! `sizeof`/`alignof`, every field's `offsetof`/`sizeof`, every constant and result code from
 //! the header, and its output must equal the same lines from `size_of`/`offset_of!` and the
-//! Rust constants; `g++` compiles the header and `walkgen.hpp` as C++17; a C program linked
-//! with the static library calls every function through the header's prototypes; and every
+//! Rust constants; a C program linked with the static library calls every function through
+//! the header's prototypes, and a C++17 one every method of `walkgen.hpp`; and every
 //! constant docs/messages.md lists is in the header. Without `gcc`/`g++` the tests fail
 //! (`.ci/run` installs them).
 
@@ -87,15 +87,55 @@ fn gcc_sees_the_rust_layout_of_every_struct_field_and_constant() {
     assert_eq!(printed.lines().count(), expected.lines().count());
 }
 
+/// A C++ program over `walkgen.hpp`: every method of the wrapper.
+const CPP_CALLS: &str = r#"#include <cstdio>
+#include "walkgen.hpp"
+int main(int argc, char **argv) {
+    if (argc != 3) return 2;
+    walkgen::Client::Options invalid;
+    invalid.domain = "no/domain";
+    auto bad = walkgen::Client::open(invalid);
+    if (bad || bad.error().code != WALKGEN_ERR_INVALID_ARGUMENT || bad.error().message.empty())
+        return 3;
+    walkgen::Client::Options options;
+    options.domain = argv[1];
+    options.root_path = argv[2];
+    options.ports = WALKGEN_PORTS_TRACKER | WALKGEN_PORT_CMD_VEL;
+    auto opened = walkgen::Client::open(options);
+    if (!opened) {
+        std::printf("%s: %s\n", opened.error().name(), opened.error().message.c_str());
+        return 4;
+    }
+    walkgen::Client client = std::move(*opened);
+    auto r = client.take_reference();
+    auto w = client.wait_reference(std::chrono::milliseconds(1));
+    auto s = client.take_status();
+    auto d = client.take_robot();
+    if (!r || *r || !w || *w || !s || *s || !d || *d) return 5;
+    walkgen::ComState state{};
+    state.seq = 7;
+    state.stamp_ns = walkgen::monotonic_now_ns();
+    walkgen::VelocityCommand command{};
+    command.seq = 8;
+    command.vx_m_s = 0.1;
+    if (!client.publish(state) || !client.publish(command)) return 6;
+    // The samples live in this process's shared memory: stay until the reader has them.
+    while (std::getchar() != EOF) {
+    }
+    walkgen::Client moved = std::move(client);  // closed once, by `moved`
+    std::puts("ok");
+    return 0;
+}
+"#;
+
 #[test]
-fn the_headers_compile_as_cpp17() {
+fn a_cpp17_program_uses_every_method_of_the_wrapper() {
+    let exe = std::env::current_exe().unwrap();
+    let archive = exe.parent().unwrap().join("libwalkgen_client.a");
     let dir = scratch("header_cpp");
-    std::fs::write(
-        dir.join("use.cpp"),
-        "#include \"walkgen.hpp\"\nint main() { return walkgen::Client::open({}).ok() ? 0 : 1; }\n",
-    )
-    .unwrap();
+    std::fs::write(dir.join("use.cpp"), CPP_CALLS).unwrap();
     let include = format!("-I{}", include_dir().display());
+    let archive = archive.display().to_string();
     compile(
         "g++",
         &[
@@ -105,10 +145,58 @@ fn the_headers_compile_as_cpp17() {
             "-Werror",
             "-pedantic",
             &include,
-            "-fsyntax-only",
             "use.cpp",
+            &archive,
+            "-lpthread",
+            "-ldl",
+            "-lm",
+            "-lrt",
+            "-lutil",
+            "-o",
+            "use",
         ],
         &dir,
+    );
+    // A stand-in daemon reads what the program publishes.
+    let settings = walkgen::ipc::IpcSettings {
+        domain: format!("wgcx{}_", std::process::id()),
+        service_prefix: "walkgen".into(),
+        root_path: Some(dir.join("iox")),
+    };
+    let daemon = walkgen::ipc::Ipc::join(&settings, "daemon").unwrap();
+    let states = daemon.state_receiver().unwrap();
+    let commands = daemon.command_receiver().unwrap();
+    let mut child = Command::new(dir.join("use"))
+        .arg(&settings.domain)
+        .arg(settings.root_path.as_ref().unwrap())
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (mut state, mut command) = (None, None);
+    let start = std::time::Instant::now();
+    while (state.is_none() || command.is_none()) && start.elapsed().as_secs() < 10 {
+        states.wait(std::time::Duration::from_millis(10));
+        state = state.or(states.latest().unwrap());
+        command = command.or(commands.latest().unwrap());
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+    }
+    drop(child.stdin.take());
+    let out = child.wait_with_output().unwrap();
+    drop((states, commands, daemon));
+    walkgen::ipc::remove_domain(&settings);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}\n{stdout}", out.status);
+    assert_eq!(stdout, "ok\n");
+    // The library set the version of both.
+    let (state, command) = (state.expect("a state"), command.expect("a command"));
+    let version = walkgen::msg::MESSAGE_VERSION;
+    assert_eq!((state.version, state.seq), (version, 7));
+    assert_eq!(
+        (command.version, command.seq, command.vx_m_s),
+        (version, 8, 0.1)
     );
 }
 
