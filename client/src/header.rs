@@ -97,7 +97,7 @@ fn size_of_field<S, F>(_: fn(&S) -> &F) -> usize {
 
 /// The struct table: `Name { field, field, ... }`, nested structs before the messages that
 /// hold them. Each entry makes the type a [`CElement`], checks at compile time that every
-/// field is listed, and yields its [`StructLayout`].
+/// field is listed (a struct literal of the listed fields), and yields its [`StructLayout`].
 macro_rules! structs {
     ($($ty:ident { $($field:ident),+ $(,)? })+) => {
         $(
@@ -107,10 +107,9 @@ macro_rules! structs {
             impl CField for msg::$ty {
                 const C_TYPE: CType = CType { base: <msg::$ty as CElement>::C_NAME, len: None };
             }
-            const _: fn(msg::$ty) = |v| {
-                // Fails to compile when a field of the struct is missing from the table.
-                let msg::$ty { $($field: _),+ } = v;
-            };
+            // Fails to compile ("missing fields ... in initializer") when a field of the
+            // struct is missing from the table.
+            const _: fn(msg::$ty) -> msg::$ty = |v| msg::$ty { $($field: v.$field),+ };
         )+
 
         /// Every struct of the header, in header order.
@@ -211,8 +210,8 @@ constants! {
 }
 
 /// The `WALKGEN_PORT_*` bits of `walkgen_open`.
-pub fn ports() -> [(&'static str, u32, &'static str); 7] {
-    [
+pub fn ports() -> &'static [(&'static str, u32, &'static str)] {
+    &[
         (
             "WALKGEN_PORT_REFERENCE",
             Ports::REFERENCE,
@@ -349,7 +348,7 @@ pub fn render() -> String {
         );
     }
     h.push_str("\n/* ---- Ports of walkgen_open. ---- */\n");
-    for (name, bits, meaning) in ports() {
+    for &(name, bits, meaning) in ports() {
         let _ = writeln!(h, "#define {name} {bits}u /* {meaning} */");
     }
     h.push_str(
