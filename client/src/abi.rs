@@ -24,7 +24,7 @@ thread_local! {
 
 /// Runs `call` at the boundary: its code, or the code of its error (the message kept), or
 /// [`Code::Panic`] if it panicked.
-pub fn entry(call: impl FnOnce() -> Result<Code, ClientError>) -> i32 {
+fn entry(call: impl FnOnce() -> Result<Code, ClientError>) -> i32 {
     let outcome = catch_unwind(AssertUnwindSafe(call)).unwrap_or_else(|panic| {
         let what = panic
             .downcast_ref::<&str>()

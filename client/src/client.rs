@@ -38,9 +38,6 @@ impl Ports {
     }
 }
 
-/// Where a client connects: the domain, the root path and the service prefix.
-pub type Settings = IpcSettings;
-
 /// A walkgen client: the node and the opened ports. Use it from one thread (iceoryx2's ports
 /// are not `Send`).
 pub struct Client {
@@ -89,8 +86,8 @@ where
 }
 
 impl Client {
-    /// Joins the domain of `settings` and opens `ports`.
-    pub fn open(settings: &Settings, ports: Ports) -> Result<Self, ClientError> {
+    /// Joins the domain of `settings` (domain, root path, service prefix) and opens `ports`.
+    pub fn open(settings: &IpcSettings, ports: Ports) -> Result<Self, ClientError> {
         let ipc = Ipc::join(settings, "walkgen-client")?;
         Ok(Client {
             references: ports
