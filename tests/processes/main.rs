@@ -17,6 +17,7 @@ mod cpp_tracker;
 mod e2e;
 mod faults;
 mod ipc_topics;
+mod plans;
 mod python_client;
 mod qp_export;
 mod visual_servo;
