@@ -16,11 +16,17 @@ extern "C" {
 #endif
 
 /* ---- Constants (walkgen::msg; docs/messages.md, "Constants"). ---- */
-#define WALKGEN_MESSAGE_VERSION 4u /* MESSAGE_VERSION */
+#define WALKGEN_MESSAGE_VERSION 5u /* MESSAGE_VERSION */
 #define WALKGEN_MAX_PLANNED_FOOTSTEPS 8u /* MAX_PLANNED_FOOTSTEPS */
+#define WALKGEN_MAX_FOOTHOLDS 32u /* MAX_FOOTHOLDS */
 #define WALKGEN_COMMAND_RESET_FAULT 1u /* COMMAND_RESET_FAULT */
+#define WALKGEN_COMMAND_OVERRIDE_PLAN 2u /* COMMAND_OVERRIDE_PLAN */
 #define WALKGEN_COM_STATE_VALID 1u /* COM_STATE_VALID */
 #define WALKGEN_COM_STATE_FALLEN 2u /* COM_STATE_FALLEN */
+#define WALKGEN_PLAN_FRAME_WORLD 0u /* PLAN_FRAME_WORLD */
+#define WALKGEN_PLAN_FRAME_SUPPORT 1u /* PLAN_FRAME_SUPPORT */
+#define WALKGEN_PLAN_END_STOP 0u /* PLAN_END_STOP */
+#define WALKGEN_PLAN_END_CONTINUE 1u /* PLAN_END_CONTINUE */
 #define WALKGEN_REFERENCE_REPLANNED 1u /* REFERENCE_REPLANNED */
 #define WALKGEN_REFERENCE_PLAN_STALE 2u /* REFERENCE_PLAN_STALE */
 #define WALKGEN_REFERENCE_FROM_MODEL 4u /* REFERENCE_FROM_MODEL */
@@ -66,6 +72,35 @@ extern "C" {
 #define WALKGEN_ERROR_CODE_FAULT_STOP 14u /* error_code::FAULT_STOP */
 #define WALKGEN_ERROR_CODE_GUARD_FAULT 15u /* error_code::GUARD_FAULT */
 #define WALKGEN_ERROR_CODE_COMMAND_STALE 16u /* error_code::COMMAND_STALE */
+#define WALKGEN_ERROR_CODE_PLAN_REJECTED 17u /* error_code::PLAN_REJECTED */
+#define WALKGEN_ERROR_CODE_GOAL_REJECTED 18u /* error_code::GOAL_REJECTED */
+#define WALKGEN_COMMAND_SOURCE_VELOCITY 0u /* command_source::VELOCITY */
+#define WALKGEN_COMMAND_SOURCE_PLAN 1u /* command_source::PLAN */
+#define WALKGEN_COMMAND_SOURCE_GOAL 2u /* command_source::GOAL */
+#define WALKGEN_PLAN_REJECTION_NONE 0u /* plan_rejection::NONE */
+#define WALKGEN_PLAN_REJECTION_EMPTY 1u /* plan_rejection::EMPTY */
+#define WALKGEN_PLAN_REJECTION_TOO_MANY 2u /* plan_rejection::TOO_MANY */
+#define WALKGEN_PLAN_REJECTION_NON_FINITE 3u /* plan_rejection::NON_FINITE */
+#define WALKGEN_PLAN_REJECTION_WRONG_FIRST_FOOT 4u /* plan_rejection::WRONG_FIRST_FOOT */
+#define WALKGEN_PLAN_REJECTION_NOT_ALTERNATING 5u /* plan_rejection::NOT_ALTERNATING */
+#define WALKGEN_PLAN_REJECTION_CROSSING_FEET 6u /* plan_rejection::CROSSING_FEET */
+#define WALKGEN_PLAN_REJECTION_OUTSIDE_STEP_POLYGON 7u /* plan_rejection::OUTSIDE_STEP_POLYGON */
+#define WALKGEN_PLAN_REJECTION_FEET_ANGLE 8u /* plan_rejection::FEET_ANGLE */
+#define WALKGEN_PLAN_REJECTION_IN_THE_PAST 9u /* plan_rejection::IN_THE_PAST */
+#define WALKGEN_PLAN_REJECTION_AHEAD 10u /* plan_rejection::AHEAD */
+#define WALKGEN_PLAN_REJECTION_BAD_FOOT 11u /* plan_rejection::BAD_FOOT */
+#define WALKGEN_PLAN_REJECTION_BAD_FRAME 12u /* plan_rejection::BAD_FRAME */
+#define WALKGEN_PLAN_REJECTION_BAD_END 13u /* plan_rejection::BAD_END */
+#define WALKGEN_PLAN_REJECTION_HEIGHT_UNSUPPORTED 14u /* plan_rejection::HEIGHT_UNSUPPORTED */
+#define WALKGEN_PLAN_REJECTION_DURATION_UNSUPPORTED 15u /* plan_rejection::DURATION_UNSUPPORTED */
+#define WALKGEN_PLAN_REJECTION_GOAL_UNREACHABLE 16u /* plan_rejection::GOAL_UNREACHABLE */
+#define WALKGEN_PLAN_REJECTION_STALE 17u /* plan_rejection::STALE */
+#define WALKGEN_PLAN_REJECTION_OUT_OF_SEQUENCE 18u /* plan_rejection::OUT_OF_SEQUENCE */
+#define WALKGEN_PLAN_REJECTION_VERSION 19u /* plan_rejection::VERSION */
+#define WALKGEN_PLAN_REJECTION_BAD_FLAGS 20u /* plan_rejection::BAD_FLAGS */
+#define WALKGEN_PLAN_REJECTION_STOP_IN_FORCE 21u /* plan_rejection::STOP_IN_FORCE */
+#define WALKGEN_PLAN_REJECTION_SUPERSEDED 22u /* plan_rejection::SUPERSEDED */
+#define WALKGEN_PLAN_REJECTION_UNWALKABLE 23u /* plan_rejection::UNWALKABLE */
 
 /* ---- Result codes. ---- */
 #define WALKGEN_OK (0) /* done */
@@ -88,6 +123,8 @@ extern "C" {
 #define WALKGEN_PORT_ROBOT 4u /* receive the robot description */
 #define WALKGEN_PORT_COM_STATE 8u /* publish CoM states */
 #define WALKGEN_PORT_CMD_VEL 16u /* publish velocity commands */
+#define WALKGEN_PORT_FOOTSTEP_PLAN 32u /* publish footstep plans */
+#define WALKGEN_PORT_GOAL 64u /* publish goal poses */
 #define WALKGEN_PORTS_TRACKER 15u /* REFERENCE | STATUS | ROBOT | COM_STATE */
 #define WALKGEN_PORTS_COMMANDER 18u /* CMD_VEL | STATUS */
 
@@ -218,7 +255,7 @@ typedef struct WalkgenRobotDescription {
 } WalkgenRobotDescription;
 WALKGEN_STATIC_ASSERT(sizeof(WalkgenRobotDescription) == 176, "WalkgenRobotDescription layout");
 
-/** walkgen::msg::DaemonStatus: 272 bytes, alignment 8. */
+/** walkgen::msg::DaemonStatus: 320 bytes, alignment 8. */
 #define WALKGEN_DAEMON_STATUS_TYPE_NAME "walkgen::DaemonStatus"
 typedef struct WalkgenDaemonStatus {
     uint32_t version;                        /* offset 0 */
@@ -250,8 +287,57 @@ typedef struct WalkgenDaemonStatus {
     uint64_t guard_faults;                   /* offset 248 */
     uint64_t references_rejected;            /* offset 256 */
     uint64_t clock_fallback_ticks;           /* offset 264 */
+    uint64_t plans_accepted;                 /* offset 272 */
+    uint64_t plans_rejected;                 /* offset 280 */
+    uint64_t goals_accepted;                 /* offset 288 */
+    uint64_t goals_rejected;                 /* offset 296 */
+    uint32_t plan_rejection;                 /* offset 304 */
+    uint32_t plan_rejection_index;           /* offset 308 */
+    uint32_t command_source;                 /* offset 312 */
+    uint32_t reserved;                       /* offset 316 */
 } WalkgenDaemonStatus;
-WALKGEN_STATIC_ASSERT(sizeof(WalkgenDaemonStatus) == 272, "WalkgenDaemonStatus layout");
+WALKGEN_STATIC_ASSERT(sizeof(WalkgenDaemonStatus) == 320, "WalkgenDaemonStatus layout");
+
+/** walkgen::msg::Foothold: 48 bytes, alignment 8. */
+#define WALKGEN_FOOTHOLD_TYPE_NAME "walkgen::Foothold"
+typedef struct WalkgenFoothold {
+    double position_m[3];                    /* offset 0 */
+    double yaw_rad;                          /* offset 24 */
+    double step_duration_s;                  /* offset 32 */
+    uint32_t foot;                           /* offset 40 */
+    uint32_t reserved;                       /* offset 44 */
+} WalkgenFoothold;
+WALKGEN_STATIC_ASSERT(sizeof(WalkgenFoothold) == 48, "WalkgenFoothold layout");
+
+/** walkgen::msg::FootstepPlan: 1584 bytes, alignment 8. */
+#define WALKGEN_FOOTSTEP_PLAN_TYPE_NAME "walkgen::FootstepPlan"
+typedef struct WalkgenFootstepPlan {
+    uint32_t version;                        /* offset 0 */
+    uint32_t flags;                          /* offset 4 */
+    uint64_t seq;                            /* offset 8 */
+    uint64_t stamp_ns;                       /* offset 16 */
+    uint32_t frame;                          /* offset 24 */
+    uint32_t end;                            /* offset 28 */
+    uint64_t first_step;                     /* offset 32 */
+    uint32_t count;                          /* offset 40 */
+    uint32_t reserved;                       /* offset 44 */
+    WalkgenFoothold footholds[32];           /* offset 48 */
+} WalkgenFootstepPlan;
+WALKGEN_STATIC_ASSERT(sizeof(WalkgenFootstepPlan) == 1584, "WalkgenFootstepPlan layout");
+
+/** walkgen::msg::GoalPose: 56 bytes, alignment 8. */
+#define WALKGEN_GOAL_POSE_TYPE_NAME "walkgen::GoalPose"
+typedef struct WalkgenGoalPose {
+    uint32_t version;                        /* offset 0 */
+    uint32_t flags;                          /* offset 4 */
+    uint64_t seq;                            /* offset 8 */
+    uint64_t stamp_ns;                       /* offset 16 */
+    uint32_t frame;                          /* offset 24 */
+    uint32_t reserved;                       /* offset 28 */
+    double position_m[2];                    /* offset 32 */
+    double yaw_rad;                          /* offset 48 */
+} WalkgenGoalPose;
+WALKGEN_STATIC_ASSERT(sizeof(WalkgenGoalPose) == 56, "WalkgenGoalPose layout");
 
 /* ---- The client API (walkgen-client). ----
  * Every function returns a WALKGEN_* result code (>= 0: an outcome, < 0: a failure whose
@@ -292,6 +378,13 @@ int32_t walkgen_publish_com_state(const WalkgenClient *client, const WalkgenComS
 /** Publishes a velocity command (`version` is set by the library) and notifies the daemon. */
 int32_t walkgen_publish_velocity_command(const WalkgenClient *client,
                                          const WalkgenVelocityCommand *command);
+
+/** Publishes a footstep plan (`version` is set by the library) and notifies the daemon. */
+int32_t walkgen_publish_footstep_plan(const WalkgenClient *client,
+                                      const WalkgenFootstepPlan *plan);
+
+/** Publishes a goal pose (`version` is set by the library) and notifies the daemon. */
+int32_t walkgen_publish_goal(const WalkgenClient *client, const WalkgenGoalPose *goal);
 
 /** The name of a result code ("WALKGEN_ERR_SERVICE"), or "WALKGEN_UNKNOWN"; static. */
 const char *walkgen_error_name(int32_t code);

@@ -24,6 +24,9 @@ using WalkingReference = WalkgenWalkingReference;
 using RobotDescription = WalkgenRobotDescription;
 using WindowStats = WalkgenWindowStats;
 using DaemonStatus = WalkgenDaemonStatus;
+using Foothold = WalkgenFoothold;
+using FootstepPlan = WalkgenFootstepPlan;
+using GoalPose = WalkgenGoalPose;
 
 /// A failed call: its WALKGEN_ERR_* code and the library's message.
 struct Error {
@@ -135,6 +138,16 @@ public:
     /// Publishes a velocity command and notifies the daemon.
     Status publish(const VelocityCommand &command) const {
         return status_of(walkgen_publish_velocity_command(handle_, &command));
+    }
+
+    /// Publishes a footstep plan and notifies the daemon.
+    Status publish(const FootstepPlan &plan) const {
+        return status_of(walkgen_publish_footstep_plan(handle_, &plan));
+    }
+
+    /// Publishes a goal pose and notifies the daemon.
+    Status publish(const GoalPose &goal) const {
+        return status_of(walkgen_publish_goal(handle_, &goal));
     }
 
     /// The C handle, for calls the wrapper does not cover.

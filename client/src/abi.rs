@@ -10,7 +10,10 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::Duration;
 
 use walkgen::ipc::IpcSettings;
-use walkgen::msg::{ComState, DaemonStatus, RobotDescription, VelocityCommand, WalkingReference};
+use walkgen::msg::{
+    ComState, DaemonStatus, FootstepPlan, GoalPose, RobotDescription, VelocityCommand,
+    WalkingReference,
+};
 
 use crate::client::{Client, Ports};
 use crate::error::{ClientError, Code};
@@ -252,6 +255,32 @@ pub unsafe extern "C" fn walkgen_publish_velocity_command(
 ) -> i32 {
     // SAFETY: the caller's contract.
     entry(|| unsafe { publish(command, |c| client_ref(client)?.publish_velocity_command(c)) })
+}
+
+/// Publishes `*plan` on `footstep_plan` (its `version` set by the library) and notifies.
+///
+/// # Safety
+/// `client` is an open handle, `plan` valid for a read.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn walkgen_publish_footstep_plan(
+    client: *const WalkgenClient,
+    plan: *const FootstepPlan,
+) -> i32 {
+    // SAFETY: the caller's contract.
+    entry(|| unsafe { publish(plan, |p| client_ref(client)?.publish_footstep_plan(p)) })
+}
+
+/// Publishes `*goal` on `goal` (its `version` set by the library) and notifies.
+///
+/// # Safety
+/// `client` is an open handle, `goal` valid for a read.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn walkgen_publish_goal(
+    client: *const WalkgenClient,
+    goal: *const GoalPose,
+) -> i32 {
+    // SAFETY: the caller's contract.
+    entry(|| unsafe { publish(goal, |g| client_ref(client)?.publish_goal(g)) })
 }
 
 /// The C name of a result code (`"WALKGEN_ERR_SERVICE"`), or `"WALKGEN_UNKNOWN"`; a static

@@ -7,7 +7,8 @@ use std::time::Duration;
 
 use walkgen::ipc::{Ipc, IpcSettings, Receiver, Sender, Topic};
 use walkgen::msg::{
-    ComState, DaemonStatus, MESSAGE_VERSION, RobotDescription, VelocityCommand, WalkingReference,
+    ComState, DaemonStatus, FootstepPlan, GoalPose, MESSAGE_VERSION, RobotDescription,
+    VelocityCommand, WalkingReference,
 };
 use walkgen::rt::monotonic_now_ns;
 
@@ -28,6 +29,10 @@ impl Ports {
     pub const COM_STATE: u32 = 1 << 3;
     /// Publish velocity commands (`cmd_vel`).
     pub const CMD_VEL: u32 = 1 << 4;
+    /// Publish footstep plans (`footstep_plan`).
+    pub const FOOTSTEP_PLAN: u32 = 1 << 5;
+    /// Publish goal poses (`goal`).
+    pub const GOAL: u32 = 1 << 6;
     /// What a tracker opens: the references, the status, the robot and the CoM state.
     pub const TRACKER: u32 = Self::REFERENCE | Self::STATUS | Self::ROBOT | Self::COM_STATE;
     /// What a command publisher opens: the commands and the status.
@@ -46,6 +51,8 @@ pub struct Client {
     robot: Option<Receiver<RobotDescription>>,
     com_state: Option<Sender<ComState>>,
     cmd_vel: Option<Sender<VelocityCommand>>,
+    footstep_plan: Option<Sender<FootstepPlan>>,
+    goal: Option<Sender<GoalPose>>,
     // Dropped last: the ports above belong to its node.
     _ipc: Ipc,
 }
@@ -110,6 +117,14 @@ impl Client {
                 .has(Ports::CMD_VEL)
                 .then(|| ipc.command_sender())
                 .transpose()?,
+            footstep_plan: ports
+                .has(Ports::FOOTSTEP_PLAN)
+                .then(|| ipc.plan_sender())
+                .transpose()?,
+            goal: ports
+                .has(Ports::GOAL)
+                .then(|| ipc.goal_sender())
+                .transpose()?,
             _ipc: ipc,
         })
     }
@@ -167,6 +182,26 @@ impl Client {
             ..*command
         };
         port(&self.cmd_vel, "cmd_vel")?.send(&command)?;
+        Ok(())
+    }
+
+    /// Publishes a footstep plan with `version` set and notifies the daemon.
+    pub fn publish_footstep_plan(&self, plan: &FootstepPlan) -> Result<(), ClientError> {
+        let plan = FootstepPlan {
+            version: MESSAGE_VERSION,
+            ..*plan
+        };
+        port(&self.footstep_plan, "footstep_plan")?.send(&plan)?;
+        Ok(())
+    }
+
+    /// Publishes a goal pose with `version` set and notifies the daemon.
+    pub fn publish_goal(&self, goal: &GoalPose) -> Result<(), ClientError> {
+        let goal = GoalPose {
+            version: MESSAGE_VERSION,
+            ..*goal
+        };
+        port(&self.goal, "goal")?.send(&goal)?;
         Ok(())
     }
 }

@@ -158,8 +158,12 @@ structs! {
         states_rejected, states_jumped, states_stale, state_timeouts, cop_corrections,
         fault_stops, solve_time, tick_time, tick_lateness, rt_setup, last_error,
         reference_flags, fault_reason, command, guard_faults, references_rejected,
-        clock_fallback_ticks
+        clock_fallback_ticks, plans_accepted, plans_rejected, goals_accepted, goals_rejected,
+        plan_rejection, plan_rejection_index, command_source, reserved
     }
+    Foothold { position_m, yaw_rad, step_duration_s, foot, reserved }
+    FootstepPlan { version, flags, seq, stamp_ns, frame, end, first_step, count, reserved, footholds }
+    GoalPose { version, flags, seq, stamp_ns, frame, reserved, position_m, yaw_rad }
 }
 
 /// One constant of the header.
@@ -191,8 +195,9 @@ macro_rules! constants {
 }
 
 constants! {
-    MESSAGE_VERSION, MAX_PLANNED_FOOTSTEPS,
-    COMMAND_RESET_FAULT, COM_STATE_VALID, COM_STATE_FALLEN,
+    MESSAGE_VERSION, MAX_PLANNED_FOOTSTEPS, MAX_FOOTHOLDS,
+    COMMAND_RESET_FAULT, COMMAND_OVERRIDE_PLAN, COM_STATE_VALID, COM_STATE_FALLEN,
+    PLAN_FRAME_WORLD, PLAN_FRAME_SUPPORT, PLAN_END_STOP, PLAN_END_CONTINUE,
     REFERENCE_REPLANNED, REFERENCE_PLAN_STALE, REFERENCE_FROM_MODEL, REFERENCE_STOPPING,
     REFERENCE_FELL_BACK, REFERENCE_COMMAND_TIMEOUT, REFERENCE_STATE_LOST,
     REFERENCE_COP_CORRECTED, REFERENCE_FAULT_STOP, REFERENCE_PLAN_EXPIRED, REFERENCE_FAULT,
@@ -206,7 +211,17 @@ constants! {
     error_code::STATE_REJECTED, error_code::COMMAND_CLAMPED, error_code::COMMAND_IGNORED,
     error_code::COMMAND_TIMEOUT, error_code::STATE_JUMP, error_code::STATE_STALE,
     error_code::STATE_TIMEOUT, error_code::COP_CORRECTED, error_code::FAULT_STOP,
-    error_code::GUARD_FAULT, error_code::COMMAND_STALE,
+    error_code::GUARD_FAULT, error_code::COMMAND_STALE, error_code::PLAN_REJECTED,
+    error_code::GOAL_REJECTED,
+    command_source::VELOCITY, command_source::PLAN, command_source::GOAL,
+    plan_rejection::NONE, plan_rejection::EMPTY, plan_rejection::TOO_MANY,
+    plan_rejection::NON_FINITE, plan_rejection::WRONG_FIRST_FOOT, plan_rejection::NOT_ALTERNATING,
+    plan_rejection::CROSSING_FEET, plan_rejection::OUTSIDE_STEP_POLYGON, plan_rejection::FEET_ANGLE,
+    plan_rejection::IN_THE_PAST, plan_rejection::AHEAD, plan_rejection::BAD_FOOT,
+    plan_rejection::BAD_FRAME, plan_rejection::BAD_END, plan_rejection::HEIGHT_UNSUPPORTED,
+    plan_rejection::DURATION_UNSUPPORTED, plan_rejection::GOAL_UNREACHABLE, plan_rejection::STALE,
+    plan_rejection::OUT_OF_SEQUENCE, plan_rejection::VERSION, plan_rejection::BAD_FLAGS,
+    plan_rejection::STOP_IN_FORCE, plan_rejection::SUPERSEDED, plan_rejection::UNWALKABLE,
 }
 
 /// The `WALKGEN_PORT_*` bits of `walkgen_open`.
@@ -237,6 +252,12 @@ pub fn ports() -> &'static [(&'static str, u32, &'static str)] {
             Ports::CMD_VEL,
             "publish velocity commands",
         ),
+        (
+            "WALKGEN_PORT_FOOTSTEP_PLAN",
+            Ports::FOOTSTEP_PLAN,
+            "publish footstep plans",
+        ),
+        ("WALKGEN_PORT_GOAL", Ports::GOAL, "publish goal poses"),
         (
             "WALKGEN_PORTS_TRACKER",
             Ports::TRACKER,
@@ -290,6 +311,13 @@ int32_t walkgen_publish_com_state(const WalkgenClient *client, const WalkgenComS
 /** Publishes a velocity command (`version` is set by the library) and notifies the daemon. */
 int32_t walkgen_publish_velocity_command(const WalkgenClient *client,
                                          const WalkgenVelocityCommand *command);
+
+/** Publishes a footstep plan (`version` is set by the library) and notifies the daemon. */
+int32_t walkgen_publish_footstep_plan(const WalkgenClient *client,
+                                      const WalkgenFootstepPlan *plan);
+
+/** Publishes a goal pose (`version` is set by the library) and notifies the daemon. */
+int32_t walkgen_publish_goal(const WalkgenClient *client, const WalkgenGoalPose *goal);
 
 /** The name of a result code ("WALKGEN_ERR_SERVICE"), or "WALKGEN_UNKNOWN"; static. */
 const char *walkgen_error_name(int32_t code);

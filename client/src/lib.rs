@@ -5,9 +5,14 @@
 //!
 //! - [`abi`]: the `walkgen_*` functions: open a client on a domain and root path, take the
 //!   newest reference or wait for the next one, take the status and the robot description,
-//!   publish a CoM state or a velocity command. Integer result codes ([`error::Code`]), no
-//!   panic across the boundary, no allocation of its own after opening (iceoryx2 0.10
-//!   allocates one `Rc` per published sample).
+//!   publish a CoM state, a velocity command, a footstep plan or a goal. Integer result codes
+//!   ([`error::Code`]), no panic across the boundary, no allocation of its own after opening
+//!   (iceoryx2 0.10 allocates one `Rc` per published sample).
+//!
+//! A new topic is a line or two in each place: a [`client::Ports`] bit, a port and a method
+//! of [`client::Client`], a `walkgen_*` function in [`abi`] over its generic helper, its
+//! prototype and port in [`header`], and a method of `walkgen.hpp`; a new or grown message
+//! is one entry of the struct table in [`header`].
 //! - [`header`]: `include/walkgen.h`, generated from the Rust types and checked against them
 //!   by compiling it (`tests/header.rs`).
 //! - [`client`]: the Rust client behind the handle.

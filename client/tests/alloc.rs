@@ -1,9 +1,9 @@
 //! After `walkgen_open`, the C API allocates nothing of its own: taking a reference, a status
 //! and a robot description (with and without a sample queued), waiting for a reference
-//! (arriving, and timing out) and naming a code allocate nothing; publishing a CoM state or a
-//! velocity command allocates exactly once, iceoryx2 0.10's `Rc` per loaned sample (freed at
-//! the send; the daemon's own allocation test counts it the same way, see
-//! `tests/alloc/daemon_alloc.rs`). Counted with the counting allocator of `tests/alloc/` on the
+//! (arriving, and timing out) and naming a code allocate nothing; publishing a CoM state, a
+//! velocity command, a footstep plan or a goal allocates exactly once each, iceoryx2 0.10's
+//! `Rc` per loaned sample (freed at the send; the daemon's own allocation test counts it the
+//! same way, see `tests/alloc/daemon_alloc.rs`). Counted with the counting allocator of `tests/alloc/` on the
 //! calling thread, against a stand-in daemon (walkgen's own ports) on a private domain.
 
 #[path = "../../tests/alloc/alloc_counter.rs"]
@@ -13,7 +13,8 @@ use std::ffi::CString;
 
 use walkgen::ipc::{Ipc, IpcSettings, remove_domain};
 use walkgen::msg::{
-    ComState, DaemonStatus, MESSAGE_VERSION, RobotDescription, VelocityCommand, WalkingReference,
+    ComState, DaemonStatus, FootstepPlan, GoalPose, MESSAGE_VERSION, RobotDescription,
+    VelocityCommand, WalkingReference,
 };
 use walkgen_client::abi::*;
 use walkgen_client::client::Ports;
@@ -50,6 +51,8 @@ fn after_open_reads_allocate_nothing_and_a_publish_only_iceoryx2s_loan() {
     let robots = daemon.robot_sender().unwrap();
     let states = daemon.state_receiver().unwrap();
     let commands = daemon.command_receiver().unwrap();
+    let plans = daemon.plan_receiver().unwrap();
+    let goals = daemon.goal_receiver().unwrap();
 
     let c_domain = CString::new(domain.0.domain.clone()).unwrap();
     let c_root = CString::new(domain.0.root_path.as_ref().unwrap().to_str().unwrap()).unwrap();
@@ -60,7 +63,7 @@ fn after_open_reads_allocate_nothing_and_a_publish_only_iceoryx2s_loan() {
             c_domain.as_ptr(),
             c_root.as_ptr(),
             std::ptr::null(),
-            Ports::TRACKER | Ports::CMD_VEL,
+            Ports::TRACKER | Ports::CMD_VEL | Ports::FOOTSTEP_PLAN | Ports::GOAL,
             &mut client,
         )
     };
@@ -80,6 +83,8 @@ fn after_open_reads_allocate_nothing_and_a_publish_only_iceoryx2s_loan() {
     };
     let state: ComState = zeroed();
     let command: VelocityCommand = zeroed();
+    let plan: FootstepPlan = zeroed();
+    let goal: GoalPose = zeroed();
     let (mut r_out, mut s_out, mut d_out) = (zeroed(), zeroed(), zeroed());
 
     // One round: the stand-in daemon publishes (not counted), then every call of the client,
@@ -104,18 +109,22 @@ fn after_open_reads_allocate_nothing_and_a_publish_only_iceoryx2s_loan() {
             [
                 walkgen_publish_com_state(client, &state),
                 walkgen_publish_velocity_command(client, &command),
+                walkgen_publish_footstep_plan(client, &plan),
+                walkgen_publish_goal(client, &goal),
             ]
         });
         states.drain(|_| {}).unwrap();
         commands.drain(|_| {}).unwrap();
+        plans.drain(|_| {}).unwrap();
+        goals.drain(|_| {}).unwrap();
         ((reads, publishes), (read_allocations, publish_allocations))
     };
-    let expected = ([0, 1, 0, 0, 2, 0], [0, 0]);
+    let expected = ([0, 1, 0, 0, 2, 0], [0, 0, 0, 0]);
     assert_eq!(round(1).0, expected);
     for seq in 2..200 {
         let (codes, allocations) = round(seq);
         assert_eq!(codes, expected, "round {seq}");
-        assert_eq!(allocations, (0, 2), "round {seq}: (reads, publishes)");
+        assert_eq!(allocations, (0, 4), "round {seq}: (reads, publishes)");
     }
     assert_eq!(r_out.seq, 199);
     // SAFETY: open, closed once.

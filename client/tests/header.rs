@@ -3,7 +3,8 @@
 //! `sizeof`/`alignof`, every field's `offsetof`/`sizeof`, every constant and result code from
 //! the header, and its output must equal the same lines from `size_of`/`offset_of!` and the
 //! Rust constants; a C program linked with the static library calls every function through
-//! the header's prototypes, and a C++17 one every method of `walkgen.hpp`; and every
+//! the header's prototypes, and a C++17 one every method of `walkgen.hpp` (what it publishes
+//! arrives, with the version the library set); and every
 //! constant docs/messages.md lists is in the header. Without `gcc`/`g++` the tests fail
 //! (`.ci/run` installs them).
 
@@ -100,7 +101,8 @@ int main(int argc, char **argv) {
     walkgen::Client::Options options;
     options.domain = argv[1];
     options.root_path = argv[2];
-    options.ports = WALKGEN_PORTS_TRACKER | WALKGEN_PORT_CMD_VEL;
+    options.ports = WALKGEN_PORTS_TRACKER | WALKGEN_PORT_CMD_VEL | WALKGEN_PORT_FOOTSTEP_PLAN |
+                    WALKGEN_PORT_GOAL;
     auto opened = walkgen::Client::open(options);
     if (!opened) {
         std::printf("%s: %s\n", opened.error().name(), opened.error().message.c_str());
@@ -118,7 +120,16 @@ int main(int argc, char **argv) {
     walkgen::VelocityCommand command{};
     command.seq = 8;
     command.vx_m_s = 0.1;
-    if (!client.publish(state) || !client.publish(command)) return 6;
+    walkgen::FootstepPlan plan{};
+    plan.seq = 9;
+    plan.count = 1;
+    plan.footholds[0].foot = WALKGEN_FOOT_LEFT;
+    walkgen::GoalPose goal{};
+    goal.seq = 10;
+    goal.yaw_rad = 0.5;
+    if (!client.publish(state) || !client.publish(command) || !client.publish(plan) ||
+        !client.publish(goal))
+        return 6;
     // The samples live in this process's shared memory: stay until the reader has them.
     while (std::getchar() != EOF) {
     }
@@ -166,6 +177,8 @@ fn a_cpp17_program_uses_every_method_of_the_wrapper() {
     let daemon = walkgen::ipc::Ipc::join(&settings, "daemon").unwrap();
     let states = daemon.state_receiver().unwrap();
     let commands = daemon.command_receiver().unwrap();
+    let plans = daemon.plan_receiver().unwrap();
+    let goals = daemon.goal_receiver().unwrap();
     let mut child = Command::new(dir.join("use"))
         .arg(&settings.domain)
         .arg(settings.root_path.as_ref().unwrap())
@@ -173,31 +186,41 @@ fn a_cpp17_program_uses_every_method_of_the_wrapper() {
         .stdout(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let (mut state, mut command) = (None, None);
+    let (mut state, mut command, mut plan, mut goal) = (None, None, None, None);
     let start = std::time::Instant::now();
-    while (state.is_none() || command.is_none()) && start.elapsed().as_secs() < 10 {
+    while (state.is_none() || command.is_none() || plan.is_none() || goal.is_none())
+        && start.elapsed().as_secs() < 10
+    {
         states.wait(std::time::Duration::from_millis(10));
         state = state.or(states.latest().unwrap());
         command = command.or(commands.latest().unwrap());
+        plan = plan.or(plans.latest().unwrap());
+        goal = goal.or(goals.latest().unwrap());
         if child.try_wait().unwrap().is_some() {
             break;
         }
     }
     drop(child.stdin.take());
     let out = child.wait_with_output().unwrap();
-    drop((states, commands, daemon));
+    drop((states, commands, plans, goals, daemon));
     walkgen::ipc::remove_domain(&settings);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{}\n{stdout}", out.status);
     assert_eq!(stdout, "ok\n");
-    // The library set the version of both.
+    // The library set the version of each.
     let (state, command) = (state.expect("a state"), command.expect("a command"));
+    let (plan, goal) = (plan.expect("a plan"), goal.expect("a goal"));
     let version = walkgen::msg::MESSAGE_VERSION;
     assert_eq!((state.version, state.seq), (version, 7));
     assert_eq!(
         (command.version, command.seq, command.vx_m_s),
         (version, 8, 0.1)
     );
+    assert_eq!(
+        (plan.version, plan.seq, plan.count, plan.footholds[0].foot),
+        (version, 9, 1, walkgen::msg::foot::LEFT)
+    );
+    assert_eq!((goal.version, goal.seq, goal.yaw_rad), (version, 10, 0.5));
 }
 
 #[test]
@@ -243,8 +266,12 @@ int main(int argc, char **argv) {
     WalkgenRobotDescription d;
     WalkgenComState state;
     WalkgenVelocityCommand command;
+    WalkgenFootstepPlan plan;
+    WalkgenGoalPose goal;
     memset(&state, 0, sizeof state);
     memset(&command, 0, sizeof command);
+    memset(&plan, 0, sizeof plan);
+    memset(&goal, 0, sizeof goal);
     if (argc != 3) return 2;
     CHECK(walkgen_open("no/domain", NULL, NULL, WALKGEN_PORTS_TRACKER, &c),
           WALKGEN_ERR_INVALID_ARGUMENT);
@@ -260,6 +287,15 @@ int main(int argc, char **argv) {
     state.stamp_ns = walkgen_monotonic_now_ns();
     CHECK(walkgen_publish_com_state(c, &state), WALKGEN_OK);
     CHECK(walkgen_publish_velocity_command(c, &command), WALKGEN_ERR_PORT_NOT_OPEN);
+    CHECK(walkgen_publish_footstep_plan(c, &plan), WALKGEN_ERR_PORT_NOT_OPEN);
+    CHECK(walkgen_publish_goal(c, &goal), WALKGEN_ERR_PORT_NOT_OPEN);
+    walkgen_close(c);
+    CHECK(walkgen_open(argv[1], argv[2], NULL, WALKGEN_PORT_CMD_VEL | WALKGEN_PORT_FOOTSTEP_PLAN |
+                       WALKGEN_PORT_GOAL, &c), WALKGEN_OK);
+    CHECK(walkgen_publish_velocity_command(c, &command), WALKGEN_OK);
+    CHECK(walkgen_publish_footstep_plan(c, &plan), WALKGEN_OK);
+    CHECK(walkgen_publish_goal(c, &goal), WALKGEN_OK);
+    CHECK(walkgen_publish_goal(c, NULL), WALKGEN_ERR_NULL_ARGUMENT);
     walkgen_close(c);
     walkgen_close(NULL);
     printf("%s\n", walkgen_error_name(WALKGEN_ERR_PANIC));
