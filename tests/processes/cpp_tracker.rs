@@ -10,6 +10,8 @@
 //! plans from them (references computed from the tracker's states, no `REFERENCE_FROM_MODEL`
 //! while walking).
 //!
+//! The package also builds by `add_subdirectory(client)` (a second, smaller test).
+//!
 //! Needs `cmake` and `g++` (`.ci/run` installs them) and fails, never skips, without them. The
 //! library archive comes from this cargo profile's build of `walkgen-client`, which
 //! `cargo test --workspace` makes; alone, build it first:
@@ -235,4 +237,61 @@ fn the_cpp_tracker_walks_the_daemon_with_its_own_states() {
     );
     let status = live.terminate(daemon, Duration::from_secs(15));
     assert!(status.success(), "daemon: {status}\n{logs}");
+}
+
+#[test]
+fn the_package_also_builds_by_add_subdirectory() {
+    require("cmake");
+    require("g++");
+    let dir = scratch("cpp_tracker_subdirectory");
+    let s = |p: &Path| p.display().to_string();
+    std::fs::write(
+        dir.join("CMakeLists.txt"),
+        format!(
+            "cmake_minimum_required(VERSION 3.16)\nproject(uses_walkgen LANGUAGES CXX)\n\
+             set(CMAKE_CXX_STANDARD 17)\nadd_subdirectory({} walkgen-client)\n\
+             add_executable(cpp_tracker {})\n\
+             target_link_libraries(cpp_tracker PRIVATE walkgen-client::walkgen-client)\n",
+            s(&repo().join("client")),
+            s(&repo().join("examples/cpp_tracker/main.cpp"))
+        ),
+    )
+    .unwrap();
+    let build = dir.join("build");
+    run(
+        "cmake",
+        &[
+            "-S",
+            &s(&dir),
+            "-B",
+            &s(&build),
+            &format!("-DWALKGEN_CLIENT_LIBRARY={}", s(&client_archive())),
+        ],
+        &dir,
+    );
+    run("cmake", &["--build", &s(&build)], &dir);
+    // It links and runs: without a daemon it gives up waiting for the robot description.
+    let settings = walkgen::ipc::IpcSettings {
+        domain: format!("wgsub{}_", std::process::id()),
+        service_prefix: "walkgen".into(),
+        root_path: Some(dir.join("iox")),
+    };
+    let out = Command::new(build.join("cpp_tracker"))
+        .args([
+            "--timeout-s",
+            "0.3",
+            "--domain",
+            &settings.domain,
+            "--ipc-root",
+        ])
+        .arg(settings.root_path.as_ref().unwrap())
+        .output()
+        .unwrap();
+    walkgen::ipc::remove_domain(&settings);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("no robot description within 0.3 s"),
+        "{stderr}"
+    );
 }
