@@ -12,7 +12,7 @@
 //! distance to its side. Sideways the feet step to rather than over: only the foot on the
 //! goal's side moves the stance across, the other closes beside it. A footstep that fails
 //! [`PlanLimits::check`] is retried with its increments shrunk by 0.8, up to
-//! [`SHRINK_TRIES`] times. Once an increment reaches the goal the stance is the goal itself,
+//! `SHRINK_TRIES` times. Once an increment reaches the goal the stance is the goal itself,
 //! and the plan ends when two footsteps in a row stand beside it: the feet side by side on
 //! the goal, exactly. A goal farther than a plan holds gets its first [`MAX_FOOTHOLDS`](crate::footstep_plan::MAX_FOOTHOLDS)
 //! footholds, and the controller plans the rest as the robot walks them
