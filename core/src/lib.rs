@@ -33,6 +33,7 @@ pub mod geometry;
 pub mod goal;
 pub mod lmpc;
 pub mod model;
+pub mod multibody;
 pub mod orientation;
 pub mod qp;
 pub mod robot;

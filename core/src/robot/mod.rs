@@ -5,7 +5,7 @@
 
 mod config;
 mod error;
-mod urdf;
+pub(crate) mod urdf;
 
 pub use config::RobotFile;
 pub use error::RobotError;

@@ -67,7 +67,7 @@ impl UrdfSummary {
 }
 
 /// Reads and parses a URDF file. `referenced_by` is the TOML file that names it, for messages.
-pub(super) fn read(
+pub(crate) fn read(
     path: &Path,
     referenced_by: Option<&Path>,
 ) -> Result<urdf_rs::Robot, RobotError> {
@@ -103,7 +103,7 @@ pub(super) fn parent_joint<'a>(
 }
 
 /// True for the joint types that take a position.
-pub(super) fn is_movable(joint_type: &urdf_rs::JointType) -> bool {
+pub(crate) fn is_movable(joint_type: &urdf_rs::JointType) -> bool {
     matches!(
         joint_type,
         urdf_rs::JointType::Revolute
@@ -113,7 +113,7 @@ pub(super) fn is_movable(joint_type: &urdf_rs::JointType) -> bool {
 }
 
 /// `T(xyz) · Rz(yaw) · Ry(pitch) · Rx(roll)`.
-pub(super) fn pose_to_isometry(pose: &urdf_rs::Pose) -> Isometry3<f64> {
+pub(crate) fn pose_to_isometry(pose: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = pose.xyz.0;
     let [roll, pitch, yaw] = pose.rpy.0;
     let rotation = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
