@@ -18,8 +18,8 @@
 #![warn(missing_docs)]
 
 pub use walkgen_core::{
-    controller, footstep_plan, gait, geometry, goal, lmpc, model, orientation, qp, robot, support,
-    swing,
+    controller, footstep_plan, gait, geometry, goal, lmpc, model, multibody, orientation, qp,
+    robot, support, swing,
 };
 
 pub mod config;

@@ -1,0 +1,63 @@
+//! The multi-body model allocates nothing after construction: one tick of a walk-like motion
+//! (the waist for a CoM reference by leg IK and FK, inverse dynamics, the realized CoP), run
+//! for 1000 ticks under the counting allocator.
+
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+
+use crate::alloc_counter::armed;
+use crate::common;
+use walkgen::multibody::{MultiBody, MultiBodyState, RootMotion, WaistIteration};
+use walkgen::robot::{Foot, RobotFile};
+
+#[test]
+fn a_multibody_tick_allocates_nothing() {
+    let file = RobotFile::read(&common::root().join("robots/hrp2.toml")).unwrap();
+    let model = MultiBody::load(
+        &file.urdf_path(),
+        Some([&file.left_sole_link, &file.right_sole_link]),
+    )
+    .unwrap();
+    let mut q = model.configuration(&file.half_sitting).unwrap();
+    let n = model.dof();
+    let (qd, qdd) = (vec![0.1; n], vec![-0.2; n]);
+    let mut tau = vec![0.0; n];
+    let mut state = MultiBodyState::new(&model);
+    model.forward_kinematics(&Isometry3::identity(), &q, &mut state);
+    let soles =
+        [Foot::Left, Foot::Right].map(|f| state.links[model.leg(f).unwrap().sole_link].pose);
+    let com0 = model.com_m(&state);
+
+    let ((checksum, ticks), allocations) = armed(|| {
+        let mut checksum = 0.0;
+        let mut ticks = 0;
+        for tick in 0..1000 {
+            let phase = tick as f64 * 0.005 * std::f64::consts::TAU;
+            let com = com0 + Vector3::new(0.0, 0.03 * phase.sin(), 0.0);
+            let yaw = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.05 * phase.cos());
+            let waist = model
+                .waist_for_com(
+                    &com,
+                    &yaw,
+                    [&soles[0], &soles[1]],
+                    &mut q,
+                    &mut state,
+                    WaistIteration::default(),
+                )
+                .expect("reachable");
+            let root = RootMotion::at_rest(waist);
+            let wrench = model.inverse_dynamics(&root, &q, &qd, &qdd, &mut state, &mut tau);
+            let cop = model.realized_cop_m(&state, 0.0).expect("pressure");
+            let cop_wrench = wrench.cop_m(0.0).expect("pressure");
+            checksum += cop[1] + cop_wrench[1] + tau[0];
+            ticks += 1;
+        }
+        (checksum, ticks)
+    });
+    // The counter sees allocations (so a zero below means something).
+    let (probe, seen) = armed(|| std::hint::black_box(vec![0u8; 64]));
+    assert!(seen >= 1);
+    drop(probe);
+    assert!(checksum.is_finite());
+    assert_eq!(ticks, 1000);
+    assert_eq!(allocations, 0, "{allocations} allocations in {ticks} ticks");
+}
