@@ -2,7 +2,7 @@
 //! `trackers-and-plants.md` section 4) for HRP-2's leg order hip yaw (z), hip roll (x), hip
 //! pitch (y), knee (y), ankle pitch (y), ankle roll (x).
 //!
-//! What the closed form takes from the URDF, checked by [`LegChain::find`] (anything else is
+//! What the closed form takes from the URDF, checked when the [`MultiBody`] is built (anything else is
 //! refused at construction, never approximated): the hip-yaw joint hangs from the root at an
 //! offset `D` (any vector of the waist frame; `robots/hrp2.urdf`: `(0, ±0.095, 0)`); the hip
 //! roll and pitch joints sit at the hip-yaw joint's origin (the three hip axes intersect);
