@@ -1,12 +1,15 @@
 //! The multi-body model allocates nothing after construction: one tick of a walk-like motion
 //! (the waist for a CoM reference by leg IK and FK, inverse dynamics, the realized CoP), run
-//! for 1000 ticks under the counting allocator.
+//! for 1000 ticks under the counting allocator, then the same through the reference follower
+//! (which adds the central differences).
 
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
 use crate::alloc_counter::armed;
 use crate::common;
-use walkgen::multibody::{MultiBody, MultiBodyState, RootMotion, WaistIteration};
+use walkgen::multibody::{
+    MultiBody, MultiBodyState, ReferenceFollower, RootMotion, WaistIteration, WholeBodyReference,
+};
 use walkgen::robot::{Foot, RobotFile};
 
 #[test]
@@ -60,4 +63,23 @@ fn a_multibody_tick_allocates_nothing() {
     assert!(checksum.is_finite());
     assert_eq!(ticks, 1000);
     assert_eq!(allocations, 0, "{allocations} allocations in {ticks} ticks");
+
+    // The reference follower (IK, central differences, RNEA, CoP) on the same motion.
+    let mut follower = ReferenceFollower::new(&model, &q, 0.005, WaistIteration::default());
+    let (followed, allocations) = armed(|| {
+        let mut followed = 0;
+        for tick in 0..1000 {
+            let phase = tick as f64 * 0.005 * std::f64::consts::TAU;
+            let reference = WholeBodyReference {
+                com_m: com0 + Vector3::new(0.0, 0.03 * phase.sin(), 0.0),
+                waist_yaw_rad: 0.05 * phase.cos(),
+                soles,
+            };
+            let tick = follower.push(&model, &reference).expect("reachable");
+            followed += usize::from(tick.and_then(|t| t.realized_cop_m).is_some());
+        }
+        followed
+    });
+    assert_eq!(followed, 998);
+    assert_eq!(allocations, 0, "{allocations} allocations in the follower");
 }

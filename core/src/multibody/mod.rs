@@ -11,7 +11,9 @@
 //! - [`leg_ik`]: Kajita's closed-form 6-DoF leg IK, with reach and joint-limit failures as
 //!   [`IkError`];
 //! - [`dynamics`]: the recursive Newton-Euler algorithm (joint torques and the root wrench)
-//!   and the realized CoP, both from the momentum rates and from the root wrench.
+//!   and the realized CoP, both from the momentum rates and from the root wrench;
+//! - [`follower`]: the robot following a stream of CoM, waist-yaw and sole references, with
+//!   velocities and accelerations by central differences, and its realized CoP.
 //!
 //! Frames: the world is x forward, y left, z up, gravity `-9.81 m/s^2` along z. Every vector
 //! of [`MultiBodyState`] is in world coordinates. A joint maps its parent's frame to its
@@ -19,6 +21,7 @@
 //! not move with its own joint.
 
 pub mod dynamics;
+pub mod follower;
 pub mod kinematics;
 pub mod leg_ik;
 
@@ -34,6 +37,7 @@ use crate::robot::urdf::{self, is_movable, pose_to_isometry};
 use crate::robot::{Foot, RobotError};
 
 pub use dynamics::{RootMotion, Wrench};
+pub use follower::{FollowedTick, ReferenceFollower, WholeBodyReference};
 pub use kinematics::{LinkState, MultiBodyState, WaistError, WaistIteration};
 pub use leg_ik::{IkError, LegChain, LegJoint};
 

@@ -651,3 +651,138 @@ fn the_cop_of_a_robot_standing_still_is_its_com_projection() {
         }
     }
 }
+
+/// An exactly known motion (waist translating and yawing, legs swinging, arms held), turned
+/// into references by FK: the follower recovers the configuration, and its realized CoP (by
+/// central differences) converges to the exact one (analytic derivatives) at second order.
+#[test]
+fn the_follower_recovers_a_known_motion_and_its_cop_at_second_order() {
+    let h = hrp2();
+    let n = h.model.dof();
+    let legs: Vec<usize> = [Foot::Left, Foot::Right]
+        .iter()
+        .flat_map(|f| h.model.leg(*f).expect("legs").q_indices)
+        .collect();
+    // q(t) = half-sitting + 0.1 sin(w_j t + j), legs only; waist p(t), yaw(t).
+    let omega = |j: usize| 2.0 * std::f64::consts::PI * (0.6 + 0.1 * j as f64);
+    let joint = |j: usize, t: f64, order: u32| {
+        let w = omega(j);
+        let phase = w * t + j as f64;
+        let value = match order {
+            0 => phase.sin(),
+            1 => w * phase.cos(),
+            _ => -w * w * phase.sin(),
+        };
+        0.1 * value
+    };
+    let (f1, f2) = (
+        2.0 * std::f64::consts::PI * 0.8,
+        2.0 * std::f64::consts::PI * 0.5,
+    );
+    let exact = |t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]| {
+        q.copy_from_slice(&h.half_sitting);
+        qd.fill(0.0);
+        qdd.fill(0.0);
+        for (k, &j) in legs.iter().enumerate() {
+            q[j] += joint(k, t, 0);
+            qd[j] = joint(k, t, 1);
+            qdd[j] = joint(k, t, 2);
+        }
+        let yaw = 0.1 * (f2 * t).sin();
+        RootMotion {
+            pose: Isometry3::from_parts(
+                Translation3::new(0.1 * t, 0.02 * (f1 * t).sin(), 0.62),
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw),
+            ),
+            linear_velocity_m_s: Vector3::new(0.1, 0.02 * f1 * (f1 * t).cos(), 0.0),
+            angular_velocity_rad_s: Vector3::new(0.0, 0.0, 0.1 * f2 * (f2 * t).cos()),
+            linear_acceleration_m_s2: Vector3::new(0.0, -0.02 * f1 * f1 * (f1 * t).sin(), 0.0),
+            angular_acceleration_rad_s2: Vector3::new(0.0, 0.0, -0.1 * f2 * f2 * (f2 * t).sin()),
+        }
+    };
+    let (mut q, mut qd, mut qdd, mut tau) =
+        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut state = MultiBodyState::new(&h.model);
+    let iteration = WaistIteration {
+        tolerance_m: 1e-13,
+        max_iterations: 60,
+    };
+    let mut errors = Vec::new();
+    for dt in [0.005, 0.0025] {
+        let mut follower = ReferenceFollower::new(&h.model, &h.half_sitting, dt, iteration);
+        let mut worst_cop = 0.0f64;
+        let mut worst_q = 0.0f64;
+        let ticks = (1.0 / dt) as usize;
+        for k in 0..ticks {
+            let t = k as f64 * dt;
+            let root = exact(t, &mut q, &mut qd, &mut qdd);
+            h.model.forward_kinematics(&root.pose, &q, &mut state);
+            let soles = [Foot::Left, Foot::Right]
+                .map(|f| state.links[h.model.leg(f).expect("legs").sole_link].pose);
+            let reference = WholeBodyReference {
+                com_m: h.model.com_m(&state),
+                waist_yaw_rad: 0.1 * (f2 * t).sin(),
+                soles,
+            };
+            let followed = follower.push(&h.model, &reference).expect("realizable");
+            for (got, want) in follower.latest_q_rad().iter().zip(&q) {
+                worst_q = worst_q.max((got - want).abs());
+            }
+            let Some(followed) = followed else { continue };
+            // The exact CoP of the tick before.
+            let root = exact(t - dt, &mut q, &mut qd, &mut qdd);
+            h.model
+                .inverse_dynamics(&root, &q, &qd, &qdd, &mut state, &mut tau);
+            let cop = h.model.realized_cop_m(&state, 0.0).expect("pressure");
+            let got = followed.realized_cop_m.expect("pressure");
+            worst_cop = worst_cop.max((got[0] - cop[0]).abs().max((got[1] - cop[1]).abs()));
+        }
+        eprintln!(
+            "follower dt {dt} s: worst q error {worst_q:e} rad, worst CoP error {worst_cop:e} m"
+        );
+        assert!(worst_q < 1e-9, "configuration recovered to {worst_q:e}");
+        errors.push(worst_cop);
+    }
+    assert!(errors[0] < 1e-5, "CoP error {:e} m at 5 ms", errors[0]);
+    // Second order: halving the tick divides the error by about 4.
+    assert!(errors[1] < errors[0] / 3.0, "errors {errors:?}");
+}
+
+/// Standing still through the follower: the realized CoP is the CoM's projection; an
+/// unrealizable reference is an error and the follower goes on from where it was.
+#[test]
+fn the_follower_standing_still_puts_the_cop_under_the_com() {
+    let h = hrp2();
+    let mut state = MultiBodyState::new(&h.model);
+    h.model
+        .forward_kinematics(&Isometry3::identity(), &h.half_sitting, &mut state);
+    let soles = [Foot::Left, Foot::Right]
+        .map(|f| state.links[h.model.leg(f).expect("legs").sole_link].pose);
+    let reference = WholeBodyReference {
+        com_m: h.model.com_m(&state) + Vector3::new(0.02, 0.03, 0.0),
+        waist_yaw_rad: 0.05,
+        soles,
+    };
+    let mut follower =
+        ReferenceFollower::new(&h.model, &h.half_sitting, 0.005, WaistIteration::default());
+    let mut followed = 0;
+    for k in 0..10 {
+        if k == 5 {
+            let mut unreachable = reference;
+            unreachable.com_m.z += 0.3;
+            assert!(matches!(
+                follower.push(&h.model, &unreachable),
+                Err(WaistError::Ik(IkError::OutOfReach { .. }))
+            ));
+        }
+        if let Some(tick) = follower.push(&h.model, &reference).expect("realizable") {
+            let cop = tick.realized_cop_m.expect("pressure");
+            assert!((cop[0] - reference.com_m.x).abs() < 1e-6, "{cop:?}");
+            assert!((cop[1] - reference.com_m.y).abs() < 1e-6, "{cop:?}");
+            let weight = h.model.mass_kg() * GRAVITY_M_S2;
+            assert!((tick.wrench.force_n - Vector3::new(0.0, 0.0, weight)).norm() < 1e-3);
+            followed += 1;
+        }
+    }
+    assert_eq!(followed, 8);
+}

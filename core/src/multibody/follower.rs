@@ -1,0 +1,160 @@
+//! The whole robot following a stream of references (the realized CoP of issue 15, item 2,
+//! along a walk): each tick, the waist pose and leg angles that realize the reference's CoM
+//! and soles ([`MultiBody::waist_for_com`], arms and chest held), then joint and waist
+//! velocities and accelerations by second-order central differences at the tick period
+//! (`trackers-and-plants.md` section 5), then inverse dynamics and the realized CoP.
+//!
+//! Central differences need the next tick, so the follower answers one tick late: pushing the
+//! reference of tick k returns the motion of tick k - 1. The error of the differences is of
+//! order `dt^2` (the tests measure it against the exact derivatives).
+
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+
+use super::MultiBody;
+use super::dynamics::{RootMotion, Wrench};
+use super::kinematics::{MultiBodyState, WaistError, WaistIteration};
+
+/// What the whole body is asked to do at one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WholeBodyReference {
+    /// Whole-body CoM, world frame, metres.
+    pub com_m: Vector3<f64>,
+    /// Waist yaw, radians (waist roll and pitch are 0).
+    pub waist_yaw_rad: f64,
+    /// Sole frames `[left, right]` in the world.
+    pub soles: [Isometry3<f64>; 2],
+}
+
+/// The motion and wrench of one tick of a [`ReferenceFollower`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FollowedTick {
+    /// The waist's motion (pose, velocity, acceleration by central differences).
+    pub root: RootMotion,
+    /// The RNEA root wrench: the wrench the ground exerts on the robot.
+    pub wrench: Wrench,
+    /// The realized CoP on the ground `z = 0` from the momentum rates, metres (`None` when the
+    /// robot is not pressed on the ground).
+    pub realized_cop_m: Option<[f64; 2]>,
+    /// The whole-body CoM, metres.
+    pub com_m: Vector3<f64>,
+}
+
+/// Follows references tick by tick; all buffers are allocated by [`ReferenceFollower::new`].
+#[derive(Debug, Clone)]
+pub struct ReferenceFollower {
+    dt_s: f64,
+    iteration: WaistIteration,
+    /// Configurations of ticks k - 2, k - 1, k (oldest first).
+    q_rad: [Vec<f64>; 3],
+    q_scratch: Vec<f64>,
+    waists: [Isometry3<f64>; 3],
+    pushed: usize,
+    qd_rad_s: Vec<f64>,
+    qdd_rad_s2: Vec<f64>,
+    /// Joint torques of the last [`FollowedTick`], N m, configuration order.
+    pub torques_n_m: Vec<f64>,
+    /// Link states of the last [`FollowedTick`].
+    pub state: MultiBodyState,
+}
+
+impl ReferenceFollower {
+    /// A follower of `model` at the tick period `dt_s`, starting from the configuration
+    /// `initial_q_rad` (its arms and chest are held throughout; its leg angles are replaced
+    /// by the first reference's IK).
+    pub fn new(
+        model: &MultiBody,
+        initial_q_rad: &[f64],
+        dt_s: f64,
+        iteration: WaistIteration,
+    ) -> ReferenceFollower {
+        assert!(dt_s > 0.0, "tick period must be positive");
+        let q = initial_q_rad.to_vec();
+        ReferenceFollower {
+            dt_s,
+            iteration,
+            q_rad: [q.clone(), q.clone(), q.clone()],
+            q_scratch: q,
+            waists: [Isometry3::identity(); 3],
+            pushed: 0,
+            qd_rad_s: vec![0.0; model.dof()],
+            qdd_rad_s2: vec![0.0; model.dof()],
+            torques_n_m: vec![0.0; model.dof()],
+            state: MultiBodyState::new(model),
+        }
+    }
+
+    /// The configuration solved for the last pushed reference.
+    pub fn latest_q_rad(&self) -> &[f64] {
+        &self.q_rad[2]
+    }
+
+    /// Solves the reference of the next tick; returns the motion of the tick before it once
+    /// three references were pushed (`Ok(None)` before). A reference the legs cannot realize
+    /// is an error and leaves the follower's history as it was (the next push differentiates
+    /// across the gap as if it were one tick). Allocation-free.
+    pub fn push(
+        &mut self,
+        model: &MultiBody,
+        reference: &WholeBodyReference,
+    ) -> Result<Option<FollowedTick>, WaistError> {
+        // Solve into the scratch configuration, starting from the newest one.
+        self.q_scratch.copy_from_slice(&self.q_rad[2]);
+        let rotation = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), reference.waist_yaw_rad);
+        let waist = model.waist_for_com(
+            &reference.com_m,
+            &rotation,
+            [&reference.soles[0], &reference.soles[1]],
+            &mut self.q_scratch,
+            &mut self.state,
+            self.iteration,
+        )?;
+        self.q_rad.rotate_left(1);
+        std::mem::swap(&mut self.q_rad[2], &mut self.q_scratch);
+        self.waists.rotate_left(1);
+        self.waists[2] = waist;
+        self.pushed += 1;
+        if self.pushed < 3 {
+            return Ok(None);
+        }
+        Ok(Some(self.differentiate(model)))
+    }
+
+    /// Central differences at the middle tick, then RNEA and the realized CoP.
+    fn differentiate(&mut self, model: &MultiBody) -> FollowedTick {
+        let (dt, [a, b, c]) = (self.dt_s, &self.q_rad);
+        for i in 0..model.dof() {
+            self.qd_rad_s[i] = (c[i] - a[i]) / (2.0 * dt);
+            self.qdd_rad_s2[i] = (c[i] - 2.0 * b[i] + a[i]) / (dt * dt);
+        }
+        let [wa, wb, wc] = self.waists;
+        let (pa, pb, pc) = (
+            wa.translation.vector,
+            wb.translation.vector,
+            wc.translation.vector,
+        );
+        // Rotation increments as rotation vectors (world frame).
+        let back = (wb.rotation * wa.rotation.inverse()).scaled_axis();
+        let ahead = (wc.rotation * wb.rotation.inverse()).scaled_axis();
+        let root = RootMotion {
+            pose: wb,
+            linear_velocity_m_s: (pc - pa) / (2.0 * dt),
+            angular_velocity_rad_s: (ahead + back) / (2.0 * dt),
+            linear_acceleration_m_s2: (pc - 2.0 * pb + pa) / (dt * dt),
+            angular_acceleration_rad_s2: (ahead - back) / (dt * dt),
+        };
+        let wrench = model.inverse_dynamics(
+            &root,
+            b,
+            &self.qd_rad_s,
+            &self.qdd_rad_s2,
+            &mut self.state,
+            &mut self.torques_n_m,
+        );
+        FollowedTick {
+            root,
+            wrench,
+            realized_cop_m: model.realized_cop_m(&self.state, 0.0),
+            com_m: model.com_m(&self.state),
+        }
+    }
+}
