@@ -41,8 +41,8 @@ pub use follower::{FollowedTick, ReferenceFollower, WholeBodyReference};
 pub use kinematics::{LinkState, MultiBodyState, WaistError, WaistIteration};
 pub use leg_ik::{IkError, LegChain, LegJoint};
 
-/// Standard gravity, m/s^2 (the same value as the LIPM's).
-pub const GRAVITY_M_S2: f64 = 9.81;
+/// Gravity, m/s^2: the LIPM's.
+pub use crate::model::GRAVITY_M_S2;
 
 /// One link of the tree and the joint that carries it.
 #[derive(Debug, Clone, PartialEq)]
@@ -65,6 +65,11 @@ pub struct Link {
     /// Inertia about the CoM, in the link frame's axes, kg m^2.
     pub inertia_local_kg_m2: Matrix3<f64>,
 }
+
+/// A joint name that is no movable joint of the model.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("joint `{0}` is not a movable joint of the URDF")]
+pub struct UnknownJoint(pub String);
 
 /// The position limits of a movable joint, from its URDF `<limit>`, radians.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -173,12 +178,15 @@ impl MultiBody {
 
     /// A configuration vector from joint name → position (for example the robot file's
     /// `[half_sitting]`); joints not named are at 0. Fails on a name that is no movable joint.
-    pub fn configuration(&self, positions: &BTreeMap<String, f64>) -> Result<Vec<f64>, String> {
+    pub fn configuration(
+        &self,
+        positions: &BTreeMap<String, f64>,
+    ) -> Result<Vec<f64>, UnknownJoint> {
         let mut q = vec![0.0; self.dof()];
         for (name, value) in positions {
             let i = self
                 .joint_index(name)
-                .ok_or_else(|| format!("joint `{name}` is not a movable joint of the URDF"))?;
+                .ok_or_else(|| UnknownJoint(name.clone()))?;
             q[i] = *value;
         }
         Ok(q)
