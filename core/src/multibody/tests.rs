@@ -281,6 +281,7 @@ fn the_waist_iteration_realizes_the_com_reference_with_the_feet_in_place() {
     let com_ref = h.model.com_m(&state) + Vector3::new(0.03, -0.04, -0.02);
     let rotation = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.1);
     let mut q = h.half_sitting.clone();
+    // A CoM 5.4 cm off half-sitting: within 10 iterations (the error shrinks ninefold each).
     let waist = h
         .model
         .waist_for_com(
@@ -289,7 +290,10 @@ fn the_waist_iteration_realizes_the_com_reference_with_the_feet_in_place() {
             [&soles[0], &soles[1]],
             &mut q,
             &mut state,
-            WaistIteration::default(),
+            WaistIteration {
+                tolerance_m: 1e-10,
+                max_iterations: 10,
+            },
         )
         .expect("converges");
     assert!((h.model.com_m(&state) - com_ref).norm() < 1e-10);
