@@ -120,7 +120,12 @@ impl MultiBody {
             message,
         };
         let (links, joint_names, limits) = build_tree(robot).map_err(error)?;
-        let mass_kg = links.iter().map(|l| l.mass_kg).sum();
+        let mass_kg: f64 = links.iter().map(|l| l.mass_kg).sum();
+        if mass_kg <= 0.0 {
+            return Err(error(
+                "total mass is zero: no link has an <inertial> mass".to_string(),
+            ));
+        }
         let leg = |foot, sole| LegChain::find(&links, &limits, foot, sole).map_err(error);
         let legs = match soles {
             Some([left, right]) => Some([leg(Foot::Left, left)?, leg(Foot::Right, right)?]),
@@ -275,6 +280,13 @@ fn make_link(
     joint: Option<&urdf_rs::Joint>,
     joint_names: &[String],
 ) -> Result<Link, String> {
+    let mass_kg = link.inertial.mass.value;
+    if !mass_kg.is_finite() || mass_kg < 0.0 {
+        return Err(format!(
+            "link `{}`: mass {mass_kg} is negative or not finite",
+            link.name
+        ));
+    }
     let inertial = pose_to_isometry(&link.inertial.origin);
     let i = &link.inertial.inertia;
     let inertia = Matrix3::new(
@@ -282,6 +294,15 @@ fn make_link(
         i.ixy, i.iyy, i.iyz, //
         i.ixz, i.iyz, i.izz,
     );
+    if !inertial
+        .translation
+        .vector
+        .iter()
+        .chain(inertia.iter())
+        .all(|v| v.is_finite())
+    {
+        return Err(format!("link `{}`: non-finite inertial", link.name));
+    }
     let r = inertial.rotation.to_rotation_matrix();
     let (joint_origin, joint_axis, q_index) = match joint {
         None => (Isometry3::identity(), Vector3::z_axis(), None),
@@ -302,7 +323,7 @@ fn make_link(
         joint_origin,
         joint_axis,
         q_index,
-        mass_kg: link.inertial.mass.value,
+        mass_kg,
         com_local_m: inertial.translation.vector,
         inertia_local_kg_m2: r.matrix() * inertia * r.matrix().transpose(),
     })

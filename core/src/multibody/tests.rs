@@ -790,3 +790,28 @@ fn the_follower_standing_still_puts_the_cop_under_the_com() {
     }
     assert_eq!(followed, 8);
 }
+
+/// A leg the closed form cannot solve (a knee offset forward, as JVRC-1's) is refused when the
+/// model is built, with the reason, rather than solved wrongly.
+#[test]
+fn a_leg_of_another_shape_is_refused_at_construction() {
+    let text = std::fs::read_to_string(robot_dir().join("hrp2.urdf")).expect("reads");
+    let knee = text.find("<joint name=\"l_knee\"").expect("l_knee");
+    let origin = knee + text[knee..].find("xyz=\"0 0 -0.3\"").expect("knee origin");
+    let mut bent = text.clone();
+    bent.replace_range(origin..origin + 14, "xyz=\"0.02 0 -0.3\"");
+    let robot = urdf_rs::read_from_string(&bent).expect("parses");
+    let soles = Some(["l_sole", "r_sole"]);
+    let error = MultiBody::from_robot(&robot, soles, Path::new("bent.urdf"))
+        .expect_err("refused")
+        .to_string();
+    assert!(
+        error.contains("the thigh or the shank is not straight down"),
+        "{error}"
+    );
+    // The untouched URDF builds, and without legs any tree builds.
+    let robot = urdf_rs::read_from_string(&text).expect("parses");
+    assert!(MultiBody::from_robot(&robot, soles, Path::new("hrp2.urdf")).is_ok());
+    let robot = urdf_rs::read_from_string(&bent).expect("parses");
+    assert!(MultiBody::from_robot(&robot, None, Path::new("bent.urdf")).is_ok());
+}
