@@ -250,8 +250,8 @@ fn joint_limits_are_reported_not_clamped() {
         }
         other => panic!("expected the hip-yaw limit, got {other:?}"),
     }
-    // The same yaw to the right is inside the right leg's mirrored limits? No: the right hip
-    // yaw is limited to [-0.785398, 0.523599], and -1 rad is outside too.
+    // The right hip yaw's range is the mirror, [-0.785398, 0.523599]: a right foot yawed
+    // outwards by 0.7 rad is inside it.
     let sole = Isometry3::from_parts(
         Translation3::new(0.0, -0.095, -0.62),
         UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -0.7),
