@@ -41,8 +41,8 @@ pub use follower::{FollowedTick, ReferenceFollower, WholeBodyReference};
 pub use kinematics::{LinkState, MultiBodyState, WaistError, WaistIteration};
 pub use leg_ik::{IkError, LegChain, LegJoint};
 
-/// Standard gravity, m/s^2 (the same value as the LIPM's).
-pub const GRAVITY_M_S2: f64 = 9.81;
+/// Gravity, m/s^2: the LIPM's.
+pub use crate::model::GRAVITY_M_S2;
 
 /// One link of the tree and the joint that carries it.
 #[derive(Debug, Clone, PartialEq)]
@@ -65,6 +65,11 @@ pub struct Link {
     /// Inertia about the CoM, in the link frame's axes, kg m^2.
     pub inertia_local_kg_m2: Matrix3<f64>,
 }
+
+/// A joint name that is no movable joint of the model.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("joint `{0}` is not a movable joint of the URDF")]
+pub struct UnknownJoint(pub String);
 
 /// The position limits of a movable joint, from its URDF `<limit>`, radians.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -115,7 +120,12 @@ impl MultiBody {
             message,
         };
         let (links, joint_names, limits) = build_tree(robot).map_err(error)?;
-        let mass_kg = links.iter().map(|l| l.mass_kg).sum();
+        let mass_kg: f64 = links.iter().map(|l| l.mass_kg).sum();
+        if mass_kg <= 0.0 {
+            return Err(error(
+                "total mass is zero: no link has an <inertial> mass".to_string(),
+            ));
+        }
         let leg = |foot, sole| LegChain::find(&links, &limits, foot, sole).map_err(error);
         let legs = match soles {
             Some([left, right]) => Some([leg(Foot::Left, left)?, leg(Foot::Right, right)?]),
@@ -173,12 +183,15 @@ impl MultiBody {
 
     /// A configuration vector from joint name → position (for example the robot file's
     /// `[half_sitting]`); joints not named are at 0. Fails on a name that is no movable joint.
-    pub fn configuration(&self, positions: &BTreeMap<String, f64>) -> Result<Vec<f64>, String> {
+    pub fn configuration(
+        &self,
+        positions: &BTreeMap<String, f64>,
+    ) -> Result<Vec<f64>, UnknownJoint> {
         let mut q = vec![0.0; self.dof()];
         for (name, value) in positions {
             let i = self
                 .joint_index(name)
-                .ok_or_else(|| format!("joint `{name}` is not a movable joint of the URDF"))?;
+                .ok_or_else(|| UnknownJoint(name.clone()))?;
             q[i] = *value;
         }
         Ok(q)
@@ -267,6 +280,13 @@ fn make_link(
     joint: Option<&urdf_rs::Joint>,
     joint_names: &[String],
 ) -> Result<Link, String> {
+    let mass_kg = link.inertial.mass.value;
+    if !mass_kg.is_finite() || mass_kg < 0.0 {
+        return Err(format!(
+            "link `{}`: mass {mass_kg} is negative or not finite",
+            link.name
+        ));
+    }
     let inertial = pose_to_isometry(&link.inertial.origin);
     let i = &link.inertial.inertia;
     let inertia = Matrix3::new(
@@ -274,6 +294,15 @@ fn make_link(
         i.ixy, i.iyy, i.iyz, //
         i.ixz, i.iyz, i.izz,
     );
+    if !inertial
+        .translation
+        .vector
+        .iter()
+        .chain(inertia.iter())
+        .all(|v| v.is_finite())
+    {
+        return Err(format!("link `{}`: non-finite inertial", link.name));
+    }
     let r = inertial.rotation.to_rotation_matrix();
     let (joint_origin, joint_axis, q_index) = match joint {
         None => (Isometry3::identity(), Vector3::z_axis(), None),
@@ -294,7 +323,7 @@ fn make_link(
         joint_origin,
         joint_axis,
         q_index,
-        mass_kg: link.inertial.mass.value,
+        mass_kg,
         com_local_m: inertial.translation.vector,
         inertia_local_kg_m2: r.matrix() * inertia * r.matrix().transpose(),
     })

@@ -250,8 +250,8 @@ fn joint_limits_are_reported_not_clamped() {
         }
         other => panic!("expected the hip-yaw limit, got {other:?}"),
     }
-    // The same yaw to the right is inside the right leg's mirrored limits? No: the right hip
-    // yaw is limited to [-0.785398, 0.523599], and -1 rad is outside too.
+    // The right hip yaw's range is the mirror, [-0.785398, 0.523599]: a right foot yawed
+    // outwards by 0.7 rad is inside it.
     let sole = Isometry3::from_parts(
         Translation3::new(0.0, -0.095, -0.62),
         UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -0.7),
@@ -281,6 +281,7 @@ fn the_waist_iteration_realizes_the_com_reference_with_the_feet_in_place() {
     let com_ref = h.model.com_m(&state) + Vector3::new(0.03, -0.04, -0.02);
     let rotation = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.1);
     let mut q = h.half_sitting.clone();
+    // A CoM 5.4 cm off half-sitting: within 10 iterations (the error shrinks ninefold each).
     let waist = h
         .model
         .waist_for_com(
@@ -289,7 +290,10 @@ fn the_waist_iteration_realizes_the_com_reference_with_the_feet_in_place() {
             [&soles[0], &soles[1]],
             &mut q,
             &mut state,
-            WaistIteration::default(),
+            WaistIteration {
+                tolerance_m: 1e-10,
+                max_iterations: 10,
+            },
         )
         .expect("converges");
     assert!((h.model.com_m(&state) - com_ref).norm() < 1e-10);
@@ -785,4 +789,29 @@ fn the_follower_standing_still_puts_the_cop_under_the_com() {
         }
     }
     assert_eq!(followed, 8);
+}
+
+/// A leg the closed form cannot solve (a knee offset forward, as JVRC-1's) is refused when the
+/// model is built, with the reason, rather than solved wrongly.
+#[test]
+fn a_leg_of_another_shape_is_refused_at_construction() {
+    let text = std::fs::read_to_string(robot_dir().join("hrp2.urdf")).expect("reads");
+    let knee = text.find("<joint name=\"l_knee\"").expect("l_knee");
+    let origin = knee + text[knee..].find("xyz=\"0 0 -0.3\"").expect("knee origin");
+    let mut bent = text.clone();
+    bent.replace_range(origin..origin + 14, "xyz=\"0.02 0 -0.3\"");
+    let robot = urdf_rs::read_from_string(&bent).expect("parses");
+    let soles = Some(["l_sole", "r_sole"]);
+    let error = MultiBody::from_robot(&robot, soles, Path::new("bent.urdf"))
+        .expect_err("refused")
+        .to_string();
+    assert!(
+        error.contains("the thigh or the shank is not straight down"),
+        "{error}"
+    );
+    // The untouched URDF builds, and without legs any tree builds.
+    let robot = urdf_rs::read_from_string(&text).expect("parses");
+    assert!(MultiBody::from_robot(&robot, soles, Path::new("hrp2.urdf")).is_ok());
+    let robot = urdf_rs::read_from_string(&bent).expect("parses");
+    assert!(MultiBody::from_robot(&robot, None, Path::new("bent.urdf")).is_ok());
 }
