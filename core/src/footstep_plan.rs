@@ -104,7 +104,7 @@ pub enum PlanRejection {
         /// Its yaw minus the yaw of the foot before it, radians.
         relative_yaw_rad: f64,
     },
-    /// The plan starts at a footstep that has landed or is frozen before its touchdown.
+    /// The plan starts at a footstep that has landed or lifted off.
     InThePast {
         /// The footstep number the plan starts at.
         first_step: u64,
@@ -114,7 +114,7 @@ pub enum PlanRejection {
     /// The LMPC cannot walk the plan from the state it was taken in: its first QP had no
     /// solution (the CoM cannot be brought over the footholds in time).
     Unwalkable,
-    /// The plan starts later than the next footstep that can still change: a plan must
+    /// The plan starts later than the next footstep that has not lifted off: a plan must
     /// start there.
     Ahead {
         /// The footstep number the plan starts at.

@@ -644,9 +644,9 @@ pub mod plan_rejection {
     pub const OUTSIDE_STEP_POLYGON: u32 = 7;
     /// The yaw between a foothold and the foot before it is beyond the feet-angle limits.
     pub const FEET_ANGLE: u32 = 8;
-    /// `first_step` names a footstep that has landed or whose landing is frozen.
+    /// `first_step` names a footstep that has landed or lifted off.
     pub const IN_THE_PAST: u32 = 9;
-    /// `first_step` is later than the next footstep that can still change.
+    /// `first_step` is later than the next footstep that has not lifted off.
     pub const AHEAD: u32 = 10;
     /// A foothold's `foot` is neither [`super::foot::LEFT`] nor [`super::foot::RIGHT`].
     pub const BAD_FOOT: u32 = 11;
