@@ -72,11 +72,12 @@ pub const MAX_SPEED_M_S: f64 = 2.0;
 /// Largest commanded yaw rate accepted in a scenario, rad/s.
 pub const MAX_YAW_RATE_RAD_S: f64 = std::f64::consts::PI;
 
-/// Why a scenario file was refused.
+/// Why a scenario file (or a plan file of `walkgen teleop --plan`, of the same format) was
+/// refused.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("{path}: cannot read scenario: {source}")]
+    #[error("{path}: cannot read: {source}")]
     Io {
         /// The file.
         path: PathBuf,

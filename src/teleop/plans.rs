@@ -4,7 +4,7 @@
 //! holds `[[plan]]` entries in the TOML form of [`crate::plan_spec`]; each is sent at its
 //! `t_s` after the start.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 use serde::Deserialize;
@@ -19,36 +19,9 @@ use crate::rt::clock::monotonic_now_ns;
 
 use super::{PUBLISH_PERIOD, STATUS_SILENCE};
 
-/// Why a plan file cannot be used.
-#[derive(Debug, thiserror::Error)]
-pub enum PlanFileError {
-    /// The file could not be read.
-    #[error("{path}: cannot read plan file: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// The file is not valid TOML for this format (syntax, unknown or missing key, wrong type).
-    #[error("{path}: {message}")]
-    Toml {
-        /// The file.
-        path: PathBuf,
-        /// The parser's message (it names the key and the line).
-        message: String,
-    },
-    /// A value is out of its domain.
-    #[error("{path}: key `{key}`: {reason}")]
-    Invalid {
-        /// The file.
-        path: PathBuf,
-        /// The offending key, e.g. `plan[1].footholds[0].x`.
-        key: String,
-        /// Why.
-        reason: String,
-    },
-}
+/// Why a plan file cannot be used: the errors of a scenario file, whose `[[plan]]` entries
+/// it holds (the path, and the key at fault).
+pub type PlanFileError = crate::sim::ScenarioError;
 
 /// A plan file: `[[plan]]` entries, in time order.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
