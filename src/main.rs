@@ -19,9 +19,10 @@ use walkgen::geometry::Pose2;
 use walkgen::ipc::Ipc;
 use walkgen::teleop::keys::KeyStep;
 
+use walkgen::fake_robot::{PlantBody, WholeBody};
 use walkgen::qp::{QpSolver, SolverKind};
 use walkgen::robot::Robot;
-use walkgen::sim::output::write_run;
+use walkgen::sim::output::{write_joints, write_run};
 #[cfg(feature = "plots")]
 use walkgen::sim::plot::{PlotInput, write_plots};
 use walkgen::sim::push_response;
@@ -47,6 +48,8 @@ enum PlantArg {
     Ideal,
     /// The daemon's core on the fake robot's realistic plant.
     Tracker,
+    /// The tracker plant with the multi-body robot of the URDF as its body.
+    Multibody,
 }
 
 /// The daemon's state feedback on the command line (`--feedback`).
@@ -106,9 +109,10 @@ enum Command {
         #[arg(long, value_name = "BOOL")]
         replan_every_tick: Option<bool>,
         /// The simulated robot: `ideal` (the controller's own model, the thesis'
-        /// simulations) or `tracker` (the daemon's core on the fake robot's realistic plant,
-        /// with the scenario's `[plant]` keys). Default: `tracker` if the scenario has a
-        /// `[plant]` table, else `ideal`.
+        /// simulations), `tracker` (the daemon's core on the fake robot's realistic plant,
+        /// with the scenario's `[plant]` keys) or `multibody` (the tracker plant with the
+        /// multi-body robot as its body: `[plant] body = "multibody"`). Default: `tracker` if
+        /// the scenario has a `[plant]` table, else `ideal`.
         #[arg(long, value_enum)]
         plant: Option<PlantArg>,
         /// With the tracker plant: the daemon's state feedback; overrides the scenario's
@@ -476,13 +480,27 @@ fn sim(
             "walkgen: warning: --feedback applies to the tracker plant only (--plant tracker); the ideal plant replans from its own state"
         );
     }
+    let mut joints = None;
     let (result, tracker) = match plant {
         PlantArg::Ideal => (run(&scenario, &robot, solving, &mut progress), None),
-        PlantArg::Tracker => {
-            let setup = TrackerSetup::of(&scenario, &robot)
+        PlantArg::Tracker | PlantArg::Multibody => {
+            let mut setup = TrackerSetup::of(&scenario, &robot)
                 .map_err(|e| format!("{}: {e}", scenario_path.display()))?;
-            let tracked = run_tracked(&scenario, &robot, &setup, solving, &mut progress);
+            if plant == PlantArg::Multibody {
+                setup.plant.body = PlantBody::MultiBody;
+            }
+            let whole_body = WholeBody::for_settings(&setup.plant, &robot_path, &robot)
+                .map_err(|e| e.to_string())?;
+            let tracked = run_tracked(
+                &scenario,
+                &robot,
+                &setup,
+                whole_body,
+                solving,
+                &mut progress,
+            );
             let figures = TrackerSummary::of(&tracked, &setup);
+            joints = tracked.joints;
             (tracked.sim, Some(figures))
         }
     };
@@ -511,6 +529,13 @@ fn sim(
         &summary,
     )
     .map_err(|e| e.to_string())?;
+    let written = match &joints {
+        Some(joints) => {
+            let files = write_joints(out, joints).map_err(|e| e.to_string())?;
+            [written, files].concat()
+        }
+        None => written,
+    };
     #[cfg(feature = "plots")]
     let written = {
         let plots = write_plots(
@@ -562,6 +587,20 @@ fn sim(
             t.tracking_error.max_m,
             t.guard_faults
         );
+        if let Some(m) = &t.multibody {
+            let _ = writeln!(
+                stdout,
+                "  multi-body body: {} unrealizable references{}, {} realized CoP violations (min margin {:.4} m), largest multi-body CoP gap {:.4} m",
+                m.unrealizable_references,
+                m.first_unrealizable
+                    .as_ref()
+                    .map(|f| format!(" (first at {f})"))
+                    .unwrap_or_default(),
+                m.realized_cop_violations,
+                m.min_realized_cop_margin_m,
+                m.max_gap_m
+            );
+        }
     }
     for path in written {
         let _ = writeln!(stdout, "  wrote {}", path.display());

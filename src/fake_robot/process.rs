@@ -58,6 +58,7 @@ impl From<&WalkingReference> for TrackedReference {
             left,
             right,
             support,
+            trunk_yaw_rad: r.trunk_yaw_rad,
             com: Some(LipmState {
                 x: axis(0),
                 y: axis(1),

@@ -1,10 +1,12 @@
-//! Writes a run to disk: `trajectory.csv`, `footsteps.csv`, `plans.csv` and `summary.json`,
+//! Writes a run to disk: `trajectory.csv`, `footsteps.csv`, `plans.csv` and `summary.json`
+//! (and on the multi-body plant `joints.csv` and `torques.csv`),
 //! with the columns documented in `docs/formats.md`. Floats are written with Rust's shortest round-trip
 //! formatting, so equal runs give byte-identical files (except the measured `solve_us`).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use super::joints::JointTrajectory;
 use super::record::{FootstepRecord, PlannedFootholdRecord, TrajectoryRow};
 use crate::robot::Foot;
 
@@ -149,5 +151,13 @@ pub fn write_run(
         write(dir.join("footsteps.csv"), &footsteps_csv(steps))?,
         write(dir.join("plans.csv"), &plans_csv(planned))?,
         write(dir.join("summary.json"), &(json + "\n"))?,
+    ])
+}
+
+/// Writes `joints.csv` and `torques.csv` of a multi-body run into `dir` (which exists).
+pub fn write_joints(dir: &Path, joints: &JointTrajectory) -> Result<Vec<PathBuf>, OutputError> {
+    Ok(vec![
+        write(dir.join("joints.csv"), &joints.positions_csv())?,
+        write(dir.join("torques.csv"), &joints.torques_csv())?,
     ])
 }

@@ -7,7 +7,7 @@ use super::record::SupportLabel;
 use super::runner::SimResult;
 use super::tracked::{TrackedRun, TrackerSetup, TrackingError};
 use crate::daemon::Feedback;
-use crate::fake_robot::{FakeRobotSettings, FallReason};
+use crate::fake_robot::{FakeRobotSettings, FakeRobotStats, FallReason, PlantBody};
 use crate::report::PercentilesUs;
 use crate::robot::{CostWeights, Robot};
 
@@ -186,6 +186,41 @@ pub struct TrackerSummary {
     pub fault_reason: u32,
     /// Every published reference was finite.
     pub references_finite: bool,
+    /// On the multi-body plant (`plant.body = "multibody"`): what the whole robot could not
+    /// do.
+    pub multibody: Option<MultiBodySummary>,
+}
+
+/// What the multi-body plant adds to the tracker's figures (`tracker.multibody`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MultiBodySummary {
+    /// References the legs could not realize (out of reach or beyond a URDF joint limit).
+    pub unrealizable_references: u64,
+    /// The first of them: its time and why, or `null`.
+    pub first_unrealizable: Option<String>,
+    /// References whose realized CoP (the planned CoP plus the multi-body gap) left the real
+    /// support polygon.
+    pub realized_cop_violations: u64,
+    /// Smallest signed distance of a realized CoP to its support polygon, metres.
+    pub min_realized_cop_margin_m: f64,
+    /// Largest multi-body gap (realized minus point-mass CoP of the whole robot's motion),
+    /// metres.
+    pub max_gap_m: f64,
+}
+
+impl MultiBodySummary {
+    /// The figures of the plant's counters.
+    pub fn of(stats: &FakeRobotStats) -> Self {
+        Self {
+            unrealizable_references: stats.unrealizable_references,
+            first_unrealizable: stats
+                .first_unrealizable
+                .map(|(t_s, error)| format!("{t_s:.3} s: {error}")),
+            realized_cop_violations: stats.realized_cop_violations,
+            min_realized_cop_margin_m: stats.min_realized_cop_margin_m,
+            max_gap_m: stats.max_gap_m,
+        }
+    }
 }
 
 impl TrackerSummary {
@@ -212,6 +247,8 @@ impl TrackerSummary {
             final_mode: run.mode,
             fault_reason: run.fault_reason,
             references_finite: run.references_finite,
+            multibody: (setup.plant.body == PlantBody::MultiBody)
+                .then(|| MultiBodySummary::of(&run.plant)),
         }
     }
 }

@@ -11,19 +11,24 @@
 //! the tick); a row records the plant's true CoM and realized CoP at the start of the tick with
 //! the reference's feet; the plant tracks the reference over the tick and returns its estimate,
 //! which the core gets at the next tick. The run stops at the tick the plant falls.
+//!
+//! With a multi-body body (`--plant multibody`, [`WholeBody`]) the whole robot follows each
+//! reference, the CoP its legs add acts on the plant, and the joint trajectory is recorded
+//! ([`JointTrajectory`]).
 
 use serde::Serialize;
 
 use crate::controller::initial_configuration;
 use crate::daemon::{CoreCounters, CoreSettings, DaemonCore, Feedback, TickInputs};
 use crate::fake_robot::{
-    FakeRobot, FakeRobotSettings, FakeRobotStats, SupportGeometry, TrackedReference,
+    FakeRobot, FakeRobotSettings, FakeRobotStats, SupportGeometry, TrackedReference, WholeBody,
 };
 use crate::geometry::Pose2;
 use crate::msg::{self, WalkingReference};
 use crate::qp::QpSolver;
 use crate::robot::{Foot, Robot};
 
+use super::joints::JointTrajectory;
 use super::record::{SupportLabel, TrajectoryRow};
 use super::runner::{SimResult, Timed, footstep};
 use super::scenario::{MAX_STATE_VELOCITY_FILTER, MAX_TRACKER_COP_LAG_S, Scenario};
@@ -107,6 +112,8 @@ pub struct TrackedRun {
     pub tracking: TrackingError,
     /// Every published reference had finite values.
     pub references_finite: bool,
+    /// The joint trajectory, on the multi-body plant.
+    pub joints: Option<JointTrajectory>,
 }
 
 /// Simulated wake-up of `tick`, ns (the daemon's clock starts away from zero, as a
@@ -115,11 +122,14 @@ fn stamp_ns(tick: u64, period_s: f64) -> u64 {
     1_000 + (tick as f64 * period_s * 1e9).round() as u64
 }
 
-/// Runs `scenario` on `robot` with `setup`; `progress` is called once per simulated second.
+/// Runs `scenario` on `robot` with `setup`, the plant's body the multi-body `whole_body` when
+/// given (as `setup.plant.body` asks; [`WholeBody::for_settings`]); `progress` is called once
+/// per simulated second.
 pub fn run_tracked(
     scenario: &Scenario,
     robot: &Robot,
     setup: &TrackerSetup,
+    whole_body: Option<WholeBody>,
     solver: &mut dyn QpSolver,
     progress: &mut dyn FnMut(f64, f64),
 ) -> TrackedRun {
@@ -130,7 +140,11 @@ pub fn run_tracked(
     let robot = &robot;
     let mut core = DaemonCore::new(robot, setup.core);
     let (com0, left0, right0) = initial_configuration(robot);
+    let mut joints = whole_body.as_ref().map(JointTrajectory::of);
     let mut body = FakeRobot::new(robot, setup.plant, com0);
+    if let Some(whole_body) = whole_body {
+        body = body.with_whole_body(whole_body);
+    }
     let mut geometry = SupportGeometry::new(robot);
     let mut timed = Timed {
         inner: solver,
@@ -188,6 +202,9 @@ pub fn run_tracked(
             solve_us,
         ));
         let estimate = body.step(&tracked, dt);
+        if let (Some(joints), Some(whole_body)) = (joints.as_mut(), body.whole_body()) {
+            joints.push(t_s, dt, whole_body);
+        }
         // The realized CoP over the tick, at its end, in the support the tracker was given.
         let margin_m = geometry.support_margin_m(tracked.support, feet, body.cop_m());
         sim.min_cop_margin_m = sim.min_cop_margin_m.min(margin_m);
@@ -228,6 +245,7 @@ pub fn run_tracked(
         fault_reason: core.fault_reason(),
         tracking,
         references_finite,
+        joints,
     }
 }
 

@@ -119,7 +119,14 @@ fn closed_loop_compensated(
         plant: settings,
     };
     let mut solver = scenario.build_solver(robot);
-    let run = run_tracked(&scenario, robot, &setup, solver.as_mut(), &mut |_, _| {});
+    let run = run_tracked(
+        &scenario,
+        robot,
+        &setup,
+        None,
+        solver.as_mut(),
+        &mut |_, _| {},
+    );
     let last = run.sim.rows.last().expect("no row");
     Run {
         robot_stats: run.plant,

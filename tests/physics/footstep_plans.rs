@@ -432,7 +432,14 @@ fn run_on_tracker(text: &str) -> walkgen::sim::TrackedRun {
     let robot = Robot::load(&root().join("robots/hrp2.toml")).unwrap();
     let setup = walkgen::sim::TrackerSetup::of(&scenario, &robot).unwrap();
     let mut solver = scenario.build_solver(&robot);
-    walkgen::sim::run_tracked(&scenario, &robot, &setup, solver.as_mut(), &mut |_, _| {})
+    walkgen::sim::run_tracked(
+        &scenario,
+        &robot,
+        &setup,
+        None,
+        solver.as_mut(),
+        &mut |_, _| {},
+    )
 }
 
 /// No fall, no QP failure, no guard fault or CoP correction, the realized CoP inside the real

@@ -67,7 +67,14 @@ fn setup(scenario: &Scenario, robot: &Robot, lag_s: f64, mode: Mode) -> TrackerS
 
 fn run(scenario: &Scenario, robot: &Robot, setup: &TrackerSetup) -> TrackedRun {
     let mut solver = scenario.build_solver(robot);
-    run_tracked(scenario, robot, setup, solver.as_mut(), &mut |_, _| {})
+    run_tracked(
+        scenario,
+        robot,
+        setup,
+        None,
+        solver.as_mut(),
+        &mut |_, _| {},
+    )
 }
 
 /// The thesis scenario, 3 s longer: the daemon ramps the last command down before the stop.

@@ -174,6 +174,7 @@ fn turning_at_0_3_rad_s_on_the_realistic_tracker_keeps_the_soles_apart() {
             &scenario,
             &robot,
             &setup,
+            None,
             scenario.build_solver(&robot).as_mut(),
             &mut |_, _| {},
         );

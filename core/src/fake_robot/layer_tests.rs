@@ -52,6 +52,7 @@ fn reference(
         left: foot(0.0, d),
         right: foot(0.0, -d),
         support,
+        trunk_yaw_rad: 0.0,
         com: com_m.map(|c| LipmState::at_rest(c.x, c.y)),
     }
 }

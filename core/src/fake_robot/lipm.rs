@@ -5,6 +5,10 @@
 //! the end of the step), `r(t) = r0 + s t`. In the deviations `z = (c - r, c', p - r)` the
 //! system is `z' = A z + b s` with constant coefficients, so a step is the exact matrix
 //! exponential of the augmented `[[A, b], [0, 0]] dt`, computed once per step length.
+//!
+//! The multi-body layer adds a gap `delta` to the CoP that acts on the CoM,
+//! `c'' = omega^2 (c - (p - delta))`, held over a step; with `c~ = c + delta` that is the same
+//! pendulum, so the step integrates `c~` and subtracts the gap again.
 
 use nalgebra::{Matrix4, Vector4};
 
@@ -25,6 +29,8 @@ pub struct LaggedLipm {
     /// Step length the transition was computed for (NaN before the first step), seconds.
     transition_dt_s: f64,
     transition: Matrix4<f64>,
+    /// The multi-body gap held over the next steps (zero for a point mass), metres.
+    gap_m: Vec2,
 }
 
 impl LaggedLipm {
@@ -42,6 +48,7 @@ impl LaggedLipm {
             cop_ref_m: Vec2::new(cop(&initial.x), cop(&initial.y)),
             transition_dt_s: f64::NAN,
             transition: Matrix4::identity(),
+            gap_m: Vec2::zeros(),
         }
     }
 
@@ -68,12 +75,12 @@ impl LaggedLipm {
             };
             let z = self.transition
                 * Vector4::new(
-                    self.position_m[axis] - r0,
+                    self.position_m[axis] + self.gap_m[axis] - r0,
                     self.velocity_m_s[axis],
                     p0 - r0,
                     slope,
                 );
-            self.position_m[axis] = z[0] + r1;
+            self.position_m[axis] = z[0] + r1 - self.gap_m[axis];
             self.velocity_m_s[axis] = z[1];
             self.cop_m[axis] = if self.lag_s == 0.0 { r1 } else { z[2] + r1 };
         }
@@ -106,11 +113,17 @@ impl LaggedLipm {
 
     /// The CoM state, its acceleration from the pendulum equation.
     pub fn state(&self) -> LipmState {
-        let acc = (self.position_m - self.cop_m) * self.omega2_s2;
+        let acc = (self.position_m - self.cop_m + self.gap_m) * self.omega2_s2;
         LipmState {
             x: AxisState::new(self.position_m.x, self.velocity_m_s.x, acc.x),
             y: AxisState::new(self.position_m.y, self.velocity_m_s.y, acc.y),
         }
+    }
+
+    /// Sets the multi-body gap `delta` for the next steps: the CoM accelerates as if the CoP
+    /// were `p - delta`, metres.
+    pub fn set_gap(&mut self, gap_m: Vec2) {
+        self.gap_m = gap_m;
     }
 
     /// The actual CoP, world frame, metres.

@@ -20,6 +20,11 @@
 //!    [`FakeRobotSettings::estimate_delay_ticks`] ticks late. The acceleration is the
 //!    pendulum's, `c'' = omega^2 (c - p)` with the actual CoP `p`.
 //!
+//! 4. **Body** ([`FakeRobotSettings::body`]): a point mass, or the multi-body robot of the
+//!    URDF ([`WholeBody`], attached with [`FakeRobot::with_whole_body`]): its legs follow the
+//!    reference's soles and its waist the true CoM, and the CoP their motion adds to the
+//!    LIPM's (the multi-body gap, thesis App. C) acts on the CoM.
+//!
 //! Pushes are instantaneous CoM velocity increments.
 //!
 //! It also checks what it is asked to do against its real geometry and counts violations in
@@ -27,6 +32,10 @@
 //! - **CoP**: the referenced CoP must lie in the real support polygon (no safety margin): the
 //!   stance sole at its referenced pose in single support, the convex hull of both soles in
 //!   double support; tolerance [`COP_TOLERANCE_M`] (of [`crate::support`]).
+//! - **Realized CoP** (multi-body body only): the CoP the whole robot needs on the ground to
+//!   realize the reference, its planned CoP plus the multi-body gap, must lie in the same
+//!   polygon; and the legs must realize every reference (reach and URDF joint limits),
+//!   else the reference is *unrealizable*.
 //! - **Steps**: at each touchdown (single support ends), the landed ankle, expressed in the frame
 //!   of the foot that carried the swing, must lie in the kinematic step polygon (tolerance
 //!   [`STEP_TOLERANCE_M`]) and the angle between the feet within the robot's limit (tolerance
@@ -52,16 +61,19 @@ mod noise;
 mod reference;
 mod settings;
 mod support;
+mod whole_body;
 
 pub use reference::{TrackedReference, TrackedSupport};
 pub use settings::{
-    FakeRobotSettings, FakeRobotSettingsError, MAX_ESTIMATE_DELAY_TICKS, NoiseSettings,
+    FakeRobotSettings, FakeRobotSettingsError, MAX_ESTIMATE_DELAY_TICKS, NoiseSettings, PlantBody,
     StabilizerGains, StabilizerSettings,
 };
 pub use support::{StepCheck, SupportGeometry};
+pub use whole_body::{Followed, WholeBody};
 
 use crate::controller::LipmState;
 use crate::geometry::{Pose2, Vec2};
+use crate::multibody::WaistError;
 use crate::robot::{Foot, Robot};
 use crate::support::COP_TOLERANCE_M;
 
@@ -114,6 +126,19 @@ pub enum ViolationKind {
         /// How long it has been held, seconds.
         held_s: f64,
     },
+    /// The CoP the multi-body robot needs for the reference (planned plus gap) left the real
+    /// support polygon.
+    RealizedCopOutsideSupport {
+        /// The realized CoP, world frame, metres.
+        cop_m: Vec2,
+        /// Its signed distance to the support polygon (negative), metres.
+        margin_m: f64,
+    },
+    /// The legs cannot realize the reference (out of reach, or a joint beyond its limits).
+    UnrealizableReference {
+        /// Why.
+        error: WaistError,
+    },
     /// The capture point left the one-step capture region.
     Fallen {
         /// The true capture point, world frame, metres.
@@ -165,6 +190,18 @@ pub struct FakeRobotStats {
     pub fell_at_s: Option<f64>,
     /// The first violation of any kind.
     pub first_violation: Option<Violation>,
+    /// References whose realized CoP (planned plus the multi-body gap) was outside the real
+    /// support polygon (multi-body body only).
+    pub realized_cop_violations: u64,
+    /// References the legs could not realize (multi-body body only).
+    pub unrealizable_references: u64,
+    /// The first of them: the time of its reference (start of its step), seconds, and why.
+    pub first_unrealizable: Option<(f64, WaistError)>,
+    /// Largest multi-body gap, metres (0 for a point mass).
+    pub max_gap_m: f64,
+    /// Smallest signed distance of a realized CoP to its support polygon, metres (infinite
+    /// for a point mass).
+    pub min_realized_cop_margin_m: f64,
     /// Smallest signed distance of a referenced CoP to its support polygon, metres.
     pub min_cop_margin_m: f64,
     /// Smallest signed distance of a landed foot to the step polygon, metres.
@@ -186,6 +223,11 @@ impl FakeRobotStats {
             fall: None,
             fell_at_s: None,
             first_violation: None,
+            realized_cop_violations: 0,
+            unrealizable_references: 0,
+            first_unrealizable: None,
+            max_gap_m: 0.0,
+            min_realized_cop_margin_m: f64::INFINITY,
             min_cop_margin_m: f64::INFINITY,
             min_step_margin_m: f64::INFINITY,
             min_capture_margin_m: f64::INFINITY,
@@ -225,6 +267,8 @@ pub struct FakeRobot {
     history: [(f64, LipmState); HISTORY],
     /// Estimates written into `history` (the initial state is the first).
     written: usize,
+    /// The multi-body layer, when attached.
+    whole_body: Option<WholeBody>,
 }
 
 /// Entries of the estimate delay ring.
@@ -253,7 +297,21 @@ impl FakeRobot {
             filtered_velocity_m_s: Vec2::new(initial.x[1], initial.y[1]),
             history: [(0.0, initial); HISTORY],
             written: 1,
+            whole_body: None,
         }
+    }
+
+    /// The same robot with the multi-body body `whole_body` (the one of
+    /// [`PlantBody::MultiBody`]): from its first step the legs follow the references and the
+    /// multi-body gap acts on the CoM.
+    pub fn with_whole_body(mut self, whole_body: WholeBody) -> Self {
+        self.whole_body = Some(whole_body);
+        self
+    }
+
+    /// The multi-body layer, when attached (its joint positions and torques).
+    pub fn whole_body(&self) -> Option<&WholeBody> {
+        self.whole_body.as_ref()
     }
 
     /// The gains of the stabilizer in force (zero when it is off).
@@ -264,6 +322,9 @@ impl FakeRobot {
     /// Adds `dv_m_s` (world frame) to the CoM velocity, at once.
     pub fn push(&mut self, dv_m_s: Vec2) {
         self.body.push(dv_m_s);
+        if let Some(whole_body) = self.whole_body.as_mut().filter(|_| dv_m_s != Vec2::zeros()) {
+            whole_body.pushed();
+        }
     }
 
     /// Checks `reference`, tracks it for `dt_s` and returns the state estimate at the end (or,
@@ -273,6 +334,7 @@ impl FakeRobot {
         let feet = [reference.left.pose, reference.right.pose];
         self.check_cop(t, reference, feet);
         self.check_touchdown(t, reference);
+        self.follow_whole_body(t, reference, feet);
         let commanded_m = reference.cop_m + self.stabilizer(reference, dt_s);
         let commanded_margin_m =
             self.geometry
@@ -310,6 +372,39 @@ impl FakeRobot {
             self.fall(t, FallReason::CapturePoint, kind);
         }
         self.sense()
+    }
+
+    /// The multi-body layer's step: the legs realize the true CoM and the reference's soles,
+    /// the gap goes to the pendulum, and the CoP the reference needs on the ground is checked.
+    fn follow_whole_body(&mut self, t: f64, reference: &TrackedReference, feet: [Pose2; 2]) {
+        let Some(whole_body) = self.whole_body.as_mut() else {
+            return;
+        };
+        let com = self.body.state();
+        match whole_body.follow(Vec2::new(com.x[0], com.y[0]), reference) {
+            Followed::Unrealizable(error) => {
+                self.stats.unrealizable_references += 1;
+                self.stats.first_unrealizable.get_or_insert((t, error));
+                self.stats
+                    .record(t, ViolationKind::UnrealizableReference { error });
+            }
+            Followed::Realized(_) => {}
+        }
+        let gap_m = whole_body.gap_m();
+        self.body.set_gap(gap_m);
+        self.stats.max_gap_m = self.stats.max_gap_m.max(gap_m.norm());
+        let cop_m = reference.cop_m + gap_m;
+        let margin_m = self
+            .geometry
+            .support_margin_m(reference.support, feet, cop_m);
+        self.stats.min_realized_cop_margin_m = self.stats.min_realized_cop_margin_m.min(margin_m);
+        if margin_m < -COP_TOLERANCE_M {
+            self.stats.realized_cop_violations += 1;
+            self.stats.record(
+                t,
+                ViolationKind::RealizedCopOutsideSupport { cop_m, margin_m },
+            );
+        }
     }
 
     /// The stabilizer's correction of the referenced CoP for this step (zero when it is off,

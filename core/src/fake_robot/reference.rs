@@ -59,6 +59,8 @@ pub struct TrackedReference {
     pub right: FootState,
     /// Which feet carry the robot.
     pub support: TrackedSupport,
+    /// Trunk (waist) yaw, radians: the multi-body layer turns the waist to it.
+    pub trunk_yaw_rad: f64,
     /// The planned CoM state, when the planner sends it (the fake robot tracks the CoP; only
     /// its optional stabilizer compares its capture point with this one).
     pub com: Option<LipmState>,
@@ -81,6 +83,7 @@ impl From<&Reference> for TrackedReference {
             left: r.left,
             right: r.right,
             support: r.phase.into(),
+            trunk_yaw_rad: r.trunk_yaw_rad,
             com: Some(r.com),
         }
     }

@@ -9,6 +9,8 @@
 //!   whole-body tracker, its gains placed for the lag;
 //! - **sensing**: [`FakeRobotSettings::estimate_delay_ticks`],
 //!   [`FakeRobotSettings::velocity_filter`] and [`NoiseSettings`];
+//! - **body** ([`FakeRobotSettings::body`], [`PlantBody`]): a point mass, or the multi-body
+//!   robot of the URDF whose legs move the CoP away from the LIPM's;
 //! - **falls**: the capture-point criterion (always on), and the emergency criterion of the
 //!   CoP held at the border ([`FakeRobotSettings::cop_check_margin_m`],
 //!   [`FakeRobotSettings::cop_hold_fall_s`]).
@@ -127,6 +129,24 @@ pub struct FakeRobotSettings {
     /// Seed of the noise generator: the same seed gives the same noise sequence.
     #[serde(default)]
     pub seed: u64,
+    /// What the ground's CoP acts on: `"lipm"` (default, a point mass at the LIPM height) or
+    /// `"multibody"` (the whole robot of the URDF follows the references, and the CoP its
+    /// legs' motion adds acts on the CoM: `fake_robot::WholeBody`).
+    #[serde(default)]
+    pub body: PlantBody,
+}
+
+/// What the CoP the ground exerts acts on (`body`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum PlantBody {
+    /// A point mass at the LIPM height: the controller's own model.
+    #[default]
+    #[serde(rename = "lipm")]
+    Lipm,
+    /// The multi-body robot of the URDF ([`super::WholeBody`]), which the process edges
+    /// load from the robot file and attach with [`super::FakeRobot::with_whole_body`].
+    #[serde(rename = "multibody")]
+    MultiBody,
 }
 
 /// The stabilizer of a whole-body tracker: a feedback on the DCM (capture point)
@@ -430,6 +450,7 @@ impl Default for FakeRobotSettings {
             cop_hold_fall_s: Self::default_cop_hold_fall_s(),
             noise: NoiseSettings::default(),
             seed: 0,
+            body: PlantBody::Lipm,
         }
     }
 }

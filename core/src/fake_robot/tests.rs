@@ -39,6 +39,7 @@ fn standing(robot: &Robot, cop_m: Vec2) -> TrackedReference {
         left: foot(0.0, d, 0.0),
         right: foot(0.0, -d, 0.0),
         support: TrackedSupport::Double,
+        trunk_yaw_rad: 0.0,
         com: None,
     }
 }

@@ -142,6 +142,26 @@ impl MultiBody {
         }
         (den > 0.0).then(|| [num_x / den, num_y / den])
     }
+    /// The CoP of the same motion as if the robot were a point mass at its whole-body CoM `c`
+    /// (the LIPM's CoP, (2.3) with the height of the state):
+    /// `p = c_xy - (c_z - p_z) cdd_xy / (cdd_z + g)`, with `cdd` the whole-body CoM
+    /// acceleration `sum m_k cdd_k / M`. Its difference to [`MultiBody::realized_cop_m`] is
+    /// what the distribution of the mass and its angular momentum add (thesis App. C). `None`
+    /// when the robot is not pressed on the ground.
+    pub fn point_mass_cop_m(&self, state: &MultiBodyState, ground_z_m: f64) -> Option<[f64; 2]> {
+        let (mut mass, mut moment, mut force) = (0.0, Vector3::zeros(), Vector3::zeros());
+        for (link, s) in self.links.iter().zip(&state.links) {
+            mass += link.mass_kg;
+            moment += s.com_m * link.mass_kg;
+            force += s.com_acceleration_m_s2 * link.mass_kg;
+        }
+        let (c, a) = (moment / mass, force / mass);
+        let vertical = a.z + GRAVITY_M_S2;
+        (mass > 0.0 && vertical > 0.0).then(|| {
+            let h = (c.z - ground_z_m) / vertical;
+            [c.x - h * a.x, c.y - h * a.y]
+        })
+    }
 }
 
 /// The inertia about the CoM in world axes, `R I R^T`.

@@ -35,6 +35,10 @@ pub struct FollowedTick {
     /// The realized CoP on the ground `z = 0` from the momentum rates, metres (`None` when the
     /// robot is not pressed on the ground).
     pub realized_cop_m: Option<[f64; 2]>,
+    /// The CoP of the same motion with the whole mass at the whole-body CoM, metres
+    /// ([`MultiBody::point_mass_cop_m`]; `None` without pressure): the realized CoP minus
+    /// this one is what the legs' motion adds to the LIPM's CoP.
+    pub point_mass_cop_m: Option<[f64; 2]>,
     /// The whole-body CoM, metres.
     pub com_m: Vector3<f64>,
 }
@@ -154,6 +158,7 @@ impl ReferenceFollower {
             root,
             wrench,
             realized_cop_m: model.realized_cop_m(&self.state, 0.0),
+            point_mass_cop_m: model.point_mass_cop_m(&self.state, 0.0),
             com_m: model.com_m(&self.state),
         }
     }
