@@ -26,7 +26,7 @@ use crate::report::{self, PercentilesUs};
 use crate::robot::Robot;
 use crate::rt::{LatencyHistogram, PeriodicSchedule, monotonic_now_ns};
 
-use super::{FakeRobot, TrackedReference, TrackedSupport};
+use super::{FakeRobot, TrackedReference, TrackedSupport, WholeBody};
 
 /// How long a starting fake robot waits for a running daemon's newest reference.
 const RESYNC_WAIT: Duration = Duration::from_millis(300);
@@ -108,6 +108,13 @@ pub struct FakeRobotReport {
     pub reference_delivery_us: PercentilesUs,
     /// Final true CoM position (x, y), m.
     pub final_com_m: [f64; 2],
+    /// With `fake_robot.body = "multibody"`: references the legs could not realize.
+    pub unrealizable_references: u64,
+    /// With `fake_robot.body = "multibody"`: cycles whose realized CoP (the referenced CoP
+    /// plus the multi-body gap) left the real support polygon.
+    pub realized_cop_violations: u64,
+    /// With `fake_robot.body = "multibody"`: the largest multi-body gap, m (0 otherwise).
+    pub max_gap_m: f64,
 }
 
 /// The references of one cycle, taken as they arrive (their receipt ends the latencies).
@@ -226,6 +233,15 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         );
     }
     let mut body = FakeRobot::new(&robot, config.fake_robot, com0);
+    if let Some(whole_body) = WholeBody::for_settings(&config.fake_robot, &config.robot, &robot)
+        .map_err(|e| e.to_string())?
+    {
+        tracing::info!(
+            joints = whole_body.joint_names().len(),
+            "the plant's body is the multi-body robot of the URDF"
+        );
+        body = body.with_whole_body(whole_body);
+    }
     tracing::info!(domain = %config.ipc.domain, "walkgen fake-robot running");
 
     let period = std::num::NonZeroU64::new(period_ns).unwrap_or(std::num::NonZeroU64::MIN);
@@ -325,6 +341,9 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         fell_at_s: s.fell_at_s,
         min_capture_margin_m: s.min_capture_margin_m,
         first_violation: s.first_violation.map(|v| format!("{v:?}")),
+        unrealizable_references: s.unrealizable_references,
+        realized_cop_violations: s.realized_cop_violations,
+        max_gap_m: s.max_gap_m,
         pushes: pushes_applied,
         reference_gaps: inbox.gaps,
         bad_versions: inbox.bad_versions,

@@ -19,6 +19,9 @@ pub struct JointTrajectory {
     /// Whether the legs realized the reference of each position row (else its positions are
     /// the last realized ones).
     pub realized: Vec<bool>,
+    /// The multi-body gap in force after each position row's tick (realized minus point-mass
+    /// CoP of the tick before), metres.
+    pub gap_m: Vec<[f64; 2]>,
     /// Time of each torque row, seconds: the follower differentiates across the next tick,
     /// so a tick's torques come one tick later, and the first two ticks have none.
     pub torque_t_s: Vec<f64>,
@@ -43,6 +46,8 @@ impl JointTrajectory {
             .extend_from_slice(whole_body.joint_positions_rad());
         self.realized
             .push(matches!(followed, Followed::Realized(_)));
+        let gap = whole_body.gap_m();
+        self.gap_m.push([gap.x, gap.y]);
         if let Followed::Realized(Some(_)) = followed {
             self.torque_t_s.push(t_s - dt_s);
             self.torques_n_m
@@ -50,13 +55,15 @@ impl JointTrajectory {
         }
     }
 
-    /// The text of `joints.csv`: `t_s`, one column per joint (radians), `realized` (1 or 0).
+    /// The text of `joints.csv`: `t_s`, one column per joint (radians), `realized` (1 or 0),
+    /// `gap_x`, `gap_y` (metres).
     pub fn positions_csv(&self) -> String {
-        let mut s = self.header(",realized");
+        let mut s = self.header(",realized,gap_x,gap_y");
         let n = self.names.len();
         for (i, t) in self.t_s.iter().enumerate() {
             row(&mut s, *t, &self.positions_rad[i * n..(i + 1) * n]);
-            let _ = writeln!(s, ",{}", u8::from(self.realized[i]));
+            let [gx, gy] = self.gap_m[i];
+            let _ = writeln!(s, ",{},{gx},{gy}", u8::from(self.realized[i]));
         }
         s
     }

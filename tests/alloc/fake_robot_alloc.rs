@@ -1,19 +1,19 @@
 //! The fake robot allocates nothing per step: a counting global allocator watches it track
-//! the references of a real walk (standing, single and double supports, touchdowns, a push).
+//! the references of a real walk (standing, single and double supports, touchdowns, a push),
+//! with the point-mass body and with the multi-body one (leg IK, inverse dynamics, the gap).
 
 use crate::alloc_counter::armed;
 use walkgen::controller::initial_configuration;
 use walkgen::controller::{TrunkVelocity, WalkingController};
-use walkgen::fake_robot::{FakeRobot, FakeRobotSettings, TrackedReference};
+use walkgen::fake_robot::{FakeRobot, FakeRobotSettings, PlantBody, TrackedReference, WholeBody};
 use walkgen::geometry::Vec2;
 use walkgen::qp::SolverKind;
 use walkgen::robot::Robot;
 
 #[test]
 fn stepping_allocates_nothing_after_construction() {
-    let robot =
-        Robot::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/hrp2.toml"))
-            .expect("robot loads");
+    let robot_path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/hrp2.toml");
+    let robot = Robot::load(&robot_path).expect("robot loads");
     let (com0, left0, right0) = initial_configuration(&robot);
     let mut ctrl = WalkingController::new(&robot, robot.weights, com0, left0, right0);
     let (variables, rows) = walkgen::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
@@ -41,9 +41,24 @@ fn stepping_allocates_nothing_after_construction() {
         })
         .collect();
 
-    // The ideal plant, and the realistic one (lag, saturation, stabilizer, delay, filter).
-    for settings in [FakeRobotSettings::default(), FakeRobotSettings::realistic()] {
+    // The ideal plant, and the realistic one (lag, saturation, stabilizer, delay, filter),
+    // each with either body.
+    let multibody = |s: FakeRobotSettings| FakeRobotSettings {
+        body: PlantBody::MultiBody,
+        ..s
+    };
+    for settings in [
+        FakeRobotSettings::default(),
+        FakeRobotSettings::realistic(),
+        multibody(FakeRobotSettings::default()),
+        multibody(FakeRobotSettings::realistic()),
+    ] {
         let mut fake = FakeRobot::new(&robot, settings, com0);
+        if let Some(whole_body) =
+            WholeBody::for_settings(&settings, &robot_path, &robot).expect("the URDF loads")
+        {
+            fake = fake.with_whole_body(whole_body);
+        }
         let ((), allocations) = armed(|| {
             for (k, reference) in references.iter().enumerate() {
                 if k == 600 {
@@ -54,6 +69,13 @@ fn stepping_allocates_nothing_after_construction() {
         });
         let stats = fake.stats();
         assert!(stats.touchdowns >= 4, "the walk stepped: {stats:?}");
+        // (Open loop, the multi-body robot drifts off the plan and falls: its last references
+        // are unrealizable, which is reported without allocating too.)
+        assert_eq!(
+            stats.max_gap_m > 0.0,
+            settings.body == PlantBody::MultiBody,
+            "{stats:?}"
+        );
         assert_eq!(
             allocations,
             0,

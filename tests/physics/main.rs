@@ -18,6 +18,7 @@ mod daemon_guard;
 mod fake_robot;
 mod footstep_plans;
 mod msg_layout;
+mod multibody_plant;
 mod multibody_walk;
 mod plots;
 mod qp_certificate;

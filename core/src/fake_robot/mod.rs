@@ -578,3 +578,5 @@ impl FakeRobot {
 mod layer_tests;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod whole_body_tests;

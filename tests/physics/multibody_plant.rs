@@ -1,0 +1,116 @@
+//! The closed loop on the multi-body plant (`walkgen sim --plant multibody`): the daemon's
+//! core, the realistic tracker, and the whole HRP-2 of the URDF as the plant's body. Every
+//! shipped scenario walks on it with every reference realizable by the legs; the CoP the
+//! legs add (the multi-body gap) changes the walk, and the point-mass plan's realized CoP
+//! leaves the real soles where the legs swing fastest (thesis App. C).
+
+use walkgen::fake_robot::{PlantBody, WholeBody};
+use walkgen::robot::Robot;
+use walkgen::sim::{Scenario, TrackedRun, TrackerSetup, run_tracked};
+
+use crate::common;
+
+/// Runs `scenario` on the realistic tracker plant with the body `body`.
+fn run(scenario: &Scenario, body: PlantBody) -> TrackedRun {
+    let robot_path = common::root().join("robots/hrp2.toml");
+    let robot = Robot::load(&robot_path).expect("robot loads");
+    let mut setup = TrackerSetup::of(scenario, &robot).expect("tracker setup");
+    setup.plant.body = body;
+    let whole_body =
+        WholeBody::for_settings(&setup.plant, &robot_path, &robot).expect("the URDF loads");
+    let mut solver = scenario.build_solver(&robot);
+    run_tracked(
+        scenario,
+        &robot,
+        &setup,
+        whole_body,
+        solver.as_mut(),
+        &mut |_, _| {},
+    )
+}
+
+fn shipped(name: &str) -> Scenario {
+    let path = common::root().join("scenarios").join(name);
+    Scenario::load(&path).expect("scenario loads")
+}
+
+#[test]
+fn every_shipped_scenario_walks_on_the_multibody_plant() {
+    let mut names: Vec<String> = std::fs::read_dir(common::root().join("scenarios"))
+        .expect("scenarios")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 9, "{names:?}");
+    for name in &names {
+        let run = run(&shipped(name), PlantBody::MultiBody);
+        let p = &run.plant;
+        eprintln!(
+            "{name}: {} steps, gap max {:.4} m, {} realized CoP violations (min margin {:.4} m)",
+            run.sim.footsteps.len(),
+            p.max_gap_m,
+            p.realized_cop_violations,
+            p.min_realized_cop_margin_m
+        );
+        assert!(!p.fallen, "{name}: fell {:?}", p.fall);
+        assert!(
+            run.sim.qp_failures.is_empty(),
+            "{name}: {:?}",
+            run.sim.qp_failures
+        );
+        assert_eq!(
+            p.unrealizable_references, 0,
+            "{name}: {:?}",
+            p.first_unrealizable
+        );
+        assert!(run.references_finite, "{name}");
+        // Walking moves the CoP by centimetres, not more (HRP-2's legs are 30 % of its mass).
+        assert!(p.max_gap_m < 0.06, "{name}: gap {} m", p.max_gap_m);
+        // Every tick has its joint row; the torques start at the third.
+        let joints = run.joints.as_ref().expect("a joint trajectory");
+        assert_eq!(joints.names.len(), 20, "{name}");
+        assert_eq!(joints.t_s.len(), run.sim.rows.len(), "{name}");
+        assert!(joints.realized.iter().all(|r| *r), "{name}");
+        assert_eq!(joints.torque_t_s.len() + 2, joints.t_s.len(), "{name}");
+    }
+}
+
+#[test]
+fn the_legs_move_the_cop_of_a_walk_and_the_loop_absorbs_it() {
+    let scenario = shipped("thesis-2.3.1.toml");
+    let (point, whole) = (
+        run(&scenario, PlantBody::Lipm),
+        run(&scenario, PlantBody::MultiBody),
+    );
+    assert!(point.joints.is_none() && point.plant.max_gap_m == 0.0);
+    assert_eq!(point.plant.realized_cop_violations, 0);
+    // The same commands, another body: the CoM paths part by millimetres ...
+    let apart_m = point
+        .sim
+        .rows
+        .iter()
+        .zip(&whole.sim.rows)
+        .map(|(a, b)| (a.com_m[0] - b.com_m[0]).hypot(a.com_m[1] - b.com_m[1]))
+        .fold(0.0f64, f64::max);
+    assert!(apart_m > 0.001, "the gap does not act: {apart_m} m");
+    // ... and the daemon's feedback keeps the robot on its plan.
+    assert!(
+        whole.tracking.max_m < 0.02,
+        "tracking error {:?}",
+        whole.tracking
+    );
+    assert_eq!(whole.sim.footsteps.len(), point.sim.footsteps.len());
+    // While walking at 0.3 m/s, the swinging legs move the CoP forwards and backwards by more
+    // than a centimetre: the point-mass plan's CoP, 2 cm inside the soles, is not the one the
+    // robot needs, which leaves the soles (App. C).
+    let gaps: Vec<[f64; 2]> = whole.joints.as_ref().expect("joints").gap_m.clone();
+    let walking = &gaps[(3.0 / 0.005) as usize..(6.0 / 0.005) as usize];
+    let rms_x = (walking.iter().map(|g| g[0] * g[0]).sum::<f64>() / walking.len() as f64).sqrt();
+    assert!((0.005..0.04).contains(&rms_x), "gap RMS x {rms_x} m");
+    assert!(
+        whole.plant.realized_cop_violations > 0 && whole.plant.min_realized_cop_margin_m < -0.005,
+        "{:?}",
+        whole.plant
+    );
+}
