@@ -110,6 +110,8 @@ pub struct FakeRobotReport {
     pub final_com_m: [f64; 2],
     /// With `fake_robot.body = "multibody"`: references the legs could not realize.
     pub unrealizable_references: u64,
+    /// The first of them: when, seconds of references tracked, and why, in words.
+    pub first_unrealizable: Option<String>,
     /// With `fake_robot.body = "multibody"`: cycles whose realized CoP (the referenced CoP
     /// plus the multi-body gap) left the real support polygon.
     pub realized_cop_violations: u64,
@@ -253,6 +255,8 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
     let mut last_estimate = com0;
     // The reference being tracked, and when it arrived.
     let mut in_force: Option<TrackedReference> = None;
+    // The daemon ticks of the reference in force and of the one the last step tracked.
+    let (mut in_force_tick, mut stepped_tick) = (0_u64, None::<u64>);
     let mut last_reference_ns = monotonic_now_ns();
     let mut last_sent_ns = 0;
     // The time the last estimate is valid at; `None` while the robot stands where it started
@@ -277,6 +281,7 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         let fresh = inbox.newest.take();
         if let Some(r) = &fresh {
             in_force = Some(TrackedReference::from(r));
+            in_force_tick = r.tick;
             last_reference_ns = now;
         }
         let idle = Duration::from_nanos(now.saturating_sub(last_reference_ns)) >= IDLE_AFTER;
@@ -301,6 +306,12 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         // one skipped); without a new reference the last one is held, as a tracker does.
         cycles += 1;
         held_cycles += u64::from(fresh.is_none());
+        // A reference held, or one a daemon tick later than the next: its soles did not move
+        // by one period since the last step's.
+        if stepped_tick.is_some_and(|t| in_force_tick != t + 1) {
+            body.reference_held();
+        }
+        stepped_tick = Some(in_force_tick);
         let estimate = body.step(reference, (1 + wake.skipped_ticks) as f64 * tick_s);
         last_estimate = estimate.com;
         let fallen = body.stats().fallen;
@@ -342,6 +353,9 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         min_capture_margin_m: s.min_capture_margin_m,
         first_violation: s.first_violation.map(|v| format!("{v:?}")),
         unrealizable_references: s.unrealizable_references,
+        first_unrealizable: s
+            .first_unrealizable
+            .map(|(t_s, error)| format!("{t_s:.3} s: {error}")),
         realized_cop_violations: s.realized_cop_violations,
         max_gap_m: s.max_gap_m,
         pushes: pushes_applied,

@@ -269,6 +269,8 @@ pub struct FakeRobot {
     written: usize,
     /// The multi-body layer, when attached.
     whole_body: Option<WholeBody>,
+    /// The length of the previous step, s (the interval the multi-body layer differences over).
+    previous_dt_s: f64,
 }
 
 /// Entries of the estimate delay ring.
@@ -293,6 +295,7 @@ impl FakeRobot {
             integral_m_s: Vec2::zeros(),
             reference_capture_m: None,
             control_period_s: robot.timing.control_period_s,
+            previous_dt_s: robot.timing.control_period_s,
             held_at_border_s: 0.0,
             filtered_velocity_m_s: Vec2::new(initial.x[1], initial.y[1]),
             history: [(0.0, initial); HISTORY],
@@ -327,6 +330,15 @@ impl FakeRobot {
         }
     }
 
+    /// The next [`FakeRobot::step`] is not given the reference one period after the previous
+    /// one (the same again, none newer having come, or a later one): the multi-body layer does
+    /// not take the soles' stop or jump for an acceleration.
+    pub fn reference_held(&mut self) {
+        if let Some(whole_body) = self.whole_body.as_mut() {
+            whole_body.reference_held();
+        }
+    }
+
     /// Checks `reference`, tracks it for `dt_s` and returns the state estimate at the end (or,
     /// with a delay, the one of [`FakeRobotSettings::estimate_delay_ticks`] steps before).
     pub fn step(&mut self, reference: &TrackedReference, dt_s: f64) -> EstimatedState {
@@ -335,6 +347,7 @@ impl FakeRobot {
         self.check_cop(t, reference, feet);
         self.check_touchdown(t, reference);
         self.follow_whole_body(t, reference, feet);
+        self.previous_dt_s = dt_s;
         let commanded_m = reference.cop_m + self.stabilizer(reference, dt_s);
         let commanded_margin_m =
             self.geometry
@@ -381,7 +394,8 @@ impl FakeRobot {
             return;
         };
         let com = self.body.state();
-        match whole_body.follow(Vec2::new(com.x[0], com.y[0]), reference) {
+        let com_m = Vec2::new(com.x[0], com.y[0]);
+        match whole_body.follow(com_m, reference, self.previous_dt_s) {
             Followed::Unrealizable(error) => {
                 self.stats.unrealizable_references += 1;
                 self.stats.first_unrealizable.get_or_insert((t, error));

@@ -16,7 +16,10 @@
 //! The follower differentiates positions by central differences, so the gap describes the
 //! tick before; the plant applies it one tick (5 ms) late. A push is an impulse the ground
 //! does not exert: the difference across it is no contact CoP, so the gap is held over the
-//! two ticks whose differences span the push ([`WholeBody::pushed`]). A reference the legs cannot reach,
+//! two ticks whose differences span the push ([`WholeBody::pushed`]); so it is after a step
+//! longer than the control period (a tick the tracker skipped), whose differences are not the
+//! fixed-step ones the follower takes, and after a reference held for a period
+//! ([`WholeBody::reference_held`]), whose soles stop and then jump. A reference the legs cannot reach,
 //! or that needs a joint beyond its URDF limits, is *unrealizable*: counted, and the last gap
 //! held.
 
@@ -41,8 +44,10 @@ pub struct WholeBody {
     com_height_m: f64,
     gap_m: Vec2,
     last: Followed,
-    /// Follows left whose gap is held because their differences span a push.
-    held_after_push: u8,
+    /// The follower's fixed difference step, seconds.
+    control_period_s: f64,
+    /// Follows left whose gap is held because their differences span a push or a longer step.
+    held: u8,
 }
 
 /// What following one reference gave.
@@ -103,14 +108,25 @@ impl WholeBody {
             com_height_m: robot.com_height_m,
             gap_m: Vec2::zeros(),
             last: Followed::Realized(None),
-            held_after_push: 0,
+            control_period_s: robot.timing.control_period_s,
+            held: 0,
         }
     }
 
     /// Realizes the CoM at `com_m` (horizontal, world frame) with the trunk and the soles of
-    /// `reference`; allocation-free. On success the gap is updated; an unrealizable reference
-    /// keeps the last one.
-    pub fn follow(&mut self, com_m: Vec2, reference: &TrackedReference) -> Followed {
+    /// `reference`, `since_previous_s` after the previous follow; allocation-free. On success the gap is
+    /// updated; an unrealizable reference keeps the last one. The differences assume one
+    /// control period between follows: after a longer (or shorter) step, a tick the tracker
+    /// skipped, the gap is held over the two follows whose differences span it, as after a push.
+    pub fn follow(
+        &mut self,
+        com_m: Vec2,
+        reference: &TrackedReference,
+        since_previous_s: f64,
+    ) -> Followed {
+        if (since_previous_s - self.control_period_s).abs() > 1e-6 * self.control_period_s {
+            self.held = self.held.max(2);
+        }
         let target = WholeBodyReference {
             com_m: Vector3::new(com_m.x, com_m.y, self.com_height_m),
             waist_yaw_rad: reference.trunk_yaw_rad,
@@ -125,20 +141,28 @@ impl WholeBody {
                     .zip(tick.point_mass_cop_m)
                     .map(|(r, p)| Vec2::new(r[0] - p[0], r[1] - p[1]));
                 match gap {
-                    Some(gap) if self.held_after_push == 0 => self.gap_m = gap,
+                    Some(gap) if self.held == 0 => self.gap_m = gap,
                     _ => {}
                 }
                 Followed::Realized(gap)
             }
         };
-        self.held_after_push = self.held_after_push.saturating_sub(1);
+        self.held = self.held.saturating_sub(1);
         self.last
     }
 
     /// The CoM was pushed before the next [`WholeBody::follow`]: the gap is held over the next
     /// two follows (the second one's central differences span the push).
     pub fn pushed(&mut self) {
-        self.held_after_push = 2;
+        self.held = self.held.max(2);
+    }
+
+    /// The next follow is not given the reference one period after the previous one: the same
+    /// again (a tracker holds the last one when none came in time) or a later one (one was
+    /// missed). The soles stop for a period, or jump two, so the gap is held over the three
+    /// follows whose differences see it.
+    pub fn reference_held(&mut self) {
+        self.held = self.held.max(3);
     }
 
     /// What the last [`WholeBody::follow`] gave.

@@ -166,6 +166,57 @@ fn a_push_is_no_contact_cop_and_the_gap_is_held_across_it() {
 }
 
 #[test]
+fn a_skipped_tick_is_no_contact_cop_and_the_gap_is_held_across_it() {
+    let robot = hrp2();
+    let (com, reference) = standing(&robot);
+    let mut body = multibody(&robot, com);
+    body.push(Vec2::new(0.2, 0.0));
+    for _ in 0..10 {
+        body.step(&reference, DT);
+    }
+    // The tracker missed two ticks: one step of three periods. Taken as fixed 5 ms steps the
+    // CoM moving at 0.2 m/s would be seen accelerating by 2 v / dt = 80 m/s^2 (a gap of
+    // metres); held across, the gap stays that of the turning legs.
+    body.step(&reference, 3.0 * DT);
+    for tick in 0..20 {
+        body.step(&reference, DT);
+        let gap = body.whole_body().expect("attached").gap_m();
+        assert!(
+            gap.norm() < 0.005,
+            "tick {tick} after the skipped ticks: gap {gap:?}"
+        );
+    }
+}
+
+#[test]
+fn a_held_reference_is_no_contact_cop_and_the_gap_is_held_across_it() {
+    let robot = hrp2();
+    let (_, mut reference) = standing(&robot);
+    // Single support on the left foot, the right foot lifted and moved forwards at a constant
+    // 0.5 m/s: no acceleration, no gap. A tracker holding the reference one period stops the
+    // sole and then jumps it two periods: +-0.5 / 0.005 = 100 m/s^2 on a leg of 10 kg, a gap
+    // of decimetres if it were taken for one.
+    let left = reference.left.pose;
+    let com = LipmState::at_rest(left.position_m.x, left.position_m.y);
+    reference.support = TrackedSupport::SingleLeft;
+    reference.cop_m = left.position_m;
+    reference.com = Some(com);
+    let right = reference.right.pose;
+    let mut body = multibody(&robot, com);
+    for k in 0..30 {
+        let x = right.position_m.x + 0.5 * k as f64 * DT;
+        if k == 12 {
+            body.reference_held();
+        } else {
+            reference.right = foot(Pose2::new(x, right.position_m.y, 0.0), 0.05);
+        }
+        body.step(&reference, DT);
+        let gap = body.whole_body().expect("attached").gap_m();
+        assert!(gap.norm() < 0.002, "tick {k}: gap {gap:?}");
+    }
+}
+
+#[test]
 fn an_unreachable_foot_is_an_unrealizable_reference_and_the_robot_goes_on() {
     let robot = hrp2();
     let (com, reference) = standing(&robot);
