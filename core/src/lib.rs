@@ -40,3 +40,4 @@ pub mod qp;
 pub mod robot;
 pub mod support;
 pub mod swing;
+pub mod three_mass;

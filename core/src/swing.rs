@@ -41,6 +41,13 @@ impl Quintic {
         let acc = ((20.0 * a * t + 12.0 * b) * t + 6.0 * c) * t + 2.0 * d;
         (p, v, acc)
     }
+
+    /// Jerk `60 a t^2 + 24 b t + 6 c` at `t_s` (clamped to the duration), m/s^3.
+    pub fn jerk(&self, t_s: f64) -> f64 {
+        let t = t_s.clamp(0.0, self.duration_s);
+        let [a, b, c, ..] = self.coefficients;
+        (60.0 * a * t + 24.0 * b) * t + 6.0 * c
+    }
 }
 
 /// Height of the swing foot at phase `s` in `[0, 1]` of its swing: `64 s^3 (1 - s)^3 h`,

@@ -17,6 +17,8 @@ mod footsteps;
 mod plan;
 mod replan;
 mod sway;
+#[cfg(test)]
+mod three_mass_tests;
 mod types;
 
 pub use footsteps::NextFreeStep;
@@ -34,6 +36,7 @@ use crate::model::{LipmPreview, cop, hold_cop, integrate};
 use crate::orientation::{OrientationLimits, TrunkYawProfile};
 use crate::robot::{CostWeights, Foot, Robot};
 use crate::swing::SwingTrajectory;
+use crate::three_mass::CopModel;
 
 use footsteps::{GoalInForce, PlanInForce, Rollback};
 use plan::{ActivePlan, ReplanBuffers};
@@ -59,6 +62,8 @@ pub struct WalkingController {
     tick_s: f64,
     horizon: usize,
     com_height_m: f64,
+    /// The CoP model of the LMPC (the reference CoP is its CoP).
+    cop_model: CopModel,
     swing_height_m: f64,
     freeze_ticks: u64,
     limits: OrientationLimits,
@@ -105,7 +110,7 @@ impl WalkingController {
         let models = (1..=ticks.per_sample)
             .map(|first| {
                 LipmPreview::new(
-                    robot.com_height_m,
+                    robot.model.cop_height_m(robot.com_height_m),
                     timing.sample_period_s,
                     timing.horizon_samples,
                     first as f64 * tick_s,
@@ -132,6 +137,7 @@ impl WalkingController {
             tick_s,
             horizon,
             com_height_m: robot.com_height_m,
+            cop_model: robot.model,
             swing_height_m: robot.swing_height_m,
             freeze_ticks: (timing.footstep_freeze_s / tick_s).round() as u64,
             limits: OrientationLimits {
@@ -416,6 +422,30 @@ impl WalkingController {
         (future - past) / ((future_tick - past_tick) as f64 * self.tick_s)
     }
 
+    /// The CoP of the LMPC's model for the CoM state `com` at `tick`: (2.39) for the point
+    /// mass; for the three masses (3.28) with the feet where the controller moves them at
+    /// `tick` (the swing foot's acceleration from its polynomial, [`crate::three_mass`]).
+    pub fn model_cop(&self, tick: u64, com: &LipmState) -> Vec2 {
+        let h = self.com_height_m;
+        if self.cop_model == CopModel::PointMass {
+            return Vec2::new(cop(&com.x, h), cop(&com.y, h));
+        }
+        let mut feet_acc = [Vec2::zeros(); 2];
+        if let (Some(foot), Some(sw)) = (self.swinging_foot(), self.swing) {
+            let in_air = tick >= sw.lift_tick && tick <= sw.land_tick;
+            let t = tick.saturating_sub(sw.start_tick) as f64 * self.tick_s;
+            if in_air {
+                feet_acc[foot.index()] = Vec2::new(sw.x.eval(t).2, sw.y.eval(t).2);
+            }
+        }
+        Vec2::new(
+            self.cop_model
+                .cop(&com.x, h, [feet_acc[0].x, feet_acc[1].x]),
+            self.cop_model
+                .cop(&com.y, h, [feet_acc[0].y, feet_acc[1].y]),
+        )
+    }
+
     /// The reference at `tick` (after `advance(tick)` and any `replan` at `tick`).
     pub fn reference(&self, tick: u64) -> Reference {
         let (com, jerk) = self.plan_state(tick);
@@ -435,10 +465,7 @@ impl WalkingController {
             };
         }
         Reference {
-            cop_m: Vec2::new(
-                cop(&com.x, self.com_height_m),
-                cop(&com.y, self.com_height_m),
-            ),
+            cop_m: self.model_cop(tick, &com),
             mean_velocity_m_s: self.mean_velocity(tick, &com),
             com,
             jerk_m_s3: jerk,

@@ -179,13 +179,16 @@ impl WalkingController {
     }
 
     /// The LMPC's QP from `com` at `tick`, into `self.qp`.
-    fn build_qp(&mut self, tick: u64, first_ticks: u64, com: LipmState) {
+    pub(super) fn build_qp(&mut self, tick: u64, first_ticks: u64, com: LipmState) {
         let dt = self.tick_s;
         let swing = match (self.swinging_foot(), self.swing) {
             (Some(_), Some(sw)) => {
                 let s = sw.sample(tick, dt, self.swing_height_m);
+                let t = tick.saturating_sub(sw.start_tick) as f64 * dt;
                 Some(SwingInAir {
                     position_m: Vec2::new(s.position_m[0], s.position_m[1]),
+                    velocity_m_s: Vec2::new(s.velocity_m_s[0], s.velocity_m_s[1]),
+                    acceleration_m_s2: Vec2::new(sw.x.eval(t).2, sw.y.eval(t).2),
                     time_to_land_s: sw.land_tick.saturating_sub(tick) as f64 * dt,
                 })
             }

@@ -4,6 +4,7 @@
 
 use nalgebra::{DMatrix, DVector, Dim, Matrix, Storage};
 
+use super::legs::{LegScratch, LegTerm};
 use super::{Lmpc, LmpcInput, LmpcQp, Region, ResolvedAnchor, WorldShapes, shape_polygon};
 use crate::geometry::{ConvexPolygon, HullScratch, Vec2, Weighted, rotate};
 use crate::model::{AxisState, GRAVITY_M_S2};
@@ -67,12 +68,15 @@ pub(super) fn problem(lmpc: &Lmpc, input: &LmpcInput, qp: &mut LmpcQp) {
         world,
         cost: scratch,
         transfer,
+        legs,
         ..
     } = qp;
     let world: &WorldShapes = world;
+    // The three-mass model's leg terms (3.43), `None` for the point mass.
+    let legs: Option<&LegScratch> = lmpc.leg_coefficient_s2.map(|_| &*legs);
     zeroed_matrix(&mut problem.hessian, 2 * block, 2 * block);
     zeroed_vector(&mut problem.gradient, 2 * block);
-    cost(lmpc, input, m, regions, scratch, problem);
+    cost(lmpc, input, m, (regions, legs), scratch, problem);
     // The y block of the Hessian is the x block (2.54).
     let (x_cols, mut y_cols) = problem
         .hessian
@@ -82,12 +86,12 @@ pub(super) fn problem(lmpc: &Lmpc, input: &LmpcInput, qp: &mut LmpcQp) {
         .copy_from(&x_cols.rows(0, block));
 
     let mut rows = Rows::take(problem, 2 * block);
-    cop_rows(lmpc, input, n, m, regions, world, &mut rows);
+    cop_rows(lmpc, input, (n, m), (regions, legs), world, &mut rows);
     transfer_rows(
         lmpc,
         input,
         (n, m),
-        (region_now, regions),
+        (region_now, regions, legs),
         world,
         transfer,
         &mut rows,
@@ -112,12 +116,14 @@ pub(super) fn problem(lmpc: &Lmpc, input: &LmpcInput, qp: &mut LmpcQp) {
 }
 
 /// Adds `Q'` (2.55) to the x block of the (zero) Hessian of `problem` and writes the linear
-/// terms for x and y (2.56) into its gradient.
+/// terms for x and y (2.56) into its gradient. With the three-mass model (`legs`) the CoP of
+/// the centring term (2.28) is (3.44): its leg terms add to the residual and to the footstep
+/// columns.
 fn cost(
     lmpc: &Lmpc,
     input: &LmpcInput,
     m: usize,
-    regions: &[Region],
+    (regions, legs): (&[Region], Option<&LegScratch>),
     scratch: &mut CostScratch,
     problem: &mut QpProblem,
 ) {
@@ -184,11 +190,22 @@ fn cost(
                 hessian[(n + j, n + j)] += weights[k];
             }
         }
+        if let Some(legs) = legs {
+            leg_centering_hessian(n, regions, &legs.cop[1..], weights, weighted_u_z, hessian);
+        }
         for (axis, state) in states.iter().enumerate() {
             residual.gemv(1.0, &md.s_z, state, 0.0);
             for (k, r) in regions.iter().enumerate() {
                 let reference = r.anchor.offset_m + rotate(r.reference_local_m, r.anchor.yaw_rad);
                 residual[k] -= reference[axis];
+            }
+            if let Some(legs) = legs {
+                for (k, term) in legs.cop[1..].iter().enumerate() {
+                    residual[k] += term.constant_m[axis];
+                    for &(j, c) in term.vars() {
+                        gradient[axis * block + n + j] += weights[k] * c * residual[k];
+                    }
+                }
             }
             gradient
                 .rows_mut(axis * block, n)
@@ -232,6 +249,35 @@ fn cost(
                 gradient
                     .rows_mut(axis * block, n)
                     .axpy(r * w.mean_velocity, row, 1.0);
+            }
+        }
+    }
+}
+
+/// The Hessian of the leg terms of the CoP centring (2.28) under the three-mass model (3.44):
+/// with the CoP residual of sample `k` equal to `U_z[k] u - P_anchor + Σ_j l_kj P_j + ...`,
+/// the products of the leg columns `l_kj` with the jerks, the anchor and themselves.
+fn leg_centering_hessian(
+    n: usize,
+    regions: &[Region],
+    cop_terms: &[LegTerm],
+    weights: &[f64],
+    weighted_u_z: &DMatrix<f64>,
+    hessian: &mut DMatrix<f64>,
+) {
+    for (k, (r, term)) in regions.iter().zip(cop_terms).enumerate() {
+        let wk = weights[k];
+        for &(j, c) in term.vars() {
+            for i in 0..n {
+                hessian[(i, n + j)] += c * weighted_u_z[(k, i)];
+                hessian[(n + j, i)] += c * weighted_u_z[(k, i)];
+            }
+            if let Some(a) = r.anchor.var {
+                hessian[(n + a, n + j)] -= wk * c;
+                hessian[(n + j, n + a)] -= wk * c;
+            }
+            for &(j2, c2) in term.vars() {
+                hessian[(n + j, n + j2)] += wk * c * c2;
             }
         }
     }
@@ -313,13 +359,16 @@ impl Rows {
 }
 
 /// Writes `normal . (point - anchor) <= offset` for every edge of `region` (2.61), where
-/// `point = [coef . jerk_x + c_x, coef . jerk_y + c_y]` and the normals are rotated by the
-/// anchor's yaw.
+/// `point = [coef . jerk_x + c_x, coef . jerk_y + c_y] + Σ_j l_j P_j` (`(j, l_j)` in
+/// `leg_vars`: the three-mass model's footstep terms, (3.44)) and the normals are rotated by
+/// the anchor's yaw.
+#[allow(clippy::too_many_arguments)]
 fn region_rows<R: Dim, C: Dim, S: Storage<f64, R, C>>(
     n: usize,
     m: usize,
     coef: &Matrix<f64, R, C, S>,
     constant: Vec2,
+    leg_vars: &[(usize, f64)],
     (region, polygon): (&Region, &ConvexPolygon),
     (kind, tick): (RowKind, u64),
     rows: &mut Rows,
@@ -338,26 +387,34 @@ fn region_rows<R: Dim, C: Dim, S: Storage<f64, R, C>>(
             row[n + j] -= normal.x;
             row[block + n + j] -= normal.y;
         }
+        for &(j, l) in leg_vars {
+            row[n + j] += l * normal.x;
+            row[block + n + j] += l * normal.y;
+        }
     }
 }
 
-/// CoP inside the support region at every sample (2.58)-(2.61).
+/// CoP inside the support region at every sample (2.58)-(2.61); with the three-mass model
+/// (`legs`) the CoP of (3.44).
 fn cop_rows(
     lmpc: &Lmpc,
     input: &LmpcInput,
-    n: usize,
-    m: usize,
-    regions: &[Region],
+    (n, m): (usize, usize),
+    (regions, legs): (&[Region], Option<&LegScratch>),
     world: &WorldShapes,
     rows: &mut Rows,
 ) {
     let md = input.model;
     for (k, region) in regions.iter().enumerate() {
         let coef = md.u_z.row(k);
-        let constant = Vec2::new(
+        let mut constant = Vec2::new(
             (md.s_z.row(k) * input.state_x)[0],
             (md.s_z.row(k) * input.state_y)[0],
         );
+        let leg = legs.map_or(&LegTerm::ZERO, |l| &l.cop[k + 1]);
+        if legs.is_some() {
+            constant += leg.constant_m;
+        }
         let tick = input.sample_ticks[k];
         let polygon = shape_polygon(lmpc, world, region.shape);
         region_rows(
@@ -365,6 +422,7 @@ fn cop_rows(
             m,
             &coef,
             constant,
+            leg.vars(),
             (region, polygon),
             (RowKind::Cop, tick),
             rows,
@@ -386,17 +444,21 @@ fn cop_rows(
 /// straight transfer). With the footsteps as variables both stay linear: a point of
 /// `w A' + (1 - w) B'`, where `A' = A + p_A`, is `q` with `q - w p_A - (1 - w) p_B` in the
 /// fixed polygon `w A + (1 - w) B`.
+///
+/// With the three-mass model the CoP is `z = c - (h_w/g) c'' + κ Σ f''` (3.44), and the foot
+/// accelerations are cubics on each interval (one quintic (3.33) covers it), so `z` is still a
+/// cubic there: the same control points hold with the leg terms of `z` and `z'` added.
 fn transfer_rows(
     lmpc: &Lmpc,
     input: &LmpcInput,
     (n, m): (usize, usize),
-    (region_now, regions): (&Region, &[Region]),
+    (region_now, regions, legs): (&Region, &[Region], Option<&LegScratch>),
     world: &WorldShapes,
     scratch: &mut TransferScratch,
     rows: &mut Rows,
 ) {
     let md = input.model;
-    let h_g = lmpc.com_height_m / GRAVITY_M_S2;
+    let h_g = lmpc.cop_height_m / GRAVITY_M_S2;
     let row_of = |mat: &DMatrix<f64>, k: usize, state: &AxisState| (mat.row(k) * state)[0];
     for i in 0..n {
         let start = if i == 0 { region_now } else { &regions[i - 1] };
@@ -425,9 +487,18 @@ fn transfer_rows(
             Vec2::new(p1(&input.state_x), p1(&input.state_y))
         };
         coef[i] -= tau * h_g / 3.0;
+        // The leg terms of P1 (point i is the start of interval i).
+        let leg = legs.map_or(LegTerm::ZERO, |l| {
+            LegTerm::combine(&l.cop[i], 1.0, &l.rate_after[i], tau / 3.0)
+        });
+        let constant = if legs.is_some() {
+            constant + leg.constant_m
+        } else {
+            constant
+        };
         blend_rows(
             (n, m),
-            constant,
+            (constant, leg.vars()),
             pair,
             2.0 / 3.0,
             (RowKind::TransferStart, tick),
@@ -442,9 +513,17 @@ fn transfer_rows(
         coef[i] += tau * h_g / 3.0;
         let p2 = |s: &AxisState| row_of(&md.s_z, i, s) - tau / 3.0 * row_of(&md.s_v, i, s);
         let constant = Vec2::new(p2(&input.state_x), p2(&input.state_y));
+        let leg = legs.map_or(LegTerm::ZERO, |l| {
+            LegTerm::combine(&l.cop[i + 1], 1.0, &l.rate_before[i + 1], -tau / 3.0)
+        });
+        let constant = if legs.is_some() {
+            constant + leg.constant_m
+        } else {
+            constant
+        };
         blend_rows(
             (n, m),
-            constant,
+            (constant, leg.vars()),
             pair,
             1.0 / 3.0,
             (RowKind::TransferEnd, tick),
@@ -486,11 +565,12 @@ impl TransferScratch {
     }
 }
 
-/// Rows keeping `point = [coef . jerk_x + c_x, coef . jerk_y + c_y]` (`coef` in `scratch`)
-/// inside `w A + (1 - w) B` for the regions `(A, B)` of `pair`, each at its anchor.
+/// Rows keeping `point = [coef . jerk_x + c_x, coef . jerk_y + c_y] + Σ_j l_j P_j` (`coef` in
+/// `scratch`, `(j, l_j)` in `leg_vars`) inside `w A + (1 - w) B` for the regions `(A, B)` of
+/// `pair`, each at its anchor.
 fn blend_rows(
     (n, m): (usize, usize),
-    constant: Vec2,
+    (constant, leg_vars): (Vec2, &[(usize, f64)]),
     pair: [(&Region, &ConvexPolygon); 2],
     w: f64,
     (kind, tick): (RowKind, u64),
@@ -528,6 +608,10 @@ fn blend_rows(
                 row[n + j] -= weight * normal.x;
                 row[block + n + j] -= weight * normal.y;
             }
+        }
+        for &(j, l) in leg_vars {
+            row[n + j] += l * normal.x;
+            row[block + n + j] += l * normal.y;
         }
     }
 }
@@ -633,6 +717,7 @@ fn capture_point_rows(
         m,
         coef,
         constant,
+        &[],
         (region, polygon),
         (RowKind::CapturePoint, tick),
         rows,

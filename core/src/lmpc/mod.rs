@@ -11,6 +11,7 @@
 //! sized once from [`qp_size_bounds`], and each [`Lmpc::build`] rewrites them in place.
 
 mod assemble;
+mod legs;
 
 use nalgebra::{DMatrix, DVector};
 
@@ -37,6 +38,13 @@ pub struct Lmpc {
     swing_speed_max_m_s: Option<f64>,
     terminal_capture_point: bool,
     com_height_m: f64,
+    /// The height whose `h/g` multiplies the CoM acceleration in the CoP: the CoM height
+    /// (2.39), or the waist height of the three-mass model ([`crate::three_mass`]).
+    cop_height_m: f64,
+    /// The three-mass model's `κ`, s² (the CoP moves by `κ` times the sum of the foot
+    /// accelerations); `None` for the point mass.
+    leg_coefficient_s2: Option<f64>,
+    control_period_s: f64,
     step_period_s: f64,
 }
 
@@ -45,6 +53,11 @@ pub struct Lmpc {
 pub struct SwingInAir {
     /// Its horizontal position now, metres.
     pub position_m: Vec2,
+    /// Its horizontal velocity now, m/s (the three-mass model's swing polynomial starts from
+    /// it, (3.41)).
+    pub velocity_m_s: Vec2,
+    /// Its horizontal acceleration now, m/s² ((3.40)).
+    pub acceleration_m_s2: Vec2,
     /// Time left to touchdown, seconds.
     pub time_to_land_s: f64,
 }
@@ -173,6 +186,8 @@ pub struct LmpcQp {
     cost: assemble::CostScratch,
     /// Intermediates of the CoP rows between supports.
     transfer: assemble::TransferScratch,
+    /// The leg-mass terms of the three-mass CoP (empty for the point mass).
+    legs: legs::LegScratch,
 }
 
 /// A decoded plan.
@@ -236,6 +251,7 @@ impl LmpcQp {
             solution: empty(variables),
             cost: assemble::CostScratch::new(horizon_samples),
             transfer: assemble::TransferScratch::new(horizon_samples),
+            legs: legs::LegScratch::new(horizon_samples),
         }
     }
 
@@ -305,6 +321,9 @@ impl Lmpc {
             swing_speed_max_m_s: robot.constraints.swing_speed_max_m_s,
             terminal_capture_point: robot.constraints.terminal_capture_point,
             com_height_m: robot.com_height_m,
+            cop_height_m: robot.model.cop_height_m(robot.com_height_m),
+            leg_coefficient_s2: robot.model.leg_coefficient_s2(robot.com_height_m),
+            control_period_s: robot.timing.control_period_s,
             step_period_s: robot.timing.single_support_s + robot.timing.double_support_s,
         }
     }
@@ -321,6 +340,19 @@ impl Lmpc {
     /// half-sitting distance moved into the step polygon.
     pub fn stop_feet_distance_m(&self) -> f64 {
         self.stop_feet_distance_m
+    }
+
+    /// The height whose `h/g` multiplies the CoM acceleration in the CoP rows: the CoM height
+    /// for the point mass, the waist height `h_w` for the three masses, metres. The LIPM
+    /// preview matrices given in [`LmpcInput::model`] must be built with it.
+    pub fn cop_height_m(&self) -> f64 {
+        self.cop_height_m
+    }
+
+    /// The polygon of `region` in `qp` (in its anchor's frame, or the world's for the
+    /// standing shapes).
+    pub fn region_polygon<'a>(&'a self, qp: &'a LmpcQp, region: &Region) -> &'a ConvexPolygon {
+        shape_polygon(self, &qp.world, region.shape)
     }
 
     /// Where the final aligned step lands, in the frame of the foot `beside` it.
@@ -352,6 +384,10 @@ impl Lmpc {
         for sample in &input.gait.samples {
             let region = self.region(sample, input, &qp.step_anchors);
             qp.regions.push(region);
+        }
+        if let Some(kappa_s2) = self.leg_coefficient_s2 {
+            qp.legs
+                .preview(input, &qp.step_anchors, kappa_s2, self.control_period_s);
         }
         assemble::problem(self, input, qp);
     }

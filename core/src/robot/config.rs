@@ -24,7 +24,15 @@
 //! [weights]                   # CostWeights, every key has a default
 //! [constraints]               # swing_speed_max_m_s (optional), terminal_capture_point (false)
 //! [command_limits]            # CommandLimits, every key has a default (all positive)
+//! [model]                     # the LMPC's CoP model, default kind = "point-mass"
+//! kind = "three-mass"         # "point-mass" (2.39) or "three-mass" (App. C, (3.28)-(3.44))
+//! waist_mass_kg = 48.0        # optional: m_w; default the robot mass - 2 leg_mass_kg
+//! leg_mass_kg = 5.0           # optional: m_l = m_r (>= 0); default from the URDF's leg links
+//! leg_height_m = 0.2          # optional: leg masses above the soles; default from the URDF
 //! ```
+//!
+//! `waist_mass_kg + 2 leg_mass_kg` must equal the URDF mass (to 1e-4 of it); with only one of
+//! them given the other one makes up the rest (see [`crate::three_mass`] for the defaults).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -38,6 +46,57 @@ use super::{
     CommandLimits, CostWeights, GaitTiming, HipYawLimits, OptionalConstraints, Robot, SoleGeometry,
 };
 use crate::geometry::{ConvexPolygon, Vec2};
+use crate::three_mass::{CopModel, ThreeMass};
+
+/// The effective leg mass riding on the sole `sole_link` and its height above the sole
+/// ([`crate::three_mass`]): each link between the root and the sole, with its CoM at height
+/// `z_i` in half-sitting, counts `s_i m_i` with `s_i = (z_hip - z_i) / (z_hip - z_sole)`
+/// clamped to `[0, 1]` (the fraction of the foot's horizontal motion it follows when the leg
+/// swings about the hip, `z_hip` the height of the leg's first joint); the height is the
+/// `s m`-weighted mean of `z_i - z_sole`. `(0, 0)` when the chain has no mass.
+fn effective_leg_mass(
+    model: &urdf_rs::Robot,
+    summary: &UrdfSummary,
+    sole_link: &str,
+) -> (f64, f64) {
+    // The chain from the sole up to (not including) the root.
+    let mut chain = Vec::new();
+    let mut link = sole_link.to_string();
+    while let Some(joint) = model.joints.iter().find(|j| j.child.link == link) {
+        chain.push(link.clone());
+        link = joint.parent.link.clone();
+    }
+    let z_of = |name: &str| summary.frame(name).map(|f| f.translation.vector.z);
+    let (Some(z_sole), Some(top)) = (z_of(sole_link), chain.last()) else {
+        return (0.0, 0.0);
+    };
+    let Some(z_hip) = z_of(top) else {
+        return (0.0, 0.0);
+    };
+    let span = z_hip - z_sole;
+    let (mut mass, mut moment) = (0.0, 0.0);
+    for name in &chain {
+        let (Some(l), Some(frame)) = (
+            model.links.iter().find(|l| &l.name == name),
+            summary.frame(name),
+        ) else {
+            continue;
+        };
+        let com = frame * Point3::from(Vector3::from(l.inertial.origin.xyz.0));
+        let s = if span > 0.0 {
+            ((z_hip - com.z) / span).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        mass += s * l.inertial.mass.value;
+        moment += s * l.inertial.mass.value * (com.z - z_sole);
+    }
+    if mass > 0.0 {
+        (mass, moment / mass)
+    } else {
+        (0.0, 0.0)
+    }
+}
 
 /// Relative tolerance on "integer multiple" checks of durations.
 const MULTIPLE_TOLERANCE: f64 = 1e-6;
@@ -99,6 +158,9 @@ pub struct RobotFile {
     /// Velocity command range and rate limits.
     #[serde(default)]
     pub command_limits: CommandLimits,
+    /// The CoP model of the LMPC (point mass or three masses).
+    #[serde(default)]
+    pub model: ModelFile,
     /// The file this was read from (labels errors, anchors the relative URDF path).
     #[serde(skip)]
     source: PathBuf,
@@ -188,6 +250,39 @@ pub struct ConstraintsFile {
     #[serde(default)]
     pub terminal_capture_point: bool,
 }
+
+/// Which CoP model the LMPC uses (`[model] kind`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModelKind {
+    /// The point mass of chapter 2 (2.39).
+    #[default]
+    PointMass,
+    /// The three-point-mass model of Appendix C (3.28)-(3.44).
+    ThreeMass,
+}
+
+/// The `[model]` table: the LMPC's CoP model and, for the three-mass model, its masses
+/// ([`crate::three_mass::ThreeMass`]). Absent masses are derived from the URDF.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelFile {
+    /// The model.
+    #[serde(default)]
+    pub kind: ModelKind,
+    /// Waist mass `m_w`, kg.
+    #[serde(default)]
+    pub waist_mass_kg: Option<f64>,
+    /// Mass of each leg `m_l = m_r`, kg.
+    #[serde(default)]
+    pub leg_mass_kg: Option<f64>,
+    /// Height of the leg masses above the soles, metres.
+    #[serde(default)]
+    pub leg_height_m: Option<f64>,
+}
+
+/// Relative tolerance on `waist_mass_kg + 2 leg_mass_kg` against the URDF mass.
+const MASS_SUM_TOLERANCE: f64 = 1e-4;
 
 /// Reads, validates and resolves a robot TOML file and its URDF.
 pub(super) fn load(path: &Path) -> Result<Robot, RobotError> {
@@ -290,7 +385,83 @@ impl RobotFile {
         for (key, value) in self.command_limits.keys() {
             self.positive(&format!("command_limits.{key}"), value)?;
         }
+        self.validate_model()
+    }
+
+    /// The `[model]` values that can be checked without the URDF.
+    fn validate_model(&self) -> Result<(), RobotError> {
+        let m = &self.model;
+        if let Some(w) = m.waist_mass_kg {
+            self.positive("model.waist_mass_kg", w)?;
+        }
+        if let Some(l) = m.leg_mass_kg {
+            self.non_negative("model.leg_mass_kg", l)?;
+        }
+        if let Some(h) = m.leg_height_m {
+            self.non_negative("model.leg_height_m", h)?;
+            if h >= self.com_height_m {
+                return Err(self.invalid(
+                    "model.leg_height_m",
+                    format!(
+                        "must be below com_height_m ({} m), got {h}",
+                        self.com_height_m
+                    ),
+                ));
+            }
+        }
         Ok(())
+    }
+
+    /// The CoP model of the `[model]` table, with the masses and the leg height the file
+    /// leaves out derived from the URDF (`default` = the URDF's effective leg mass and its
+    /// height, [`crate::three_mass`]) and the masses checked against the URDF `mass_kg`.
+    fn cop_model(&self, mass_kg: f64, default: (f64, f64)) -> Result<CopModel, RobotError> {
+        let m = &self.model;
+        let (waist, leg) = match (m.waist_mass_kg, m.leg_mass_kg) {
+            (Some(w), Some(l)) => {
+                let sum = w + 2.0 * l;
+                if (sum - mass_kg).abs() > MASS_SUM_TOLERANCE * mass_kg {
+                    return Err(self.invalid(
+                        "model.waist_mass_kg",
+                        format!(
+                            "waist_mass_kg + 2 leg_mass_kg must equal the URDF mass ({mass_kg:.4} kg), got {w} + 2 x {l} = {sum:.4} kg"
+                        ),
+                    ));
+                }
+                (w, l)
+            }
+            (Some(w), None) => {
+                if w > mass_kg {
+                    return Err(self.invalid(
+                        "model.waist_mass_kg",
+                        format!("must not exceed the URDF mass ({mass_kg:.4} kg), got {w}"),
+                    ));
+                }
+                (w, 0.5 * (mass_kg - w))
+            }
+            (None, l) => {
+                let l = l.unwrap_or(default.0);
+                let w = mass_kg - 2.0 * l;
+                if w <= 0.0 {
+                    return Err(self.invalid(
+                        "model.leg_mass_kg",
+                        format!(
+                            "two legs must weigh less than the URDF mass ({mass_kg:.4} kg), got 2 x {l}"
+                        ),
+                    ));
+                }
+                (w, l)
+            }
+        };
+        let leg_height_m = m.leg_height_m.unwrap_or(default.1);
+        Ok(match m.kind {
+            ModelKind::PointMass => CopModel::PointMass,
+            ModelKind::ThreeMass => CopModel::ThreeMass(ThreeMass {
+                waist_mass_kg: waist,
+                leg_mass_kg: leg,
+                leg_height_m,
+            }),
+        })
     }
 
     fn positive(&self, key: &str, value: f64) -> Result<(), RobotError> {
@@ -534,6 +705,10 @@ impl RobotFile {
 
         let step_polygon_left_support = self.step_polygon()?;
         let feet_angle = self.feet_angle(&sole, &step_polygon_left_support)?;
+        let legs = [&self.left_sole_link, &self.right_sole_link]
+            .map(|sole_link| effective_leg_mass(&model, &summary, sole_link));
+        let default_leg = (0.5 * (legs[0].0 + legs[1].0), 0.5 * (legs[0].1 + legs[1].1));
+        let cop_model = self.cop_model(summary.mass_kg, default_leg)?;
         let t = &self.timing;
         let h = &self.hip_yaw;
         Ok(Robot {
@@ -577,6 +752,7 @@ impl RobotFile {
                 terminal_capture_point: self.constraints.terminal_capture_point,
             },
             command_limits: self.command_limits,
+            model: cop_model,
         })
     }
 

@@ -7,11 +7,12 @@ mod config;
 mod error;
 pub(crate) mod urdf;
 
-pub use config::RobotFile;
+pub use config::{ModelFile, ModelKind, RobotFile};
 pub use error::RobotError;
 pub use urdf::UrdfSummary;
 
 use crate::geometry::{ConvexPolygon, Vec2};
+use crate::three_mass::CopModel;
 
 /// Which foot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -350,6 +351,8 @@ pub struct Robot {
     pub constraints: OptionalConstraints,
     /// Velocity command range and rate limits, applied by the daemon.
     pub command_limits: CommandLimits,
+    /// The CoP model of the LMPC (robot file `[model]`).
+    pub model: CopModel,
 }
 
 impl Robot {
