@@ -192,10 +192,9 @@ pub fn run(
         }
         let reference = ctrl.reference(tick);
         let state = plant.state();
-        let cop = Vec2::new(
-            crate::model::cop(&state.x, h),
-            crate::model::cop(&state.y, h),
-        );
+        // The CoP of the LMPC's model (2.39) or (3.28) with the feet where the reference has
+        // them.
+        let cop = ctrl.model_cop(tick, &state);
         if tick % per_sample == 0 {
             let landed_support = touchdown.map(|td| td.foot.other());
             let region = sample_region(&mut cop_support, &reference, landed_support, &before);

@@ -26,5 +26,6 @@ mod robot_files;
 mod sim_digests;
 mod sim_physics;
 mod sway;
+mod three_mass;
 mod tracker_matrix;
 mod turning;

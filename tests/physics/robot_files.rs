@@ -552,3 +552,117 @@ fn half_sitting_joint_not_in_the_urdf() {
     );
     assert!(m.contains("l_knee,"), "{m}");
 }
+
+/// The shipped file with its `[model]` table replaced by `table`.
+fn with_model(table: &str) -> String {
+    let shipped = shipped_toml();
+    let start = shipped
+        .find("[model]")
+        .expect("hrp2.toml has a [model] table");
+    format!("{}{table}\n", &shipped[..start])
+}
+
+#[test]
+fn the_three_mass_model_defaults_to_the_urdf_legs() {
+    use walkgen::three_mass::CopModel;
+    let shipped = Robot::load(&robots_dir().join("hrp2.toml")).expect("loads");
+    assert_eq!(shipped.model, CopModel::PointMass);
+    let (_, robot) = load_with(
+        "three_mass_defaults",
+        &with_model("[model]\nkind = \"three-mass\""),
+        &shipped_urdf(),
+    );
+    let robot = robot.expect("three-mass loads");
+    let CopModel::ThreeMass(m) = robot.model else {
+        panic!("{:?}", robot.model)
+    };
+    eprintln!(
+        "default three-mass model: {m:?} (robot {} kg)",
+        robot.mass_kg
+    );
+    assert!((m.mass_kg() - robot.mass_kg).abs() < 1e-9, "{m:?}");
+    // An effective mass: more than the foot (1.2 kg with its ankle link), less than the
+    // whole leg (7.8 kg), below the knee.
+    assert!(m.leg_mass_kg > 1.2 && m.leg_mass_kg < 7.8, "{m:?}");
+    assert!(m.leg_height_m > 0.0 && m.leg_height_m < 0.35, "{m:?}");
+    // Explicit values, and one of the two masses makes up the rest.
+    let (_, robot) = load_with(
+        "three_mass_explicit",
+        &with_model("[model]\nkind = \"three-mass\"\nleg_mass_kg = 4.0\nleg_height_m = 0.3"),
+        &shipped_urdf(),
+    );
+    let CopModel::ThreeMass(m) = robot.expect("loads").model else {
+        panic!()
+    };
+    assert_eq!((m.leg_mass_kg, m.leg_height_m), (4.0, 0.3));
+    assert!((m.waist_mass_kg - (shipped.mass_kg - 8.0)).abs() < 1e-9);
+}
+
+#[test]
+fn bad_three_mass_values_name_their_key() {
+    let total = Robot::load(&robots_dir().join("hrp2.toml"))
+        .expect("loads")
+        .mass_kg;
+    let cases = [
+        ("leg_mass_kg = -1.0", "model.leg_mass_kg", "non-negative"),
+        ("waist_mass_kg = -40.0", "model.waist_mass_kg", "positive"),
+        ("waist_mass_kg = 0.0", "model.waist_mass_kg", "positive"),
+        ("leg_mass_kg = nan", "model.leg_mass_kg", "finite"),
+        (
+            "leg_mass_kg = 40.0",
+            "model.leg_mass_kg",
+            "less than the URDF mass",
+        ),
+        (
+            "waist_mass_kg = 80.0",
+            "model.waist_mass_kg",
+            "must not exceed",
+        ),
+        ("leg_height_m = -0.1", "model.leg_height_m", "non-negative"),
+        (
+            "leg_height_m = 0.9",
+            "model.leg_height_m",
+            "below com_height_m",
+        ),
+    ];
+    for (i, (line, key, reason)) in cases.iter().enumerate() {
+        let message = expect_error(
+            &format!("three_mass_bad_{i}"),
+            |_| with_model(&format!("[model]\nkind = \"three-mass\"\n{line}")),
+            key,
+        );
+        assert!(message.contains(reason), "{line}: {message}");
+    }
+    // Both masses given: they must sum to the URDF mass.
+    let message = expect_error(
+        "three_mass_sum",
+        |_| {
+            with_model(&format!(
+                "[model]\nkind = \"three-mass\"\nwaist_mass_kg = {}\nleg_mass_kg = 5.0",
+                total - 9.0
+            ))
+        },
+        "model.waist_mass_kg",
+    );
+    assert!(message.contains("must equal the URDF mass"), "{message}");
+    let (_, ok) = load_with(
+        "three_mass_sum_ok",
+        &with_model(&format!(
+            "[model]\nkind = \"three-mass\"\nwaist_mass_kg = {}\nleg_mass_kg = 5.0",
+            total - 10.0
+        )),
+        &shipped_urdf(),
+    );
+    ok.expect("masses summing to the robot's load");
+    // An unknown kind or key is toml's error, naming it.
+    expect_error(
+        "three_mass_kind",
+        |_| with_model("[model]\nkind = \"five-mass\""),
+        "five-mass",
+    );
+    expect_error(
+        "three_mass_key",
+        |_| with_model("[model]\nkind = \"three-mass\"\narm_mass_kg = 3.0"),
+        "arm_mass_kg",
+    );
+}

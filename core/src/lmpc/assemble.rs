@@ -446,8 +446,13 @@ fn cop_rows(
 /// fixed polygon `w A + (1 - w) B`.
 ///
 /// With the three-mass model the CoP is `z = c - (h_w/g) c'' + κ Σ f''` (3.44), and the foot
-/// accelerations are cubics on each interval (one quintic (3.33) covers it), so `z` is still a
-/// cubic there: the same control points hold with the leg terms of `z` and `z'` added.
+/// accelerations are cubics on each interval (one quintic (3.33) covers it: lift-off and
+/// touchdown fall on samples), so `z` is still a cubic there: the same control points hold
+/// with the leg terms of `z` and `z'` added. They are written for every interval in which a
+/// foot swings, in one support as well (`A = B`), since a QP that sees the CoP only at the
+/// samples learns to swing the foot hard between them: re-aiming a landing shortly before
+/// touchdown gives foot accelerations of order `Δp / T^2` that move the CoP by centimetres
+/// between two samples, the peaks of footnote 3.
 fn transfer_rows(
     lmpc: &Lmpc,
     input: &LmpcInput,
@@ -463,7 +468,10 @@ fn transfer_rows(
     for i in 0..n {
         let start = if i == 0 { region_now } else { &regions[i - 1] };
         let end = &regions[i];
-        if start.anchor == end.anchor && start.shape == end.shape {
+        // While a foot swings, the three-mass CoP moves with its acceleration between the
+        // samples too (footnote 3 of 3.7.4): its path is kept inside the support as well.
+        let swinging = legs.is_some_and(|l| l.moves(i));
+        if start.anchor == end.anchor && start.shape == end.shape && !swinging {
             continue;
         }
         let tau = md.sample_time_s(i) - if i == 0 { 0.0 } else { md.sample_time_s(i - 1) };

@@ -70,6 +70,11 @@ impl LegTerm {
         out
     }
 
+    /// True if the term is not zero.
+    fn is_zero(&self) -> bool {
+        self.constant_m == Vec2::zeros() && self.vars().iter().all(|&(_, c)| c == 0.0)
+    }
+
     fn scale(&mut self, k: f64) {
         self.constant_m *= k;
         for v in &mut self.vars[..self.len] {
@@ -190,6 +195,15 @@ impl LegScratch {
                 term.scale(kappa_s2);
             }
         }
+    }
+
+    /// True if a foot moves during interval `i` (from point `i` to point `i + 1`): its leg
+    /// terms are not all zero.
+    pub(super) fn moves(&self, i: usize) -> bool {
+        !(self.cop[i].is_zero()
+            && self.cop[i + 1].is_zero()
+            && self.rate_after[i].is_zero()
+            && self.rate_before[i + 1].is_zero())
     }
 
     /// Adds a swing over the ticks `[start, land]` to every point it covers: `add(term, t,

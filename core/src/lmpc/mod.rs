@@ -101,12 +101,17 @@ pub struct LmpcInput<'a> {
 /// plus one; each sample has at most 8 CoP edges (the hull of two rectangles), each step as
 /// many rows as its kinematic polygon has edges, each change of support (at most one per step
 /// plus a start and a stop) two control points in blends of two regions of up to 8 edges (16
-/// edges each), and the optional constraints 8 rows each.
+/// edges each), and the optional constraints 8 rows each; with the three-mass model, two
+/// control points of up to 8 edges in each interval.
 pub fn qp_size_bounds(robot: &Robot, horizon_samples: usize) -> (usize, usize) {
     let steps = max_previewed_steps(robot, horizon_samples);
     let step_edges = robot.step_polygon(Foot::Left).half_planes().count();
     let variables = 2 * (horizon_samples + steps);
-    let rows = 8 * horizon_samples + steps * step_edges + 32 * (steps + 2) + 16;
+    let mut rows = 8 * horizon_samples + steps * step_edges + 32 * (steps + 2) + 16;
+    if robot.model != crate::three_mass::CopModel::PointMass {
+        // The three-mass model's control points of every interval in which a foot swings.
+        rows += 16 * horizon_samples;
+    }
     (variables, rows)
 }
 
