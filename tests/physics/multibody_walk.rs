@@ -2,6 +2,7 @@
 //! feedback): every reference of a 0.2 m/s walk and its stop is realizable by the legs, the
 //! realized CoP stays near the planned point-mass CoP while standing and leaves it when the
 //! legs swing (thesis App. C: the LIPM's CoP is not the multi-body robot's).
+//! With the three-mass LMPC (App. C, (3.28)-(3.44)) the planned CoP is nearer the realized one.
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
@@ -23,10 +24,18 @@ fn sole(foot: &FootState) -> Isometry3<f64> {
     )
 }
 
-#[test]
-fn the_multibody_robot_follows_a_walk_and_its_cop_leaves_the_planned_one() {
+/// Realized minus planned CoP of a walk at `vx`: RMS (x, y) standing (the first second) and
+/// walking, and the largest while walking, metres.
+struct CopGap {
+    standing: [f64; 2],
+    walking: [f64; 2],
+    worst: [f64; 2],
+}
+
+/// The multi-body HRP-2 following the plan of the LMPC of `robot` (its own plan as feedback)
+/// through a walk at `vx` m/s and its stop.
+fn cop_gap(robot: &Robot, vx: f64) -> Result<CopGap, String> {
     let path = common::root().join("robots/hrp2.toml");
-    let robot = Robot::load(&path).expect("robot loads");
     let file = RobotFile::read(&path).expect("robot file reads");
     let model = MultiBody::load(
         &file.urdf_path(),
@@ -35,14 +44,14 @@ fn the_multibody_robot_follows_a_walk_and_its_cop_leaves_the_planned_one() {
     .expect("URDF builds");
     let half_sitting = model.configuration(&file.half_sitting).expect("joints");
 
-    let (com0, left0, right0) = initial_configuration(&robot);
-    let mut ctrl = WalkingController::new(&robot, robot.weights, com0, left0, right0);
-    let (variables, rows) = walkgen::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
+    let (com0, left0, right0) = initial_configuration(robot);
+    let mut ctrl = WalkingController::new(robot, robot.weights, com0, left0, right0);
+    let (variables, rows) = walkgen::lmpc::qp_size_bounds(robot, robot.timing.horizon_samples);
     let mut solver = SolverKind::ActiveSet.build(variables, rows);
     let dt = robot.timing.control_period_s;
     let mut follower = ReferenceFollower::new(&model, &half_sitting, dt, WaistIteration::default());
     let walk = TrunkVelocity {
-        vx_m_s: 0.2,
+        vx_m_s: vx,
         ..TrunkVelocity::default()
     };
     // Stand 1 s, walk 8 s, stop.
@@ -73,7 +82,7 @@ fn the_multibody_robot_follows_a_walk_and_its_cop_leaves_the_planned_one() {
         };
         let followed = follower
             .push(&model, &reference)
-            .unwrap_or_else(|e| panic!("tick {tick}: unrealizable reference: {e}"));
+            .map_err(|e| format!("tick {tick}: unrealizable reference: {e}"))?;
         let Some(followed) = followed else { continue };
         // The follower answers for the tick before.
         let plan = planned[tick as usize - 1];
@@ -94,7 +103,21 @@ fn the_multibody_robot_follows_a_walk_and_its_cop_leaves_the_planned_one() {
         *n += 1;
     }
     let rms = |s: [f64; 2], n: usize| s.map(|v| (v / n as f64).sqrt());
-    let (standing, walking) = (rms(standing, n_standing), rms(walking, n_walking));
+    Ok(CopGap {
+        standing: rms(standing, n_standing),
+        walking: rms(walking, n_walking),
+        worst,
+    })
+}
+
+#[test]
+fn the_multibody_robot_follows_a_walk_and_its_cop_leaves_the_planned_one() {
+    let robot = Robot::load(&common::root().join("robots/hrp2.toml")).expect("robot loads");
+    let CopGap {
+        standing,
+        walking,
+        worst,
+    } = cop_gap(&robot, 0.2).unwrap_or_else(|e| panic!("{e}"));
     eprintln!(
         "realized - planned CoP, RMS (x, y): standing {standing:?} m, walking {walking:?} m, \
          max walking {worst:?} m"
@@ -104,4 +127,36 @@ fn the_multibody_robot_follows_a_walk_and_its_cop_leaves_the_planned_one() {
     assert!(standing[0] < 1e-5 && standing[1] < 1e-5, "{standing:?}");
     // Walking, the swinging legs move the realized CoP away from the planned one.
     assert!(walking[0].max(walking[1]) > 0.002, "{walking:?}");
+}
+
+#[test]
+fn the_three_mass_plan_is_closer_to_the_realized_cop_than_the_point_mass_plan() {
+    // App. C's claim on our robot: the three-mass LMPC (default masses from the URDF,
+    // robot file `[model] kind = "three-mass"`) plans a CoP nearer the one the multi-body robot
+    // realizes. From 0.28 m/s on, the follower cannot realize either plan (the trailing leg
+    // reaches its 0.6 m at the CoM height of 0.814 m), so 0.4 m/s is out of this test's reach.
+    let point = Robot::load(&common::root().join("robots/hrp2.toml")).expect("robot loads");
+    let three = crate::three_mass::three_mass_robot();
+    for vx in [0.1, 0.2, 0.25] {
+        let p = cop_gap(&point, vx).unwrap_or_else(|e| panic!("point mass, {vx} m/s: {e}"));
+        let t = cop_gap(&three, vx).unwrap_or_else(|e| panic!("three masses, {vx} m/s: {e}"));
+        eprintln!(
+            "{vx} m/s, realized - planned CoP, walking RMS (x, y): point mass {:?} m (max {:?}), \
+             three masses {:?} m (max {:?})",
+            p.walking, p.worst, t.walking, t.worst
+        );
+        // Measured: x 0.64 / 0.48 / 0.48 and y 0.31 of the point mass's RMS.
+        assert!(
+            t.walking[0] < 0.75 * p.walking[0],
+            "{vx} m/s, x: {:?} vs {:?}",
+            t.walking,
+            p.walking
+        );
+        assert!(
+            t.walking[1] < 0.5 * p.walking[1],
+            "{vx} m/s, y: {:?} vs {:?}",
+            t.walking,
+            p.walking
+        );
+    }
 }
