@@ -14,9 +14,10 @@
 //! (warm starts see the real predecessor), [`REPEATS`] rounds, modes interleaved, samples
 //! pooled; each QP is read once before its solve is timed, as it is in cache when the LMPC has
 //! just built it. Then the whole controller tick (advance, replan, interpolate) with replans every
-//! tick, and the whole daemon core tick on the realistic tracker, p50 / p99 / max.
+//! tick, with the point-mass LMPC and with the three-point-mass one (App. C), and the whole
+//! daemon core tick on the realistic tracker, p50 / p99 / max.
 //!
-//! `cargo bench --bench qp_replan -- ticks` prints the two tick tables only.
+//! `cargo bench --bench qp_replan -- ticks` prints the tick tables only.
 //!
 //! With `WALKGEN_EXPORT_QPS=DIR` the sequences are also written as JSON lines for
 //! `scripts/daqp_reference.py` (DAQP's own time on the same QPs).
@@ -34,7 +35,7 @@ use walkgen::msg::{COM_STATE_VALID, ComState, VelocityCommand};
 use walkgen::qp::{
     ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpError, QpProblem, QpSolver, SolveReport,
 };
-use walkgen::robot::Robot;
+use walkgen::robot::{ModelKind, Robot, RobotFile};
 use walkgen::sim::plant::LipmPlant;
 use walkgen::sim::qp_export::problem_json;
 use walkgen::sim::qp_log::record_qps;
@@ -157,11 +158,26 @@ fn solver_for(mode: &str) -> Box<dyn QpSolver> {
 /// Whole controller tick (advance, replan every tick, reference) on the scenario.
 fn tick_times(path: &Path) -> Pool {
     let (scenario, robot) = load(path);
+    controller_tick_times(&scenario, &robot)
+}
+
+/// [`tick_times`] with the three-point-mass LMPC (App. C, (3.28)-(3.44)): the scenario's robot
+/// file with `[model] kind = "three-mass"` and its default (URDF) masses.
+fn three_mass_tick_times(path: &Path) -> Pool {
+    let scenario = Scenario::load(path).expect("scenario loads");
+    let mut file = RobotFile::read(&scenario.robot_path(path, None)).expect("robot file reads");
+    file.model.kind = ModelKind::ThreeMass;
+    let robot = file.resolve().expect("robot resolves");
+    controller_tick_times(&scenario, &robot)
+}
+
+/// The whole controller tick of `robot` on `scenario` (the plant follows the reference's jerk).
+fn controller_tick_times(scenario: &Scenario, robot: &Robot) -> Pool {
     let weights = scenario.weights.apply(robot.weights);
-    let (com, left, right) = initial_configuration(&robot);
-    let mut ctrl = WalkingController::new(&robot, weights, com, left, right);
+    let (com, left, right) = initial_configuration(robot);
+    let mut ctrl = WalkingController::new(robot, weights, com, left, right);
     let mut plant = LipmPlant::new(com);
-    let mut solver = scenario.build_solver(&robot);
+    let mut solver = scenario.build_solver(robot);
     let dt = robot.timing.control_period_s;
     let ticks = (scenario.duration_s / dt).round() as u64;
     let mut pool = Pool::default();
@@ -292,11 +308,16 @@ fn main() {
             );
         }
     }
-    let tables: [TickTable; 2] = [
+    let tables: [TickTable; 3] = [
         (
             "whole controller tick (advance + replan every tick + reference), scenario solver",
             "tick",
             tick_times,
+        ),
+        (
+            "whole controller tick as above, three-point-mass LMPC ([model] kind = \"three-mass\")",
+            "3-mass",
+            three_mass_tick_times,
         ),
         (
             "whole daemon core tick (policies, advance, replan every tick, guard, wire reference; no IPC), realistic tracker",

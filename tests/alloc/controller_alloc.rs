@@ -1,7 +1,8 @@
 //! A control tick of the walking controller allocates nothing after construction: a counting
 //! global allocator watches thousands of ticks (`advance`, `replan` every tick, `reference`)
 //! of a closed-loop walk on the LIPM plant that stands, starts forward, turns, walks sideways,
-//! stops and stands again, with the real-time solver (active set, Clarabel as fallback).
+//! stops and stands again, with the real-time solver (active set, Clarabel as fallback); with
+//! the point-mass LMPC and with the three-point-mass one (App. C, robot file `[model]`).
 
 use crate::alloc_counter::armed;
 use crate::common;
@@ -11,7 +12,7 @@ use walkgen::gait::SupportPhase;
 use walkgen::geometry::{Vec2, rotate};
 use walkgen::lmpc::qp_size_bounds;
 use walkgen::qp::SolverKind;
-use walkgen::robot::Robot;
+use walkgen::robot::{ModelKind, RobotFile};
 use walkgen::sim::plant::LipmPlant;
 
 /// Ticks before counting starts (standing: the first replans).
@@ -41,13 +42,17 @@ fn command_at(tick: u64) -> TrunkVelocity {
 
 /// HRP-2 standing in half-sitting: its controller, the real-time solver, the LIPM plant, and
 /// the control period.
-fn standing_robot() -> (
+fn standing_robot(
+    model: ModelKind,
+) -> (
     WalkingController,
     Box<dyn walkgen::qp::QpSolver>,
     LipmPlant,
     f64,
 ) {
-    let robot = Robot::load(&common::root().join("robots/hrp2.toml")).expect("robot loads");
+    let mut file = RobotFile::read(&common::root().join("robots/hrp2.toml")).expect("reads");
+    file.model.kind = model;
+    let robot = file.resolve().expect("robot loads");
     let (com, left, right) = initial_configuration(&robot);
     let ctrl = WalkingController::new(&robot, robot.weights, com, left, right);
     let (variables, rows) = qp_size_bounds(&robot, robot.timing.horizon_samples);
@@ -62,7 +67,18 @@ fn standing_robot() -> (
 
 #[test]
 fn a_controller_tick_allocates_nothing_after_construction() {
-    let (mut ctrl, mut solver, mut plant, dt) = standing_robot();
+    walk_allocates_nothing(ModelKind::PointMass);
+}
+
+/// The same walk with the three-point-mass LMPC (App. C): its leg terms and the extra
+/// control-point rows live in storage sized at construction too.
+#[test]
+fn a_three_mass_controller_tick_allocates_nothing_after_construction() {
+    walk_allocates_nothing(ModelKind::ThreeMass);
+}
+
+fn walk_allocates_nothing(model: ModelKind) {
+    let (mut ctrl, mut solver, mut plant, dt) = standing_robot(model);
     let total_ticks = 4400;
 
     let mut allocations = 0;
@@ -148,11 +164,20 @@ fn a_controller_tick_allocates_nothing_after_construction() {
 /// refused plan, then the velocity command again and a stop.
 #[test]
 fn plans_and_goals_allocate_nothing() {
+    plans_and_goals(ModelKind::PointMass);
+}
+
+#[test]
+fn three_mass_plans_and_goals_allocate_nothing() {
+    plans_and_goals(ModelKind::ThreeMass);
+}
+
+fn plans_and_goals(model: ModelKind) {
     use walkgen::footstep_plan::{Foothold, FootstepPlan, PlanEnd, PlanFrame};
     use walkgen::geometry::Pose2;
     use walkgen::robot::Foot;
 
-    let (mut ctrl, mut solver, mut plant, dt) = standing_robot();
+    let (mut ctrl, mut solver, mut plant, dt) = standing_robot(model);
     let mut plan = FootstepPlan::new(PlanEnd::Continue);
     for (foot, x, y) in [
         (Foot::Left, 0.15, 0.105),
