@@ -20,7 +20,7 @@ use walkgen::ipc::Ipc;
 use walkgen::teleop::keys::KeyStep;
 
 use walkgen::qp::{QpSolver, SolverKind};
-use walkgen::robot::Robot;
+use walkgen::robot::{ModelKind, RobotFile};
 use walkgen::sim::output::write_run;
 #[cfg(feature = "plots")]
 use walkgen::sim::plot::{PlotInput, write_plots};
@@ -47,6 +47,24 @@ enum PlantArg {
     Ideal,
     /// The daemon's core on the fake robot's realistic plant.
     Tracker,
+}
+
+/// The LMPC's CoP model on the command line (`--model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ModelArg {
+    /// The point mass of chapter 2 (2.39).
+    PointMass,
+    /// The three-point-mass model of Appendix C (3.28)-(3.44).
+    ThreeMass,
+}
+
+impl From<ModelArg> for ModelKind {
+    fn from(arg: ModelArg) -> Self {
+        match arg {
+            ModelArg::PointMass => ModelKind::PointMass,
+            ModelArg::ThreeMass => ModelKind::ThreeMass,
+        }
+    }
 }
 
 /// The daemon's state feedback on the command line (`--feedback`).
@@ -120,6 +138,10 @@ enum Command {
         /// The solve times then include the export's.
         #[arg(long, value_name = "DIR")]
         export_qps: Option<PathBuf>,
+        /// The LMPC's CoP model; overrides the robot file's `[model] kind` (its masses, or the
+        /// URDF defaults, are kept).
+        #[arg(long, value_enum)]
+        model: Option<ModelArg>,
     },
     /// The pattern generator: a 5 ms loop reading `cmd_vel` and `com_state`, publishing
     /// `reference` every tick and `status` at 10 Hz. SIGINT/SIGTERM: stop walking, then exit.
@@ -379,6 +401,7 @@ fn main() -> ExitCode {
             plant,
             feedback,
             export_qps,
+            model,
         } => sim(
             &scenario,
             robot.as_deref(),
@@ -389,6 +412,7 @@ fn main() -> ExitCode {
                 plant,
                 feedback,
                 export_qps,
+                model,
             },
         ),
     };
@@ -409,6 +433,8 @@ struct SimOverrides {
     feedback: Option<FeedbackArg>,
     /// `--export-qps`: the folder of `qps.jsonl`.
     export_qps: Option<PathBuf>,
+    /// `--model`: the robot file's `[model] kind` overridden.
+    model: Option<ModelArg>,
 }
 
 fn sim(
@@ -428,7 +454,11 @@ fn sim(
         scenario.feedback = feedback.into();
     }
     let robot_path = scenario.robot_path(scenario_path, robot_cli);
-    let robot = Robot::load(&robot_path).map_err(|e| e.to_string())?;
+    let mut robot_file = RobotFile::read(&robot_path).map_err(|e| e.to_string())?;
+    if let Some(model) = overrides.model {
+        robot_file.model.kind = model.into();
+    }
+    let robot = robot_file.resolve().map_err(|e| e.to_string())?;
     let mut solver = scenario.build_solver(&robot);
     let mut export = match &overrides.export_qps {
         Some(dir) => Some(QpExport::create(dir).map_err(|e| e.to_string())?),

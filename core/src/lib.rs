@@ -11,7 +11,8 @@
 //!
 //! Layers, bottom up (a module imports only from those before it; `docs/architecture.md`):
 //! - [`geometry`]: 2D poses and convex polygons; [`model`]: the LIPM and its preview matrices
-//!   (2.7)-(2.12); [`robot`]: the robot file and its URDF, resolved into a [`robot::Robot`];
+//!   (2.7)-(2.12); [`three_mass`]: the CoP of the three-point-mass model of App. C (3.28);
+//!   [`robot`]: the robot file and its URDF, resolved into a [`robot::Robot`];
 //!   [`multibody`]: the URDF's joint tree as a moving robot (FK, leg IK, RNEA, realized CoP);
 //! - [`support`]: the support polygon of the feet; [`gait`]: the support-phase state machine
 //!   and its preview (2.5); [`swing`]: the swing-foot polynomials; [`orientation`]: the trunk

@@ -160,8 +160,8 @@ fn formula_cop(ctrl: &WalkingController, tick: u64, com: LipmState, u: &DVector<
         }
         let p = rests
             .iter()
-            .filter(|(f, since, _)| *f == foot && *since <= s)
-            .last()
+            .rev()
+            .find(|(f, since, _)| *f == foot && *since <= s)
             .map_or(Vec2::zeros(), |r| r.2);
         (p, Vec2::zeros())
     };
