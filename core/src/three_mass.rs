@@ -39,21 +39,34 @@
 //! velocity and acceleration at touchdown (`swing::Quintic`), the same polynomials the
 //! controller sends as the swing references: the model's feet are the feet the robot is asked
 //! to move. A future swing starts at rest from the previous landing of that foot, so its
-//! acceleration is `s''(τ) (p_n − p_0) / T²`, linear in both landings. Footnote 3 warns that a
-//! quintic can have acceleration peaks between the samples and suggests piecewise-constant
-//! jerks or C² splines. We keep the quintic, because (a) a quintic from rest to rest is the
-//! minimum-jerk profile, whose acceleration `(60τ − 180τ² + 120τ³)(p_n − p_0)/T²` peaks at
-//! `τ = 0.21` and `0.79` of the swing with `5.77 (p_n − p_0)/T²`, and on the 7 samples of a
-//! 0.7 s swing the samples around each peak (`τ = 1/7, 2/7`) see `5.25 (p_n − p_0)/T²`: the
-//! peak between them is 10 % above what the rows see, not a hidden spike; (b) its acceleration is a cubic on each interval, as is the CoP
-//! of the piecewise-constant CoM jerk, so the three-mass CoP is still a cubic between two
-//! samples and the Bézier hull rows of `lmpc/assemble.rs` bound it between the samples exactly
-//! (a piecewise-constant-jerk foot would be as good only with its jerk switches on the sample
-//! grid, which the lift-off and touchdown ticks are, but not the re-aimed swing's start); (c)
-//! it is what the swing foot does, so the predicted and the commanded feet agree. The peaks the
-//! footnote fears come from re-aiming a quintic close to touchdown (its coefficients grow as
-//! `T⁻⁵`); the controller freezes the landing `footstep_freeze_s` before touchdown, so the
-//! last re-aims do not move the target.
+//! acceleration is `s''(τ) (p_n − p_0) / T²`, linear in both landings.
+//!
+//! Footnote 3 warns that a quintic can have acceleration peaks between the samples and suggests
+//! piecewise-constant jerks or C² splines. We keep the quintic, for three reasons:
+//! - (a) A quintic from rest to rest is the minimum-jerk profile. Its acceleration
+//!   `(60τ − 180τ² + 120τ³)(p_n − p_0)/T²` peaks at `τ = 0.21` and `0.79` of the swing, with
+//!   `5.77 (p_n − p_0)/T²`. On the 7 samples of a 0.7 s swing, the samples around each peak
+//!   (`τ = 1/7, 2/7`) see `5.25 (p_n − p_0)/T²`. The peak between them is 10 % above what the
+//!   rows see, not a hidden spike.
+//! - (b) Its acceleration is a cubic on each interval, as is the CoP of the piecewise-constant
+//!   CoM jerk: lift-off and touchdown fall on samples, and a re-aimed swing starts at the
+//!   replan, where the first interval starts. So the three-mass CoP is still a cubic between
+//!   two samples, and Bézier control points bound it there exactly (`lmpc/assemble.rs`,
+//!   `transfer_rows`). A piecewise-constant-jerk foot would allow the same.
+//! - (c) A different foot profile in the model would have to become the swing reference too, or
+//!   the model would predict feet the robot does not move. That would change the point-mass
+//!   runs as well, which must stay bit-identical.
+//!
+//! The peaks that do occur come from re-aiming, not from the polynomial's order. Re-aiming a
+//! quintic close to touchdown gives accelerations of order `Δp / T²`. Once the CoP depends on
+//! the landing, the QP uses exactly this: it moves a landing shortly before touchdown to push
+//! the CoP, and the CoP then overshoots between the samples (measured on the ideal plant at
+//! 0.2 m/s, 3 cm past the shrunk sole, 0.4 mm past the real one).
+//! So while a foot swings, the three-mass LMPC also keeps the CoP's Bézier control points
+//! inside the support in every interval: its path between the samples is constrained, not
+//! only its samples. This is our answer to the footnote, and it costs up to 16 rows per
+//! interval. The landing is also frozen `footstep_freeze_s` before touchdown, as for the point
+//! mass.
 
 use crate::model::{AxisState, GRAVITY_M_S2, cop};
 
