@@ -19,12 +19,15 @@ fn the_shipped_config_loads_with_its_documented_defaults() {
     let c = WalkgenConfig::load(&repo().join("config/walkgen.toml")).unwrap();
     let d = WalkgenConfig::default();
     // The shipped file is the defaults but for the plant: the realistic tracker of a real
-    // HRP-2 (FakeRobotSettings::realistic()), and the daemon configured for it: the lead for
-    // its CoP lag, its estimator's velocity filter undone; the code's defaults are the ideal
-    // plant.
+    // HRP-2 (FakeRobotSettings::realistic()) with the whole robot of the URDF as its body, and
+    // the daemon configured for it: the lead for its CoP lag, its estimator's velocity filter
+    // undone; the code's defaults are the ideal plant.
     assert_eq!(
         c.fake_robot,
-        walkgen::fake_robot::FakeRobotSettings::realistic()
+        walkgen::fake_robot::FakeRobotSettings {
+            body: walkgen::fake_robot::PlantBody::MultiBody,
+            ..walkgen::fake_robot::FakeRobotSettings::realistic()
+        }
     );
     assert_eq!(c.daemon.tracker_cop_lag_s, c.fake_robot.cop_lag_s);
     assert_eq!(c.daemon.state_velocity_filter, c.fake_robot.velocity_filter);
