@@ -41,7 +41,7 @@ fn a_multibody_tick_allocates_nothing() {
                 .waist_for_com(
                     &com,
                     &yaw,
-                    [&soles[0], &soles[1]],
+                    [Some(&soles[0]), Some(&soles[1])],
                     &mut q,
                     &mut state,
                     WaistIteration::default(),

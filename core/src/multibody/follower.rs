@@ -107,7 +107,7 @@ impl ReferenceFollower {
         let waist = model.waist_for_com(
             &reference.com_m,
             &rotation,
-            [&reference.soles[0], &reference.soles[1]],
+            [Some(&reference.soles[0]), Some(&reference.soles[1])],
             &mut self.q_scratch,
             &mut self.state,
             self.iteration,

@@ -198,8 +198,10 @@ impl MultiBody {
 
     /// The waist (root) pose with orientation `waist_rotation` that puts the whole-body CoM
     /// at `com_ref_m` while the soles are at `soles` (`[left, right]`, sole-link frames in
-    /// the world). Writes both legs' angles into `q_rad` (the other joints, arms and chest,
-    /// keep their values) and leaves `state` at the final forward kinematics.
+    /// the world; `None` for a leg that keeps its angles, carried by the waist, as a swing leg
+    /// the reachability polyhedra ignore). Writes the placed legs' angles into `q_rad` (the
+    /// other joints, arms and chest, keep their values) and leaves `state` at the final
+    /// forward kinematics.
     ///
     /// The iteration of `trackers-and-plants.md` section 5: start from the waist at the CoM
     /// reference minus the CoM's offset from the waist at the current `q_rad`; then solve
@@ -212,7 +214,7 @@ impl MultiBody {
         &self,
         com_ref_m: &Vector3<f64>,
         waist_rotation: &UnitQuaternion<f64>,
-        soles: [&Isometry3<f64>; 2],
+        soles: [Option<&Isometry3<f64>>; 2],
         q_rad: &mut [f64],
         state: &mut MultiBodyState,
         iteration: WaistIteration,
@@ -227,7 +229,10 @@ impl MultiBody {
         let mut error_m = f64::INFINITY;
         for iteration in 0..max_iterations {
             for foot in [Foot::Left, Foot::Right] {
-                let angles = self.leg_ik(foot, &waist, soles[foot.index()])?;
+                let Some(sole) = soles[foot.index()] else {
+                    continue;
+                };
+                let angles = self.leg_ik(foot, &waist, sole)?;
                 if let Some(leg) = self.leg(foot) {
                     leg.write(&angles, q_rad);
                 }

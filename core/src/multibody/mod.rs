@@ -12,6 +12,7 @@
 //!   [`IkError`];
 //! - [`dynamics`]: the recursive Newton-Euler algorithm (joint torques and the root wrench)
 //!   and the realized CoP, both from the momentum rates and from the root wrench;
+//! - [`reachability`]: the CoM reachability polyhedra of the comfortable leg configurations;
 //! - [`follower`]: the robot following a stream of CoM, waist-yaw and sole references, with
 //!   velocities and accelerations by central differences, and its realized CoP.
 //!
@@ -24,6 +25,7 @@ pub mod dynamics;
 pub mod follower;
 pub mod kinematics;
 pub mod leg_ik;
+pub mod reachability;
 
 #[cfg(test)]
 mod tests;
@@ -40,6 +42,7 @@ pub use dynamics::{RootMotion, Wrench};
 pub use follower::{FollowedTick, ReferenceFollower, WholeBodyReference};
 pub use kinematics::{LinkState, MultiBodyState, WaistError, WaistIteration};
 pub use leg_ik::{IkError, LegChain, LegJoint};
+pub use reachability::{ComfortSettings, ReachabilityError, ReachabilityPolyhedron};
 
 /// Gravity, m/s^2: the LIPM's.
 pub use crate::model::GRAVITY_M_S2;

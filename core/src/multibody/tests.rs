@@ -14,13 +14,13 @@ fn robot_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../robots")
 }
 
-struct Hrp2 {
-    model: MultiBody,
-    half_sitting: Vec<f64>,
-    file: RobotFile,
+pub(super) struct Hrp2 {
+    pub(super) model: MultiBody,
+    pub(super) half_sitting: Vec<f64>,
+    pub(super) file: RobotFile,
 }
 
-fn hrp2() -> Hrp2 {
+pub(super) fn hrp2() -> Hrp2 {
     let file = RobotFile::read(&robot_dir().join("hrp2.toml")).expect("hrp2.toml reads");
     let model = MultiBody::load(
         &file.urdf_path(),
@@ -38,7 +38,7 @@ fn hrp2() -> Hrp2 {
 }
 
 /// splitmix64: a seeded generator, so every run samples the same poses.
-struct Rng(u64);
+pub(super) struct Rng(pub(super) u64);
 
 impl Rng {
     fn next_f64(&mut self) -> f64 {
@@ -48,7 +48,7 @@ impl Rng {
         z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
         ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
     }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+    pub(super) fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.next_f64()
     }
     fn vector(&mut self, scale: f64) -> Vector3<f64> {
@@ -287,7 +287,7 @@ fn the_waist_iteration_realizes_the_com_reference_with_the_feet_in_place() {
         .waist_for_com(
             &com_ref,
             &rotation,
-            [&soles[0], &soles[1]],
+            [Some(&soles[0]), Some(&soles[1])],
             &mut q,
             &mut state,
             WaistIteration {
@@ -314,7 +314,7 @@ fn the_waist_iteration_realizes_the_com_reference_with_the_feet_in_place() {
     let result = h.model.waist_for_com(
         &too_high,
         &rotation,
-        [&soles[0], &soles[1]],
+        [Some(&soles[0]), Some(&soles[1])],
         &mut q,
         &mut state,
         WaistIteration::default(),
@@ -633,7 +633,7 @@ fn the_cop_of_a_robot_standing_still_is_its_com_projection() {
             .waist_for_com(
                 &(com0 + shift),
                 &UnitQuaternion::identity(),
-                [&soles[0], &soles[1]],
+                [Some(&soles[0]), Some(&soles[1])],
                 &mut q,
                 &mut state,
                 WaistIteration {
