@@ -222,6 +222,41 @@ enum Command {
         #[arg(long, default_value = "out/demo")]
         out: PathBuf,
     },
+    /// Robot-file tools.
+    Robot {
+        #[command(subcommand)]
+        command: RobotCommand,
+    },
+}
+
+/// `walkgen robot ...`.
+#[derive(Subcommand)]
+enum RobotCommand {
+    /// Generates the CoM reachability polyhedra (thesis 3.3) of the robot file's URDF and prints
+    /// its `[reachability]` table; --write stores it in the robot file.
+    Polyhedra {
+        /// Robot file (TOML).
+        #[arg(long, default_value = "robots/hrp2.toml")]
+        robot: PathBuf,
+        /// Write the table into the robot file (replacing the generated one).
+        #[arg(long)]
+        write: bool,
+        /// Least knee flexion of a comfortable configuration, rad.
+        #[arg(long)]
+        knee_min_rad: Option<f64>,
+        /// Most knee flexion, rad.
+        #[arg(long)]
+        knee_max_rad: Option<f64>,
+        /// Distance kept from every leg joint limit, rad.
+        #[arg(long)]
+        joint_margin_rad: Option<f64>,
+        /// Lowest CoM height above the sole, m.
+        #[arg(long)]
+        min_com_height_m: Option<f64>,
+        /// Spacing of the sampled hip positions, m.
+        #[arg(long)]
+        grid_step_m: Option<f64>,
+    },
 }
 
 /// Options every live process takes.
@@ -396,6 +431,28 @@ fn main() -> ExitCode {
             scenario,
             out,
         } => walkgen::demo::run(&config, &scenario, &out),
+        Command::Robot {
+            command:
+                RobotCommand::Polyhedra {
+                    robot,
+                    write,
+                    knee_min_rad,
+                    knee_max_rad,
+                    joint_margin_rad,
+                    min_com_height_m,
+                    grid_step_m,
+                },
+        } => robot_polyhedra(
+            &robot,
+            write,
+            [
+                knee_min_rad,
+                knee_max_rad,
+                joint_margin_rad,
+                min_com_height_m,
+                grid_step_m,
+            ],
+        ),
         Command::Sim {
             scenario,
             robot,
@@ -650,6 +707,55 @@ fn sim(
             "walkgen: warning: the robot fell at t = {t_s:.3} s: its capture point left the one-step capture region (by {:.3} m), so no single step could stop it; the run stops there",
             -summary.min_capture_margin_m
         );
+    }
+    Ok(())
+}
+
+/// `walkgen robot polyhedra`: generates, prints and (with `write`) stores the table;
+/// `overrides` are the comfort keys given on the command line, in [`ComfortSettings`] order.
+fn robot_polyhedra(robot: &Path, write: bool, overrides: [Option<f64>; 5]) -> Result<(), String> {
+    use walkgen::multibody::ComfortSettings;
+    let command = std::iter::once("walkgen".to_string())
+        .chain(std::env::args().skip(1))
+        .map(|a| if a.contains(' ') { format!("'{a}'") } else { a })
+        .collect::<Vec<_>>()
+        .join(" ");
+    let comfort = if overrides.iter().any(Option::is_some) {
+        let base = walkgen::robot::RobotFile::read(robot)
+            .map_err(|e| e.to_string())?
+            .reachability
+            .map(|r| r.comfort)
+            .unwrap_or_default();
+        let [knee_min, knee_max, margin, min_height, step] = overrides;
+        Some(ComfortSettings {
+            knee_min_rad: knee_min.unwrap_or(base.knee_min_rad),
+            knee_max_rad: knee_max.unwrap_or(base.knee_max_rad),
+            joint_margin_rad: margin.unwrap_or(base.joint_margin_rad),
+            min_com_height_m: min_height.unwrap_or(base.min_com_height_m),
+            grid_step_m: step.unwrap_or(base.grid_step_m),
+        })
+    } else {
+        None
+    };
+    let generated = walkgen::polyhedra::generate(robot, comfort, &command)?;
+    for (side, (report, faces)) in ["left", "right"].iter().zip(
+        generated
+            .reports
+            .iter()
+            .zip([&generated.table.left, &generated.table.right]),
+    ) {
+        eprintln!(
+            "{side} sole: {} faces around {} comfortable configurations; {} check points inside, all reachable ({} outside the leg's reach cut off)",
+            faces.len(),
+            report.samples,
+            report.checked_inside,
+            report.cut
+        );
+    }
+    print!("{}", walkgen::polyhedra::to_toml(&generated.table)?);
+    if write {
+        walkgen::polyhedra::write_into(robot, &generated.table)?;
+        eprintln!("  wrote [reachability] into {}", robot.display());
     }
     Ok(())
 }

@@ -23,6 +23,7 @@ mod multibody_walk;
 mod plots;
 mod qp_certificate;
 mod qp_equivalence;
+mod reachability;
 mod robot_files;
 mod sim_digests;
 mod sim_physics;

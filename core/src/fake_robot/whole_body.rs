@@ -65,19 +65,7 @@ impl WholeBody {
     /// half-sitting posture), following at `robot`'s control period with the CoM at its LIPM
     /// height.
     pub fn load(robot_file: &Path, robot: &Robot) -> Result<WholeBody, RobotError> {
-        let file = RobotFile::read(robot_file)?;
-        let model = MultiBody::load(
-            &file.urdf_path(),
-            Some([&file.left_sole_link, &file.right_sole_link]),
-        )?;
-        let half_sitting =
-            model
-                .configuration(&file.half_sitting)
-                .map_err(|e| RobotError::Invalid {
-                    path: robot_file.to_path_buf(),
-                    key: format!("half_sitting.{}", e.0),
-                    reason: e.to_string(),
-                })?;
+        let (model, half_sitting) = MultiBody::of_robot_file(&RobotFile::read(robot_file)?)?;
         Ok(WholeBody::new(model, &half_sitting, robot))
     }
 

@@ -36,7 +36,7 @@ use std::path::Path;
 use nalgebra::{Isometry3, Matrix3, Unit, Vector3};
 
 use crate::robot::urdf::{self, is_movable, pose_to_isometry};
-use crate::robot::{Foot, RobotError};
+use crate::robot::{Foot, RobotError, RobotFile};
 
 pub use dynamics::{RootMotion, Wrench};
 pub use follower::{FollowedTick, ReferenceFollower, WholeBodyReference};
@@ -107,6 +107,24 @@ impl MultiBody {
     pub fn load(path: &Path, soles: Option<[&str; 2]>) -> Result<MultiBody, RobotError> {
         let robot = urdf::read(path, None)?;
         MultiBody::from_robot(&robot, soles, path)
+    }
+
+    /// The biped of a robot file (its URDF and sole links) and its half-sitting configuration
+    /// (the file's `[half_sitting]`; an unknown joint there is named as its key).
+    pub fn of_robot_file(file: &RobotFile) -> Result<(MultiBody, Vec<f64>), RobotError> {
+        let model = MultiBody::load(
+            &file.urdf_path(),
+            Some([&file.left_sole_link, &file.right_sole_link]),
+        )?;
+        let half_sitting =
+            model
+                .configuration(&file.half_sitting)
+                .map_err(|e| RobotError::Invalid {
+                    path: file.source_path().to_path_buf(),
+                    key: format!("half_sitting.{}", e.0),
+                    reason: e.to_string(),
+                })?;
+        Ok((model, half_sitting))
     }
 
     /// Builds the tree from a parsed URDF (`path` only labels errors; `soles` as in

@@ -46,6 +46,7 @@ use super::{
     CommandLimits, CostWeights, GaitTiming, HipYawLimits, OptionalConstraints, Robot, SoleGeometry,
 };
 use crate::geometry::{ConvexPolygon, Vec2};
+use crate::multibody::reachability::{ComfortSettings, ReachabilityPolyhedron};
 use crate::three_mass::{CopModel, ThreeMass};
 
 /// The effective leg mass riding on the sole `sole_link` and its height above the sole
@@ -161,9 +162,55 @@ pub struct RobotFile {
     /// The CoP model of the LMPC (point mass or three masses).
     #[serde(default)]
     pub model: ModelFile,
+    /// CoM reachability polyhedra (thesis 3.3), as `walkgen robot polyhedra` wrote them.
+    #[serde(default)]
+    pub reachability: Option<ReachabilityFile>,
     /// The file this was read from (labels errors, anchors the relative URDF path).
     #[serde(skip)]
     source: PathBuf,
+}
+
+/// The `[reachability]` table: the CoM reachability polyhedra of the two soles (thesis 3.3,
+/// [`crate::multibody::reachability`]), generated from the URDF by `walkgen robot polyhedra`
+/// and kept with the command and the settings that made them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReachabilityFile {
+    /// The command that wrote the table.
+    pub command: String,
+    /// What a comfortable configuration was.
+    pub comfort: ComfortSettings,
+    /// The left sole's faces, `[nx, ny, nz, b]`: `n . c <= b` for the CoM `c` in the sole's
+    /// frame, metres; unit outward normals.
+    pub left: Vec<[f64; 4]>,
+    /// The right sole's faces.
+    pub right: Vec<[f64; 4]>,
+}
+
+/// Fewest faces a stored polyhedron may have (a bounded polyhedron has at least four).
+const MIN_REACHABILITY_FACES: usize = 4;
+
+impl ReachabilityFile {
+    /// The two polyhedra, `[left, right]`; the error names the table key and the face.
+    pub fn polyhedra(&self) -> Result<[ReachabilityPolyhedron; 2], (String, String)> {
+        self.comfort
+            .validate()
+            .map_err(|e| ("reachability.comfort".to_string(), e.to_string()))?;
+        let side = |key: &str, rows: &[[f64; 4]]| {
+            if rows.len() < MIN_REACHABILITY_FACES {
+                return Err((
+                    format!("reachability.{key}"),
+                    format!(
+                        "has {} faces, a bounded polyhedron needs at least {MIN_REACHABILITY_FACES}",
+                        rows.len()
+                    ),
+                ));
+            }
+            ReachabilityPolyhedron::from_rows(rows)
+                .map_err(|e| (format!("reachability.{key}"), e.to_string()))
+        };
+        Ok([side("left", &self.left)?, side("right", &self.right)?])
+    }
 }
 
 fn default_swing_height_m() -> f64 {
@@ -385,7 +432,13 @@ impl RobotFile {
         for (key, value) in self.command_limits.keys() {
             self.positive(&format!("command_limits.{key}"), value)?;
         }
-        self.validate_model()
+        self.validate_model()?;
+        if let Some(table) = &self.reachability {
+            table
+                .polyhedra()
+                .map_err(|(key, reason)| self.invalid(&key, reason))?;
+        }
+        Ok(())
     }
 
     /// The `[model]` values that can be checked without the URDF.

@@ -7,7 +7,7 @@ mod config;
 mod error;
 pub(crate) mod urdf;
 
-pub use config::{ModelFile, ModelKind, RobotFile};
+pub use config::{ModelFile, ModelKind, ReachabilityFile, RobotFile};
 pub use error::RobotError;
 pub use urdf::UrdfSummary;
 
