@@ -12,6 +12,7 @@
 //!   [`IkError`];
 //! - [`dynamics`]: the recursive Newton-Euler algorithm (joint torques and the root wrench)
 //!   and the realized CoP, both from the momentum rates and from the root wrench;
+//! - [`reachability`]: the CoM reachability polyhedra of the comfortable leg configurations;
 //! - [`follower`]: the robot following a stream of CoM, waist-yaw and sole references, with
 //!   velocities and accelerations by central differences, and its realized CoP.
 //!
@@ -24,6 +25,7 @@ pub mod dynamics;
 pub mod follower;
 pub mod kinematics;
 pub mod leg_ik;
+pub mod reachability;
 
 #[cfg(test)]
 mod tests;
@@ -34,12 +36,13 @@ use std::path::Path;
 use nalgebra::{Isometry3, Matrix3, Unit, Vector3};
 
 use crate::robot::urdf::{self, is_movable, pose_to_isometry};
-use crate::robot::{Foot, RobotError};
+use crate::robot::{Foot, RobotError, RobotFile};
 
 pub use dynamics::{RootMotion, Wrench};
 pub use follower::{FollowedTick, ReferenceFollower, WholeBodyReference};
 pub use kinematics::{LinkState, MultiBodyState, WaistError, WaistIteration};
 pub use leg_ik::{IkError, LegChain, LegJoint};
+pub use reachability::{ComfortSettings, ReachabilityError, ReachabilityPolyhedron};
 
 /// Gravity, m/s^2: the LIPM's.
 pub use crate::model::GRAVITY_M_S2;
@@ -104,6 +107,24 @@ impl MultiBody {
     pub fn load(path: &Path, soles: Option<[&str; 2]>) -> Result<MultiBody, RobotError> {
         let robot = urdf::read(path, None)?;
         MultiBody::from_robot(&robot, soles, path)
+    }
+
+    /// The biped of a robot file (its URDF and sole links) and its half-sitting configuration
+    /// (the file's `[half_sitting]`; an unknown joint there is named as its key).
+    pub fn of_robot_file(file: &RobotFile) -> Result<(MultiBody, Vec<f64>), RobotError> {
+        let model = MultiBody::load(
+            &file.urdf_path(),
+            Some([&file.left_sole_link, &file.right_sole_link]),
+        )?;
+        let half_sitting =
+            model
+                .configuration(&file.half_sitting)
+                .map_err(|e| RobotError::Invalid {
+                    path: file.source_path().to_path_buf(),
+                    key: format!("half_sitting.{}", e.0),
+                    reason: e.to_string(),
+                })?;
+        Ok((model, half_sitting))
     }
 
     /// Builds the tree from a parsed URDF (`path` only labels errors; `soles` as in
