@@ -241,6 +241,10 @@ enum RobotCommand {
         /// Write the table into the robot file (replacing the generated one).
         #[arg(long)]
         write: bool,
+        /// Write Fig. 3.2 (a sagittal cut of the left sole's polyhedron over its samples) into
+        /// this directory.
+        #[arg(long)]
+        plot: Option<PathBuf>,
         /// Least knee flexion of a comfortable configuration, rad.
         #[arg(long)]
         knee_min_rad: Option<f64>,
@@ -436,6 +440,7 @@ fn main() -> ExitCode {
                 RobotCommand::Polyhedra {
                     robot,
                     write,
+                    plot,
                     knee_min_rad,
                     knee_max_rad,
                     joint_margin_rad,
@@ -445,6 +450,7 @@ fn main() -> ExitCode {
         } => robot_polyhedra(
             &robot,
             write,
+            plot.as_deref(),
             [
                 knee_min_rad,
                 knee_max_rad,
@@ -713,7 +719,12 @@ fn sim(
 
 /// `walkgen robot polyhedra`: generates, prints and (with `write`) stores the table;
 /// `overrides` are the comfort keys given on the command line, in [`ComfortSettings`] order.
-fn robot_polyhedra(robot: &Path, write: bool, overrides: [Option<f64>; 5]) -> Result<(), String> {
+fn robot_polyhedra(
+    robot: &Path,
+    write: bool,
+    plot: Option<&Path>,
+    overrides: [Option<f64>; 5],
+) -> Result<(), String> {
     use walkgen::multibody::ComfortSettings;
     let command = std::iter::once("walkgen".to_string())
         .chain(std::env::args().skip(1))
@@ -756,6 +767,17 @@ fn robot_polyhedra(robot: &Path, write: bool, overrides: [Option<f64>; 5]) -> Re
     if write {
         walkgen::polyhedra::write_into(robot, &generated.table)?;
         eprintln!("  wrote [reachability] into {}", robot.display());
+    }
+    if let Some(dir) = plot {
+        #[cfg(feature = "plots")]
+        for path in walkgen::polyhedra::write_plot(dir, &generated)? {
+            eprintln!("  wrote {}", path.display());
+        }
+        #[cfg(not(feature = "plots"))]
+        return Err(format!(
+            "--plot {}: this walkgen was built without the `plots` feature",
+            dir.display()
+        ));
     }
     Ok(())
 }

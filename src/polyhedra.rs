@@ -9,12 +9,13 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use nalgebra::{Isometry3, Vector3};
 use serde::Serialize;
 
-use crate::multibody::MultiBody;
 use crate::multibody::reachability::{
     ComfortSettings, FitReport, comfortable_coms, fit_conservative,
 };
+use crate::multibody::{MultiBody, MultiBodyState};
 use crate::robot::{Foot, ReachabilityFile, RobotFile};
 
 /// The line the generated table starts after.
@@ -31,6 +32,10 @@ pub struct Generated {
     pub table: ReachabilityFile,
     /// The fits, `[left, right]`.
     pub reports: [FitReport; 2],
+    /// The left sole's comfortable CoMs (its frame, metres).
+    pub left_samples: Vec<Vector3<f64>>,
+    /// The half-sitting CoM in the left sole's frame, metres.
+    pub left_half_sitting_m: Vector3<f64>,
 }
 
 /// Samples and fits both soles' polyhedra of the robot file at `robot_path` with `comfort`
@@ -50,10 +55,20 @@ pub fn generate(
         let samples = comfortable_coms(&model, &half_sitting, foot, &comfort)
             .map_err(|e| format!("{}: {e}", robot_path.display()))?;
         fit_conservative(&model, &half_sitting, foot, &samples, CHECK_SEED)
+            .map(|fit| (samples, fit))
             .map_err(|e| format!("{}: {e}", robot_path.display()))
     };
-    let (left, left_report) = side(Foot::Left)?;
-    let (right, right_report) = side(Foot::Right)?;
+    let (left_samples, (left, left_report)) = side(Foot::Left)?;
+    let (_, (right, right_report)) = side(Foot::Right)?;
+    let mut state = MultiBodyState::new(&model);
+    model.forward_kinematics(&Isometry3::identity(), &half_sitting, &mut state);
+    let left_sole = model
+        .leg(Foot::Left)
+        .map(|leg| state.links[leg.sole_link].pose)
+        .ok_or_else(|| format!("{}: the robot has no legs", robot_path.display()))?;
+    let left_half_sitting_m = left_sole
+        .inverse_transform_point(&model.com_m(&state).into())
+        .coords;
     Ok(Generated {
         table: ReachabilityFile {
             command: command.to_string(),
@@ -62,6 +77,8 @@ pub fn generate(
             right: right.rows(),
         },
         reports: [left_report, right_report],
+        left_samples,
+        left_half_sitting_m,
     })
 }
 
@@ -121,4 +138,37 @@ pub fn write_into(robot_path: &Path, table: &ReachabilityFile) -> Result<(), Str
         ));
     }
     Ok(())
+}
+
+/// Writes Fig. 3.2 for the left sole into `dir`: the cut of its polyhedron by the sagittal
+/// plane through the half-sitting CoM, over the samples within half a grid step of it.
+#[cfg(feature = "plots")]
+pub fn write_plot(dir: &Path, generated: &Generated) -> Result<[std::path::PathBuf; 2], String> {
+    use crate::sim::plot::{ReachabilityPlotInput, write_reachability_plot};
+    let polyhedron = crate::multibody::ReachabilityPolyhedron::from_rows(&generated.table.left)
+        .map_err(|e| format!("reachability.left: {e}"))?;
+    let y = generated.left_half_sitting_m.y;
+    let half_step = 0.5 * generated.table.comfort.grid_step_m;
+    let samples: Vec<(f64, f64)> = generated
+        .left_samples
+        .iter()
+        .filter(|s| (s.y - y).abs() <= half_step)
+        .map(|s| (s.x, s.z))
+        .collect();
+    let cut: Vec<(f64, f64)> = polyhedron
+        .sagittal_cut(y)
+        .iter()
+        .map(|v| (v[0], v[1]))
+        .collect();
+    let title = format!("left sole, y = {y:.3} m");
+    let input = ReachabilityPlotInput {
+        samples: &samples,
+        cut: &cut,
+        half_sitting: (
+            generated.left_half_sitting_m.x,
+            generated.left_half_sitting_m.z,
+        ),
+        title: &title,
+    };
+    write_reachability_plot(dir, &input).map_err(|e| e.to_string())
 }

@@ -169,3 +169,22 @@ fn a_broken_table_is_named_by_its_key() {
     // The rows themselves: a normal of length 0.5.
     assert!(ReachabilityPolyhedron::from_rows(&[[0.5, 0.0, 0.0, 1.0]]).is_err());
 }
+
+#[cfg(feature = "plots")]
+#[test]
+fn fig_3_2_is_drawn_from_the_generated_table() {
+    let generated = generate(&shipped(), None, "test").expect("generates");
+    let dir =
+        std::env::temp_dir().join(format!("walkgen-reachability-plot-{}", std::process::id()));
+    let written = walkgen::polyhedra::write_plot(&dir, &generated).expect("draws");
+    let svg = std::fs::read_to_string(&written[0]).expect("svg");
+    assert!(
+        svg.contains("polyhedron") && svg.contains("half-sitting CoM"),
+        "legend"
+    );
+    // One dot per sample near the plane, and the closed outline of the cut.
+    let dots = svg.matches("<circle").count();
+    assert!(dots > 100, "{dots} dots");
+    assert!(std::fs::metadata(&written[1]).expect("png").len() > 10_000);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -508,6 +508,30 @@ impl ReachabilityPolyhedron {
         vertices
     }
 
+    /// The cut of the polyhedron by the plane at lateral offset `y_m` (Fig. 3.2's sagittal
+    /// view): its `(x, z)` vertices in order, counter-clockwise (empty when the plane misses
+    /// it). Each face is a half-plane `n_x x + n_z z <= b - n_y y`; a face parallel to the
+    /// plane excludes everything or nothing.
+    pub fn sagittal_cut(&self, y_m: f64) -> Vec<[f64; 2]> {
+        // Start from a square that holds every bounded cut (the faces bound it within metres).
+        const HALF_M: f64 = 10.0;
+        let mut polygon = vec![
+            [-HALF_M, -HALF_M],
+            [HALF_M, -HALF_M],
+            [HALF_M, HALF_M],
+            [-HALF_M, HALF_M],
+        ];
+        for face in &self.faces {
+            let (a, c) = (face.normal.x, face.normal.z);
+            let b = face.offset_m - face.normal.y * y_m;
+            polygon = clip(&polygon, a, c, b);
+            if polygon.is_empty() {
+                break;
+            }
+        }
+        polygon
+    }
+
     /// Signed distance of `point` inside the nearest face plane, metres (negative outside).
     pub fn margin_m(&self, point: &Vector3<f64>) -> f64 {
         self.faces
@@ -515,6 +539,25 @@ impl ReachabilityPolyhedron {
             .map(|f| f.offset_m - f.normal.dot(point))
             .fold(f64::INFINITY, f64::min)
     }
+}
+
+/// Sutherland-Hodgman: the part of `polygon` where `a x + c z <= b`.
+fn clip(polygon: &[[f64; 2]], a: f64, c: f64, b: f64) -> Vec<[f64; 2]> {
+    let inside = |p: &[f64; 2]| a * p[0] + c * p[1] <= b;
+    let mut out = Vec::with_capacity(polygon.len() + 1);
+    for (i, p) in polygon.iter().enumerate() {
+        let q = &polygon[(i + 1) % polygon.len()];
+        let (pin, qin) = (inside(p), inside(q));
+        if pin {
+            out.push(*p);
+        }
+        if pin != qin {
+            let (fp, fq) = (a * p[0] + c * p[1] - b, a * q[0] + c * q[1] - b);
+            let t = fp / (fp - fq);
+            out.push([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]);
+        }
+    }
+    out
 }
 
 #[cfg(test)]

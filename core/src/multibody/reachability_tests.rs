@@ -194,3 +194,51 @@ fn bad_settings_and_faces_are_named() {
     let e = ReachabilityPolyhedron::from_rows(&[[1.0, 0.0, 0.0, f64::INFINITY]]).unwrap_err();
     assert!(e.to_string().starts_with("face 0: "), "{e}");
 }
+
+#[test]
+fn the_sagittal_cut_is_the_polyhedron_in_that_plane() {
+    let h = hrp2();
+    let (samples, p) = polyhedron(&h, Foot::Left);
+    let cut_area = |c: &[[f64; 2]]| {
+        (0..c.len())
+            .map(|i| {
+                let (a, b) = (c[i], c[(i + 1) % c.len()]);
+                a[0] * b[1] - b[0] * a[1]
+            })
+            .sum::<f64>()
+            / 2.0
+    };
+    let y = -0.095;
+    let cut = p.sagittal_cut(y);
+    assert!(cut.len() >= 4, "{cut:?}");
+    // Every vertex is on the polyhedron (inside every face, on at least one).
+    for v in &cut {
+        let m = p.margin_m(&Vector3::new(v[0], y, v[1]));
+        assert!(m.abs() < 1e-9, "{v:?}: margin {m}");
+    }
+    // Counter-clockwise and convex: every turn is to the left.
+    for i in 0..cut.len() {
+        let [a, b, c] = [cut[i], cut[(i + 1) % cut.len()], cut[(i + 2) % cut.len()]];
+        let cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]);
+        assert!(cross >= -1e-12, "turn {i}: {cross}");
+    }
+    // Its area is that of the samples' slice at least (their hull in that plane is inside),
+    // and a plane beside the polyhedron misses it.
+    let near: Vec<_> = samples.iter().filter(|s| (s.y - y).abs() < 0.005).collect();
+    assert!(near.len() > 20, "{} samples near the plane", near.len());
+    let area = cut_area(&cut);
+    let (xs, zs) = (
+        near.iter()
+            .map(|s| s.x)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            }),
+        near.iter()
+            .map(|s| s.z)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            }),
+    );
+    assert!(area > 0.25 * (xs.1 - xs.0) * (zs.1 - zs.0), "area {area}");
+    assert!(p.sagittal_cut(1.0).is_empty());
+}

@@ -8,6 +8,8 @@
 //! - `speed`: Fig. 2.2 (right) / Fig. 2.5. Forward and lateral CoM speed over time, the mean
 //!   velocity over the horizon of every replan and the reference (turned from the trunk frame
 //!   into the world frame).
+//! - `reachability_sagittal` ([`write_reachability_plot`], `walkgen robot polyhedra --plot`):
+//!   Fig. 3.2, a sagittal cut of a sole's CoM reachability polyhedron over its samples.
 //! - `cop`: CoP and CoM, x and y over time, over bands that show the support phase and the
 //!   extent of the support polygon (the sole of the support foot, both soles in double
 //!   support), so the CoP can be seen inside the foot.
@@ -25,6 +27,7 @@
 mod chart;
 mod cop;
 mod data;
+mod reachability;
 mod speed;
 mod style;
 mod text;
@@ -40,6 +43,8 @@ use crate::sim::record::{FootstepRecord, HorizonMean, PlannedFootholdRecord, Tra
 
 use chart::DrawResult;
 use cop::CopFigure;
+use reachability::ReachabilityFigure;
+pub use reachability::ReachabilityPlotInput;
 use speed::SpeedFigure;
 use text::BundledText;
 use top_view::TopView;
@@ -106,6 +111,21 @@ pub fn write_plots(dir: &Path, input: &PlotInput) -> Result<Vec<PathBuf>, PlotEr
     written.extend(write_figure(dir, &speed)?);
     written.extend(write_figure(dir, &cop)?);
     Ok(written)
+}
+
+/// Writes `reachability_sagittal` (Fig. 3.2: a sagittal cut of a CoM reachability polyhedron
+/// over its samples), as `.svg` and `.png`, into `dir` (created if missing).
+pub fn write_reachability_plot(
+    dir: &Path,
+    input: &ReachabilityPlotInput,
+) -> Result<[PathBuf; 2], PlotError> {
+    style::register_font();
+    let figure = ReachabilityFigure::prepare(input)?;
+    std::fs::create_dir_all(dir).map_err(|source| PlotError::CreateDir {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    write_figure(dir, &figure)
 }
 
 /// A prepared figure, drawable on any backend.

@@ -99,7 +99,7 @@ fn footprint_outline(
 
 /// Widens `x` or `y` about its centre so that one metre spans as many pixels along x as along
 /// y on a plotting area of `px` pixels (width, height).
-fn equal_scale(x: Span, y: Span, px: (f64, f64)) -> (Span, Span) {
+pub(super) fn equal_scale(x: Span, y: Span, px: (f64, f64)) -> (Span, Span) {
     let metres_per_pixel = (x.width() / px.0).max(y.width() / px.1);
     (
         x.centred(metres_per_pixel * px.0),
@@ -108,7 +108,7 @@ fn equal_scale(x: Span, y: Span, px: (f64, f64)) -> (Span, Span) {
 }
 
 /// The pixel extent (width, height) of the plotting area the chart layout leaves on `area`.
-fn plotting_extent<DB: DrawingBackend>(
+pub(super) fn plotting_extent<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
 ) -> Result<(f64, f64), DrawingAreaErrorKind<DB::ErrorType>> {
     let probe = build_chart(area, Span { lo: 0.0, hi: 1.0 }, Span { lo: 0.0, hi: 1.0 })?;
