@@ -165,6 +165,24 @@ fn a_broken_table_is_named_by_its_key() {
         assert!(e.contains(key), "{name}: {e}");
         assert!(e.contains(&path.display().to_string()), "{name}: {e}");
     }
+    // The constraint without the table: named, with the command that makes it.
+    let bare = &text[..text.find(MARKER).expect("marker")];
+    let path = dir.join("no_table.toml");
+    std::fs::write(
+        &path,
+        bare.replace(
+            "terminal_capture_point = false",
+            "terminal_capture_point = false\ncom_reachability = true",
+        ),
+    )
+    .expect("write");
+    let e = walkgen::robot::Robot::load(&path)
+        .expect_err("refused")
+        .to_string();
+    assert!(
+        e.contains("constraints.com_reachability") && e.contains("walkgen robot polyhedra"),
+        "{e}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
     // The rows themselves: a normal of length 0.5.
     assert!(ReachabilityPolyhedron::from_rows(&[[0.5, 0.0, 0.0, 1.0]]).is_err());
@@ -187,4 +205,122 @@ fn fig_3_2_is_drawn_from_the_generated_table() {
     assert!(dots > 100, "{dots} dots");
     assert!(std::fs::metadata(&written[1]).expect("png").len() > 10_000);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `robots/hrp2.toml` with `[constraints] com_reachability = true`, written next to a copy
+/// path in the temp dir (the URDF named by its absolute path).
+fn with_polyhedra(test: &str) -> walkgen::robot::Robot {
+    let text = std::fs::read_to_string(shipped()).expect("reads");
+    let urdf = shipped().with_file_name("hrp2.urdf");
+    let text = text
+        .replace(
+            "urdf = \"hrp2.urdf\"",
+            &format!("urdf = \"{}\"", urdf.display()),
+        )
+        .replace(
+            "terminal_capture_point = false",
+            "terminal_capture_point = false\ncom_reachability = true",
+        );
+    assert!(text.contains("com_reachability = true"));
+    let dir = std::env::temp_dir().join(format!("walkgen-{test}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let path = dir.join("hrp2.toml");
+    std::fs::write(&path, text).expect("write");
+    let robot = walkgen::robot::Robot::load(&path).expect("loads with polyhedra");
+    let _ = std::fs::remove_dir_all(&dir);
+    robot
+}
+
+/// What the multi-body HRP-2 could not realize of the plan of `robot`'s LMPC (its own plan as
+/// feedback) commanded to `vx` m/s (ramped as the daemon ramps) for 9 s: the references it
+/// could not follow, the first of them, and the mean forward speed of the last 4 s; a failed QP
+/// is an error.
+fn unrealizable(
+    robot: &walkgen::robot::Robot,
+    vx: f64,
+) -> Result<(usize, Option<String>, f64), String> {
+    use nalgebra::{Translation3, UnitQuaternion, Vector3};
+    use walkgen::controller::{FootState, TrunkVelocity, WalkingController, initial_configuration};
+    use walkgen::multibody::{ReferenceFollower, WaistIteration, WholeBodyReference};
+    use walkgen::qp::SolverKind;
+    let file = RobotFile::read(&shipped()).expect("reads");
+    let (model, half_sitting) = MultiBody::of_robot_file(&file).expect("builds");
+    let (com0, left0, right0) = initial_configuration(robot);
+    let mut ctrl = WalkingController::new(robot, robot.weights, com0, left0, right0);
+    let (variables, rows) = walkgen::lmpc::qp_size_bounds(robot, robot.timing.horizon_samples);
+    let mut solver = SolverKind::ActiveSet.build(variables, rows);
+    let dt = robot.timing.control_period_s;
+    let mut follower = ReferenceFollower::new(&model, &half_sitting, dt, WaistIteration::default());
+    let sole = |f: &FootState| {
+        Isometry3::from_parts(
+            Translation3::new(f.pose.position_m.x, f.pose.position_m.y, f.height_m),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), f.pose.yaw_rad),
+        )
+    };
+    // The command ramped as the daemon ramps it (`command_limits.linear_acceleration_m_s2`).
+    let ramp_m_s2 = robot.command_limits.linear_acceleration_m_s2;
+    let (mut count, mut first) = (0, None);
+    let mut x_m = Vec::new();
+    for tick in 0..2000u64 {
+        ctrl.advance(tick);
+        if tick % ctrl.ticks_per_sample() == 0 {
+            let walking_s = (tick as f64 - 200.0).max(0.0) * dt;
+            let command = TrunkVelocity {
+                vx_m_s: vx.min(ramp_m_s2 * walking_s),
+                ..TrunkVelocity::default()
+            };
+            let com = ctrl.reference(tick).com;
+            ctrl.replan(tick, com, command, solver.as_mut())
+                .map_err(|e| format!("tick {tick}: the QP failed: {e}"))?;
+        }
+        let r = ctrl.reference(tick);
+        x_m.push(r.com.x[0]);
+        let reference = WholeBodyReference {
+            com_m: Vector3::new(r.com.x[0], r.com.y[0], robot.com_height_m),
+            waist_yaw_rad: r.trunk_yaw_rad,
+            soles: [sole(&r.left), sole(&r.right)],
+        };
+        if let Err(e) = follower.push(&model, &reference) {
+            count += 1;
+            first.get_or_insert(format!("{:.3} s: {e}", tick as f64 * dt));
+        }
+    }
+    let last_4_s = (4.0 / dt) as usize;
+    let speed = (x_m[x_m.len() - 1] - x_m[x_m.len() - 1 - last_4_s]) / 4.0;
+    Ok((count, first, speed))
+}
+
+#[test]
+fn with_the_polyhedra_the_multibody_robot_realizes_a_walk_chapter_2_cannot() {
+    // Commanded to 0.5 m/s (beyond the daemon's 0.35: the LMPC alone), both walks reach the
+    // 0.35 m/s the step polygon allows (0.28 m per 0.8 s step). Chapter 2's point-mass LMPC
+    // plans, at that speed, CoM positions whose legs would need more than their 0.6 m. The
+    // polyhedra keep the CoM within both legs' reach at every lift-off and touchdown, at the
+    // same speed (thesis 3.4, Fig. 3.6: the feet further ahead of the CoM).
+    let chapter_2 = walkgen::robot::Robot::load(&shipped()).expect("loads");
+    let (failed, first, speed_2) = unrealizable(&chapter_2, 0.5).expect("chapter 2 solves");
+    eprintln!(
+        "chapter 2 at 0.5 m/s: {failed} unrealizable references, first {first:?}, {speed_2:.3} m/s"
+    );
+    assert!(
+        failed > 50,
+        "chapter 2 realizes 0.5 m/s: find a faster walk for this test"
+    );
+    let polyhedra = with_polyhedra("reachability-walk");
+    let (failed, first, speed) = unrealizable(&polyhedra, 0.5).expect("solves");
+    eprintln!("with the polyhedra: {failed} unrealizable, {speed:.3} m/s");
+    assert_eq!(failed, 0, "with the polyhedra: first {first:?}");
+    assert!(
+        (speed - speed_2).abs() < 0.02,
+        "{speed} m/s with, {speed_2} without"
+    );
+    // At 0.3 m/s chapter 2 is realizable, and the polyhedra do not slow it down by more than
+    // 2 %.
+    let (failed_2, _, slow_2) = unrealizable(&chapter_2, 0.3).expect("solves");
+    let (failed, _, slow) = unrealizable(&polyhedra, 0.3).expect("solves");
+    assert_eq!((failed_2, failed), (0, 0));
+    assert!(
+        (slow - slow_2).abs() < 0.02 * slow_2,
+        "{slow} vs {slow_2} m/s"
+    );
 }

@@ -6,6 +6,7 @@ use nalgebra::{DMatrix, DVector, Dim, Matrix, Storage};
 
 use super::legs::{LegScratch, LegTerm};
 use super::{Lmpc, LmpcInput, LmpcQp, Region, ResolvedAnchor, WorldShapes, shape_polygon};
+use crate::gait::Anchor;
 use crate::geometry::{ConvexPolygon, HullScratch, Vec2, Weighted, rotate};
 use crate::model::{AxisState, GRAVITY_M_S2};
 use crate::qp::{QpProblem, RowKey};
@@ -99,6 +100,9 @@ pub(super) fn problem(lmpc: &Lmpc, input: &LmpcInput, qp: &mut LmpcQp) {
     step_rows(lmpc, input, steps, n, m, &mut rows);
     if let (Some(v_max), Some(swing)) = (lmpc.swing_speed_max_m_s, input.swing) {
         swing_speed_rows(input, steps, n, m, v_max, swing, &mut rows);
+    }
+    if let Some(polyhedra) = &lmpc.com_reachability {
+        reachability_rows(lmpc, input, polyhedra, steps, (n, m), &mut rows);
     }
     if lmpc.terminal_capture_point {
         capture_point_rows(
@@ -299,6 +303,10 @@ enum RowKind {
     TransferStart = 4,
     /// An edge of the support that interval ends in, for the second inner control point.
     TransferEnd = 5,
+    /// A face of the trailing foot's CoM reachability polyhedron at a lift-off (3.9).
+    ReachLiftOff = 6,
+    /// A face of the landing foot's CoM reachability polyhedron at a touchdown (3.8).
+    ReachTouchdown = 7,
 }
 
 /// The identity of a row across replans: its kind, the absolute tick it belongs to (the
@@ -652,6 +660,85 @@ fn step_rows(
                 row[n + p] -= normal.x;
                 row[block + n + p] -= normal.y;
             }
+        }
+    }
+}
+
+/// The CoM within reach of the legs at the ends of every single support ((3.8)-(3.9)): at each
+/// touchdown inside the landing foot's polyhedron (3.8), at each lift-off inside the polyhedron
+/// of the foot lifting (3.9), its previous landing or its pose now. These are the instants a
+/// leg is stretched most: the leading leg as it lands, the trailing one as it leaves. The
+/// thesis writes them at the last and the first sample of the single support; its lift-off and
+/// touchdown fall on samples, the support changes, so the rows sit there. A face is
+/// `n . R(yaw)' (c - p) <= b` in the foot's frame; with the CoM height `h` above the flat
+/// ground fixed (chapter 2), the vertical part moves to the bound: `R(yaw) n_xy . (c - p) <= b
+/// - n_z h`, linear in the jerks and the footstep variables.
+fn reachability_rows(
+    lmpc: &Lmpc,
+    input: &LmpcInput,
+    polyhedra: &[Vec<super::ReachabilityFace>; 2],
+    steps: &[ResolvedAnchor],
+    (n, m): (usize, usize),
+    rows: &mut Rows,
+) {
+    let ticks = input.sample_ticks;
+    for (j, step) in input.gait.steps.iter().enumerate() {
+        let faces = &polyhedra[step.foot.index()];
+        // Touchdown: the last sample at or before it, if the horizon reaches it.
+        if let Some(k) = ticks.iter().rposition(|&t| t <= step.land_tick)
+            && ticks.last().is_some_and(|&t| t >= step.land_tick)
+        {
+            let landing = steps[j];
+            let key = (RowKind::ReachTouchdown, step.land_tick);
+            com_in_polyhedron(lmpc, input, (n, m), k, &landing, faces, key, rows);
+        }
+        // Lift-off, if still to come: the first sample at or after it.
+        if ticks.first().is_some_and(|&t| t <= step.lift_tick)
+            && let Some(k) = ticks.iter().position(|&t| t >= step.lift_tick)
+        {
+            let before = input.gait.steps[..j]
+                .iter()
+                .rposition(|s| s.foot == step.foot)
+                .map_or(Anchor::Known(step.foot), Anchor::Step);
+            let trailing = Lmpc::resolve(input, before, steps);
+            let key = (RowKind::ReachLiftOff, step.lift_tick);
+            com_in_polyhedron(lmpc, input, (n, m), k, &trailing, faces, key, rows);
+        }
+    }
+}
+
+/// The rows `R(yaw) n_xy . (c_k - p) <= b - n_z h` of every face for the CoM at sample `k`
+/// and the foot at `foot`.
+#[allow(clippy::too_many_arguments)]
+fn com_in_polyhedron(
+    lmpc: &Lmpc,
+    input: &LmpcInput,
+    (n, m): (usize, usize),
+    k: usize,
+    foot: &ResolvedAnchor,
+    faces: &[super::ReachabilityFace],
+    (kind, tick): (RowKind, u64),
+    rows: &mut Rows,
+) {
+    let block = n + m;
+    let md = input.model;
+    let free = Vec2::new(
+        (md.s_p.row(k) * input.state_x)[0],
+        (md.s_p.row(k) * input.state_y)[0],
+    );
+    for (edge, face) in faces.iter().enumerate() {
+        let normal = rotate(face.normal_xy, foot.yaw_rad);
+        let rhs = face.offset_m - face.normal_z * lmpc.com_height_m - normal.dot(&free)
+            + normal.dot(&foot.offset_m);
+        let row = rows.push(rhs, row_key(kind, tick, edge));
+        for i in 0..n {
+            let c = md.u_p[(k, i)];
+            row[i] = c * normal.x;
+            row[block + i] = c * normal.y;
+        }
+        if let Some(v) = foot.var {
+            row[n + v] -= normal.x;
+            row[block + n + v] -= normal.y;
         }
     }
 }

@@ -46,6 +46,17 @@ pub struct Lmpc {
     leg_coefficient_s2: Option<f64>,
     control_period_s: f64,
     step_period_s: f64,
+    /// The CoM reachability polyhedra of the left and right soles ((3.8)-(3.9)), when on.
+    com_reachability: Option<[Vec<ReachabilityFace>; 2]>,
+}
+
+/// One face of a CoM reachability polyhedron, split for the rows: `normal_xy . (c - p) <=
+/// offset_m - normal_z h` in the sole frame, with `h` the CoM height above the sole.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ReachabilityFace {
+    normal_xy: Vec2,
+    normal_z: f64,
+    offset_m: f64,
 }
 
 /// The swing foot in the air, for the maximum-speed constraint (2.25).
@@ -111,6 +122,11 @@ pub fn qp_size_bounds(robot: &Robot, horizon_samples: usize) -> (usize, usize) {
     if robot.model != crate::three_mass::CopModel::PointMass {
         // The three-mass model's control points of every interval in which a foot swings.
         rows += 16 * horizon_samples;
+    }
+    if let Some(sides) = &robot.com_reachability {
+        // A lift-off and a touchdown per step, each with every face of the polyhedron.
+        let faces = sides.iter().map(|p| p.faces.len()).max().unwrap_or(0);
+        rows += 2 * steps * faces;
     }
     (variables, rows)
 }
@@ -330,6 +346,18 @@ impl Lmpc {
             leg_coefficient_s2: robot.model.leg_coefficient_s2(robot.com_height_m),
             control_period_s: robot.timing.control_period_s,
             step_period_s: robot.timing.single_support_s + robot.timing.double_support_s,
+            com_reachability: robot.com_reachability.as_ref().map(|sides| {
+                sides.clone().map(|p| {
+                    p.faces
+                        .iter()
+                        .map(|f| ReachabilityFace {
+                            normal_xy: Vec2::new(f.normal.x, f.normal.y),
+                            normal_z: f.normal.z,
+                            offset_m: f.offset_m,
+                        })
+                        .collect()
+                })
+            }),
         }
     }
 

@@ -50,11 +50,11 @@ pub struct ComfortSettings {
 }
 
 impl Default for ComfortSettings {
-    /// Knee 0.05 to 1.3 rad, 0.1 rad inside every limit, the CoM at least 0.7 m above the
+    /// Knee 0.5 to 1.3 rad, 0.1 rad inside every limit, the CoM at least 0.7 m above the
     /// sole, hip positions every centimetre.
     fn default() -> Self {
         ComfortSettings {
-            knee_min_rad: 0.7,
+            knee_min_rad: 0.5,
             knee_max_rad: 1.3,
             joint_margin_rad: 0.1,
             min_com_height_m: 0.7,

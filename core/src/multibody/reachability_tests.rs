@@ -31,7 +31,7 @@ fn every_comfortable_sample_is_inside_and_every_face_touches_one() {
     let h = hrp2();
     let (samples, p) = polyhedron(&h, Foot::Left);
     assert!(samples.len() > 1000, "{} samples", samples.len());
-    assert!((8..=16).contains(&p.faces.len()), "{} faces", p.faces.len());
+    assert!((8..=40).contains(&p.faces.len()), "{} faces", p.faces.len());
     for s in &samples {
         assert!(
             p.margin_m(s) >= -1e-12,

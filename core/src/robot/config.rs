@@ -296,6 +296,10 @@ pub struct ConstraintsFile {
     /// Keep the terminal capture point inside the last support polygon.
     #[serde(default)]
     pub terminal_capture_point: bool,
+    /// Keep the CoM inside the `[reachability]` polyhedra of the trailing foot at each
+    /// lift-off and of the landing foot at each touchdown ((3.8)-(3.9)); needs the table.
+    #[serde(default)]
+    pub com_reachability: bool,
 }
 
 /// Which CoP model the LMPC uses (`[model] kind`).
@@ -439,6 +443,23 @@ impl RobotFile {
                 .map_err(|(key, reason)| self.invalid(&key, reason))?;
         }
         Ok(())
+    }
+
+    /// The polyhedra `[constraints] com_reachability` asks for (`None` when it is off).
+    fn com_reachability(&self) -> Result<Option<[ReachabilityPolyhedron; 2]>, RobotError> {
+        if !self.constraints.com_reachability {
+            return Ok(None);
+        }
+        let Some(table) = &self.reachability else {
+            return Err(self.invalid(
+                "constraints.com_reachability",
+                "needs the [reachability] table: generate it with `walkgen robot polyhedra --write`",
+            ));
+        };
+        table
+            .polyhedra()
+            .map(Some)
+            .map_err(|(key, reason)| self.invalid(&key, reason))
     }
 
     /// The `[model]` values that can be checked without the URDF.
@@ -806,6 +827,7 @@ impl RobotFile {
             },
             command_limits: self.command_limits,
             model: cop_model,
+            com_reachability: self.com_reachability()?,
         })
     }
 

@@ -353,6 +353,9 @@ pub struct Robot {
     pub command_limits: CommandLimits,
     /// The CoP model of the LMPC (robot file `[model]`).
     pub model: CopModel,
+    /// The CoM reachability polyhedra `[left, right]` the LMPC keeps the CoM in at lift-offs
+    /// and touchdowns ((3.8)-(3.9)), when `[constraints] com_reachability` is on.
+    pub com_reachability: Option<[crate::multibody::ReachabilityPolyhedron; 2]>,
 }
 
 impl Robot {
