@@ -18,8 +18,8 @@
 #![warn(missing_docs)]
 
 pub use walkgen_core::{
-    controller, footstep_plan, gait, geometry, goal, lmpc, model, multibody, orientation, qp,
-    robot, support, swing, three_mass,
+    controller, footstep_plan, gait, geometry, goal, identify, lmpc, model, multibody, orientation,
+    qp, robot, support, swing, three_mass,
 };
 
 pub mod config;

@@ -22,6 +22,7 @@ use walkgen::teleop::keys::KeyStep;
 use walkgen::fake_robot::{PlantBody, WholeBody};
 use walkgen::qp::{QpSolver, SolverKind};
 use walkgen::robot::{ModelKind, RobotFile};
+use walkgen::sim::identify::identify_scenario;
 use walkgen::sim::output::{write_joints, write_run};
 #[cfg(feature = "plots")]
 use walkgen::sim::plot::{PlotInput, write_plots};
@@ -146,6 +147,21 @@ enum Command {
         /// URDF defaults, are kept).
         #[arg(long, value_enum)]
         model: Option<ModelArg>,
+    },
+    /// Fits the three-point-mass model's masses to the CoP the multi-body robot realizes on a
+    /// scenario (thesis (3.29)-(3.32)): prints the masses, the RMS CoP error of the point mass
+    /// and of the three masses before and after, and the robot-file `[model]` snippet (also
+    /// written to DIR/identified.toml with --out).
+    Identify {
+        /// Scenario file (TOML); it must walk.
+        #[arg(long)]
+        scenario: PathBuf,
+        /// Robot file (TOML); overrides the scenario's `robot`.
+        #[arg(long)]
+        robot: Option<PathBuf>,
+        /// Output directory for identified.toml (created if needed).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
     },
     /// The pattern generator: a 5 ms loop reading `cmd_vel` and `com_state`, publishing
     /// `reference` every tick and `status` at 10 Hz. SIGINT/SIGTERM: stop walking, then exit.
@@ -396,6 +412,11 @@ fn main() -> ExitCode {
             scenario,
             out,
         } => walkgen::demo::run(&config, &scenario, &out),
+        Command::Identify {
+            scenario,
+            robot,
+            out,
+        } => identify(&scenario, robot.as_deref(), out.as_deref()),
         Command::Sim {
             scenario,
             robot,
@@ -427,6 +448,22 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// `walkgen identify`: the report and the snippet to stdout, the snippet to
+/// DIR/identified.toml.
+fn identify(scenario: &Path, robot: Option<&Path>, out: Option<&Path>) -> Result<(), String> {
+    let report = identify_scenario(scenario, robot).map_err(|e| e.to_string())?;
+    let snippet = report.snippet();
+    println!("{}\n{snippet}", report.text());
+    if let Some(dir) = out {
+        let path = dir.join("identified.toml");
+        std::fs::create_dir_all(dir)
+            .and_then(|()| std::fs::write(&path, &snippet))
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
 }
 
 /// Command-line overrides of scenario keys.

@@ -14,6 +14,7 @@
 //!   (2.7)-(2.12); [`three_mass`]: the CoP of the three-point-mass model of App. C (3.28);
 //!   [`robot`]: the robot file and its URDF, resolved into a [`robot::Robot`];
 //!   [`multibody`]: the URDF's joint tree as a moving robot (FK, leg IK, RNEA, realized CoP);
+//!   [`identify`]: the three masses fitted to the realized CoP by least squares (3.29)-(3.32);
 //! - [`support`]: the support polygon of the feet; [`gait`]: the support-phase state machine
 //!   and its preview (2.5); [`swing`]: the swing-foot polynomials; [`orientation`]: the trunk
 //!   and foot yaw preview (2.4, 2.9.5);
@@ -33,6 +34,7 @@ pub mod footstep_plan;
 pub mod gait;
 pub mod geometry;
 pub mod goal;
+pub mod identify;
 pub mod lmpc;
 pub mod model;
 pub mod multibody;

@@ -16,11 +16,16 @@
 //!   trajectories of the multi-body plant.
 //! - `qp_log.rs`: the QP sequence of a run, for solver benchmarks and tests;
 //!   `qp_export.rs`: written to a file with our solutions (`--export-qps`).
+//! - `open_loop.rs`: the multi-body robot following the controller's own plan (App. C's
+//!   planned against realized CoP, without the daemon's command limits).
+//! - `identify.rs`: `walkgen identify`, the three masses fitted on the multi-body plant.
 //! - `push_response.rs`: how fast a push changes the plan, replanning every tick or sample.
 //! - `record.rs`: the rows it records; `output.rs`: CSV and JSON files; `plot/`: figures, with
 //!   the `plots` cargo feature (on by default).
 
+pub mod identify;
 pub mod joints;
+pub mod open_loop;
 pub mod output;
 pub mod plan_check;
 pub mod plant;

@@ -24,6 +24,7 @@ use crate::fake_robot::{
     FakeRobot, FakeRobotSettings, FakeRobotStats, SupportGeometry, TrackedReference, WholeBody,
 };
 use crate::geometry::Pose2;
+use crate::identify::CopSample;
 use crate::msg::{self, WalkingReference};
 use crate::qp::QpSolver;
 use crate::robot::{Foot, Robot};
@@ -114,6 +115,9 @@ pub struct TrackedRun {
     pub references_finite: bool,
     /// The joint trajectory, on the multi-body plant.
     pub joints: Option<JointTrajectory>,
+    /// On the multi-body plant, the identification sample of every tick whose gap acted
+    /// ([`WholeBody::cop_sample`]; `walkgen identify`, [`crate::identify`]).
+    pub cop_samples: Option<Vec<CopSample>>,
 }
 
 /// Simulated wake-up of `tick`, ns (the daemon's clock starts away from zero, as a
@@ -141,6 +145,10 @@ pub fn run_tracked(
     let mut core = DaemonCore::new(robot, setup.core);
     let (com0, left0, right0) = initial_configuration(robot);
     let mut joints = whole_body.as_ref().map(JointTrajectory::of);
+    let total_ticks = (scenario.duration_s / robot.timing.control_period_s).round() as u64;
+    let mut cop_samples = whole_body
+        .as_ref()
+        .map(|_| Vec::with_capacity(total_ticks as usize + 1));
     let mut body = FakeRobot::new(robot, setup.plant, com0);
     if let Some(whole_body) = whole_body {
         body = body.with_whole_body(whole_body);
@@ -151,7 +159,6 @@ pub fn run_tracked(
         last_us: 0.0,
     };
     let dt = robot.timing.control_period_s;
-    let total_ticks = (scenario.duration_s / dt).round() as u64;
     let ticks_per_second = (1.0 / dt).round() as u64;
     let h = robot.com_height_m;
     let mut sim = SimResult::starting(total_ticks, [&left0, &right0], setup.core.weights);
@@ -205,6 +212,12 @@ pub fn run_tracked(
         if let (Some(joints), Some(whole_body)) = (joints.as_mut(), body.whole_body()) {
             joints.push(t_s, dt, whole_body);
         }
+        if let (Some(samples), Some(sample)) = (
+            cop_samples.as_mut(),
+            body.whole_body().and_then(WholeBody::cop_sample),
+        ) {
+            samples.push(sample);
+        }
         // The realized CoP over the tick, at its end, in the support the tracker was given.
         let margin_m = geometry.support_margin_m(tracked.support, feet, body.cop_m());
         sim.min_cop_margin_m = sim.min_cop_margin_m.min(margin_m);
@@ -246,6 +259,7 @@ pub fn run_tracked(
         tracking,
         references_finite,
         joints,
+        cop_samples,
     }
 }
 

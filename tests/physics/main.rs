@@ -17,6 +17,7 @@ mod daemon_faults;
 mod daemon_guard;
 mod fake_robot;
 mod footstep_plans;
+mod identify;
 mod msg_layout;
 mod multibody_plant;
 mod multibody_walk;

@@ -4,25 +4,11 @@
 //! legs swing (thesis App. C: the LIPM's CoP is not the multi-body robot's).
 //! With the three-mass LMPC (App. C, (3.28)-(3.44)) the planned CoP is nearer the realized one.
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-
-use walkgen::controller::{FootState, TrunkVelocity, WalkingController, initial_configuration};
-use walkgen::multibody::{MultiBody, ReferenceFollower, WaistIteration, WholeBodyReference};
-use walkgen::qp::SolverKind;
+use walkgen::multibody::MultiBody;
 use walkgen::robot::{Robot, RobotFile};
+use walkgen::sim::open_loop::{OpenLoopCopGap, open_loop_cop_gap};
 
 use crate::common;
-
-fn sole(foot: &FootState) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(
-            foot.pose.position_m.x,
-            foot.pose.position_m.y,
-            foot.height_m,
-        ),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), foot.pose.yaw_rad),
-    )
-}
 
 /// Realized minus planned CoP of a walk at `vx`: RMS (x, y) standing (the first second) and
 /// walking, and the largest while walking, metres.
@@ -33,7 +19,8 @@ struct CopGap {
 }
 
 /// The multi-body HRP-2 following the plan of the LMPC of `robot` (its own plan as feedback)
-/// through a walk at `vx` m/s and its stop.
+/// through a walk at `vx` m/s and its stop (`walkgen::sim::open_loop`); an error names the
+/// first reference the legs cannot realize.
 fn cop_gap(robot: &Robot, vx: f64) -> Result<CopGap, String> {
     let path = common::root().join("robots/hrp2.toml");
     let file = RobotFile::read(&path).expect("robot file reads");
@@ -43,70 +30,14 @@ fn cop_gap(robot: &Robot, vx: f64) -> Result<CopGap, String> {
     )
     .expect("URDF builds");
     let half_sitting = model.configuration(&file.half_sitting).expect("joints");
-
-    let (com0, left0, right0) = initial_configuration(robot);
-    let mut ctrl = WalkingController::new(robot, robot.weights, com0, left0, right0);
-    let (variables, rows) = walkgen::lmpc::qp_size_bounds(robot, robot.timing.horizon_samples);
-    let mut solver = SolverKind::ActiveSet.build(variables, rows);
-    let dt = robot.timing.control_period_s;
-    let mut follower = ReferenceFollower::new(&model, &half_sitting, dt, WaistIteration::default());
-    let walk = TrunkVelocity {
-        vx_m_s: vx,
-        ..TrunkVelocity::default()
-    };
-    // Stand 1 s, walk 8 s, stop.
-    let (stand_ticks, walk_ticks, ticks) = (200u64, 1800u64, 2600u64);
-    let mut planned = Vec::new();
-    // Squared CoP differences (x, y) while standing (the first second) and while walking.
-    let (mut standing, mut walking) = ([0.0f64; 2], [0.0f64; 2]);
-    let (mut n_standing, mut n_walking) = (0usize, 0usize);
-    let mut worst = [0.0f64; 2];
-    for tick in 0..ticks {
-        ctrl.advance(tick);
-        if tick % ctrl.ticks_per_sample() == 0 {
-            let com = ctrl.reference(tick).com;
-            let command = if (stand_ticks..walk_ticks).contains(&tick) {
-                walk
-            } else {
-                TrunkVelocity::default()
-            };
-            ctrl.replan(tick, com, command, solver.as_mut())
-                .expect("solves");
-        }
-        let r = ctrl.reference(tick);
-        planned.push(r.cop_m);
-        let reference = WholeBodyReference {
-            com_m: Vector3::new(r.com.x[0], r.com.y[0], robot.com_height_m),
-            waist_yaw_rad: r.trunk_yaw_rad,
-            soles: [sole(&r.left), sole(&r.right)],
-        };
-        let followed = follower
-            .push(&model, &reference)
-            .map_err(|e| format!("tick {tick}: unrealizable reference: {e}"))?;
-        let Some(followed) = followed else { continue };
-        // The follower answers for the tick before.
-        let plan = planned[tick as usize - 1];
-        let cop = followed.realized_cop_m.expect("pressure");
-        let d = [cop[0] - plan.x, cop[1] - plan.y];
-        let standing_still = tick <= stand_ticks;
-        let (sum, n) = if standing_still {
-            (&mut standing, &mut n_standing)
-        } else {
-            (&mut walking, &mut n_walking)
-        };
-        for k in 0..2 {
-            sum[k] += d[k] * d[k];
-            if !standing_still {
-                worst[k] = worst[k].max(d[k].abs());
-            }
-        }
-        *n += 1;
+    let gap: OpenLoopCopGap = open_loop_cop_gap(robot, &model, &half_sitting, vx)?;
+    if let Some((t, e)) = gap.first_unrealizable {
+        return Err(format!("{t:.3} s: unrealizable reference: {e}"));
     }
-    let rms = |s: [f64; 2], n: usize| s.map(|v| (v / n as f64).sqrt());
     Ok(CopGap {
-        standing: rms(standing, n_standing),
-        walking: rms(walking, n_walking),
-        worst,
+        standing: gap.standing_rms_m,
+        walking: gap.walking_rms_m,
+        worst: gap.walking_max_m,
     })
 }
 

@@ -29,10 +29,11 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use crate::controller::FootState;
 use crate::geometry::Vec2;
+use crate::identify::CopSample;
 use crate::multibody::{
     MultiBody, ReferenceFollower, WaistError, WaistIteration, WholeBodyReference,
 };
-use crate::robot::{Robot, RobotError, RobotFile};
+use crate::robot::{Foot, Robot, RobotError, RobotFile};
 
 use super::{FakeRobotSettings, PlantBody, TrackedReference};
 
@@ -48,7 +49,15 @@ pub struct WholeBody {
     control_period_s: f64,
     /// Follows left whose gap is held because their differences span a push or a longer step.
     held: u8,
+    /// The last follow's sample for the mass identification ([`crate::identify`]).
+    sample: Option<CopSample>,
+    /// A sole of the reference was lifted: `[previous follow, last follow]` (the sample
+    /// describes the tick before the last follow).
+    swinging: [bool; 2],
 }
+
+/// A sole higher than this above the ground swings, metres.
+const SWING_HEIGHT_M: f64 = 1e-4;
 
 /// What following one reference gave.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -110,6 +119,8 @@ impl WholeBody {
             last: Followed::Realized(None),
             control_period_s: robot.timing.control_period_s,
             held: 0,
+            sample: None,
+            swinging: [false; 2],
         }
     }
 
@@ -127,6 +138,10 @@ impl WholeBody {
         if (since_previous_s - self.control_period_s).abs() > 1e-6 * self.control_period_s {
             self.held = self.held.max(2);
         }
+        self.sample = None;
+        self.swinging[0] = self.swinging[1];
+        self.swinging[1] =
+            reference.left.height_m > SWING_HEIGHT_M || reference.right.height_m > SWING_HEIGHT_M;
         let target = WholeBodyReference {
             com_m: Vector3::new(com_m.x, com_m.y, self.com_height_m),
             waist_yaw_rad: reference.trunk_yaw_rad,
@@ -136,19 +151,44 @@ impl WholeBody {
             Err(e) => Followed::Unrealizable(e),
             Ok(None) => Followed::Realized(None),
             Ok(Some(tick)) => {
-                let gap = tick
-                    .realized_cop_m
-                    .zip(tick.point_mass_cop_m)
-                    .map(|(r, p)| Vec2::new(r[0] - p[0], r[1] - p[1]));
-                match gap {
-                    Some(gap) if self.held == 0 => self.gap_m = gap,
-                    _ => {}
+                let cops = tick.realized_cop_m.zip(tick.point_mass_cop_m);
+                let gap = cops.map(|(r, p)| Vec2::new(r[0] - p[0], r[1] - p[1]));
+                if let (Some((realized, point_mass)), 0) = (cops, self.held) {
+                    self.gap_m = gap.unwrap_or(self.gap_m);
+                    self.sample = Some(self.cop_sample_of(realized, point_mass));
                 }
                 Followed::Realized(gap)
             }
         };
         self.held = self.held.saturating_sub(1);
         self.last
+    }
+
+    /// The sample of the last differentiated tick ([`crate::identify`]): its realized and
+    /// point-mass CoPs and the CoM and sole accelerations the follower computed. `None` when
+    /// the last follow realized nothing, or its gap was held (a push, a skipped tick, a held
+    /// reference: differences that are no contact CoP).
+    pub fn cop_sample(&self) -> Option<CopSample> {
+        self.sample
+    }
+
+    /// The identification sample of the follower's last differentiated tick.
+    fn cop_sample_of(&self, realized: [f64; 2], point_mass: [f64; 2]) -> CopSample {
+        let state = &self.follower.state;
+        let com = self.model.com_acceleration_m_s2(state);
+        let sole = |foot| {
+            self.model
+                .leg(foot)
+                .map(|leg| state.links[leg.sole_link].origin_acceleration_m_s2)
+                .map_or(Vec2::zeros(), |a| Vec2::new(a.x, a.y))
+        };
+        CopSample {
+            realized_cop_m: Vec2::new(realized[0], realized[1]),
+            point_mass_cop_m: Vec2::new(point_mass[0], point_mass[1]),
+            com_acceleration_m_s2: Vec2::new(com.x, com.y),
+            feet_acceleration_m_s2: [sole(Foot::Left), sole(Foot::Right)],
+            swinging: self.swinging[0],
+        }
     }
 
     /// The CoM was pushed before the next [`WholeBody::follow`]: the gap is held over the next

@@ -196,6 +196,17 @@ impl MultiBody {
         moment / self.mass_kg
     }
 
+    /// The whole-body CoM acceleration of the state's last [`MultiBody::motion`], m/s^2.
+    pub fn com_acceleration_m_s2(&self, state: &MultiBodyState) -> Vector3<f64> {
+        let force: Vector3<f64> = self
+            .links
+            .iter()
+            .zip(&state.links)
+            .map(|(l, s)| l.mass_kg * s.com_acceleration_m_s2)
+            .sum();
+        force / self.mass_kg
+    }
+
     /// The waist (root) pose with orientation `waist_rotation` that puts the whole-body CoM
     /// at `com_ref_m` while the soles are at `soles` (`[left, right]`, sole-link frames in
     /// the world). Writes both legs' angles into `q_rad` (the other joints, arms and chest,

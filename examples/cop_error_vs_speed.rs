@@ -1,0 +1,99 @@
+//! App. C's claim on our robot: the planned CoP minus the CoP the multi-body HRP-2 realizes
+//! (RMS and max, x and y, mm) against the walking speed, 0.1 to 0.6 m/s, for the point-mass
+//! LMPC and the three-mass LMPC (the robot file's masses, by default the URDF's; with
+//! `--identified FILE`, also the masses of a `walkgen identify` snippet). Each walk is the
+//! controller's own plan followed open loop (`walkgen::sim::open_loop`): no daemon, so no
+//! command limit or ramp. A reference the legs cannot realize is counted and left out, with
+//! the two ticks whose differences span it.
+//!
+//! `cargo run --release --example cop_error_vs_speed [-- --robot FILE] [--identified FILE]`
+//! (prints a Markdown table).
+
+use std::error::Error;
+use std::path::PathBuf;
+
+use walkgen::multibody::MultiBody;
+use walkgen::robot::{ModelKind, RobotFile};
+use walkgen::sim::open_loop::{OpenLoopCopGap, STAND_S, STOP_S, WALK_S, open_loop_cop_gap};
+
+const SPEEDS_M_S: [f64; 11] = [0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6];
+
+fn main() -> Result<(), Box<dyn Error>> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let mut robot_path = root.join("robots/hrp2.toml");
+    let mut identified: Option<PathBuf> = None;
+    let mut args = std::env::args().skip(1);
+    while let Some(arg) = args.next() {
+        match arg.as_str() {
+            "--robot" => robot_path = args.next().ok_or("--robot FILE")?.into(),
+            "--identified" => identified = Some(args.next().ok_or("--identified FILE")?.into()),
+            other => return Err(format!("unknown argument `{other}`").into()),
+        }
+    }
+    let file = RobotFile::read(&robot_path)?;
+    let model = MultiBody::load(
+        &file.urdf_path(),
+        Some([&file.left_sole_link, &file.right_sole_link]),
+    )?;
+    let half_sitting = model.configuration(&file.half_sitting)?;
+
+    let mut point_file = file.clone();
+    point_file.model.kind = ModelKind::PointMass;
+    let mut three_file = file.clone();
+    three_file.model.kind = ModelKind::ThreeMass;
+    let mut models = vec![
+        ("point mass", point_file.resolve()?),
+        ("three masses (robot file)", three_file.resolve()?),
+    ];
+    if let Some(path) = &identified {
+        let text = std::fs::read_to_string(path)?;
+        let table: toml::Table = text.parse()?;
+        let m = table
+            .get("model")
+            .and_then(|m| m.as_table())
+            .ok_or("no [model] table")?;
+        let key = |k: &str| m.get(k).and_then(|v| v.as_float());
+        let mut f = three_file.clone();
+        f.model.waist_mass_kg = key("waist_mass_kg");
+        f.model.leg_mass_kg = key("leg_mass_kg");
+        f.model.leg_height_m = key("leg_height_m");
+        models.push(("three masses (identified)", f.resolve()?));
+    }
+
+    println!(
+        "# planned minus realized CoP, mm: RMS x, RMS y (max x, max y) from the walk command on \
+         (stand {STAND_S} s, walk {WALK_S} s, stop, stand {STOP_S} s); `u` = unrealizable ticks left out"
+    );
+    print!("| speed |");
+    for (name, _) in &models {
+        print!(" {name} |");
+    }
+    println!();
+    println!("|---|{}", "---|".repeat(models.len()));
+    for vx in SPEEDS_M_S {
+        print!("| {vx:.2} m/s |");
+        for (_, robot) in &models {
+            match open_loop_cop_gap(robot, &model, &half_sitting, vx) {
+                Ok(gap) => print!(" {} |", cell(&gap)),
+                Err(e) => print!(" QP failure: {e} |"),
+            }
+        }
+        println!();
+    }
+    Ok(())
+}
+
+fn cell(gap: &OpenLoopCopGap) -> String {
+    let mm = |v: f64| 1e3 * v;
+    let mut s = format!(
+        "{:.1}, {:.1} ({:.1}, {:.1})",
+        mm(gap.walking_rms_m[0]),
+        mm(gap.walking_rms_m[1]),
+        mm(gap.walking_max_m[0]),
+        mm(gap.walking_max_m[1])
+    );
+    if gap.unrealizable_ticks > 0 {
+        s += &format!(" u {}", gap.unrealizable_ticks);
+    }
+    s
+}
