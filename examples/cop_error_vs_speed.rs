@@ -14,7 +14,10 @@ use std::path::PathBuf;
 
 use walkgen::multibody::MultiBody;
 use walkgen::robot::{ModelKind, RobotFile};
-use walkgen::sim::open_loop::{OpenLoopCopGap, STAND_S, STOP_S, WALK_S, open_loop_cop_gap};
+use walkgen::sim::open_loop::{
+    OpenLoopCopGap, RAISED_COM_HEIGHT_M, RAISED_STEP_M, STAND_S, STOP_S, WALK_S, open_loop_cop_gap,
+    raised_limits,
+};
 
 const SPEEDS_M_S: [f64; 11] = [0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6];
 
@@ -36,7 +39,58 @@ fn main() -> Result<(), Box<dyn Error>> {
         Some([&file.left_sole_link, &file.right_sole_link]),
     )?;
     let half_sitting = model.configuration(&file.half_sitting)?;
+    let identified = match &identified {
+        Some(path) => Some(identified_masses(path)?),
+        None => None,
+    };
+    println!(
+        "# planned minus realized CoP, mm: RMS x, RMS y (max x, max y) from the walk command on \
+         (stand {STAND_S} s, walk {WALK_S} s, stop, stand {STOP_S} s); `soles` = the realized CoP's smallest margin to the real soles (N out = ticks outside); `u` = unrealizable ticks left out\n"
+    );
+    println!(
+        "## {} as shipped (CoM {} m, steps up to {} m forward)\n",
+        robot_path.display(),
+        file.com_height_m,
+        max_forward(&file)
+    );
+    table(&file, identified, &model, &half_sitting)?;
+    let raised = raised_limits(&file);
+    println!(
+        "\n## limits raised (`walkgen::sim::open_loop::raised_limits`): CoM {RAISED_COM_HEIGHT_M} m, steps up to {RAISED_STEP_M} m forward\n"
+    );
+    table(&raised, identified, &model, &half_sitting)
+}
 
+fn max_forward(file: &RobotFile) -> f64 {
+    file.step_polygon
+        .x_m
+        .iter()
+        .fold(0.0, |m: f64, x| m.max(x.abs()))
+}
+
+/// The `[model]` masses of a `walkgen identify` snippet.
+fn identified_masses(path: &PathBuf) -> Result<[Option<f64>; 3], Box<dyn Error>> {
+    let text = std::fs::read_to_string(path)?;
+    let table: toml::Table = text.parse()?;
+    let m = table
+        .get("model")
+        .and_then(|m| m.as_table())
+        .ok_or("no [model] table")?;
+    let key = |k: &str| m.get(k).and_then(|v| v.as_float());
+    Ok([
+        key("waist_mass_kg"),
+        key("leg_mass_kg"),
+        key("leg_height_m"),
+    ])
+}
+
+/// One table: a row per speed, a column per model.
+fn table(
+    file: &RobotFile,
+    identified: Option<[Option<f64>; 3]>,
+    model: &MultiBody,
+    half_sitting: &[f64],
+) -> Result<(), Box<dyn Error>> {
     let mut point_file = file.clone();
     point_file.model.kind = ModelKind::PointMass;
     let mut three_file = file.clone();
@@ -45,25 +99,13 @@ fn main() -> Result<(), Box<dyn Error>> {
         ("point mass", point_file.resolve()?),
         ("three masses (robot file)", three_file.resolve()?),
     ];
-    if let Some(path) = &identified {
-        let text = std::fs::read_to_string(path)?;
-        let table: toml::Table = text.parse()?;
-        let m = table
-            .get("model")
-            .and_then(|m| m.as_table())
-            .ok_or("no [model] table")?;
-        let key = |k: &str| m.get(k).and_then(|v| v.as_float());
+    if let Some([waist, leg, height]) = identified {
         let mut f = three_file.clone();
-        f.model.waist_mass_kg = key("waist_mass_kg");
-        f.model.leg_mass_kg = key("leg_mass_kg");
-        f.model.leg_height_m = key("leg_height_m");
+        f.model.waist_mass_kg = waist;
+        f.model.leg_mass_kg = leg;
+        f.model.leg_height_m = height;
         models.push(("three masses (identified)", f.resolve()?));
     }
-
-    println!(
-        "# planned minus realized CoP, mm: RMS x, RMS y (max x, max y) from the walk command on \
-         (stand {STAND_S} s, walk {WALK_S} s, stop, stand {STOP_S} s); `u` = unrealizable ticks left out"
-    );
     print!("| speed |");
     for (name, _) in &models {
         print!(" {name} |");
@@ -73,9 +115,9 @@ fn main() -> Result<(), Box<dyn Error>> {
     for vx in SPEEDS_M_S {
         print!("| {vx:.2} m/s |");
         for (_, robot) in &models {
-            match open_loop_cop_gap(robot, &model, &half_sitting, vx) {
+            match open_loop_cop_gap(robot, model, half_sitting, vx) {
                 Ok(gap) => print!(" {} |", cell(&gap)),
-                Err(e) => print!(" QP failure: {e} |"),
+                Err(e) => print!(" QP failure at {} |", e.split(": QP").next().unwrap_or(&e)),
             }
         }
         println!();
@@ -91,6 +133,15 @@ fn cell(gap: &OpenLoopCopGap) -> String {
         mm(gap.walking_rms_m[1]),
         mm(gap.walking_max_m[0]),
         mm(gap.walking_max_m[1])
+    );
+    s += &format!(
+        "; soles {:+.1}{}",
+        mm(gap.min_sole_margin_m),
+        if gap.outside_soles_ticks > 0 {
+            format!(" ({} out)", gap.outside_soles_ticks)
+        } else {
+            String::new()
+        }
     );
     if gap.unrealizable_ticks > 0 {
         s += &format!(" u {}", gap.unrealizable_ticks);

@@ -7,9 +7,12 @@
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use crate::controller::{FootState, TrunkVelocity, WalkingController, initial_configuration};
+use crate::fake_robot::{SupportGeometry, TrackedReference};
+use crate::geometry::Vec2;
 use crate::multibody::{MultiBody, ReferenceFollower, WaistIteration, WholeBodyReference};
 use crate::qp::SolverKind;
-use crate::robot::Robot;
+use crate::robot::{Robot, RobotFile};
+use crate::support::COP_TOLERANCE_M;
 
 /// Stand this long before the walk, seconds.
 pub const STAND_S: f64 = 1.0;
@@ -17,6 +20,31 @@ pub const STAND_S: f64 = 1.0;
 pub const WALK_S: f64 = 8.0;
 /// Stand this long after the walk, seconds.
 pub const STOP_S: f64 = 4.0;
+
+/// The CoM height of [`raised_limits`], metres (the robot file accepts 10 % below the URDF's
+/// half-sitting CoM height, 0.808 m for HRP-2).
+pub const RAISED_COM_HEIGHT_M: f64 = 0.74;
+/// The longest step of [`raised_limits`], forward and backward, metres.
+pub const RAISED_STEP_M: f64 = 0.5;
+
+/// `file`'s robot with the limits that keep the shipped HRP-2 below 0.3 m/s raised, so that
+/// walks up to 0.6 m/s can be asked of it: the CoM lowered to [`RAISED_COM_HEIGHT_M`] (the
+/// knees bend more, and the legs, which cannot follow beyond 0.28 m/s at 0.814 m, reach
+/// further) and the step polygon's x scaled to reach [`RAISED_STEP_M`] (0.28 m, 0.35 m/s, as
+/// shipped).
+pub fn raised_limits(file: &RobotFile) -> RobotFile {
+    let mut raised = file.clone();
+    raised.com_height_m = RAISED_COM_HEIGHT_M;
+    let reach = file
+        .step_polygon
+        .x_m
+        .iter()
+        .fold(0.0, |m: f64, x| m.max(x.abs()));
+    for x in raised.step_polygon.x_m.iter_mut() {
+        *x = (*x * RAISED_STEP_M / reach).clamp(-RAISED_STEP_M, RAISED_STEP_M);
+    }
+    raised
+}
 
 /// Realized minus planned CoP of an open-loop walk, metres.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -32,6 +60,13 @@ pub struct OpenLoopCopGap {
     pub unrealizable_ticks: usize,
     /// Ticks in the figures.
     pub ticks: usize,
+    /// Smallest signed distance of the realized CoP to the real support polygon of the
+    /// reference (the stance sole, or both soles' hull; no safety margin), from the walk
+    /// command on, metres: the CoP the ground must exert for the robot to move as planned.
+    pub min_sole_margin_m: f64,
+    /// Ticks whose realized CoP is outside the real support polygon (by more than
+    /// [`crate::support::COP_TOLERANCE_M`]).
+    pub outside_soles_ticks: usize,
     /// The first unrealizable reference: its time, seconds, and why.
     pub first_unrealizable: Option<(f64, String)>,
 }
@@ -73,7 +108,12 @@ pub fn open_loop_cop_gap(
     let (stand_ticks, walk_end) = (ticks_of(STAND_S), ticks_of(STAND_S + WALK_S));
     let ticks = ticks_of(STAND_S + WALK_S + STOP_S);
     let mut planned = Vec::with_capacity(ticks as usize);
-    let mut gap = OpenLoopCopGap::default();
+    let mut supports = Vec::with_capacity(ticks as usize);
+    let mut geometry = SupportGeometry::new(robot);
+    let mut gap = OpenLoopCopGap {
+        min_sole_margin_m: f64::INFINITY,
+        ..OpenLoopCopGap::default()
+    };
     let (mut standing, mut n_standing) = ([0.0f64; 2], 0usize);
     // Outputs left to skip: their differences span an unrealizable tick.
     let mut skip = 0;
@@ -91,6 +131,8 @@ pub fn open_loop_cop_gap(
         }
         let r = ctrl.reference(tick);
         planned.push(r.cop_m);
+        let tracked = TrackedReference::from(&r);
+        supports.push((tracked.support, [tracked.left.pose, tracked.right.pose]));
         let reference = WholeBodyReference {
             com_m: Vector3::new(r.com.x[0], r.com.y[0], robot.com_height_m),
             waist_yaw_rad: r.trunk_yaw_rad,
@@ -128,6 +170,12 @@ pub fn open_loop_cop_gap(
                 gap.walking_max_m[k] = gap.walking_max_m[k].max(d.abs());
             }
             gap.ticks += 1;
+            let (support, feet) = supports[tick as usize - 1];
+            let margin_m = geometry.support_margin_m(support, feet, Vec2::new(cop[0], cop[1]));
+            gap.min_sole_margin_m = gap.min_sole_margin_m.min(margin_m);
+            if margin_m < -COP_TOLERANCE_M {
+                gap.outside_soles_ticks += 1;
+            }
         }
     }
     let rms = |s: [f64; 2], n: usize| s.map(|v| (v / n.max(1) as f64).sqrt());

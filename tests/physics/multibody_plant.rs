@@ -114,3 +114,55 @@ fn the_legs_move_the_cop_of_a_walk_and_the_loop_absorbs_it() {
         whole.plant
     );
 }
+
+/// Runs `scenario` on the multi-body plant with the LMPC's CoP model `kind` (the robot
+/// file's, `walkgen sim --plant multibody --model KIND`).
+fn run_model(scenario: &Scenario, kind: walkgen::robot::ModelKind) -> TrackedRun {
+    let robot_path = common::root().join("robots/hrp2.toml");
+    let mut file = walkgen::robot::RobotFile::read(&robot_path).expect("robot file reads");
+    file.model.kind = kind;
+    let robot = file.resolve().expect("robot resolves");
+    let mut setup = TrackerSetup::of(scenario, &robot).expect("tracker setup");
+    setup.plant.body = PlantBody::MultiBody;
+    let whole_body = WholeBody::load(&robot_path, &robot).expect("the URDF loads");
+    let mut solver = scenario.build_solver(&robot);
+    run_tracked(
+        scenario,
+        &robot,
+        &setup,
+        Some(whole_body),
+        solver.as_mut(),
+        &mut |_, _| {},
+    )
+}
+
+#[test]
+fn at_0_15_m_s_the_three_mass_plan_keeps_the_realized_cop_on_the_soles() {
+    // The issue's test, as measured: stand 1 s, 0.15 m/s forward (the daemon ramps it) for
+    // 8 s, stop. The point-mass plan's realized CoP (planned plus the multi-body gap) leaves
+    // the real soles (2 ticks, by 1.0 cm); the three-mass plan's stays 4.4 mm inside. It is
+    // the one such speed of 0.05-0.35 m/s: at 0.2 m/s and above both plans have violations
+    // (README, "The three-point-mass model").
+    let text = "duration_s = 12.0\n[[command]]\nt_s = 1.0\nvx = 0.15\n\
+                [[command]]\nt_s = 9.0\nvx = 0.0\n";
+    let scenario = Scenario::parse(text, &common::root().join("scenarios/inline.toml"))
+        .expect("scenario parses");
+    let point = run_model(&scenario, walkgen::robot::ModelKind::PointMass);
+    let three = run_model(&scenario, walkgen::robot::ModelKind::ThreeMass);
+    for (name, run) in [("point mass", &point), ("three masses", &three)] {
+        let p = &run.plant;
+        eprintln!(
+            "0.15 m/s, {name}: {} steps, {} realized CoP violations, min margin {:.4} m",
+            run.sim.footsteps.len(),
+            p.realized_cop_violations,
+            p.min_realized_cop_margin_m
+        );
+        assert!(!p.fallen && run.sim.qp_failures.is_empty(), "{name}");
+        assert_eq!(p.unrealizable_references, 0, "{name}");
+        assert!(run.sim.footsteps.len() > 8, "{name}");
+    }
+    assert!(point.plant.realized_cop_violations > 0);
+    assert!(point.plant.min_realized_cop_margin_m < -0.005);
+    assert_eq!(three.plant.realized_cop_violations, 0);
+    assert!(three.plant.min_realized_cop_margin_m > 0.0);
+}

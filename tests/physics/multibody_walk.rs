@@ -2,11 +2,13 @@
 //! feedback): every reference of a 0.2 m/s walk and its stop is realizable by the legs, the
 //! realized CoP stays near the planned point-mass CoP while standing and leaves it when the
 //! legs swing (thesis App. C: the LIPM's CoP is not the multi-body robot's).
-//! With the three-mass LMPC (App. C, (3.28)-(3.44)) the planned CoP is nearer the realized one.
+//! With the three-mass LMPC (App. C, (3.28)-(3.44)) the planned CoP is nearer the realized one,
+//! and the realized CoP stays on the real soles at a speed where the point-mass plan's leaves
+//! them.
 
 use walkgen::multibody::MultiBody;
-use walkgen::robot::{Robot, RobotFile};
-use walkgen::sim::open_loop::{OpenLoopCopGap, open_loop_cop_gap};
+use walkgen::robot::{ModelKind, Robot, RobotFile};
+use walkgen::sim::open_loop::{OpenLoopCopGap, open_loop_cop_gap, raised_limits};
 
 use crate::common;
 
@@ -90,4 +92,54 @@ fn the_three_mass_plan_is_closer_to_the_realized_cop_than_the_point_mass_plan() 
             p.walking
         );
     }
+}
+
+#[test]
+fn the_three_mass_plan_keeps_the_realized_cop_on_the_soles_where_the_point_mass_plan_leaves_them() {
+    // The test, open loop: the realized CoP of the multi-body robot following the
+    // plan is the CoP the ground must exert for the plan to happen. On the shipped HRP-2 up to
+    // 0.25 m/s (the legs' reach) neither plan's leaves the real soles, and the three-mass
+    // plan gains margin (measured: 8.7 mm at 0.1 m/s to 15.3 mm at 0.25 m/s). With the limits
+    // raised (CoM 0.74 m, steps up to 0.5 m) the point-mass plan's leaves them at 0.45 m/s
+    // (3 ticks, by 2.2 mm), the three-mass plan's keeps 2 cm.
+    let path = common::root().join("robots/hrp2.toml");
+    let file = RobotFile::read(&path).expect("robot file reads");
+    let model = MultiBody::load(
+        &file.urdf_path(),
+        Some([&file.left_sole_link, &file.right_sole_link]),
+    )
+    .expect("URDF builds");
+    let half_sitting = model.configuration(&file.half_sitting).expect("joints");
+    let both = |file: &RobotFile, vx: f64| {
+        [ModelKind::PointMass, ModelKind::ThreeMass].map(|kind| {
+            let mut f = file.clone();
+            f.model.kind = kind;
+            let robot = f.resolve().expect("resolves");
+            let gap = open_loop_cop_gap(&robot, &model, &half_sitting, vx)
+                .unwrap_or_else(|e| panic!("{kind:?}, {vx} m/s: {e}"));
+            eprintln!(
+                "{kind:?}, CoM {} m, {vx} m/s: realized CoP margin to the soles {:.4} m, {} ticks outside, {} unrealizable",
+                f.com_height_m, gap.min_sole_margin_m, gap.outside_soles_ticks, gap.unrealizable_ticks
+            );
+            assert_eq!(gap.unrealizable_ticks, 0, "{kind:?}, {vx} m/s");
+            gap
+        })
+    };
+    for vx in [0.1, 0.25] {
+        let [point, three] = both(&file, vx);
+        assert_eq!(
+            (point.outside_soles_ticks, three.outside_soles_ticks),
+            (0, 0)
+        );
+        assert!(
+            three.min_sole_margin_m > point.min_sole_margin_m + 0.005,
+            "{vx} m/s: {} vs {}",
+            three.min_sole_margin_m,
+            point.min_sole_margin_m
+        );
+    }
+    let [point, three] = both(&raised_limits(&file), 0.45);
+    assert!(point.outside_soles_ticks > 0, "{point:?}");
+    assert_eq!(three.outside_soles_ticks, 0);
+    assert!(three.min_sole_margin_m > 0.01, "{three:?}");
 }
