@@ -6,8 +6,10 @@
 //! command limit or ramp. A reference the legs cannot realize is counted and left out, with
 //! the two ticks whose differences span it.
 //!
-//! `cargo run --release --example cop_error_vs_speed [-- --robot FILE] [--identified FILE]`
-//! (prints a Markdown table).
+//! `cargo run --release --example cop_error_vs_speed [-- --robot FILE] [--identified FILE]
+//! [--plot DIR]` (prints Markdown tables; with `--plot`, and the `plots` feature, also
+//! `DIR/cop_error.svg` and `.png`: the RMS against the speed, solid the robot file's robot,
+//! dashed the raised one).
 
 use std::error::Error;
 use std::path::PathBuf;
@@ -25,11 +27,13 @@ fn main() -> Result<(), Box<dyn Error>> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let mut robot_path = root.join("robots/hrp2.toml");
     let mut identified: Option<PathBuf> = None;
+    let mut plot: Option<PathBuf> = None;
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         match arg.as_str() {
             "--robot" => robot_path = args.next().ok_or("--robot FILE")?.into(),
             "--identified" => identified = Some(args.next().ok_or("--identified FILE")?.into()),
+            "--plot" => plot = Some(args.next().ok_or("--plot DIR")?.into()),
             other => return Err(format!("unknown argument `{other}`").into()),
         }
     }
@@ -53,12 +57,48 @@ fn main() -> Result<(), Box<dyn Error>> {
         file.com_height_m,
         max_forward(&file)
     );
-    table(&file, identified, &model, &half_sitting)?;
+    let shipped = table(&file, identified, &model, &half_sitting)?;
     let raised = raised_limits(&file);
     println!(
         "\n## limits raised (`walkgen::sim::open_loop::raised_limits`): CoM {RAISED_COM_HEIGHT_M} m, steps up to {RAISED_STEP_M} m forward\n"
     );
-    table(&raised, identified, &model, &half_sitting)
+    let raised = table(&raised, identified, &model, &half_sitting)?;
+    if let Some(dir) = plot {
+        write_plot(&dir, &shipped, &raised)?;
+    }
+    Ok(())
+}
+
+/// Per model: its name and `(speed, RMS (x, y))`, NaN where the walk was not measured.
+type Rms = Vec<(&'static str, Vec<(f64, [f64; 2])>)>;
+
+#[cfg(feature = "plots")]
+fn write_plot(dir: &std::path::Path, shipped: &Rms, raised: &Rms) -> Result<(), Box<dyn Error>> {
+    use walkgen::sim::plot::{CopErrorSeries, write_cop_error_plot};
+    let labels: Vec<Vec<String>> = [(shipped, "shipped"), (raised, "raised")]
+        .iter()
+        .map(|(rms, robot)| rms.iter().map(|(m, _)| format!("{m}, {robot}")).collect())
+        .collect();
+    let mut series = Vec::new();
+    for (r, rms) in [shipped, raised].into_iter().enumerate() {
+        for (i, (_, points)) in rms.iter().enumerate() {
+            series.push(CopErrorSeries {
+                label: &labels[r][i],
+                points,
+                colour: i,
+                dashed: r == 1,
+            });
+        }
+    }
+    for path in write_cop_error_plot(dir, "HRP-2, open loop", &series)? {
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "plots"))]
+fn write_plot(_: &std::path::Path, _: &Rms, _: &Rms) -> Result<(), Box<dyn Error>> {
+    Err("--plot needs the `plots` feature".into())
 }
 
 fn max_forward(file: &RobotFile) -> f64 {
@@ -84,13 +124,14 @@ fn identified_masses(path: &PathBuf) -> Result<[Option<f64>; 3], Box<dyn Error>>
     ])
 }
 
-/// One table: a row per speed, a column per model.
+/// One table: a row per speed, a column per model; returns each model's RMS per speed (NaN
+/// where the walk failed or had unrealizable references).
 fn table(
     file: &RobotFile,
     identified: Option<[Option<f64>; 3]>,
     model: &MultiBody,
     half_sitting: &[f64],
-) -> Result<(), Box<dyn Error>> {
+) -> Result<Rms, Box<dyn Error>> {
     let mut point_file = file.clone();
     point_file.model.kind = ModelKind::PointMass;
     let mut three_file = file.clone();
@@ -106,6 +147,7 @@ fn table(
         f.model.leg_height_m = height;
         models.push(("three masses (identified)", f.resolve()?));
     }
+    let mut rms: Rms = models.iter().map(|(name, _)| (*name, Vec::new())).collect();
     print!("| speed |");
     for (name, _) in &models {
         print!(" {name} |");
@@ -114,15 +156,22 @@ fn table(
     println!("|---|{}", "---|".repeat(models.len()));
     for vx in SPEEDS_M_S {
         print!("| {vx:.2} m/s |");
-        for (_, robot) in &models {
-            match open_loop_cop_gap(robot, model, half_sitting, vx) {
-                Ok(gap) => print!(" {} |", cell(&gap)),
-                Err(e) => print!(" QP failure at {} |", e.split(": QP").next().unwrap_or(&e)),
-            }
+        for (i, (_, robot)) in models.iter().enumerate() {
+            let measured = match open_loop_cop_gap(robot, model, half_sitting, vx) {
+                Ok(gap) => {
+                    print!(" {} |", cell(&gap));
+                    (gap.unrealizable_ticks == 0).then_some(gap.walking_rms_m)
+                }
+                Err(e) => {
+                    print!(" QP failure at {} |", e.split(": QP").next().unwrap_or(&e));
+                    None
+                }
+            };
+            rms[i].1.push((vx, measured.unwrap_or([f64::NAN; 2])));
         }
         println!();
     }
-    Ok(())
+    Ok(rms)
 }
 
 fn cell(gap: &OpenLoopCopGap) -> String {

@@ -368,3 +368,55 @@ fn planned_footholds_are_drawn_dashed_in_the_top_view_when_a_plan_was_taken() {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+#[test]
+fn the_cop_error_figure_is_written_and_refuses_no_data() {
+    use walkgen::sim::plot::{CopErrorSeries, write_cop_error_plot};
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("plots_cop_error");
+    let _ = std::fs::remove_dir_all(&dir);
+    let point = [
+        (0.1, [0.005, 0.003]),
+        (0.2, [0.009, 0.003]),
+        (0.3, [f64::NAN; 2]),
+    ];
+    let three = [
+        (0.1, [0.003, 0.001]),
+        (0.2, [0.004, 0.001]),
+        (0.3, [0.006, 0.001]),
+    ];
+    let series = [
+        CopErrorSeries {
+            label: "point mass",
+            points: &point,
+            colour: 0,
+            dashed: false,
+        },
+        CopErrorSeries {
+            label: "three masses",
+            points: &three,
+            colour: 1,
+            dashed: true,
+        },
+    ];
+    let written = write_cop_error_plot(&dir, "test", &series).expect("writes");
+    for path in &written {
+        assert!(
+            std::fs::metadata(path).expect("exists").len() > 1000,
+            "{path:?}"
+        );
+    }
+    assert!(written[0].ends_with("cop_error.svg") && written[1].ends_with("cop_error.png"));
+    let nothing = [CopErrorSeries {
+        label: "none",
+        points: &[(0.1, [f64::NAN; 2])],
+        colour: 0,
+        dashed: false,
+    }];
+    assert!(matches!(
+        write_cop_error_plot(&dir.join("none"), "test", &nothing),
+        Err(PlotError::NoData {
+            figure: "cop_error"
+        })
+    ));
+    assert!(!dir.join("none").exists());
+}

@@ -201,3 +201,57 @@ fn teleop_refuses_a_bad_plan_file_or_goal_before_joining_iceoryx2() {
     // Nothing was created on the private domain: the bad input stopped it first.
     assert!(!dir.join("iox").exists());
 }
+
+/// Runs `walkgen identify` (holding the machine shared, as [`sim`]).
+fn identify(scenario: &Path, out: &Path) -> Output {
+    let _machine = crate::live::shared();
+    Command::new(env!("CARGO_BIN_EXE_walkgen"))
+        .current_dir(repo())
+        .arg("identify")
+        .arg("--scenario")
+        .arg(scenario)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn identify_writes_a_model_snippet_and_refuses_a_standing_scenario() {
+    let dir = scratch("cli_identify");
+    let out = identify(&repo().join("scenarios/start-stop.toml"), &dir);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for needle in [
+        "point mass",
+        "before (robot file)",
+        "after (identified)",
+        "[model]",
+    ] {
+        assert!(stdout.contains(needle), "`{needle}` missing in:\n{stdout}");
+    }
+    let snippet = std::fs::read_to_string(dir.join("identified.toml")).unwrap();
+    assert!(stdout.ends_with(&format!("{snippet}\n")), "{stdout}");
+    let table: toml::Table = snippet.parse().unwrap();
+    let model = table["model"].as_table().unwrap();
+    assert_eq!(model["kind"].as_str(), Some("three-mass"));
+    let (w, l) = (
+        model["waist_mass_kg"].as_float().unwrap(),
+        model["leg_mass_kg"].as_float().unwrap(),
+    );
+    assert!((w + 2.0 * l - 58.0).abs() < 1e-9, "{w} + 2 x {l}");
+
+    let standing = dir.join("standing.toml");
+    std::fs::write(
+        &standing,
+        "duration_s = 2.0\nrobot = \"robots/hrp2.toml\"\n",
+    )
+    .unwrap();
+    let out = identify(&standing, &dir.join("standing"));
+    expect_failure(&out, &["standing.toml", "does not walk"]);
+    assert!(!dir.join("standing/identified.toml").exists());
+}

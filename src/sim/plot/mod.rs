@@ -12,6 +12,9 @@
 //!   extent of the support polygon (the sole of the support foot, both soles in double
 //!   support), so the CoP can be seen inside the foot.
 //!
+//! And, for a speed sweep rather than a run ([`write_cop_error_plot`]), `cop_error`: the RMS
+//! of the planned minus the realized CoP against the walking speed (App. C).
+//!
 //! Non-finite values are skipped (lines are broken there). A figure with nothing finite to
 //! draw is an error naming the figure; no file is written then.
 //!
@@ -24,6 +27,7 @@
 
 mod chart;
 mod cop;
+mod cop_error;
 mod data;
 mod speed;
 mod style;
@@ -37,6 +41,8 @@ use plotters::prelude::*;
 
 use crate::robot::SoleGeometry;
 use crate::sim::record::{FootstepRecord, HorizonMean, PlannedFootholdRecord, TrajectoryRow};
+
+pub use cop_error::{CopErrorSeries, write_cop_error_plot};
 
 use chart::DrawResult;
 use cop::CopFigure;
