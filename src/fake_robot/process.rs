@@ -113,7 +113,8 @@ pub struct FakeRobotReport {
     /// The first of them: when, seconds of references tracked, and why, in words.
     pub first_unrealizable: Option<String>,
     /// With `fake_robot.body = "multibody"`: cycles whose realized CoP (the referenced CoP
-    /// plus the multi-body gap) left the real support polygon.
+    /// plus the multi-body gap beyond the CoP model of the fake robot's robot file) left the
+    /// real support polygon.
     pub realized_cop_violations: u64,
     /// With `fake_robot.body = "multibody"`: the largest multi-body gap, m (0 otherwise).
     pub max_gap_m: f64,

@@ -198,8 +198,8 @@ pub struct MultiBodySummary {
     pub unrealizable_references: u64,
     /// The first of them: its time and why, or `null`.
     pub first_unrealizable: Option<String>,
-    /// References whose realized CoP (the planned CoP plus the multi-body gap) left the real
-    /// support polygon.
+    /// References whose realized CoP (the planned CoP plus the multi-body gap beyond the
+    /// planner's CoP model: the whole gap for a point-mass plan) left the real support polygon.
     pub realized_cop_violations: u64,
     /// Smallest signed distance of a realized CoP to its support polygon, metres.
     pub min_realized_cop_margin_m: f64,

@@ -140,9 +140,10 @@ fn run_model(scenario: &Scenario, kind: walkgen::robot::ModelKind) -> TrackedRun
 fn at_0_15_m_s_the_three_mass_plan_keeps_the_realized_cop_on_the_soles() {
     // The issue's test, as measured: stand 1 s, 0.15 m/s forward (the daemon ramps it) for
     // 8 s, stop. The point-mass plan's realized CoP (planned plus the multi-body gap) leaves
-    // the real soles (2 ticks, by 1.0 cm); the three-mass plan's stays 4.4 mm inside. It is
-    // the one such speed of 0.05-0.35 m/s: at 0.2 m/s and above both plans have violations
-    // (README, "The three-point-mass model").
+    // the real soles (2 ticks, by 1.0 cm); the three-mass plan's (planned plus the gap its
+    // model misses, `WholeBody::model_gap_m`) stays 0.6 mm inside. From 0.2 m/s on both plans
+    // leave them, the three-mass one by under a millimetre (README, "The three-point-mass
+    // model").
     let text = "duration_s = 12.0\n[[command]]\nt_s = 1.0\nvx = 0.15\n\
                 [[command]]\nt_s = 9.0\nvx = 0.0\n";
     let scenario = Scenario::parse(text, &common::root().join("scenarios/inline.toml"))

@@ -33,7 +33,8 @@
 //!   stance sole at its referenced pose in single support, the convex hull of both soles in
 //!   double support; tolerance [`COP_TOLERANCE_M`] (of [`crate::support`]).
 //! - **Realized CoP** (multi-body body only): the CoP the whole robot needs on the ground to
-//!   realize the reference, its planned CoP plus the multi-body gap, must lie in the same
+//!   realize the reference, its planned CoP plus the multi-body gap beyond the planner's CoP
+//!   model (the whole gap for a point-mass plan; [`WholeBody`]), must lie in the same
 //!   polygon; and the legs must realize every reference (reach and URDF joint limits),
 //!   else the reference is *unrealizable*.
 //! - **Steps**: at each touchdown (single support ends), the landed ankle, expressed in the frame
@@ -190,8 +191,9 @@ pub struct FakeRobotStats {
     pub fell_at_s: Option<f64>,
     /// The first violation of any kind.
     pub first_violation: Option<Violation>,
-    /// References whose realized CoP (planned plus the multi-body gap) was outside the real
-    /// support polygon (multi-body body only).
+    /// References whose realized CoP (planned plus the multi-body gap beyond the planner's
+    /// model, [`WholeBody::model_gap_m`]) was outside the real support polygon (multi-body
+    /// body only).
     pub realized_cop_violations: u64,
     /// References the legs could not realize (multi-body body only).
     pub unrealizable_references: u64,
@@ -407,7 +409,8 @@ impl FakeRobot {
         let gap_m = whole_body.gap_m();
         self.body.set_gap(gap_m);
         self.stats.max_gap_m = self.stats.max_gap_m.max(gap_m.norm());
-        let cop_m = reference.cop_m + gap_m;
+        // The planned CoP holds the planner's model of the legs: add what it misses.
+        let cop_m = reference.cop_m + whole_body.model_gap_m();
         let margin_m = self
             .geometry
             .support_margin_m(reference.support, feet, cop_m);

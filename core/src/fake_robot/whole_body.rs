@@ -10,8 +10,12 @@
 //! `delta = z_realized - z_point_mass`, is what the legs add (thesis App. C, 3.7): the
 //! whole-body CoM obeys `c'' = omega^2 (c - (p - delta))` where `p` is the CoP the ground
 //! exerts. So the plant's pendulum is driven by the ground CoP minus the gap, and the CoP the
-//! reference needs on the ground is its planned CoP plus the gap; that one is checked against
-//! the real soles.
+//! reference needs on the ground is its planned CoP plus what the legs add beyond the planner's
+//! model, the *model gap*: the gap itself for a point-mass plan, and, for a three-mass plan
+//! (whose CoP already holds the model's leg term, [`crate::three_mass`]), the realized CoP minus
+//! the three-mass model's CoP of the same motion ([`CopSample::predicted_cop_m`]). That one is
+//! checked against the real soles. The planner's model is taken from the robot given to
+//! [`WholeBody::new`] (in `walkgen sim`, the LMPC's).
 //!
 //! The follower differentiates positions by central differences, so the gap describes the
 //! tick before; the plant applies it one tick (5 ms) late. A push is an impulse the ground
@@ -34,6 +38,7 @@ use crate::multibody::{
     MultiBody, ReferenceFollower, WaistError, WaistIteration, WholeBodyReference,
 };
 use crate::robot::{Foot, Robot, RobotError, RobotFile};
+use crate::three_mass::CopModel;
 
 use super::{FakeRobotSettings, PlantBody, TrackedReference};
 
@@ -44,6 +49,10 @@ pub struct WholeBody {
     follower: ReferenceFollower,
     com_height_m: f64,
     gap_m: Vec2,
+    /// The CoP model the references were planned with, and the realized CoP minus its
+    /// prediction for the last sample (the gap for a point mass).
+    cop_model: CopModel,
+    model_gap_m: Vec2,
     last: Followed,
     /// The follower's fixed difference step, seconds.
     control_period_s: f64,
@@ -116,6 +125,8 @@ impl WholeBody {
             follower,
             com_height_m: robot.com_height_m,
             gap_m: Vec2::zeros(),
+            cop_model: robot.model,
+            model_gap_m: Vec2::zeros(),
             last: Followed::Realized(None),
             control_period_s: robot.timing.control_period_s,
             held: 0,
@@ -155,7 +166,10 @@ impl WholeBody {
                 let gap = cops.map(|(r, p)| Vec2::new(r[0] - p[0], r[1] - p[1]));
                 if let (Some((realized, point_mass)), 0) = (cops, self.held) {
                     self.gap_m = gap.unwrap_or(self.gap_m);
-                    self.sample = Some(self.cop_sample_of(realized, point_mass));
+                    let sample = self.cop_sample_of(realized, point_mass);
+                    self.model_gap_m = sample.realized_cop_m
+                        - sample.predicted_cop_m(&self.cop_model, self.com_height_m);
+                    self.sample = Some(sample);
                 }
                 Followed::Realized(gap)
             }
@@ -213,6 +227,13 @@ impl WholeBody {
     /// The gap in force: realized minus point-mass CoP of the last realized tick, metres.
     pub fn gap_m(&self) -> Vec2 {
         self.gap_m
+    }
+
+    /// The model gap in force: the realized CoP minus the planner's model's CoP of the same
+    /// motion, of the last realized tick, metres (module documentation; equal to
+    /// [`WholeBody::gap_m`] for a point-mass planner).
+    pub fn model_gap_m(&self) -> Vec2 {
+        self.model_gap_m
     }
 
     /// The joint positions of the last realized reference, radians, in the order of

@@ -275,3 +275,48 @@ fn the_gap_acts_on_the_pendulum_as_a_cop_shifted_by_it() {
         );
     }
 }
+
+#[test]
+fn the_realized_cop_check_adds_only_what_the_planners_model_misses() {
+    // The swing of `a_swinging_leg_moves_the_realized_cop_with_its_acceleration`, planned by
+    // a point mass and by the three masses: for the point mass the model gap is the gap; the
+    // three-mass model predicts most of it, so its plan's CoP (which holds that prediction)
+    // gets only the rest added in the realized-CoP check.
+    let mut file = crate::robot::RobotFile::read(&robot_file()).expect("reads");
+    file.model.kind = crate::robot::ModelKind::ThreeMass;
+    let three = file.resolve().expect("resolves");
+    let (mut gap_sq, mut model_sq) = ([0.0; 2], [0.0; 2]);
+    for (i, robot) in [hrp2(), three].iter().enumerate() {
+        let (_, mut reference) = standing(robot);
+        let left = reference.left.pose;
+        let com = LipmState::at_rest(left.position_m.x, left.position_m.y);
+        reference.support = TrackedSupport::SingleLeft;
+        reference.cop_m = left.position_m;
+        reference.com = Some(com);
+        let right = reference.right.pose;
+        let mut body = multibody(robot, com);
+        let w = 2.0 * std::f64::consts::PI * 2.0;
+        for k in 0..200 {
+            let x = right.position_m.x + 0.08 * (w * k as f64 * DT).sin();
+            reference.right = foot(Pose2::new(x, right.position_m.y, 0.0), 0.05);
+            body.step(&reference, DT);
+            let whole = body.whole_body().expect("attached");
+            let (gap, model) = (whole.gap_m(), whole.model_gap_m());
+            if i == 0 {
+                assert_eq!(
+                    gap, model,
+                    "tick {k}: the point mass's model gap is the gap"
+                );
+            }
+            gap_sq[i] += gap.norm_squared();
+            model_sq[i] += model.norm_squared();
+        }
+    }
+    assert!(gap_sq[1] > 0.0 && (gap_sq[1] - gap_sq[0]).abs() < 1e-9 * gap_sq[0]);
+    assert!(
+        model_sq[1] < 0.25 * gap_sq[1],
+        "three masses: model gap {} against gap {} (sums of squares)",
+        model_sq[1],
+        gap_sq[1]
+    );
+}
