@@ -2,27 +2,15 @@
 //! feedback): every reference of a 0.2 m/s walk and its stop is realizable by the legs, the
 //! realized CoP stays near the planned point-mass CoP while standing and leaves it when the
 //! legs swing (thesis App. C: the LIPM's CoP is not the multi-body robot's).
-//! With the three-mass LMPC (App. C, (3.28)-(3.44)) the planned CoP is nearer the realized one.
+//! With the three-mass LMPC (App. C, (3.28)-(3.44)) the planned CoP is nearer the realized one,
+//! and the realized CoP stays on the real soles at a speed where the point-mass plan's leaves
+//! them.
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-
-use walkgen::controller::{FootState, TrunkVelocity, WalkingController, initial_configuration};
-use walkgen::multibody::{MultiBody, ReferenceFollower, WaistIteration, WholeBodyReference};
-use walkgen::qp::SolverKind;
-use walkgen::robot::{Robot, RobotFile};
+use walkgen::multibody::MultiBody;
+use walkgen::robot::{ModelKind, Robot, RobotFile};
+use walkgen::sim::open_loop::{OpenLoopCopGap, open_loop_cop_gap, raised_limits};
 
 use crate::common;
-
-fn sole(foot: &FootState) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(
-            foot.pose.position_m.x,
-            foot.pose.position_m.y,
-            foot.height_m,
-        ),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), foot.pose.yaw_rad),
-    )
-}
 
 /// Realized minus planned CoP of a walk at `vx`: RMS (x, y) standing (the first second) and
 /// walking, and the largest while walking, metres.
@@ -33,7 +21,8 @@ struct CopGap {
 }
 
 /// The multi-body HRP-2 following the plan of the LMPC of `robot` (its own plan as feedback)
-/// through a walk at `vx` m/s and its stop.
+/// through a walk at `vx` m/s and its stop (`walkgen::sim::open_loop`); an error names the
+/// first reference the legs cannot realize.
 fn cop_gap(robot: &Robot, vx: f64) -> Result<CopGap, String> {
     let path = common::root().join("robots/hrp2.toml");
     let file = RobotFile::read(&path).expect("robot file reads");
@@ -43,70 +32,14 @@ fn cop_gap(robot: &Robot, vx: f64) -> Result<CopGap, String> {
     )
     .expect("URDF builds");
     let half_sitting = model.configuration(&file.half_sitting).expect("joints");
-
-    let (com0, left0, right0) = initial_configuration(robot);
-    let mut ctrl = WalkingController::new(robot, robot.weights, com0, left0, right0);
-    let (variables, rows) = walkgen::lmpc::qp_size_bounds(robot, robot.timing.horizon_samples);
-    let mut solver = SolverKind::ActiveSet.build(variables, rows);
-    let dt = robot.timing.control_period_s;
-    let mut follower = ReferenceFollower::new(&model, &half_sitting, dt, WaistIteration::default());
-    let walk = TrunkVelocity {
-        vx_m_s: vx,
-        ..TrunkVelocity::default()
-    };
-    // Stand 1 s, walk 8 s, stop.
-    let (stand_ticks, walk_ticks, ticks) = (200u64, 1800u64, 2600u64);
-    let mut planned = Vec::new();
-    // Squared CoP differences (x, y) while standing (the first second) and while walking.
-    let (mut standing, mut walking) = ([0.0f64; 2], [0.0f64; 2]);
-    let (mut n_standing, mut n_walking) = (0usize, 0usize);
-    let mut worst = [0.0f64; 2];
-    for tick in 0..ticks {
-        ctrl.advance(tick);
-        if tick % ctrl.ticks_per_sample() == 0 {
-            let com = ctrl.reference(tick).com;
-            let command = if (stand_ticks..walk_ticks).contains(&tick) {
-                walk
-            } else {
-                TrunkVelocity::default()
-            };
-            ctrl.replan(tick, com, command, solver.as_mut())
-                .expect("solves");
-        }
-        let r = ctrl.reference(tick);
-        planned.push(r.cop_m);
-        let reference = WholeBodyReference {
-            com_m: Vector3::new(r.com.x[0], r.com.y[0], robot.com_height_m),
-            waist_yaw_rad: r.trunk_yaw_rad,
-            soles: [sole(&r.left), sole(&r.right)],
-        };
-        let followed = follower
-            .push(&model, &reference)
-            .map_err(|e| format!("tick {tick}: unrealizable reference: {e}"))?;
-        let Some(followed) = followed else { continue };
-        // The follower answers for the tick before.
-        let plan = planned[tick as usize - 1];
-        let cop = followed.realized_cop_m.expect("pressure");
-        let d = [cop[0] - plan.x, cop[1] - plan.y];
-        let standing_still = tick <= stand_ticks;
-        let (sum, n) = if standing_still {
-            (&mut standing, &mut n_standing)
-        } else {
-            (&mut walking, &mut n_walking)
-        };
-        for k in 0..2 {
-            sum[k] += d[k] * d[k];
-            if !standing_still {
-                worst[k] = worst[k].max(d[k].abs());
-            }
-        }
-        *n += 1;
+    let gap: OpenLoopCopGap = open_loop_cop_gap(robot, &model, &half_sitting, vx)?;
+    if let Some((t, e)) = gap.first_unrealizable {
+        return Err(format!("{t:.3} s: unrealizable reference: {e}"));
     }
-    let rms = |s: [f64; 2], n: usize| s.map(|v| (v / n as f64).sqrt());
     Ok(CopGap {
-        standing: rms(standing, n_standing),
-        walking: rms(walking, n_walking),
-        worst,
+        standing: gap.standing_rms_m,
+        walking: gap.walking_rms_m,
+        worst: gap.walking_max_m,
     })
 }
 
@@ -159,4 +92,54 @@ fn the_three_mass_plan_is_closer_to_the_realized_cop_than_the_point_mass_plan() 
             p.walking
         );
     }
+}
+
+#[test]
+fn the_three_mass_plan_keeps_the_realized_cop_on_the_soles_where_the_point_mass_plan_leaves_them() {
+    // The test, open loop: the realized CoP of the multi-body robot following the
+    // plan is the CoP the ground must exert for the plan to happen. On the shipped HRP-2 up to
+    // 0.25 m/s (the legs' reach) neither plan's leaves the real soles, and the three-mass
+    // plan gains margin (measured: 8.7 mm at 0.1 m/s to 15.3 mm at 0.25 m/s). With the limits
+    // raised (CoM 0.74 m, steps up to 0.5 m) the point-mass plan's leaves them at 0.45 m/s
+    // (3 ticks, by 2.2 mm), the three-mass plan's keeps 2 cm.
+    let path = common::root().join("robots/hrp2.toml");
+    let file = RobotFile::read(&path).expect("robot file reads");
+    let model = MultiBody::load(
+        &file.urdf_path(),
+        Some([&file.left_sole_link, &file.right_sole_link]),
+    )
+    .expect("URDF builds");
+    let half_sitting = model.configuration(&file.half_sitting).expect("joints");
+    let both = |file: &RobotFile, vx: f64| {
+        [ModelKind::PointMass, ModelKind::ThreeMass].map(|kind| {
+            let mut f = file.clone();
+            f.model.kind = kind;
+            let robot = f.resolve().expect("resolves");
+            let gap = open_loop_cop_gap(&robot, &model, &half_sitting, vx)
+                .unwrap_or_else(|e| panic!("{kind:?}, {vx} m/s: {e}"));
+            eprintln!(
+                "{kind:?}, CoM {} m, {vx} m/s: realized CoP margin to the soles {:.4} m, {} ticks outside, {} unrealizable",
+                f.com_height_m, gap.min_sole_margin_m, gap.outside_soles_ticks, gap.unrealizable_ticks
+            );
+            assert_eq!(gap.unrealizable_ticks, 0, "{kind:?}, {vx} m/s");
+            gap
+        })
+    };
+    for vx in [0.1, 0.25] {
+        let [point, three] = both(&file, vx);
+        assert_eq!(
+            (point.outside_soles_ticks, three.outside_soles_ticks),
+            (0, 0)
+        );
+        assert!(
+            three.min_sole_margin_m > point.min_sole_margin_m + 0.005,
+            "{vx} m/s: {} vs {}",
+            three.min_sole_margin_m,
+            point.min_sole_margin_m
+        );
+    }
+    let [point, three] = both(&raised_limits(&file), 0.45);
+    assert!(point.outside_soles_ticks > 0, "{point:?}");
+    assert_eq!(three.outside_soles_ticks, 0);
+    assert!(three.min_sole_margin_m > 0.01, "{three:?}");
 }

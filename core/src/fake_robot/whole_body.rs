@@ -10,8 +10,12 @@
 //! `delta = z_realized - z_point_mass`, is what the legs add (thesis App. C, 3.7): the
 //! whole-body CoM obeys `c'' = omega^2 (c - (p - delta))` where `p` is the CoP the ground
 //! exerts. So the plant's pendulum is driven by the ground CoP minus the gap, and the CoP the
-//! reference needs on the ground is its planned CoP plus the gap; that one is checked against
-//! the real soles.
+//! reference needs on the ground is its planned CoP plus what the legs add beyond the planner's
+//! model, the *model gap*: the gap itself for a point-mass plan, and, for a three-mass plan
+//! (whose CoP already holds the model's leg term, [`crate::three_mass`]), the realized CoP minus
+//! the three-mass model's CoP of the same motion ([`CopSample::predicted_cop_m`]). That one is
+//! checked against the real soles. The planner's model is taken from the robot given to
+//! [`WholeBody::new`] (in `walkgen sim`, the LMPC's).
 //!
 //! The follower differentiates positions by central differences, so the gap describes the
 //! tick before; the plant applies it one tick (5 ms) late. A push is an impulse the ground
@@ -29,10 +33,12 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use crate::controller::FootState;
 use crate::geometry::Vec2;
+use crate::identify::CopSample;
 use crate::multibody::{
     MultiBody, ReferenceFollower, WaistError, WaistIteration, WholeBodyReference,
 };
-use crate::robot::{Robot, RobotError, RobotFile};
+use crate::robot::{Foot, Robot, RobotError, RobotFile};
+use crate::three_mass::CopModel;
 
 use super::{FakeRobotSettings, PlantBody, TrackedReference};
 
@@ -43,12 +49,24 @@ pub struct WholeBody {
     follower: ReferenceFollower,
     com_height_m: f64,
     gap_m: Vec2,
+    /// The CoP model the references were planned with, and the realized CoP minus its
+    /// prediction for the last sample (the gap for a point mass).
+    cop_model: CopModel,
+    model_gap_m: Vec2,
     last: Followed,
     /// The follower's fixed difference step, seconds.
     control_period_s: f64,
     /// Follows left whose gap is held because their differences span a push or a longer step.
     held: u8,
+    /// The last follow's sample for the mass identification ([`crate::identify`]).
+    sample: Option<CopSample>,
+    /// A sole of the reference was lifted: `[previous follow, last follow]` (the sample
+    /// describes the tick before the last follow).
+    swinging: [bool; 2],
 }
+
+/// A sole higher than this above the ground swings, metres.
+const SWING_HEIGHT_M: f64 = 1e-4;
 
 /// What following one reference gave.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -95,9 +113,13 @@ impl WholeBody {
             follower,
             com_height_m: robot.com_height_m,
             gap_m: Vec2::zeros(),
+            cop_model: robot.model,
+            model_gap_m: Vec2::zeros(),
             last: Followed::Realized(None),
             control_period_s: robot.timing.control_period_s,
             held: 0,
+            sample: None,
+            swinging: [false; 2],
         }
     }
 
@@ -115,6 +137,10 @@ impl WholeBody {
         if (since_previous_s - self.control_period_s).abs() > 1e-6 * self.control_period_s {
             self.held = self.held.max(2);
         }
+        self.sample = None;
+        self.swinging[0] = self.swinging[1];
+        self.swinging[1] =
+            reference.left.height_m > SWING_HEIGHT_M || reference.right.height_m > SWING_HEIGHT_M;
         let target = WholeBodyReference {
             com_m: Vector3::new(com_m.x, com_m.y, self.com_height_m),
             waist_yaw_rad: reference.trunk_yaw_rad,
@@ -124,19 +150,47 @@ impl WholeBody {
             Err(e) => Followed::Unrealizable(e),
             Ok(None) => Followed::Realized(None),
             Ok(Some(tick)) => {
-                let gap = tick
-                    .realized_cop_m
-                    .zip(tick.point_mass_cop_m)
-                    .map(|(r, p)| Vec2::new(r[0] - p[0], r[1] - p[1]));
-                match gap {
-                    Some(gap) if self.held == 0 => self.gap_m = gap,
-                    _ => {}
+                let cops = tick.realized_cop_m.zip(tick.point_mass_cop_m);
+                let gap = cops.map(|(r, p)| Vec2::new(r[0] - p[0], r[1] - p[1]));
+                if let (Some((realized, point_mass)), 0) = (cops, self.held) {
+                    self.gap_m = gap.unwrap_or(self.gap_m);
+                    let sample = self.cop_sample_of(realized, point_mass);
+                    self.model_gap_m = sample.realized_cop_m
+                        - sample.predicted_cop_m(&self.cop_model, self.com_height_m);
+                    self.sample = Some(sample);
                 }
                 Followed::Realized(gap)
             }
         };
         self.held = self.held.saturating_sub(1);
         self.last
+    }
+
+    /// The sample of the last differentiated tick ([`crate::identify`]): its realized and
+    /// point-mass CoPs and the CoM and sole accelerations the follower computed. `None` when
+    /// the last follow realized nothing, or its gap was held (a push, a skipped tick, a held
+    /// reference: differences that are no contact CoP).
+    pub fn cop_sample(&self) -> Option<CopSample> {
+        self.sample
+    }
+
+    /// The identification sample of the follower's last differentiated tick.
+    fn cop_sample_of(&self, realized: [f64; 2], point_mass: [f64; 2]) -> CopSample {
+        let state = &self.follower.state;
+        let com = self.model.com_acceleration_m_s2(state);
+        let sole = |foot| {
+            self.model
+                .leg(foot)
+                .map(|leg| state.links[leg.sole_link].origin_acceleration_m_s2)
+                .map_or(Vec2::zeros(), |a| Vec2::new(a.x, a.y))
+        };
+        CopSample {
+            realized_cop_m: Vec2::new(realized[0], realized[1]),
+            point_mass_cop_m: Vec2::new(point_mass[0], point_mass[1]),
+            com_acceleration_m_s2: Vec2::new(com.x, com.y),
+            feet_acceleration_m_s2: [sole(Foot::Left), sole(Foot::Right)],
+            swinging: self.swinging[0],
+        }
     }
 
     /// The CoM was pushed before the next [`WholeBody::follow`]: the gap is held over the next
@@ -161,6 +215,13 @@ impl WholeBody {
     /// The gap in force: realized minus point-mass CoP of the last realized tick, metres.
     pub fn gap_m(&self) -> Vec2 {
         self.gap_m
+    }
+
+    /// The model gap in force: the realized CoP minus the planner's model's CoP of the same
+    /// motion, of the last realized tick, metres (module documentation; equal to
+    /// [`WholeBody::gap_m`] for a point-mass planner).
+    pub fn model_gap_m(&self) -> Vec2 {
+        self.model_gap_m
     }
 
     /// The joint positions of the last realized reference, radians, in the order of
