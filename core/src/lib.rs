@@ -21,6 +21,9 @@
 //!   (2.47)-(2.63) assembled from a gait and an orientation preview;
 //! - [`controller`]: the receding horizon over control ticks; [`fake_robot`]: the physics of the
 //!   robot that stands in for HRP-2 and its tracker.
+//! - [`nmpc`]: chapter 4's 3D nonlinear MPC (a point mass driven by the vertical forces at the
+//!   sole's corners) by Gauss-Newton real-time iterations on the [`qp`] solver, and its walk
+//!   over given footsteps and terrain.
 //!
 //! Where to start reading: [`lmpc`] assembles the QP from a [`gait`] preview and an
 //! [`orientation`] preview; [`controller`] runs it in a receding horizon and interpolates at
@@ -36,6 +39,7 @@ pub mod goal;
 pub mod lmpc;
 pub mod model;
 pub mod multibody;
+pub mod nmpc;
 pub mod orientation;
 pub mod qp;
 pub mod robot;
