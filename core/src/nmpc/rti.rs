@@ -108,6 +108,7 @@ impl Nmpc {
             max_constraints: 2 * nu,
             // Every Hessian is new (it depends on the state): one slot.
             cache_slots: 1,
+            warm_start: settings.qp_warm_start,
             ..ActiveSetSettings::default()
         });
         let share = settings.mass_kg * settings.gravity_mps2 / CONTACTS as f64;

@@ -53,6 +53,9 @@ pub struct NmpcSettings {
     /// corners) is seen only by the force-rate term, whose weight is 1e-6; `mu` keeps the
     /// Hessian's smallest eigenvalue away from zero without changing the step measurably.
     pub levenberg_marquardt: f64,
+    /// Start each QP from the previous one's active bounds (keyed by absolute sample, so the
+    /// shift carries them over); false solves every QP cold.
+    pub qp_warm_start: bool,
 }
 
 impl Default for NmpcSettings {
@@ -74,6 +77,7 @@ impl Default for NmpcSettings {
             min_com_height_m: 0.3,
             sqp_iterations: 1,
             levenberg_marquardt: 1e-8,
+            qp_warm_start: true,
         }
     }
 }

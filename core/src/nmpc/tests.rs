@@ -438,3 +438,143 @@ fn real_time_iterations_stay_close_to_the_converged_sqp() {
         assert!(dc2 < dc1 && df2 < df1, "beta {beta}: 2 SQP {dc2} m {df2} N");
     }
 }
+
+/// The peak of the force sum around each change of support (the last sample of a step and the
+/// first two of the next), for the changes `1..steps`.
+fn change_peaks(rows: &[WalkRow], samples_per_step: usize, steps: usize) -> Vec<f64> {
+    (1..steps)
+        .map(|j| {
+            let first = j * samples_per_step;
+            rows.iter()
+                .filter(|r| r.sample + 1 >= first && r.sample < first + 2)
+                .map(|r| r.force_sum)
+                .fold(f64::MIN, f64::max)
+        })
+        .collect()
+}
+
+/// The stair walk of 4.3 with 10 footsteps and 1.6 s of standing on the last one.
+fn stair_walk(beta: f64) -> (Vec<WalkRow>, FootstepSequence) {
+    let settings = NmpcSettings {
+        slip_weight: beta,
+        ..NmpcSettings::default()
+    };
+    let (seq, s0) = stairs(&settings, 10);
+    let rows = walk(
+        &settings,
+        &seq,
+        &s0,
+        seq.samples() + 16,
+        0.005,
+        Solve::RealTime,
+    )
+    .unwrap();
+    (rows, seq)
+}
+
+/// The mean CoM height above the support's ground at each sample of a step (0 is the first
+/// sample after the change), over the flat footsteps after the stairs (5 to 9).
+fn step_profile(rows: &[WalkRow], seq: &FootstepSequence) -> Vec<f64> {
+    let sps = seq.samples_per_step;
+    let mut sum = vec![0.0; sps];
+    let mut count = vec![0usize; sps];
+    for r in rows
+        .iter()
+        .filter(|r| (5..=9).contains(&r.step) && r.sample < seq.samples())
+    {
+        sum[r.sample % sps] += r.state[2] - r.foot.center.z;
+        count[r.sample % sps] += 1;
+    }
+    sum.iter().zip(&count).map(|(s, n)| s / *n as f64).collect()
+}
+
+#[test]
+fn the_walk_climbs_the_stairs_and_returns_to_the_nominal_leg_length() {
+    let (rows, seq) = stair_walk(0.0);
+    // Every footstep is reached: the support of the last rows is the last, 10 cm up.
+    let last = rows.last().unwrap();
+    assert_eq!(last.step, seq.feet.len() - 1);
+    assert!((last.foot.center.z - 0.10).abs() < 1e-12);
+    // The CoM climbed with it and stands at the nominal leg length above the last foot
+    // (measured: 1.1000 m and 1.0000 m).
+    let leg = (last.state.fixed_rows::<3>(0) - last.foot.center).norm();
+    assert!(
+        (last.state[2] - 1.10).abs() < 2e-3,
+        "com_z {}",
+        last.state[2]
+    );
+    assert!((leg - 1.0).abs() < 2e-3, "leg {leg}");
+    // It never fell below 5 cm of the leg length above its support's ground while walking.
+    for r in &rows {
+        assert!(r.state[2] - r.foot.center.z > 0.95, "t {}", r.time_s);
+    }
+}
+
+#[test]
+fn the_com_is_higher_in_single_support_than_around_the_changes() {
+    // Without SLIP, an inverted-pendulum-like profile (Fig. 4.3): highest in the middle of the
+    // step, lowest around the change of support. Measured (m above the ground):
+    // [0.9914, 0.9906, 0.9926, 0.9956, 0.9978, 0.9985, 0.9977, 0.9959].
+    let (rows, seq) = stair_walk(0.0);
+    let p = step_profile(&rows, &seq);
+    let sps = p.len();
+    let middle = (p[sps / 2 - 1] + p[sps / 2]) / 2.0;
+    let change = (p[sps - 1] + p[0]) / 2.0;
+    assert!(middle > change + 3e-3, "profile {p:?}");
+}
+
+/// With the SLIP term as written (4.43), the spring must carry the weight: its rest state is
+/// compressed by about `m g / k` = 0.25 m, and the CoM sinks to it, lowest in the middle of the
+/// step (the compliant, sinusoidal profile of 4.3.2). Measured: 0.725 m above the last foot
+/// at the end; step profile from 0.720 to 0.728 m, lowest at the third sample.
+#[test]
+fn with_slip_the_com_sinks_onto_the_compressed_spring() {
+    let (rows, seq) = stair_walk(4e-2);
+    let last = rows.last().unwrap();
+    let leg = (last.state.fixed_rows::<3>(0) - last.foot.center).norm();
+    assert!((0.65..0.80).contains(&leg), "leg {leg}");
+    let p = step_profile(&rows, &seq);
+    let lowest = p
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(i, _)| i)
+        .unwrap();
+    assert!((1..p.len() - 1).contains(&lowest), "profile {p:?}");
+    assert!(p[p.len() - 1] > p[lowest] + 5e-3, "profile {p:?}");
+}
+
+/// Fig. 4.4's claim: with the SLIP term the peaks of the force sum between single supports
+/// are smaller. It does not reproduce with the thesis' weights and our choices (T = 0.1 s,
+/// corners, RK4): measured peaks without SLIP 500-512 N at every change; with SLIP 493, 626,
+/// 590, 537, 511, 509, 513, 513, 515 N (larger on the stairs, equal after). Kept, ignored, so
+/// that a change which makes it hold is seen: `cargo test -- --ignored`.
+#[test]
+#[ignore = "does not reproduce: with SLIP the peaks are larger on the stairs (README)"]
+fn with_slip_the_force_peaks_between_single_supports_are_smaller() {
+    let (plain, seq) = stair_walk(0.0);
+    let (slip, _) = stair_walk(4e-2);
+    let steps = seq.feet.len();
+    let a = change_peaks(&plain, seq.samples_per_step, steps);
+    let b = change_peaks(&slip, seq.samples_per_step, steps);
+    let max = |v: &[f64]| v.iter().copied().fold(f64::MIN, f64::max);
+    assert!(max(&b) < max(&a) - 10.0, "without {a:?}, with {b:?}");
+}
+
+#[test]
+fn a_step_higher_than_the_leg_reaches_is_a_typed_error() {
+    let settings = NmpcSettings::default();
+    let seq = FootstepSequence::straight(4, 0.2, 0.2, &[0.0, 0.0, 0.8], 8);
+    let s0 = initial_state(&seq, &settings);
+    let err = walk(&settings, &seq, &s0, seq.samples(), 0.005, Solve::RealTime).unwrap_err();
+    assert!(matches!(err, NmpcError::ComTooLow { .. }), "{err:?}");
+    // A plant period that does not divide the sampling period is refused by name.
+    let err = walk(&settings, &seq, &s0, 4, 0.03, Solve::RealTime).unwrap_err();
+    assert!(matches!(
+        err,
+        NmpcError::InvalidSetting {
+            key: "plant_dt_s",
+            ..
+        }
+    ));
+}
