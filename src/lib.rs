@@ -18,7 +18,7 @@
 #![warn(missing_docs)]
 
 pub use walkgen_core::{
-    controller, footstep_plan, gait, geometry, goal, lmpc, model, multibody, orientation, qp,
+    controller, footstep_plan, gait, geometry, goal, lmpc, model, multibody, nmpc, orientation, qp,
     robot, support, swing, three_mass,
 };
 

@@ -52,6 +52,17 @@ enum PlantArg {
     Multibody,
 }
 
+/// The controller of `walkgen sim` (`--controller`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+enum ControllerArg {
+    /// The LMPC of chapter 2 (the velocity commands of the scenario).
+    #[default]
+    Lmpc,
+    /// The 3D NMPC of chapter 4 on the footsteps and terrain of the scenario's `[nmpc]` and
+    /// `[[terrain]]` (a 3D point-mass plant; the LMPC's keys are not used).
+    Nmpc,
+}
+
 /// The LMPC's CoP model on the command line (`--model`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum ModelArg {
@@ -146,6 +157,10 @@ enum Command {
         /// URDF defaults, are kept).
         #[arg(long, value_enum)]
         model: Option<ModelArg>,
+        /// The controller: `lmpc` (chapter 2, default) or `nmpc` (chapter 4: trajectory.csv
+        /// with com_z and the contact forces, the com_height and force_sum figures).
+        #[arg(long, value_enum, default_value_t)]
+        controller: ControllerArg,
     },
     /// The pattern generator: a 5 ms loop reading `cmd_vel` and `com_state`, publishing
     /// `reference` every tick and `status` at 10 Hz. SIGINT/SIGTERM: stop walking, then exit.
@@ -406,6 +421,30 @@ fn main() -> ExitCode {
             feedback,
             export_qps,
             model,
+            controller: ControllerArg::Nmpc,
+        } => {
+            let _ = (
+                robot,
+                solver,
+                replan_every_tick,
+                plant,
+                feedback,
+                export_qps,
+                model,
+            );
+            sim_nmpc(&scenario, &out)
+        }
+        Command::Sim {
+            scenario,
+            robot,
+            out,
+            solver,
+            replan_every_tick,
+            plant,
+            feedback,
+            export_qps,
+            model,
+            controller: ControllerArg::Lmpc,
         } => sim(
             &scenario,
             robot.as_deref(),
@@ -427,6 +466,57 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// `walkgen sim --controller nmpc`: the NMPC walk of the scenario, its CSV files and figures.
+fn sim_nmpc(scenario_path: &Path, out: &Path) -> Result<(), String> {
+    let scenario = Scenario::load(scenario_path).map_err(|e| e.to_string())?;
+    let walk = scenario
+        .nmpc_walk()
+        .map_err(|(key, reason)| format!("{}: key `{key}`: {reason}", scenario_path.display()))?;
+    let run = walkgen::sim::nmpc::run(&walk, scenario.duration_s)
+        .map_err(|e| format!("{}: the NMPC walk failed: {e}", scenario_path.display()))?;
+    let written = walkgen::sim::nmpc::write_run(out, &run).map_err(|e| e.to_string())?;
+    #[cfg(feature = "plots")]
+    let written = {
+        let plots = walkgen::sim::plot::write_nmpc_plots(
+            out,
+            &walkgen::sim::plot::NmpcPlotInput {
+                rows: &run.rows,
+                without_slip: run.without_slip.as_deref(),
+                leg_length_m: walk.settings.leg_length_m,
+                title: &scenario_path.display().to_string(),
+            },
+        )
+        .map_err(|e| e.to_string())?;
+        [written, plots].concat()
+    };
+    let peaks = |rows: &[walkgen::nmpc::WalkRow]| {
+        walkgen::sim::nmpc::change_peaks(rows, &walk.sequence)
+            .into_iter()
+            .fold(f64::NAN, f64::max)
+    };
+    let last = run.rows.last().ok_or("the NMPC walk has no rows")?;
+    let mut stdout = std::io::stdout().lock();
+    let _ = writeln!(
+        stdout,
+        "{}: nmpc, {} footsteps, final com_z {:.4} m (leg {:.4} m), peak force sum at the changes {:.1} N{}",
+        scenario_path.display(),
+        walk.sequence.feet.len(),
+        last.state[2],
+        (last.state.fixed_rows::<3>(0) - last.foot.center).norm(),
+        peaks(&run.rows),
+        run.without_slip
+            .as_deref()
+            .map(|p| format!(" ({:.1} N without SLIP)", peaks(p)))
+            .unwrap_or_default()
+    );
+    for path in &written {
+        let _ = writeln!(stdout, "  wrote {}", path.display());
+    }
+    #[cfg(not(feature = "plots"))]
+    let _ = writeln!(stdout, "{}", walkgen::sim::PLOTS_NOT_BUILT);
+    Ok(())
 }
 
 /// Command-line overrides of scenario keys.

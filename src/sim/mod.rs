@@ -17,10 +17,13 @@
 //! - `qp_log.rs`: the QP sequence of a run, for solver benchmarks and tests;
 //!   `qp_export.rs`: written to a file with our solutions (`--export-qps`).
 //! - `push_response.rs`: how fast a push changes the plan, replanning every tick or sample.
+//! - `nmpc.rs`: `--controller nmpc`, chapter 4's 3D NMPC on the footsteps and terrain of the
+//!   scenario's `[nmpc]` and `[[terrain]]`, on a 3D point-mass plant.
 //! - `record.rs`: the rows it records; `output.rs`: CSV and JSON files; `plot/`: figures, with
 //!   the `plots` cargo feature (on by default).
 
 pub mod joints;
+pub mod nmpc;
 pub mod output;
 pub mod plan_check;
 pub mod plant;

@@ -37,6 +37,12 @@
 //! cop_lag_s = 0.03                # the keys of the config's `[fake_robot]` on top of the
 //! [plant.stabilizer]              # realistic HRP-2 tracker (`FakeRobotSettings::realistic`)
 //! enabled = false
+//! [nmpc]                          # optional: the walk of `--controller nmpc` (chapter 4),
+//! steps = 10                      # footsteps given beforehand; every key optional
+//! sqp_iterations = 2              # (`crate::sim::nmpc::NmpcTable`)
+//! [[terrain]]                     # the ground height from footstep `from_step` (0-based) on
+//! from_step = 2
+//! height_m = 0.04
 //! ```
 //!
 //! (In a file the top-level keys come before the first table.)
@@ -62,6 +68,7 @@ use crate::geometry::Vec2;
 use crate::plan_spec::{GoalSpec, PlanSpec, check_entry_time};
 use crate::qp::{QpSolver, SolverKind};
 use crate::robot::{CostWeights, Robot};
+use crate::sim::nmpc::{NmpcTable, NmpcWalk, TerrainEntry};
 
 /// Longest scenario accepted, seconds.
 pub const MAX_DURATION_S: f64 = 3600.0;
@@ -216,6 +223,12 @@ pub struct Scenario {
     /// config's `[fake_robot]`); present, `walkgen sim` runs on the tracker plant.
     #[serde(default)]
     pub plant: Option<toml::Table>,
+    /// The walk of `walkgen sim --controller nmpc` (chapter 4): its footsteps and settings.
+    #[serde(default)]
+    pub nmpc: Option<NmpcTable>,
+    /// The ground height of the NMPC walk's footsteps, by footstep index.
+    #[serde(default)]
+    pub terrain: Vec<TerrainEntry>,
 }
 
 /// Longest CoP lead accepted, seconds (as `daemon.tracker_cop_lag_s`).
@@ -326,6 +339,10 @@ impl Scenario {
             .map_err(|(key, reason)| invalid(key, reason))?;
         self.validate_steering()
             .map_err(|(key, reason)| invalid(key, reason))?;
+        if self.nmpc.is_some() || !self.terrain.is_empty() {
+            self.nmpc_walk()
+                .map_err(|(key, reason)| invalid(key, reason))?;
+        }
         for (i, p) in self.push.iter().enumerate() {
             check_time(p.t_s, self.duration_s, 0.0)
                 .map_err(|r| invalid(format!("push[{i}].t_s"), r))?;
@@ -353,6 +370,12 @@ impl Scenario {
             .validate()
             .map_err(|e| (format!("plant.{}", e.key()), e.reason()))?;
         Ok(settings)
+    }
+
+    /// The NMPC walk of the `[nmpc]` table (its defaults when absent) over the `[[terrain]]`;
+    /// an error names the key.
+    pub fn nmpc_walk(&self) -> Result<NmpcWalk, (String, String)> {
+        NmpcWalk::of(&self.nmpc.unwrap_or_default(), &self.terrain)
     }
 
     /// Plans and goals: their form, and their times in order.

@@ -20,6 +20,7 @@ mod footstep_plans;
 mod msg_layout;
 mod multibody_plant;
 mod multibody_walk;
+mod nmpc_sim;
 mod plots;
 mod qp_certificate;
 mod qp_equivalence;

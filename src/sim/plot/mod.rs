@@ -11,6 +11,8 @@
 //! - `cop`: CoP and CoM, x and y over time, over bands that show the support phase and the
 //!   extent of the support polygon (the sole of the support foot, both soles in double
 //!   support), so the CoP can be seen inside the foot.
+//! - `com_height` and `force_sum` (`nmpc.rs`, [`write_nmpc_plots`]): Fig. 4.3 and 4.4, the
+//!   runs of `walkgen sim --controller nmpc`.
 //!
 //! Non-finite values are skipped (lines are broken there). A figure with nothing finite to
 //! draw is an error naming the figure; no file is written then.
@@ -25,6 +27,7 @@
 mod chart;
 mod cop;
 mod data;
+mod nmpc;
 mod speed;
 mod style;
 mod text;
@@ -43,6 +46,8 @@ use cop::CopFigure;
 use speed::SpeedFigure;
 use text::BundledText;
 use top_view::TopView;
+
+pub use nmpc::{NmpcPlotInput, write_nmpc_plots};
 
 /// Why the figures could not be written.
 #[derive(Debug, thiserror::Error)]
