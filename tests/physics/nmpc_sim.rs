@@ -87,3 +87,38 @@ fn bad_terrain_and_bad_keys_are_refused_by_name() {
         .to_string();
     assert!(err.contains("stairs"), "{err}");
 }
+
+#[test]
+fn walkgen_sim_controller_nmpc_writes_the_csv_files_and_figures() {
+    let out = std::env::temp_dir().join(format!("walkgen-nmpc-sim-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_walkgen"))
+        .current_dir(root())
+        .args(["sim", "--controller", "nmpc", "--scenario"])
+        .arg("scenarios/nmpc/fig-4.3-stairs.toml")
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        run.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(stdout.contains("10 footsteps"), "{stdout}");
+    let mut files = vec!["trajectory.csv", "trajectory_no_slip.csv"];
+    if cfg!(feature = "plots") {
+        files.extend([
+            "com_height.svg",
+            "com_height.png",
+            "force_sum.svg",
+            "force_sum.png",
+        ]);
+    }
+    for f in files {
+        let meta = std::fs::metadata(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert!(meta.len() > 1000, "{f}: {} bytes", meta.len());
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -1,6 +1,7 @@
 //! The figures of `walkgen sim --controller nmpc` (chapter 4 of Herdt's thesis):
 //! - `com_height`: Fig. 4.3, the CoM height over the steps (with the ground height of the
-//!   support), and the leg length `||c - p||` against its nominal `l0`;
+//!   support), and the leg length `||c - p||` against its nominal `l0`; the walk without SLIP
+//!   (Fig. 4.3's own, 4.3.1) dashed black when it was run;
 //! - `force_sum`: Fig. 4.4, the sum of the vertical contact forces with the SLIP term (solid
 //!   red) and without it (dashed black), and the CoM height of both walks.
 
@@ -142,26 +143,32 @@ pub fn write_nmpc_plots(dir: &Path, input: &NmpcPlotInput) -> Result<Vec<PathBuf
     let l0 = input.leg_length_m;
     let no_data = |figure| PlotError::NoData { figure };
 
-    let height = Panel::new(
-        "height [m]",
-        vec![
-            series(input.rows, |r| r.state[2], red, false, "CoM height"),
-            series(
-                input.rows,
-                |r| r.foot.center.z,
-                grey,
-                false,
-                "support ground",
-            ),
-        ],
-    );
-    let legs = Panel::new(
-        "leg length [m]",
-        vec![
-            series(input.rows, leg, red, false, "||c - p||"),
-            series(input.rows, |_| l0, blue, true, "l0"),
-        ],
-    );
+    let mut heights = vec![
+        series(
+            input.rows,
+            |r| r.state[2],
+            red,
+            false,
+            "CoM height (scenario)",
+        ),
+        series(
+            input.rows,
+            |r| r.foot.center.z,
+            grey,
+            false,
+            "support ground",
+        ),
+    ];
+    let mut lengths = vec![
+        series(input.rows, leg, red, false, "||c - p|| (scenario)"),
+        series(input.rows, |_| l0, blue, true, "l0"),
+    ];
+    if let Some(plain) = input.without_slip {
+        heights.push(series(plain, |r| r.state[2], black, true, "without SLIP"));
+        lengths.push(series(plain, leg, black, true, "without SLIP"));
+    }
+    let height = Panel::new("height [m]", heights);
+    let legs = Panel::new("leg length [m]", lengths);
     let (Some(height), Some(legs)) = (height, legs) else {
         return Err(no_data(HeightPanel::FIGURE));
     };
