@@ -53,6 +53,17 @@ enum PlantArg {
     Multibody,
 }
 
+/// The controller of `walkgen sim` (`--controller`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+enum ControllerArg {
+    /// The LMPC of chapter 2 (the velocity commands of the scenario).
+    #[default]
+    Lmpc,
+    /// The 3D NMPC of chapter 4 on the footsteps and terrain of the scenario's `[nmpc]` and
+    /// `[[terrain]]` (a 3D point-mass plant; the LMPC's keys are not used).
+    Nmpc,
+}
+
 /// The LMPC's CoP model on the command line (`--model`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum ModelArg {
@@ -147,6 +158,10 @@ enum Command {
         /// URDF defaults, are kept).
         #[arg(long, value_enum)]
         model: Option<ModelArg>,
+        /// The controller: `lmpc` (chapter 2, default) or `nmpc` (chapter 4: trajectory.csv
+        /// with com_z and the contact forces, the com_height and force_sum figures).
+        #[arg(long, value_enum, default_value_t)]
+        controller: ControllerArg,
     },
     /// Fits the three-point-mass model's masses to the CoP the multi-body robot realizes on a
     /// scenario (thesis (3.29)-(3.32)): prints the masses, the RMS CoP error of the point mass
@@ -490,6 +505,30 @@ fn main() -> ExitCode {
             feedback,
             export_qps,
             model,
+            controller: ControllerArg::Nmpc,
+        } => {
+            let _ = (
+                robot,
+                solver,
+                replan_every_tick,
+                plant,
+                feedback,
+                export_qps,
+                model,
+            );
+            sim_nmpc(&scenario, &out)
+        }
+        Command::Sim {
+            scenario,
+            robot,
+            out,
+            solver,
+            replan_every_tick,
+            plant,
+            feedback,
+            export_qps,
+            model,
+            controller: ControllerArg::Lmpc,
         } => sim(
             &scenario,
             robot.as_deref(),
@@ -526,6 +565,57 @@ fn identify(scenario: &Path, robot: Option<&Path>, out: Option<&Path>) -> Result
             .map_err(|e| format!("{}: {e}", path.display()))?;
         eprintln!("wrote {}", path.display());
     }
+    Ok(())
+}
+
+/// `walkgen sim --controller nmpc`: the NMPC walk of the scenario, its CSV files and figures.
+fn sim_nmpc(scenario_path: &Path, out: &Path) -> Result<(), String> {
+    let scenario = Scenario::load(scenario_path).map_err(|e| e.to_string())?;
+    let walk = scenario
+        .nmpc_walk()
+        .map_err(|(key, reason)| format!("{}: key `{key}`: {reason}", scenario_path.display()))?;
+    let run = walkgen::sim::nmpc::run(&walk, scenario.duration_s)
+        .map_err(|e| format!("{}: the NMPC walk failed: {e}", scenario_path.display()))?;
+    let written = walkgen::sim::nmpc::write_run(out, &run).map_err(|e| e.to_string())?;
+    #[cfg(feature = "plots")]
+    let written = {
+        let plots = walkgen::sim::plot::write_nmpc_plots(
+            out,
+            &walkgen::sim::plot::NmpcPlotInput {
+                rows: &run.rows,
+                without_slip: run.without_slip.as_deref(),
+                leg_length_m: walk.settings.leg_length_m,
+                title: &scenario_path.display().to_string(),
+            },
+        )
+        .map_err(|e| e.to_string())?;
+        [written, plots].concat()
+    };
+    let peaks = |rows: &[walkgen::nmpc::WalkRow]| {
+        walkgen::sim::nmpc::change_peaks(rows, &walk.sequence)
+            .into_iter()
+            .fold(f64::NAN, f64::max)
+    };
+    let last = run.rows.last().ok_or("the NMPC walk has no rows")?;
+    let mut stdout = std::io::stdout().lock();
+    let _ = writeln!(
+        stdout,
+        "{}: nmpc, {} footsteps, final com_z {:.4} m (leg {:.4} m), peak force sum at the changes {:.1} N{}",
+        scenario_path.display(),
+        walk.sequence.feet.len(),
+        last.state[2],
+        (last.state.fixed_rows::<3>(0) - last.foot.center).norm(),
+        peaks(&run.rows),
+        run.without_slip
+            .as_deref()
+            .map(|p| format!(" ({:.1} N without SLIP)", peaks(p)))
+            .unwrap_or_default()
+    );
+    for path in &written {
+        let _ = writeln!(stdout, "  wrote {}", path.display());
+    }
+    #[cfg(not(feature = "plots"))]
+    let _ = writeln!(stdout, "{}", walkgen::sim::PLOTS_NOT_BUILT);
     Ok(())
 }
 

@@ -20,11 +20,14 @@
 //!   planned against realized CoP, without the daemon's command limits).
 //! - `identify.rs`: `walkgen identify`, the three masses fitted on the multi-body plant.
 //! - `push_response.rs`: how fast a push changes the plan, replanning every tick or sample.
+//! - `nmpc.rs`: `--controller nmpc`, chapter 4's 3D NMPC on the footsteps and terrain of the
+//!   scenario's `[nmpc]` and `[[terrain]]`, on a 3D point-mass plant.
 //! - `record.rs`: the rows it records; `output.rs`: CSV and JSON files; `plot/`: figures, with
 //!   the `plots` cargo feature (on by default).
 
 pub mod identify;
 pub mod joints;
+pub mod nmpc;
 pub mod open_loop;
 pub mod output;
 pub mod plan_check;

@@ -13,6 +13,8 @@
 //! - `cop`: CoP and CoM, x and y over time, over bands that show the support phase and the
 //!   extent of the support polygon (the sole of the support foot, both soles in double
 //!   support), so the CoP can be seen inside the foot.
+//! - `com_height` and `force_sum` (`nmpc.rs`, [`write_nmpc_plots`]): Fig. 4.3 and 4.4, the
+//!   runs of `walkgen sim --controller nmpc`.
 //!
 //! And, for a speed sweep rather than a run ([`write_cop_error_plot`]), `cop_error`: the RMS
 //! of the planned minus the realized CoP against the walking speed (App. C).
@@ -31,6 +33,7 @@ mod chart;
 mod cop;
 mod cop_error;
 mod data;
+mod nmpc;
 mod reachability;
 mod speed;
 mod style;
@@ -54,6 +57,8 @@ pub use reachability::ReachabilityPlotInput;
 use speed::SpeedFigure;
 use text::BundledText;
 use top_view::TopView;
+
+pub use nmpc::{NmpcPlotInput, write_nmpc_plots};
 
 /// Why the figures could not be written.
 #[derive(Debug, thiserror::Error)]
