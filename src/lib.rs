@@ -29,6 +29,7 @@ pub mod fake_robot;
 pub mod ipc;
 pub mod msg;
 pub mod plan_spec;
+pub mod record;
 pub mod report;
 pub mod rt;
 pub mod sim;

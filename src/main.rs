@@ -136,6 +136,32 @@ enum Command {
         /// with KIND (`infeasible`, default, `iteration-limit` or `numerical`).
         #[arg(long, value_name = "FROM:COUNT[:KIND]")]
         fail_qp_solves: Option<walkgen::daemon::fault_injection::QpFaults>,
+        /// Records every tick (inputs with their verdicts, reference, QP statistics, status)
+        /// into this MCAP file, rotated into FILE-stem.001.mcap, ... by `[record]`'s limits;
+        /// overrides `record.path`.
+        #[arg(long, value_name = "FILE.mcap")]
+        record: Option<PathBuf>,
+    },
+    /// Replays a recording (`walkgen daemon --record`): runs its inputs through the daemon's
+    /// core with its configuration and robot, and checks every reference bit for bit; names
+    /// the first tick and field that differ (exit status 1). With --out, writes the files of
+    /// `sim` from the replayed references.
+    Replay {
+        /// The recording's first segment.
+        file: PathBuf,
+        /// Writes trajectory.csv, footsteps.csv, summary.json and plots here.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Compares and writes from this tick (the core still runs from tick 0).
+        #[arg(long, value_name = "N")]
+        from_tick: Option<u64>,
+        /// Stops after this tick.
+        #[arg(long, value_name = "N")]
+        to_tick: Option<u64>,
+        /// Writes the QP of this tick (matrices, solution, active set, multipliers) to
+        /// qp-tick-TICK.json in --out (or beside the recording).
+        #[arg(long, value_name = "TICK")]
+        dump_qp: Option<u64>,
     },
     /// A stand-in for HRP-2 and its whole-body tracker: tracks each reference with its own
     /// LIPM, applies pushes from `push`, publishes a noisy `com_state`, counts violations.
@@ -244,16 +270,44 @@ fn daemon(
     solver: Option<SolverArg>,
     report: Option<&Path>,
     qp_faults: Option<walkgen::daemon::fault_injection::QpFaults>,
+    record: Option<PathBuf>,
 ) -> Result<(), String> {
     let mut config = common.load()?;
     if let Some(kind) = solver {
         config.daemon.solver = kind.into();
     }
-    match walkgen::daemon::run(&config, report, qp_faults)? {
+    let record =
+        record
+            .or_else(|| config.record.path.clone())
+            .map(|path| walkgen::daemon::RecordRequest {
+                path,
+                config_path: common.config.clone(),
+            });
+    match walkgen::daemon::run(&config, report, qp_faults, record.as_ref())? {
         DaemonExit::Stopped => Ok(()),
         DaemonExit::StopTimedOut => {
             Err("the robot did not stop within daemon.stop_timeout_s".into())
         }
+    }
+}
+
+fn replay(file: &Path, options: &walkgen::record::replay::ReplayOptions) -> Result<(), String> {
+    let outcome = walkgen::record::replay::replay(file, options)?;
+    for path in &outcome.written {
+        println!("  wrote {}", path.display());
+    }
+    if let Some(path) = &outcome.qp_dump {
+        println!("  wrote {}", path.display());
+    }
+    match &outcome.mismatch {
+        None => {
+            println!(
+                "replay: {} ticks, {} references compared, {} inputs: bit-identical",
+                outcome.ticks, outcome.compared, outcome.inputs
+            );
+            Ok(())
+        }
+        Some(m) => Err(format!("replay differs from the recording at {m}")),
     }
 }
 
@@ -334,7 +388,23 @@ fn main() -> ExitCode {
             solver,
             report,
             fail_qp_solves,
-        } => daemon(&common, solver, report.as_deref(), fail_qp_solves),
+            record,
+        } => daemon(&common, solver, report.as_deref(), fail_qp_solves, record),
+        Command::Replay {
+            file,
+            out,
+            from_tick,
+            to_tick,
+            dump_qp,
+        } => replay(
+            &file,
+            &walkgen::record::replay::ReplayOptions {
+                out,
+                from_tick,
+                to_tick,
+                dump_qp,
+            },
+        ),
         Command::FakeRobot { common, report } => common.load().and_then(|config| {
             walkgen::fake_robot::process::run(&config, report.as_deref()).map(|_| ())
         }),

@@ -10,6 +10,7 @@ use serde::Deserialize;
 use crate::daemon::DaemonSettings;
 use crate::fake_robot::FakeRobotSettings;
 use crate::ipc::IpcSettings;
+use crate::record::RecordSettings;
 use crate::rt::RtSettings;
 
 /// A configuration error, naming the file and, when known, the key.
@@ -65,6 +66,9 @@ pub struct WalkgenConfig {
     /// nothing up.
     #[serde(default)]
     pub fake_robot_rt: Option<RtSettings>,
+    /// `[record]`: the daemon's MCAP recording (`walkgen daemon --record FILE`).
+    #[serde(default)]
+    pub record: RecordSettings,
 }
 
 fn default_robot() -> PathBuf {
@@ -80,6 +84,7 @@ impl Default for WalkgenConfig {
             rt: RtSettings::default(),
             fake_robot: FakeRobotSettings::default(),
             fake_robot_rt: None,
+            record: RecordSettings::default(),
         }
     }
 }
@@ -115,6 +120,7 @@ impl WalkgenConfig {
     pub fn validate(&self) -> Result<(), String> {
         let invalid = |key: &str, reason: String| Err(format!("key `{key}`: {reason}"));
         self.daemon.validate()?;
+        self.record.validate()?;
         if self.ipc.domain.is_empty() || self.ipc.domain.contains('/') {
             return invalid(
                 "ipc.domain",

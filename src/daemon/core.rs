@@ -223,7 +223,8 @@ pub struct DaemonCore {
     settled: bool,
 }
 
-fn error_code_of(e: &QpError) -> u32 {
+/// The [`error_code`] of a QP failure.
+pub(crate) fn error_code_of(e: &QpError) -> u32 {
     match e {
         QpError::Infeasible { .. } => error_code::QP_INFEASIBLE,
         QpError::IterationLimit { .. } => error_code::QP_ITERATION_LIMIT,

@@ -9,6 +9,7 @@
 use crate::ipc::{Ipc, IpcError, Receiver, Sender, Topic, Waking};
 use crate::msg::{self, DaemonStatus, MESSAGE_VERSION, WalkingReference, WindowStats};
 use crate::qp::{QpError, QpProblem, QpSolver, SolveReport};
+use crate::record::{Entry, QpStats, RecordSink, TickRecord};
 use crate::rt::{LatencyHistogram, Percentiles, STATUS_WINDOW_LEN, SlidingWindow, Wake};
 use nalgebra::DVector;
 
@@ -75,17 +76,48 @@ impl DaemonPorts {
     }
 }
 
-/// A solver wrapper that measures each solve on the monotonic clock.
+/// A solver wrapper that measures each solve on the monotonic clock and, when the tick is
+/// recorded, keeps its statistics (the active set read into preallocated buffers).
 struct TimedSolver<'a> {
     inner: &'a mut dyn QpSolver,
     last_ns: Option<u64>,
+    stats: QpStats,
+    /// `Some` when recording: multipliers (one per row of the largest QP) and active rows.
+    dual: Option<(&'a mut Vec<f64>, &'a mut Vec<usize>)>,
 }
 
 impl QpSolver for TimedSolver<'_> {
     fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
         let start = crate::rt::monotonic_now_ns();
         let out = self.inner.solve(qp, x);
-        self.last_ns = Some(crate::rt::monotonic_now_ns().saturating_sub(start));
+        let ns = crate::rt::monotonic_now_ns().saturating_sub(start);
+        self.last_ns = Some(ns);
+        if let Some((multipliers, active)) = &mut self.dual {
+            let rows = qp.num_constraints();
+            let mut stats = QpStats {
+                solved: true,
+                ok: out.is_ok(),
+                rows: rows as u32,
+                variables: qp.num_variables() as u32,
+                solve_ns: ns,
+                active_set: -1,
+                ..QpStats::default()
+            };
+            match &out {
+                Ok(report) => {
+                    stats.iterations = report.iterations;
+                    stats.warm_started = report.warm_started;
+                    stats.fell_back = report.fell_back;
+                    if rows <= multipliers.len()
+                        && self.inner.dual_solution(&mut multipliers[..rows], active)
+                    {
+                        stats.active_set = active.len() as i32;
+                    }
+                }
+                Err(e) => stats.error_code = super::core::error_code_of(e),
+            }
+            self.stats = stats;
+        }
         out
     }
 
@@ -140,6 +172,11 @@ pub struct DaemonCycle {
     description: Option<msg::RobotDescription>,
     next_status_tick: u64,
     last_error: Option<QpError>,
+    /// The recording's ring, when on.
+    recorder: Option<RecordSink>,
+    /// The active set's buffers for the recording (sized for the largest QP).
+    multipliers: Vec<f64>,
+    active: Vec<usize>,
 }
 
 fn window_stats(p: Option<Percentiles>) -> WindowStats {
@@ -174,6 +211,29 @@ impl DaemonCycle {
             description: None,
             next_status_tick: 0,
             last_error: None,
+            recorder: None,
+            multipliers: Vec::new(),
+            active: Vec::new(),
+        }
+    }
+
+    /// Records every tick from now on into `sink` (QPs of at most `max_rows` rows).
+    pub fn record_into(&mut self, sink: RecordSink, max_rows: usize) {
+        self.recorder = Some(sink);
+        self.multipliers = vec![0.0; max_rows];
+        self.active = Vec::with_capacity(max_rows);
+    }
+
+    /// Entries the recording dropped (its ring full); 0 when not recording.
+    pub fn record_drops(&self) -> u64 {
+        self.recorder.as_ref().map_or(0, RecordSink::dropped)
+    }
+
+    /// Asks the core for a stop (a signal) after tick `after_tick`, recorded.
+    pub fn request_stop(&mut self, after_tick: u64) {
+        self.core.request_stop();
+        if let Some(r) = &mut self.recorder {
+            r.push(Entry::StopRequested { after_tick });
         }
     }
 
@@ -237,11 +297,22 @@ impl DaemonCycle {
         // Every received sample goes through the core's input policy (so that every bad one
         // is counted), not only the newest.
         let core = &mut self.core;
+        let recorder = &mut self.recorder;
+        let tick = wake.tick_index;
         if self
             .ports
             .commands
             .drain_from(|publisher, c| {
-                core.offer_command(publisher, c, now_ns);
+                let verdict = core.offer_command(publisher, c, now_ns);
+                if let Some(r) = recorder {
+                    r.push(Entry::Command {
+                        tick,
+                        now_ns,
+                        publisher,
+                        msg: *c,
+                        verdict,
+                    });
+                }
             })
             .is_err()
         {
@@ -251,7 +322,16 @@ impl DaemonCycle {
             .ports
             .states
             .drain_from(|publisher, s| {
-                core.offer_state(publisher, s, wake.tick_index, now_ns);
+                let verdict = core.offer_state(publisher, s, tick, now_ns);
+                if let Some(r) = recorder {
+                    r.push(Entry::State {
+                        tick,
+                        now_ns,
+                        publisher,
+                        msg: *s,
+                        verdict,
+                    });
+                }
             })
             .is_err()
         {
@@ -261,7 +341,16 @@ impl DaemonCycle {
             .ports
             .plans
             .drain_from(|publisher, p| {
-                core.offer_plan(publisher, p, now_ns);
+                let verdict = core.offer_plan(publisher, p, now_ns);
+                if let Some(r) = recorder {
+                    r.push(Entry::Plan {
+                        tick,
+                        now_ns,
+                        publisher,
+                        msg: *p,
+                        verdict,
+                    });
+                }
             })
             .is_err()
         {
@@ -271,7 +360,16 @@ impl DaemonCycle {
             .ports
             .goals
             .drain_from(|publisher, g| {
-                core.offer_goal(publisher, g, now_ns);
+                let verdict = core.offer_goal(publisher, g, now_ns);
+                if let Some(r) = recorder {
+                    r.push(Entry::Goal {
+                        tick,
+                        now_ns,
+                        publisher,
+                        msg: *g,
+                        verdict,
+                    });
+                }
             })
             .is_err()
         {
@@ -281,8 +379,14 @@ impl DaemonCycle {
         let mut timed = TimedSolver {
             inner: self.solver.as_mut(),
             last_ns: None,
+            stats: QpStats::default(),
+            dual: self
+                .recorder
+                .is_some()
+                .then_some((&mut self.multipliers, &mut self.active)),
         };
         let report = self.core.tick(wake.tick_index, now_ns, &inputs, &mut timed);
+        let qp_stats = timed.stats;
         if let Some(e) = report.qp_error {
             self.last_error = Some(e);
         }
@@ -296,6 +400,24 @@ impl DaemonCycle {
         }
         if self.ports.references.send(&reference).is_err() {
             self.counters.ipc_errors += 1;
+        }
+        // With a recording, its push counts in the tick's CPU time (the entry carries the
+        // time up to the publish).
+        if self.recorder.is_some() {
+            let cpu_ns = cpu_clock().saturating_sub(cpu_start_ns);
+            let mode = self.core.mode();
+            if let Some(r) = &mut self.recorder {
+                r.push(Entry::Tick(TickRecord {
+                    tick: wake.tick_index,
+                    now_ns,
+                    late_ns: wake.late_ns(),
+                    skipped_ticks: wake.skipped_ticks,
+                    cpu_ns,
+                    mode,
+                    reference,
+                    qp: qp_stats,
+                }));
+            }
         }
         let tick_ns = cpu_clock().saturating_sub(cpu_start_ns);
         self.tick_window.record_ns(tick_ns);
@@ -366,6 +488,9 @@ impl DaemonCycle {
         let status = self.status(stamp_ns);
         if self.ports.status.send(&status).is_err() {
             self.counters.ipc_errors += 1;
+        }
+        if let Some(r) = &mut self.recorder {
+            r.push(Entry::Status(status));
         }
         if let Some(d) = &mut self.description {
             d.seq = self.status_seq;

@@ -31,6 +31,18 @@ pub struct QpFaults {
     pub kind: FaultKind,
 }
 
+impl std::fmt::Display for QpFaults {
+    /// `FROM:COUNT:KIND`, which [`std::str::FromStr`] parses back.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let kind = match self.kind {
+            FaultKind::Infeasible => "infeasible",
+            FaultKind::IterationLimit => "iteration-limit",
+            FaultKind::Numerical => "numerical",
+        };
+        write!(f, "{}:{}:{kind}", self.from_solve, self.count)
+    }
+}
+
 impl std::str::FromStr for QpFaults {
     type Err = String;
 

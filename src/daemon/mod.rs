@@ -21,6 +21,6 @@ pub use command::{CommandCounters, CommandVerdict};
 pub use core::{CoreCounters, CoreSettings, DaemonCore, Feedback, SETTLED_SPEED_M_S, TickInputs};
 pub use cycle::{DaemonCycle, DaemonPorts};
 pub use plan_input::{PlanCounters, PlanVerdict};
-pub use run::{DaemonExit, DaemonReport, run};
+pub use run::{DaemonExit, DaemonReport, RecordRequest, run};
 pub use settings::{DaemonSettings, TickSource};
 pub use state::{StateCounters, StateVerdict};

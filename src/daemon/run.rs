@@ -15,6 +15,8 @@ use crate::rt::{
     self, PeriodicSchedule, StateTickSchedule, TickTrigger, monotonic_now_ns, sleep_until_ns,
 };
 
+use crate::record::{RecorderReport, Session};
+
 use super::command::CommandCounters;
 use super::core::{CoreSettings, DaemonCore, Feedback};
 use super::cycle::{DaemonCycle, DaemonPorts};
@@ -78,14 +80,28 @@ pub struct DaemonReport {
     pub rt_setup: Vec<String>,
     /// `"stopped"` or `"stop-timed-out"`.
     pub exit: String,
+    /// The recording (`--record`), when on: segments, entries written and dropped.
+    #[serde(default)]
+    pub record: Option<RecorderReport>,
 }
 
-/// Runs the daemon until a signal and the stop that follows; writes `report` if given.
-/// `qp_faults` makes a window of solves fail (the fault-injection suite only).
+/// Where `walkgen daemon` records (`--record FILE` or `record.path`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordRequest {
+    /// The first segment's file.
+    pub path: std::path::PathBuf,
+    /// The configuration file the daemon read (attached to the recording).
+    pub config_path: std::path::PathBuf,
+}
+
+/// Runs the daemon until a signal and the stop that follows; writes `report` if given, and
+/// records into `record` if given. `qp_faults` makes a window of solves fail (the
+/// fault-injection suite only).
 pub fn run(
     config: &WalkgenConfig,
     report: Option<&Path>,
     qp_faults: Option<QpFaults>,
+    record: Option<&RecordRequest>,
 ) -> Result<DaemonExit, String> {
     let robot = Robot::load(&config.robot).map_err(|e| e.to_string())?;
     let period_ms = robot.timing.control_period_s * 1e3;
@@ -134,6 +150,25 @@ pub fn run(
     let period_ns = (robot.timing.control_period_s * 1e9).round() as u64;
     let status_every = (config.daemon.status_period_ms * 1_000_000).div_ceil(period_ns);
     let mut cycle = DaemonCycle::new(core, solver, ports, status_every);
+    let recorder = match record {
+        Some(request) => {
+            let mut session = Session::read(
+                &request.config_path,
+                &config.robot,
+                config.daemon.solver,
+                qp_faults.map(|f| f.to_string()),
+                crate::msg::RobotDescription::of(&robot),
+                period_ns,
+            )?;
+            session.standing_at_m = standing_at.map(|p| [p.x, p.y]);
+            let (sink, handle) =
+                crate::record::writer::start(&request.path, &config.record, session)?;
+            cycle.record_into(sink, rows);
+            tracing::info!(path = %request.path.display(), "recording");
+            Some(handle)
+        }
+        None => None,
+    };
 
     prefault_stack();
     let outcome = rt::apply(&config.rt);
@@ -163,6 +198,19 @@ pub fn run(
         TickSource::State => state_loop(&mut cycle, period_ns, config.daemon.stop_timeout_s),
     };
 
+    let record_report = recorder.map(|r| r.finish());
+    if let Some(r) = &record_report {
+        match &r.error {
+            None => tracing::info!(
+                entries = r.entries,
+                dropped = r.dropped,
+                segments = r.segments.len(),
+                bytes = r.bytes,
+                "recording finished"
+            ),
+            Some(e) => tracing::error!(entries = r.entries, "recording failed: {e}"),
+        }
+    }
     let core = cycle.core().counters();
     let edge = cycle.counters();
     match exit {
@@ -212,6 +260,7 @@ pub fn run(
                 DaemonExit::StopTimedOut => "stop-timed-out",
             }
             .into(),
+            record: record_report,
         };
         report::write_json(path, &report)?;
     }
@@ -222,12 +271,13 @@ pub fn run(
 /// or `stop_timeout_s` passed. `stop_deadline_ns` is set at the first tick after the signal.
 fn stop_progress(
     cycle: &mut DaemonCycle,
+    tick: u64,
     now_ns: u64,
     stop_timeout_s: f64,
     stop_deadline_ns: &mut Option<u64>,
 ) -> Option<DaemonExit> {
     if signals::stop_requested() && stop_deadline_ns.is_none() {
-        cycle.core_mut().request_stop();
+        cycle.request_stop(tick);
         *stop_deadline_ns = Some(now_ns + (stop_timeout_s * 1e9) as u64);
     }
     if cycle.core().stopped() {
@@ -252,7 +302,10 @@ fn clock_loop(cycle: &mut DaemonCycle, period_ns: u64, stop_timeout_s: f64) -> D
         let now_ns = monotonic_now_ns();
         let wake = schedule.on_wake(now_ns);
         cycle.run(&wake, now_ns, &mut cpu_clock);
-        if let Some(exit) = stop_progress(cycle, now_ns, stop_timeout_s, &mut stop_deadline_ns) {
+        let tick = wake.tick_index;
+        if let Some(exit) =
+            stop_progress(cycle, tick, now_ns, stop_timeout_s, &mut stop_deadline_ns)
+        {
             return exit;
         }
     }
@@ -296,7 +349,10 @@ fn state_loop(cycle: &mut DaemonCycle, period_ns: u64, stop_timeout_s: f64) -> D
             cycle.count_clock_fallback();
         }
         cycle.run(&woken.wake, now_ns, &mut cpu_clock);
-        if let Some(exit) = stop_progress(cycle, now_ns, stop_timeout_s, &mut stop_deadline_ns) {
+        let tick = woken.wake.tick_index;
+        if let Some(exit) =
+            stop_progress(cycle, tick, now_ns, stop_timeout_s, &mut stop_deadline_ns)
+        {
             return exit;
         }
     }

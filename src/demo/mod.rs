@@ -24,6 +24,9 @@ use crate::sim::plot::{PlotInput, write_plots};
 
 pub use summary::DemoSummary;
 
+/// The daemon's recording in the demo's output folder.
+pub const RECORDING_FILE: &str = "daemon.mcap";
+
 use recorder::Recorder;
 
 /// How long the daemon may take to publish its first reference.
@@ -145,11 +148,19 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
         root.display().to_string(),
     ];
     let daemon_report = out.join("daemon-report.json");
+    // Recorded by default: `walkgen replay OUT/daemon.mcap` re-runs the daemon's ticks.
+    let recording = out.join(RECORDING_FILE);
     let robot_report = out.join("fake-robot-report.json");
     let mut children = Children(Vec::new());
     children.0.push(spawn(
         "daemon",
-        &["daemon", "--report", &daemon_report.display().to_string()],
+        &[
+            "daemon",
+            "--report",
+            &daemon_report.display().to_string(),
+            "--record",
+            &recording.display().to_string(),
+        ],
         &common,
         &out.join("daemon.log"),
     )?);
@@ -344,6 +355,16 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
     println!("{}", summary.one_line());
     for path in written {
         println!("  wrote {}", path.display());
+    }
+    if let Some(r) = &daemon.record {
+        for path in &r.segments {
+            println!(
+                "  wrote {} (the daemon's recording: {} entries, {} dropped)",
+                path.display(),
+                r.entries,
+                r.dropped
+            );
+        }
     }
     #[cfg(not(feature = "plots"))]
     println!("  {}", crate::sim::PLOTS_NOT_BUILT);

@@ -24,7 +24,7 @@ pub const MAX_PLANNED_FOOTSTEPS: usize = 8;
 pub const MAX_FOOTHOLDS: usize = crate::footstep_plan::MAX_FOOTHOLDS;
 
 /// A velocity command in the trunk frame (topic `cmd_vel`).
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize)]
 #[type_name("walkgen::VelocityCommand")]
 #[repr(C)]
 pub struct VelocityCommand {
@@ -65,7 +65,7 @@ pub const COM_STATE_VALID: u32 = 1 << 0;
 pub const COM_STATE_FALLEN: u32 = 1 << 1;
 
 /// The estimated CoM state (topic `com_state`), published by the robot side.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize)]
 #[type_name("walkgen::ComState")]
 #[repr(C)]
 pub struct ComState {
@@ -88,7 +88,7 @@ pub struct ComState {
 const _: () = assert!(core::mem::size_of::<ComState>() == 96);
 
 /// A foot in a [`WalkingReference`].
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, serde::Serialize)]
 #[type_name("walkgen::FootReference")]
 #[repr(C)]
 pub struct FootReference {
@@ -114,7 +114,7 @@ pub mod foot {
 }
 
 /// A footstep of the current plan.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, serde::Serialize)]
 #[type_name("walkgen::PlannedFootstep")]
 #[repr(C)]
 pub struct PlannedFootstep {
@@ -183,7 +183,7 @@ pub const REFERENCE_FAULT: u32 = 1 << 10;
 /// feet and trunk values are the plan at the END of the tick that computed them, one control
 /// period after `stamp_ns`: the state the tracker is to reach by the next reference. The
 /// support fields describe the phase in force during that period.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize)]
 #[type_name("walkgen::WalkingReference")]
 #[repr(C)]
 pub struct WalkingReference {
@@ -242,7 +242,7 @@ const _: () = assert!(core::mem::size_of::<WalkingReference>() == 656);
 
 /// A push on the robot (topic `push`): an instantaneous CoM velocity increment, world frame.
 /// Only `walkgen fake-robot` listens; `walkgen teleop --scenario` sends the scenario's pushes.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize)]
 #[type_name("walkgen::Push")]
 #[repr(C)]
 pub struct Push {
@@ -262,7 +262,7 @@ const _: () = assert!(core::mem::size_of::<Push>() == 40);
 /// What a tracker needs to know of the robot the daemon plans for (topic `robot`), from its
 /// robot file and URDF: the LIPM constants, the gait timing, the soles and the command limits.
 /// Published by the daemon with every status (10 Hz), so a late subscriber has it at once.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize)]
 #[type_name("walkgen::RobotDescription")]
 #[repr(C)]
 pub struct RobotDescription {
@@ -328,7 +328,7 @@ pub const PLAN_END_STOP: u32 = 0;
 pub const PLAN_END_CONTINUE: u32 = 1;
 
 /// One foothold of a [`FootstepPlan`].
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, serde::Serialize)]
 #[type_name("walkgen::Foothold")]
 #[repr(C)]
 pub struct Foothold {
@@ -350,7 +350,7 @@ const _: () = assert!(core::mem::size_of::<Foothold>() == 48);
 /// A footstep plan (topic `footstep_plan`): footholds in time order, alternating feet, one
 /// per step of the gait, from the next footstep that can still change. Taken or refused as a
 /// whole; see `docs/messages.md` for the policy and the reasons of a refusal.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize)]
 #[type_name("walkgen::FootstepPlan")]
 #[repr(C)]
 pub struct FootstepPlan {
@@ -381,7 +381,7 @@ const _: () = assert!(core::mem::size_of::<FootstepPlan>() == 1584);
 
 /// A goal pose (topic `goal`): a stance to stand on, the midpoint between the feet and their
 /// yaw. The daemon turns it into a footstep plan that ends standing on it.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize)]
 #[type_name("walkgen::GoalPose")]
 #[repr(C)]
 pub struct GoalPose {
@@ -436,7 +436,7 @@ pub mod mode {
 }
 
 /// p50 / p99 / max of a quantity over a sliding window, µs.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, serde::Serialize)]
 #[type_name("walkgen::WindowStats")]
 #[repr(C)]
 pub struct WindowStats {
@@ -451,7 +451,7 @@ pub struct WindowStats {
 /// The daemon's health (topic `status`), published at 10 Hz. The counters count since start;
 /// each input counter counts received messages, each `*_timeouts` / `fault_stops` counter the
 /// times that watchdog fired.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize)]
 #[type_name("walkgen::DaemonStatus")]
 #[repr(C)]
 pub struct DaemonStatus {
