@@ -84,6 +84,8 @@ pub struct FaultySolver {
     inner: Box<dyn QpSolver>,
     faults: QpFaults,
     solves: u64,
+    /// The last solve was an injected failure (it has no dual solution).
+    last_injected: bool,
 }
 
 impl FaultySolver {
@@ -93,6 +95,7 @@ impl FaultySolver {
             inner,
             faults,
             solves: 0,
+            last_injected: false,
         }
     }
 }
@@ -102,7 +105,8 @@ impl QpSolver for FaultySolver {
         let index = self.solves;
         self.solves += 1;
         let f = &self.faults;
-        if (f.from_solve..f.from_solve.saturating_add(f.count)).contains(&index) {
+        self.last_injected = (f.from_solve..f.from_solve.saturating_add(f.count)).contains(&index);
+        if self.last_injected {
             return Err(match f.kind {
                 FaultKind::Infeasible => QpError::Infeasible {
                     rows: qp.num_constraints(),
@@ -119,6 +123,10 @@ impl QpSolver for FaultySolver {
 
     fn name(&self) -> &'static str {
         self.inner.name()
+    }
+
+    fn dual_solution(&self, multipliers: &mut [f64], active: &mut Vec<usize>) -> bool {
+        !self.last_injected && self.inner.dual_solution(multipliers, active)
     }
 }
 

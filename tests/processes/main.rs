@@ -20,4 +20,5 @@ mod ipc_topics;
 mod plans;
 mod python_client;
 mod qp_export;
+mod record;
 mod visual_servo;
