@@ -25,12 +25,50 @@ use walkgen::rt::PeriodicSchedule;
 
 #[test]
 fn a_daemon_tick_allocates_nothing() {
+    drop(daemon_walk(None));
+}
+
+/// With `--record`: the tick's entries go through the ring to a real logger thread writing
+/// an MCAP file, at no allocation on the tick; nothing is dropped, and the recording replays
+/// bit for bit.
+#[test]
+fn a_recorded_daemon_tick_allocates_nothing_more_and_replays() {
+    let dir = std::env::temp_dir().join(format!("wgar{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let config = dir.join("walkgen.toml");
+    std::fs::write(
+        &config,
+        format!(
+            "robot = {:?}\n[daemon]\nreplan_every_tick = true\n[record]\nqueue_entries = 20000\n",
+            root.join("robots/hrp2.toml").display().to_string()
+        ),
+    )
+    .unwrap();
+    let mcap = dir.join("tick.mcap");
+    let report = daemon_walk(Some((&config, &mcap))).unwrap().finish();
+    assert_eq!((report.dropped, &report.error), (0, &None));
+    assert!(report.entries > 2400, "{report:?}");
+    let outcome =
+        walkgen::record::replay::replay(&mcap, &walkgen::record::replay::ReplayOptions::default())
+            .unwrap();
+    assert_eq!(outcome.mismatch, None);
+    assert_eq!(outcome.compared, 2400);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The walk of the tests above: 2400 ticks on real iceoryx2 ports, every tick counted;
+/// with `recording` (the configuration file and the MCAP file), recorded.
+fn daemon_walk(
+    recording: Option<(&std::path::Path, &std::path::Path)>,
+) -> Option<walkgen::record::RecorderHandle> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let robot = Robot::load(&root.join("robots/hrp2.toml")).unwrap();
+    let name = if recording.is_some() { "r" } else { "" };
     let settings = IpcSettings {
-        domain: format!("wga{}_", std::process::id()),
+        domain: format!("wga{}{name}_", std::process::id()),
         service_prefix: "walkgen".into(),
-        root_path: Some(std::env::temp_dir().join(format!("wga{}_root", std::process::id()))),
+        root_path: Some(std::env::temp_dir().join(format!("wga{}{name}_root", std::process::id()))),
     };
     struct Cleanup(IpcSettings);
     impl Drop for Cleanup {
@@ -64,6 +102,29 @@ fn a_daemon_tick_allocates_nothing() {
     );
     // The description goes out with every status, as in the daemon.
     cycle.set_robot_description(walkgen::msg::RobotDescription::of(&robot));
+    let recorder = recording.map(|(config_path, mcap)| {
+        let config = walkgen::config::WalkgenConfig::load(config_path).unwrap();
+        assert_eq!(
+            CoreSettings::from_config(&config.daemon, &robot),
+            CoreSettings {
+                feedback: Feedback::Measured,
+                replan_every_tick: true,
+                ..CoreSettings::defaults(&robot)
+            }
+        );
+        let session = walkgen::record::Session::read(
+            config_path,
+            &config.robot,
+            config.daemon.solver,
+            None,
+            msg::RobotDescription::of(&robot),
+            5_000_000,
+        )
+        .unwrap();
+        let (sink, handle) = walkgen::record::writer::start(mcap, &config.record, session).unwrap();
+        cycle.record_into(sink, rows);
+        handle
+    });
     let period_ns = 5_000_000;
     let t0 = 1_000_000_000;
     let mut schedule = PeriodicSchedule::new(NonZeroU64::new(period_ns).unwrap(), t0);
@@ -165,6 +226,8 @@ fn a_daemon_tick_allocates_nothing() {
         "{:?}",
         cycle.core().plan_rejection()
     );
+    assert_eq!(cycle.record_drops(), 0);
+    recorder
 }
 
 /// A plan of six footholds from the next footstep that can still change, in the frame of its
