@@ -46,7 +46,7 @@ pub struct RecordSettings {
     /// daemon records only with `--record`. A relative path is taken from the working
     /// directory.
     pub path: Option<PathBuf>,
-    /// Entries the ring between the tick and the logger holds (about 1.7 kB each; a tick
+    /// Entries the ring between the tick and the logger holds (about 1.6 kB each; a tick
     /// makes 2 to 4): when the logger falls behind by more, the tick drops and counts.
     pub queue_entries: usize,
     /// A segment is finished and the next one started when it reaches this size, MB.

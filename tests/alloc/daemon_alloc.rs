@@ -2,7 +2,8 @@
 //! command and state from iceoryx2, replan, interpolate, publish the reference, update the
 //! statistics, publish the status) and the state-driven loop's wait for the state, over
 //! thousands of ticks of a walk, on real iceoryx2 ports, with a footstep plan and a goal
-//! received and walked on the way.
+//! received and walked on the way; and the same walk recorded (`--record`: the entries
+//! pushed into the ring, a real logger thread writing MCAP), which adds nothing.
 //! Counted with a global allocator that counts only on this thread while armed.
 //!
 //! iceoryx2 0.10 allocates one small `Rc` per loaned sample (the sample's shared state,

@@ -37,6 +37,7 @@ fn the_shipped_config_loads_with_its_documented_defaults() {
     assert_eq!(ideal_daemon, d.daemon);
     assert_eq!(c.rt, d.rt);
     assert_eq!(c.ipc, d.ipc);
+    assert_eq!(c.record, d.record);
     // The tracker's stand-in runs real-time, one priority below the daemon; by default nothing.
     assert_eq!(d.fake_robot_rt, None);
     assert_eq!(
@@ -120,6 +121,15 @@ fn each_bad_key_or_value_is_named() {
             "[fake_robot]\nvelocity_filter = 1.5\n",
             "fake_robot.velocity_filter",
         ),
+        ("[record]\nqueue_entries = 10\n", "record.queue_entries"),
+        ("[record]\nsegment_max_mb = 0\n", "record.segment_max_mb"),
+        ("[record]\nsegment_max_s = 0\n", "record.segment_max_s"),
+        (
+            "[record]\nscene_every_ticks = 0\n",
+            "record.scene_every_ticks",
+        ),
+        ("[record]\ncompression = \"lz4\"\n", "compression"),
+        ("[record]\nsegment_s = 5\n", "segment_s"),
         ("[telemetry]\nport = 1\n", "telemetry"),
         ("robot = 3\n", "robot"),
     ] {

@@ -1,13 +1,13 @@
 //! The tests of real processes, one binary: the `walkgen` binary (`CARGO_BIN_EXE_walkgen`, of
 //! the profile under test) started as a user or a robot integrator would, its command line
 //! and configuration file, the iceoryx2 edge, the live processes end to end, the
-//! fault-injection suite, the Python client, the C++ tracker on walkgen-client (built with CMake
+//! fault-injection suite, the recording and its replay, the Python client, the C++ tracker on walkgen-client (built with CMake
 //! and g++) and the QP export (checked with DAQP from Python). Each test gets its own iceoryx2 domain and
 //! scratch folder (named by this process's id and the test), so they run side by side.
 //!
 //! Run: `cargo test --profile test-opt --test processes`; the Python client and the DAQP check,
 //! ignored unless asked for: `cargo test --profile test-opt --test processes -- --ignored
-//! python_client` (and `qp_export_python`, `visual_servo`).
+//! python_client` (and `qp_export_python`, `visual_servo`, `record_python`).
 
 mod live;
 
