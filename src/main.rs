@@ -28,7 +28,7 @@ use walkgen::sim::push_response;
 use walkgen::sim::qp_export::QpExport;
 use walkgen::sim::qp_log::{ObservedSolver, SolvedQp};
 use walkgen::sim::summary::{Summary, TrackerSummary};
-use walkgen::sim::{Scenario, TrackerSetup, run, run_tracked};
+use walkgen::sim::{Scenario, TrackerSetup, run};
 
 /// The QP solver on the command line (`--solver`), as [`SolverKind`] in the files.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -120,6 +120,10 @@ enum Command {
         /// The solve times then include the export's.
         #[arg(long, value_name = "DIR")]
         export_qps: Option<PathBuf>,
+        /// With the tracker plant: records the daemon core's ticks into this MCAP file, as
+        /// `walkgen daemon --record` does (`walkgen replay` checks it).
+        #[arg(long, value_name = "FILE.mcap")]
+        record: Option<PathBuf>,
     },
     /// The pattern generator: a 5 ms loop reading `cmd_vel` and `com_state`, publishing
     /// `reference` every tick and `status` at 10 Hz. SIGINT/SIGTERM: stop walking, then exit.
@@ -449,6 +453,7 @@ fn main() -> ExitCode {
             plant,
             feedback,
             export_qps,
+            record,
         } => sim(
             &scenario,
             robot.as_deref(),
@@ -459,6 +464,7 @@ fn main() -> ExitCode {
                 plant,
                 feedback,
                 export_qps,
+                record,
             },
         ),
     };
@@ -479,6 +485,8 @@ struct SimOverrides {
     feedback: Option<FeedbackArg>,
     /// `--export-qps`: the folder of `qps.jsonl`.
     export_qps: Option<PathBuf>,
+    /// `--record`: the MCAP file.
+    record: Option<PathBuf>,
 }
 
 fn sim(
@@ -546,12 +554,49 @@ fn sim(
             "walkgen: warning: --feedback applies to the tracker plant only (--plant tracker); the ideal plant replans from its own state"
         );
     }
+    if plant == PlantArg::Ideal && overrides.record.is_some() {
+        return Err(
+            "--record needs the tracker plant (--plant tracker): the ideal plant does not run the daemon's core"
+                .into(),
+        );
+    }
     let (result, tracker) = match plant {
         PlantArg::Ideal => (run(&scenario, &robot, solving, &mut progress), None),
         PlantArg::Tracker => {
             let setup = TrackerSetup::of(&scenario, &robot)
                 .map_err(|e| format!("{}: {e}", scenario_path.display()))?;
-            let tracked = run_tracked(&scenario, &robot, &setup, solving, &mut progress);
+            let mut recording = match &overrides.record {
+                Some(path) => Some(walkgen::record::sim::start(
+                    path,
+                    scenario_path,
+                    &scenario,
+                    &robot_path,
+                    &robot,
+                )?),
+                None => None,
+            };
+            let mut observe = |seen: walkgen::sim::tracked::TickSeen| {
+                if let Some((sink, _)) = &mut recording {
+                    walkgen::record::sim::on_tick(sink, &seen);
+                }
+            };
+            let tracked = walkgen::sim::tracked::run_tracked_observed(
+                &scenario,
+                &robot,
+                &setup,
+                solving,
+                &mut progress,
+                &mut observe,
+            );
+            if let Some((_, handle)) = recording {
+                let report = handle.finish();
+                if let Some(e) = report.error {
+                    return Err(e);
+                }
+                for path in &report.segments {
+                    println!("  recorded {} ({} entries)", path.display(), report.entries);
+                }
+            }
             let figures = TrackerSummary::of(&tracked, &setup);
             (tracked.sim, Some(figures))
         }

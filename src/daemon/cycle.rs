@@ -310,7 +310,7 @@ impl DaemonCycle {
                         now_ns,
                         publisher,
                         msg: *c,
-                        verdict,
+                        verdict: Some(verdict),
                     });
                 }
             })
@@ -329,7 +329,7 @@ impl DaemonCycle {
                         now_ns,
                         publisher,
                         msg: *s,
-                        verdict,
+                        verdict: Some(verdict),
                     });
                 }
             })

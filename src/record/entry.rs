@@ -67,8 +67,9 @@ pub enum Entry {
         publisher: u128,
         /// The message.
         msg: msg::VelocityCommand,
-        /// The verdict.
-        verdict: CommandVerdict,
+        /// The verdict (`None`: offered inside [`crate::daemon::DaemonCore::tick`], as
+        /// `walkgen sim` does, so not seen).
+        verdict: Option<CommandVerdict>,
     },
     /// A CoM state, as received, with the policy's verdict.
     State {
@@ -80,8 +81,8 @@ pub enum Entry {
         publisher: u128,
         /// The message.
         msg: msg::ComState,
-        /// The verdict.
-        verdict: StateVerdict,
+        /// The verdict (`None`: not seen, as for a command).
+        verdict: Option<StateVerdict>,
     },
     /// A footstep plan, as received, with the policy's verdict.
     Plan {

@@ -132,14 +132,14 @@ fn sample_entry(topic: Topic) -> Entry {
             now_ns: 0,
             publisher: 0,
             msg: zeroed(),
-            verdict: CommandVerdict::Accepted,
+            verdict: Some(CommandVerdict::Accepted),
         },
         Topic::State => Entry::State {
             tick: 0,
             now_ns: 0,
             publisher: 0,
             msg: zeroed(),
-            verdict: StateVerdict::Accepted,
+            verdict: Some(StateVerdict::Accepted),
         },
         Topic::Plan => Entry::Plan {
             tick: 0,
@@ -191,18 +191,19 @@ pub fn schema_of(sample: &Value) -> Value {
     }
 }
 
+/// An input message with its verdict (`None`: not seen, written as an empty string).
 fn input_json<T: Plain + serde::Serialize>(
     tick: u64,
     now_ns: u64,
     publisher: u128,
-    verdict: &impl std::fmt::Debug,
+    verdict: Option<&dyn std::fmt::Debug>,
     msg: &T,
 ) -> Value {
     json!({
         "tick": tick,
         "receive_ns": now_ns,
         "publisher": format!("{publisher:032x}"),
-        "verdict": format!("{verdict:?}"),
+        "verdict": verdict.map_or(String::new(), |v| format!("{v:?}")),
         "msg": msg,
         "raw": base64_encode(&msg.to_bytes()),
     })
@@ -219,7 +220,13 @@ pub fn encode(entry: &Entry, out: &mut Vec<(Topic, Value)>) {
             verdict,
         } => out.push((
             Topic::Command,
-            input_json(*tick, *now_ns, *publisher, verdict, msg),
+            input_json(
+                *tick,
+                *now_ns,
+                *publisher,
+                verdict.as_ref().map(|v| v as _),
+                msg,
+            ),
         )),
         Entry::State {
             tick,
@@ -229,7 +236,13 @@ pub fn encode(entry: &Entry, out: &mut Vec<(Topic, Value)>) {
             verdict,
         } => out.push((
             Topic::State,
-            input_json(*tick, *now_ns, *publisher, verdict, msg),
+            input_json(
+                *tick,
+                *now_ns,
+                *publisher,
+                verdict.as_ref().map(|v| v as _),
+                msg,
+            ),
         )),
         Entry::Plan {
             tick,
@@ -239,7 +252,7 @@ pub fn encode(entry: &Entry, out: &mut Vec<(Topic, Value)>) {
             verdict,
         } => out.push((
             Topic::Plan,
-            input_json(*tick, *now_ns, *publisher, verdict, msg),
+            input_json(*tick, *now_ns, *publisher, Some(verdict), msg),
         )),
         Entry::Goal {
             tick,
@@ -249,7 +262,7 @@ pub fn encode(entry: &Entry, out: &mut Vec<(Topic, Value)>) {
             verdict,
         } => out.push((
             Topic::Goal,
-            input_json(*tick, *now_ns, *publisher, verdict, msg),
+            input_json(*tick, *now_ns, *publisher, Some(verdict), msg),
         )),
         Entry::Tick(t) => {
             out.push((

@@ -13,11 +13,13 @@
 //!   top view (docs/recording.md says why).
 //! - [`read`]: a recording read back, with errors that say what is wrong with the file.
 //! - [`replay`]: `walkgen replay`.
+//! - [`sim`]: `walkgen sim --record`, the tracker plant's run recorded the same way.
 
 pub mod entry;
 pub mod json;
 pub mod read;
 pub mod replay;
+pub mod sim;
 pub mod writer;
 
 use std::path::PathBuf;
@@ -104,6 +106,14 @@ impl RecordSettings {
             return invalid("record.path", "must not be empty".into());
         }
         Ok(())
+    }
+}
+
+/// The name of `feedback` in the files (`"measured"`, `"model"`).
+pub fn feedback_name(feedback: crate::daemon::Feedback) -> &'static str {
+    match feedback {
+        crate::daemon::Feedback::Measured => "measured",
+        crate::daemon::Feedback::Model => "model",
     }
 }
 

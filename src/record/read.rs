@@ -11,7 +11,9 @@ use serde_json::Value;
 use super::entry::{Plain, base64_decode};
 use super::json::Topic;
 use super::segment_path;
-use super::writer::{CONFIG_ATTACHMENT, ROBOT_ATTACHMENT, SESSION_METADATA, URDF_ATTACHMENT};
+use super::writer::{
+    CONFIG_ATTACHMENT, ROBOT_ATTACHMENT, SCENARIO_ATTACHMENT, SESSION_METADATA, URDF_ATTACHMENT,
+};
 use crate::msg::{self, WalkingReference};
 
 /// Why a recording cannot be read.
@@ -154,7 +156,7 @@ pub struct Recording {
     pub segments: Vec<PathBuf>,
     /// The first segment's session metadata.
     pub metadata: BTreeMap<String, String>,
-    /// The configuration file's text.
+    /// The configuration file's text (the scenario's, for a `sim` recording).
     pub config_text: String,
     /// The robot file's text.
     pub robot_text: String,
@@ -357,7 +359,15 @@ pub fn read(first: &Path) -> Result<Recording, ReadError> {
     }
     let mut recording = Recording {
         segments: vec![first.to_path_buf()],
-        config_text: text(first, &head.attachments, CONFIG_ATTACHMENT)?,
+        config_text: text(
+            first,
+            &head.attachments,
+            if metadata.get("source").map(String::as_str) == Some("sim") {
+                SCENARIO_ATTACHMENT
+            } else {
+                CONFIG_ATTACHMENT
+            },
+        )?,
         robot_text: text(first, &head.attachments, ROBOT_ATTACHMENT)?,
         urdf: head
             .attachments

@@ -229,7 +229,11 @@ fn materialize(rec: &Recording, dir: &Path) -> Result<(PathBuf, PathBuf), String
     }
     let robot = robot_dir.join("robot.toml");
     let urdf = robot_dir.join(key);
-    let config = dir.join("walkgen.toml");
+    let config = dir.join(if meta(rec, "source") == "sim" {
+        "scenario.toml"
+    } else {
+        "walkgen.toml"
+    });
     let write = |p: &Path, bytes: &[u8]| {
         p.parent()
             .map_or(Ok(()), std::fs::create_dir_all)
@@ -244,6 +248,69 @@ fn materialize(rec: &Recording, dir: &Path) -> Result<(PathBuf, PathBuf), String
 
 fn meta<'a>(rec: &'a Recording, key: &str) -> &'a str {
     rec.metadata.get(key).map_or("", String::as_str)
+}
+
+/// The standing position the core started at.
+fn standing_at(rec: &Recording) -> Result<Option<Vec2>, String> {
+    match meta(rec, "standing_at_m") {
+        "" => Ok(None),
+        text => {
+            let v: Vec<f64> = text
+                .split(' ')
+                .map(str::parse)
+                .collect::<Result<_, _>>()
+                .map_err(|_| format!("bad recorded standing_at_m {text:?}"))?;
+            match v[..] {
+                [x, y] => Ok(Some(Vec2::new(x, y))),
+                _ => Err(format!("bad recorded standing_at_m {text:?}")),
+            }
+        }
+    }
+}
+
+fn recorded_solver(rec: &Recording) -> Result<SolverKind, String> {
+    serde_json::from_value(json!(meta(rec, "solver")))
+        .map_err(|_| format!("unknown recorded solver {:?}", meta(rec, "solver")))
+}
+
+type Built = (Robot, DaemonCore, Box<dyn QpSolver>);
+
+/// The daemon's core, solver and robot of a `walkgen daemon` recording.
+fn build_daemon(rec: &Recording, config_path: &Path, robot_path: &Path) -> Result<Built, String> {
+    let config =
+        WalkgenConfig::load(config_path).map_err(|e| format!("the recorded configuration: {e}"))?;
+    let robot = Robot::load(robot_path).map_err(|e| format!("the recorded robot: {e}"))?;
+    let (variables, rows) = crate::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
+    let mut solver = recorded_solver(rec)?.build(variables, rows);
+    if !meta(rec, "qp_faults").is_empty() {
+        let faults: QpFaults = meta(rec, "qp_faults").parse()?;
+        solver = Box::new(FaultySolver::new(solver, faults));
+    }
+    let settings = CoreSettings::from_config(&config.daemon, &robot);
+    let core = DaemonCore::standing_at(&robot, settings, standing_at(rec)?);
+    Ok((robot, core, solver))
+}
+
+/// The same for a `walkgen sim --record` recording: the scenario with the recorded
+/// overrides, on the tracker plant's core.
+fn build_sim(rec: &Recording, scenario_path: &Path, robot_path: &Path) -> Result<Built, String> {
+    let mut scenario = crate::sim::Scenario::load(scenario_path)
+        .map_err(|e| format!("the recorded scenario: {e}"))?;
+    scenario.solver = recorded_solver(rec)?;
+    scenario.replan_every_tick = meta(rec, "replan_every_tick") == "true";
+    scenario.feedback = super::sim::parse_feedback(meta(rec, "feedback"))
+        .ok_or_else(|| format!("bad recorded feedback {:?}", meta(rec, "feedback")))?;
+    let robot = Robot::load(robot_path).map_err(|e| format!("the recorded robot: {e}"))?;
+    // As `walkgen sim` does: solver and settings of the robot file, the core on its
+    // horizon as the scenario overrides it (`run_tracked`).
+    let solver = scenario.build_solver(&robot);
+    let setup = crate::sim::TrackerSetup::of(&scenario, &robot)?;
+    let mut robot = robot;
+    if let Some(n) = scenario.horizon_samples {
+        robot.timing.horizon_samples = n;
+    }
+    let core = DaemonCore::new(&robot, setup.core);
+    Ok((robot, core, solver))
 }
 
 /// Replays the recording that starts at `path`.
@@ -262,37 +329,15 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> Result<ReplayOutcome, Str
         None => std::env::temp_dir().join(format!("walkgen-replay-{}", std::process::id())),
     };
     let (config_path, robot_path) = materialize(&rec, &files_dir)?;
-    let mut config = WalkgenConfig::load(&config_path)
-        .map_err(|e| format!("the recorded configuration: {e}"))?;
-    config.robot = robot_path.clone();
-    let robot = Robot::load(&robot_path).map_err(|e| format!("the recorded robot: {e}"))?;
+    let built = if meta(&rec, "source") == "sim" {
+        build_sim(&rec, &config_path, &robot_path)
+    } else {
+        build_daemon(&rec, &config_path, &robot_path)
+    };
     if options.out.is_none() {
         let _ = std::fs::remove_dir_all(&files_dir);
     }
-    let solver_kind: SolverKind = serde_json::from_value(json!(meta(&rec, "solver")))
-        .map_err(|_| format!("unknown recorded solver {:?}", meta(&rec, "solver")))?;
-    let (variables, rows) = crate::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
-    let mut solver = solver_kind.build(variables, rows);
-    if !meta(&rec, "qp_faults").is_empty() {
-        let faults: QpFaults = meta(&rec, "qp_faults").parse()?;
-        solver = Box::new(FaultySolver::new(solver, faults));
-    }
-    let standing_at = match meta(&rec, "standing_at_m") {
-        "" => None,
-        text => {
-            let v: Vec<f64> = text
-                .split(' ')
-                .map(str::parse)
-                .collect::<Result<_, _>>()
-                .map_err(|_| format!("bad recorded standing_at_m {text:?}"))?;
-            match v[..] {
-                [x, y] => Some(Vec2::new(x, y)),
-                _ => return Err(format!("bad recorded standing_at_m {text:?}")),
-            }
-        }
-    };
-    let settings = CoreSettings::from_config(&config.daemon, &robot);
-    let mut core = DaemonCore::standing_at(&robot, settings, standing_at);
+    let (robot, mut core, mut solver) = built?;
 
     let from = options.from_tick.unwrap_or(0);
     let to = options.to_tick.unwrap_or(u64::MAX);
@@ -327,8 +372,9 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> Result<ReplayOutcome, Str
     };
     let mut recorder = Recorder::new(&robot);
     let mut solve_us = Vec::new();
+    // An empty recorded verdict was not seen (`walkgen sim` offers inside the tick).
     let verdict = |tick: u64, what: &str, seq: u64, recorded: &str, replayed: String| {
-        (recorded != replayed).then(|| Mismatch {
+        (!recorded.is_empty() && recorded != replayed).then(|| Mismatch {
             tick,
             what: format!("{what} seq {seq}: verdict recorded {recorded}, replayed {replayed}"),
         })

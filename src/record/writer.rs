@@ -24,17 +24,49 @@ use crate::qp::SolverKind;
 
 /// The name of the metadata record that describes the session.
 pub const SESSION_METADATA: &str = "walkgen";
-/// The attachment names of the files a recording carries.
+/// The attachment names of the files a recording carries: the daemon's configuration file.
 pub const CONFIG_ATTACHMENT: &str = "config.toml";
+/// `walkgen sim --record`'s scenario file, in place of the configuration.
+pub const SCENARIO_ATTACHMENT: &str = "scenario.toml";
 /// The robot file's attachment.
 pub const ROBOT_ATTACHMENT: &str = "robot.toml";
 /// The URDF's attachment (its name in the robot file is in the metadata, `urdf`).
 pub const URDF_ATTACHMENT: &str = "robot.urdf";
 
+/// Who recorded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Source {
+    /// `walkgen daemon`: the configuration file is attached.
+    Daemon,
+    /// `walkgen sim --record` on the tracker plant: the scenario file is attached, and the
+    /// command-line overrides are in the metadata.
+    Sim,
+}
+
+impl Source {
+    /// The name in the metadata (`source`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Source::Daemon => "daemon",
+            Source::Sim => "sim",
+        }
+    }
+
+    /// The attachment of the file that configures the run.
+    pub fn attachment(self) -> &'static str {
+        match self {
+            Source::Daemon => CONFIG_ATTACHMENT,
+            Source::Sim => SCENARIO_ATTACHMENT,
+        }
+    }
+}
+
 /// What a recording needs to be replayed: the files and the choices made at start.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Session {
-    /// The configuration file, as read.
+    /// Who recorded.
+    pub source: Source,
+    /// The configuration file (the scenario file, for `sim`), as read.
     pub config_path: PathBuf,
     /// Its text.
     pub config_text: String,
@@ -56,6 +88,8 @@ pub struct Session {
     pub description: msg::RobotDescription,
     /// The control period, ns.
     pub period_ns: u64,
+    /// More metadata (`sim`: its overrides).
+    pub extra: BTreeMap<String, String>,
 }
 
 /// The name of `solver` in the files.
@@ -95,6 +129,8 @@ impl Session {
             .unwrap_or(Path::new("."))
             .join(&urdf_key);
         Ok(Self {
+            source: Source::Daemon,
+            extra: BTreeMap::new(),
             config_path: config_path.into(),
             config_text,
             robot_path: robot_path.into(),
@@ -114,6 +150,7 @@ impl Session {
         let mut put = |k: &str, v: String| {
             m.insert(k.to_string(), v);
         };
+        put("source", self.source.name().into());
         put("walkgen_version", env!("CARGO_PKG_VERSION").into());
         put("message_version", msg::MESSAGE_VERSION.to_string());
         put("segment", segment.to_string());
@@ -130,6 +167,7 @@ impl Session {
                 .map_or(String::new(), |p| format!("{:?} {:?}", p[0], p[1])),
         );
         put("period_ns", self.period_ns.to_string());
+        m.extend(self.extra.clone());
         m
     }
 }
@@ -146,6 +184,20 @@ impl RecordSink {
     pub fn push(&mut self, entry: Entry) {
         if self.producer.push(entry).is_err() {
             self.dropped.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+
+    /// Hands `entry` to the logger, waiting while the ring is full: for offline runs
+    /// (`walkgen sim --record`), never for the daemon's tick.
+    pub fn push_waiting(&mut self, mut entry: Entry) {
+        loop {
+            match self.producer.push(entry) {
+                Ok(()) => return,
+                Err(rtrb::PushError::Full(back)) => {
+                    entry = back;
+                    std::thread::sleep(std::time::Duration::from_micros(200));
+                }
+            }
         }
     }
 
@@ -277,6 +329,10 @@ impl Segment {
         session: &Session,
     ) -> Result<Self, String> {
         let path = segment_path(first, index);
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("recording: cannot create {}: {e}", dir.display()))?;
+        }
         let file = File::create(&path)
             .map_err(|e| format!("recording: cannot create {}: {e}", path.display()))?;
         let compression = match settings.compression {
@@ -307,7 +363,7 @@ impl Segment {
             .map_err(|e| mcap_error(&path, e))?;
         for (name, media_type, data) in [
             (
-                CONFIG_ATTACHMENT,
+                session.source.attachment(),
                 "application/toml",
                 session.config_text.as_bytes(),
             ),

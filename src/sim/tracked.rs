@@ -123,6 +123,30 @@ pub fn run_tracked(
     solver: &mut dyn QpSolver,
     progress: &mut dyn FnMut(f64, f64),
 ) -> TrackedRun {
+    run_tracked_observed(scenario, robot, setup, solver, progress, &mut |_| {})
+}
+
+/// One tick of [`run_tracked_observed`], as the core saw it (`walkgen sim --record`).
+pub struct TickSeen<'a> {
+    /// The tick.
+    pub tick: u64,
+    /// Its simulated wake-up, ns.
+    pub stamp_ns: u64,
+    /// The inputs handed to [`DaemonCore::tick`].
+    pub inputs: &'a TickInputs,
+    /// The core after the tick.
+    pub core: &'a DaemonCore,
+}
+
+/// [`run_tracked`], calling `observe` after every tick.
+pub fn run_tracked_observed(
+    scenario: &Scenario,
+    robot: &Robot,
+    setup: &TrackerSetup,
+    solver: &mut dyn QpSolver,
+    progress: &mut dyn FnMut(f64, f64),
+    observe: &mut dyn FnMut(TickSeen),
+) -> TrackedRun {
     let mut robot = robot.clone();
     if let Some(n) = scenario.horizon_samples {
         robot.timing.horizon_samples = n;
@@ -159,6 +183,12 @@ pub fn run_tracked(
             state: (setup.core.feedback == Feedback::Measured).then_some(state),
         };
         let report = core.tick(tick, stamp, &inputs, &mut timed);
+        observe(TickSeen {
+            tick,
+            stamp_ns: stamp,
+            inputs: &inputs,
+            core: &core,
+        });
         steering.settle(&core, t_s, flags != 0, &mut sim);
         if let Some(e) = report.qp_error {
             sim.qp_failures.push((t_s, e.to_string()));

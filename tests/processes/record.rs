@@ -347,3 +347,35 @@ fn record_python_reads_the_recording() {
     );
     assert_eq!(summary["raw_matches_fields"], true, "{summary}");
 }
+
+#[test]
+fn a_sim_run_on_the_tracker_plant_records_and_replays_bit_for_bit() {
+    let dir = crate::live::scratch("record-sim");
+    let mcap = dir.join("sim.mcap");
+    let sim = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_walkgen"))
+            .args(["sim", "--scenario"])
+            .arg(repo().join("scenarios/push.toml"))
+            .arg("--out")
+            .arg(dir.join("out"))
+            .arg("--record")
+            .arg(&mcap)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = sim(&["--plant", "tracker", "--replan-every-tick", "false"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = replay(&[&mcap.display().to_string()]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("2001 references compared"),
+        "{}",
+        text(&o)
+    );
+    assert!(text(&o).contains("bit-identical"), "{}", text(&o));
+    // The ideal plant does not run the daemon's core: nothing to record.
+    let o = sim(&["--plant", "ideal"]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("--plant tracker"), "{}", text(&o));
+}
