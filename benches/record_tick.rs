@@ -88,7 +88,7 @@ fn command_at(t_s: f64) -> TrunkVelocity {
 impl Rig {
     fn tick(&mut self, k: u64) {
         let now_ns = 1_000_000_000 + k * 5_000_000;
-        if k % 4 == 0 {
+        if k.is_multiple_of(4) {
             let c = msg::VelocityCommand::new(k + 1, now_ns, command_at(k as f64 * 0.005));
             self.commands.send(&c).unwrap();
         }
@@ -149,7 +149,7 @@ fn main() {
     // The daemon's pace is 5 ms; the bench runs faster, so the logger gets a 5 ms tick's
     // share of time only if it has one: sleep 1 ms every 10 ticks to let it drain.
     for k in 0..TICKS {
-        if k % 2 == 0 {
+        if k.is_multiple_of(2) {
             on.tick(k);
             off.tick(k);
         } else {

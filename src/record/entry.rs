@@ -55,6 +55,9 @@ pub struct TickRecord {
 }
 
 /// One value the tick hands to the logger thread.
+// Fixed-size on purpose: the ring holds entries by value, so the tick never allocates (a
+// boxed footstep plan would).
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Entry {
     /// A velocity command, as received, with the policy's verdict.
@@ -211,7 +214,7 @@ pub fn base64_encode(bytes: &[u8]) -> String {
 /// Decodes [`base64_encode`]'s output; `None` on any other character or a bad length.
 pub fn base64_decode(text: &str) -> Option<Vec<u8>> {
     let text = text.as_bytes();
-    if text.len() % 4 != 0 {
+    if !text.len().is_multiple_of(4) {
         return None;
     }
     let value = |c: u8| BASE64.iter().position(|&b| b == c).map(|p| p as u32);

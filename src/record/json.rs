@@ -412,7 +412,7 @@ impl SceneBuilder {
 
     /// Takes a tick's reference into the paths.
     pub fn on_tick(&mut self, t: &TickRecord) {
-        if t.tick % self.path_every_ticks != 0 {
+        if !t.tick.is_multiple_of(self.path_every_ticks) {
             return;
         }
         let r = &t.reference;

@@ -130,7 +130,7 @@ pub enum Event {
     /// A CoM state offered.
     State(Input<msg::ComState>),
     /// A footstep plan offered.
-    Plan(Input<msg::FootstepPlan>),
+    Plan(Box<Input<msg::FootstepPlan>>),
     /// A goal offered.
     Goal(Input<msg::GoalPose>),
     /// A tick ran and published this reference.
@@ -220,7 +220,7 @@ fn event(topic: Topic, v: &Value) -> Result<Option<Event>, String> {
     Ok(Some(match topic {
         Topic::Command => Event::Command(input(v)?),
         Topic::State => Event::State(input(v)?),
-        Topic::Plan => Event::Plan(input(v)?),
+        Topic::Plan => Event::Plan(Box::new(input(v)?)),
         Topic::Goal => Event::Goal(input(v)?),
         Topic::Reference => {
             let reference: WalkingReference = raw(v)?;

@@ -493,12 +493,12 @@ impl Logger {
             return Ok(());
         };
         self.scene.on_tick(t);
-        if t.tick % self.settings.scene_every_ticks == 0 {
+        if t.tick.is_multiple_of(self.settings.scene_every_ticks) {
             let scene = self.scene.scene(t).to_string();
             segment.write(Topic::Scene, t.tick as u32, ns, scene.as_bytes())?;
         }
         let ticks_per_s = (1_000_000_000 / self.session.period_ns.max(1)).max(1);
-        if t.tick % ticks_per_s == 0 {
+        if t.tick.is_multiple_of(ticks_per_s) {
             let stats = json::recorder_json(
                 self.report.entries,
                 self.dropped.load(Ordering::Relaxed),
