@@ -20,7 +20,7 @@ except ImportError:  # pragma: no cover - reported to the user
 
 
 # The layout version this client understands (walkgen::msg::MESSAGE_VERSION).
-MESSAGE_VERSION = 5
+MESSAGE_VERSION = 6
 MAX_PLANNED_FOOTSTEPS = 8
 MAX_FOOTHOLDS = 32
 
@@ -188,7 +188,7 @@ class DaemonStatus(ctypes.Structure):
         ("plan_rejection", ctypes.c_uint32),
         ("plan_rejection_index", ctypes.c_uint32),
         ("command_source", ctypes.c_uint32),
-        ("reserved", ctypes.c_uint32),
+        ("record_dropped", ctypes.c_uint32),
     ]
 
     @staticmethod

@@ -16,7 +16,7 @@ extern "C" {
 #endif
 
 /* ---- Constants (walkgen::msg; docs/messages.md, "Constants"). ---- */
-#define WALKGEN_MESSAGE_VERSION 5u /* MESSAGE_VERSION */
+#define WALKGEN_MESSAGE_VERSION 6u /* MESSAGE_VERSION */
 #define WALKGEN_MAX_PLANNED_FOOTSTEPS 8u /* MAX_PLANNED_FOOTSTEPS */
 #define WALKGEN_MAX_FOOTHOLDS 32u /* MAX_FOOTHOLDS */
 #define WALKGEN_COMMAND_RESET_FAULT 1u /* COMMAND_RESET_FAULT */
@@ -294,7 +294,7 @@ typedef struct WalkgenDaemonStatus {
     uint32_t plan_rejection;                 /* offset 304 */
     uint32_t plan_rejection_index;           /* offset 308 */
     uint32_t command_source;                 /* offset 312 */
-    uint32_t reserved;                       /* offset 316 */
+    uint32_t record_dropped;                 /* offset 316 */
 } WalkgenDaemonStatus;
 WALKGEN_STATIC_ASSERT(sizeof(WalkgenDaemonStatus) == 320, "WalkgenDaemonStatus layout");
 

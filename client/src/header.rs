@@ -159,7 +159,7 @@ structs! {
         fault_stops, solve_time, tick_time, tick_lateness, rt_setup, last_error,
         reference_flags, fault_reason, command, guard_faults, references_rejected,
         clock_fallback_ticks, plans_accepted, plans_rejected, goals_accepted, goals_rejected,
-        plan_rejection, plan_rejection_index, command_source, reserved
+        plan_rejection, plan_rejection_index, command_source, record_dropped
     }
     Foothold { position_m, yaw_rad, step_duration_s, foot, reserved }
     FootstepPlan { version, flags, seq, stamp_ns, frame, end, first_step, count, reserved, footholds }

@@ -472,7 +472,7 @@ impl DaemonCycle {
             plan_rejection: rejection.code,
             plan_rejection_index: rejection.wire_index(),
             command_source: self.core.command_source(),
-            reserved: 0,
+            record_dropped: u32::try_from(self.record_drops()).unwrap_or(u32::MAX),
         }
     }
 

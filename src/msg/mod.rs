@@ -14,7 +14,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Layout version carried in the first field of every message. A reader must refuse a
 /// message whose version it does not know.
-pub const MESSAGE_VERSION: u32 = 5;
+pub const MESSAGE_VERSION: u32 = 6;
 
 /// Capacity of [`WalkingReference::footsteps`].
 pub const MAX_PLANNED_FOOTSTEPS: usize = 8;
@@ -533,8 +533,10 @@ pub struct DaemonStatus {
     pub plan_rejection_index: u32,
     /// What the robot walks by, a [`command_source`] value.
     pub command_source: u32,
-    /// Reserved, 0.
-    pub reserved: u32,
+    /// Entries the recording (`walkgen daemon --record`) dropped because its logger fell
+    /// behind, since start (saturating; 0 when not recording). Version 6: formerly
+    /// `reserved`.
+    pub record_dropped: u32,
 }
 const _: () = assert!(core::mem::size_of::<DaemonStatus>() == 320);
 

@@ -26,7 +26,22 @@ use walkgen::rt::PeriodicSchedule;
 
 #[test]
 fn a_daemon_tick_allocates_nothing() {
-    drop(daemon_walk(None));
+    drop(daemon_walk(Recording::Off));
+}
+
+/// A logger that never drains (a stalled disk): the tick drops what the ring cannot hold,
+/// counts it in the status (`record_dropped`), and still allocates nothing and never waits.
+#[test]
+fn a_stalled_recording_drops_and_counts_without_allocating() {
+    drop(daemon_walk(Recording::Stalled));
+}
+
+enum Recording<'a> {
+    Off,
+    /// Into this MCAP file, with this configuration file.
+    File(&'a std::path::Path, &'a std::path::Path),
+    /// Into a ring of 256 entries nobody drains.
+    Stalled,
 }
 
 /// With `--record`: the tick's entries go through the ring to a real logger thread writing
@@ -47,7 +62,9 @@ fn a_recorded_daemon_tick_allocates_nothing_more_and_replays() {
     )
     .unwrap();
     let mcap = dir.join("tick.mcap");
-    let report = daemon_walk(Some((&config, &mcap))).unwrap().finish();
+    let report = daemon_walk(Recording::File(&config, &mcap))
+        .unwrap()
+        .finish();
     assert_eq!((report.dropped, &report.error), (0, &None));
     assert!(report.entries > 2400, "{report:?}");
     let outcome =
@@ -60,12 +77,14 @@ fn a_recorded_daemon_tick_allocates_nothing_more_and_replays() {
 
 /// The walk of the tests above: 2400 ticks on real iceoryx2 ports, every tick counted;
 /// with `recording` (the configuration file and the MCAP file), recorded.
-fn daemon_walk(
-    recording: Option<(&std::path::Path, &std::path::Path)>,
-) -> Option<walkgen::record::RecorderHandle> {
+fn daemon_walk(recording: Recording) -> Option<walkgen::record::RecorderHandle> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let robot = Robot::load(&root.join("robots/hrp2.toml")).unwrap();
-    let name = if recording.is_some() { "r" } else { "" };
+    let name = match recording {
+        Recording::Off => "",
+        Recording::File(..) => "r",
+        Recording::Stalled => "s",
+    };
     let settings = IpcSettings {
         domain: format!("wga{}{name}_", std::process::id()),
         service_prefix: "walkgen".into(),
@@ -103,7 +122,17 @@ fn daemon_walk(
     );
     // The description goes out with every status, as in the daemon.
     cycle.set_robot_description(walkgen::msg::RobotDescription::of(&robot));
-    let recorder = recording.map(|(config_path, mcap)| {
+    let mut stalled = None;
+    if let Recording::Stalled = recording {
+        let (sink, consumer, _) = walkgen::record::writer::ring(256);
+        cycle.record_into(sink, rows);
+        stalled = Some(consumer);
+    }
+    let file = match recording {
+        Recording::File(config, mcap) => Some((config, mcap)),
+        _ => None,
+    };
+    let recorder = file.map(|(config_path, mcap)| {
         let config = walkgen::config::WalkgenConfig::load(config_path).unwrap();
         assert_eq!(
             CoreSettings::from_config(&config.daemon, &robot),
@@ -227,7 +256,15 @@ fn daemon_walk(
         "{:?}",
         cycle.core().plan_rejection()
     );
-    assert_eq!(cycle.record_drops(), 0);
+    let dropped = cycle.record_drops();
+    assert_eq!(cycle.status(0).record_dropped as u64, dropped);
+    match stalled {
+        Some(ring) => {
+            assert_eq!(ring.slots(), 256);
+            assert!(dropped > 5000, "{dropped} dropped");
+        }
+        None => assert_eq!(dropped, 0),
+    }
     recorder
 }
 

@@ -259,7 +259,7 @@ fn actual_layouts() -> BTreeMap<&'static str, Actual> {
                 plan_rejection,
                 plan_rejection_index,
                 command_source,
-                reserved
+                record_dropped
             }),
         ),
     ])
