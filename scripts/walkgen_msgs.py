@@ -10,6 +10,7 @@ scripts/tracker_client.py and scripts/visual_servo.py.
 """
 
 import ctypes
+import os
 import sys
 import time
 
@@ -359,15 +360,30 @@ def check_version(kind: str, msg) -> None:
 
 
 
+def default_root_path() -> str:
+    """walkgen's default iceoryx2 root path (src/ipc/root.rs): $RUNTIME_DIRECTORY/iceoryx2
+    (systemd's RuntimeDirectory=), else $XDG_RUNTIME_DIR/walkgen, else /tmp/walkgen-UID."""
+    runtime = os.environ.get("RUNTIME_DIRECTORY", "").split(":")[0]
+    if runtime.startswith("/") and len(runtime) > 1:
+        return os.path.join(runtime, "iceoryx2")
+    xdg = os.environ.get("XDG_RUNTIME_DIR", "")
+    if xdg.startswith("/") and len(xdg) > 1:
+        return os.path.join(xdg, "walkgen")
+    return f"/tmp/walkgen-{os.geteuid()}"
+
+
 def open_node(name: str, domain: str, ipc_root=None):
-    """An iceoryx2 node on `domain` (and `ipc_root`, the root path), with the built-in
-    defaults, never an iceoryx2.toml from the working directory (walkgen does the same)."""
+    """An iceoryx2 node on `domain` (and `ipc_root`, the root path; walkgen's default
+    without it), with the built-in defaults, never an iceoryx2.toml from the working
+    directory (walkgen does the same)."""
     iox2.set_log_level_from_env_or(iox2.LogLevel.Warn)
     cfg = iox2.config.default()
     cfg.global_cfg.prefix = iox2.FileName.new(domain)
-    if ipc_root:
-        root = ipc_root if ipc_root.endswith("/") else ipc_root + "/"
-        cfg.global_cfg.root_path = iox2.Path.new(root)
+    ipc_root = ipc_root or default_root_path()
+    # Created 0700 when missing, as walkgen does (src/ipc/root.rs checks it).
+    os.makedirs(ipc_root, mode=0o700, exist_ok=True)
+    root = ipc_root if ipc_root.endswith("/") else ipc_root + "/"
+    cfg.global_cfg.root_path = iox2.Path.new(root)
     return (iox2.NodeBuilder.new()
             .name(iox2.NodeName.new(name))
             .signal_handling_mode(iox2.SignalHandlingMode.Disabled)
@@ -382,7 +398,8 @@ def add_ipc_arguments(parser) -> None:
                              "`walkgen --domain` (default iox2_)")
     parser.add_argument("--ipc-root", default=None,
                         help="iceoryx2 root path, as `ipc.root_path` / `walkgen --ipc-root` "
-                             "(default: the iceoryx2 default, /tmp/iceoryx2/)")
+                             "(default: walkgen's, $RUNTIME_DIRECTORY/iceoryx2, "
+                             "$XDG_RUNTIME_DIR/walkgen or /tmp/walkgen-UID)")
     parser.add_argument("--service-prefix", default="walkgen",
                         help="first part of the service names (default walkgen)")
 

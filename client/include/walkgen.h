@@ -116,6 +116,7 @@ extern "C" {
 #define WALKGEN_ERR_RECEIVE (-8) /* receiving a sample failed */
 #define WALKGEN_ERR_VERSION (-9) /* a received message had another version; it was dropped */
 #define WALKGEN_ERR_PANIC (-10) /* the library panicked (a bug); caught at the boundary */
+#define WALKGEN_ERR_UNSAFE_ROOT (-11) /* the root path or a file of the domain belongs to another user or is writable by others; the last error message names it and the fix */
 
 /* ---- Ports of walkgen_open. ---- */
 #define WALKGEN_PORT_REFERENCE 1u /* receive references (can wait) */
@@ -348,9 +349,10 @@ WALKGEN_STATIC_ASSERT(sizeof(WalkgenGoalPose) == 56, "WalkgenGoalPose layout");
 /** An open client: an iceoryx2 node and the ports asked for. */
 typedef struct WalkgenClient WalkgenClient;
 
-/** Opens a client on `domain` (NULL: "iox2_"), `root_path` (NULL: the iceoryx2 default,
- *  /tmp/iceoryx2/) and `service_prefix` (NULL: "walkgen") with the WALKGEN_PORT_* bits of
- *  `ports`; stores the handle in *out. */
+/** Opens a client on `domain` (NULL: "iox2_"), `root_path` (NULL: walkgen's default, the
+ *  user's $RUNTIME_DIRECTORY/iceoryx2, $XDG_RUNTIME_DIR/walkgen or /tmp/walkgen-UID, created
+ *  0700; refused if another user owns it or others may write it) and `service_prefix`
+ *  (NULL: "walkgen") with the WALKGEN_PORT_* bits of `ports`; stores the handle in *out. */
 int32_t walkgen_open(const char *domain, const char *root_path, const char *service_prefix,
                      uint32_t ports, WalkgenClient **out);
 

@@ -114,7 +114,8 @@ unsafe fn publish<T: Copy>(
     Ok(Code::Ok)
 }
 
-/// Opens a client on `domain` (NULL: `iox2_`), `root_path` (NULL: the iceoryx2 default) and
+/// Opens a client on `domain` (NULL: `iox2_`), `root_path` (NULL: walkgen's default,
+/// [`walkgen::ipc::root::default_root_path`]) and
 /// `service_prefix` (NULL: `walkgen`) with the `WALKGEN_PORT_*` bits of `ports`, and stores
 /// the handle in `*out`. Allocates; the other calls do not (but for iceoryx2's `Rc` per
 /// published sample).

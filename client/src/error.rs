@@ -38,11 +38,15 @@ pub enum Code {
     Version = -9,
     /// The library panicked (a bug); the panic was caught at the boundary.
     Panic = -10,
+    /// The root path, or a file of the domain in `/dev/shm`, is not private to this user: it
+    /// belongs to another user, others may write it, or it is a symbolic link
+    /// (`walkgen_last_error_message` names the path and the fix).
+    UnsafeRoot = -11,
 }
 
 impl Code {
     /// Every code, in the order of `walkgen.h`.
-    pub const ALL: [Code; 13] = [
+    pub const ALL: [Code; 14] = [
         Code::Ok,
         Code::NoData,
         Code::Timeout,
@@ -56,6 +60,7 @@ impl Code {
         Code::Receive,
         Code::Version,
         Code::Panic,
+        Code::UnsafeRoot,
     ];
 
     /// The C name of the code (`WALKGEN_OK`, `WALKGEN_ERR_SERVICE`, ...), NUL-terminated.
@@ -74,6 +79,7 @@ impl Code {
             Code::Receive => "WALKGEN_ERR_RECEIVE\0",
             Code::Version => "WALKGEN_ERR_VERSION\0",
             Code::Panic => "WALKGEN_ERR_PANIC\0",
+            Code::UnsafeRoot => "WALKGEN_ERR_UNSAFE_ROOT\0",
         }
     }
 
@@ -98,6 +104,10 @@ impl Code {
             Code::Receive => "receiving a sample failed",
             Code::Version => "a received message had another version; it was dropped",
             Code::Panic => "the library panicked (a bug); caught at the boundary",
+            Code::UnsafeRoot => {
+                "the root path or a file of the domain belongs to another user or is writable \
+                 by others; the last error message names it and the fix"
+            }
         }
     }
 }
@@ -147,6 +157,7 @@ impl ClientError {
             ClientError::PortNotOpen(_) => Code::PortNotOpen,
             ClientError::Ipc(e) => match e {
                 IpcError::Config { .. } => Code::InvalidArgument,
+                IpcError::Unsafe { .. } => Code::UnsafeRoot,
                 IpcError::Node { .. } => Code::Node,
                 IpcError::Service { .. } => Code::Service,
                 IpcError::Port { .. } => Code::Port,

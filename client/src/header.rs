@@ -281,9 +281,10 @@ const API: &str = r#"/* ---- The client API (walkgen-client). ----
 /** An open client: an iceoryx2 node and the ports asked for. */
 typedef struct WalkgenClient WalkgenClient;
 
-/** Opens a client on `domain` (NULL: "iox2_"), `root_path` (NULL: the iceoryx2 default,
- *  /tmp/iceoryx2/) and `service_prefix` (NULL: "walkgen") with the WALKGEN_PORT_* bits of
- *  `ports`; stores the handle in *out. */
+/** Opens a client on `domain` (NULL: "iox2_"), `root_path` (NULL: walkgen's default, the
+ *  user's $RUNTIME_DIRECTORY/iceoryx2, $XDG_RUNTIME_DIR/walkgen or /tmp/walkgen-UID, created
+ *  0700; refused if another user owns it or others may write it) and `service_prefix`
+ *  (NULL: "walkgen") with the WALKGEN_PORT_* bits of `ports`; stores the handle in *out. */
 int32_t walkgen_open(const char *domain, const char *root_path, const char *service_prefix,
                      uint32_t ports, WalkgenClient **out);
 

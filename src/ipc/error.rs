@@ -9,6 +9,16 @@ pub enum IpcError {
         /// The setting and why it is invalid.
         what: String,
     },
+    /// The root path or a file of the domain is not private to this user ([`super::root`]).
+    #[error("{}: {problem}. Fix: {fix}", path.display())]
+    Unsafe {
+        /// The path.
+        path: std::path::PathBuf,
+        /// What is wrong with it.
+        problem: String,
+        /// What to do.
+        fix: String,
+    },
     /// The iceoryx2 node could not be created (shared memory or root path not writable).
     #[error("cannot join the iceoryx2 domain: {reason}")]
     Node {

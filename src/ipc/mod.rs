@@ -12,6 +12,7 @@
 
 mod error;
 mod ports;
+pub mod root;
 
 pub use error::IpcError;
 pub use ports::{POLL_PERIOD, Receiver, Sender, Waking};
@@ -35,8 +36,10 @@ pub struct IpcSettings {
     pub domain: String,
     /// First part of every service name. Default `walkgen`.
     pub service_prefix: String,
-    /// iceoryx2 root path for its static files; `None` keeps the iceoryx2 default (a folder
-    /// in the system temp directory).
+    /// iceoryx2 root path for its static files; `None`: a directory of this user
+    /// ([`root::default_root_path`]: `$RUNTIME_DIRECTORY/iceoryx2`, `$XDG_RUNTIME_DIR/walkgen`
+    /// or `/tmp/walkgen-UID`). Created 0700 if missing; refused if another user owns it or
+    /// others may write it.
     pub root_path: Option<PathBuf>,
 }
 
@@ -47,6 +50,15 @@ impl Default for IpcSettings {
             service_prefix: "walkgen".into(),
             root_path: None,
         }
+    }
+}
+
+impl IpcSettings {
+    /// The root path in use: `root_path`, or the user's default ([`root::default_root_path`]).
+    pub fn resolved_root_path(&self) -> PathBuf {
+        self.root_path
+            .clone()
+            .unwrap_or_else(root::default_root_path)
     }
 }
 
@@ -162,6 +174,8 @@ impl Ipc {
     /// domain are removed first.
     pub fn join(settings: &IpcSettings, node_name: &str) -> Result<Self, IpcError> {
         let config = iceoryx_config(settings)?;
+        root::prepare_root(&settings.resolved_root_path())?;
+        root::check_domain_files(settings)?;
         let name = NodeName::new(node_name).map_err(|e| IpcError::Config {
             what: format!("node name {node_name:?}: {e:?}"),
         })?;
@@ -174,6 +188,7 @@ impl Ipc {
                 reason: format!("{e:?}"),
             })?;
         node.try_cleanup_dead_nodes();
+        root::guard_domain_files(settings);
         Ok(Self {
             node,
             settings: settings.clone(),
@@ -308,7 +323,8 @@ pub fn iceoryx_config(settings: &IpcSettings) -> Result<Config, IpcError> {
                 settings.domain
             ),
         })?;
-    if let Some(root) = &settings.root_path {
+    {
+        let root = settings.resolved_root_path();
         let mut text = root.to_string_lossy().into_owned();
         if !text.ends_with('/') {
             text.push('/');

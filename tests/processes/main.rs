@@ -16,6 +16,7 @@ mod config_file;
 mod cpp_tracker;
 mod e2e;
 mod faults;
+mod ipc_root;
 mod ipc_topics;
 mod plans;
 mod python_client;
