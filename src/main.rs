@@ -19,9 +19,10 @@ use walkgen::geometry::Pose2;
 use walkgen::ipc::Ipc;
 use walkgen::teleop::keys::KeyStep;
 
+use walkgen::fake_robot::{PlantBody, WholeBody};
 use walkgen::qp::{QpSolver, SolverKind};
-use walkgen::robot::Robot;
-use walkgen::sim::output::write_run;
+use walkgen::robot::{ModelKind, RobotFile};
+use walkgen::sim::output::{write_joints, write_run};
 #[cfg(feature = "plots")]
 use walkgen::sim::plot::{PlotInput, write_plots};
 use walkgen::sim::push_response;
@@ -47,6 +48,26 @@ enum PlantArg {
     Ideal,
     /// The daemon's core on the fake robot's realistic plant.
     Tracker,
+    /// The tracker plant with the multi-body robot of the URDF as its body.
+    Multibody,
+}
+
+/// The LMPC's CoP model on the command line (`--model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ModelArg {
+    /// The point mass of chapter 2 (2.39).
+    PointMass,
+    /// The three-point-mass model of Appendix C (3.28)-(3.44).
+    ThreeMass,
+}
+
+impl From<ModelArg> for ModelKind {
+    fn from(arg: ModelArg) -> Self {
+        match arg {
+            ModelArg::PointMass => ModelKind::PointMass,
+            ModelArg::ThreeMass => ModelKind::ThreeMass,
+        }
+    }
 }
 
 /// The daemon's state feedback on the command line (`--feedback`).
@@ -106,9 +127,10 @@ enum Command {
         #[arg(long, value_name = "BOOL")]
         replan_every_tick: Option<bool>,
         /// The simulated robot: `ideal` (the controller's own model, the thesis'
-        /// simulations) or `tracker` (the daemon's core on the fake robot's realistic plant,
-        /// with the scenario's `[plant]` keys). Default: `tracker` if the scenario has a
-        /// `[plant]` table, else `ideal`.
+        /// simulations), `tracker` (the daemon's core on the fake robot's realistic plant,
+        /// with the scenario's `[plant]` keys) or `multibody` (the tracker plant with the
+        /// multi-body robot as its body: `[plant] body = "multibody"`). Default: `tracker` if
+        /// the scenario has a `[plant]` table, else `ideal`.
         #[arg(long, value_enum)]
         plant: Option<PlantArg>,
         /// With the tracker plant: the daemon's state feedback; overrides the scenario's
@@ -124,6 +146,10 @@ enum Command {
         /// `walkgen daemon --record` does (`walkgen replay` checks it).
         #[arg(long, value_name = "FILE.mcap")]
         record: Option<PathBuf>,
+        /// The LMPC's CoP model; overrides the robot file's `[model] kind` (its masses, or the
+        /// URDF defaults, are kept).
+        #[arg(long, value_enum)]
+        model: Option<ModelArg>,
     },
     /// The pattern generator: a 5 ms loop reading `cmd_vel` and `com_state`, publishing
     /// `reference` every tick and `status` at 10 Hz. SIGINT/SIGTERM: stop walking, then exit.
@@ -454,6 +480,7 @@ fn main() -> ExitCode {
             feedback,
             export_qps,
             record,
+            model,
         } => sim(
             &scenario,
             robot.as_deref(),
@@ -465,6 +492,7 @@ fn main() -> ExitCode {
                 feedback,
                 export_qps,
                 record,
+                model,
             },
         ),
     };
@@ -487,6 +515,8 @@ struct SimOverrides {
     export_qps: Option<PathBuf>,
     /// `--record`: the MCAP file.
     record: Option<PathBuf>,
+    /// `--model`: the robot file's `[model] kind` overridden.
+    model: Option<ModelArg>,
 }
 
 fn sim(
@@ -506,7 +536,11 @@ fn sim(
         scenario.feedback = feedback.into();
     }
     let robot_path = scenario.robot_path(scenario_path, robot_cli);
-    let robot = Robot::load(&robot_path).map_err(|e| e.to_string())?;
+    let mut robot_file = RobotFile::read(&robot_path).map_err(|e| e.to_string())?;
+    if let Some(model) = overrides.model {
+        robot_file.model.kind = model.into();
+    }
+    let robot = robot_file.resolve().map_err(|e| e.to_string())?;
     let mut solver = scenario.build_solver(&robot);
     let mut export = match &overrides.export_qps {
         Some(dir) => Some(QpExport::create(dir).map_err(|e| e.to_string())?),
@@ -560,11 +594,17 @@ fn sim(
                 .into(),
         );
     }
+    let mut joints = None;
     let (result, tracker) = match plant {
         PlantArg::Ideal => (run(&scenario, &robot, solving, &mut progress), None),
-        PlantArg::Tracker => {
-            let setup = TrackerSetup::of(&scenario, &robot)
+        PlantArg::Tracker | PlantArg::Multibody => {
+            let mut setup = TrackerSetup::of(&scenario, &robot)
                 .map_err(|e| format!("{}: {e}", scenario_path.display()))?;
+            if plant == PlantArg::Multibody {
+                setup.plant.body = PlantBody::MultiBody;
+            }
+            let whole_body = WholeBody::for_settings(&setup.plant, &robot_path, &robot)
+                .map_err(|e| e.to_string())?;
             let mut recording = match &overrides.record {
                 Some(path) => Some(walkgen::record::sim::start(
                     path,
@@ -584,6 +624,7 @@ fn sim(
                 &scenario,
                 &robot,
                 &setup,
+                whole_body,
                 solving,
                 &mut progress,
                 &mut observe,
@@ -598,6 +639,7 @@ fn sim(
                 }
             }
             let figures = TrackerSummary::of(&tracked, &setup);
+            joints = tracked.joints;
             (tracked.sim, Some(figures))
         }
     };
@@ -626,6 +668,13 @@ fn sim(
         &summary,
     )
     .map_err(|e| e.to_string())?;
+    let written = match &joints {
+        Some(joints) => {
+            let files = write_joints(out, joints).map_err(|e| e.to_string())?;
+            [written, files].concat()
+        }
+        None => written,
+    };
     #[cfg(feature = "plots")]
     let written = {
         let plots = write_plots(
@@ -677,6 +726,20 @@ fn sim(
             t.tracking_error.max_m,
             t.guard_faults
         );
+        if let Some(m) = &t.multibody {
+            let _ = writeln!(
+                stdout,
+                "  multi-body body: {} unrealizable references{}, {} realized CoP violations (min margin {:.4} m), largest multi-body CoP gap {:.4} m",
+                m.unrealizable_references,
+                m.first_unrealizable
+                    .as_ref()
+                    .map(|f| format!(" (first at {f})"))
+                    .unwrap_or_default(),
+                m.realized_cop_violations,
+                m.min_realized_cop_margin_m,
+                m.max_gap_m
+            );
+        }
     }
     for path in written {
         let _ = writeln!(stdout, "  wrote {}", path.display());

@@ -26,7 +26,7 @@ use crate::report::{self, PercentilesUs};
 use crate::robot::Robot;
 use crate::rt::{LatencyHistogram, PeriodicSchedule, monotonic_now_ns};
 
-use super::{FakeRobot, TrackedReference, TrackedSupport};
+use super::{FakeRobot, TrackedReference, TrackedSupport, WholeBody};
 
 /// How long a starting fake robot waits for a running daemon's newest reference.
 const RESYNC_WAIT: Duration = Duration::from_millis(300);
@@ -58,6 +58,7 @@ impl From<&WalkingReference> for TrackedReference {
             left,
             right,
             support,
+            trunk_yaw_rad: r.trunk_yaw_rad,
             com: Some(LipmState {
                 x: axis(0),
                 y: axis(1),
@@ -107,6 +108,15 @@ pub struct FakeRobotReport {
     pub reference_delivery_us: PercentilesUs,
     /// Final true CoM position (x, y), m.
     pub final_com_m: [f64; 2],
+    /// With `fake_robot.body = "multibody"`: references the legs could not realize.
+    pub unrealizable_references: u64,
+    /// The first of them: when, seconds of references tracked, and why, in words.
+    pub first_unrealizable: Option<String>,
+    /// With `fake_robot.body = "multibody"`: cycles whose realized CoP (the referenced CoP
+    /// plus the multi-body gap) left the real support polygon.
+    pub realized_cop_violations: u64,
+    /// With `fake_robot.body = "multibody"`: the largest multi-body gap, m (0 otherwise).
+    pub max_gap_m: f64,
 }
 
 /// The references of one cycle, taken as they arrive (their receipt ends the latencies).
@@ -225,6 +235,15 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         );
     }
     let mut body = FakeRobot::new(&robot, config.fake_robot, com0);
+    if let Some(whole_body) = WholeBody::for_settings(&config.fake_robot, &config.robot, &robot)
+        .map_err(|e| e.to_string())?
+    {
+        tracing::info!(
+            joints = whole_body.joint_names().len(),
+            "the plant's body is the multi-body robot of the URDF"
+        );
+        body = body.with_whole_body(whole_body);
+    }
     tracing::info!(domain = %config.ipc.domain, "walkgen fake-robot running");
 
     let period = std::num::NonZeroU64::new(period_ns).unwrap_or(std::num::NonZeroU64::MIN);
@@ -236,6 +255,8 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
     let mut last_estimate = com0;
     // The reference being tracked, and when it arrived.
     let mut in_force: Option<TrackedReference> = None;
+    // The daemon ticks of the reference in force and of the one the last step tracked.
+    let (mut in_force_tick, mut stepped_tick) = (0_u64, None::<u64>);
     let mut last_reference_ns = monotonic_now_ns();
     let mut last_sent_ns = 0;
     // The time the last estimate is valid at; `None` while the robot stands where it started
@@ -260,6 +281,7 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         let fresh = inbox.newest.take();
         if let Some(r) = &fresh {
             in_force = Some(TrackedReference::from(r));
+            in_force_tick = r.tick;
             last_reference_ns = now;
         }
         let idle = Duration::from_nanos(now.saturating_sub(last_reference_ns)) >= IDLE_AFTER;
@@ -284,6 +306,12 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         // one skipped); without a new reference the last one is held, as a tracker does.
         cycles += 1;
         held_cycles += u64::from(fresh.is_none());
+        // A reference held, or one a daemon tick later than the next: its soles did not move
+        // by one period since the last step's.
+        if stepped_tick.is_some_and(|t| in_force_tick != t + 1) {
+            body.reference_held();
+        }
+        stepped_tick = Some(in_force_tick);
         let estimate = body.step(reference, (1 + wake.skipped_ticks) as f64 * tick_s);
         last_estimate = estimate.com;
         let fallen = body.stats().fallen;
@@ -324,6 +352,12 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         fell_at_s: s.fell_at_s,
         min_capture_margin_m: s.min_capture_margin_m,
         first_violation: s.first_violation.map(|v| format!("{v:?}")),
+        unrealizable_references: s.unrealizable_references,
+        first_unrealizable: s
+            .first_unrealizable
+            .map(|(t_s, error)| format!("{t_s:.3} s: {error}")),
+        realized_cop_violations: s.realized_cop_violations,
+        max_gap_m: s.max_gap_m,
         pushes: pushes_applied,
         reference_gaps: inbox.gaps,
         bad_versions: inbox.bad_versions,

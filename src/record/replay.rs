@@ -28,7 +28,7 @@ use crate::geometry::Vec2;
 use crate::msg::WalkingReference;
 use crate::qp::{QpSolver, SolverKind};
 use crate::report::PercentilesUs;
-use crate::robot::Robot;
+use crate::robot::{Robot, RobotFile};
 use crate::sim::qp_log::{ObservedSolver, SolvedQp};
 
 /// What to replay and write.
@@ -300,7 +300,13 @@ fn build_sim(rec: &Recording, scenario_path: &Path, robot_path: &Path) -> Result
     scenario.replan_every_tick = meta(rec, "replan_every_tick") == "true";
     scenario.feedback = super::sim::parse_feedback(meta(rec, "feedback"))
         .ok_or_else(|| format!("bad recorded feedback {:?}", meta(rec, "feedback")))?;
-    let robot = Robot::load(robot_path).map_err(|e| format!("the recorded robot: {e}"))?;
+    let mut robot_file =
+        RobotFile::read(robot_path).map_err(|e| format!("the recorded robot: {e}"))?;
+    robot_file.model.kind = super::sim::parse_model(meta(rec, "model"))
+        .ok_or_else(|| format!("bad recorded model {:?}", meta(rec, "model")))?;
+    let robot = robot_file
+        .resolve()
+        .map_err(|e| format!("the recorded robot: {e}"))?;
     // As `walkgen sim` does: solver and settings of the robot file, the core on its
     // horizon as the scenario overrides it (`run_tracked`).
     let solver = scenario.build_solver(&robot);

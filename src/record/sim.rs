@@ -12,9 +12,10 @@ use super::writer::{self, RecordSink, RecorderHandle, Session, Source};
 use super::{RecordSettings, feedback_name};
 use crate::daemon::Feedback;
 use crate::msg;
-use crate::robot::Robot;
+use crate::robot::{ModelKind, Robot};
 use crate::sim::Scenario;
 use crate::sim::tracked::TickSeen;
+use crate::three_mass::CopModel;
 
 /// Starts recording the run of `scenario` (its file at `scenario_path`, overrides applied)
 /// on `robot` (its file at `robot_path`) into `path`.
@@ -51,8 +52,27 @@ pub fn start(
             "feedback".to_string(),
             feedback_name(scenario.feedback).to_string(),
         ),
+        // The CoP model in use: the robot file's `[model] kind`, or `--model`'s override.
+        ("model".to_string(), model_name(robot).to_string()),
     ]);
     writer::start(path, &RecordSettings::default(), session)
+}
+
+/// The name of `robot`'s CoP model, as `[model] kind` spells it.
+fn model_name(robot: &Robot) -> &'static str {
+    match robot.model {
+        CopModel::PointMass => "point-mass",
+        CopModel::ThreeMass(_) => "three-mass",
+    }
+}
+
+/// The `[model] kind` of a recorded [`model_name`]; `None` for an unknown name.
+pub(super) fn parse_model(name: &str) -> Option<ModelKind> {
+    match name {
+        "point-mass" => Some(ModelKind::PointMass),
+        "three-mass" => Some(ModelKind::ThreeMass),
+        _ => None,
+    }
 }
 
 /// Records one tick of the run.

@@ -349,7 +349,7 @@ fn record_python_reads_the_recording() {
 }
 
 #[test]
-fn a_sim_run_on_the_tracker_plant_records_and_replays_bit_for_bit() {
+fn a_sim_run_on_the_tracker_or_multibody_plant_records_and_replays_bit_for_bit() {
     let dir = crate::live::scratch("record-sim");
     let mcap = dir.join("sim.mcap");
     let sim = |extra: &[&str]| {
@@ -373,6 +373,13 @@ fn a_sim_run_on_the_tracker_plant_records_and_replays_bit_for_bit() {
         "{}",
         text(&o)
     );
+    assert!(text(&o).contains("bit-identical"), "{}", text(&o));
+    // The multi-body plant, with `--model` overriding the robot file's point mass: the
+    // recorded model is applied to the attached robot file (a point-mass replay differs).
+    let o = sim(&["--plant", "multibody", "--model", "three-mass"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = replay(&[&mcap.display().to_string()]);
+    assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("bit-identical"), "{}", text(&o));
     // The ideal plant does not run the daemon's core: nothing to record.
     let o = sim(&["--plant", "ideal"]);
