@@ -34,3 +34,4 @@ pub mod report;
 pub mod rt;
 pub mod sim;
 pub mod teleop;
+pub mod view;

@@ -238,6 +238,16 @@ enum Command {
         #[arg(long, requires = "goal")]
         relative: bool,
     },
+    /// A live view in a browser: serves one page over HTTP and streams the walk (feet,
+    /// previewed footsteps, support polygon, CoM and CoP paths, speed against the command,
+    /// status) over a WebSocket at 25 Hz, from the iceoryx2 topics. Read-only.
+    View {
+        #[command(flatten)]
+        common: Common,
+        /// Address to listen on; localhost only unless told otherwise.
+        #[arg(long, value_name = "ADDR", default_value = walkgen::view::DEFAULT_LISTEN)]
+        listen: std::net::SocketAddr,
+    },
     /// Runs the daemon, the fake robot and a scripted teleop as separate processes on an
     /// isolated iceoryx2 domain, records what the tracker side received, and writes the same
     /// files as `sim` plus IPC figures into --out.
@@ -465,6 +475,9 @@ fn main() -> ExitCode {
                 }),
             },
         ),
+        Command::View { common, listen } => common
+            .load()
+            .and_then(|config| walkgen::view::run(&config, listen).map_err(|e| e.to_string())),
         Command::Demo {
             config,
             scenario,

@@ -7,7 +7,8 @@
 //!
 //! Run: `cargo test --profile test-opt --test processes`; the Python client and the DAQP check,
 //! ignored unless asked for: `cargo test --profile test-opt --test processes -- --ignored
-//! python_client` (and `qp_export_python`, `visual_servo`, `record_python`).
+//! python_client` (and `qp_export_python`, `visual_servo`, `record_python`,
+//! `view_in_a_headless_browser`, `ipc_root_foreign_owner_is_refused`).
 
 mod live;
 
@@ -22,4 +23,5 @@ mod plans;
 mod python_client;
 mod qp_export;
 mod record;
+mod view;
 mod visual_servo;
