@@ -30,7 +30,7 @@ use walkgen::sim::push_response;
 use walkgen::sim::qp_export::QpExport;
 use walkgen::sim::qp_log::{ObservedSolver, SolvedQp};
 use walkgen::sim::summary::{Summary, TrackerSummary};
-use walkgen::sim::{Scenario, TrackerSetup, run, run_tracked};
+use walkgen::sim::{Scenario, TrackerSetup, run};
 
 /// The QP solver on the command line (`--solver`), as [`SolverKind`] in the files.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -154,6 +154,10 @@ enum Command {
         /// The solve times then include the export's.
         #[arg(long, value_name = "DIR")]
         export_qps: Option<PathBuf>,
+        /// With the tracker plant: records the daemon core's ticks into this MCAP file, as
+        /// `walkgen daemon --record` does (`walkgen replay` checks it).
+        #[arg(long, value_name = "FILE.mcap")]
+        record: Option<PathBuf>,
         /// The LMPC's CoP model; overrides the robot file's `[model] kind` (its masses, or the
         /// URDF defaults, are kept).
         #[arg(long, value_enum)]
@@ -193,6 +197,32 @@ enum Command {
         /// with KIND (`infeasible`, default, `iteration-limit` or `numerical`).
         #[arg(long, value_name = "FROM:COUNT[:KIND]")]
         fail_qp_solves: Option<walkgen::daemon::fault_injection::QpFaults>,
+        /// Records every tick (inputs with their verdicts, reference, QP statistics, status)
+        /// into this MCAP file, rotated into FILE-stem.001.mcap, ... by `[record]`'s limits;
+        /// overrides `record.path`.
+        #[arg(long, value_name = "FILE.mcap")]
+        record: Option<PathBuf>,
+    },
+    /// Replays a recording (`walkgen daemon --record`): runs its inputs through the daemon's
+    /// core with its configuration and robot, and checks every reference bit for bit; names
+    /// the first tick and field that differ (exit status 1). With --out, writes the files of
+    /// `sim` from the replayed references.
+    Replay {
+        /// The recording's first segment.
+        file: PathBuf,
+        /// Writes trajectory.csv, footsteps.csv, summary.json and plots here.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Compares and writes from this tick (the core still runs from tick 0).
+        #[arg(long, value_name = "N")]
+        from_tick: Option<u64>,
+        /// Stops after this tick.
+        #[arg(long, value_name = "N")]
+        to_tick: Option<u64>,
+        /// Writes the QP of this tick (matrices, solution, active set, multipliers) to
+        /// qp-tick-TICK.json in --out (or beside the recording).
+        #[arg(long, value_name = "TICK")]
+        dump_qp: Option<u64>,
     },
     /// A stand-in for HRP-2 and its whole-body tracker: tracks each reference with its own
     /// LIPM, applies pushes from `push`, publishes a noisy `com_state`, counts violations.
@@ -238,6 +268,16 @@ enum Command {
         /// The --goal is relative to the stance between the feet when the daemon takes it.
         #[arg(long, requires = "goal")]
         relative: bool,
+    },
+    /// A live view in a browser: serves one page over HTTP and streams the walk (feet,
+    /// previewed footsteps, support polygon, CoM and CoP paths, speed against the command,
+    /// status) over a WebSocket at 25 Hz, from the iceoryx2 topics. Read-only.
+    View {
+        #[command(flatten)]
+        common: Common,
+        /// Address to listen on; localhost only unless told otherwise.
+        #[arg(long, value_name = "ADDR", default_value = walkgen::view::DEFAULT_LISTEN)]
+        listen: std::net::SocketAddr,
     },
     /// Runs the daemon, the fake robot and a scripted teleop as separate processes on an
     /// isolated iceoryx2 domain, records what the tracker side received, and writes the same
@@ -340,16 +380,44 @@ fn daemon(
     solver: Option<SolverArg>,
     report: Option<&Path>,
     qp_faults: Option<walkgen::daemon::fault_injection::QpFaults>,
+    record: Option<PathBuf>,
 ) -> Result<(), String> {
     let mut config = common.load()?;
     if let Some(kind) = solver {
         config.daemon.solver = kind.into();
     }
-    match walkgen::daemon::run(&config, report, qp_faults)? {
+    let record =
+        record
+            .or_else(|| config.record.path.clone())
+            .map(|path| walkgen::daemon::RecordRequest {
+                path,
+                config_path: common.config.clone(),
+            });
+    match walkgen::daemon::run(&config, report, qp_faults, record.as_ref())? {
         DaemonExit::Stopped => Ok(()),
         DaemonExit::StopTimedOut => {
             Err("the robot did not stop within daemon.stop_timeout_s".into())
         }
+    }
+}
+
+fn replay(file: &Path, options: &walkgen::record::replay::ReplayOptions) -> Result<(), String> {
+    let outcome = walkgen::record::replay::replay(file, options)?;
+    for path in &outcome.written {
+        println!("  wrote {}", path.display());
+    }
+    if let Some(path) = &outcome.qp_dump {
+        println!("  wrote {}", path.display());
+    }
+    match &outcome.mismatch {
+        None => {
+            println!(
+                "replay: {} ticks, {} references compared, {} inputs: bit-identical",
+                outcome.ticks, outcome.compared, outcome.inputs
+            );
+            Ok(())
+        }
+        Some(m) => Err(format!("replay differs from the recording at {m}")),
     }
 }
 
@@ -430,7 +498,23 @@ fn main() -> ExitCode {
             solver,
             report,
             fail_qp_solves,
-        } => daemon(&common, solver, report.as_deref(), fail_qp_solves),
+            record,
+        } => daemon(&common, solver, report.as_deref(), fail_qp_solves, record),
+        Command::Replay {
+            file,
+            out,
+            from_tick,
+            to_tick,
+            dump_qp,
+        } => replay(
+            &file,
+            &walkgen::record::replay::ReplayOptions {
+                out,
+                from_tick,
+                to_tick,
+                dump_qp,
+            },
+        ),
         Command::FakeRobot { common, report } => common.load().and_then(|config| {
             walkgen::fake_robot::process::run(&config, report.as_deref()).map(|_| ())
         }),
@@ -461,6 +545,9 @@ fn main() -> ExitCode {
                 }),
             },
         ),
+        Command::View { common, listen } => common
+            .load()
+            .and_then(|config| walkgen::view::run(&config, listen).map_err(|e| e.to_string())),
         Command::Demo {
             config,
             scenario,
@@ -504,19 +591,28 @@ fn main() -> ExitCode {
             plant,
             feedback,
             export_qps,
+            record,
             model,
             controller: ControllerArg::Nmpc,
         } => {
-            let _ = (
-                robot,
-                solver,
-                replan_every_tick,
-                plant,
-                feedback,
-                export_qps,
-                model,
-            );
-            sim_nmpc(&scenario, &out)
+            // The NMPC walk has its own model, plant and solver: an LMPC option is a mistake.
+            let given = [
+                ("--robot", robot.is_some()),
+                ("--solver", solver.is_some()),
+                ("--replan-every-tick", replan_every_tick.is_some()),
+                ("--plant", plant.is_some()),
+                ("--feedback", feedback.is_some()),
+                ("--export-qps", export_qps.is_some()),
+                ("--record", record.is_some()),
+                ("--model", model.is_some()),
+            ];
+            match given.iter().find(|(_, set)| *set) {
+                Some((option, _)) => Err(format!(
+                    "{option} applies to --controller lmpc only; the NMPC walk takes its \
+                     settings from the scenario's [nmpc] table"
+                )),
+                None => sim_nmpc(&scenario, &out),
+            }
         }
         Command::Sim {
             scenario,
@@ -527,6 +623,7 @@ fn main() -> ExitCode {
             plant,
             feedback,
             export_qps,
+            record,
             model,
             controller: ControllerArg::Lmpc,
         } => sim(
@@ -539,6 +636,7 @@ fn main() -> ExitCode {
                 plant,
                 feedback,
                 export_qps,
+                record,
                 model,
             },
         ),
@@ -627,6 +725,8 @@ struct SimOverrides {
     feedback: Option<FeedbackArg>,
     /// `--export-qps`: the folder of `qps.jsonl`.
     export_qps: Option<PathBuf>,
+    /// `--record`: the MCAP file.
+    record: Option<PathBuf>,
     /// `--model`: the robot file's `[model] kind` overridden.
     model: Option<ModelArg>,
 }
@@ -700,6 +800,12 @@ fn sim(
             "walkgen: warning: --feedback applies to the tracker plant only (--plant tracker); the ideal plant replans from its own state"
         );
     }
+    if plant == PlantArg::Ideal && overrides.record.is_some() {
+        return Err(
+            "--record needs the tracker plant (--plant tracker): the ideal plant does not run the daemon's core"
+                .into(),
+        );
+    }
     let mut joints = None;
     let (result, tracker) = match plant {
         PlantArg::Ideal => (run(&scenario, &robot, solving, &mut progress), None),
@@ -711,14 +817,39 @@ fn sim(
             }
             let whole_body = WholeBody::for_settings(&setup.plant, &robot_path, &robot)
                 .map_err(|e| e.to_string())?;
-            let tracked = run_tracked(
+            let mut recording = match &overrides.record {
+                Some(path) => Some(walkgen::record::sim::start(
+                    path,
+                    scenario_path,
+                    &scenario,
+                    &robot_path,
+                    &robot,
+                )?),
+                None => None,
+            };
+            let mut observe = |seen: walkgen::sim::tracked::TickSeen| {
+                if let Some((sink, _)) = &mut recording {
+                    walkgen::record::sim::on_tick(sink, &seen);
+                }
+            };
+            let tracked = walkgen::sim::tracked::run_tracked_observed(
                 &scenario,
                 &robot,
                 &setup,
                 whole_body,
                 solving,
                 &mut progress,
+                &mut observe,
             );
+            if let Some((_, handle)) = recording {
+                let report = handle.finish();
+                if let Some(e) = report.error {
+                    return Err(e);
+                }
+                for path in &report.segments {
+                    println!("  recorded {} ({} entries)", path.display(), report.entries);
+                }
+            }
             let figures = TrackerSummary::of(&tracked, &setup);
             joints = tracked.joints;
             (tracked.sim, Some(figures))

@@ -159,7 +159,7 @@ structs! {
         fault_stops, solve_time, tick_time, tick_lateness, rt_setup, last_error,
         reference_flags, fault_reason, command, guard_faults, references_rejected,
         clock_fallback_ticks, plans_accepted, plans_rejected, goals_accepted, goals_rejected,
-        plan_rejection, plan_rejection_index, command_source, reserved
+        plan_rejection, plan_rejection_index, command_source, record_dropped
     }
     Foothold { position_m, yaw_rad, step_duration_s, foot, reserved }
     FootstepPlan { version, flags, seq, stamp_ns, frame, end, first_step, count, reserved, footholds }
@@ -281,9 +281,10 @@ const API: &str = r#"/* ---- The client API (walkgen-client). ----
 /** An open client: an iceoryx2 node and the ports asked for. */
 typedef struct WalkgenClient WalkgenClient;
 
-/** Opens a client on `domain` (NULL: "iox2_"), `root_path` (NULL: the iceoryx2 default,
- *  /tmp/iceoryx2/) and `service_prefix` (NULL: "walkgen") with the WALKGEN_PORT_* bits of
- *  `ports`; stores the handle in *out. */
+/** Opens a client on `domain` (NULL: "iox2_"), `root_path` (NULL: walkgen's default, the
+ *  user's $RUNTIME_DIRECTORY/iceoryx2, $XDG_RUNTIME_DIR/walkgen or /tmp/walkgen-UID, created
+ *  0700; refused if another user owns it or others may write it) and `service_prefix`
+ *  (NULL: "walkgen") with the WALKGEN_PORT_* bits of `ports`; stores the handle in *out. */
 int32_t walkgen_open(const char *domain, const char *root_path, const char *service_prefix,
                      uint32_t ports, WalkgenClient **out);
 

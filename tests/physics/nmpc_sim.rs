@@ -122,3 +122,27 @@ fn walkgen_sim_controller_nmpc_writes_the_csv_files_and_figures() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn an_lmpc_option_with_the_nmpc_controller_is_refused_by_name() {
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_walkgen"))
+        .current_dir(root())
+        .args([
+            "sim",
+            "--controller",
+            "nmpc",
+            "--plant",
+            "multibody",
+            "--scenario",
+        ])
+        .arg("scenarios/nmpc/fig-4.3-stairs.toml")
+        .args(["--out", "/nonexistent/walkgen-nmpc-refused"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success());
+    assert!(
+        stderr.contains("--plant applies to --controller lmpc only"),
+        "{stderr}"
+    );
+}
