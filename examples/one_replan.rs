@@ -68,6 +68,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             weights: robot.weights,
             swing: None,
             final_stance: None,
+            terminal_com_z: None,
         },
         &mut qp,
     );

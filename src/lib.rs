@@ -19,7 +19,7 @@
 
 pub use walkgen_core::{
     controller, footstep_plan, gait, geometry, goal, lmpc, model, multibody, orientation, qp,
-    robot, support, swing, three_mass,
+    robot, support, swing, three_mass, vertical,
 };
 
 pub mod config;

@@ -462,7 +462,10 @@ fn sim(
     if let Some(model) = overrides.model {
         robot_file.model.kind = model.into();
     }
-    let robot = robot_file.resolve().map_err(|e| e.to_string())?;
+    let mut robot = robot_file.resolve().map_err(|e| e.to_string())?;
+    robot.vertical = scenario
+        .vertical_profile(scenario_path, &robot_file, robot_file.model.kind)
+        .map_err(|e| e.to_string())?;
     let mut solver = scenario.build_solver(&robot);
     let mut export = match &overrides.export_qps {
         Some(dir) => Some(QpExport::create(dir).map_err(|e| e.to_string())?),

@@ -29,6 +29,15 @@ pub struct GaitTicks {
 }
 
 impl GaitTicks {
+    /// The durations the height profile of chapter 3 follows.
+    pub fn support_ticks(&self) -> crate::vertical::SupportTicks {
+        crate::vertical::SupportTicks {
+            single_support: self.single_support,
+            double_support: self.double_support,
+            start_double_support: self.start_double_support,
+        }
+    }
+
     /// Converts validated durations (multiples of the control period) into ticks.
     pub fn from_timing(timing: &GaitTiming) -> Self {
         let ticks = |d: f64| (d / timing.control_period_s).round() as u64;
@@ -235,6 +244,31 @@ impl Gait {
         self.phase = phase;
         self.stop_after = stop;
         event
+    }
+
+    /// The lift-offs from now on, up to the first one after `until`, assuming the command
+    /// stays as it is now: each with whether the step it begins is the final step of a stop
+    /// (into `out`, cleared first). The controller fixes the height profile of chapter 3 from
+    /// them.
+    pub fn lifts_until(&self, until: u64, out: &mut Vec<(u64, bool)>) {
+        out.clear();
+        let (mut phase, mut stop) = (self.phase, self.stop_after);
+        while let Some(tick) = next_event_tick(&phase) {
+            let (next, next_stop, event) = step_phase(&self.ticks, phase, stop, tick);
+            if let Some(GaitEvent::Lift { .. }) = event {
+                out.push((tick, next_stop == Some(1)));
+                if tick > until {
+                    break;
+                }
+            }
+            (phase, stop) = (next, next_stop);
+        }
+    }
+
+    /// True when the foot in the air is the final step of a stop (it lands and the robot
+    /// stands), as far as the gait knows now.
+    pub fn swinging_final_step(&self) -> bool {
+        matches!(self.phase, SupportPhase::Single { .. }) && self.stop_after == Some(1)
     }
 
     /// Previews the supports at the given future sample ticks into `out`, assuming the command

@@ -11,7 +11,8 @@
 //!
 //! Layers, bottom up (a module imports only from those before it; `docs/architecture.md`):
 //! - [`geometry`]: 2D poses and convex polygons; [`model`]: the LIPM and its preview matrices
-//!   (2.7)-(2.12); [`three_mass`]: the CoP of the three-point-mass model of App. C (3.28);
+//!   (2.7)-(2.12), time-variant under a height profile (3.5); [`vertical`]: the CoM height
+//!   profile of chapter 3 (3.16); [`three_mass`]: the CoP of the three-point-mass model of App. C (3.28);
 //!   [`robot`]: the robot file and its URDF, resolved into a [`robot::Robot`];
 //!   [`multibody`]: the URDF's joint tree as a moving robot (FK, leg IK, RNEA, realized CoP);
 //! - [`support`]: the support polygon of the feet; [`gait`]: the support-phase state machine
@@ -42,3 +43,4 @@ pub mod robot;
 pub mod support;
 pub mod swing;
 pub mod three_mass;
+pub mod vertical;

@@ -3,6 +3,12 @@
 //! `z = c - (h/g) c''` (2.39). [`LipmPreview`] holds the prediction matrices `S_p, S_v, S_a,
 //! S_z` (N x 3) and `U_p, U_v, U_a, U_z` (N x N) of (2.40)-(2.46), built once for a horizon whose
 //! first interval may be shorter than T (replanning between samples).
+//!
+//! Under a vertical CoM motion fixed before the QP (chapter 3, [`crate::vertical`]) the CoP
+//! row of sample `k` is `z_k = c_k - c^z_k / (c̈^z_k + g) c̈_k` (3.5): the LIPM becomes linear
+//! time-variant, the jerk integrator `S_p ... U_a` is unchanged and only `S_z`, `U_z` take a
+//! ratio per sample ([`LipmPreview::set_cop_ratios`]). With every ratio `h/g` they are
+//! chapter 2's matrices bit for bit.
 
 use nalgebra::{DMatrix, Vector3};
 
@@ -28,6 +34,12 @@ pub fn integrate(state: &AxisState, jerk_m_s3: f64, dt_s: f64) -> AxisState {
 /// CoP of an axis state for a CoM height `h` (2.39): `z = c - (h/g) c''`.
 pub fn cop(state: &AxisState, com_height_m: f64) -> f64 {
     state[0] - com_height_m / GRAVITY_M_S2 * state[2]
+}
+
+/// CoP of an axis state under the ratio `c^z / (c̈^z + g)` of the time-variant LIPM (3.5),
+/// `z = c - ratio c''`; with `ratio = h/g` it is [`cop`] bit for bit.
+pub fn cop_with_ratio(state: &AxisState, cop_ratio_s2: f64) -> f64 {
+    state[0] - cop_ratio_s2 * state[2]
 }
 
 /// Rate of the CoP of an axis state under the jerk `jerk_m_s3`, (2.39) differentiated:
@@ -58,8 +70,11 @@ pub struct LipmPreview {
     pub first_interval_s: f64,
     /// Number of samples N.
     pub horizon: usize,
-    /// CoM height used, metres.
+    /// CoM height used, metres (the height of chapter 2's constant ratio `h/g`).
     pub com_height_m: f64,
+    /// The ratio `c^z / (c̈^z + g)` of each point (3.5), s²: index 0 the initial state, `k + 1`
+    /// sample `k`. `h/g` throughout unless [`Self::set_cop_ratios`] changed it.
+    pub cop_ratio_s2: Vec<f64>,
     /// Position from the initial state (2.40).
     pub s_p: DMatrix<f64>,
     /// Velocity from the initial state (2.41).
@@ -137,6 +152,7 @@ impl LipmPreview {
             first_interval_s,
             horizon,
             com_height_m,
+            cop_ratio_s2: vec![h_g; n + 1],
             s_p,
             s_v,
             s_a,
@@ -146,6 +162,54 @@ impl LipmPreview {
             u_a,
             u_z,
         }
+    }
+
+    /// Copies `other` (of the same horizon) into `self`, allocating nothing.
+    pub fn copy_from(&mut self, other: &LipmPreview) {
+        assert_eq!(
+            self.horizon, other.horizon,
+            "LipmPreview::copy_from: horizons differ"
+        );
+        self.sample_period_s = other.sample_period_s;
+        self.first_interval_s = other.first_interval_s;
+        self.com_height_m = other.com_height_m;
+        self.cop_ratio_s2.copy_from_slice(&other.cop_ratio_s2);
+        for (to, from) in [
+            (&mut self.s_p, &other.s_p),
+            (&mut self.s_v, &other.s_v),
+            (&mut self.s_a, &other.s_a),
+            (&mut self.s_z, &other.s_z),
+            (&mut self.u_p, &other.u_p),
+            (&mut self.u_v, &other.u_v),
+            (&mut self.u_a, &other.u_a),
+            (&mut self.u_z, &other.u_z),
+        ] {
+            to.copy_from(from);
+        }
+    }
+
+    /// The CoP rows of the time-variant LIPM (3.5): `ratios[0]` is `c^z / (c̈^z + g)` at the
+    /// initial state and `ratios[k + 1]` at sample `k` (`N + 1` values); row `k` of `S_z` and
+    /// `U_z` becomes `S_p - ratio_k S_a` and `U_p - ratio_k U_a`. The jerk integrator is
+    /// unchanged. Allocates nothing.
+    pub fn set_cop_ratios(&mut self, ratios: &[f64]) {
+        assert_eq!(ratios.len(), self.horizon + 1, "one ratio per point");
+        self.cop_ratio_s2.copy_from_slice(ratios);
+        let n = self.horizon;
+        for k in 0..n {
+            let r = ratios[k + 1];
+            for col in 0..3 {
+                self.s_z[(k, col)] = self.s_p[(k, col)] - self.s_a[(k, col)] * r;
+            }
+            for col in 0..n {
+                self.u_z[(k, col)] = self.u_p[(k, col)] - self.u_a[(k, col)] * r;
+            }
+        }
+    }
+
+    /// The ratio `c^z / (c̈^z + g)` at sample `k` (3.5), s².
+    pub fn cop_ratio_at_sample(&self, k: usize) -> f64 {
+        self.cop_ratio_s2[k + 1]
     }
 
     /// Time of sample `k` (0-based: the first sample is at `first_interval_s`), seconds from the
@@ -199,6 +263,41 @@ mod tests {
             for j in k + 1..n {
                 assert_eq!(m.u_p[(k, j)], 0.0);
             }
+        }
+    }
+
+    #[test]
+    fn constant_ratios_give_chapter_2s_matrices_bit_for_bit() {
+        for (h, first) in [(0.814, 0.1), (0.814, 0.035), (0.62, 0.005)] {
+            let lti = LipmPreview::new(h, 0.1, 16, first);
+            let mut ltv = LipmPreview::new(0.9, 0.1, 16, 0.1);
+            ltv.copy_from(&lti);
+            // Scramble the CoP rows first, so that the test sees them rewritten.
+            ltv.set_cop_ratios(&[0.5; 17]);
+            let ratio = crate::vertical::VerticalState::at_rest(h).cop_ratio_s2();
+            ltv.set_cop_ratios(&[ratio; 17]);
+            let bits = |m: &DMatrix<f64>| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&ltv.s_z), bits(&lti.s_z), "h {h}, first {first}");
+            assert_eq!(bits(&ltv.u_z), bits(&lti.u_z), "h {h}, first {first}");
+            assert_eq!(ltv, lti);
+        }
+    }
+
+    #[test]
+    fn varying_ratios_give_the_cop_of_3_5_at_every_sample() {
+        let mut m = LipmPreview::new(0.814, 0.1, 8, 0.04);
+        let ratios: Vec<f64> = (0..9).map(|k| 0.07 + 0.003 * k as f64).collect();
+        m.set_cop_ratios(&ratios);
+        let x0 = AxisState::new(0.1, 0.2, -0.3);
+        let jerks = nalgebra::DVector::from_fn(8, |k, _| (k as f64 - 3.0) * 0.7);
+        let mut x = x0;
+        for k in 0..8 {
+            x = integrate(&x, jerks[k], if k == 0 { 0.04 } else { 0.1 });
+            let z = (m.s_z.row(k) * x0)[0] + (m.u_z.row(k) * &jerks)[0];
+            assert!(
+                (z - cop_with_ratio(&x, ratios[k + 1])).abs() < 1e-12,
+                "sample {k}"
+            );
         }
     }
 

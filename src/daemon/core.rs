@@ -185,7 +185,6 @@ pub struct TickReport {
 pub struct DaemonCore {
     ctrl: WalkingController,
     settings: CoreSettings,
-    com_height_m: f64,
     last_tick: Option<u64>,
     tick_s: f64,
     commands: CommandInput,
@@ -257,13 +256,11 @@ impl DaemonCore {
         let mut standing = WalkingReference::zeroed();
         standing.fill(
             &ctrl.reference(0),
-            robot.com_height_m,
             ctrl.planned_footsteps(0, robot.timing.control_period_s),
         );
         Self {
             ctrl,
             settings,
-            com_height_m: robot.com_height_m,
             tick_s: robot.timing.control_period_s,
             last_tick: None,
             commands: CommandInput::new(
@@ -764,7 +761,7 @@ impl DaemonCore {
         let reference = self.ctrl.reference(tick + 1);
         let steps = self.ctrl.planned_footsteps(tick, self.tick_s);
         let out = &mut self.reference;
-        out.fill(&reference, self.com_height_m, steps);
+        out.fill(&reference, steps);
         if self.guard.enforce(out) {
             flags |= REFERENCE_COP_CORRECTED;
             self.counters.cop_corrections += 1;
@@ -775,7 +772,7 @@ impl DaemonCore {
         let lag_s = self.settings.tracker_cop_lag_s;
         if lag_s > 0.0 {
             let planned = Vec2::new(out.cop_m[0], out.cop_m[1]);
-            let led = reference.cop_leading_by(lag_s, self.com_height_m) - reference.cop_m;
+            let led = reference.cop_leading_by(lag_s) - reference.cop_m;
             self.guard.clamp_cop(out, planned + led);
         }
         out.seq = 0;

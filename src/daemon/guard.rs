@@ -171,7 +171,7 @@ impl CopGuard {
     }
 
     /// Projects the CoP of `r` onto its support polygon when it lies outside, recomputing the
-    /// CoM acceleration (2.39). Returns true when it corrected `r`.
+    /// CoM acceleration (2.39), (3.5). Returns true when it corrected `r`.
     pub fn enforce(&mut self, r: &mut WalkingReference) -> bool {
         let cop = Vec2::new(r.cop_m[0], r.cop_m[1]);
         if self.margin_m(r) >= -COP_TOLERANCE_M {
@@ -179,7 +179,13 @@ impl CopGuard {
         }
         let inside = self.support.polygon().closest_point(cop);
         r.cop_m = [inside.x, inside.y];
-        let g_h = GRAVITY_M_S2 / self.com_height_m;
+        // omega^2 of the reference's own height: g/h (2.39), or (c̈^z + g)/c^z under a height
+        // profile (3.5).
+        let g_h = if r.com_position_m[2] > 0.0 {
+            (r.com_acceleration_m_s2[2] + GRAVITY_M_S2) / r.com_position_m[2]
+        } else {
+            GRAVITY_M_S2 / self.com_height_m
+        };
         for axis in 0..2 {
             r.com_acceleration_m_s2[axis] = g_h * (r.com_position_m[axis] - r.cop_m[axis]);
         }

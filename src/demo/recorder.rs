@@ -114,8 +114,8 @@ impl Recorder {
         self.rows.push(TrajectoryRow {
             t_s,
             com_m: r.com_position_m,
-            com_vel_m_s: [r.com_velocity_m_s[0], r.com_velocity_m_s[1]],
-            com_acc_m_s2: [r.com_acceleration_m_s2[0], r.com_acceleration_m_s2[1]],
+            com_vel_m_s: r.com_velocity_m_s,
+            com_acc_m_s2: r.com_acceleration_m_s2,
             cop_m: r.cop_m,
             left: foot_pose(&r.left_foot),
             right: foot_pose(&r.right_foot),

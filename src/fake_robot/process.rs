@@ -25,6 +25,7 @@ use crate::msg::{self, COM_STATE_FALLEN, COM_STATE_VALID, MESSAGE_VERSION, Walki
 use crate::report::{self, PercentilesUs};
 use crate::robot::Robot;
 use crate::rt::{LatencyHistogram, PeriodicSchedule, monotonic_now_ns};
+use crate::vertical::VerticalState;
 
 use super::{FakeRobot, TrackedReference, TrackedSupport, WholeBody};
 
@@ -62,6 +63,14 @@ impl From<&WalkingReference> for TrackedReference {
             com: Some(LipmState {
                 x: axis(0),
                 y: axis(1),
+            }),
+            // The vertical motion of chapter 3 (3.5); a reference without a height (zeroed)
+            // leaves the robot file's.
+            com_z: (r.com_position_m[2] > 0.0).then(|| VerticalState {
+                position_m: r.com_position_m[2],
+                velocity_m_s: r.com_velocity_m_s[2],
+                acceleration_m_s2: r.com_acceleration_m_s2[2],
+                jerk_m_s3: 0.0,
             }),
         }
     }

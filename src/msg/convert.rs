@@ -159,20 +159,17 @@ impl WalkingReference {
         }
     }
 
-    /// Writes the plan's values of `reference` (CoM at height `com_height_m`) and up to
+    /// Writes the plan's values of `reference` (its CoM's vertical motion in the `z`
+    /// components: the height profile of chapter 3, or the constant height at rest) and up to
     /// [`MAX_PLANNED_FOOTSTEPS`] of `steps` into `self`, in place; the counters, stamps and
     /// flags are the caller's to set.
-    pub fn fill(
-        &mut self,
-        reference: &Reference,
-        com_height_m: f64,
-        steps: impl IntoIterator<Item = PlannedStep>,
-    ) {
+    pub fn fill(&mut self, reference: &Reference, steps: impl IntoIterator<Item = PlannedStep>) {
         let com = &reference.com;
+        let z = &reference.com_z;
         self.version = MESSAGE_VERSION;
-        self.com_position_m = [com.x[0], com.y[0], com_height_m];
-        self.com_velocity_m_s = [com.x[1], com.y[1], 0.0];
-        self.com_acceleration_m_s2 = [com.x[2], com.y[2], 0.0];
+        self.com_position_m = [com.x[0], com.y[0], z.position_m];
+        self.com_velocity_m_s = [com.x[1], com.y[1], z.velocity_m_s];
+        self.com_acceleration_m_s2 = [com.x[2], com.y[2], z.acceleration_m_s2];
         self.cop_m = [reference.cop_m.x, reference.cop_m.y];
         let mean = reference.mean_velocity_m_s;
         self.com_mean_velocity_m_s = [mean.x, mean.y];

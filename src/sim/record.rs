@@ -5,6 +5,7 @@
 use crate::controller::{FootState, LipmState, TrunkVelocity};
 use crate::geometry::Vec2;
 use crate::robot::Foot;
+use crate::vertical::VerticalState;
 
 /// Support label of a row: double support, or single support on one foot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -55,12 +56,13 @@ pub struct FootPose {
 pub struct TrajectoryRow {
     /// Time, seconds.
     pub t_s: f64,
-    /// CoM position (x, y, z), metres.
+    /// CoM position (x, y, z), metres: z the height profile (chapter 3), or the constant
+    /// height.
     pub com_m: [f64; 3],
-    /// CoM horizontal velocity, m/s.
-    pub com_vel_m_s: [f64; 2],
-    /// CoM horizontal acceleration, m/s^2.
-    pub com_acc_m_s2: [f64; 2],
+    /// CoM velocity (x, y, z), m/s.
+    pub com_vel_m_s: [f64; 3],
+    /// CoM acceleration (x, y, z), m/s^2.
+    pub com_acc_m_s2: [f64; 3],
     /// CoP, metres.
     pub cop_m: [f64; 2],
     /// Left foot.
@@ -89,13 +91,13 @@ impl From<&FootState> for FootPose {
 }
 
 impl TrajectoryRow {
-    /// The row at `t_s` of the plant's CoM `state` and CoP `cop_m` (at the height
-    /// `com_height_m`), with the feet, trunk yaw and support of the reference in force, the
-    /// command in force and the solve time of the replan done then.
+    /// The row at `t_s` of the plant's CoM `state` and CoP `cop_m` (with the vertical motion
+    /// `com_z`), with the feet, trunk yaw and support of the reference in force, the command
+    /// in force and the solve time of the replan done then.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         t_s: f64,
-        (state, cop_m, com_height_m): (&LipmState, Vec2, f64),
+        (state, cop_m, com_z): (&LipmState, Vec2, &VerticalState),
         [left, right]: [&FootState; 2],
         trunk_yaw_rad: f64,
         support: SupportLabel,
@@ -104,9 +106,9 @@ impl TrajectoryRow {
     ) -> Self {
         Self {
             t_s,
-            com_m: [state.x[0], state.y[0], com_height_m],
-            com_vel_m_s: [state.x[1], state.y[1]],
-            com_acc_m_s2: [state.x[2], state.y[2]],
+            com_m: [state.x[0], state.y[0], com_z.position_m],
+            com_vel_m_s: [state.x[1], state.y[1], com_z.velocity_m_s],
+            com_acc_m_s2: [state.x[2], state.y[2], com_z.acceleration_m_s2],
             cop_m: [cop_m.x, cop_m.y],
             left: left.into(),
             right: right.into(),

@@ -133,12 +133,10 @@ pub fn run(
     let total_ticks = (scenario.duration_s / dt).round() as u64;
     let per_sample = ctrl.ticks_per_sample();
     let ticks_per_second = (1.0 / dt).round() as u64;
-    let h = robot.com_height_m;
     let mut cop_support = SupportPolygon::of_soles(robot, robot.cop_margin_m);
 
     let mut result = SimResult::starting(total_ticks, [&left0, &right0], weights);
     let mut geometry = SupportGeometry::new(robot);
-    let omega = (crate::model::GRAVITY_M_S2 / h).sqrt();
     let mut recorded_first = None;
     let mut steered = false;
     let mut steered_before = false;
@@ -202,13 +200,15 @@ pub fn run(
         }
         result.rows.push(TrajectoryRow::new(
             t_s,
-            (&state, cop, h),
+            (&state, cop, &reference.com_z),
             [&reference.left, &reference.right],
             reference.trunk_yaw_rad,
             label(reference.phase),
             command,
             solve_us,
         ));
+        // omega = sqrt(g/h) (2.6), at the profile's height and vertical acceleration (3.5).
+        let omega = reference.com_z.omega2_s2().sqrt();
         let capture = Vec2::new(
             state.x[0] + state.x[1] / omega,
             state.y[0] + state.y[1] / omega,

@@ -33,6 +33,10 @@
 //! state_velocity_filter = 0.9     # optional, tracker plant only: the estimator's filter the
 //!                                 # daemon undoes (`daemon.state_velocity_filter`); default
 //!                                 # the plant's `velocity_filter`
+//! [vertical]                      # optional: the robot's CoM height profile (chapter 3)
+//! double_support_height_m = 0.80  # overridden key by key (robot file `[vertical]`,
+//! single_support_height_m = 0.85  # `walkgen_core::vertical`): c^z at the redirection
+//! redirection_speed_m_s = 0.05    # instants, mid single support, and |c'^z| there
 //! [plant]                         # optional: run on the tracker plant (`--plant tracker`),
 //! cop_lag_s = 0.03                # the keys of the config's `[fake_robot]` on top of the
 //! [plant.stabilizer]              # realistic HRP-2 tracker (`FakeRobotSettings::realistic`)
@@ -61,7 +65,8 @@ use crate::fake_robot::FakeRobotSettings;
 use crate::geometry::Vec2;
 use crate::plan_spec::{GoalSpec, PlanSpec, check_entry_time};
 use crate::qp::{QpSolver, SolverKind};
-use crate::robot::{CostWeights, Robot};
+use crate::robot::{CostWeights, ModelKind, Robot, RobotFile};
+use crate::vertical::{VerticalFile, VerticalProfile};
 
 /// Longest scenario accepted, seconds.
 pub const MAX_DURATION_S: f64 = 3600.0;
@@ -216,6 +221,10 @@ pub struct Scenario {
     /// config's `[fake_robot]`); present, `walkgen sim` runs on the tracker plant.
     #[serde(default)]
     pub plant: Option<toml::Table>,
+    /// Overrides of the robot's CoM height profile (chapter 3, `[vertical]` of the robot
+    /// file), key by key.
+    #[serde(default)]
+    pub vertical: VerticalFile,
 }
 
 /// Longest CoP lead accepted, seconds (as `daemon.tracker_cop_lag_s`).
@@ -247,6 +256,24 @@ impl Scenario {
         })?;
         scenario.validate(path)?;
         Ok(scenario)
+    }
+
+    /// The CoM height profile of a run of this scenario (read from `path`) on the robot of
+    /// `robot_file` with the CoP model `kind`: the robot's `[vertical]` with this scenario's
+    /// keys replacing its own, checked against the robot (the error names the scenario key).
+    pub fn vertical_profile(
+        &self,
+        path: &Path,
+        robot_file: &RobotFile,
+        kind: ModelKind,
+    ) -> Result<VerticalProfile, ScenarioError> {
+        robot_file
+            .vertical_profile_with(&self.vertical, kind)
+            .map_err(|e| ScenarioError::Invalid {
+                path: path.to_path_buf(),
+                key: e.key,
+                reason: e.reason,
+            })
     }
 
     /// Checks every value; the error names the offending key.

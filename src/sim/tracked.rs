@@ -27,6 +27,7 @@ use crate::geometry::Pose2;
 use crate::msg::{self, WalkingReference};
 use crate::qp::QpSolver;
 use crate::robot::{Foot, Robot};
+use crate::vertical::VerticalState;
 
 use super::joints::JointTrajectory;
 use super::record::{SupportLabel, TrajectoryRow};
@@ -192,9 +193,11 @@ pub fn run_tracked(
         let cop_m = body.cop_m();
         let solve_us = report.replanned.then_some(timed.last_us);
         let (left, right) = reference.feet();
+        // The referenced vertical motion (chapter 3), which the plant's pendulum follows.
+        let com_z = tracked.com_z.unwrap_or(VerticalState::at_rest(h));
         sim.rows.push(TrajectoryRow::new(
             t_s,
-            (&body.true_state(), cop_m, h),
+            (&body.true_state(), cop_m, &com_z),
             [&left, &right],
             reference.trunk_yaw_rad,
             label(&reference),

@@ -2,7 +2,9 @@
 //! global allocator watches thousands of ticks (`advance`, `replan` every tick, `reference`)
 //! of a closed-loop walk on the LIPM plant that stands, starts forward, turns, walks sideways,
 //! stops and stands again, with the real-time solver (active set, Clarabel as fallback); with
-//! the point-mass LMPC and with the three-point-mass one (App. C, robot file `[model]`).
+//! the point-mass LMPC and with the three-point-mass one (App. C, robot file `[model]`), and
+//! with the point mass under a height profile (chapter 3, robot file `[vertical]`: the
+//! time-variant LIPM (3.5) rewritten before every QP).
 
 use crate::alloc_counter::armed;
 use crate::common;
@@ -14,6 +16,14 @@ use walkgen::lmpc::qp_size_bounds;
 use walkgen::qp::SolverKind;
 use walkgen::robot::{ModelKind, RobotFile};
 use walkgen::sim::plant::LipmPlant;
+use walkgen::vertical::VerticalFile;
+
+/// The height profile of the time-variant walks: the extremes of (3.16).
+const PROFILE: VerticalFile = VerticalFile {
+    double_support_height_m: Some(0.80),
+    single_support_height_m: Some(0.85),
+    redirection_speed_m_s: Some(0.1),
+};
 
 /// Ticks before counting starts (standing: the first replans).
 const WARM_UP_TICKS: u64 = 10;
@@ -43,7 +53,7 @@ fn command_at(tick: u64) -> TrunkVelocity {
 /// HRP-2 standing in half-sitting: its controller, the real-time solver, the LIPM plant, and
 /// the control period.
 fn standing_robot(
-    model: ModelKind,
+    (model, vertical): (ModelKind, VerticalFile),
 ) -> (
     WalkingController,
     Box<dyn walkgen::qp::QpSolver>,
@@ -52,7 +62,12 @@ fn standing_robot(
 ) {
     let mut file = RobotFile::read(&common::root().join("robots/hrp2.toml")).expect("reads");
     file.model.kind = model;
+    file.vertical = vertical;
     let robot = file.resolve().expect("robot loads");
+    assert_eq!(
+        robot.vertical.is_flat(robot.com_height_m),
+        vertical == VerticalFile::default()
+    );
     let (com, left, right) = initial_configuration(&robot);
     let ctrl = WalkingController::new(&robot, robot.weights, com, left, right);
     let (variables, rows) = qp_size_bounds(&robot, robot.timing.horizon_samples);
@@ -67,17 +82,24 @@ fn standing_robot(
 
 #[test]
 fn a_controller_tick_allocates_nothing_after_construction() {
-    walk_allocates_nothing(ModelKind::PointMass);
+    walk_allocates_nothing((ModelKind::PointMass, VerticalFile::default()));
+}
+
+/// The same walk under a height profile (chapter 3): the redirection instants, the ratios
+/// and the time-variant preview matrices (3.5) live in storage sized at construction.
+#[test]
+fn a_controller_tick_under_a_height_profile_allocates_nothing() {
+    walk_allocates_nothing((ModelKind::PointMass, PROFILE));
 }
 
 /// The same walk with the three-point-mass LMPC (App. C): its leg terms and the extra
 /// control-point rows live in storage sized at construction too.
 #[test]
 fn a_three_mass_controller_tick_allocates_nothing_after_construction() {
-    walk_allocates_nothing(ModelKind::ThreeMass);
+    walk_allocates_nothing((ModelKind::ThreeMass, VerticalFile::default()));
 }
 
-fn walk_allocates_nothing(model: ModelKind) {
+fn walk_allocates_nothing(model: (ModelKind, VerticalFile)) {
     let (mut ctrl, mut solver, mut plant, dt) = standing_robot(model);
     let total_ticks = 4400;
 
@@ -164,15 +186,20 @@ fn walk_allocates_nothing(model: ModelKind) {
 /// refused plan, then the velocity command again and a stop.
 #[test]
 fn plans_and_goals_allocate_nothing() {
-    plans_and_goals(ModelKind::PointMass);
+    plans_and_goals((ModelKind::PointMass, VerticalFile::default()));
+}
+
+#[test]
+fn plans_and_goals_under_a_height_profile_allocate_nothing() {
+    plans_and_goals((ModelKind::PointMass, PROFILE));
 }
 
 #[test]
 fn three_mass_plans_and_goals_allocate_nothing() {
-    plans_and_goals(ModelKind::ThreeMass);
+    plans_and_goals((ModelKind::ThreeMass, VerticalFile::default()));
 }
 
-fn plans_and_goals(model: ModelKind) {
+fn plans_and_goals(model: (ModelKind, VerticalFile)) {
     use walkgen::footstep_plan::{Foothold, FootstepPlan, PlanEnd, PlanFrame};
     use walkgen::geometry::Pose2;
     use walkgen::robot::Foot;

@@ -84,7 +84,12 @@ pub fn run_text(text: &str) -> (Scenario, Robot, SimResult) {
 
 fn run_scenario(scenario: Scenario, path: &Path) -> (Scenario, Robot, SimResult) {
     let robot_path = scenario.robot_path(path, Some(&root().join("robots/hrp2.toml")));
-    let robot = Robot::load(&robot_path).expect("robot loads");
+    let mut robot = Robot::load(&robot_path).expect("robot loads");
+    // The scenario's `[vertical]` over the robot's, as `walkgen sim` applies it.
+    let file = walkgen::robot::RobotFile::read(&robot_path).expect("robot reads");
+    robot.vertical = scenario
+        .vertical_profile(path, &file, file.model.kind)
+        .expect("height profile");
     let mut solver = scenario.build_solver(&robot);
     let result = run(&scenario, &robot, solver.as_mut(), &mut |_, _| {});
     (scenario, robot, result)
@@ -190,18 +195,23 @@ fn double_supports_between_steps(robot: &Robot, r: &SimResult) -> Vec<bool> {
 /// Every row satisfies the LIPM, and consecutive rows follow a piecewise-constant jerk
 /// (except across pushes, which change the velocity).
 pub fn check_dynamics(robot: &Robot, r: &SimResult, push_ticks: &[usize]) {
-    let h_g = robot.com_height_m / GRAVITY_M_S2;
     let dt = robot.timing.control_period_s;
+    let flat = robot.vertical.is_flat(robot.com_height_m);
     for row in &r.rows {
+        // h/g (2.39), or the time-variant c^z / (c''^z + g) of the row's height (3.5).
+        let h_g = row.com_m[2] / (row.com_acc_m_s2[2] + GRAVITY_M_S2);
         for axis in 0..2 {
             let expected = row.com_m[axis] - h_g * row.com_acc_m_s2[axis];
             assert!(
                 (row.cop_m[axis] - expected).abs() < 1e-6,
-                "t = {}: cop != com - (h/g) acc",
+                "t = {}: cop != com - c^z/(c''^z + g) acc",
                 row.t_s
             );
         }
-        assert!((row.com_m[2] - robot.com_height_m).abs() < 1e-12);
+        if flat {
+            assert!((row.com_m[2] - robot.com_height_m).abs() < 1e-12);
+            assert_eq!((row.com_vel_m_s[2], row.com_acc_m_s2[2]), (0.0, 0.0));
+        }
     }
     for (k, w) in r.rows.windows(2).enumerate() {
         if push_ticks.contains(&(k + 1)) {

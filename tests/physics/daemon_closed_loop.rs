@@ -108,6 +108,7 @@ fn closed_loop_compensated(
         tracker_cop_lag_s: Some(tracker_cop_lag_s),
         state_velocity_filter: Some(0.0),
         plant: None,
+        vertical: Default::default(),
     };
     let setup = TrackerSetup {
         core: CoreSettings {

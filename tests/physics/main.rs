@@ -30,3 +30,4 @@ mod sway;
 mod three_mass;
 mod tracker_matrix;
 mod turning;
+mod vertical;

@@ -130,8 +130,8 @@ fn rows(steps: &[FootstepRecord]) -> Vec<TrajectoryRow> {
         let mut row = TrajectoryRow {
             t_s: t,
             com_m: [com.x, com.y, 0.814],
-            com_vel_m_s: [vel.x, vel.y],
-            com_acc_m_s2: [0.0, 0.0],
+            com_vel_m_s: [vel.x, vel.y, 0.0],
+            com_acc_m_s2: [0.0, 0.0, 0.0],
             cop_m: [cop.x, cop.y],
             left,
             right,
@@ -296,7 +296,7 @@ fn all_nan_rows_are_an_error_not_a_panic() {
     let steps = footsteps();
     let mut rows = rows(&steps);
     for row in &mut rows {
-        row.com_vel_m_s = [f64::NAN; 2];
+        row.com_vel_m_s = [f64::NAN; 3];
         row.command = [f64::NAN; 3];
     }
     let input = PlotInput {

@@ -80,7 +80,14 @@ fn the_three_mass_lmpc_walks_on_the_tracker_plant() {
         setup.core.tracker_cop_lag_s = realistic.cop_lag_s;
         setup.core.state_velocity_filter = realistic.velocity_filter;
         let mut solver = scenario.build_solver(&robot);
-        let run = run_tracked(&scenario, &robot, &setup, None, solver.as_mut(), &mut |_, _| {});
+        let run = run_tracked(
+            &scenario,
+            &robot,
+            &setup,
+            None,
+            solver.as_mut(),
+            &mut |_, _| {},
+        );
         let p = &run.plant;
         assert!(!p.fallen, "{vx} m/s: fell: {:?}", p.fall);
         assert_eq!(

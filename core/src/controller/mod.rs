@@ -20,6 +20,8 @@ mod sway;
 #[cfg(test)]
 mod three_mass_tests;
 mod types;
+#[cfg(test)]
+mod vertical_tests;
 
 pub use footsteps::NextFreeStep;
 pub use types::{
@@ -32,11 +34,12 @@ use crate::gait::{Gait, GaitEvent, GaitTicks, SupportPhase};
 use crate::geometry::{Pose2, Vec2};
 use crate::goal::{GOAL_FEET_MARGIN_M, GoalLimits};
 use crate::lmpc::{self, Lmpc, LmpcQp};
-use crate::model::{LipmPreview, cop, hold_cop, integrate};
+use crate::model::{GRAVITY_M_S2, LipmPreview, cop, cop_with_ratio, hold_cop, integrate};
 use crate::orientation::{OrientationLimits, TrunkYawProfile};
 use crate::robot::{CostWeights, Foot, Robot};
 use crate::swing::SwingTrajectory;
 use crate::three_mass::CopModel;
+use crate::vertical::{self, HeightPlan, VerticalState};
 
 use footsteps::{GoalInForce, PlanInForce, Rollback};
 use plan::{ActivePlan, ReplanBuffers};
@@ -93,6 +96,11 @@ pub struct WalkingController {
     late_rejection: Option<crate::footstep_plan::PlanRejection>,
     /// The touchdown count when the next part of a goal's way was last refused.
     goal_part_refused_at: Option<u64>,
+    /// True under a height profile that is not flat (chapter 3): the LIPM is time-variant
+    /// (3.5) and the reference carries the profile's vertical motion.
+    ltv: bool,
+    /// The tick of the last final touchdown of a stop (the height profile settles after it).
+    final_touchdown: Option<u64>,
 }
 
 impl WalkingController {
@@ -107,7 +115,7 @@ impl WalkingController {
         let timing = &robot.timing;
         let ticks = GaitTicks::from_timing(timing);
         let tick_s = timing.control_period_s;
-        let models = (1..=ticks.per_sample)
+        let models: Vec<LipmPreview> = (1..=ticks.per_sample)
             .map(|first| {
                 LipmPreview::new(
                     robot.model.cop_height_m(robot.com_height_m),
@@ -128,6 +136,12 @@ impl WalkingController {
             step_period_s: ticks.step_period() as f64 * tick_s,
         };
         let qp = LmpcQp::with_capacity(&lmpc, horizon, lmpc::qp_size_bounds(robot, horizon), steps);
+        // Chapter 3's height profile: its redirection instants over the horizon, and the
+        // time-variant LIPM when it is not flat (point mass only, `check_vertical_model`).
+        let ltv = !robot.vertical.is_flat(robot.com_height_m) && robot.model == CopModel::PointMass;
+        let knots = vertical::max_knots(&ticks.support_ticks(), horizon as u64 * ticks.per_sample);
+        let height = || HeightPlan::with_capacity(robot.vertical, tick_s, knots);
+        let ltv_model = ltv.then(|| models[0].clone());
         Self {
             lmpc,
             weights,
@@ -151,9 +165,9 @@ impl WalkingController {
             landing_target: None,
             trunk: TrunkYawProfile::constant(trunk_yaw, 0.0),
             trunk_tick: 0,
-            plan: ActivePlan::with_capacity(horizon, steps),
+            plan: ActivePlan::with_capacity(horizon, steps, height()),
             initial_com: com,
-            buffers: ReplanBuffers::with_capacity(horizon, steps),
+            buffers: ReplanBuffers::with_capacity(horizon, steps, (height(), knots), ltv_model),
             history: ComHistory::new(ticks.step_period() as usize + 1),
             qp,
             footsteps: None,
@@ -163,6 +177,8 @@ impl WalkingController {
             rollback: None,
             late_rejection: None,
             goal_part_refused_at: None,
+            ltv,
+            final_touchdown: None,
         }
     }
 
@@ -180,6 +196,8 @@ impl WalkingController {
         self.trunk_tick = 0;
         self.plan.valid = false;
         self.plan.first_landing = None;
+        self.plan.height.clear();
+        self.final_touchdown = None;
         self.initial_com = com;
         self.history.clear();
         self.footsteps = None;
@@ -306,6 +324,9 @@ impl WalkingController {
                 self.feet[foot.index()] = pose;
                 self.swing = None;
                 self.landings += 1;
+                if final_step {
+                    self.final_touchdown = Some(tick);
+                }
                 Some(Touchdown {
                     foot,
                     pose,
@@ -371,7 +392,12 @@ impl WalkingController {
             // the support polygon).
             let past = elapsed - p.first_ticks - (self.horizon as u64 - 1) * per;
             let end = p.boundaries[self.horizon];
-            let h = self.com_height_m;
+            // Under a height profile, the height whose h/g is the ratio of (3.5) there.
+            let h = if self.ltv {
+                self.com_z(tick).cop_ratio_s2() * GRAVITY_M_S2
+            } else {
+                self.com_height_m
+            };
             let state = LipmState {
                 x: hold_cop(&end.x, h, t_s(past)),
                 y: hold_cop(&end.y, h, t_s(past)),
@@ -427,6 +453,11 @@ impl WalkingController {
     /// `tick` (the swing foot's acceleration from its polynomial, [`crate::three_mass`]).
     pub fn model_cop(&self, tick: u64, com: &LipmState) -> Vec2 {
         let h = self.com_height_m;
+        if self.ltv {
+            // The time-variant LIPM (3.5) with the profile's ratio at `tick`.
+            let ratio = self.com_z(tick).cop_ratio_s2();
+            return Vec2::new(cop_with_ratio(&com.x, ratio), cop_with_ratio(&com.y, ratio));
+        }
         if self.cop_model == CopModel::PointMass {
             return Vec2::new(cop(&com.x, h), cop(&com.y, h));
         }
@@ -444,6 +475,22 @@ impl WalkingController {
             self.cop_model
                 .cop(&com.y, h, [feet_acc[0].y, feet_acc[1].y]),
         )
+    }
+
+    /// The vertical state of the CoM at `tick`: the height profile of the plan in force
+    /// (chapter 3), chapter 2's constant height at rest under the flat profile.
+    pub fn com_z(&self, tick: u64) -> VerticalState {
+        if self.ltv {
+            self.plan.height.at(tick)
+        } else {
+            VerticalState::at_rest(self.com_height_m)
+        }
+    }
+
+    /// The redirection instants of the height profile in force (empty under the flat profile
+    /// and before the first plan).
+    pub fn height_knots(&self) -> &[vertical::Knot] {
+        self.plan.height.knots()
     }
 
     /// The reference at `tick` (after `advance(tick)` and any `replan` at `tick`).
@@ -468,6 +515,7 @@ impl WalkingController {
             cop_m: self.model_cop(tick, &com),
             mean_velocity_m_s: self.mean_velocity(tick, &com),
             com,
+            com_z: self.com_z(tick),
             jerk_m_s3: jerk,
             left: feet[0],
             right: feet[1],

@@ -5,9 +5,10 @@
 use crate::gait::GaitPreview;
 use crate::geometry::Vec2;
 use crate::lmpc::LmpcPlan;
-use crate::model::integrate;
+use crate::model::{LipmPreview, integrate};
 use crate::orientation::{OrientationPreview, StepTiming};
 use crate::robot::Foot;
+use crate::vertical::HeightPlan;
 
 use super::LipmState;
 
@@ -25,11 +26,15 @@ pub(super) struct ActivePlan {
     pub(super) plan: LmpcPlan,
     /// The foot and touchdown tick of the plan's first footstep.
     pub(super) first_landing: Option<(Foot, u64)>,
+    /// The CoM height profile the plan was made for (chapter 3; empty under the flat profile
+    /// and before the first plan: standing at the double-support height).
+    pub(super) height: HeightPlan,
 }
 
 impl ActivePlan {
-    /// No plan yet, with room for `horizon` intervals and `steps` steps.
-    pub(super) fn with_capacity(horizon: usize, steps: usize) -> Self {
+    /// No plan yet, with room for `horizon` intervals and `steps` steps, and `height` (empty)
+    /// for the height profile.
+    pub(super) fn with_capacity(horizon: usize, steps: usize, height: HeightPlan) -> Self {
         Self {
             valid: false,
             start_tick: 0,
@@ -37,6 +42,7 @@ impl ActivePlan {
             boundaries: Vec::with_capacity(horizon + 1),
             plan: LmpcPlan::with_capacity(horizon, steps),
             first_landing: None,
+            height,
         }
     }
 
@@ -87,11 +93,30 @@ pub(super) struct ReplanBuffers {
     pub(super) orientation: OrientationPreview,
     /// Reference CoM velocity at each sample, world frame (N).
     pub(super) velocity_ref: Vec<Vec2>,
+    /// The height profile fixed before this replan's QP (swapped into the plan in force when
+    /// it succeeds).
+    pub(super) height: HeightPlan,
+    /// The lift-offs the height profile is fixed from: tick, final step of a stop.
+    pub(super) lifts: Vec<(u64, bool)>,
+    /// `c^z / (c̈^z + g)` at the replan instant and at each sample (N + 1), (3.5).
+    pub(super) ratios: Vec<f64>,
+    /// The time-variant LIPM of this replan (3.5); `None` under chapter 2's flat profile,
+    /// whose preview matrices are used as they are.
+    pub(super) ltv_model: Option<LipmPreview>,
 }
 
 impl ReplanBuffers {
-    pub(super) fn with_capacity(horizon: usize, steps: usize) -> Self {
+    pub(super) fn with_capacity(
+        horizon: usize,
+        steps: usize,
+        (height, knots): (HeightPlan, usize),
+        ltv_model: Option<LipmPreview>,
+    ) -> Self {
         Self {
+            height,
+            lifts: Vec::with_capacity(knots),
+            ratios: Vec::with_capacity(horizon + 1),
+            ltv_model,
             sample_ticks: Vec::with_capacity(horizon),
             gait: GaitPreview::with_capacity(horizon, steps),
             frozen: Vec::with_capacity(steps),

@@ -5,12 +5,14 @@
 //! (2.26), build and solve the LMPC's QP (2.52), then commit the result: trunk profile,
 //! landing target, swing re-aim, plan in force.
 
+use crate::gait::SupportPhase;
 use crate::geometry::{Vec2, rotate};
 use crate::lmpc::{LmpcInput, SwingInAir};
 use crate::model::LipmPreview;
 use crate::orientation::{self, OrientationInput, StepTiming, SwingYaw};
 use crate::qp::{QpError, QpSolver, SolveReport};
 use crate::robot::Foot;
+use crate::vertical::StepPhase;
 
 use super::{LipmState, ReplanInfo, TrunkVelocity, WalkingController};
 
@@ -45,6 +47,7 @@ impl WalkingController {
     ) -> Result<ReplanInfo, QpError> {
         self.set_gait_command(tick, command);
         let first_ticks = self.preview_gait(tick);
+        self.preview_height(tick, first_ticks);
         self.freeze_landing(tick);
         self.fix_planned_steps();
         let command = self.plan_steering(tick, command);
@@ -68,6 +71,49 @@ impl WalkingController {
             .extend((0..self.horizon as u64).map(|k| first_tick + k * per));
         self.gait.preview(&buf.sample_ticks, &mut buf.gait);
         first_tick - tick
+    }
+
+    /// The height profile of chapter 3 over the horizon, fixed before the QP: its
+    /// redirection instants from the gait (3.16), and the time-variant LIPM (3.5) whose CoP
+    /// rows take its ratio `c^z / (c̈^z + g)` at the replan instant and at each sample. Nothing
+    /// under the flat profile (chapter 2's matrices serve as they are).
+    fn preview_height(&mut self, tick: u64, first_ticks: u64) {
+        let buf = &mut self.buffers;
+        let Some(ltv) = buf.ltv_model.as_mut() else {
+            return;
+        };
+        let last = *buf.sample_ticks.last().unwrap_or(&tick);
+        self.gait.lifts_until(last, &mut buf.lifts);
+        let phase = match self.gait.phase() {
+            SupportPhase::Standing => StepPhase::Standing {
+                start_lift_tick: None,
+            },
+            SupportPhase::Starting { lift_tick, .. } => StepPhase::Standing {
+                start_lift_tick: Some(lift_tick),
+            },
+            SupportPhase::Double { lift_tick, .. } => StepPhase::Double { lift_tick },
+            SupportPhase::Single {
+                lift_tick,
+                land_tick,
+                ..
+            } => StepPhase::Single {
+                lift_tick,
+                land_tick,
+                final_step: self.gait.swinging_final_step(),
+            },
+        };
+        buf.height.set(
+            &self.ticks.support_ticks(),
+            (phase, self.final_touchdown),
+            &buf.lifts,
+        );
+        buf.ratios.clear();
+        buf.ratios.push(buf.height.at(tick).cop_ratio_s2());
+        for &t in &buf.sample_ticks {
+            buf.ratios.push(buf.height.at(t).cop_ratio_s2());
+        }
+        ltv.copy_from(&self.models[(first_ticks - 1) as usize]);
+        ltv.set_cop_ratios(&buf.ratios);
     }
 
     /// Which steps are fixed: the landing of a swing too close to touchdown.
@@ -195,8 +241,16 @@ impl WalkingController {
             _ => None,
         };
         let buf = &self.buffers;
+        let terminal_com_z = buf
+            .ltv_model
+            .as_ref()
+            .zip(buf.sample_ticks.last())
+            .map(|(_, &last)| buf.height.at(last));
         let input = LmpcInput {
-            model: &self.models[(first_ticks - 1) as usize],
+            model: buf
+                .ltv_model
+                .as_ref()
+                .unwrap_or(&self.models[(first_ticks - 1) as usize]),
             state_x: com.x,
             state_y: com.y,
             gait: &buf.gait,
@@ -209,6 +263,7 @@ impl WalkingController {
             weights: self.weights,
             swing,
             final_stance: self.planned_final_stance(),
+            terminal_com_z,
         };
         self.lmpc.build(&input, &mut self.qp);
     }
@@ -237,6 +292,10 @@ impl WalkingController {
         self.plan
             .start(tick, first_ticks, self.ticks.per_sample, dt, com);
         self.plan.first_landing = buf.gait.steps.first().map(|s| (s.foot, s.land_tick));
+        if self.ltv {
+            // The height profile this plan was made for is the one in force now.
+            std::mem::swap(&mut self.plan.height, &mut self.buffers.height);
+        }
     }
 
     /// What the replan from `com` produced.

@@ -5,6 +5,7 @@ use crate::gait::SupportPhase;
 use crate::geometry::{Pose2, Vec2};
 use crate::model::{AxisState, cop_rate};
 use crate::robot::Foot;
+use crate::vertical::VerticalState;
 
 /// Command magnitudes below this count as zero (m/s or rad/s).
 pub const COMMAND_EPSILON: f64 = 1e-6;
@@ -81,6 +82,9 @@ pub struct FootState {
 pub struct Reference {
     /// Planned CoM state.
     pub com: LipmState,
+    /// The CoM's vertical motion: the height profile of chapter 3 (3.16), or chapter 2's
+    /// constant height at rest.
+    pub com_z: VerticalState,
     /// Jerk in force until the next tick, (x, y), m/s^3.
     pub jerk_m_s3: Vec2,
     /// Planned CoP.
@@ -108,14 +112,27 @@ impl Reference {
     /// The CoP to command to a tracker whose realized CoP follows its command through a
     /// first-order lag of `lag_s` (`p' = (r - p) / lag_s`, the ZMP response that whole-body
     /// stabilizers model) so that it realizes this reference's CoP `z`: the lag's inverse,
-    /// `r = z + lag_s z'`, with `z'` from [`cop_rate`]. `lag_s = 0` gives `z`. The result
+    /// `r = z + lag_s z'`, with `z'` from [`cop_rate`] at the height `com_z` (under a height
+    /// profile (3.5), `z' = c' - ratio c''' - ratio' c''`). `lag_s = 0` gives `z`. The result
     /// may leave the support polygon where the CoP moves fast (a change of support); the
     /// caller clamps it there, as the tracker saturates it.
-    pub fn cop_leading_by(&self, lag_s: f64, com_height_m: f64) -> Vec2 {
-        let rate = Vec2::new(
-            cop_rate(&self.com.x, self.jerk_m_s3.x, com_height_m),
-            cop_rate(&self.com.y, self.jerk_m_s3.y, com_height_m),
-        );
+    pub fn cop_leading_by(&self, lag_s: f64) -> Vec2 {
+        let ratio_rate = self.com_z.cop_ratio_rate_s();
+        let rate = if ratio_rate == 0.0 && self.com_z.acceleration_m_s2 == 0.0 {
+            // Chapter 2's constant height (2.39).
+            let h = self.com_z.position_m;
+            Vec2::new(
+                cop_rate(&self.com.x, self.jerk_m_s3.x, h),
+                cop_rate(&self.com.y, self.jerk_m_s3.y, h),
+            )
+        } else {
+            let ratio = self.com_z.cop_ratio_s2();
+            let axis = |s: &AxisState, jerk: f64| s[1] - ratio * jerk - ratio_rate * s[2];
+            Vec2::new(
+                axis(&self.com.x, self.jerk_m_s3.x),
+                axis(&self.com.y, self.jerk_m_s3.y),
+            )
+        };
         self.cop_m + rate * lag_s
     }
 }

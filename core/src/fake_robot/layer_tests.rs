@@ -54,6 +54,7 @@ fn reference(
         support,
         trunk_yaw_rad: 0.0,
         com: com_m.map(|c| LipmState::at_rest(c.x, c.y)),
+        com_z: None,
     }
 }
 

@@ -57,6 +57,16 @@ impl LaggedLipm {
         self.omega2_s2.sqrt()
     }
 
+    /// Sets `omega^2` for the next steps: the time-variant LIPM (3.5) under a vertical CoM
+    /// motion, `omega^2 = (c̈^z + g) / c^z`, held over each step (the transition is
+    /// recomputed only when it changes, so a constant height integrates exactly as before).
+    pub fn set_omega2(&mut self, omega2_s2: f64) {
+        if omega2_s2 != self.omega2_s2 {
+            self.omega2_s2 = omega2_s2;
+            self.transition_dt_s = f64::NAN;
+        }
+    }
+
     /// Integrates over `dt_s` while the referenced CoP moves linearly from the previous
     /// reference to `cop_ref_m`.
     pub fn step(&mut self, cop_ref_m: Vec2, dt_s: f64) {

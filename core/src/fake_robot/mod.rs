@@ -366,6 +366,10 @@ impl FakeRobot {
                 self.stats.cop_saturations += 1;
             }
         }
+        if let Some(z) = reference.com_z {
+            // The planned vertical motion: the pendulum of (3.5).
+            self.body.set_omega2(z.omega2_s2());
+        }
         self.body.step(target_m, dt_s);
         let omega = self.body.omega_s();
         self.reference_capture_m = reference

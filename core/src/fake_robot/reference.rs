@@ -6,6 +6,7 @@ use crate::controller::{FootState, LipmState, Reference};
 use crate::gait::SupportPhase;
 use crate::geometry::{Pose2, Vec2};
 use crate::robot::Foot;
+use crate::vertical::VerticalState;
 
 /// Which feet carry the robot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -64,6 +65,10 @@ pub struct TrackedReference {
     /// The planned CoM state, when the planner sends it (the fake robot tracks the CoP; only
     /// its optional stabilizer compares its capture point with this one).
     pub com: Option<LipmState>,
+    /// The CoM's vertical motion, when the planner sends it: the pendulum follows the
+    /// time-variant LIPM (3.5) with its `omega^2 = (c̈^z + g) / c^z`, and the multi-body layer
+    /// holds the CoM at its height. `None`: the robot file's constant height.
+    pub com_z: Option<VerticalState>,
 }
 
 impl TrackedReference {
@@ -85,6 +90,7 @@ impl From<&Reference> for TrackedReference {
             support: r.phase.into(),
             trunk_yaw_rad: r.trunk_yaw_rad,
             com: Some(r.com),
+            com_z: Some(r.com_z),
         }
     }
 }

@@ -41,6 +41,7 @@ fn standing(robot: &Robot, cop_m: Vec2) -> TrackedReference {
         support: TrackedSupport::Double,
         trunk_yaw_rad: 0.0,
         com: None,
+        com_z: None,
     }
 }
 

@@ -128,7 +128,11 @@ impl WholeBody {
             self.held = self.held.max(2);
         }
         let target = WholeBodyReference {
-            com_m: Vector3::new(com_m.x, com_m.y, self.com_height_m),
+            com_m: Vector3::new(
+                com_m.x,
+                com_m.y,
+                reference.com_z.map_or(self.com_height_m, |z| z.position_m),
+            ),
             waist_yaw_rad: reference.trunk_yaw_rad,
             soles: [sole(&reference.left), sole(&reference.right)],
         };

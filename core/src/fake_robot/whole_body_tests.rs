@@ -53,6 +53,7 @@ fn standing(robot: &Robot) -> (LipmState, TrackedReference) {
         support: TrackedSupport::Double,
         trunk_yaw_rad: 0.0,
         com: Some(com),
+        com_z: None,
     };
     (com, reference)
 }

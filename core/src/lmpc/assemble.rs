@@ -463,7 +463,6 @@ fn transfer_rows(
     rows: &mut Rows,
 ) {
     let md = input.model;
-    let h_g = lmpc.cop_height_m / GRAVITY_M_S2;
     let row_of = |mat: &DMatrix<f64>, k: usize, state: &AxisState| (mat.row(k) * state)[0];
     for i in 0..n {
         let start = if i == 0 { region_now } else { &regions[i - 1] };
@@ -480,10 +479,16 @@ fn transfer_rows(
             (start, shape_polygon(lmpc, world, start.shape)),
             (end, shape_polygon(lmpc, world, end.shape)),
         ];
+        // The ratio c^z/(c̈^z + g) of (3.5) at the start and the end of the interval (h/g
+        // under chapter 2's constant height). Under a height profile the CoP between the
+        // samples is no longer exactly a cubic; the control points take each end's ratio
+        // and leave out its rate (a term `ratio' c''`), as the thesis constrains the CoP at
+        // the samples only (2.58).
+        let (h_start, h_end) = (md.cop_ratio_s2[i], md.cop_ratio_s2[i + 1]);
         let coef = &mut scratch.coef;
         // P1 = z_s + (tau/3) v_s - (tau h / 3g) u_i.
         let constant = if i == 0 {
-            let p1 = |s: &AxisState| s[0] - h_g * s[2] + tau / 3.0 * s[1];
+            let p1 = |s: &AxisState| s[0] - h_start * s[2] + tau / 3.0 * s[1];
             coef.fill(0.0);
             Vec2::new(p1(&input.state_x), p1(&input.state_y))
         } else {
@@ -494,7 +499,7 @@ fn transfer_rows(
                 |s: &AxisState| row_of(&md.s_z, i - 1, s) + tau / 3.0 * row_of(&md.s_v, i - 1, s);
             Vec2::new(p1(&input.state_x), p1(&input.state_y))
         };
-        coef[i] -= tau * h_g / 3.0;
+        coef[i] -= tau * h_start / 3.0;
         // The leg terms of P1 (point i is the start of interval i).
         let leg = legs.map_or(LegTerm::ZERO, |l| {
             LegTerm::combine(&l.cop[i], 1.0, &l.rate_after[i], tau / 3.0)
@@ -518,7 +523,7 @@ fn transfer_rows(
         for j in 0..n {
             coef[j] = md.u_z[(i, j)] - tau / 3.0 * md.u_v[(i, j)];
         }
-        coef[i] += tau * h_g / 3.0;
+        coef[i] += tau * h_end / 3.0;
         let p2 = |s: &AxisState| row_of(&md.s_z, i, s) - tau / 3.0 * row_of(&md.s_v, i, s);
         let constant = Vec2::new(p2(&input.state_x), p2(&input.state_y));
         let leg = legs.map_or(LegTerm::ZERO, |l| {
@@ -706,7 +711,13 @@ fn capture_point_rows(
         return;
     };
     let md = input.model;
-    let omega = (GRAVITY_M_S2 / lmpc.com_height_m).sqrt();
+    // omega = sqrt(g/h) (2.6), or sqrt((c̈^z + g)/c^z) at the last sample under a height
+    // profile (3.5).
+    let omega = input
+        .terminal_com_z
+        .map_or((GRAVITY_M_S2 / lmpc.com_height_m).sqrt(), |z| {
+            z.omega2_s2().sqrt()
+        });
     let k = n - 1;
     for i in 0..n {
         coef[i] = md.u_p[(k, i)] + md.u_v[(k, i)] / omega;

@@ -94,6 +94,10 @@ pub struct LmpcInput<'a> {
     /// soles there ([`RegionShape::PlannedStance`]) instead of the aligned one. `None` under
     /// a velocity command.
     pub final_stance: Option<[Pose2; 2]>,
+    /// The vertical state of the CoM at the last sample under a height profile (chapter 3,
+    /// [`crate::vertical`]), for the terminal capture point; `None` under chapter 2's constant
+    /// height. The CoP rows take their ratios from `model` ([`LipmPreview::set_cop_ratios`]).
+    pub terminal_com_z: Option<crate::vertical::VerticalState>,
 }
 
 /// Upper bounds on the size of the QPs of `robot` with a horizon of `horizon_samples`:

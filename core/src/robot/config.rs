@@ -29,10 +29,17 @@
 //! waist_mass_kg = 48.0        # optional: m_w; default the robot mass - 2 leg_mass_kg
 //! leg_mass_kg = 5.0           # optional: m_l = m_r (>= 0); default from the URDF's leg links
 //! leg_height_m = 0.2          # optional: leg masses above the soles; default from the URDF
+//! [vertical]                  # the CoM height profile of chapter 3 (3.16); default flat
+//! double_support_height_m = 0.80  # c^z at lift-off and touchdown; default com_height_m
+//! single_support_height_m = 0.85  # c^z mid single support; default com_height_m
+//! redirection_speed_m_s = 0.05    # |c'^z| at lift-off (up) and touchdown (down); default 0
 //! ```
 //!
 //! `waist_mass_kg + 2 leg_mass_kg` must equal the URDF mass (to 1e-4 of it); with only one of
 //! them given the other one makes up the rest (see [`crate::three_mass`] for the defaults).
+//! The `[vertical]` heights must lie within 10 % of `com_height_m`, the single support not
+//! below the double support, the speed non-negative and `c̈^z + g` positive throughout
+//! ([`crate::vertical`]); a profile that is not flat needs the point-mass model.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -47,6 +54,7 @@ use super::{
 };
 use crate::geometry::{ConvexPolygon, Vec2};
 use crate::three_mass::{CopModel, ThreeMass};
+use crate::vertical::{ProfileError, SupportTicks, VerticalFile, VerticalProfile};
 
 /// The effective leg mass riding on the sole `sole_link` and its height above the sole
 /// ([`crate::three_mass`]): each link between the root and the sole, with its CoM at height
@@ -161,6 +169,9 @@ pub struct RobotFile {
     /// The CoP model of the LMPC (point mass or three masses).
     #[serde(default)]
     pub model: ModelFile,
+    /// The CoM height profile (chapter 3); flat at `com_height_m` by default.
+    #[serde(default)]
+    pub vertical: VerticalFile,
     /// The file this was read from (labels errors, anchors the relative URDF path).
     #[serde(skip)]
     source: PathBuf,
@@ -281,6 +292,23 @@ pub struct ModelFile {
     pub leg_height_m: Option<f64>,
 }
 
+/// Why a height profile does not go with the CoP model `kind`: the three-mass CoP (3.44) has
+/// a vertical motion per mass, which this profile does not give; only the point mass takes a
+/// profile that is not flat.
+pub fn check_vertical_model(
+    profile: &VerticalProfile,
+    com_height_m: f64,
+    kind: ModelKind,
+) -> Result<(), String> {
+    if kind == ModelKind::ThreeMass && !profile.is_flat(com_height_m) {
+        return Err(
+            "a height profile that is not flat needs [model] kind = \"point-mass\" (the three-mass CoP (3.44) would need a vertical motion per mass)"
+                .to_string(),
+        );
+    }
+    Ok(())
+}
+
 /// Relative tolerance on `waist_mass_kg + 2 leg_mass_kg` against the URDF mass.
 const MASS_SUM_TOLERANCE: f64 = 1e-4;
 
@@ -385,7 +413,39 @@ impl RobotFile {
         for (key, value) in self.command_limits.keys() {
             self.positive(&format!("command_limits.{key}"), value)?;
         }
-        self.validate_model()
+        self.validate_model()?;
+        self.vertical_profile().map(|_| ())
+    }
+
+    /// The `[vertical]` profile, resolved against `com_height_m` and the timing, and checked
+    /// against the `[model]` kind.
+    pub fn vertical_profile(&self) -> Result<VerticalProfile, RobotError> {
+        self.vertical_profile_with(&VerticalFile::default(), self.model.kind)
+            .map_err(|e| self.invalid(&e.key, e.reason))
+    }
+
+    /// [`Self::vertical_profile`] with the keys of `over` (a scenario's `[vertical]`)
+    /// replacing the file's, for the CoP model `kind`.
+    pub fn vertical_profile_with(
+        &self,
+        over: &VerticalFile,
+        kind: ModelKind,
+    ) -> Result<VerticalProfile, ProfileError> {
+        let t = &self.timing;
+        let ticks_of = |d: f64| (d / t.control_period_s).round() as u64;
+        let ticks = SupportTicks {
+            single_support: ticks_of(t.single_support_s),
+            double_support: ticks_of(t.double_support_s),
+            start_double_support: ticks_of(t.start_double_support_s),
+        };
+        let profile = self.vertical.overridden_by(over).resolve(
+            self.com_height_m,
+            &ticks,
+            t.control_period_s,
+        )?;
+        check_vertical_model(&profile, self.com_height_m, kind)
+            .map_err(|reason| ProfileError::new("", reason))?;
+        Ok(profile)
     }
 
     /// The `[model]` values that can be checked without the URDF.
@@ -709,6 +769,7 @@ impl RobotFile {
             .map(|sole_link| effective_leg_mass(&model, &summary, sole_link));
         let default_leg = (0.5 * (legs[0].0 + legs[1].0), 0.5 * (legs[0].1 + legs[1].1));
         let cop_model = self.cop_model(summary.mass_kg, default_leg)?;
+        let vertical = self.vertical_profile()?;
         let t = &self.timing;
         let h = &self.hip_yaw;
         Ok(Robot {
@@ -753,6 +814,7 @@ impl RobotFile {
             },
             command_limits: self.command_limits,
             model: cop_model,
+            vertical,
         })
     }
 

@@ -353,6 +353,9 @@ pub struct Robot {
     pub command_limits: CommandLimits,
     /// The CoP model of the LMPC (robot file `[model]`).
     pub model: CopModel,
+    /// The CoM height profile (robot file `[vertical]`, chapter 3): flat at `com_height_m`
+    /// unless set.
+    pub vertical: crate::vertical::VerticalProfile,
 }
 
 impl Robot {
