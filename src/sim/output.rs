@@ -11,7 +11,7 @@ use super::record::{FootstepRecord, PlannedFootholdRecord, TrajectoryRow};
 use crate::robot::Foot;
 
 /// Header of `trajectory.csv`.
-pub const TRAJECTORY_HEADER: &str = "t_s,com_x,com_y,com_z,com_vx,com_vy,com_ax,com_ay,cop_x,cop_y,lf_x,lf_y,lf_z,lf_yaw,rf_x,rf_y,rf_z,rf_yaw,trunk_yaw,support,ref_vx,ref_vy,ref_wz,solve_us";
+pub const TRAJECTORY_HEADER: &str = "t_s,com_x,com_y,com_z,com_vx,com_vy,com_vz,com_ax,com_ay,com_az,cop_x,cop_y,lf_x,lf_y,lf_z,lf_yaw,rf_x,rf_y,rf_z,rf_yaw,trunk_yaw,support,ref_vx,ref_vy,ref_wz,solve_us";
 
 /// Header of `footsteps.csv`.
 pub const FOOTSTEPS_HEADER: &str = "index,foot,t_touchdown_s,x,y,yaw";
@@ -50,8 +50,10 @@ pub fn trajectory_csv(rows: &[TrajectoryRow]) -> String {
             r.com_m[2],
             r.com_vel_m_s[0],
             r.com_vel_m_s[1],
+            r.com_vel_m_s[2],
             r.com_acc_m_s2[0],
             r.com_acc_m_s2[1],
+            r.com_acc_m_s2[2],
             r.cop_m[0],
             r.cop_m[1],
             r.left.x_m,

@@ -331,6 +331,38 @@ fn a_single_row_without_footsteps_still_plots() {
 }
 
 #[test]
+fn a_varying_com_height_adds_the_vertical_figure() {
+    let steps = footsteps();
+    let mut rows = rows(&steps);
+    let means = horizon_means(&rows);
+    // A height oscillating once per step (0.8 s), 0.80 to 0.85 m.
+    for row in &mut rows {
+        let phase = 2.0 * std::f64::consts::PI * row.t_s / 0.8;
+        row.com_m[2] = 0.825 - 0.025 * phase.cos();
+        row.com_vel_m_s[2] = 0.025 * 2.0 * std::f64::consts::PI / 0.8 * phase.sin();
+    }
+    let input = PlotInput {
+        rows: &rows,
+        footsteps: &steps,
+        planned: &[],
+        horizon_means: &means,
+        sole: sole(),
+        title: "vertical",
+    };
+    let dir = out_dir("plots_vertical");
+    let written = write_plots(&dir, &input).expect("plots are written");
+    let names: Vec<String> = written
+        .iter()
+        .filter_map(|p| p.file_name())
+        .map(|n| n.to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(&names[6..], ["vertical.svg", "vertical.png"]);
+    let svg = std::fs::read_to_string(dir.join("vertical.svg")).unwrap();
+    assert!(svg.contains("CoM height"), "the legend names the height");
+    assert!(std::fs::metadata(dir.join("vertical.png")).unwrap().len() > 1000);
+}
+
+#[test]
 fn planned_footholds_are_drawn_dashed_in_the_top_view_when_a_plan_was_taken() {
     use walkgen::sim::record::{PlanSource, PlannedFootholdRecord};
     let steps = footsteps();

@@ -48,13 +48,13 @@ fn sim_writes_the_documented_files_reproducibly() {
     let traj = std::fs::read_to_string(a.join("trajectory.csv")).unwrap();
     assert_eq!(
         traj.lines().next().unwrap(),
-        "t_s,com_x,com_y,com_z,com_vx,com_vy,com_ax,com_ay,cop_x,cop_y,lf_x,lf_y,lf_z,lf_yaw,rf_x,rf_y,rf_z,rf_yaw,trunk_yaw,support,ref_vx,ref_vy,ref_wz,solve_us"
+        "t_s,com_x,com_y,com_z,com_vx,com_vy,com_vz,com_ax,com_ay,com_az,cop_x,cop_y,lf_x,lf_y,lf_z,lf_yaw,rf_x,rf_y,rf_z,rf_yaw,trunk_yaw,support,ref_vx,ref_vy,ref_wz,solve_us"
     );
     // One row per 5 ms over 18 s, plus the header.
     assert_eq!(traj.lines().count(), 1 + 3601);
     // solve_us is set on replan rows: every row, replanning every tick by default.
     let second: Vec<&str> = traj.lines().nth(2).unwrap().split(',').collect();
-    assert_eq!(second.len(), 24);
+    assert_eq!(second.len(), 26);
     assert!(!second.last().unwrap().is_empty());
     let steps = std::fs::read_to_string(a.join("footsteps.csv")).unwrap();
     assert!(steps.starts_with("index,foot,t_touchdown_s,x,y,yaw\n0,LEFT,0,"));

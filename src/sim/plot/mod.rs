@@ -11,11 +11,13 @@
 //! - `cop`: CoP and CoM, x and y over time, over bands that show the support phase and the
 //!   extent of the support polygon (the sole of the support foot, both soles in double
 //!   support), so the CoP can be seen inside the foot.
+//! - `vertical`: under a CoM height profile (chapter 3, (3.16)), the CoM height and its
+//!   vertical velocity over time; written only when the height varies.
 //!
 //! Non-finite values are skipped (lines are broken there). A figure with nothing finite to
 //! draw is an error naming the figure; no file is written then.
 //!
-//! One file per figure (`top_view.rs`, `speed.rs`, `cop.rs`) holds its data preparation and
+//! One file per figure (`top_view.rs`, `speed.rs`, `cop.rs`, `vertical.rs`) holds its data preparation and
 //! drawing; `chart.rs` the drawing they share (chart layout, grid, series, legend, the stacked
 //! time panels of `speed` and `cop`); `style.rs` sizes, colours and the bundled font
 //! (`fonts/`); `text.rs` how text is measured and drawn; `data.rs` spans and polylines of finite
@@ -29,6 +31,7 @@ mod speed;
 mod style;
 mod text;
 mod top_view;
+mod vertical;
 
 use std::path::{Path, PathBuf};
 
@@ -43,6 +46,7 @@ use cop::CopFigure;
 use speed::SpeedFigure;
 use text::BundledText;
 use top_view::TopView;
+use vertical::VerticalFigure;
 
 /// Why the figures could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -50,7 +54,7 @@ pub enum PlotError {
     /// A figure has no finite data to draw (empty input, or only NaN values).
     #[error("figure `{figure}`: no finite data to plot")]
     NoData {
-        /// File stem of the figure (`top_view`, `speed` or `cop`).
+        /// File stem of the figure (`top_view`, `speed`, `cop` or `vertical`).
         figure: &'static str,
     },
     /// The output directory could not be created.
@@ -89,14 +93,15 @@ pub struct PlotInput<'a> {
     pub title: &'a str,
 }
 
-/// Writes `top_view`, `speed` and `cop`, each as `.svg` and `.png`, into `dir` (created if
-/// missing) and returns the six paths written. All figures are prepared before any file is
+/// Writes `top_view`, `speed` and `cop` (and `vertical` when the CoM height varies), each as
+/// `.svg` and `.png`, into `dir` (created if missing) and returns the paths written. All figures are prepared before any file is
 /// written, so on [`PlotError::NoData`] nothing is written.
 pub fn write_plots(dir: &Path, input: &PlotInput) -> Result<Vec<PathBuf>, PlotError> {
     style::register_font();
     let top_view = TopView::prepare(input)?;
     let speed = SpeedFigure::prepare(input)?;
     let cop = CopFigure::prepare(input)?;
+    let vertical = VerticalFigure::prepare(input)?;
     std::fs::create_dir_all(dir).map_err(|source| PlotError::CreateDir {
         path: dir.to_path_buf(),
         source,
@@ -105,6 +110,9 @@ pub fn write_plots(dir: &Path, input: &PlotInput) -> Result<Vec<PathBuf>, PlotEr
     written.extend(write_figure(dir, &top_view)?);
     written.extend(write_figure(dir, &speed)?);
     written.extend(write_figure(dir, &cop)?);
+    if let Some(vertical) = &vertical {
+        written.extend(write_figure(dir, vertical)?);
+    }
     Ok(written)
 }
 
