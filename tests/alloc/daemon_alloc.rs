@@ -189,7 +189,26 @@ fn plan_message(core: &DaemonCore, now_ns: u64) -> msg::FootstepPlan {
 #[test]
 fn the_pure_core_tick_allocates_nothing() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let robot = Robot::load(&root.join("robots/hrp2.toml")).unwrap();
+    pure_core_tick(Robot::load(&root.join("robots/hrp2.toml")).unwrap());
+}
+
+/// The same under a height profile (chapter 3): the reference's vertical motion, the lead of
+/// its CoP with the ratio's rate (3.5).
+#[test]
+fn the_pure_core_tick_under_a_height_profile_allocates_nothing() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let mut file = walkgen::robot::RobotFile::read(&root.join("robots/hrp2.toml")).unwrap();
+    file.vertical = walkgen::vertical::VerticalFile {
+        double_support_height_m: Some(0.80),
+        single_support_height_m: Some(0.85),
+        redirection_speed_m_s: Some(0.1),
+    };
+    let robot = file.resolve().unwrap();
+    assert!(!robot.vertical.is_flat(robot.com_height_m));
+    pure_core_tick(robot);
+}
+
+fn pure_core_tick(robot: Robot) {
     let (variables, rows) = walkgen::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
     let mut solver = SolverKind::ActiveSet.build(variables, rows);
     let mut core = DaemonCore::new(

@@ -1,6 +1,8 @@
 //! The fake robot allocates nothing per step: a counting global allocator watches it track
 //! the references of a real walk (standing, single and double supports, touchdowns, a push),
-//! with the point-mass body and with the multi-body one (leg IK, inverse dynamics, the gap).
+//! with the point-mass body and with the multi-body one (leg IK, inverse dynamics, the gap);
+//! at the constant height and under a height profile (chapter 3: the pendulum's `omega^2`
+//! follows the referenced height, its transition recomputed at every step).
 
 use crate::alloc_counter::armed;
 use walkgen::controller::initial_configuration;
@@ -8,12 +10,28 @@ use walkgen::controller::{TrunkVelocity, WalkingController};
 use walkgen::fake_robot::{FakeRobot, FakeRobotSettings, PlantBody, TrackedReference, WholeBody};
 use walkgen::geometry::Vec2;
 use walkgen::qp::SolverKind;
-use walkgen::robot::Robot;
+use walkgen::robot::RobotFile;
+use walkgen::vertical::VerticalFile;
 
 #[test]
 fn stepping_allocates_nothing_after_construction() {
+    stepping_allocates_nothing(VerticalFile::default());
+}
+
+#[test]
+fn stepping_under_a_height_profile_allocates_nothing() {
+    stepping_allocates_nothing(VerticalFile {
+        double_support_height_m: Some(0.80),
+        single_support_height_m: Some(0.85),
+        redirection_speed_m_s: Some(0.1),
+    });
+}
+
+fn stepping_allocates_nothing(vertical: VerticalFile) {
     let robot_path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/hrp2.toml");
-    let robot = Robot::load(&robot_path).expect("robot loads");
+    let mut file = RobotFile::read(&robot_path).expect("robot reads");
+    file.vertical = vertical;
+    let robot = file.resolve().expect("robot loads");
     let (com0, left0, right0) = initial_configuration(&robot);
     let mut ctrl = WalkingController::new(&robot, robot.weights, com0, left0, right0);
     let (variables, rows) = walkgen::lmpc::qp_size_bounds(&robot, robot.timing.horizon_samples);
