@@ -24,6 +24,21 @@ pub struct RobotFigures {
     pub cop_margin_m: f64,
     /// Total mass, kg.
     pub mass_kg: f64,
+    /// The CoM height profile of chapter 3 (robot file and scenario `[vertical]`); absent
+    /// at chapter 2's constant height.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vertical: Option<VerticalFigures>,
+}
+
+/// The CoM height profile of a run (`summary.json` `robot.vertical`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct VerticalFigures {
+    /// Height at the redirection instants and while standing, metres.
+    pub double_support_height_m: f64,
+    /// Height mid single support, metres.
+    pub single_support_height_m: f64,
+    /// Vertical speed at the redirection instants, m/s.
+    pub redirection_speed_m_s: f64,
 }
 
 /// Where the walk ended.
@@ -144,6 +159,13 @@ impl Summary {
                 sole_width_m: robot.sole.width_m,
                 cop_margin_m: robot.cop_margin_m,
                 mass_kg: robot.mass_kg,
+                vertical: (!robot.vertical.is_flat(robot.com_height_m)).then_some(
+                    VerticalFigures {
+                        double_support_height_m: robot.vertical.double_support_height_m,
+                        single_support_height_m: robot.vertical.single_support_height_m,
+                        redirection_speed_m_s: robot.vertical.redirection_speed_m_s,
+                    },
+                ),
             },
             weights: r.weights,
             final_state,
