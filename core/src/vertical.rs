@@ -12,6 +12,11 @@
 //! - around standing: at rest at `double_support_height_m` one start double support before the
 //!   first lift-off, and one double support after the final touchdown of a stop.
 //!
+//! The thesis prints only the ranges of (3.16), not where its instants lie nor their
+//! accelerations. Ours are a choice: the instants at touchdown and lift-off (the ends of the
+//! double support, which fall on MPC samples), and one more in the middle of the single
+//! support, so that the single-support height can be set apart from the speed.
+//!
 //! Every instant has zero vertical acceleration, so the profile is C2 across them (each
 //! quintic matches position, velocity and acceleration at both ends). The double support
 //! between a touchdown (falling) and a lift-off (rising) dips below `double_support_height_m`:
@@ -20,6 +25,10 @@
 //!
 //! The default, `single_support_height_m = double_support_height_m = com_height_m` and no
 //! redirection speed, is chapter 2's constant height: [`VerticalProfile::is_flat`].
+//!
+//! The profile is fixed at each replan from the gait's phase and its coming lift-offs
+//! ([`HeightPlan::set`]); at the samples a double support begins or ends, where the QP's CoP
+//! rows lie, its acceleration is zero and the ratio of (3.5) is `c^z / g`.
 
 use serde::{Deserialize, Serialize};
 
