@@ -14,7 +14,8 @@
 //! (warm starts see the real predecessor), [`REPEATS`] rounds, modes interleaved, samples
 //! pooled; each QP is read once before its solve is timed, as it is in cache when the LMPC has
 //! just built it. Then the whole controller tick (advance, replan, interpolate) with replans every
-//! tick, with the point-mass LMPC and with the three-point-mass one (App. C), and the whole
+//! tick, with the point-mass LMPC, with the three-point-mass one (App. C) and under a CoM
+//! height profile (chapter 3, the time-variant CoP rows (3.5)), and the whole
 //! daemon core tick on the realistic tracker, p50 / p99 / max.
 //!
 //! `cargo bench --bench qp_replan -- ticks` prints the tick tables only.
@@ -40,6 +41,7 @@ use walkgen::sim::plant::LipmPlant;
 use walkgen::sim::qp_export::problem_json;
 use walkgen::sim::qp_log::record_qps;
 use walkgen::sim::{Scenario, TrackerSetup};
+use walkgen::vertical::VerticalFile;
 
 const SCENARIOS: [&str; 2] = ["scenarios/thesis-2.3.1.toml", "scenarios/rotation.toml"];
 const REPEATS: usize = 3;
@@ -167,6 +169,21 @@ fn three_mass_tick_times(path: &Path) -> Pool {
     let scenario = Scenario::load(path).expect("scenario loads");
     let mut file = RobotFile::read(&scenario.robot_path(path, None)).expect("robot file reads");
     file.model.kind = ModelKind::ThreeMass;
+    let robot = file.resolve().expect("robot resolves");
+    controller_tick_times(&scenario, &robot)
+}
+
+/// [`tick_times`] under a CoM height profile (chapter 3, (3.16)): the scenario's robot file with
+/// the `[vertical]` extremes of (3.16), so that every replan fixes the profile and rewrites the
+/// time-variant CoP rows (3.5).
+fn vertical_tick_times(path: &Path) -> Pool {
+    let scenario = Scenario::load(path).expect("scenario loads");
+    let mut file = RobotFile::read(&scenario.robot_path(path, None)).expect("robot file reads");
+    file.vertical = VerticalFile {
+        double_support_height_m: Some(0.80),
+        single_support_height_m: Some(0.85),
+        redirection_speed_m_s: Some(0.1),
+    };
     let robot = file.resolve().expect("robot resolves");
     controller_tick_times(&scenario, &robot)
 }
@@ -308,7 +325,7 @@ fn main() {
             );
         }
     }
-    let tables: [TickTable; 3] = [
+    let tables: [TickTable; 4] = [
         (
             "whole controller tick (advance + replan every tick + reference), scenario solver",
             "tick",
@@ -318,6 +335,11 @@ fn main() {
             "whole controller tick as above, three-point-mass LMPC ([model] kind = \"three-mass\")",
             "3-mass",
             three_mass_tick_times,
+        ),
+        (
+            "whole controller tick as above, under a CoM height profile ([vertical] 0.80 / 0.85 m, 0.1 m/s)",
+            "ltv",
+            vertical_tick_times,
         ),
         (
             "whole daemon core tick (policies, advance, replan every tick, guard, wire reference; no IPC), realistic tracker",
