@@ -19,7 +19,7 @@
 
 pub use walkgen_core::{
     controller, footstep_plan, gait, geometry, goal, identify, lmpc, model, multibody, nmpc,
-    orientation, qp, robot, support, swing, three_mass,
+    orientation, qp, robot, support, swing, three_mass, vertical,
 };
 
 pub mod config;

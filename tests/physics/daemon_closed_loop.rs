@@ -110,6 +110,7 @@ fn closed_loop_compensated(
         plant: None,
         nmpc: None,
         terrain: Vec::new(),
+        vertical: Default::default(),
     };
     let setup = TrackerSetup {
         core: CoreSettings {

@@ -33,3 +33,4 @@ mod sway;
 mod three_mass;
 mod tracker_matrix;
 mod turning;
+mod vertical;

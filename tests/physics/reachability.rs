@@ -183,6 +183,26 @@ fn a_broken_table_is_named_by_its_key() {
         e.contains("constraints.com_reachability") && e.contains("walkgen robot polyhedra"),
         "{e}"
     );
+    // With a height profile (chapter 3's vertical motion) the rows are not written yet: said.
+    let path = dir.join("with_profile.toml");
+    let text_on = text.replace(
+        "terminal_capture_point = false",
+        "terminal_capture_point = false\ncom_reachability = true",
+    );
+    let at = text_on.find(MARKER).expect("marker");
+    let profiled = format!(
+        "{}\n[vertical]\ndouble_support_height_m = 0.80\nsingle_support_height_m = 0.85\n\n{}",
+        &text_on[..at],
+        &text_on[at..]
+    );
+    std::fs::write(&path, profiled).expect("write");
+    let e = walkgen::robot::Robot::load(&path)
+        .expect_err("refused")
+        .to_string();
+    assert!(
+        e.contains("vertical") && e.contains("com_reachability"),
+        "{e}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
     // The rows themselves: a normal of length 0.5.
     assert!(ReachabilityPolyhedron::from_rows(&[[0.5, 0.0, 0.0, 1.0]]).is_err());

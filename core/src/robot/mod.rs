@@ -356,6 +356,9 @@ pub struct Robot {
     /// The CoM reachability polyhedra `[left, right]` the LMPC keeps the CoM in at lift-offs
     /// and touchdowns ((3.8)-(3.9)), when `[constraints] com_reachability` is on.
     pub com_reachability: Option<[crate::multibody::ReachabilityPolyhedron; 2]>,
+    /// The CoM height profile (robot file `[vertical]`, chapter 3): flat at `com_height_m`
+    /// unless set.
+    pub vertical: crate::vertical::VerticalProfile,
 }
 
 impl Robot {
