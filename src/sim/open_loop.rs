@@ -4,9 +4,9 @@
 //! given speed. The measurement of App. C's claim (`tests/physics/multibody_walk.rs`,
 //! `examples/cop_error_vs_speed.rs`).
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 
-use crate::controller::{FootState, TrunkVelocity, WalkingController, initial_configuration};
+use crate::controller::{TrunkVelocity, WalkingController, initial_configuration};
 use crate::fake_robot::{SupportGeometry, TrackedReference};
 use crate::geometry::Vec2;
 use crate::multibody::{MultiBody, ReferenceFollower, WaistIteration, WholeBodyReference};
@@ -71,18 +71,6 @@ pub struct OpenLoopCopGap {
     pub first_unrealizable: Option<(f64, String)>,
 }
 
-/// A sole frame on the ground (or lifted), turned by its yaw.
-fn sole(foot: &FootState) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(
-            foot.pose.position_m.x,
-            foot.pose.position_m.y,
-            foot.height_m,
-        ),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), foot.pose.yaw_rad),
-    )
-}
-
 /// `robot`'s LMPC (its `model`) plans a walk at `vx_m_s` (stand [`STAND_S`], walk [`WALK_S`],
 /// stop and stand [`STOP_S`]) from its own plan, with the active-set solver; the multi-body
 /// robot `model`, starting in `half_sitting_rad`, follows each tick's reference. Errors are
@@ -136,7 +124,7 @@ pub fn open_loop_cop_gap(
         let reference = WholeBodyReference {
             com_m: Vector3::new(r.com.x[0], r.com.y[0], robot.com_height_m),
             waist_yaw_rad: r.trunk_yaw_rad,
-            soles: [sole(&r.left), sole(&r.right)],
+            soles: [r.left.sole_frame(), r.right.sole_frame()],
         };
         let followed = match follower.push(model, &reference) {
             Ok(f) => f,

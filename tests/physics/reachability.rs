@@ -259,8 +259,8 @@ fn unrealizable(
     robot: &walkgen::robot::Robot,
     vx: f64,
 ) -> Result<(usize, Option<String>, f64), String> {
-    use nalgebra::{Translation3, UnitQuaternion, Vector3};
-    use walkgen::controller::{FootState, TrunkVelocity, WalkingController, initial_configuration};
+    use nalgebra::Vector3;
+    use walkgen::controller::{TrunkVelocity, WalkingController, initial_configuration};
     use walkgen::multibody::{ReferenceFollower, WaistIteration, WholeBodyReference};
     use walkgen::qp::SolverKind;
     let file = RobotFile::read(&shipped()).expect("reads");
@@ -271,12 +271,6 @@ fn unrealizable(
     let mut solver = SolverKind::ActiveSet.build(variables, rows);
     let dt = robot.timing.control_period_s;
     let mut follower = ReferenceFollower::new(&model, &half_sitting, dt, WaistIteration::default());
-    let sole = |f: &FootState| {
-        Isometry3::from_parts(
-            Translation3::new(f.pose.position_m.x, f.pose.position_m.y, f.height_m),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), f.pose.yaw_rad),
-        )
-    };
     // The command ramped as the daemon ramps it (`command_limits.linear_acceleration_m_s2`).
     let ramp_m_s2 = robot.command_limits.linear_acceleration_m_s2;
     let (mut count, mut first) = (0, None);
@@ -298,7 +292,7 @@ fn unrealizable(
         let reference = WholeBodyReference {
             com_m: Vector3::new(r.com.x[0], r.com.y[0], robot.com_height_m),
             waist_yaw_rad: r.trunk_yaw_rad,
-            soles: [sole(&r.left), sole(&r.right)],
+            soles: [r.left.sole_frame(), r.right.sole_frame()],
         };
         if let Err(e) = follower.push(&model, &reference) {
             count += 1;

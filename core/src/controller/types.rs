@@ -77,6 +77,24 @@ pub struct FootState {
     pub velocity_m_s: Vec2,
 }
 
+impl FootState {
+    /// Its sole frame in the world: on the ground at the ankle's projection (lifted by the
+    /// height), turned by the yaw; what the multi-body robot's legs follow.
+    pub fn sole_frame(&self) -> nalgebra::Isometry3<f64> {
+        nalgebra::Isometry3::from_parts(
+            nalgebra::Translation3::new(
+                self.pose.position_m.x,
+                self.pose.position_m.y,
+                self.height_m,
+            ),
+            nalgebra::UnitQuaternion::from_axis_angle(
+                &nalgebra::Vector3::z_axis(),
+                self.pose.yaw_rad,
+            ),
+        )
+    }
+}
+
 /// The reference at one tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reference {

@@ -29,9 +29,8 @@
 
 use std::path::Path;
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 
-use crate::controller::FootState;
 use crate::geometry::Vec2;
 use crate::identify::CopSample;
 use crate::multibody::{
@@ -148,7 +147,7 @@ impl WholeBody {
                 reference.com_z.map_or(self.com_height_m, |z| z.position_m),
             ),
             waist_yaw_rad: reference.trunk_yaw_rad,
-            soles: [sole(&reference.left), sole(&reference.right)],
+            soles: [reference.left.sole_frame(), reference.right.sole_frame()],
         };
         self.last = match self.follower.push(&self.model, &target) {
             Err(e) => Followed::Unrealizable(e),
@@ -244,16 +243,4 @@ impl WholeBody {
     pub fn joint_torques_n_m(&self) -> &[f64] {
         &self.follower.torques_n_m
     }
-}
-
-/// A sole frame on the ground (or lifted by the foot's height), turned by its yaw.
-fn sole(foot: &FootState) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(
-            foot.pose.position_m.x,
-            foot.pose.position_m.y,
-            foot.height_m,
-        ),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), foot.pose.yaw_rad),
-    )
 }

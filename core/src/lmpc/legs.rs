@@ -9,7 +9,7 @@
 //! `q(τ) + u(τ) p_n` with `q` the polynomial to the origin and `u` the one from rest at 0 to 1
 //! (and `u(τ) (p_n − p_0)` from rest): this is the `S_p ĉ_p + U_p P` of (3.43).
 
-use super::{LmpcInput, ResolvedAnchor};
+use super::{Lmpc, LmpcInput, ResolvedAnchor};
 use crate::geometry::Vec2;
 use crate::robot::Foot;
 use crate::swing::Quintic;
@@ -126,19 +126,8 @@ impl LegScratch {
             v.clear();
             v.resize(n + 1, LegTerm::ZERO);
         }
-        let known = |foot: Foot| {
-            let pose = match foot {
-                Foot::Left => input.left,
-                Foot::Right => input.right,
-            };
-            ResolvedAnchor {
-                var: None,
-                offset_m: pose.position_m,
-                yaw_rad: pose.yaw_rad,
-            }
-        };
         // Where each foot last stood (left, right).
-        let mut last = [known(Foot::Left), known(Foot::Right)];
+        let mut last = [Foot::Left, Foot::Right].map(|foot| Lmpc::resolve_known(input, foot));
         for (j, step) in input.gait.steps.iter().enumerate() {
             let landing = steps[j];
             let start = last[step.foot.index()];
