@@ -20,6 +20,12 @@
 //!
 //! `cargo bench --bench qp_replan -- ticks` prints the tick tables only.
 //!
+//! `cargo bench --bench qp_replan -- cold` prints only the cold active-set solves of the tick
+//! sequences, as written by the LMPC and in jrl-walkgen's form (every variable bounded by
+//! `+-1e8`, its "no bound": [`QpProblem::with_variable_bounds`]), one line per sequence
+//! (`cold NAME QPs fail p50_us p99_us max_us iter`): `scripts/daqp_reference.py --against`
+//! alternates it with DAQP on the same QPs.
+//!
 //! With `WALKGEN_EXPORT_QPS=DIR` the sequences are also written as JSON lines for
 //! `scripts/daqp_reference.py` (DAQP's own time on the same QPs).
 
@@ -260,9 +266,63 @@ fn export(dir: &Path, name: &str, problems: &[QpProblem]) -> std::io::Result<Pat
     Ok(path)
 }
 
+/// jrl-walkgen's "no bound" on every variable, in the form `-BOUND <= x_j <= BOUND`.
+const PEER_BOUND: f64 = 1e8;
+
+/// Writes `problems` as `NAME.jsonl` into the export folder, if one is set.
+fn export_named(export_dir: Option<&Path>, name: &str, problems: &[QpProblem]) {
+    if let Some(dir) = export_dir {
+        match export(dir, name, problems) {
+            Ok(p) => eprintln!("exported {}", p.display()),
+            Err(e) => eprintln!("export failed: {e}"),
+        }
+    }
+}
+
+/// `-- cold`: the cold active-set solves of the tick sequences, as the LMPC writes them and
+/// with jrl-walkgen's `+-1e8` variable bounds, [`REPEATS`] rounds, sequences interleaved; the
+/// export holds the first form only.
+fn cold_table(root: &Path, export_dir: Option<&Path>) {
+    let mut sequences = Vec::new();
+    for rel in SCENARIOS {
+        let problems = record(&root.join(rel), true);
+        let stem = Path::new(rel).file_stem().unwrap().to_string_lossy();
+        let bounded: Vec<QpProblem> = problems
+            .iter()
+            .map(|qp| qp.with_variable_bounds(PEER_BOUND))
+            .collect();
+        // The bounded form is not exported: it is the exported QP and `+-1e8` on every
+        // variable, which the script hands DAQP as simple bounds.
+        export_named(export_dir, &format!("{stem}-tick"), &problems);
+        sequences.push((format!("{stem}-tick"), problems));
+        sequences.push((format!("{stem}-tick-bounds1e8"), bounded));
+    }
+    let mut pools: Vec<Pool> = sequences.iter().map(|_| Pool::default()).collect();
+    for _ in 0..REPEATS {
+        for ((_, problems), pool) in sequences.iter().zip(pools.iter_mut()) {
+            time_sequence(solver_for("active-set-cold").as_mut(), problems, pool);
+        }
+    }
+    for ((name, problems), pool) in sequences.iter().zip(&pools) {
+        println!(
+            "cold {name} {} {} {:.2} {:.2} {:.2} {:.1}",
+            problems.len(),
+            pool.failures,
+            pool.quantile(0.5),
+            pool.quantile(0.99),
+            pool.max(),
+            pool.mean_iterations()
+        );
+    }
+}
+
 fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let export_dir = std::env::var_os("WALKGEN_EXPORT_QPS").map(PathBuf::from);
+    if std::env::args().any(|a| a == "cold") {
+        cold_table(&root, export_dir.as_deref());
+        return;
+    }
     println!("# walkgen: per-replan QP solve time, all solvers on the same QP sequences");
     println!("# reproduce: {COMMAND}");
     println!(
@@ -283,13 +343,12 @@ fn main() {
         for every_tick in [false, true] {
             let problems = record(&path, every_tick);
             let replan = if every_tick { "tick" } else { "sample" };
-            if let Some(dir) = &export_dir {
-                let stem = Path::new(rel).file_stem().unwrap().to_string_lossy();
-                match export(dir, &format!("{stem}-{replan}"), &problems) {
-                    Ok(p) => eprintln!("exported {}", p.display()),
-                    Err(e) => eprintln!("export failed: {e}"),
-                }
-            }
+            let stem = Path::new(rel).file_stem().unwrap().to_string_lossy();
+            export_named(
+                export_dir.as_deref(),
+                &format!("{stem}-{replan}"),
+                &problems,
+            );
             let mut pools: Vec<Pool> = MODES.iter().map(|_| Pool::default()).collect();
             for _ in 0..REPEATS {
                 for (mode, pool) in MODES.iter().zip(pools.iter_mut()) {

@@ -299,30 +299,6 @@ fn infeasible_problems_are_reported_as_infeasible() {
     assert!(checked > 10);
 }
 
-/// `qp` with the variable bounds `-bound <= x_j <= bound` appended as rows (jrl-walkgen's
-/// "no bound" is 1e8).
-fn with_variable_bounds(qp: &QpProblem, bound: f64) -> QpProblem {
-    let (n, m) = (qp.num_variables(), qp.num_constraints());
-    let mut rows = DMatrix::zeros(n, m + 2 * n);
-    rows.view_mut((0, 0), (n, m)).copy_from(&qp.constraint_rows);
-    let mut upper = DVector::zeros(m + 2 * n);
-    upper.rows_mut(0, m).copy_from(&qp.upper);
-    let mut keys = qp.row_keys.clone();
-    for j in 0..n {
-        rows[(j, m + 2 * j)] = 1.0;
-        rows[(j, m + 2 * j + 1)] = -1.0;
-        upper[m + 2 * j] = bound;
-        upper[m + 2 * j + 1] = bound;
-        keys.extend([u64::MAX - 2 * j as u64, u64::MAX - 2 * j as u64 - 1]);
-    }
-    QpProblem {
-        constraint_rows: rows,
-        upper,
-        row_keys: keys,
-        ..qp.clone()
-    }
-}
-
 /// `qp` with row i and its bound scaled by `scale(i)`.
 fn row_scaled(qp: &QpProblem, scale: impl Fn(usize) -> f64) -> QpProblem {
     let mut out = qp.clone();
@@ -351,7 +327,7 @@ fn the_fallback_solves_the_badly_scaled_variants_the_fast_path_solves() {
         for (what, qp) in [
             ("plain", base.clone()),
             ("scaled rows", row_scaled(base, |i| scales[i])),
-            ("bounds of 1e8", with_variable_bounds(base, 1e8)),
+            ("bounds of 1e8", base.with_variable_bounds(1e8)),
         ] {
             let mut exact = ActiveSetSolver::new(ActiveSetSettings::default());
             let mut x_exact = DVector::zeros(0);
@@ -434,5 +410,88 @@ fn row_scaling_keeps_the_fast_path_and_the_optimum() {
         // (within the tolerance of the acceptance test, along the flat jerk directions)
         assert!(moved < 5e-8, "{what}: x moved by {moved:e}");
         assert!(certificate < 1e-9, "{what}: certificate {certificate:e}");
+    }
+}
+
+/// jrl-walkgen's form of the LMPC's QPs (every variable bounded by +-1e8, its "no bound"): the
+/// active-set solver, cold and warm-started along the sequence, finds bit for bit the point it
+/// finds without the bounds (they are never active, and are handled apart from the other rows);
+/// with the jerks bounded tightly enough to bind (0.8 of the largest unbounded jerk, the
+/// footsteps left at 1e8), the point is certified to 1e-9 and bounds are active, or the QP is
+/// infeasible for Clarabel too (most are feasible).
+#[test]
+fn variable_bounds_of_the_peer_form_change_nothing_and_tight_ones_are_certified() {
+    let (robot, recorded) = record("rotation.toml", false);
+    let horizon = robot.timing.horizon_samples;
+    for warm_start in [false, true] {
+        let settings = ActiveSetSettings {
+            warm_start,
+            ..ActiveSetSettings::default()
+        };
+        let (mut plain, mut bounded, mut tight) = (
+            ActiveSetSolver::new(settings),
+            ActiveSetSolver::new(settings),
+            ActiveSetSolver::new(settings),
+        );
+        let (mut active_bounds, mut certified) = (0, 0);
+        for (k, qp) in recorded.iter().enumerate() {
+            let (n, m) = (qp.num_variables(), qp.num_constraints());
+            let mut x = DVector::zeros(n);
+            plain.solve(qp, &mut x).unwrap();
+            let mut x_bounded = DVector::zeros(n);
+            bounded
+                .solve(&qp.with_variable_bounds(1e8), &mut x_bounded)
+                .unwrap();
+            for j in 0..n {
+                assert_eq!(
+                    x[j].to_bits(),
+                    x_bounded[j].to_bits(),
+                    "QP {k} (warm {warm_start}): x[{j}] {} with the bounds, {} without",
+                    x_bounded[j],
+                    x[j]
+                );
+            }
+            // u = [jerk_x (N), P_x, jerk_y (N), P_y] (2.53): the jerks bounded below their
+            // unbounded optimum.
+            let is_jerk = |j: usize| j < horizon || (n / 2..n / 2 + horizon).contains(&j);
+            let largest_jerk = (0..n)
+                .filter(|&j| is_jerk(j))
+                .fold(0.0_f64, |a, j| a.max(x[j].abs()));
+            let mut tight_qp = qp.with_variable_bounds(1e8);
+            for j in (0..n).filter(|&j| is_jerk(j)) {
+                tight_qp.upper[m + 2 * j] = 0.8 * largest_jerk;
+                tight_qp.upper[m + 2 * j + 1] = 0.8 * largest_jerk;
+            }
+            let mut x_tight = DVector::zeros(n);
+            match tight.solve(&tight_qp, &mut x_tight) {
+                Ok(_) => certified += 1,
+                Err(QpError::Infeasible { .. }) => {
+                    // The jerks cannot be that small under the CoP rows: Clarabel agrees.
+                    let theirs = ClarabelSolver::new()
+                        .solve(&tight_qp, &mut DVector::zeros(n))
+                        .unwrap_err();
+                    assert!(
+                        matches!(theirs, QpError::Infeasible { .. }),
+                        "QP {k} (warm {warm_start}): infeasible for us, {theirs:?} for Clarabel"
+                    );
+                    continue;
+                }
+                Err(e) => panic!("QP {k} (warm {warm_start}), tight bounds: {e}"),
+            }
+            let mut lambda = vec![0.0; tight_qp.num_constraints()];
+            let mut active = Vec::new();
+            assert!(tight.dual_solution(&mut lambda, &mut active));
+            let c = kkt_certificate(&tight_qp, x_tight.as_slice(), &lambda);
+            assert!(
+                c.worst() < 1e-9,
+                "QP {k} (warm {warm_start}), tight bounds: {c:?}"
+            );
+            active_bounds += active.iter().filter(|&&row| row >= m).count();
+        }
+        assert!(
+            2 * certified > recorded.len() && active_bounds > certified,
+            "{certified} of {} QPs feasible with tight bounds, {active_bounds} active bounds",
+            recorded.len()
+        );
     }
 }

@@ -4,10 +4,11 @@
 
 use nalgebra::{DMatrix, DVector, Dim, Matrix, Storage};
 
+use super::blends::BlendCache;
 use super::legs::{LegScratch, LegTerm};
 use super::{Lmpc, LmpcInput, LmpcQp, Region, ResolvedAnchor, WorldShapes, shape_polygon};
 use crate::gait::Anchor;
-use crate::geometry::{ConvexPolygon, HullScratch, Vec2, Weighted, rotate};
+use crate::geometry::{ConvexPolygon, Vec2, Weighted, rotate};
 use crate::model::{AxisState, GRAVITY_M_S2};
 use crate::qp::{QpProblem, RowKey};
 
@@ -555,33 +556,19 @@ fn transfer_rows(
 }
 
 /// Storage of [`transfer_rows`]: a control point's row over the jerks, and the blended
-/// polygon with the buffers that build it.
+/// polygons, kept from one replan to the next.
 #[derive(Debug, Clone)]
 pub(super) struct TransferScratch {
     coef: DVector<f64>,
-    polygon: ConvexPolygon,
-    points: Vec<Vec2>,
-    hull: HullScratch,
+    blends: BlendCache,
 }
 
 impl TransferScratch {
     /// Room for a horizon of `horizon` samples and blends of polygons of up to 8 vertices.
     pub(super) fn new(horizon: usize) -> Self {
-        const MAX_VERTICES: usize = 8;
-        let sums = MAX_VERTICES * MAX_VERTICES;
-        // A polygon with room for the 16 vertices of the sum of two octagons.
-        let ring: Vec<Vec2> = (0..2 * MAX_VERTICES)
-            .map(|k| {
-                let a = k as f64 * std::f64::consts::PI / MAX_VERTICES as f64;
-                Vec2::new(a.cos(), a.sin())
-            })
-            .collect();
         Self {
             coef: DVector::zeros(horizon),
-            polygon: ConvexPolygon::hull(&ring)
-                .unwrap_or_else(|| ConvexPolygon::rectangle(Vec2::zeros(), 1.0, 1.0)),
-            points: Vec::with_capacity(sums),
-            hull: HullScratch::with_capacity(sums),
+            blends: BlendCache::new(8),
         }
     }
 }
@@ -598,12 +585,7 @@ fn blend_rows(
     scratch: &mut TransferScratch,
     rows: &mut Rows,
 ) {
-    let TransferScratch {
-        coef,
-        polygon,
-        points,
-        hull,
-    } = scratch;
+    let TransferScratch { coef, blends } = scratch;
     let [(a, pa), (b, pb)] = pair;
     let term = |region: &Region, polygon, weight| Weighted {
         polygon,
@@ -611,9 +593,9 @@ fn blend_rows(
         weight,
     };
     // Both polygons have positive area, so their blend does: this never skips.
-    if !polygon.set_weighted_sum([term(a, pa, w), term(b, pb, 1.0 - w)], points, hull) {
+    let Some(polygon) = blends.blend([term(a, pa, w), term(b, pb, 1.0 - w)]) else {
         return;
-    }
+    };
     let block = n + m;
     let offset = w * a.anchor.offset_m + (1.0 - w) * b.anchor.offset_m;
     for (edge, h) in polygon.half_planes().enumerate() {

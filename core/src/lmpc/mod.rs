@@ -11,6 +11,7 @@
 //! sized once from [`qp_size_bounds`], and each [`Lmpc::build`] rewrites them in place.
 
 mod assemble;
+mod blends;
 mod legs;
 
 use nalgebra::{DMatrix, DVector};

@@ -84,6 +84,34 @@ impl QpProblem {
         0.5 * (x.transpose() * &self.hessian * x)[0] + self.gradient.dot(x)
     }
 
+    /// This problem with the variable bounds `-bound_abs <= x_j <= bound_abs` appended as two
+    /// rows per variable (`x_j <= bound_abs`, then `-x_j <= bound_abs`), keyed `u64::MAX - 2j`
+    /// and `u64::MAX - 2j - 1`: jrl-walkgen's form of the same QP, where "no bound" is 1e8.
+    pub fn with_variable_bounds(&self, bound_abs: f64) -> Self {
+        let (n, m) = (self.num_variables(), self.num_constraints());
+        let mut rows = DMatrix::zeros(n, m + 2 * n);
+        rows.view_mut((0, 0), (n, m))
+            .copy_from(&self.constraint_rows);
+        let mut upper = DVector::zeros(m + 2 * n);
+        upper.rows_mut(0, m).copy_from(&self.upper);
+        let mut keys = self.row_keys.clone();
+        for j in 0..n {
+            rows[(j, m + 2 * j)] = 1.0;
+            rows[(j, m + 2 * j + 1)] = -1.0;
+            upper[m + 2 * j] = bound_abs;
+            upper[m + 2 * j + 1] = bound_abs;
+            if !self.row_keys.is_empty() {
+                keys.extend([u64::MAX - 2 * j as u64, u64::MAX - 2 * j as u64 - 1]);
+            }
+        }
+        Self {
+            constraint_rows: rows,
+            upper,
+            row_keys: keys,
+            ..self.clone()
+        }
+    }
+
     /// Largest violation `max(A x - b, 0)` at `x`.
     pub fn max_violation(&self, x: &DVector<f64>) -> f64 {
         let r = self.constraint_rows.tr_mul(x) - &self.upper;

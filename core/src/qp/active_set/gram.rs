@@ -21,7 +21,7 @@
 use std::cell::Cell;
 
 use super::factor::Factor;
-use super::kernels::{axpy, dot, inverse_norm};
+use super::kernels::{axpy, dot, inverse_norm, most_violated};
 use super::support::ColumnSlacks;
 use super::working_set::WorkingSet;
 use crate::qp::QpProblem;
@@ -215,22 +215,14 @@ impl GramDual {
                     self.lambda[i] = (self.lambda[i] + self.scratch[i]).max(0.0);
                 }
             }
-            let mut worst = input.primal_tolerance;
-            let mut add = None;
-            for (i, &s) in slack.iter().enumerate() {
-                if !s.is_finite() {
-                    // Non-finite data or arithmetic: the orthogonal method reports it.
-                    return Outcome::Undecided;
-                }
-                if s > 0.0 && !active[i] {
-                    let distance = s * inverse_norm(a, n, i, input.inv_norm);
-                    if distance > worst {
-                        worst = distance;
-                        add = Some(i);
-                    }
-                }
-            }
-            let Some(row) = add else {
+            let violated = most_violated(slack, active, input.primal_tolerance, |i| {
+                inverse_norm(a, n, i, input.inv_norm)
+            });
+            // Non-finite data or arithmetic: the orthogonal method reports it.
+            let Ok(violated) = violated else {
+                return Outcome::Undecided;
+            };
+            let Some(row) = violated else {
                 set.assign(n, &self.rows[..q], &self.lambda[..q]);
                 // 1/2 x'Hx + q'x = 1/2 |w|^2 + c'w.
                 let objective =

@@ -1,6 +1,6 @@
 //! The dense vector kernels every path of the solver spends its time in: inner products
-//! written to vectorize, `y += alpha x`, the slacks `A x - b` of all rows and the inverse
-//! norms of some.
+//! written to vectorize, `y += alpha x`, the slacks `A x - b` of all rows, the inverse
+//! norms of some, and the search for the most violated row.
 
 use std::cell::Cell;
 
@@ -100,4 +100,82 @@ pub(super) fn inverse_norm(rows: &[f64], n: usize, i: usize, memo: &[Cell<f64>])
     };
     memo[i].set(inv);
     inv
+}
+
+/// A slack that is a NaN or an infinity: non-finite data or arithmetic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct NonFiniteSlack;
+
+/// The row not `active` whose slack, as a distance (`slack_i * inverse_norm(i)`), is largest
+/// and above `tolerance` (the first such row on a tie), or `None` when no row is violated
+/// by more than it; `Err` when a slack is not finite. Slacks are looked at in chunks of eight,
+/// a chunk with no positive slack in one vectorized pass: at the optimum's neighbourhood
+/// almost every row holds, and the test of each one was a branch per row.
+pub(super) fn most_violated(
+    slack: &[f64],
+    active: &[bool],
+    tolerance: f64,
+    inverse_norm: impl Fn(usize) -> f64,
+) -> Result<Option<usize>, NonFiniteSlack> {
+    let mut worst = tolerance;
+    let mut add = None;
+    let mut bad = false;
+    for (c, chunk) in slack.chunks(8).enumerate() {
+        let (mut any, mut chunk_bad) = (false, false);
+        for &s in chunk {
+            // `s * 0` is zero exactly for finite `s`.
+            chunk_bad |= s * 0.0 != 0.0;
+            any |= s > 0.0;
+        }
+        bad |= chunk_bad;
+        if !any {
+            continue;
+        }
+        for (k, &s) in chunk.iter().enumerate() {
+            let i = c * 8 + k;
+            if s > 0.0 && !active[i] {
+                let distance = s * inverse_norm(i);
+                if distance > worst {
+                    worst = distance;
+                    add = Some(i);
+                }
+            }
+        }
+    }
+    if bad { Err(NonFiniteSlack) } else { Ok(add) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The chunked search picks what a row-by-row scan picks: the largest distance above the
+    /// tolerance among the inactive rows, the first on a tie, across chunk boundaries and in
+    /// a short last chunk; a NaN or an infinity anywhere is reported.
+    #[test]
+    fn most_violated_is_the_row_by_row_choice() {
+        let mut slack = vec![-1.0; 19];
+        let mut active = vec![false; 19];
+        // Row 17 is scaled by 2 through its inverse norm.
+        let inv = |i: usize| if i == 17 { 2.0 } else { 1.0 };
+        assert_eq!(most_violated(&slack, &active, 1e-9, inv), Ok(None));
+        slack[3] = 0.5;
+        slack[9] = 0.7;
+        // 0.35 * 2 = 0.7: a tie with row 9, which comes first.
+        slack[17] = 0.35;
+        assert_eq!(most_violated(&slack, &active, 1e-9, inv), Ok(Some(9)));
+        slack[9] = 0.7 - 1e-9;
+        assert_eq!(most_violated(&slack, &active, 1e-9, inv), Ok(Some(17)));
+        slack[9] = 0.7 + 1e-9;
+        active[9] = true;
+        assert_eq!(most_violated(&slack, &active, 1e-9, inv), Ok(Some(17)));
+        slack[4] = 0.7;
+        assert_eq!(most_violated(&slack, &active, 1e-9, inv), Ok(Some(4)));
+        assert_eq!(most_violated(&slack, &active, 0.8, inv), Ok(None));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut s = slack.clone();
+            s[18] = bad;
+            assert_eq!(most_violated(&s, &active, 1e-9, inv), Err(NonFiniteSlack));
+        }
+    }
 }

@@ -35,7 +35,7 @@ use nalgebra::DVector;
 
 use self::factor::{Factor, FactorCache};
 use self::gram::{GramDual, GramInput, Outcome};
-use self::kernels::{all_finite, axpy, dot, inverse_norm};
+use self::kernels::{all_finite, axpy, dot, inverse_norm, most_violated};
 use self::support::ColumnSlacks;
 use self::working_set::WorkingSet;
 use super::{QpError, QpProblem, QpSolver, RowKey, SolveReport};
@@ -570,22 +570,12 @@ fn solve_once(
     loop {
         // The most violated row (by its distance, whatever its scale).
         work.support.slacks(a, b, &work.x, &mut work.slack);
-        let mut add = None;
-        let mut worst = settings.primal_tolerance;
-        for (i, &s) in work.slack.iter().enumerate() {
-            if !s.is_finite() {
-                return Err(QpError::Numerical {
-                    what: "a constraint slack is not finite",
-                });
-            }
-            if s > 0.0 && !work.active[i] {
-                let distance = s * inverse_norm(a, n, i, &work.inv_norm);
-                if distance > worst {
-                    worst = distance;
-                    add = Some(i);
-                }
-            }
-        }
+        let add = most_violated(&work.slack, &work.active, settings.primal_tolerance, |i| {
+            inverse_norm(a, n, i, &work.inv_norm)
+        })
+        .map_err(|_| QpError::Numerical {
+            what: "a constraint slack is not finite",
+        })?;
         let Some(row) = add else {
             return Ok(Attempt {
                 iterations,

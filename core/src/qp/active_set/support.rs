@@ -15,6 +15,12 @@
 //! purpose), but here every pass recomputes the slacks from `x` and `b`: no rounding
 //! accumulates from one iteration to the next, whatever the number of iterations.
 //!
+//! Simple bounds (rows with one non-zero, such as jrl-walkgen's `-1e8 <= x_j <= 1e8` for "no
+//! bound" on every variable) stay out of the columns: in them, each would widen the ranges of
+//! the columns it sits between, and its slack is one product `coef x_j - b`, the same bits as
+//! its column updates (the other columns add zeros to it). So a cold solve of a QP written
+//! with 2n such bounds makes its column passes over the other rows only.
+//!
 //! The transposition costs about as much as a few row-wise passes, which a cold solve (about
 //! 23 passes on the LMPC) amortizes and a warm one (one pass when replanning every tick, two to
 //! four at the sample boundaries and when replanning every sample) does not. A warm solve keeps
@@ -48,6 +54,9 @@ pub(super) struct ColumnSlacks {
     columns: Vec<f64>,
     /// The positions `lo..hi` outside which column j is zero (`lo == hi`: all zero).
     ranges: Vec<(usize, usize)>,
+    /// The simple bounds, rows with one non-zero `coef` (in column `col`): kept out of the
+    /// columns, their slack `coef x_col - b` is one product each.
+    bounds: Vec<Bound>,
     /// `-b` in the order of the columns, then the slacks of a pass in that order.
     minus_b: Vec<f64>,
     sums: Vec<f64>,
@@ -55,6 +64,14 @@ pub(super) struct ColumnSlacks {
     /// (scratch of the sort).
     first: Vec<usize>,
     counts: Vec<usize>,
+}
+
+/// A row of `A` with a single non-zero: `coef x_col <= b_row`.
+#[derive(Debug, Clone, Copy)]
+struct Bound {
+    row: usize,
+    col: usize,
+    coef: f64,
 }
 
 impl ColumnSlacks {
@@ -67,6 +84,7 @@ impl ColumnSlacks {
             order: Vec::with_capacity(m),
             columns: Vec::with_capacity(n * m),
             ranges: Vec::with_capacity(n),
+            bounds: Vec::with_capacity(m),
             minus_b: Vec::with_capacity(m),
             sums: Vec::with_capacity(m),
             first: Vec::with_capacity(m),
@@ -102,6 +120,7 @@ impl ColumnSlacks {
         if self.passes == 2 {
             self.build(rows, b, n);
         }
+        let m = self.order.len();
         self.sums.copy_from_slice(&self.minus_b);
         for (j, (&xj, &(lo, hi))) in x.iter().zip(&self.ranges).enumerate() {
             axpy(
@@ -112,6 +131,10 @@ impl ColumnSlacks {
         }
         for (&row, &s) in self.order.iter().zip(&self.sums) {
             slack[row] = s;
+        }
+        // The same bits as the column updates: `-b` plus one product (and zeros).
+        for bound in &self.bounds {
+            slack[bound.row] = bound.coef * x[bound.col] - b[bound.row];
         }
     }
 
@@ -130,19 +153,33 @@ impl ColumnSlacks {
         }
     }
 
-    /// The order, the columns and their ranges of the rows of `n` entries with bounds `b`. A NaN
-    /// or an infinity is not zero: it lies in its column's range.
+    /// The simple bounds, then the order, the columns and their ranges of the other rows of `n`
+    /// entries with bounds `b`. A NaN or an infinity is not zero: it lies in its column's range
+    /// (or is a bound's coefficient).
     fn build(&mut self, rows: &[f64], b: &[f64], n: usize) {
-        let m = b.len();
-        // A stable counting sort by first non-zero column (n for a zero row).
+        // A stable counting sort of the other rows by first non-zero column (n for a zero
+        // row; `BOUND` marks a bound).
+        const BOUND: usize = usize::MAX;
+        self.bounds.clear();
         self.first.clear();
-        self.first.extend((0..m).map(|i| {
+        for i in 0..b.len() {
             let row = &rows[i * n..(i + 1) * n];
-            row.iter().position(|&v| v != 0.0).unwrap_or(n)
-        }));
+            let first = row.iter().position(|&v| v != 0.0).unwrap_or(n);
+            if first < n && row[first + 1..].iter().all(|&v| v == 0.0) {
+                self.bounds.push(Bound {
+                    row: i,
+                    col: first,
+                    coef: row[first],
+                });
+                self.first.push(BOUND);
+            } else {
+                self.first.push(first);
+            }
+        }
+        let m = b.len() - self.bounds.len();
         self.counts.clear();
         self.counts.resize(n + 3, 0);
-        for &f in &self.first {
+        for &f in self.first.iter().filter(|&&f| f != BOUND) {
             self.counts[f + 2] += 1;
         }
         for k in 2..n + 3 {
@@ -150,7 +187,7 @@ impl ColumnSlacks {
         }
         self.order.clear();
         self.order.resize(m, 0);
-        for (i, &f) in self.first.iter().enumerate() {
+        for (i, &f) in self.first.iter().enumerate().filter(|(_, f)| **f != BOUND) {
             let slot = &mut self.counts[f + 1];
             self.order[*slot] = i;
             *slot += 1;
@@ -185,9 +222,9 @@ impl ColumnSlacks {
 mod tests {
     use super::*;
 
-    /// Every pass gives the row-wise slacks (to rounding by columns, bitwise when warm), on rows
-    /// with no, one, scattered and dense non-zeros, columns that are all zero, and a row with a
-    /// NaN still gives a NaN.
+    /// Every pass gives the row-wise slacks (to rounding by columns, bitwise when warm and for
+    /// the simple bounds), on rows with no, one, scattered and dense non-zeros, columns that are
+    /// all zero, and a row with a NaN still gives a NaN (a bound's NaN coefficient too).
     #[test]
     fn column_slacks_are_the_row_ones() {
         let n = 29;
@@ -220,9 +257,16 @@ mod tests {
                 assert!((g - w).abs() <= 1e-12 * 1e4, "{got:?} vs {want:?}");
             }
         }
-        // Rows by first non-zero column: 2, 3, 1, 5, 4, then the zero row 0.
-        assert_eq!(support.order, [2, 3, 1, 5, 4, 0]);
-        assert_eq!(support.ranges[7], (2, 3));
+        // Rows 1 and 4 are simple bounds, apart, their slacks the row-wise ones bit for bit;
+        // the others by first non-zero column: 2, 3, 5, then the zero row 0.
+        let bounds: Vec<_> = support.bounds.iter().map(|b| (b.row, b.col)).collect();
+        assert_eq!(bounds, [(1, 7), (4, 26)]);
+        for row in [1, 4] {
+            assert_eq!(got[row].to_bits(), want[row].to_bits());
+        }
+        assert_eq!(support.order, [2, 3, 5, 0]);
+        assert_eq!(support.ranges[7], (0, 0));
+        assert_eq!(support.ranges[9], (2, 3));
         assert_eq!(support.ranges[8], (0, 0));
         assert_eq!(support.ranges[5], (0, 2));
         // A warm solve's passes are the row-wise products bit for bit.
@@ -240,6 +284,14 @@ mod tests {
             for _ in 0..3 {
                 support.slacks(&rows, &b, &x, &mut got);
                 assert!(got[5].is_nan() && got[4].is_finite());
+            }
+        }
+        rows[4 * n + 26] = f64::NAN;
+        for warm in [false, true] {
+            support.reset(warm);
+            for _ in 0..3 {
+                support.slacks(&rows, &b, &x, &mut got);
+                assert!(got[4].is_nan() && got[3].is_finite());
             }
         }
     }
