@@ -3,13 +3,15 @@
 //! LMPC and the three-mass LMPC (the robot file's masses, by default the URDF's; with
 //! `--identified FILE`, also the masses of a `walkgen identify` snippet). Each walk is the
 //! controller's own plan followed open loop (`walkgen::sim::open_loop`): no daemon, so no
-//! command limit or ramp. A reference the legs cannot realize is counted and left out, with
-//! the two ticks whose differences span it.
+//! command limit; the speed stepped in, or with `--ramped` ramped as the daemon ramps it. With
+//! `--reachability` every model also keeps the CoM in the robot file's reachability
+//! polyhedra (`[constraints] com_reachability`, thesis 3.8-3.9). A reference the legs cannot
+//! realize is counted and left out, with the two ticks whose differences span it.
 //!
 //! `cargo run --release --example cop_error_vs_speed [-- --robot FILE] [--identified FILE]
-//! [--plot DIR]` (prints Markdown tables; with `--plot`, and the `plots` feature, also
-//! `DIR/cop_error.svg` and `.png`: the RMS against the speed, solid the robot file's robot,
-//! dashed the raised one).
+//! [--ramped] [--reachability] [--plot DIR]` (prints Markdown tables; with `--plot`, and the
+//! `plots` feature, also `DIR/cop_error.svg` and `.png`: the RMS against the speed, solid the
+//! robot file's robot, dashed the raised one).
 
 use std::error::Error;
 use std::path::PathBuf;
@@ -17,8 +19,8 @@ use std::path::PathBuf;
 use walkgen::multibody::MultiBody;
 use walkgen::robot::{ModelKind, RobotFile};
 use walkgen::sim::open_loop::{
-    OpenLoopCopGap, RAISED_COM_HEIGHT_M, RAISED_STEP_M, STAND_S, STOP_S, WALK_S, open_loop_cop_gap,
-    raised_limits,
+    OpenLoopCopGap, OpenLoopWalk, RAISED_COM_HEIGHT_M, RAISED_STEP_M, STAND_S, STOP_S, WALK_S,
+    open_loop_cop_gap, raised_limits,
 };
 
 const SPEEDS_M_S: [f64; 11] = [0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6];
@@ -28,16 +30,20 @@ fn main() -> Result<(), Box<dyn Error>> {
     let mut robot_path = root.join("robots/hrp2.toml");
     let mut identified: Option<PathBuf> = None;
     let mut plot: Option<PathBuf> = None;
+    let mut walk = Walk::default();
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         match arg.as_str() {
             "--robot" => robot_path = args.next().ok_or("--robot FILE")?.into(),
             "--identified" => identified = Some(args.next().ok_or("--identified FILE")?.into()),
             "--plot" => plot = Some(args.next().ok_or("--plot DIR")?.into()),
+            "--ramped" => walk.ramped = true,
+            "--reachability" => walk.reachability = true,
             other => return Err(format!("unknown argument `{other}`").into()),
         }
     }
-    let file = RobotFile::read(&robot_path)?;
+    let mut file = RobotFile::read(&robot_path)?;
+    file.constraints.com_reachability = walk.reachability;
     let model = MultiBody::load(
         &file.urdf_path(),
         Some([&file.left_sole_link, &file.right_sole_link]),
@@ -49,7 +55,17 @@ fn main() -> Result<(), Box<dyn Error>> {
     };
     println!(
         "# planned minus realized CoP, mm: RMS x, RMS y (max x, max y) from the walk command on \
-         (stand {STAND_S} s, walk {WALK_S} s, stop, stand {STOP_S} s); `soles` = the realized CoP's smallest margin to the real soles (N out = ticks outside); `u` = unrealizable ticks left out\n"
+         (stand {STAND_S} s, walk {WALK_S} s, stop, stand {STOP_S} s; the speed {}{}); `soles` = the realized CoP's smallest margin to the real soles (N out = ticks outside); `u` = unrealizable ticks left out; then the speed the plan reaches (the last half of the walk)\n",
+        if walk.ramped {
+            "ramped as the daemon ramps it"
+        } else {
+            "stepped in and out"
+        },
+        if walk.reachability {
+            "; every model with the CoM reachability polyhedra"
+        } else {
+            ""
+        }
     );
     println!(
         "## {} as shipped (CoM {} m, steps up to {} m forward)\n",
@@ -57,16 +73,25 @@ fn main() -> Result<(), Box<dyn Error>> {
         file.com_height_m,
         max_forward(&file)
     );
-    let shipped = table(&file, identified, &model, &half_sitting)?;
+    let shipped = table(&file, identified, &model, &half_sitting, walk)?;
     let raised = raised_limits(&file);
     println!(
         "\n## limits raised (`walkgen::sim::open_loop::raised_limits`): CoM {RAISED_COM_HEIGHT_M} m, steps up to {RAISED_STEP_M} m forward\n"
     );
-    let raised = table(&raised, identified, &model, &half_sitting)?;
+    let raised = table(&raised, identified, &model, &half_sitting, walk)?;
     if let Some(dir) = plot {
         write_plot(&dir, &shipped, &raised)?;
     }
     Ok(())
+}
+
+/// How each walk is asked for: the command-line flags.
+#[derive(Debug, Clone, Copy, Default)]
+struct Walk {
+    /// `--ramped`: the speed ramped as the daemon ramps it, else stepped.
+    ramped: bool,
+    /// `--reachability`: every model with `[constraints] com_reachability`.
+    reachability: bool,
 }
 
 /// Per model: its name and `(speed, RMS (x, y))`, NaN where the walk was not measured.
@@ -131,6 +156,7 @@ fn table(
     identified: Option<[Option<f64>; 3]>,
     model: &MultiBody,
     half_sitting: &[f64],
+    walk: Walk,
 ) -> Result<Rms, Box<dyn Error>> {
     let mut point_file = file.clone();
     point_file.model.kind = ModelKind::PointMass;
@@ -157,7 +183,12 @@ fn table(
     for vx in SPEEDS_M_S {
         print!("| {vx:.2} m/s |");
         for (i, (_, robot)) in models.iter().enumerate() {
-            let measured = match open_loop_cop_gap(robot, model, half_sitting, vx) {
+            let asked = if walk.ramped {
+                OpenLoopWalk::ramped(robot, vx)
+            } else {
+                OpenLoopWalk::stepped(vx)
+            };
+            let measured = match open_loop_cop_gap(robot, model, half_sitting, asked) {
                 Ok(gap) => {
                     print!(" {} |", cell(&gap));
                     (gap.unrealizable_ticks == 0).then_some(gap.walking_rms_m)
@@ -195,5 +226,6 @@ fn cell(gap: &OpenLoopCopGap) -> String {
     if gap.unrealizable_ticks > 0 {
         s += &format!(" u {}", gap.unrealizable_ticks);
     }
+    s += &format!("; {:.2} m/s", gap.walking_speed_m_s);
     s
 }

@@ -1,8 +1,10 @@
 //! The multi-body robot following the LMPC's plan open loop (the controller's own plan as its
-//! feedback, no daemon, so no command limits and no ramp): the planned CoP of the LMPC's model
+//! feedback, no daemon, so no command limits; the command stepped in or ramped as the daemon
+//! ramps it, [`OpenLoopWalk`]): the planned CoP of the LMPC's model
 //! against the CoP the multi-body robot realizes ([`ReferenceFollower`]) along a walk at a
-//! given speed. The measurement of App. C's claim (`tests/physics/multibody_walk.rs`,
-//! `examples/cop_error_vs_speed.rs`).
+//! given speed, the references the legs cannot realize, and the speed the plan reaches. The
+//! measurement of App. C's claim (`tests/physics/multibody_walk.rs`,
+//! `examples/cop_error_vs_speed.rs`) and of the polyhedra's (`tests/physics/reachability.rs`).
 
 use nalgebra::Vector3;
 
@@ -46,6 +48,47 @@ pub fn raised_limits(file: &RobotFile) -> RobotFile {
     raised
 }
 
+/// The walk asked of the LMPC: stand [`STAND_S`], walk [`WALK_S`] at `vx_m_s`, stop and stand
+/// [`STOP_S`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OpenLoopWalk {
+    /// The forward speed commanded, m/s.
+    pub vx_m_s: f64,
+    /// How fast the command moves to the speed and back to 0, m/s^2, at each replan (the
+    /// daemon's `command_limits.linear_acceleration_m_s2`); `None`: stepped in and out.
+    pub ramp_m_s2: Option<f64>,
+}
+
+impl OpenLoopWalk {
+    /// `vx_m_s` stepped in at [`STAND_S`] and out at the stop.
+    pub fn stepped(vx_m_s: f64) -> OpenLoopWalk {
+        OpenLoopWalk {
+            vx_m_s,
+            ramp_m_s2: None,
+        }
+    }
+
+    /// `vx_m_s` ramped in and out as the daemon ramps `robot`'s commands.
+    pub fn ramped(robot: &Robot, vx_m_s: f64) -> OpenLoopWalk {
+        OpenLoopWalk {
+            vx_m_s,
+            ramp_m_s2: Some(robot.command_limits.linear_acceleration_m_s2),
+        }
+    }
+
+    /// The command in force `since_s` after the last one, `previous_m_s`, aiming at
+    /// `target_m_s`.
+    fn next_m_s(&self, previous_m_s: f64, target_m_s: f64, since_s: f64) -> f64 {
+        match self.ramp_m_s2 {
+            None => target_m_s,
+            Some(a) => {
+                let step = a * since_s;
+                previous_m_s + (target_m_s - previous_m_s).clamp(-step, step)
+            }
+        }
+    }
+}
+
 /// Realized minus planned CoP of an open-loop walk, metres.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct OpenLoopCopGap {
@@ -69,18 +112,21 @@ pub struct OpenLoopCopGap {
     pub outside_soles_ticks: usize,
     /// The first unrealizable reference: its time, seconds, and why.
     pub first_unrealizable: Option<(f64, String)>,
+    /// The planned CoM's mean forward speed over the last half of the walk (before the stop),
+    /// m/s: the speed the plan reaches.
+    pub walking_speed_m_s: f64,
 }
 
-/// `robot`'s LMPC (its `model`) plans a walk at `vx_m_s` (stand [`STAND_S`], walk [`WALK_S`],
-/// stop and stand [`STOP_S`]) from its own plan, with the active-set solver; the multi-body
-/// robot `model`, starting in `half_sitting_rad`, follows each tick's reference. Errors are
-/// QP failures.
+/// `robot`'s LMPC (its `model`) plans `walk` from its own plan, with the active-set solver;
+/// the multi-body robot `model`, starting in `half_sitting_rad`, follows each tick's
+/// reference. Errors are QP failures.
 pub fn open_loop_cop_gap(
     robot: &Robot,
     model: &MultiBody,
     half_sitting_rad: &[f64],
-    vx_m_s: f64,
+    walk: OpenLoopWalk,
 ) -> Result<OpenLoopCopGap, String> {
+    let vx_m_s = walk.vx_m_s;
     let (com0, left0, right0) = initial_configuration(robot);
     let mut ctrl = WalkingController::new(robot, robot.weights, com0, left0, right0);
     let (variables, rows) = crate::lmpc::qp_size_bounds(robot, robot.timing.horizon_samples);
@@ -88,13 +134,13 @@ pub fn open_loop_cop_gap(
     let dt = robot.timing.control_period_s;
     let mut follower =
         ReferenceFollower::new(model, half_sitting_rad, dt, WaistIteration::default());
-    let walk = TrunkVelocity {
-        vx_m_s,
-        ..TrunkVelocity::default()
-    };
+    let sample_s = dt * ctrl.ticks_per_sample() as f64;
+    let mut command = TrunkVelocity::default();
     let ticks_of = |s: f64| (s / dt).round() as u64;
     let (stand_ticks, walk_end) = (ticks_of(STAND_S), ticks_of(STAND_S + WALK_S));
     let ticks = ticks_of(STAND_S + WALK_S + STOP_S);
+    let speed_from = ticks_of(STAND_S + WALK_S / 2.0);
+    let mut com_x_m = [0.0; 2];
     let mut planned = Vec::with_capacity(ticks as usize);
     let mut supports = Vec::with_capacity(ticks as usize);
     let mut geometry = SupportGeometry::new(robot);
@@ -109,15 +155,19 @@ pub fn open_loop_cop_gap(
         ctrl.advance(tick);
         if tick % ctrl.ticks_per_sample() == 0 {
             let com = ctrl.reference(tick).com;
-            let command = if (stand_ticks..walk_end).contains(&tick) {
-                walk
+            let target_m_s = if (stand_ticks..walk_end).contains(&tick) {
+                vx_m_s
             } else {
-                TrunkVelocity::default()
+                0.0
             };
+            command.vx_m_s = walk.next_m_s(command.vx_m_s, target_m_s, sample_s);
             ctrl.replan(tick, com, command, solver.as_mut())
                 .map_err(|e| format!("{vx_m_s} m/s, tick {tick}: QP: {e}"))?;
         }
         let r = ctrl.reference(tick);
+        if tick == speed_from || tick == walk_end {
+            com_x_m[usize::from(tick == walk_end)] = r.com.x[0];
+        }
         planned.push(r.cop_m);
         let tracked = TrackedReference::from(&r);
         supports.push((tracked.support, [tracked.left.pose, tracked.right.pose]));
@@ -169,5 +219,6 @@ pub fn open_loop_cop_gap(
     let rms = |s: [f64; 2], n: usize| s.map(|v| (v / n.max(1) as f64).sqrt());
     gap.standing_rms_m = rms(standing, n_standing);
     gap.walking_rms_m = rms(gap.walking_rms_m, gap.ticks);
+    gap.walking_speed_m_s = (com_x_m[1] - com_x_m[0]) / (WALK_S / 2.0);
     Ok(gap)
 }

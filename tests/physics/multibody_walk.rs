@@ -8,7 +8,7 @@
 
 use walkgen::multibody::MultiBody;
 use walkgen::robot::{ModelKind, Robot, RobotFile};
-use walkgen::sim::open_loop::{OpenLoopCopGap, open_loop_cop_gap, raised_limits};
+use walkgen::sim::open_loop::{OpenLoopCopGap, OpenLoopWalk, open_loop_cop_gap, raised_limits};
 
 use crate::common;
 
@@ -32,7 +32,8 @@ fn cop_gap(robot: &Robot, vx: f64) -> Result<CopGap, String> {
     )
     .expect("URDF builds");
     let half_sitting = model.configuration(&file.half_sitting).expect("joints");
-    let gap: OpenLoopCopGap = open_loop_cop_gap(robot, &model, &half_sitting, vx)?;
+    let gap: OpenLoopCopGap =
+        open_loop_cop_gap(robot, &model, &half_sitting, OpenLoopWalk::stepped(vx))?;
     if let Some((t, e)) = gap.first_unrealizable {
         return Err(format!("{t:.3} s: unrealizable reference: {e}"));
     }
@@ -115,7 +116,7 @@ fn the_three_mass_plan_keeps_the_realized_cop_on_the_soles_where_the_point_mass_
             let mut f = file.clone();
             f.model.kind = kind;
             let robot = f.resolve().expect("resolves");
-            let gap = open_loop_cop_gap(&robot, &model, &half_sitting, vx)
+            let gap = open_loop_cop_gap(&robot, &model, &half_sitting, OpenLoopWalk::stepped(vx))
                 .unwrap_or_else(|e| panic!("{kind:?}, {vx} m/s: {e}"));
             eprintln!(
                 "{kind:?}, CoM {} m, {vx} m/s: realized CoP margin to the soles {:.4} m, {} ticks outside, {} unrealizable",

@@ -227,81 +227,33 @@ fn fig_3_2_is_drawn_from_the_generated_table() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// `robots/hrp2.toml` with `[constraints] com_reachability = true`, written next to a copy
-/// path in the temp dir (the URDF named by its absolute path).
-fn with_polyhedra(test: &str) -> walkgen::robot::Robot {
-    let text = std::fs::read_to_string(shipped()).expect("reads");
-    let urdf = shipped().with_file_name("hrp2.urdf");
-    let text = text
-        .replace(
-            "urdf = \"hrp2.urdf\"",
-            &format!("urdf = \"{}\"", urdf.display()),
-        )
-        .replace(
-            "terminal_capture_point = false",
-            "terminal_capture_point = false\ncom_reachability = true",
-        );
-    assert!(text.contains("com_reachability = true"));
-    let dir = std::env::temp_dir().join(format!("walkgen-{test}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("dir");
-    let path = dir.join("hrp2.toml");
-    std::fs::write(&path, text).expect("write");
-    let robot = walkgen::robot::Robot::load(&path).expect("loads with polyhedra");
-    let _ = std::fs::remove_dir_all(&dir);
-    robot
+/// `robots/hrp2.toml` with `[constraints] com_reachability = true`.
+fn with_polyhedra() -> walkgen::robot::Robot {
+    let mut file = RobotFile::read(&shipped()).expect("reads");
+    file.constraints.com_reachability = true;
+    file.resolve().expect("resolves with polyhedra")
 }
 
-/// What the multi-body HRP-2 could not realize of the plan of `robot`'s LMPC (its own plan as
-/// feedback) commanded to `vx` m/s (ramped as the daemon ramps) for 9 s: the references it
-/// could not follow, the first of them, and the mean forward speed of the last 4 s; a failed QP
-/// is an error.
+/// The unrealizable references of `robot`'s open-loop walk at `vx` (ramped as the daemon
+/// ramps it), the first, and the speed the plan reaches.
 fn unrealizable(
     robot: &walkgen::robot::Robot,
     vx: f64,
-) -> Result<(usize, Option<String>, f64), String> {
-    use nalgebra::Vector3;
-    use walkgen::controller::{TrunkVelocity, WalkingController, initial_configuration};
-    use walkgen::multibody::{ReferenceFollower, WaistIteration, WholeBodyReference};
-    use walkgen::qp::SolverKind;
+) -> Result<(usize, Option<(f64, String)>, f64), String> {
+    use walkgen::sim::open_loop::{OpenLoopWalk, open_loop_cop_gap};
     let file = RobotFile::read(&shipped()).expect("reads");
     let (model, half_sitting) = MultiBody::of_robot_file(&file).expect("builds");
-    let (com0, left0, right0) = initial_configuration(robot);
-    let mut ctrl = WalkingController::new(robot, robot.weights, com0, left0, right0);
-    let (variables, rows) = walkgen::lmpc::qp_size_bounds(robot, robot.timing.horizon_samples);
-    let mut solver = SolverKind::ActiveSet.build(variables, rows);
-    let dt = robot.timing.control_period_s;
-    let mut follower = ReferenceFollower::new(&model, &half_sitting, dt, WaistIteration::default());
-    // The command ramped as the daemon ramps it (`command_limits.linear_acceleration_m_s2`).
-    let ramp_m_s2 = robot.command_limits.linear_acceleration_m_s2;
-    let (mut count, mut first) = (0, None);
-    let mut x_m = Vec::new();
-    for tick in 0..2000u64 {
-        ctrl.advance(tick);
-        if tick % ctrl.ticks_per_sample() == 0 {
-            let walking_s = (tick as f64 - 200.0).max(0.0) * dt;
-            let command = TrunkVelocity {
-                vx_m_s: vx.min(ramp_m_s2 * walking_s),
-                ..TrunkVelocity::default()
-            };
-            let com = ctrl.reference(tick).com;
-            ctrl.replan(tick, com, command, solver.as_mut())
-                .map_err(|e| format!("tick {tick}: the QP failed: {e}"))?;
-        }
-        let r = ctrl.reference(tick);
-        x_m.push(r.com.x[0]);
-        let reference = WholeBodyReference {
-            com_m: Vector3::new(r.com.x[0], r.com.y[0], robot.com_height_m),
-            waist_yaw_rad: r.trunk_yaw_rad,
-            soles: [r.left.sole_frame(), r.right.sole_frame()],
-        };
-        if let Err(e) = follower.push(&model, &reference) {
-            count += 1;
-            first.get_or_insert(format!("{:.3} s: {e}", tick as f64 * dt));
-        }
-    }
-    let last_4_s = (4.0 / dt) as usize;
-    let speed = (x_m[x_m.len() - 1] - x_m[x_m.len() - 1 - last_4_s]) / 4.0;
-    Ok((count, first, speed))
+    let gap = open_loop_cop_gap(
+        robot,
+        &model,
+        &half_sitting,
+        OpenLoopWalk::ramped(robot, vx),
+    )?;
+    Ok((
+        gap.unrealizable_ticks,
+        gap.first_unrealizable,
+        gap.walking_speed_m_s,
+    ))
 }
 
 #[test]
@@ -320,7 +272,7 @@ fn with_the_polyhedra_the_multibody_robot_realizes_a_walk_chapter_2_cannot() {
         failed > 50,
         "chapter 2 realizes 0.5 m/s: find a faster walk for this test"
     );
-    let polyhedra = with_polyhedra("reachability-walk");
+    let polyhedra = with_polyhedra();
     let (failed, first, speed) = unrealizable(&polyhedra, 0.5).expect("solves");
     eprintln!("with the polyhedra: {failed} unrealizable, {speed:.3} m/s");
     assert_eq!(failed, 0, "with the polyhedra: first {first:?}");
