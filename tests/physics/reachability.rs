@@ -234,26 +234,21 @@ fn with_polyhedra() -> walkgen::robot::Robot {
     file.resolve().expect("resolves with polyhedra")
 }
 
-/// The unrealizable references of `robot`'s open-loop walk at `vx` (ramped as the daemon
-/// ramps it), the first, and the speed the plan reaches.
+/// `robot`'s open-loop walk at `vx` (ramped as the daemon ramps it) on the multi-body robot:
+/// its unrealizable references, the first, and the speed the plan reaches.
 fn unrealizable(
     robot: &walkgen::robot::Robot,
     vx: f64,
-) -> Result<(usize, Option<(f64, String)>, f64), String> {
+) -> Result<walkgen::sim::open_loop::OpenLoopCopGap, String> {
     use walkgen::sim::open_loop::{OpenLoopWalk, open_loop_cop_gap};
     let file = RobotFile::read(&shipped()).expect("reads");
     let (model, half_sitting) = MultiBody::of_robot_file(&file).expect("builds");
-    let gap = open_loop_cop_gap(
+    open_loop_cop_gap(
         robot,
         &model,
         &half_sitting,
         OpenLoopWalk::ramped(robot, vx),
-    )?;
-    Ok((
-        gap.unrealizable_ticks,
-        gap.first_unrealizable,
-        gap.walking_speed_m_s,
-    ))
+    )
 }
 
 #[test]
@@ -264,7 +259,12 @@ fn with_the_polyhedra_the_multibody_robot_realizes_a_walk_chapter_2_cannot() {
     // polyhedra keep the CoM within both legs' reach at every lift-off and touchdown, at the
     // same speed (thesis 3.4, Fig. 3.6: the feet further ahead of the CoM).
     let chapter_2 = walkgen::robot::Robot::load(&shipped()).expect("loads");
-    let (failed, first, speed_2) = unrealizable(&chapter_2, 0.5).expect("chapter 2 solves");
+    let gap = unrealizable(&chapter_2, 0.5).expect("chapter 2 solves");
+    let (failed, first, speed_2) = (
+        gap.unrealizable_ticks,
+        gap.first_unrealizable,
+        gap.walking_speed_m_s,
+    );
     eprintln!(
         "chapter 2 at 0.5 m/s: {failed} unrealizable references, first {first:?}, {speed_2:.3} m/s"
     );
@@ -273,7 +273,12 @@ fn with_the_polyhedra_the_multibody_robot_realizes_a_walk_chapter_2_cannot() {
         "chapter 2 realizes 0.5 m/s: find a faster walk for this test"
     );
     let polyhedra = with_polyhedra();
-    let (failed, first, speed) = unrealizable(&polyhedra, 0.5).expect("solves");
+    let gap = unrealizable(&polyhedra, 0.5).expect("solves");
+    let (failed, first, speed) = (
+        gap.unrealizable_ticks,
+        gap.first_unrealizable,
+        gap.walking_speed_m_s,
+    );
     eprintln!("with the polyhedra: {failed} unrealizable, {speed:.3} m/s");
     assert_eq!(failed, 0, "with the polyhedra: first {first:?}");
     assert!(
@@ -282,8 +287,10 @@ fn with_the_polyhedra_the_multibody_robot_realizes_a_walk_chapter_2_cannot() {
     );
     // At 0.3 m/s chapter 2 is realizable, and the polyhedra do not slow it down by more than
     // 2 %.
-    let (failed_2, _, slow_2) = unrealizable(&chapter_2, 0.3).expect("solves");
-    let (failed, _, slow) = unrealizable(&polyhedra, 0.3).expect("solves");
+    let gap_2 = unrealizable(&chapter_2, 0.3).expect("solves");
+    let gap = unrealizable(&polyhedra, 0.3).expect("solves");
+    let (failed_2, slow_2) = (gap_2.unrealizable_ticks, gap_2.walking_speed_m_s);
+    let (failed, slow) = (gap.unrealizable_ticks, gap.walking_speed_m_s);
     assert_eq!((failed_2, failed), (0, 0));
     assert!(
         (slow - slow_2).abs() < 0.02 * slow_2,
