@@ -9,7 +9,7 @@ use walkgen::geometry::{ConvexPolygon, Pose2, Vec2};
 use walkgen::model::GRAVITY_M_S2;
 use walkgen::robot::{Foot, Robot};
 use walkgen::sim::record::{SupportLabel, TrajectoryRow};
-use walkgen::sim::{Scenario, SimResult, run};
+use walkgen::sim::{Scenario, SimResult, TrackedRun, run};
 use walkgen::support::SupportPolygon;
 
 /// Repository root.
@@ -66,6 +66,52 @@ pub fn shipped_scenarios() -> Vec<String> {
     names.sort();
     assert!(names.len() >= 8, "scenarios/ lost some: {names:?}");
     names
+}
+
+/// A scenario's text: stand 1 s, walk forward at `vx` until 9 s, stop and stand 3 s (12 s
+/// in all). The speed ramps up by 0.05 m/s every 0.2 s (0.25 m/s^2), as the daemon's rate
+/// limit (`command_limits.linear_acceleration_m_s2`) has it.
+pub fn ramped_walk_text(vx: f64) -> String {
+    let mut text = String::from("duration_s = 12.0\n");
+    let steps = (vx / 0.05).ceil() as usize;
+    for i in 1..=steps {
+        let v = (i as f64 * 0.05).min(vx);
+        text += &format!("[[command]]\nt_s = {}\nvx = {v}\n", 0.8 + 0.2 * i as f64);
+    }
+    text += "[[command]]\nt_s = 9.0\nvx = 0.0\n";
+    text
+}
+
+/// What every closed-loop walk on the tracker plant must show (`what` names it in a
+/// failure): no fall, no CoP violation nor unreachable step, the realized CoP inside the real
+/// soles at every tick, no QP failure, no guard fault nor rejected reference, and finite
+/// references.
+pub fn check_tracked_walk(run: &TrackedRun, what: &str) {
+    let p = &run.plant;
+    assert!(!p.fallen, "{what}: fell: {:?}", p.fall);
+    assert_eq!(
+        (p.cop_violations, p.unreachable_steps),
+        (0, 0),
+        "{what}: {:?}",
+        p.first_violation
+    );
+    assert!(
+        run.sim.min_cop_margin_m >= -1e-9,
+        "{what}: the realized CoP left the soles by {} m",
+        -run.sim.min_cop_margin_m
+    );
+    assert_eq!(
+        run.sim.qp_failures.len(),
+        0,
+        "{what}: {:?}",
+        run.sim.qp_failures
+    );
+    assert_eq!(
+        (run.core.guard_faults, run.core.references_rejected),
+        (0, 0),
+        "{what}"
+    );
+    assert!(run.references_finite, "{what}: a reference was not finite");
 }
 
 /// Loads a shipped scenario and its robot, and runs it with the scenario's solver.

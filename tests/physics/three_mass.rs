@@ -6,8 +6,6 @@
 
 use crate::common;
 
-use walkgen::daemon::Feedback;
-use walkgen::fake_robot::FakeRobotSettings;
 use walkgen::robot::{ModelKind, Robot, RobotFile};
 use walkgen::sim::{Scenario, TrackerSetup, run, run_tracked};
 use walkgen::three_mass::CopModel;
@@ -21,17 +19,10 @@ pub fn three_mass_robot() -> Robot {
     robot
 }
 
-/// Stand 1 s, walk forward at `vx` for 8 s, stop and stand 3 s; the speed ramps up at
-/// 0.25 m/s^2 as the daemon's rate limit (`command_limits.linear_acceleration_m_s2`) has it.
+/// [`common::ramped_walk_text`] at `vx`.
 fn walk(vx: f64) -> Scenario {
-    let mut text = String::from("duration_s = 12.0\n");
-    let steps = (vx / 0.05).ceil() as usize;
-    for i in 1..=steps {
-        let v = (i as f64 * 0.05).min(vx);
-        text += &format!("[[command]]\nt_s = {}\nvx = {v}\n", 0.8 + 0.2 * i as f64);
-    }
-    text += "[[command]]\nt_s = 9.0\nvx = 0.0\n";
-    Scenario::parse(&text, &common::root().join("scenarios/inline.toml")).expect("parses")
+    let path = common::root().join("scenarios/inline.toml");
+    Scenario::parse(&common::ramped_walk_text(vx), &path).expect("parses")
 }
 
 #[test]
@@ -73,12 +64,8 @@ fn the_three_mass_lmpc_walks_on_the_tracker_plant() {
     let robot = three_mass_robot();
     for vx in [0.2, 0.4] {
         let scenario = walk(vx);
-        let mut setup = TrackerSetup::of(&scenario, &robot).expect("setup");
-        let realistic = FakeRobotSettings::realistic();
-        setup.plant = realistic;
-        setup.core.feedback = Feedback::Measured;
-        setup.core.tracker_cop_lag_s = realistic.cop_lag_s;
-        setup.core.state_velocity_filter = realistic.velocity_filter;
+        // The realistic tracker, the daemon configured for it (`TrackerSetup::of`).
+        let setup = TrackerSetup::of(&scenario, &robot).expect("setup");
         let mut solver = scenario.build_solver(&robot);
         let run = run_tracked(
             &scenario,
@@ -88,30 +75,7 @@ fn the_three_mass_lmpc_walks_on_the_tracker_plant() {
             solver.as_mut(),
             &mut |_, _| {},
         );
-        let p = &run.plant;
-        assert!(!p.fallen, "{vx} m/s: fell: {:?}", p.fall);
-        assert_eq!(
-            run.sim.qp_failures.len(),
-            0,
-            "{vx} m/s: {:?}",
-            run.sim.qp_failures
-        );
-        assert_eq!(
-            (p.cop_violations, p.unreachable_steps),
-            (0, 0),
-            "{vx} m/s: {:?}",
-            p.first_violation
-        );
-        assert!(
-            run.sim.min_cop_margin_m >= -1e-9,
-            "{vx} m/s: the realized CoP left the soles by {} m",
-            -run.sim.min_cop_margin_m
-        );
-        assert_eq!(
-            (run.core.guard_faults, run.core.references_rejected),
-            (0, 0),
-            "{vx} m/s"
-        );
+        common::check_tracked_walk(&run, &format!("{vx} m/s"));
         eprintln!(
             "three-mass, tracker plant, {vx} m/s: {} steps, realized CoP margin {:.4} m, tracking {:?}",
             run.sim.footsteps.len(),

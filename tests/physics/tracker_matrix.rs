@@ -88,31 +88,7 @@ fn thesis() -> Scenario {
 /// What every row must show: no fall, no violation, no QP failure, no guard reaction, the
 /// realized CoP inside the real soles at every tick, the CoM tracked, standing at the end.
 fn check(run: &TrackedRun, what: &str) {
-    let p = &run.plant;
-    assert!(!p.fallen, "{what}: fell: {:?}", p.fall);
-    assert_eq!(
-        (p.cop_violations, p.unreachable_steps),
-        (0, 0),
-        "{what}: {:?}",
-        p.first_violation
-    );
-    assert!(
-        run.sim.min_cop_margin_m >= -1e-9,
-        "{what}: the realized CoP left the soles by {} m",
-        -run.sim.min_cop_margin_m
-    );
-    assert_eq!(
-        run.sim.qp_failures.len(),
-        0,
-        "{what}: {:?}",
-        run.sim.qp_failures
-    );
-    assert_eq!(
-        (run.core.guard_faults, run.core.references_rejected),
-        (0, 0),
-        "{what}"
-    );
-    assert!(run.references_finite, "{what}");
+    common::check_tracked_walk(run, what);
     assert!(
         run.tracking.max_m < MAX_TRACKING_ERROR_M,
         "{what}: tracking error {:?}",

@@ -7,24 +7,14 @@
 
 use crate::common;
 
-use walkgen::daemon::Feedback;
-use walkgen::fake_robot::FakeRobotSettings;
 use walkgen::robot::{ModelKind, RobotFile};
 use walkgen::sim::record::SupportLabel;
 use walkgen::sim::{Scenario, ScenarioError, TrackerSetup, run_tracked};
 
-/// Stand 1 s, walk forward at `vx` (ramped at 0.25 m/s^2) until 9 s, stop and stand 3 s,
-/// under the height profile `vertical` (a `[vertical]` table's keys).
+/// [`common::ramped_walk_text`] at `vx` under the height profile `vertical` (a `[vertical]`
+/// table's keys).
 fn walk(vx: f64, vertical: &str) -> String {
-    let mut text = String::from("duration_s = 12.0\n");
-    let steps = (vx / 0.05).ceil() as usize;
-    for i in 1..=steps {
-        let v = (i as f64 * 0.05).min(vx);
-        text += &format!("[[command]]\nt_s = {}\nvx = {v}\n", 0.8 + 0.2 * i as f64);
-    }
-    text += "[[command]]\nt_s = 9.0\nvx = 0.0\n";
-    text += &format!("[vertical]\n{vertical}\n");
-    text
+    format!("{}[vertical]\n{vertical}\n", common::ramped_walk_text(vx))
 }
 
 /// The extremes of (3.16): 0.80 m at the redirection instants, 0.85 m mid single support,
@@ -101,12 +91,8 @@ fn a_varying_profile_walks_on_the_tracker_plant() {
         robot.vertical = scenario
             .vertical_profile(&path, &file, file.model.kind)
             .expect("profile");
-        let mut setup = TrackerSetup::of(&scenario, &robot).expect("setup");
-        let realistic = FakeRobotSettings::realistic();
-        setup.plant = realistic;
-        setup.core.feedback = Feedback::Measured;
-        setup.core.tracker_cop_lag_s = realistic.cop_lag_s;
-        setup.core.state_velocity_filter = realistic.velocity_filter;
+        // The realistic tracker, the daemon configured for it (`TrackerSetup::of`).
+        let setup = TrackerSetup::of(&scenario, &robot).expect("setup");
         let mut solver = scenario.build_solver(&robot);
         let run = run_tracked(
             &scenario,
@@ -116,31 +102,7 @@ fn a_varying_profile_walks_on_the_tracker_plant() {
             solver.as_mut(),
             &mut |_, _| {},
         );
-        let p = &run.plant;
-        assert!(!p.fallen, "{vx} m/s: fell: {:?}", p.fall);
-        assert!(run.references_finite, "{vx} m/s");
-        assert_eq!(
-            run.sim.qp_failures.len(),
-            0,
-            "{vx} m/s: {:?}",
-            run.sim.qp_failures
-        );
-        assert_eq!(
-            (p.cop_violations, p.unreachable_steps),
-            (0, 0),
-            "{vx} m/s: {:?}",
-            p.first_violation
-        );
-        assert!(
-            run.sim.min_cop_margin_m >= -1e-9,
-            "{vx} m/s: the realized CoP left the soles by {} m",
-            -run.sim.min_cop_margin_m
-        );
-        assert_eq!(
-            (run.core.guard_faults, run.core.references_rejected),
-            (0, 0),
-            "{vx} m/s"
-        );
+        common::check_tracked_walk(&run, &format!("{vx} m/s"));
         // The referenced height reached the plant's rows.
         let z: Vec<f64> = run.sim.rows.iter().map(|row| row.com_m[2]).collect();
         let (lo, hi) = z
@@ -150,7 +112,7 @@ fn a_varying_profile_walks_on_the_tracker_plant() {
             "vertical profile, tracker plant, {vx} m/s: {} steps, realized CoP margin {:.4} m, capture margin {:.4} m, tracking {:?}, c^z {lo:.4}..{hi:.4} m",
             run.sim.footsteps.len(),
             run.sim.min_cop_margin_m,
-            p.min_capture_margin_m,
+            run.plant.min_capture_margin_m,
             run.tracking
         );
         assert!(lo < 0.80 && (hi - 0.85).abs() < 1e-9, "{lo} {hi}");
