@@ -28,6 +28,8 @@ pub(super) struct BlendCache {
     slots: Vec<Slot>,
     /// The slot the next miss overwrites.
     next: usize,
+    /// The slot after the one last asked for, where the next look-up starts.
+    hint: usize,
     /// The key of the blend asked for.
     key: Vec<f64>,
     points: Vec<Vec2>,
@@ -56,6 +58,7 @@ impl BlendCache {
                 })
                 .collect(),
             next: 0,
+            hint: 0,
             key: Vec::with_capacity(key_len),
             points: Vec::with_capacity(2 * sums),
             hull: HullScratch::with_capacity(sums),
@@ -78,7 +81,11 @@ impl BlendCache {
                     .zip(&self.key)
                     .all(|(u, v)| u.to_bits() == v.to_bits())
         };
-        let found = self.slots.iter().position(|s| same(&s.key));
+        // A replan asks for its blends in the order the one before did: look from the slot
+        // after the last one asked for.
+        let found = (0..SLOTS)
+            .map(|k| (self.hint + k) % SLOTS)
+            .find(|&i| same(&self.slots[i].key));
         let index = match found {
             Some(i) => i,
             None => {
@@ -96,6 +103,7 @@ impl BlendCache {
                 i
             }
         };
+        self.hint = (index + 1) % SLOTS;
         Some(&self.slots[index].polygon)
     }
 }
