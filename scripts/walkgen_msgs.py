@@ -38,6 +38,7 @@ REFERENCE_FLAGS = {
     1 << 8: "FAULT_STOP",
     1 << 9: "PLAN_EXPIRED",
     1 << 10: "FAULT",
+    1 << 11: "REACH_RELAXED",
 }
 PHASES = {0: "STANDING", 1: "STARTING", 2: "SINGLE", 3: "DOUBLE"}
 FEET = {0: "BOTH", 1: "LEFT", 2: "RIGHT"}

@@ -922,6 +922,12 @@ fn sim(
         summary.solver,
         summary.final_state.support
     );
+    if let Some(relaxed) = summary.reachability_relaxed {
+        let _ = writeln!(
+            stdout,
+            "  CoM reachability (3.8)-(3.9): {relaxed} replans made without its rows (their QP infeasible)"
+        );
+    }
     if let Some(t) = &summary.tracker {
         let _ = writeln!(
             stdout,

@@ -36,8 +36,8 @@ use crate::geometry::{Pose2, Vec2};
 use crate::msg::{
     self, REFERENCE_COMMAND_TIMEOUT, REFERENCE_COP_CORRECTED, REFERENCE_FAULT,
     REFERENCE_FAULT_STOP, REFERENCE_FELL_BACK, REFERENCE_FROM_MODEL, REFERENCE_PLAN_EXPIRED,
-    REFERENCE_PLAN_STALE, REFERENCE_REPLANNED, REFERENCE_STATE_LOST, REFERENCE_STOPPING,
-    WalkingReference, error_code, fault_reason, mode,
+    REFERENCE_PLAN_STALE, REFERENCE_REACH_RELAXED, REFERENCE_REPLANNED, REFERENCE_STATE_LOST,
+    REFERENCE_STOPPING, WalkingReference, error_code, fault_reason, mode,
 };
 use crate::qp::{QpError, QpSolver};
 use crate::robot::{CommandLimits, CostWeights, Robot};
@@ -152,6 +152,9 @@ pub struct CoreCounters {
     pub qp_failures: u64,
     /// Replans solved by the fallback solver.
     pub fallbacks: u64,
+    /// Replans whose QP with the CoM reachability rows was infeasible and that were made
+    /// without them ([`REFERENCE_REACH_RELAXED`]).
+    pub reachability_relaxed: u64,
     /// Footsteps landed.
     pub steps: u64,
     /// References whose CoP was projected onto the support polygon before publishing.
@@ -712,6 +715,10 @@ impl DaemonCore {
                     if info.fell_back {
                         self.counters.fallbacks += 1;
                         flags |= REFERENCE_FELL_BACK;
+                    }
+                    if info.reachability_relaxed {
+                        self.counters.reachability_relaxed += 1;
+                        flags |= REFERENCE_REACH_RELAXED;
                     }
                 }
                 Err(e) => {

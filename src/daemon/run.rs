@@ -58,6 +58,8 @@ pub struct DaemonReport {
     pub qp_failures: u64,
     /// Replans solved by the fallback solver.
     pub fallbacks: u64,
+    /// Replans made without the CoM reachability rows, which left their QP infeasible.
+    pub reachability_relaxed: u64,
     /// Velocity commands rejected, clamped, ignored, and command timeouts.
     pub commands: CommandCounters,
     /// CoM states rejected (non-finite, jump, stale) and state timeouts.
@@ -242,6 +244,7 @@ pub fn run(
             replans: core.replans,
             qp_failures: core.qp_failures,
             fallbacks: core.fallbacks,
+            reachability_relaxed: core.reachability_relaxed,
             commands: core.commands,
             states: core.states,
             cop_corrections: core.cop_corrections,

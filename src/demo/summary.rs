@@ -71,6 +71,7 @@ impl DemoSummary {
             solve_us: recorder.solve_us.clone(),
             planned_first_step: Vec::new(),
             fallbacks: daemon.fallbacks as usize,
+            reachability_relaxed: daemon.reachability_relaxed as usize,
             min_cop_margin_m: recorder.min_cop_margin_m,
             min_capture_margin_m: fake.min_capture_margin_m,
             fell_at_s: fake.fell_at_s,

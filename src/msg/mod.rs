@@ -178,6 +178,9 @@ pub const REFERENCE_PLAN_EXPIRED: u32 = 1 << 9;
 /// were, no footstep planned. The tracker should hold its posture, damp, and run its own
 /// fall handling; it must not try to realize a LIPM state from it.
 pub const REFERENCE_FAULT: u32 = 1 << 10;
+/// [`WalkingReference::flags`]: this tick's QP with the CoM reachability rows (3.8)-(3.9)
+/// was infeasible, and the plan was made without them (`[constraints] com_reachability`).
+pub const REFERENCE_REACH_RELAXED: u32 = 1 << 11;
 
 /// The walking reference (topic `reference`), published every control tick. The CoM, CoP,
 /// feet and trunk values are the plan at the END of the tick that computed them, one control

@@ -50,6 +50,9 @@ pub struct SimResult {
     pub planned_first_step: Vec<(f64, Vec2)>,
     /// Replans the primary solver could not solve and its fallback did.
     pub fallbacks: usize,
+    /// Replans whose QP with the CoM reachability rows was infeasible and that were made
+    /// without them ([`crate::controller::ReplanInfo::reachability_relaxed`]).
+    pub reachability_relaxed: usize,
     /// Smallest signed distance of the CoP to the shrunk support polygon over the MPC samples
     /// (negative outside), metres.
     pub min_cop_margin_m: f64,
@@ -79,6 +82,7 @@ impl SimResult {
             solve_us: Vec::new(),
             planned_first_step: Vec::new(),
             fallbacks: 0,
+            reachability_relaxed: 0,
             min_cop_margin_m: f64::INFINITY,
             min_capture_margin_m: f64::INFINITY,
             fell_at_s: None,
@@ -172,6 +176,7 @@ pub fn run(
                         result.planned_first_step.push((t_s, first.position_m));
                     }
                     result.fallbacks += usize::from(info.fell_back);
+                    result.reachability_relaxed += usize::from(info.reachability_relaxed);
                     result.horizon_means.push(HorizonMean {
                         t_s,
                         vel_m_s: [

@@ -82,6 +82,10 @@ pub struct Summary {
     pub replans: usize,
     /// Replans handed to the fallback solver (Clarabel) because the primary failed.
     pub fallbacks: usize,
+    /// Replans made without the CoM reachability rows (3.8)-(3.9) because they left the QP
+    /// infeasible; present when the robot has them (`[constraints] com_reachability`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reachability_relaxed: Option<usize>,
     /// Footstep plans and goals: how closely their footholds landed, and those refused
     /// (present when the scenario has plans or goals).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -142,6 +146,10 @@ impl Summary {
             solve_us: PercentilesUs::of(&r.solve_us),
             replans: r.solve_us.len(),
             fallbacks: r.fallbacks,
+            reachability_relaxed: robot
+                .com_reachability
+                .is_some()
+                .then_some(r.reachability_relaxed),
             plans: (!r.planned_footholds.is_empty() || !r.steering_rejections.is_empty()).then(
                 || {
                     super::plan_check::plan_realization(

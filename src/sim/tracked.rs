@@ -292,6 +292,7 @@ pub fn run_tracked_observed(
     sim.min_capture_margin_m = plant.min_capture_margin_m;
     let counters = core.counters();
     sim.fallbacks = counters.fallbacks as usize;
+    sim.reachability_relaxed = counters.reachability_relaxed as usize;
     TrackedRun {
         sim,
         plant,

@@ -296,6 +296,10 @@ fn actual_constants() -> BTreeMap<&'static str, u64> {
         ("REFERENCE_FAULT_STOP", msg::REFERENCE_FAULT_STOP as u64),
         ("REFERENCE_PLAN_EXPIRED", msg::REFERENCE_PLAN_EXPIRED as u64),
         ("REFERENCE_FAULT", msg::REFERENCE_FAULT as u64),
+        (
+            "REFERENCE_REACH_RELAXED",
+            msg::REFERENCE_REACH_RELAXED as u64,
+        ),
         ("foot::BOTH", msg::foot::BOTH as u64),
         ("foot::LEFT", msg::foot::LEFT as u64),
         ("foot::RIGHT", msg::foot::RIGHT as u64),

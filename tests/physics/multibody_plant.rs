@@ -5,7 +5,7 @@
 //! leaves the real soles where the legs swing fastest (thesis App. C).
 
 use walkgen::fake_robot::{PlantBody, WholeBody};
-use walkgen::robot::Robot;
+use walkgen::robot::{Robot, RobotFile};
 use walkgen::sim::{Scenario, TrackedRun, TrackerSetup, run_tracked};
 
 use crate::common;
@@ -118,9 +118,14 @@ fn the_legs_move_the_cop_of_a_walk_and_the_loop_absorbs_it() {
 /// Runs `scenario` on the multi-body plant with the LMPC's CoP model `kind` (the robot
 /// file's, `walkgen sim --plant multibody --model KIND`).
 fn run_model(scenario: &Scenario, kind: walkgen::robot::ModelKind) -> TrackedRun {
+    run_robot_file(scenario, |file| file.model.kind = kind)
+}
+
+/// Runs `scenario` on the multi-body plant with the shipped robot file changed by `edit`.
+fn run_robot_file(scenario: &Scenario, edit: impl FnOnce(&mut RobotFile)) -> TrackedRun {
     let robot_path = common::root().join("robots/hrp2.toml");
-    let mut file = walkgen::robot::RobotFile::read(&robot_path).expect("robot file reads");
-    file.model.kind = kind;
+    let mut file = RobotFile::read(&robot_path).expect("robot file reads");
+    edit(&mut file);
     let robot = file.resolve().expect("robot resolves");
     let mut setup = TrackerSetup::of(scenario, &robot).expect("tracker setup");
     setup.plant.body = PlantBody::MultiBody;
@@ -134,6 +139,48 @@ fn run_model(scenario: &Scenario, kind: walkgen::robot::ModelKind) -> TrackedRun
         solver.as_mut(),
         &mut |_, _| {},
     )
+}
+
+#[test]
+fn with_the_polyhedra_a_replan_they_leave_infeasible_is_made_without_them() {
+    // 0.3 m/s, ramped. The legs' CoP gap moves the plant's CoM ahead of the plan, and the
+    // measured state leaves some lift-offs with no CoP on the soles that keeps the CoM within
+    // the trailing leg's comfortable reach (the front faces of its polyhedron, 3.9). Held
+    // hard, those QPs failed: 140 failures from 1.94 s, the previous plan held, the walk
+    // stalled to 0.16 m/s. Made without the rows for those replans, it walks as chapter 2.
+    let path = common::root().join("scenarios/inline.toml");
+    let scenario = Scenario::parse(&common::ramped_walk_text(0.3), &path).expect("parses");
+    let chapter_2 = run_robot_file(&scenario, |_| {});
+    let polyhedra = run_robot_file(&scenario, |file| {
+        file.constraints.com_reachability = true;
+    });
+    let mut speeds = Vec::new();
+    for (name, run) in [("chapter 2", &chapter_2), ("polyhedra", &polyhedra)] {
+        let p = &run.plant;
+        let v = common::mean_velocity(&run.sim, 0.005, 4.0, 8.0);
+        eprintln!(
+            "0.3 m/s, multi-body plant, {name}: {} replans without the reachability rows, {} steps, {:.3} m/s, {} unrealizable references",
+            run.core.reachability_relaxed,
+            run.sim.footsteps.len(),
+            v.x,
+            p.unrealizable_references
+        );
+        assert!(!p.fallen, "{name}: fell: {:?}", p.fall);
+        assert!(
+            run.sim.qp_failures.is_empty(),
+            "{name}: {:?}",
+            run.sim.qp_failures
+        );
+        assert_eq!(p.unrealizable_references, 0, "{name}");
+        speeds.push(v.x);
+    }
+    assert_eq!(chapter_2.core.reachability_relaxed, 0);
+    // The scenario exercises the relaxation: without it, these replans fail.
+    assert!(polyhedra.core.reachability_relaxed > 0);
+    assert!(
+        (speeds[1] - speeds[0]).abs() < 0.05 * speeds[0],
+        "walked at {speeds:?} m/s"
+    );
 }
 
 #[test]

@@ -53,11 +53,30 @@ impl WalkingController {
         let command = self.plan_steering(tick, command);
         self.preview_orientations(tick, command);
         self.set_velocity_reference(first_ticks, command);
-        self.build_qp(tick, first_ticks, com);
-        let report = self.qp.solve(solver)?;
+        self.build_qp(tick, first_ticks, com, true);
+        let (report, relaxed) = self.solve_relaxing_reachability(tick, first_ticks, com, solver)?;
         self.lmpc.decode(&self.qp, &mut self.plan.plan);
         self.commit(tick, first_ticks, com);
-        Ok(self.replan_info(first_ticks, com, report))
+        Ok(self.replan_info(first_ticks, com, report, relaxed))
+    }
+
+    /// Solves the QP built; if it is infeasible and holds CoM reachability rows, builds and
+    /// solves it again without them ([`crate::lmpc::Lmpc::build_relaxed`]). Returns the
+    /// report and whether the rows were dropped.
+    fn solve_relaxing_reachability(
+        &mut self,
+        tick: u64,
+        first_ticks: u64,
+        com: LipmState,
+        solver: &mut dyn QpSolver,
+    ) -> Result<(SolveReport, bool), QpError> {
+        match self.qp.solve(solver) {
+            Err(QpError::Infeasible { .. }) if self.lmpc.has_reachability() => {
+                self.build_qp(tick, first_ticks, com, false);
+                Ok((self.qp.solve(solver)?, true))
+            }
+            outcome => Ok((outcome?, false)),
+        }
     }
 
     /// The samples of the horizon (the first at the next sample boundary after `tick`) and the
@@ -224,8 +243,14 @@ impl WalkingController {
         self.buffers.velocity_ref = velocity_ref;
     }
 
-    /// The LMPC's QP from `com` at `tick`, into `self.qp`.
-    pub(super) fn build_qp(&mut self, tick: u64, first_ticks: u64, com: LipmState) {
+    /// The LMPC's QP from `com` at `tick`, into `self.qp`; `reachability`: with the CoM reachability rows (3.8)-(3.9) of a robot that has them.
+    pub(super) fn build_qp(
+        &mut self,
+        tick: u64,
+        first_ticks: u64,
+        com: LipmState,
+        reachability: bool,
+    ) {
         let dt = self.tick_s;
         let swing = match (self.swinging_foot(), self.swing) {
             (Some(_), Some(sw)) => {
@@ -265,7 +290,11 @@ impl WalkingController {
             final_stance: self.planned_final_stance(),
             terminal_com_z,
         };
-        self.lmpc.build(&input, &mut self.qp);
+        if reachability {
+            self.lmpc.build(&input, &mut self.qp);
+        } else {
+            self.lmpc.build_relaxed(&input, &mut self.qp);
+        }
     }
 
     /// After a solved QP: the trunk profile, the landing target and the swing re-aimed at it
@@ -299,7 +328,13 @@ impl WalkingController {
     }
 
     /// What the replan from `com` produced.
-    fn replan_info(&self, first_ticks: u64, com: LipmState, report: SolveReport) -> ReplanInfo {
+    fn replan_info(
+        &self,
+        first_ticks: u64,
+        com: LipmState,
+        report: SolveReport,
+        reachability_relaxed: bool,
+    ) -> ReplanInfo {
         let end = self.plan.boundaries[self.plan.boundaries.len() - 1];
         let span = self.model(first_ticks).sample_time_s(self.horizon - 1);
         ReplanInfo {
@@ -310,6 +345,7 @@ impl WalkingController {
             iterations: report.iterations,
             fell_back: report.fell_back,
             rate_limited: self.buffers.orientation.rate_limited,
+            reachability_relaxed,
         }
     }
 

@@ -269,7 +269,7 @@ fn the_cop_centring_cost_is_that_of_the_three_mass_cop() {
     for (mut c, tick, com) in snapshots {
         c.weights = weights;
         let first_ticks = c.buffers.sample_ticks[0] - tick;
-        c.build_qp(tick, first_ticks, com);
+        c.build_qp(tick, first_ticks, com, true);
         let qp = &c.qp;
         let (n, m) = (qp.horizon, qp.step_vars);
         let refs: Vec<Vec2> = qp

@@ -166,6 +166,9 @@ pub struct ReplanInfo {
     pub fell_back: bool,
     /// True when the yaw-rate command had to be reduced to respect the limits.
     pub rate_limited: bool,
+    /// True when the QP with the CoM reachability rows (3.8)-(3.9) was infeasible and this
+    /// plan was made without them ([`crate::lmpc::Lmpc::build_relaxed`]).
+    pub reachability_relaxed: bool,
 }
 
 /// A footstep that touched down at a tick.

@@ -56,8 +56,9 @@ pub(super) fn zeroed_vector(v: &mut DVector<f64>, len: usize) {
 }
 
 /// Writes the QP of `input` into `qp.problem`, from the step anchors and regions already in
-/// `qp`.
-pub(super) fn problem(lmpc: &Lmpc, input: &LmpcInput, qp: &mut LmpcQp) {
+/// `qp`; `reachability`: with the CoM reachability rows (3.8)-(3.9) when the robot has
+/// polyhedra.
+pub(super) fn problem(lmpc: &Lmpc, input: &LmpcInput, qp: &mut LmpcQp, reachability: bool) {
     let n = input.model.horizon;
     let m = qp.step_vars;
     let block = n + m;
@@ -101,7 +102,7 @@ pub(super) fn problem(lmpc: &Lmpc, input: &LmpcInput, qp: &mut LmpcQp) {
     if let (Some(v_max), Some(swing)) = (lmpc.swing_speed_max_m_s, input.swing) {
         swing_speed_rows(input, steps, n, m, v_max, swing, &mut rows);
     }
-    if let Some(polyhedra) = &lmpc.com_reachability {
+    if let (Some(polyhedra), true) = (&lmpc.com_reachability, reachability) {
         reachability_rows(lmpc, input, polyhedra, steps, (n, m), &mut rows);
     }
     if lmpc.terminal_capture_point {

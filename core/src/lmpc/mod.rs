@@ -399,6 +399,27 @@ impl Lmpc {
 
     /// Assembles the QP of one replan into `qp`.
     pub fn build(&self, input: &LmpcInput, qp: &mut LmpcQp) {
+        self.assemble(input, qp, true);
+    }
+
+    /// Assembles the QP of one replan into `qp` without the CoM reachability rows
+    /// (3.8)-(3.9): the replan's fallback when they leave the QP no solution. They are hard
+    /// state constraints, and a measured state beyond the plan (a push, the multi-body
+    /// plant's CoP gap) can put the CoM where no CoP inside the soles keeps it within a leg's
+    /// comfortable reach at the next lift-off; the polyhedra are conservative (the
+    /// comfortable set, not the reachable one), so the plan without them for a replan is the
+    /// lesser harm than the previous plan held.
+    pub fn build_relaxed(&self, input: &LmpcInput, qp: &mut LmpcQp) {
+        self.assemble(input, qp, false);
+    }
+
+    /// Whether this LMPC writes CoM reachability rows (`[constraints] com_reachability`).
+    pub fn has_reachability(&self) -> bool {
+        self.com_reachability.is_some()
+    }
+
+    /// [`Self::build`], with or without the reachability rows.
+    fn assemble(&self, input: &LmpcInput, qp: &mut LmpcQp, reachability: bool) {
         self.resolve_steps(input, &mut qp.step_anchors);
         // The aligned final step shares its previous step's variable: count distinct ones.
         qp.step_vars = qp
@@ -426,7 +447,7 @@ impl Lmpc {
             qp.legs
                 .preview(input, &qp.step_anchors, kappa_s2, self.control_period_s);
         }
-        assemble::problem(self, input, qp);
+        assemble::problem(self, input, qp, reachability);
     }
 
     /// Reads the solution of `qp` back into jerks and footsteps.
