@@ -915,7 +915,7 @@ fn sim(
         summary.steps,
         summary.qp_failures,
         summary.fallbacks,
-        summary.min_cop_margin_m,
+        walkgen::sim::summary::shown(summary.min_cop_margin_m, 4),
         summary.solve_us.p50,
         summary.solve_us.p99,
         summary.solve_us.max,

@@ -8,7 +8,7 @@ use crate::daemon::Feedback;
 use crate::fake_robot::process::FakeRobotReport;
 use crate::report::PercentilesUs as Timing;
 use crate::robot::Robot;
-use crate::sim::summary::Summary;
+use crate::sim::summary::{Summary, shown};
 use crate::sim::{Scenario, SimResult};
 
 use super::recorder::Recorder;
@@ -120,27 +120,5 @@ impl DemoSummary {
             self.tick,
             self.clock_fallback_ticks,
         )
-    }
-}
-
-/// `value` rounded to `decimals` places, without the sign of a value that rounds to zero
-/// (`{:.4}` prints -1e-9 as `-0.0000`).
-fn shown(value: f64, decimals: i32) -> f64 {
-    let scale = 10f64.powi(decimals);
-    let rounded = (value * scale).round() / scale;
-    // -0.0 == 0.0: the sign of a zero is dropped.
-    if rounded == 0.0 { 0.0 } else { rounded }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::shown;
-
-    #[test]
-    fn a_value_that_rounds_to_zero_prints_without_a_sign() {
-        assert_eq!(format!("{:.4}", shown(-1e-9, 4)), "0.0000");
-        assert_eq!(format!("{:.4}", shown(-0.0, 4)), "0.0000");
-        assert_eq!(format!("{:.4}", shown(-0.00006, 4)), "-0.0001");
-        assert_eq!(format!("{:.3}", shown(1.23449, 3)), "1.234");
     }
 }
