@@ -593,44 +593,9 @@ fn main() -> ExitCode {
             export_qps,
             record,
             model,
-            controller: ControllerArg::Nmpc,
+            controller,
         } => {
-            // The NMPC walk has its own model, plant and solver: an LMPC option is a mistake.
-            let given = [
-                ("--robot", robot.is_some()),
-                ("--solver", solver.is_some()),
-                ("--replan-every-tick", replan_every_tick.is_some()),
-                ("--plant", plant.is_some()),
-                ("--feedback", feedback.is_some()),
-                ("--export-qps", export_qps.is_some()),
-                ("--record", record.is_some()),
-                ("--model", model.is_some()),
-            ];
-            match given.iter().find(|(_, set)| *set) {
-                Some((option, _)) => Err(format!(
-                    "{option} applies to --controller lmpc only; the NMPC walk takes its \
-                     settings from the scenario's [nmpc] table"
-                )),
-                None => sim_nmpc(&scenario, &out),
-            }
-        }
-        Command::Sim {
-            scenario,
-            robot,
-            out,
-            solver,
-            replan_every_tick,
-            plant,
-            feedback,
-            export_qps,
-            record,
-            model,
-            controller: ControllerArg::Lmpc,
-        } => sim(
-            &scenario,
-            robot.as_deref(),
-            &out,
-            SimOverrides {
+            let overrides = SimOverrides {
                 solver,
                 replan_every_tick,
                 plant,
@@ -638,8 +603,20 @@ fn main() -> ExitCode {
                 export_qps,
                 record,
                 model,
-            },
-        ),
+            };
+            match controller {
+                ControllerArg::Lmpc => sim(&scenario, robot.as_deref(), &out, overrides),
+                // The NMPC walk has its own model, plant and solver: an LMPC option is a
+                // mistake.
+                ControllerArg::Nmpc => match overrides.first_given(robot.is_some()) {
+                    Some(option) => Err(format!(
+                        "{option} applies to --controller lmpc only; the NMPC walk takes its \
+                         settings from the scenario's [nmpc] table"
+                    )),
+                    None => sim_nmpc(&scenario, &out),
+                },
+            }
+        }
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,
@@ -729,6 +706,24 @@ struct SimOverrides {
     record: Option<PathBuf>,
     /// `--model`: the robot file's `[model] kind` overridden.
     model: Option<ModelArg>,
+}
+
+impl SimOverrides {
+    /// The first LMPC option given, `--robot` first (`robot`: whether it was).
+    fn first_given(&self, robot: bool) -> Option<&'static str> {
+        [
+            ("--robot", robot),
+            ("--solver", self.solver.is_some()),
+            ("--replan-every-tick", self.replan_every_tick.is_some()),
+            ("--plant", self.plant.is_some()),
+            ("--feedback", self.feedback.is_some()),
+            ("--export-qps", self.export_qps.is_some()),
+            ("--record", self.record.is_some()),
+            ("--model", self.model.is_some()),
+        ]
+        .into_iter()
+        .find_map(|(option, given)| given.then_some(option))
+    }
 }
 
 fn sim(
