@@ -101,6 +101,7 @@ extern "C" {
 #define WALKGEN_PLAN_REJECTION_STOP_IN_FORCE 21u /* plan_rejection::STOP_IN_FORCE */
 #define WALKGEN_PLAN_REJECTION_SUPERSEDED 22u /* plan_rejection::SUPERSEDED */
 #define WALKGEN_PLAN_REJECTION_UNWALKABLE 23u /* plan_rejection::UNWALKABLE */
+#define WALKGEN_PLAN_REJECTION_CONTROLLER_UNSUPPORTED 24u /* plan_rejection::CONTROLLER_UNSUPPORTED */
 
 /* ---- Result codes. ---- */
 #define WALKGEN_OK (0) /* done */

@@ -222,6 +222,7 @@ constants! {
     plan_rejection::DURATION_UNSUPPORTED, plan_rejection::GOAL_UNREACHABLE, plan_rejection::STALE,
     plan_rejection::OUT_OF_SEQUENCE, plan_rejection::VERSION, plan_rejection::BAD_FLAGS,
     plan_rejection::STOP_IN_FORCE, plan_rejection::SUPERSEDED, plan_rejection::UNWALKABLE,
+    plan_rejection::CONTROLLER_UNSUPPORTED,
 }
 
 /// The `WALKGEN_PORT_*` bits of `walkgen_open`.

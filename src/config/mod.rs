@@ -7,9 +7,11 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::daemon::DaemonSettings;
-use crate::fake_robot::FakeRobotSettings;
+use crate::daemon::{ControllerKind, DaemonSettings};
+use crate::fake_robot::{FakeRobotSettings, PlantBody};
 use crate::ipc::IpcSettings;
+use crate::nmpc::{NmpcError, NmpcSettings};
+use crate::qp::SolverKind;
 use crate::record::RecordSettings;
 use crate::rt::RtSettings;
 
@@ -55,6 +57,9 @@ pub struct WalkgenConfig {
     /// `[daemon]`.
     #[serde(default)]
     pub daemon: DaemonSettings,
+    /// `[nmpc]`: the NMPC of `daemon.controller = "nmpc"` (ignored by the LMPC).
+    #[serde(default)]
+    pub nmpc: NmpcSettings,
     /// `[rt]`: real-time setup of the daemon's loop.
     #[serde(default)]
     pub rt: RtSettings,
@@ -81,6 +86,7 @@ impl Default for WalkgenConfig {
             robot: default_robot(),
             ipc: IpcSettings::default(),
             daemon: DaemonSettings::default(),
+            nmpc: NmpcSettings::default(),
             rt: RtSettings::default(),
             fake_robot: FakeRobotSettings::default(),
             fake_robot_rt: None,
@@ -139,6 +145,49 @@ impl WalkgenConfig {
         }
         self.fake_robot
             .validate()
-            .map_err(|e| format!("key `fake_robot.{}`: {}", e.key(), e.reason()))
+            .map_err(|e| format!("key `fake_robot.{}`: {}", e.key(), e.reason()))?;
+        self.nmpc.validate().map_err(|e| match e {
+            NmpcError::InvalidSetting { key, reason } => format!("key `nmpc.{key}`: {reason}"),
+            other => format!("key `nmpc`: {other}"),
+        })?;
+        if self.daemon.controller == ControllerKind::Nmpc {
+            self.validate_nmpc_options()?;
+        }
+        Ok(())
+    }
+
+    /// With `daemon.controller = "nmpc"`: refuses, by name, the options only the LMPC has.
+    fn validate_nmpc_options(&self) -> Result<(), String> {
+        let refuse = |key: &str, reason: &str| {
+            Err(format!(
+                "key `{key}`: {reason}, which daemon.controller = \"nmpc\" does not support"
+            ))
+        };
+        let d = &self.daemon;
+        if d.solver != SolverKind::ActiveSet {
+            return refuse(
+                "daemon.solver",
+                "the NMPC solves its box QPs with the active-set solver only; \"clarabel\" is the LMPC's",
+            );
+        }
+        if !d.replan_every_tick {
+            return refuse(
+                "daemon.replan_every_tick",
+                "false is the LMPC's replanning at its samples; the NMPC runs its real-time iteration once per nmpc.sampling_period_s, its model giving the reference of every tick",
+            );
+        }
+        if d.tracker_cop_lag_s != 0.0 {
+            return refuse(
+                "daemon.tracker_cop_lag_s",
+                "the CoP lead is computed from the LMPC's piecewise-linear CoP",
+            );
+        }
+        if self.fake_robot.body == PlantBody::MultiBody {
+            return refuse(
+                "fake_robot.body",
+                "\"multibody\" holds the LMPC's CoM height and cannot follow a CoM height of the NMPC's leg length",
+            );
+        }
+        Ok(())
     }
 }

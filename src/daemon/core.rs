@@ -26,6 +26,8 @@
 //! and so its reset) drops the plan or goal; when the controller drops a finished plan the
 //! source is the velocity command again.
 
+mod nmpc;
+
 use serde::Deserialize;
 
 use super::settings::DaemonSettings;
@@ -220,6 +222,11 @@ pub struct DaemonCore {
     /// At the last tick the CoM moved slower than [`SETTLED_SPEED_M_S`], in the published
     /// reference and in the state the QP started from.
     settled: bool,
+    /// With `daemon.controller = "nmpc"`: the NMPC that plans instead of the LMPC
+    /// ([`DaemonCore::with_nmpc`]); the walking controller then only stands at the start.
+    nmpc: Option<Box<crate::nmpc::TickedNmpc>>,
+    /// The touchdown tick of the NMPC's step in flight, to count it when it lands.
+    nmpc_land_tick: Option<u64>,
 }
 
 /// The [`error_code`] of a QP failure.
@@ -294,6 +301,8 @@ impl DaemonCore {
             rest_ticks: 0,
             reset_requested: false,
             settled: true,
+            nmpc: None,
+            nmpc_land_tick: None,
         }
     }
 
@@ -367,7 +376,10 @@ impl DaemonCore {
     }
 
     fn is_standing(&self) -> bool {
-        matches!(self.ctrl.phase(), SupportPhase::Standing)
+        match &self.nmpc {
+            Some(n) => n.standing(),
+            None => matches!(self.ctrl.phase(), SupportPhase::Standing),
+        }
     }
 
     /// The command in force: clamped and ramped, zero while a stop is in force.
@@ -468,7 +480,9 @@ impl DaemonCore {
             return;
         };
         let kind = request.kind();
-        let outcome = if self.imposed_stop() {
+        let outcome = if self.nmpc.is_some() {
+            Err(RejectionCode::of(plan_rejection::CONTROLLER_UNSUPPORTED))
+        } else if self.imposed_stop() {
             Err(RejectionCode::of(plan_rejection::STOP_IN_FORCE))
         } else {
             match request {
@@ -625,7 +639,7 @@ impl DaemonCore {
         // In fault the controller is parked: its gait does not advance.
         let first = self.last_tick.map_or(tick, |t| (t + 1).min(tick));
         let previous_tick = self.last_tick;
-        if self.fault.is_none() {
+        if self.fault.is_none() && self.nmpc.is_none() {
             for t in first..=tick {
                 if self.ctrl.advance(t).is_some() {
                     self.counters.steps += 1;
@@ -652,6 +666,9 @@ impl DaemonCore {
             replanned: false,
             qp_error: None,
         };
+        if self.nmpc.is_some() {
+            return self.tick_nmpc(tick, stamp_ns, previous_tick);
+        }
         // The guard's fault: frozen until the robot stands again or a reset.
         let mut resumed = false;
         if self.fault.is_some() {
@@ -884,6 +901,9 @@ impl DaemonCore {
     /// The CoM state the current plan predicts at `tick` (the initial state until a plan
     /// exists).
     fn model_state(&self, tick: u64) -> LipmState {
-        self.ctrl.planned_com(tick)
+        match &self.nmpc {
+            Some(n) => n.planned_com(),
+            None => self.ctrl.planned_com(tick),
+        }
     }
 }

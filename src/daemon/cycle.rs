@@ -401,6 +401,8 @@ impl DaemonCycle {
         if self.ports.references.send(&reference).is_err() {
             self.counters.ipc_errors += 1;
         }
+        // The NMPC's preparation of its next sample, once the reference is out.
+        self.core.after_publish();
         // With a recording, its push counts in the tick's CPU time (the entry carries the
         // time up to the publish).
         if self.recorder.is_some() {

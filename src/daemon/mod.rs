@@ -22,5 +22,5 @@ pub use core::{CoreCounters, CoreSettings, DaemonCore, Feedback, SETTLED_SPEED_M
 pub use cycle::{DaemonCycle, DaemonPorts};
 pub use plan_input::{PlanCounters, PlanVerdict};
 pub use run::{DaemonExit, DaemonReport, RecordRequest, run};
-pub use settings::{DaemonSettings, TickSource};
+pub use settings::{ControllerKind, DaemonSettings, TickSource};
 pub use state::{StateCounters, StateVerdict};

@@ -21,7 +21,7 @@ use super::command::CommandCounters;
 use super::core::{CoreSettings, DaemonCore, Feedback};
 use super::cycle::{DaemonCycle, DaemonPorts};
 use super::fault_injection::{FaultySolver, QpFaults};
-use super::settings::TickSource;
+use super::settings::{ControllerKind, TickSource};
 use super::signals;
 use super::state::StateCounters;
 
@@ -145,7 +145,16 @@ pub fn run(
         ),
         None => tracing::info!("no CoM state yet: starting standing in half-sitting at the origin"),
     }
-    let core = DaemonCore::standing_at(&robot, settings, standing_at);
+    let mut core = DaemonCore::standing_at(&robot, settings, standing_at);
+    if config.daemon.controller == ControllerKind::Nmpc {
+        core = core.with_nmpc(&robot, config.nmpc)?;
+        tracing::info!(
+            horizon = config.nmpc.horizon,
+            sampling_period_s = config.nmpc.sampling_period_s,
+            sqp_iterations = config.nmpc.sqp_iterations,
+            "the NMPC plans (daemon.controller = \"nmpc\"): footsteps from the velocity command"
+        );
+    }
     signals::install().map_err(|e| format!("cannot install the signal handlers: {e}"))?;
     let period_ns = (robot.timing.control_period_s * 1e9).round() as u64;
     let status_every = (config.daemon.status_period_ms * 1_000_000).div_ceil(period_ns);
@@ -181,6 +190,7 @@ pub fn run(
         robot = %config.robot.display(),
         domain = %config.ipc.domain,
         service_prefix = %config.ipc.service_prefix,
+        controller = ?config.daemon.controller,
         feedback = ?config.daemon.feedback,
         tick = ?config.daemon.tick,
         replan_every_tick = config.daemon.replan_every_tick,

@@ -21,10 +21,25 @@ pub enum TickSource {
     State,
 }
 
+/// Which controller plans the walk (`daemon.controller`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerKind {
+    /// The LMPC of chapter 2 (footsteps chosen by its QP, `[model]` and `[vertical]` of the
+    /// robot file).
+    #[default]
+    Lmpc,
+    /// The 3D NMPC of chapter 4 with the settings of `[nmpc]`, on footsteps given by the
+    /// fixed rule of `walkgen_core::nmpc::cadence` (docs/processes.md).
+    Nmpc,
+}
+
 /// `[daemon]`: the pattern generator process.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DaemonSettings {
+    /// The controller: `"lmpc"` or `"nmpc"`.
+    pub controller: ControllerKind,
     /// Where the QP's initial state comes from: `"measured"` or `"model"`.
     pub feedback: Feedback,
     /// What starts a tick: `"clock"` or `"state"`.
@@ -74,6 +89,7 @@ pub struct DaemonSettings {
 impl Default for DaemonSettings {
     fn default() -> Self {
         Self {
+            controller: ControllerKind::Lmpc,
             feedback: Feedback::Measured,
             tick: TickSource::Clock,
             replan_every_tick: true,

@@ -76,6 +76,19 @@ impl From<&WalkingReference> for TrackedReference {
     }
 }
 
+/// `state` with the vertical motion the body follows when `reference` carries one (the
+/// NMPC's CoM height, a height profile): the pendulum's `omega^2` follows it (3.5), and so
+/// does the published height, vertical velocity and acceleration, as a robot's height control
+/// realizes them. Without one, `state` as it is (the robot file's constant height).
+fn vertical_of(mut state: msg::ComState, reference: &TrackedReference) -> msg::ComState {
+    if let Some(z) = reference.com_z {
+        state.position_m[2] = z.position_m;
+        state.velocity_m_s[2] = z.velocity_m_s;
+        state.acceleration_m_s2[2] = z.acceleration_m_s2;
+    }
+    state
+}
+
 /// The report of a fake-robot run (`--report FILE`, JSON).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FakeRobotReport {
@@ -338,12 +351,9 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         last_sent_ns = monotonic_now_ns();
         inbox.record_sent(cycle_ns, last_sent_ns);
         states
-            .send(&msg::ComState::new(
-                seq,
-                cycle_ns,
-                flags,
-                &estimate.com,
-                z_m,
+            .send(&vertical_of(
+                msg::ComState::new(seq, cycle_ns, flags, &estimate.com, z_m),
+                reference,
             ))
             .map_err(|e| e.to_string())?;
     }

@@ -681,6 +681,9 @@ pub mod plan_rejection {
     /// Taken, then refused at its first replan: the LMPC found no way to walk it from the
     /// state then (its QP was infeasible); the plan, goal or command before it was restored.
     pub const UNWALKABLE: u32 = 23;
+    /// The daemon's controller takes no footstep plan nor goal: the NMPC
+    /// (`daemon.controller = "nmpc"`) walks by the velocity command only.
+    pub const CONTROLLER_UNSUPPORTED: u32 = 24;
 
     /// The name of a refusal code (`"unknown"` for any other value), for logs and live lines.
     pub fn name(code: u32) -> &'static str {
@@ -709,6 +712,7 @@ pub mod plan_rejection {
             STOP_IN_FORCE => "STOP_IN_FORCE",
             SUPERSEDED => "SUPERSEDED",
             UNWALKABLE => "UNWALKABLE",
+            CONTROLLER_UNSUPPORTED => "CONTROLLER_UNSUPPORTED",
             _ => "unknown",
         }
     }

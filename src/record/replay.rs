@@ -287,7 +287,10 @@ fn build_daemon(rec: &Recording, config_path: &Path, robot_path: &Path) -> Resul
         solver = Box::new(FaultySolver::new(solver, faults));
     }
     let settings = CoreSettings::from_config(&config.daemon, &robot);
-    let core = DaemonCore::standing_at(&robot, settings, standing_at(rec)?);
+    let mut core = DaemonCore::standing_at(&robot, settings, standing_at(rec)?);
+    if config.daemon.controller == crate::daemon::ControllerKind::Nmpc {
+        core = core.with_nmpc(&robot, config.nmpc)?;
+    }
     Ok((robot, core, solver))
 }
 
@@ -435,6 +438,7 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> Result<ReplayOutcome, Str
                 }
                 current_tick.set(*tick);
                 core.tick(*tick, *now_ns, &TickInputs::default(), solver);
+                core.after_publish();
                 out.ticks += 1;
                 let mut replayed = *core.reference();
                 replayed.seq = recorded.seq;

@@ -405,3 +405,77 @@ fn the_guards_fault_allocates_nothing() {
     assert!(faults > 0 && core.mode() != msg::mode::FAULT);
     assert!(core.counters().guard_faults >= 2, "{:?}", core.counters());
 }
+
+/// The NMPC's settings for HRP-2 (its mass, CoM height and CoP rectangle), as in the README.
+fn hrp2_nmpc() -> walkgen::nmpc::NmpcSettings {
+    walkgen::nmpc::NmpcSettings {
+        mass_kg: 58.0,
+        leg_length_m: 0.814,
+        slip_weight: 0.0,
+        foot_length_m: 0.148,
+        foot_width_m: 0.078,
+        ..walkgen::nmpc::NmpcSettings::default()
+    }
+}
+
+/// With `daemon.controller = "nmpc"`: the tick (its feedback at each sample's first tick) and
+/// the preparation after publishing allocate nothing, over a walk forward and its stop, with
+/// the reference's 3D state fed back; a footstep plan offered on the way is refused
+/// (`CONTROLLER_UNSUPPORTED`).
+#[test]
+fn the_pure_core_nmpc_tick_allocates_nothing() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let robot = Robot::load(&root.join("robots/hrp2.toml")).unwrap();
+    let mut solver = SolverKind::ActiveSet.build(1, 1);
+    let mut core = DaemonCore::new(&robot, CoreSettings::defaults(&robot))
+        .with_nmpc(&robot, hrp2_nmpc())
+        .unwrap();
+    let mut total = 0;
+    let mut state: Option<msg::ComState> = None;
+    for k in 0..2400u64 {
+        let stamp = 1_000_000_000 + k * 5_000_000;
+        let t_s = k as f64 * 0.005;
+        let command = controller::TrunkVelocity {
+            vx_m_s: if (0.5..8.0).contains(&t_s) { 0.2 } else { 0.0 },
+            vy_m_s: 0.0,
+            wz_rad_s: 0.0,
+        };
+        let inputs = walkgen::daemon::TickInputs {
+            command: Some(msg::VelocityCommand::new(k + 1, stamp, command)),
+            state,
+        };
+        let plan = (k == 1300).then(|| plan_message(&core, stamp));
+        let (report, n) = armed(|| {
+            if let Some(p) = &plan {
+                core.offer_plan(1, p, stamp);
+            }
+            let report = core.tick(k, stamp, &inputs, solver.as_mut());
+            core.after_publish();
+            report
+        });
+        assert!(
+            report.qp_error.is_none() && core.fault().is_none(),
+            "tick {k}"
+        );
+        total += n;
+        let r = core.reference();
+        let com = TrackedReference::from(r).com.unwrap();
+        let mut s = msg::ComState::new(k + 2, stamp + 5_000_000, 1, &com, r.com_position_m[2]);
+        s.velocity_m_s[2] = r.com_velocity_m_s[2];
+        state = Some(s);
+    }
+    assert_eq!(total, 0);
+    let c = core.counters();
+    assert!(c.steps >= 8, "{c:?}");
+    assert_eq!(c.replans, 2400 / 20);
+    assert_eq!(c.plans.plans_rejected, 1);
+    assert_eq!(
+        core.plan_rejection().code,
+        msg::plan_rejection::CONTROLLER_UNSUPPORTED
+    );
+    assert!(
+        core.reference().com_position_m[0] > 1.0,
+        "{:?}",
+        core.reference().com_position_m
+    );
+}

@@ -482,6 +482,10 @@ fn actual_constants() -> BTreeMap<&'static str, u64> {
             "plan_rejection::UNWALKABLE",
             msg::plan_rejection::UNWALKABLE as u64,
         ),
+        (
+            "plan_rejection::CONTROLLER_UNSUPPORTED",
+            msg::plan_rejection::CONTROLLER_UNSUPPORTED as u64,
+        ),
     ])
 }
 

@@ -133,6 +133,10 @@ fn each_bad_key_or_value_is_named() {
         ),
         ("[record]\ncompression = \"lz4\"\n", "compression"),
         ("[record]\nsegment_s = 5\n", "segment_s"),
+        ("[daemon]\ncontroller = \"mpc\"\n", "controller"),
+        ("[nmpc]\nhorizon = 0\n", "nmpc.horizon"),
+        ("[nmpc]\nslip_weight = -1.0\n", "nmpc.slip_weight"),
+        ("[nmpc]\nsteps = 4\n", "steps"),
         ("[telemetry]\nport = 1\n", "telemetry"),
         ("robot = 3\n", "robot"),
     ] {
@@ -140,6 +144,39 @@ fn each_bad_key_or_value_is_named() {
         assert!(e.contains(key), "{text:?}: {e}");
         assert!(e.contains("/etc/walkgen/test.toml"), "{e}");
     }
+}
+
+/// `daemon.controller = "nmpc"` refuses, naming the key, each option only the LMPC has; the
+/// same options pass with the LMPC, and the NMPC's own keys load.
+#[test]
+fn an_nmpc_config_with_an_lmpc_only_option_is_refused_by_name() {
+    let nmpc = "[daemon]\ncontroller = \"nmpc\"\n";
+    for (extra, key) in [
+        ("solver = \"clarabel\"\n", "daemon.solver"),
+        ("replan_every_tick = false\n", "daemon.replan_every_tick"),
+        ("tracker_cop_lag_s = 0.05\n", "daemon.tracker_cop_lag_s"),
+        ("[fake_robot]\nbody = \"multibody\"\n", "fake_robot.body"),
+    ] {
+        let text = format!("{nmpc}{extra}");
+        let e = parse(&text).expect_err(&text);
+        assert!(e.contains(key) && e.contains("nmpc"), "{text:?}: {e}");
+        parse(&format!("[daemon]\ncontroller = \"lmpc\"\n{extra}")).unwrap();
+    }
+    let c = parse(&format!(
+        "{nmpc}[nmpc]\nleg_length_m = 0.814\nsqp_iterations = 2\n"
+    ))
+    .unwrap();
+    assert_eq!(c.daemon.controller, walkgen::daemon::ControllerKind::Nmpc);
+    assert_eq!(c.nmpc.leg_length_m, 0.814);
+    assert_eq!(c.nmpc.sqp_iterations, 2);
+    assert_eq!(
+        c.nmpc.horizon,
+        walkgen::nmpc::NmpcSettings::default().horizon
+    );
+    assert_eq!(
+        WalkgenConfig::default().daemon.controller,
+        walkgen::daemon::ControllerKind::Lmpc
+    );
 }
 
 #[test]

@@ -10,7 +10,7 @@ use crate::live::{Live, repo, signal, wait_for, watch_references};
 use walkgen::ipc::Ipc;
 use walkgen::msg;
 
-fn scenario(dir: &Path, name: &str, text: &str) -> String {
+pub(crate) fn scenario(dir: &Path, name: &str, text: &str) -> String {
     let path = dir.join(name);
     std::fs::write(&path, text).unwrap();
     path.display().to_string()
@@ -20,7 +20,7 @@ fn demo(live: &Live, scenario_path: &str) -> serde_json::Value {
     demo_with(live, &repo().join("config/walkgen.toml"), scenario_path)
 }
 
-fn demo_with(live: &Live, config: &Path, scenario_path: &str) -> serde_json::Value {
+pub(crate) fn demo_with(live: &Live, config: &Path, scenario_path: &str) -> serde_json::Value {
     let out = live.dir.join("demo");
     let status = Command::new(env!("CARGO_BIN_EXE_walkgen"))
         .args(["demo", "--config"])

@@ -19,6 +19,7 @@ mod e2e;
 mod faults;
 mod ipc_root;
 mod ipc_topics;
+mod nmpc_daemon;
 mod plans;
 mod python_client;
 mod qp_export;

@@ -11,23 +11,32 @@
 //! - [`rti`]: the real-time iteration ([`Nmpc`]: preparation, feedback, shift) and a converged
 //!   SQP for reference;
 //! - [`walk`](mod@walk): the footstep sequence and terrain of 4.3 (the stairs), the 3D point-mass plant
-//!   and the closed loop that walks them.
+//!   and the closed loop that walks them;
+//! - [`cadence`]: the daemon's footsteps, from the velocity command by a fixed rule;
+//! - [`ticked`]: the real-time iteration on the daemon's control tick (feedback at each
+//!   sample, the reference of every tick from the model, preparation after publishing).
 //!
 //! Symbols: `s = (c, c')` the state; `u_i` the four corner forces of interval `i` (stacked: `U`);
 //! `p_i` the support's sole centre in interval `i`, `p^z` its ground height; `h = c^z - p^z`.
 //! The support changes at the sample boundaries and the 100 ms double support is not sampled,
 //! as in the thesis ("neglected by sampling only inside single support phases", 4.3.1).
 
+pub mod cadence;
 pub mod model;
 pub mod ocp;
 pub mod rti;
 pub mod settings;
+pub mod ticked;
 pub mod walk;
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod ticked_tests;
 
+pub use self::cadence::{Cadence, CadencePhase};
 pub use self::model::{CONTACTS, Foot, Forces, PointMass, State};
 pub use self::rti::{ConvergedReport, FeedbackReport, Nmpc};
 pub use self::settings::{NmpcError, NmpcSettings};
+pub use self::ticked::{Standing, TickedNmpc};
 pub use self::walk::{FootstepSequence, PointMassPlant, WalkRow, walk};

@@ -48,18 +48,33 @@ pub type StateJacobian = SMatrix<f64, 6, 6>;
 /// `d s / d u`.
 pub type ForceJacobian = SMatrix<f64, 6, CONTACTS>;
 
-/// A support foot: the centre of its sole, on the ground (`z` is the ground height there).
+/// A support foot: the centre of its sole, on the ground (`z` is the ground height there), and
+/// the half-size of its contact rectangle when it is not the model's sole.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Foot {
     /// Sole centre, m.
     pub center: Vector3<f64>,
+    /// Half length (x) and half width (y) of the contact rectangle, m; `None`: the sole of the
+    /// settings (`foot_length_m` x `foot_width_m`). The daemon's double support is one such
+    /// rectangle around both soles ([`super::cadence`]).
+    pub half_size_m: Option<Vector2<f64>>,
 }
 
 impl Foot {
-    /// A foot at `(x, y, z)`.
+    /// A foot at `(x, y, z)` with the model's sole.
     pub fn new(x: f64, y: f64, z: f64) -> Self {
         Self {
             center: Vector3::new(x, y, z),
+            half_size_m: None,
+        }
+    }
+
+    /// A contact rectangle centred at `(x, y, z)` of half-size `half_size_m` (x, y): its four
+    /// corners are the contact points.
+    pub fn rectangle(x: f64, y: f64, z: f64, half_size_m: Vector2<f64>) -> Self {
+        Self {
+            center: Vector3::new(x, y, z),
+            half_size_m: Some(half_size_m),
         }
     }
 }
@@ -89,9 +104,18 @@ impl PointMass {
         }
     }
 
+    /// The corner offsets of `foot` from its centre, x then y, m: its own rectangle's, or the
+    /// model's sole.
+    pub fn corners_of(&self, foot: &Foot) -> [[f64; 2]; CONTACTS] {
+        match foot.half_size_m {
+            Some(h) => [[h.x, h.y], [h.x, -h.y], [-h.x, -h.y], [-h.x, h.y]],
+            None => self.corners,
+        }
+    }
+
     /// The contact points of `foot`.
     pub fn contact_points(&self, foot: &Foot) -> [Vector3<f64>; CONTACTS] {
-        self.corners
+        self.corners_of(foot)
             .map(|[dx, dy]| foot.center + Vector3::new(dx, dy, 0.0))
     }
 
@@ -102,7 +126,7 @@ impl PointMass {
             return None;
         }
         let mut cop = Vector2::zeros();
-        for (k, [dx, dy]) in self.corners.iter().enumerate() {
+        for (k, [dx, dy]) in self.corners_of(foot).iter().enumerate() {
             cop += Vector2::new(*dx, *dy) * forces[k];
         }
         Some(foot.center.xy() + cop / sum)
@@ -133,7 +157,7 @@ impl PointMass {
         // sum_k (c - p_k) f_k in x and y, with p_k = centre + corner offset.
         let (rx, ry) = (state[0] - foot.center.x, state[1] - foot.center.y);
         let (mut lx, mut ly) = (rx * sum, ry * sum);
-        for (k, [dx, dy]) in self.corners.iter().enumerate() {
+        for (k, [dx, dy]) in self.corners_of(foot).iter().enumerate() {
             lx -= dx * forces[k];
             ly -= dy * forces[k];
         }
@@ -156,7 +180,7 @@ impl PointMass {
         let sum = forces.sum();
         let (rx, ry) = (state[0] - foot.center.x, state[1] - foot.center.y);
         let (mut lx, mut ly) = (rx * sum, ry * sum);
-        for (k, [dx, dy]) in self.corners.iter().enumerate() {
+        for (k, [dx, dy]) in self.corners_of(foot).iter().enumerate() {
             lx -= dx * forces[k];
             ly -= dy * forces[k];
         }
@@ -179,7 +203,7 @@ impl PointMass {
         a[(4, 2)] = -ly / (mh * h);
 
         let mut b = ForceJacobian::zeros();
-        for (k, [dx, dy]) in self.corners.iter().enumerate() {
+        for (k, [dx, dy]) in self.corners_of(foot).iter().enumerate() {
             b[(3, k)] = (rx - dx) / mh;
             b[(4, k)] = (ry - dy) / mh;
             b[(5, k)] = 1.0 / m;

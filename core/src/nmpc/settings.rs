@@ -5,10 +5,14 @@
 //! (4.33). The defaults below take the stated values and choose the others (each field says
 //! why).
 
+use serde::Deserialize;
+
 use crate::qp::QpError;
 
-/// Settings of the [`Nmpc`](super::Nmpc) and of its model.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Settings of the [`Nmpc`](super::Nmpc) and of its model. Also the `[nmpc]` table of the
+/// daemon's configuration file (every key optional, these defaults; unknown keys refused).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct NmpcSettings {
     /// Mass of the CoM particle `m`, kg (thesis: 50 kg).
     pub mass_kg: f64,
