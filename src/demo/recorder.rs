@@ -88,8 +88,14 @@ impl Recorder {
         }
         // The reference's values are the plan at the end of its tick.
         let t_s = (r.tick + 1 - tick0) as f64 * dt;
+        // A landing ends a single support: into double support (the LMPC), or straight into
+        // the single support on the foot that landed (the NMPC, which samples no double
+        // support).
         let landed_support = match &self.previous {
-            Some(p) if p.phase == phase::SINGLE && r.phase != phase::SINGLE => {
+            Some(p)
+                if p.phase == phase::SINGLE
+                    && (r.phase != phase::SINGLE || r.support != p.support) =>
+            {
                 foot_from_code(p.support)
             }
             _ => None,

@@ -444,7 +444,7 @@ fn the_pure_core_nmpc_tick_allocates_nothing() {
             command: Some(msg::VelocityCommand::new(k + 1, stamp, command)),
             state,
         };
-        let plan = (k == 1300).then(|| plan_message(&core, stamp));
+        let plan = (k == 1300).then(|| two_step_plan(stamp));
         let (report, n) = armed(|| {
             if let Some(p) = &plan {
                 core.offer_plan(1, p, stamp);
@@ -478,4 +478,17 @@ fn the_pure_core_nmpc_tick_allocates_nothing() {
         "{:?}",
         core.reference().com_position_m
     );
+}
+
+/// Two footholds ahead in the support frame, well formed (the NMPC refuses any plan).
+fn two_step_plan(now_ns: u64) -> msg::FootstepPlan {
+    let mut plan = FootstepPlan::new(PlanEnd::Stop);
+    for (i, foot) in [walkgen::robot::Foot::Right, walkgen::robot::Foot::Left]
+        .into_iter()
+        .enumerate()
+    {
+        let pose = walkgen::geometry::Pose2::new(0.1 * (i + 1) as f64, 0.0, 0.0);
+        plan.push(Foothold { foot, pose }).unwrap();
+    }
+    msg::FootstepPlan::new(1, now_ns, &plan, PlanFrame::Support, None)
 }

@@ -9,10 +9,12 @@
 //! - **single support** of `step_samples` samples on the stance foot: the swing foot lands,
 //!   at the end, `v_x T_s` ahead of the stance foot (`T_s` the step period) and
 //!   `feet_distance + max(0, ±v_y) 2 T_s` beside it (the outward step takes the lateral motion
-//!   of two steps, the inward one returns to the feet distance: the soles never cross). The
-//!   landing is fixed when the single support starts, with the command in force then;
+//!   of two steps, the inward one returns to the feet distance: the soles never cross), projected
+//!   onto the robot's kinematic step polygon (2.62) of the stance foot. The landing is fixed
+//!   when the single support starts, with the command in force then;
 //! - a step that starts under a zero command is the **closing** step: the swing foot lands
-//!   beside the stance foot (the feet distance apart), after which the robot stands.
+//!   beside the stance foot (the feet distance apart, projected as above), after which the
+//!   robot stands.
 //!
 //! The walk is along the world x axis (the yaw rate `w_z` of the command is not used: the
 //! point mass has no orientation) on flat ground (every support at height 0).
@@ -20,7 +22,12 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::model::Foot;
+use crate::geometry::{ConvexPolygon, Vec2};
 use crate::robot::Foot as Side;
+
+/// The kinematic step polygons (2.62): where the swing foot may land relative to a left
+/// support (`[0]`) and a right support (`[1]`), in the support foot's frame.
+pub type StepReach = [ConvexPolygon; 2];
 
 /// Where the walk is.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -120,15 +127,15 @@ impl Cadence {
     }
 
     /// Moves to sample `k` (> the current one; samples in between are passed one by one) with
-    /// the command `(v_x, v_y)` in force, m/s.
-    pub fn advance(&mut self, k: u64, command_m_s: Vector2<f64>) {
+    /// the command `(v_x, v_y)` in force, m/s, the landings within `reach`.
+    pub fn advance(&mut self, k: u64, command_m_s: Vector2<f64>, reach: &StepReach) {
         while self.sample < k {
             self.sample += 1;
-            self.step_to(self.sample, command_m_s);
+            self.step_to(self.sample, command_m_s, reach);
         }
     }
 
-    fn step_to(&mut self, k: u64, command: Vector2<f64>) {
+    fn step_to(&mut self, k: u64, command: Vector2<f64>, reach: &StepReach) {
         let walking = command.norm() > WALKING_SPEED_M_S;
         self.phase = match self.phase {
             CadencePhase::Standing if walking => CadencePhase::Starting {
@@ -143,7 +150,7 @@ impl Cadence {
             CadencePhase::Starting {
                 support,
                 lift_sample,
-            } if k >= lift_sample => self.lift(support, k, command),
+            } if k >= lift_sample => self.lift(support, k, command, reach),
             starting @ CadencePhase::Starting { .. } => starting,
             CadencePhase::Single {
                 support,
@@ -157,7 +164,7 @@ impl Cadence {
                 if closing {
                     CadencePhase::Standing
                 } else {
-                    self.lift(landed, k, command)
+                    self.lift(landed, k, command, reach)
                 }
             }
             single @ CadencePhase::Single { .. } => single,
@@ -165,7 +172,13 @@ impl Cadence {
     }
 
     /// The single support on `support` starting at `k`, its landing by the rule.
-    fn lift(&self, support: Side, k: u64, command: Vector2<f64>) -> CadencePhase {
+    fn lift(
+        &self,
+        support: Side,
+        k: u64,
+        command: Vector2<f64>,
+        reach: &StepReach,
+    ) -> CadencePhase {
         let walking = command.norm() > WALKING_SPEED_M_S;
         let stance = self.feet[support.index()];
         let swing = support.other();
@@ -177,11 +190,12 @@ impl Cadence {
         } else {
             (0.0, side * self.feet_distance_m)
         };
+        let d = reach[support.index()].closest_point(Vec2::new(dx, dy));
         CadencePhase::Single {
             support,
             lift_sample: k,
             land_sample: k + self.step_samples,
-            target: Vector3::new(stance.x + dx, stance.y + dy, stance.z),
+            target: Vector3::new(stance.x + d.x, stance.y + d.y, stance.z),
             closing: !walking,
         }
     }
@@ -208,12 +222,18 @@ impl Cadence {
 
     /// Writes into `out` (cleared first) the supports of the `n` samples from the current one,
     /// the later ones under `command_m_s` held.
-    pub fn fill(&self, n: usize, command_m_s: Vector2<f64>, out: &mut Vec<Foot>) {
+    pub fn fill(
+        &self,
+        n: usize,
+        command_m_s: Vector2<f64>,
+        reach: &StepReach,
+        out: &mut Vec<Foot>,
+    ) {
         out.clear();
         let mut ahead = *self;
         for i in 0..n {
             if i > 0 {
-                ahead.advance(self.sample + i as u64, command_m_s);
+                ahead.advance(self.sample + i as u64, command_m_s, reach);
             }
             out.push(ahead.support());
         }

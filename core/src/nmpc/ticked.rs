@@ -16,7 +16,7 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use super::cadence::{Cadence, CadencePhase};
+use super::cadence::{Cadence, CadencePhase, StepReach};
 use super::model::{Foot, Forces, State};
 use super::rti::{FeedbackReport, Nmpc};
 use super::settings::{NmpcError, NmpcSettings};
@@ -61,6 +61,8 @@ pub struct TickedNmpc {
     ticks_per_sample: u64,
     tick_s: f64,
     swing_height_m: f64,
+    /// Where a swing foot may land ([`Cadence`]).
+    reach: StepReach,
     /// The supports of the prepared horizon.
     feet: Vec<Foot>,
     /// The tick of sample 0 (the first tick run).
@@ -83,12 +85,14 @@ pub struct TickedNmpc {
 
 impl TickedNmpc {
     /// An NMPC standing at `standing` (the CoM at rest), ticking every `tick_s`, the swing
-    /// foot lifting by `swing_height_m`. The sampling period must be a whole number of ticks.
+    /// foot lifting by `swing_height_m` and landing within `reach`. The sampling period must be
+    /// a whole number of ticks.
     pub fn new(
         settings: NmpcSettings,
         standing: Standing,
         tick_s: f64,
         swing_height_m: f64,
+        reach: StepReach,
     ) -> Result<Self, NmpcError> {
         let nmpc = Nmpc::new(settings)?;
         let ticks_per_sample =
@@ -119,6 +123,7 @@ impl TickedNmpc {
             ticks_per_sample,
             tick_s,
             swing_height_m,
+            reach,
             feet: Vec::with_capacity(settings.horizon),
             origin_tick: None,
             sample: None,
@@ -185,8 +190,9 @@ impl TickedNmpc {
             let start = measured.copied().unwrap_or(self.plan);
             if !self.prepared || self.cadence.sample() != k {
                 let n = self.settings().horizon;
-                self.cadence.advance(k, self.command_m_s);
-                self.cadence.fill(n, self.command_m_s, &mut self.feet);
+                self.cadence.advance(k, self.command_m_s, &self.reach);
+                self.cadence
+                    .fill(n, self.command_m_s, &self.reach, &mut self.feet);
                 self.nmpc.prepare(&start, &self.feet)?;
             }
             self.prepared = false;
@@ -215,8 +221,9 @@ impl TickedNmpc {
             return Ok(());
         };
         let (next, n) = (self.cadence.sample() + 1, self.settings().horizon);
-        self.cadence.advance(next, self.command_m_s);
-        self.cadence.fill(n, self.command_m_s, &mut self.feet);
+        self.cadence.advance(next, self.command_m_s, &self.reach);
+        self.cadence
+            .fill(n, self.command_m_s, &self.reach, &mut self.feet);
         self.nmpc.prepare(&predicted, &self.feet)?;
         self.prepared = true;
         Ok(())

@@ -3,13 +3,13 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use super::cadence::{Cadence, CadencePhase};
+use super::cadence::{Cadence, CadencePhase, StepReach};
 use super::model::State;
 use super::settings::NmpcSettings;
 use super::ticked::{START_SAMPLES, Standing, TickedNmpc};
 use super::walk::PointMassPlant;
 use crate::gait::SupportPhase;
-use crate::geometry::Vec2;
+use crate::geometry::{ConvexPolygon, Vec2};
 use crate::robot::Foot as Side;
 
 const TICK_S: f64 = 0.005;
@@ -36,6 +36,25 @@ fn standing() -> Standing {
     }
 }
 
+/// HRP-2's step polygons (robots/hrp2.toml): the landing at least 0.20 m across the stance
+/// foot.
+fn reach() -> StepReach {
+    let left = ConvexPolygon::from_ccw(
+        [
+            (-0.28, -0.20),
+            (-0.20, -0.30),
+            (0.0, -0.40),
+            (0.20, -0.30),
+            (0.28, -0.20),
+        ]
+        .map(|(x, y)| Vec2::new(x, y))
+        .to_vec(),
+    )
+    .unwrap();
+    let right = left.mirrored_y();
+    [left, right]
+}
+
 fn cadence() -> Cadence {
     let s = standing();
     Cadence::standing(s.left_m, s.right_m, 8, START_SAMPLES, 0.1, 0.148, 0.078)
@@ -54,7 +73,7 @@ fn standing_support_is_the_rectangle_around_both_soles() {
 fn a_forward_command_steps_the_feet_forward_by_the_rule() {
     let mut c = cadence();
     let v = Vector2::new(0.2, 0.0);
-    c.advance(1, v);
+    c.advance(1, v, &reach());
     assert!(matches!(
         c.phase(),
         CadencePhase::Starting {
@@ -62,14 +81,15 @@ fn a_forward_command_steps_the_feet_forward_by_the_rule() {
             lift_sample
         } if lift_sample == 1 + START_SAMPLES
     ));
-    c.advance(1 + START_SAMPLES, v);
+    c.advance(1 + START_SAMPLES, v, &reach());
     let CadencePhase::Single { target, .. } = c.phase() else {
         panic!("{:?}", c.phase());
     };
-    // The right foot lands 0.2 m/s x 0.8 s ahead of the left one, the feet distance beside it.
-    assert!((target - Vector3::new(0.16, -0.095, 0.0)).norm() < 1e-12);
-    c.advance(1 + START_SAMPLES + 8, v);
-    assert!((c.foot(Side::Right) - Vector3::new(0.16, -0.095, 0.0)).norm() < 1e-12);
+    // The right foot lands 0.2 m/s x 0.8 s ahead of the left one, the feet distance (0.19 m)
+    // beside it projected onto the step polygon, whose inner edge is 0.20 m across.
+    assert!((target - Vector3::new(0.16, -0.105, 0.0)).norm() < 1e-12);
+    c.advance(1 + START_SAMPLES + 8, v, &reach());
+    assert!((c.foot(Side::Right) - Vector3::new(0.16, -0.105, 0.0)).norm() < 1e-12);
     let CadencePhase::Single {
         support, target, ..
     } = c.phase()
@@ -80,15 +100,15 @@ fn a_forward_command_steps_the_feet_forward_by_the_rule() {
     assert!((target - Vector3::new(0.32, 0.095, 0.0)).norm() < 1e-12);
     // A zero command: the step in flight lands, then the closing step, then standing.
     let zero = Vector2::zeros();
-    c.advance(1 + START_SAMPLES + 16, zero);
+    c.advance(1 + START_SAMPLES + 16, zero, &reach());
     let CadencePhase::Single {
         target, closing, ..
     } = c.phase()
     else {
         panic!("{:?}", c.phase());
     };
-    assert!(closing && (target - Vector3::new(0.32, -0.095, 0.0)).norm() < 1e-12);
-    c.advance(1 + START_SAMPLES + 24, zero);
+    assert!(closing && (target - Vector3::new(0.32, -0.105, 0.0)).norm() < 1e-12);
+    c.advance(1 + START_SAMPLES + 24, zero, &reach());
     assert_eq!(c.phase(), CadencePhase::Standing);
 }
 
@@ -96,7 +116,7 @@ fn a_forward_command_steps_the_feet_forward_by_the_rule() {
 fn a_lateral_command_widens_only_the_outward_step() {
     let mut c = cadence();
     let v = Vector2::new(0.0, 0.1);
-    c.advance(1 + START_SAMPLES, v);
+    c.advance(1 + START_SAMPLES, v, &reach());
     // Going left: the right foot carries first, the left foot steps out by 2 x 0.1 x 0.8 m.
     let CadencePhase::Single {
         support, target, ..
@@ -106,11 +126,11 @@ fn a_lateral_command_widens_only_the_outward_step() {
     };
     assert_eq!(support, Side::Right);
     assert!((target.y - (-0.095 + 0.19 + 0.16)).abs() < 1e-12);
-    c.advance(1 + START_SAMPLES + 8, v);
+    c.advance(1 + START_SAMPLES + 8, v, &reach());
     let CadencePhase::Single { target, .. } = c.phase() else {
         panic!("{:?}", c.phase());
     };
-    assert!((target.y - (0.255 - 0.19)).abs() < 1e-12);
+    assert!((target.y - (0.255 - 0.20)).abs() < 1e-12);
 }
 
 /// The ticked NMPC walks the plant (the same point mass, integrated every tick under the
@@ -119,7 +139,7 @@ fn a_lateral_command_widens_only_the_outward_step() {
 /// no tick of a sample but its first solves a QP.
 #[test]
 fn the_ticked_nmpc_walks_the_point_mass_forward() {
-    let mut nmpc = TickedNmpc::new(settings(), standing(), TICK_S, 0.05).unwrap();
+    let mut nmpc = TickedNmpc::new(settings(), standing(), TICK_S, 0.05, reach()).unwrap();
     let s0 = standing().com_m;
     let mut plant = PointMassPlant::new(
         super::model::PointMass::new(&settings()),

@@ -72,12 +72,15 @@ impl DaemonCore {
             right_m: self.ctrl.foot_pose(Foot::Right).position_m,
             com_m: Vector3::new(com.x[0], com.y[0], h),
         };
-        let nmpc = TickedNmpc::new(settings, standing, self.tick_s, robot.swing_height_m).map_err(
-            |e| match e {
+        let reach = [
+            robot.step_polygon(Foot::Left),
+            robot.step_polygon(Foot::Right),
+        ];
+        let nmpc = TickedNmpc::new(settings, standing, self.tick_s, robot.swing_height_m, reach)
+            .map_err(|e| match e {
                 NmpcError::InvalidSetting { key, reason } => format!("key `nmpc.{key}`: {reason}"),
                 other => format!("key `nmpc`: {other}"),
-            },
-        )?;
+            })?;
         self.nmpc = Some(Box::new(nmpc));
         Ok(self)
     }
