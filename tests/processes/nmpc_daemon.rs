@@ -6,11 +6,7 @@
 use std::process::Command;
 
 use crate::e2e::{demo_with, scenario};
-use crate::live::Live;
-
-/// The NMPC for the shipped HRP-2 (README "The NMPC in the daemon").
-const NMPC: &str = "[daemon]\ncontroller = \"nmpc\"\n[nmpc]\nmass_kg = 58.0\nleg_length_m = 0.814\nslip_weight = 0.0\n\
-                    foot_length_m = 0.148\nfoot_width_m = 0.078\n";
+use crate::live::{Live, repo};
 
 /// The `com_z` column of the demo's `trajectory.csv` (the references' CoM height).
 fn com_heights(live: &Live) -> Vec<f64> {
@@ -25,15 +21,14 @@ fn com_heights(live: &Live) -> Vec<f64> {
 
 #[test]
 fn the_nmpc_daemon_walks_the_fake_robot_forward_in_3d() {
-    let mut live = Live::new("nmpc");
-    live.use_config(NMPC);
+    // The shipped setup for HRP-2 (README "The NMPC in the daemon").
+    let live = Live::new("nmpc");
     let path = scenario(
         &live.dir,
         "walk.toml",
         "duration_s = 9.0\n[[command]]\nt_s = 0.5\nvx = 0.2\n[[command]]\nt_s = 5.5\nvx = 0.0\n",
     );
-    let config = live.config.clone();
-    let s = demo_with(&live, &config, &path);
+    let s = demo_with(&live, &repo().join("config/nmpc.toml"), &path);
     assert_eq!(s["fallen"], false, "{s}");
     assert_eq!(s["violations"], 0, "{s}");
     assert_eq!(s["qp_failures"], 0, "{s}");
@@ -54,7 +49,7 @@ fn the_nmpc_daemon_walks_the_fake_robot_forward_in_3d() {
             (a.min(*v), b.max(*v))
         });
     assert!(hi - lo > 2e-3, "com_z {lo}..{hi} does not vary");
-    assert!(lo > 0.7 && hi < 0.9, "com_z {lo}..{hi}");
+    assert!(lo > 0.78 && hi < 0.83, "com_z {lo}..{hi}");
     let daemon = live.report("demo/daemon-report.json");
     assert_eq!(daemon["exit"], "stopped", "{daemon}");
     for key in ["qp_failures", "cop_corrections", "fault_stops"] {
