@@ -760,15 +760,9 @@ impl DaemonCore {
                 return report;
             }
         }
-        for (on, bit) in [
-            (self.stop_requested, REFERENCE_STOPPING),
-            (self.commands.timed_out(), REFERENCE_COMMAND_TIMEOUT),
-            (self.states.lost(), REFERENCE_STATE_LOST),
-            (self.fault_stop, REFERENCE_FAULT_STOP),
-        ] {
-            if on {
-                flags |= bit;
-            }
+        flags |= self.watchdog_flags();
+        if self.fault_stop {
+            flags |= REFERENCE_FAULT_STOP;
         }
         // The reference is the plan at the end of this tick: the state the tracker is to
         // reach by the next one (the plan at `tick` itself is where the robot already is).
@@ -832,9 +826,9 @@ impl DaemonCore {
         self.frozen = self.guard.freeze(&self.last_good);
     }
 
-    /// Publishes the frozen reference at `tick`.
-    fn publish_frozen(&mut self, tick: u64, stamp_ns: u64) {
-        let mut flags = REFERENCE_FAULT;
+    /// The reference flags of the stop request and the input watchdogs.
+    fn watchdog_flags(&self) -> u32 {
+        let mut flags = 0;
         for (on, bit) in [
             (self.stop_requested, REFERENCE_STOPPING),
             (self.commands.timed_out(), REFERENCE_COMMAND_TIMEOUT),
@@ -844,6 +838,12 @@ impl DaemonCore {
                 flags |= bit;
             }
         }
+        flags
+    }
+
+    /// Publishes the frozen reference at `tick`.
+    fn publish_frozen(&mut self, tick: u64, stamp_ns: u64) {
+        let flags = REFERENCE_FAULT | self.watchdog_flags();
         let out = &mut self.reference;
         *out = self.frozen;
         out.stamp_ns = stamp_ns;

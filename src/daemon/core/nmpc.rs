@@ -10,8 +10,7 @@ use nalgebra::{Vector2, Vector3};
 
 use super::{DaemonCore, Feedback, SETTLED_SPEED_M_S, TickReport, error_code_of};
 use crate::msg::{
-    REFERENCE_COMMAND_TIMEOUT, REFERENCE_COP_CORRECTED, REFERENCE_FROM_MODEL, REFERENCE_REPLANNED,
-    REFERENCE_STATE_LOST, REFERENCE_STOPPING, error_code, fault_reason,
+    REFERENCE_COP_CORRECTED, REFERENCE_FROM_MODEL, REFERENCE_REPLANNED, error_code, fault_reason,
 };
 use crate::nmpc::{NmpcError, NmpcSettings, Standing, State, TickedNmpc};
 use crate::robot::{Foot, Robot};
@@ -173,15 +172,7 @@ impl DaemonCore {
         if let Some(s) = &step {
             self.nmpc_land_tick = Some(tick + (s.touchdown_in_s / self.tick_s).round() as u64);
         }
-        for (on, bit) in [
-            (self.stop_requested, REFERENCE_STOPPING),
-            (self.commands.timed_out(), REFERENCE_COMMAND_TIMEOUT),
-            (self.states.lost(), REFERENCE_STATE_LOST),
-        ] {
-            if on {
-                flags |= bit;
-            }
-        }
+        flags |= self.watchdog_flags();
         let out = &mut self.reference;
         out.fill(&reference, step);
         if self.guard.enforce(out) {
