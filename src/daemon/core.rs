@@ -7,6 +7,10 @@
 //! of [`super::guard`]. It reads no clock, does no I/O, and allocates nothing after
 //! [`DaemonCore::new`].
 //!
+//! With `daemon.controller = "nmpc"` ([`DaemonCore::with_nmpc`], the submodule `nmpc`) the
+//! NMPC of chapter 4 plans instead of the walking controller, around the same input policies,
+//! watchdogs and last checks.
+//!
 //! The guard: when the capture point of the state the QP starts from leaves the one-step
 //! capture region of the current support, when replans have failed for the whole horizon, or
 //! when a reference fails the last check before publishing, the core enters
