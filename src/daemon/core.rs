@@ -7,6 +7,10 @@
 //! of [`super::guard`]. It reads no clock, does no I/O, and allocates nothing after
 //! [`DaemonCore::new`].
 //!
+//! With `daemon.controller = "nmpc"` ([`DaemonCore::with_nmpc`], the submodule `nmpc`) the
+//! NMPC of chapter 4 plans instead of the walking controller, around the same input policies,
+//! watchdogs and last checks.
+//!
 //! The guard: when the capture point of the state the QP starts from leaves the one-step
 //! capture region of the current support, when replans have failed for the whole horizon, or
 //! when a reference fails the last check before publishing, the core enters
@@ -25,6 +29,8 @@
 //! does. Every imposed stop (a stop request, a lost state, failing replans, the guard's fault,
 //! and so its reset) drops the plan or goal; when the controller drops a finished plan the
 //! source is the velocity command again.
+
+mod nmpc;
 
 use serde::Deserialize;
 
@@ -223,6 +229,11 @@ pub struct DaemonCore {
     /// At the last tick the CoM moved slower than [`SETTLED_SPEED_M_S`], in the published
     /// reference and in the state the QP started from.
     settled: bool,
+    /// With `daemon.controller = "nmpc"`: the NMPC that plans instead of the LMPC
+    /// ([`DaemonCore::with_nmpc`]); the walking controller then only stands at the start.
+    nmpc: Option<Box<crate::nmpc::TickedNmpc>>,
+    /// The touchdown tick of the NMPC's step in flight, to count it when it lands.
+    nmpc_land_tick: Option<u64>,
 }
 
 /// The [`error_code`] of a QP failure.
@@ -297,6 +308,8 @@ impl DaemonCore {
             rest_ticks: 0,
             reset_requested: false,
             settled: true,
+            nmpc: None,
+            nmpc_land_tick: None,
         }
     }
 
@@ -370,7 +383,10 @@ impl DaemonCore {
     }
 
     fn is_standing(&self) -> bool {
-        matches!(self.ctrl.phase(), SupportPhase::Standing)
+        match &self.nmpc {
+            Some(n) => n.standing(),
+            None => matches!(self.ctrl.phase(), SupportPhase::Standing),
+        }
     }
 
     /// The command in force: clamped and ramped, zero while a stop is in force.
@@ -471,7 +487,9 @@ impl DaemonCore {
             return;
         };
         let kind = request.kind();
-        let outcome = if self.imposed_stop() {
+        let outcome = if self.nmpc.is_some() {
+            Err(RejectionCode::of(plan_rejection::CONTROLLER_UNSUPPORTED))
+        } else if self.imposed_stop() {
             Err(RejectionCode::of(plan_rejection::STOP_IN_FORCE))
         } else {
             match request {
@@ -628,7 +646,7 @@ impl DaemonCore {
         // In fault the controller is parked: its gait does not advance.
         let first = self.last_tick.map_or(tick, |t| (t + 1).min(tick));
         let previous_tick = self.last_tick;
-        if self.fault.is_none() {
+        if self.fault.is_none() && self.nmpc.is_none() {
             for t in first..=tick {
                 if self.ctrl.advance(t).is_some() {
                     self.counters.steps += 1;
@@ -655,6 +673,9 @@ impl DaemonCore {
             replanned: false,
             qp_error: None,
         };
+        if self.nmpc.is_some() {
+            return self.tick_nmpc(tick, stamp_ns, previous_tick);
+        }
         // The guard's fault: frozen until the robot stands again or a reset.
         let mut resumed = false;
         if self.fault.is_some() {
@@ -750,15 +771,9 @@ impl DaemonCore {
                 return report;
             }
         }
-        for (on, bit) in [
-            (self.stop_requested, REFERENCE_STOPPING),
-            (self.commands.timed_out(), REFERENCE_COMMAND_TIMEOUT),
-            (self.states.lost(), REFERENCE_STATE_LOST),
-            (self.fault_stop, REFERENCE_FAULT_STOP),
-        ] {
-            if on {
-                flags |= bit;
-            }
+        flags |= self.watchdog_flags();
+        if self.fault_stop {
+            flags |= REFERENCE_FAULT_STOP;
         }
         // The reference is the plan at the end of this tick: the state the tracker is to
         // reach by the next one (the plan at `tick` itself is where the robot already is).
@@ -822,9 +837,9 @@ impl DaemonCore {
         self.frozen = self.guard.freeze(&self.last_good);
     }
 
-    /// Publishes the frozen reference at `tick`.
-    fn publish_frozen(&mut self, tick: u64, stamp_ns: u64) {
-        let mut flags = REFERENCE_FAULT;
+    /// The reference flags of the stop request and the input watchdogs.
+    fn watchdog_flags(&self) -> u32 {
+        let mut flags = 0;
         for (on, bit) in [
             (self.stop_requested, REFERENCE_STOPPING),
             (self.commands.timed_out(), REFERENCE_COMMAND_TIMEOUT),
@@ -834,6 +849,12 @@ impl DaemonCore {
                 flags |= bit;
             }
         }
+        flags
+    }
+
+    /// Publishes the frozen reference at `tick`.
+    fn publish_frozen(&mut self, tick: u64, stamp_ns: u64) {
+        let flags = REFERENCE_FAULT | self.watchdog_flags();
         let out = &mut self.reference;
         *out = self.frozen;
         out.stamp_ns = stamp_ns;
@@ -891,6 +912,9 @@ impl DaemonCore {
     /// The CoM state the current plan predicts at `tick` (the initial state until a plan
     /// exists).
     fn model_state(&self, tick: u64) -> LipmState {
-        self.ctrl.planned_com(tick)
+        match &self.nmpc {
+            Some(n) => n.planned_com(),
+            None => self.ctrl.planned_com(tick),
+        }
     }
 }
