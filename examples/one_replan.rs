@@ -69,6 +69,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             swing: None,
             final_stance: None,
             terminal_com_z: None,
+            sample_com_heights_m: &[],
         },
         &mut qp,
     );

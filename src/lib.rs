@@ -7,7 +7,7 @@
 //! `fake_robot`). This crate is the edge around it: the daemon ([`daemon`]: its pure tick in `daemon::core`, its loop in
 //! `daemon::run`), the wire messages ([`msg`]) and their iceoryx2 ports ([`ipc`]), the periodic
 //! loop ([`rt`]: clock, schedule, real-time setup, statistics), the offline simulator
-//! ([`sim`]), the fake robot's process, the teleop, the demo and the CLI in `main.rs`.
+//! ([`sim`]) and its parallel grid of walks ([`sweep`], thesis 3.4), the fake robot's process, the teleop, the demo and the CLI in `main.rs`.
 //!
 //! Where to start reading: `walkgen_core::lmpc` assembles the QP of (2.47)-(2.63);
 //! `docs/architecture.md` draws the layers and one tick's data flow.
@@ -34,5 +34,6 @@ pub mod record;
 pub mod report;
 pub mod rt;
 pub mod sim;
+pub mod sweep;
 pub mod teleop;
 pub mod view;

@@ -298,6 +298,20 @@ enum Command {
         #[command(subcommand)]
         command: RobotCommand,
     },
+    /// The efficiency study of thesis 3.4: runs the forward walks of a grid file (speeds,
+    /// height profiles, schemes) through the multi-body plant in parallel, and writes
+    /// DIR/sweep.csv (one row per run, in grid order) and Figs. 3.4 and 3.5.
+    Sweep {
+        /// Grid file (TOML; docs/formats.md, "Sweep grid").
+        #[arg(long)]
+        grid: PathBuf,
+        /// Output directory (created if needed).
+        #[arg(long)]
+        out: PathBuf,
+        /// Runs at a time (threads); default: the cores available.
+        #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+        jobs: Option<u16>,
+    },
 }
 
 /// `walkgen robot ...`.
@@ -577,6 +591,11 @@ fn main() -> ExitCode {
                 grid_step_m,
             ],
         ),
+        Command::Sweep { grid, out, jobs } => sweep(
+            &grid,
+            &out,
+            jobs.map_or_else(walkgen::sweep::default_jobs, usize::from),
+        ),
         Command::Identify {
             scenario,
             robot,
@@ -648,6 +667,46 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// `walkgen sweep`: the grid's runs on `jobs` threads, progress on stderr, a line per
+/// scheme and the files written on stdout.
+fn sweep(grid: &Path, out: &Path, jobs: usize) -> Result<(), String> {
+    let grid = walkgen::sweep::Grid::load(grid).map_err(|e| e.to_string())?;
+    eprintln!(
+        "sweep: {} runs ({} schemes x {} profiles x {} speeds) on {jobs} jobs",
+        grid.len(),
+        grid.schemes.len(),
+        grid.profiles.len(),
+        grid.speeds_m_s.len()
+    );
+    let printer = walkgen::sweep::ProgressPrinter::default();
+    let started = Instant::now();
+    let (results, written) =
+        walkgen::sweep::sweep(&grid, out, jobs, &mut |p| printer.print(p))?;
+    let mut stdout = std::io::stdout().lock();
+    let _ = writeln!(
+        stdout,
+        "{}: {} runs in {:.1} s on {jobs} jobs",
+        grid.path.display(),
+        results.len(),
+        started.elapsed().as_secs_f64()
+    );
+    for (run, outcome) in &results {
+        if let Err(e) = outcome {
+            let _ = writeln!(
+                stdout,
+                "  {} / {} / {} m/s: not run: {e}",
+                grid.schemes[run.scheme].name, grid.profiles[run.profile].name, run.speed_m_s
+            );
+        }
+    }
+    for path in written {
+        let _ = writeln!(stdout, "  wrote {}", path.display());
+    }
+    #[cfg(not(feature = "plots"))]
+    let _ = writeln!(stdout, "  {}", walkgen::sim::PLOTS_NOT_BUILT);
+    Ok(())
 }
 
 /// `walkgen identify`: the report and the snippet to stdout, the snippet to
@@ -752,9 +811,8 @@ fn sim(
     if let Some(model) = overrides.model {
         robot_file.model.kind = model.into();
     }
-    let mut robot = robot_file.resolve().map_err(|e| e.to_string())?;
-    robot.vertical = scenario
-        .vertical_profile(scenario_path, &robot_file, robot_file.model.kind)
+    let robot = scenario
+        .robot(scenario_path, robot_file)
         .map_err(|e| e.to_string())?;
     let mut solver = scenario.build_solver(&robot);
     let mut export = match &overrides.export_qps {

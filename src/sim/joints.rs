@@ -1,11 +1,12 @@
 //! The joint trajectories of a run on the multi-body plant: the leg angles the whole robot
 //! took for each reference and the inverse-dynamics torques of its motion, recorded tick by
 //! tick and written as `joints.csv` and `torques.csv` (one column per joint, the URDF's
-//! names; `docs/formats.md`).
+//! names; `docs/formats.md`), and the energy criteria (3.18)-(3.19) of the torques.
 
 use std::fmt::Write as _;
 
 use crate::fake_robot::{Followed, WholeBody};
+use crate::multibody::EnergyCriteria;
 
 /// Joint positions and torques, one row per tick.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -27,6 +28,8 @@ pub struct JointTrajectory {
     pub torque_t_s: Vec<f64>,
     /// Joint torques, N m, row after row.
     pub torques_n_m: Vec<f64>,
+    /// Joint velocities of the torque rows' ticks, rad/s, row after row.
+    pub velocities_rad_s: Vec<f64>,
 }
 
 impl JointTrajectory {
@@ -52,7 +55,27 @@ impl JointTrajectory {
             self.torque_t_s.push(t_s - dt_s);
             self.torques_n_m
                 .extend_from_slice(whole_body.joint_torques_n_m());
+            self.velocities_rad_s
+                .extend_from_slice(whole_body.joint_velocities_rad_s());
         }
+    }
+
+    /// The energy criteria (3.18)-(3.19) over the torque rows, each held for `dt_s` (the
+    /// control period): the ticks whose reference the legs realized.
+    pub fn energy(&self, dt_s: f64) -> EnergyCriteria {
+        let n = self.names.len();
+        let mut energy = EnergyCriteria::default();
+        if n == 0 {
+            return energy;
+        }
+        for (torques, velocities) in self
+            .torques_n_m
+            .chunks_exact(n)
+            .zip(self.velocities_rad_s.chunks_exact(n))
+        {
+            energy.add(torques, velocities, dt_s);
+        }
+        energy
     }
 
     /// The text of `joints.csv`: `t_s`, one column per joint (radians), `realized` (1 or 0),

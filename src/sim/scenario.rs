@@ -37,6 +37,8 @@
 //! double_support_height_m = 0.80  # overridden key by key (robot file `[vertical]`,
 //! single_support_height_m = 0.85  # `walkgen_core::vertical`): c^z at the redirection
 //! redirection_speed_m_s = 0.05    # instants, mid single support, and |c'^z| there
+//! [constraints]                   # optional: the robot file's `[constraints]` key replaced
+//! com_reachability = true         # (the CoM reachability polyhedra (3.8)-(3.9))
 //! [plant]                         # optional: run on the tracker plant (`--plant tracker`),
 //! cop_lag_s = 0.03                # the keys of the config's `[fake_robot]` on top of the
 //! [plant.stabilizer]              # realistic HRP-2 tracker (`FakeRobotSettings::realistic`)
@@ -71,7 +73,7 @@ use crate::fake_robot::FakeRobotSettings;
 use crate::geometry::Vec2;
 use crate::plan_spec::{GoalSpec, PlanSpec, check_entry_time};
 use crate::qp::{QpSolver, SolverKind};
-use crate::robot::{CostWeights, ModelKind, Robot, RobotFile};
+use crate::robot::{CostWeights, ModelKind, Robot, RobotError, RobotFile};
 use crate::sim::nmpc::{NmpcTable, NmpcWalk, TerrainEntry};
 use crate::vertical::{VerticalFile, VerticalProfile};
 
@@ -103,6 +105,14 @@ pub enum ScenarioError {
         path: PathBuf,
         /// The parser's message (it names the key and the line).
         message: String,
+    },
+    /// The robot file, with this scenario's overrides, was refused.
+    #[error("{path}: the robot with this scenario's overrides: {source}")]
+    Robot {
+        /// The scenario file.
+        path: PathBuf,
+        /// Why the robot was refused (it names the robot file and its key).
+        source: Box<RobotError>,
     },
     /// A value is out of its domain.
     #[error("{path}: key `{key}`: {reason}")]
@@ -145,6 +155,15 @@ impl WeightOverrides {
                 .unwrap_or(base.standing_cop_centering),
         }
     }
+}
+
+/// Overrides of the robot file's `[constraints]` (the keys a scheme of `walkgen sweep`
+/// changes).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstraintOverrides {
+    /// `[constraints] com_reachability`: the CoM reachability polyhedra (3.8)-(3.9) on or off.
+    pub com_reachability: Option<bool>,
 }
 
 /// A command change.
@@ -238,6 +257,9 @@ pub struct Scenario {
     /// file), key by key.
     #[serde(default)]
     pub vertical: VerticalFile,
+    /// Overrides of the robot file's `[constraints]`.
+    #[serde(default)]
+    pub constraints: ConstraintOverrides,
 }
 
 /// Longest CoP lead accepted, seconds (as `daemon.tracker_cop_lag_s`).
@@ -287,6 +309,23 @@ impl Scenario {
                 key: e.key,
                 reason: e.reason,
             })
+    }
+
+    /// The robot of a run of this scenario (read from `path`) on `robot_file`: the file with
+    /// this scenario's `[constraints]` keys in place of its own, resolved, with the height
+    /// profile of [`Self::vertical_profile`].
+    pub fn robot(&self, path: &Path, mut robot_file: RobotFile) -> Result<Robot, ScenarioError> {
+        if let Some(on) = self.constraints.com_reachability {
+            robot_file.constraints.com_reachability = on;
+        }
+        let mut robot = robot_file
+            .resolve()
+            .map_err(|source| ScenarioError::Robot {
+                path: path.to_path_buf(),
+                source: Box::new(source),
+            })?;
+        robot.vertical = self.vertical_profile(path, &robot_file, robot_file.model.kind)?;
+        Ok(robot)
     }
 
     /// Checks every value; the error names the offending key.

@@ -4,7 +4,9 @@
 //! stops and stands again, with the real-time solver (active set, Clarabel as fallback); with
 //! the point-mass LMPC and with the three-point-mass one (App. C, robot file `[model]`), and
 //! with the point mass under a height profile (chapter 3, robot file `[vertical]`: the
-//! time-variant LIPM (3.5) rewritten before every QP).
+//! time-variant LIPM (3.5) rewritten before every QP); and with the CoM reachability
+//! polyhedra (3.8)-(3.9) (robot file `[constraints] com_reachability`), at the constant
+//! height and under the profile (their rows at each sample's height).
 
 use crate::alloc_counter::armed;
 use crate::common;
@@ -23,6 +25,17 @@ const PROFILE: VerticalFile = VerticalFile {
     double_support_height_m: Some(0.80),
     single_support_height_m: Some(0.85),
     redirection_speed_m_s: Some(0.1),
+};
+
+/// The CoP model, the height profile, and whether the reachability polyhedra are on.
+type Setup = (ModelKind, VerticalFile, bool);
+
+/// A height profile within the polyhedra's reach (their CoM is at most 0.84 m above the
+/// sole).
+const POLYHEDRA_PROFILE: VerticalFile = VerticalFile {
+    double_support_height_m: Some(0.80),
+    single_support_height_m: Some(0.84),
+    redirection_speed_m_s: Some(0.05),
 };
 
 /// Ticks before counting starts (standing: the first replans).
@@ -53,7 +66,7 @@ fn command_at(tick: u64) -> TrunkVelocity {
 /// HRP-2 standing in half-sitting: its controller, the real-time solver, the LIPM plant, and
 /// the control period.
 fn standing_robot(
-    (model, vertical): (ModelKind, VerticalFile),
+    (model, vertical, com_reachability): Setup,
 ) -> (
     WalkingController,
     Box<dyn walkgen::qp::QpSolver>,
@@ -63,6 +76,7 @@ fn standing_robot(
     let mut file = RobotFile::read(&common::root().join("robots/hrp2.toml")).expect("reads");
     file.model.kind = model;
     file.vertical = vertical;
+    file.constraints.com_reachability = com_reachability;
     let robot = file.resolve().expect("robot loads");
     assert_eq!(
         robot.vertical.is_flat(robot.com_height_m),
@@ -82,24 +96,38 @@ fn standing_robot(
 
 #[test]
 fn a_controller_tick_allocates_nothing_after_construction() {
-    walk_allocates_nothing((ModelKind::PointMass, VerticalFile::default()));
+    walk_allocates_nothing((ModelKind::PointMass, VerticalFile::default(), false));
 }
 
 /// The same walk under a height profile (chapter 3): the redirection instants, the ratios
 /// and the time-variant preview matrices (3.5) live in storage sized at construction.
 #[test]
 fn a_controller_tick_under_a_height_profile_allocates_nothing() {
-    walk_allocates_nothing((ModelKind::PointMass, PROFILE));
+    walk_allocates_nothing((ModelKind::PointMass, PROFILE, false));
 }
 
 /// The same walk with the three-point-mass LMPC (App. C): its leg terms and the extra
 /// control-point rows live in storage sized at construction too.
 #[test]
 fn a_three_mass_controller_tick_allocates_nothing_after_construction() {
-    walk_allocates_nothing((ModelKind::ThreeMass, VerticalFile::default()));
+    walk_allocates_nothing((ModelKind::ThreeMass, VerticalFile::default(), false));
 }
 
-fn walk_allocates_nothing(model: (ModelKind, VerticalFile)) {
+/// The same walk with the CoM reachability polyhedra (3.8)-(3.9): their rows live in the
+/// QP's storage sized at construction ([`qp_size_bounds`] counts them).
+#[test]
+fn a_controller_tick_with_the_polyhedra_allocates_nothing() {
+    walk_allocates_nothing((ModelKind::PointMass, VerticalFile::default(), true));
+}
+
+/// The polyhedra under a height profile: each row's height comes from the profile's
+/// sample heights, kept in storage sized at construction.
+#[test]
+fn a_controller_tick_with_the_polyhedra_under_a_height_profile_allocates_nothing() {
+    walk_allocates_nothing((ModelKind::PointMass, POLYHEDRA_PROFILE, true));
+}
+
+fn walk_allocates_nothing(model: Setup) {
     let (mut ctrl, mut solver, mut plant, dt) = standing_robot(model);
     let total_ticks = 4400;
 
@@ -186,20 +214,20 @@ fn walk_allocates_nothing(model: (ModelKind, VerticalFile)) {
 /// refused plan, then the velocity command again and a stop.
 #[test]
 fn plans_and_goals_allocate_nothing() {
-    plans_and_goals((ModelKind::PointMass, VerticalFile::default()));
+    plans_and_goals((ModelKind::PointMass, VerticalFile::default(), false));
 }
 
 #[test]
 fn plans_and_goals_under_a_height_profile_allocate_nothing() {
-    plans_and_goals((ModelKind::PointMass, PROFILE));
+    plans_and_goals((ModelKind::PointMass, PROFILE, false));
 }
 
 #[test]
 fn three_mass_plans_and_goals_allocate_nothing() {
-    plans_and_goals((ModelKind::ThreeMass, VerticalFile::default()));
+    plans_and_goals((ModelKind::ThreeMass, VerticalFile::default(), false));
 }
 
-fn plans_and_goals(model: (ModelKind, VerticalFile)) {
+fn plans_and_goals(model: Setup) {
     use walkgen::footstep_plan::{Foothold, FootstepPlan, PlanEnd, PlanFrame};
     use walkgen::geometry::Pose2;
     use walkgen::robot::Foot;

@@ -84,12 +84,10 @@ pub fn run_text(text: &str) -> (Scenario, Robot, SimResult) {
 
 fn run_scenario(scenario: Scenario, path: &Path) -> (Scenario, Robot, SimResult) {
     let robot_path = scenario.robot_path(path, Some(&root().join("robots/hrp2.toml")));
-    let mut robot = Robot::load(&robot_path).expect("robot loads");
-    // The scenario's `[vertical]` over the robot's, as `walkgen sim` applies it.
+    // The scenario's `[vertical]` and `[constraints]` over the robot's, as `walkgen sim`
+    // applies them.
     let file = walkgen::robot::RobotFile::read(&robot_path).expect("robot reads");
-    robot.vertical = scenario
-        .vertical_profile(path, &file, file.model.kind)
-        .expect("height profile");
+    let robot = scenario.robot(path, file).expect("robot resolves");
     let mut solver = scenario.build_solver(&robot);
     let result = run(&scenario, &robot, solver.as_mut(), &mut |_, _| {});
     (scenario, robot, result)

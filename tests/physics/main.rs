@@ -29,6 +29,7 @@ mod reachability;
 mod robot_files;
 mod sim_digests;
 mod sim_physics;
+mod sweep;
 mod sway;
 mod three_mass;
 mod tracker_matrix;

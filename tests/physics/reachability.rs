@@ -183,7 +183,8 @@ fn a_broken_table_is_named_by_its_key() {
         e.contains("constraints.com_reachability") && e.contains("walkgen robot polyhedra"),
         "{e}"
     );
-    // With a height profile (chapter 3's vertical motion) the rows are not written yet: said.
+    // With a height profile (chapter 3's vertical motion) the rows take the profile's height
+    // at their sample: the file loads, with the polyhedra and the profile both in force.
     let path = dir.join("with_profile.toml");
     let text_on = text.replace(
         "terminal_capture_point = false",
@@ -196,13 +197,9 @@ fn a_broken_table_is_named_by_its_key() {
         &text_on[at..]
     );
     std::fs::write(&path, profiled).expect("write");
-    let e = walkgen::robot::Robot::load(&path)
-        .expect_err("refused")
-        .to_string();
-    assert!(
-        e.contains("vertical") && e.contains("com_reachability"),
-        "{e}"
-    );
+    let robot = walkgen::robot::Robot::load(&path).expect("polyhedra under a profile");
+    assert!(robot.com_reachability.is_some());
+    assert!(!robot.vertical.is_flat(robot.com_height_m));
     let _ = std::fs::remove_dir_all(&dir);
     // The rows themselves: a normal of length 0.5.
     assert!(ReachabilityPolyhedron::from_rows(&[[0.5, 0.0, 0.0, 1.0]]).is_err());
@@ -337,4 +334,71 @@ fn with_the_polyhedra_the_multibody_robot_realizes_a_walk_chapter_2_cannot() {
         (slow - slow_2).abs() < 0.02 * slow_2,
         "{slow} vs {slow_2} m/s"
     );
+}
+
+/// The smallest margin, over the touchdowns of `robot`'s own plan commanded to `vx` m/s
+/// (ramped as the daemon ramps) for 9 s, of the referenced CoM, at the height its reference
+/// has, inside the landing foot's polyhedron (3.8), metres; and the same at the constant
+/// `com_height_m` (what the rows took before they took the profile's height).
+fn touchdown_margins(robot: &walkgen::robot::Robot, vx: f64) -> (f64, f64) {
+    use nalgebra::Vector3;
+    use walkgen::controller::{TrunkVelocity, WalkingController, initial_configuration};
+    use walkgen::qp::SolverKind;
+    let polyhedra = robot.com_reachability.as_ref().expect("polyhedra on");
+    let (com0, left0, right0) = initial_configuration(robot);
+    let mut ctrl = WalkingController::new(robot, robot.weights, com0, left0, right0);
+    let (variables, rows) = walkgen::lmpc::qp_size_bounds(robot, robot.timing.horizon_samples);
+    let mut solver = SolverKind::ActiveSet.build(variables, rows);
+    let dt = robot.timing.control_period_s;
+    let ramp_m_s2 = robot.command_limits.linear_acceleration_m_s2;
+    let (mut at_profile, mut at_constant) = (f64::INFINITY, f64::INFINITY);
+    let mut touchdowns = 0;
+    for tick in 0..1800u64 {
+        let landed = ctrl.advance(tick);
+        let walking_s = (tick as f64 - 200.0).max(0.0) * dt;
+        let command = TrunkVelocity {
+            vx_m_s: vx.min(ramp_m_s2 * walking_s),
+            ..TrunkVelocity::default()
+        };
+        let com = ctrl.reference(tick).com;
+        ctrl.replan(tick, com, command, solver.as_mut())
+            .unwrap_or_else(|e| panic!("tick {tick}: {e}"));
+        if let Some(td) = landed {
+            let r = ctrl.reference(tick);
+            let offset = walkgen::geometry::rotate(
+                walkgen::geometry::Vec2::new(r.com.x[0], r.com.y[0]) - td.pose.position_m,
+                -td.pose.yaw_rad,
+            );
+            let polyhedron = &polyhedra[td.foot.index()];
+            let margin = |z: f64| polyhedron.margin_m(&Vector3::new(offset.x, offset.y, z));
+            at_profile = at_profile.min(margin(r.com_z.position_m));
+            at_constant = at_constant.min(margin(robot.com_height_m));
+            touchdowns += 1;
+        }
+    }
+    assert!(touchdowns > 8, "{touchdowns} touchdowns");
+    (at_profile, at_constant)
+}
+
+#[test]
+fn under_a_height_profile_the_polyhedra_rows_take_each_samples_height() {
+    // Chapter 3's profile (0.80 m at the redirection instants, 0.84 m mid single support): at
+    // every touchdown the CoM, at its height there, is inside the landing foot's polyhedron,
+    // at 0.5 m/s commanded, where the rows bind (the margin comes within a millimetre).
+    let mut robot = with_polyhedra("reachability-profile");
+    let file = RobotFile::read(&shipped()).expect("reads");
+    robot.vertical = file
+        .vertical_profile_with(
+            &walkgen::vertical::VerticalFile {
+                double_support_height_m: Some(0.80),
+                single_support_height_m: Some(0.84),
+                redirection_speed_m_s: Some(0.05),
+            },
+            file.model.kind,
+        )
+        .expect("profile");
+    let (at_profile, at_constant) = touchdown_margins(&robot, 0.5);
+    eprintln!("touchdown margins: {at_profile:.5} m at the profile's height, {at_constant:.5} m at the constant one");
+    assert!(at_profile > -1e-6, "outside by {at_profile} m");
+    assert!(at_profile < 1e-3, "the rows bind: {at_profile} m");
 }

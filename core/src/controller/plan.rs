@@ -100,6 +100,9 @@ pub(super) struct ReplanBuffers {
     pub(super) lifts: Vec<(u64, bool)>,
     /// `c^z / (c̈^z + g)` at the replan instant and at each sample (N + 1), (3.5).
     pub(super) ratios: Vec<f64>,
+    /// `c^z` at each sample (N) for the reachability rows (3.8)-(3.9); empty under the flat
+    /// profile.
+    pub(super) sample_heights_m: Vec<f64>,
     /// The time-variant LIPM of this replan (3.5); `None` under chapter 2's flat profile,
     /// whose preview matrices are used as they are.
     pub(super) ltv_model: Option<LipmPreview>,
@@ -116,6 +119,7 @@ impl ReplanBuffers {
             height,
             lifts: Vec::with_capacity(knots),
             ratios: Vec::with_capacity(horizon + 1),
+            sample_heights_m: Vec::with_capacity(horizon),
             ltv_model,
             sample_ticks: Vec::with_capacity(horizon),
             gait: GaitPreview::with_capacity(horizon, steps),

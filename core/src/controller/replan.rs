@@ -109,8 +109,11 @@ impl WalkingController {
         );
         buf.ratios.clear();
         buf.ratios.push(buf.height.at(tick).cop_ratio_s2());
+        buf.sample_heights_m.clear();
         for &t in &buf.sample_ticks {
-            buf.ratios.push(buf.height.at(t).cop_ratio_s2());
+            let z = buf.height.at(t);
+            buf.ratios.push(z.cop_ratio_s2());
+            buf.sample_heights_m.push(z.position_m);
         }
         ltv.copy_from(&self.models[(first_ticks - 1) as usize]);
         ltv.set_cop_ratios(&buf.ratios);
@@ -264,6 +267,7 @@ impl WalkingController {
             swing,
             final_stance: self.planned_final_stance(),
             terminal_com_z,
+            sample_com_heights_m: &buf.sample_heights_m,
         };
         self.lmpc.build(&input, &mut self.qp);
     }

@@ -243,4 +243,9 @@ impl WholeBody {
     pub fn joint_torques_n_m(&self) -> &[f64] {
         &self.follower.torques_n_m
     }
+
+    /// The joint velocities of the same tick as [`WholeBody::joint_torques_n_m`], rad/s.
+    pub fn joint_velocities_rad_s(&self) -> &[f64] {
+        self.follower.velocities_rad_s()
+    }
 }

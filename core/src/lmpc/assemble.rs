@@ -676,8 +676,9 @@ fn step_rows(
 /// thesis writes them at the last and the first sample of the single support; its lift-off and
 /// touchdown fall on samples, the support changes, so the rows sit there. A face is
 /// `n . R(yaw)' (c - p) <= b` in the foot's frame; with the CoM height `h` above the flat
-/// ground fixed (chapter 2), the vertical part moves to the bound: `R(yaw) n_xy . (c - p) <= b
-/// - n_z h`, linear in the jerks and the footstep variables.
+/// ground fixed before the QP (chapter 2's constant height, or the height profile's `c^z` at
+/// the row's sample under chapter 3's (3.16)), the vertical part moves to the bound:
+/// `R(yaw) n_xy . (c - p) <= b - n_z h`, linear in the jerks and the footstep variables.
 fn reachability_rows(
     lmpc: &Lmpc,
     input: &LmpcInput,
@@ -712,8 +713,9 @@ fn reachability_rows(
     }
 }
 
-/// The rows `R(yaw) n_xy . (c_k - p) <= b - n_z h` of every face for the CoM at sample `k`
-/// and the foot at `foot`.
+/// The rows `R(yaw) n_xy . (c_k - p) <= b - n_z h_k` of every face for the CoM at sample
+/// `k` (at the height `h_k` of the profile there, else the constant one) and the foot at
+/// `foot`.
 #[allow(clippy::too_many_arguments)]
 fn com_in_polyhedron(
     lmpc: &Lmpc,
@@ -731,9 +733,14 @@ fn com_in_polyhedron(
         (md.s_p.row(k) * input.state_x)[0],
         (md.s_p.row(k) * input.state_y)[0],
     );
+    let height_m = input
+        .sample_com_heights_m
+        .get(k)
+        .copied()
+        .unwrap_or(lmpc.com_height_m);
     for (edge, face) in faces.iter().enumerate() {
         let normal = rotate(face.normal_xy, foot.yaw_rad);
-        let rhs = face.offset_m - face.normal_z * lmpc.com_height_m - normal.dot(&free)
+        let rhs = face.offset_m - face.normal_z * height_m - normal.dot(&free)
             + normal.dot(&foot.offset_m);
         let row = rows.push(rhs, row_key(kind, tick, edge));
         for i in 0..n {

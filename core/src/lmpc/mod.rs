@@ -109,6 +109,10 @@ pub struct LmpcInput<'a> {
     /// [`crate::vertical`]), for the terminal capture point; `None` under chapter 2's constant
     /// height. The CoP rows take their ratios from `model` ([`LipmPreview::set_cop_ratios`]).
     pub terminal_com_z: Option<crate::vertical::VerticalState>,
+    /// The CoM height `c^z` of the height profile at each sample (N; chapter 3, (3.16)), for
+    /// the reachability rows (3.8)-(3.9); empty under chapter 2's constant height
+    /// (`com_height_m` at every sample).
+    pub sample_com_heights_m: &'a [f64],
 }
 
 /// Upper bounds on the size of the QPs of `robot` with a horizon of `horizon_samples`:

@@ -87,6 +87,12 @@ impl ReferenceFollower {
         }
     }
 
+    /// The joint velocities of the last differentiated tick (the one whose torques
+    /// [`Self::torques_n_m`] holds), rad/s, by central differences.
+    pub fn velocities_rad_s(&self) -> &[f64] {
+        &self.qd_rad_s
+    }
+
     /// The configuration solved for the last pushed reference.
     pub fn latest_q_rad(&self) -> &[f64] {
         &self.q_rad[2]

@@ -12,6 +12,7 @@
 //!   [`IkError`];
 //! - [`dynamics`]: the recursive Newton-Euler algorithm (joint torques and the root wrench)
 //!   and the realized CoP, both from the momentum rates and from the root wrench;
+//! - [`energy`]: the energy criteria (3.18)-(3.19) of the joint torques over a walk;
 //! - [`reachability`]: the CoM reachability polyhedra of the comfortable leg configurations;
 //! - [`follower`]: the robot following a stream of CoM, waist-yaw and sole references, with
 //!   velocities and accelerations by central differences, and its realized CoP.
@@ -22,6 +23,7 @@
 //! not move with its own joint.
 
 pub mod dynamics;
+pub mod energy;
 pub mod follower;
 pub mod kinematics;
 pub mod leg_ik;
@@ -39,6 +41,7 @@ use crate::robot::urdf::{self, is_movable, pose_to_isometry};
 use crate::robot::{Foot, RobotError, RobotFile};
 
 pub use dynamics::{RootMotion, Wrench};
+pub use energy::EnergyCriteria;
 pub use follower::{FollowedTick, ReferenceFollower, WholeBodyReference};
 pub use kinematics::{LinkState, MultiBodyState, WaistError, WaistIteration};
 pub use leg_ik::{IkError, LegChain, LegJoint};

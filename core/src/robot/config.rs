@@ -518,16 +518,6 @@ impl RobotFile {
         )?;
         check_vertical_model(&profile, self.com_height_m, kind)
             .map_err(|reason| ProfileError::new("", reason))?;
-        if self.constraints.com_reachability && !profile.is_flat(self.com_height_m) {
-            // The reachability rows move the vertical part of each face to the bound at the
-            // constant height; under a profile they would need the height of each sample.
-            return Err(ProfileError::new(
-                "",
-                "a height profile that is not flat cannot be combined with [constraints] \
-                 com_reachability yet (its rows take the constant com_height_m)"
-                    .to_string(),
-            ));
-        }
         Ok(profile)
     }
 

@@ -7,9 +7,10 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::chart::{DrawResult, build_chart, draw_dashed, draw_legend, draw_mesh, draw_solid};
-use super::data::{Lines, Span, caption, finite_lines, lines_span, union_all};
-use super::style::{CAPTION_FONT_SIZE, FIGURE_SIZE, FONT};
+use super::chart::DrawResult;
+use super::data::{Span, caption};
+use super::panels::{Panel, PanelLine, Panels};
+use super::style::FIGURE_SIZE;
 use super::{Figure, PlotError, write_figure};
 
 /// One line of the figure: a model on a robot.
@@ -26,23 +27,7 @@ pub struct CopErrorSeries<'a> {
     pub dashed: bool,
 }
 
-const COLOURS: [RGBColor; 3] = [
-    RGBColor(220, 30, 30),
-    RGBColor(30, 60, 220),
-    RGBColor(0, 150, 0),
-];
-
-struct Panel {
-    y_desc: &'static str,
-    lines: Vec<(Lines, usize, bool, String)>,
-    y: Span,
-}
-
-struct CopErrorFigure {
-    caption: String,
-    speed: Span,
-    panels: [Panel; 2],
-}
+struct CopErrorFigure(Panels);
 
 /// Writes `cop_error.svg` and `cop_error.png` into `dir` (created if missing); `title` goes in
 /// front of the caption.
@@ -58,31 +43,21 @@ pub fn write_cop_error_plot(
     let speed =
         Span::of(series.iter().flat_map(|s| s.points.iter().map(|p| p.0))).ok_or_else(no_data)?;
     let panel = |k: usize, y_desc| {
-        let lines: Vec<_> = series
+        let lines = series
             .iter()
             .map(|s| {
-                let line = finite_lines(s.points.iter().map(|(v, e)| (*v, 1e3 * e[k])));
-                (line, s.colour, s.dashed, s.label.to_string())
+                let points = s.points.iter().map(|(v, e)| (*v, 1e3 * e[k]));
+                PanelLine::of(points, s.colour, s.dashed, s.label)
             })
             .collect();
-        let y = union_all(lines.iter().map(|l| lines_span(&l.0).1))?;
-        Some(Panel {
-            y_desc,
-            lines,
-            y: Span {
-                lo: 0.0,
-                hi: y.hi * 1.08,
-            },
-        })
+        Panel::from_zero(y_desc, lines).ok_or_else(no_data)
     };
-    let figure = CopErrorFigure {
+    let figure = CopErrorFigure(Panels {
         caption: caption(title, "planned minus realized CoP, RMS"),
-        speed: speed.padded(0.03, 0.01),
-        panels: [
-            panel(0, "RMS x [mm]").ok_or_else(no_data)?,
-            panel(1, "RMS y [mm]").ok_or_else(no_data)?,
-        ],
-    };
+        x: speed.padded(0.03, 0.01),
+        x_desc: "speed [m/s]",
+        panels: vec![panel(0, "RMS x [mm]")?, panel(1, "RMS y [mm]")?],
+    });
     std::fs::create_dir_all(dir).map_err(|source| PlotError::CreateDir {
         path: dir.to_path_buf(),
         source,
@@ -98,22 +73,6 @@ impl Figure for CopErrorFigure {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
-        let area = root.titled(&self.caption, (FONT, CAPTION_FONT_SIZE))?;
-        let areas = area.split_evenly((2, 1));
-        for (i, (area, panel)) in areas.iter().zip(&self.panels).enumerate() {
-            let mut chart = build_chart(area, self.speed, panel.y)?;
-            let x_desc = if i == 1 { "speed [m/s]" } else { "" };
-            draw_mesh(&mut chart, x_desc, panel.y_desc)?;
-            for (line, colour, dashed, label) in &panel.lines {
-                let style = COLOURS[colour % COLOURS.len()].stroke_width(2);
-                if *dashed {
-                    draw_dashed(&mut chart, line, style, label)?;
-                } else {
-                    draw_solid(&mut chart, line, style, label)?;
-                }
-            }
-            draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
-        }
-        Ok(())
+        self.0.draw(root)
     }
 }

@@ -1,0 +1,92 @@
+//! `walkgen sweep`, the efficiency study of thesis 3.4: a grid of 10 s forward walks (the
+//! reference speeds, the CoM height profiles of (3.16), the schemes: a robot file and its
+//! constraint overrides) run in parallel through the daemon's core and the multi-body plant,
+//! each giving the energy criteria (3.18)-(3.19) of its joint torques, its realized speed and
+//! what the whole robot could not do; written as `sweep.csv` and the figures of Figs. 3.4 and
+//! 3.5.
+//!
+//! - `grid.rs`: the grid file, its validation, its runs in grid order;
+//! - `run.rs`: one run (the loop of `walkgen sim --plant multibody`) and its figures;
+//! - `parallel.rs`: the runs on N threads, the results back in grid order;
+//! - `output.rs`: `sweep.csv` and the progress line.
+
+pub mod grid;
+pub mod output;
+pub mod parallel;
+pub mod run;
+
+use std::path::{Path, PathBuf};
+
+pub use grid::{Grid, GridError, RunSpec};
+pub use output::{ProgressPrinter, csv};
+pub use parallel::{Progress, default_jobs, run_grid};
+pub use run::{RunMetrics, run_one};
+
+/// Runs `grid` on `jobs` threads and writes `sweep.csv` (and, with the `plots` feature, the
+/// figures) into `out` (created if missing); returns the results in grid order and the files
+/// written.
+pub fn sweep(
+    grid: &Grid,
+    out: &Path,
+    jobs: usize,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<(Vec<(RunSpec, Result<RunMetrics, String>)>, Vec<PathBuf>), String> {
+    let results = run_grid(grid, jobs, progress);
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let path = out.join("sweep.csv");
+    std::fs::write(&path, csv(grid, &results)).map_err(|e| format!("{}: {e}", path.display()))?;
+    #[cfg(feature = "plots")]
+    let written = {
+        let mut written = vec![path];
+        written.extend(plots(grid, out, &results).map_err(|e| e.to_string())?);
+        written
+    };
+    #[cfg(not(feature = "plots"))]
+    let written = vec![path];
+    Ok((results, written))
+}
+
+/// Figs. 3.4 and 3.5 of `results`: one line per scheme and profile, a colour per profile,
+/// every second scheme dashed.
+#[cfg(feature = "plots")]
+fn plots(
+    grid: &Grid,
+    out: &Path,
+    results: &[(RunSpec, Result<RunMetrics, String>)],
+) -> Result<Vec<PathBuf>, crate::sim::plot::PlotError> {
+    use crate::sim::plot::{SweepPoint, SweepSeries, write_sweep_plots};
+    let lines: Vec<(String, usize, bool, Vec<SweepPoint>)> = (0..grid.schemes.len())
+        .flat_map(|scheme| (0..grid.profiles.len()).map(move |profile| (scheme, profile)))
+        .map(|(scheme, profile)| {
+            let points = results
+                .iter()
+                .filter(|(run, _)| run.scheme == scheme && run.profile == profile)
+                .map(|(run, outcome)| {
+                    let m = outcome.as_ref().ok();
+                    let of = |f: fn(&RunMetrics) -> f64| m.map_or(f64::NAN, f);
+                    SweepPoint {
+                        reference_speed_m_s: run.speed_m_s,
+                        realized_speed_m_s: of(|m| m.realized_speed_m_s),
+                        squared_torque_n2_m2_s: of(|m| m.squared_torque_n2_m2_s),
+                        absolute_work_j: of(|m| m.absolute_work_j),
+                    }
+                })
+                .collect();
+            let label = format!(
+                "{}, {}",
+                grid.schemes[scheme].name, grid.profiles[profile].name
+            );
+            (label, profile, scheme % 2 == 1, points)
+        })
+        .collect();
+    let series: Vec<SweepSeries> = lines
+        .iter()
+        .map(|(label, colour, dashed, points)| SweepSeries {
+            label,
+            points,
+            colour: *colour,
+            dashed: *dashed,
+        })
+        .collect();
+    write_sweep_plots(out, &grid.path.display().to_string(), &series)
+}

@@ -1,0 +1,192 @@
+//! `walkgen sweep` (thesis 3.4): a bad grid is an error naming its key; the small grid's CSV
+//! is byte-identical from run to run and whatever the number of jobs, its energies are
+//! positive and grow with the speed; and through the daemon's core and the multi-body plant,
+//! at a speed where chapter 2's plan has references the legs cannot realize, the polyhedra
+//! scheme has none.
+
+use std::path::{Path, PathBuf};
+
+use walkgen::sweep::{Grid, GridError, RunSpec, run_one, sweep};
+
+use crate::common;
+
+fn small_grid() -> PathBuf {
+    common::root().join("scenarios/sweep/small.toml")
+}
+
+/// `text` as a grid file in the shipped grids' folder (so its relative robot files resolve).
+fn parse(text: &str) -> Result<Grid, GridError> {
+    Grid::parse(text, &common::root().join("scenarios/sweep/inline.toml"))
+}
+
+const SCHEME: &str = "[[scheme]]\nname = \"a\"\nrobot = \"../../robots/hrp2.toml\"\n";
+const PROFILE: &str = "[[profile]]\nname = \"p\"\ndouble_support_height_m = 0.80\nsingle_support_height_m = 0.84\nredirection_speed_m_s = 0.05\n";
+
+fn grid_text(top: &str, scheme: &str, profile: &str) -> String {
+    format!("{top}\n{scheme}\n{profile}")
+}
+
+#[test]
+fn the_shipped_grids_load() {
+    let grid = Grid::load(&common::root().join("scenarios/sweep/fig-3.4.toml")).expect("loads");
+    assert_eq!(grid.len(), 2 * 4 * 8);
+    assert_eq!(grid.speeds_m_s.first(), Some(&0.1));
+    assert_eq!(grid.speeds_m_s.last(), Some(&0.8));
+    let small = Grid::load(&small_grid()).expect("loads");
+    assert_eq!(small.len(), 4);
+    // The scheme's constraint override reaches its robot.
+    let [chapter_2, polyhedra] = [0, 1].map(|scheme| {
+        small
+            .robot(&RunSpec {
+                scheme,
+                profile: 0,
+                speed_m_s: 0.1,
+            })
+            .com_reachability
+            .is_some()
+    });
+    assert!(!chapter_2 && polyhedra);
+}
+
+#[test]
+fn a_bad_grid_is_an_error_naming_the_key() {
+    let top = "walk_duration_s = 10.0\nspeeds_m_s = [0.1, 0.2]";
+    assert!(parse(&grid_text(top, SCHEME, PROFILE)).is_ok());
+    let cases: [(&str, String, &str); 9] = [
+        (
+            "unknown top-level key",
+            grid_text(&format!("{top}\nspeed = 1.0"), SCHEME, PROFILE),
+            "speed",
+        ),
+        (
+            "unknown scheme key",
+            grid_text(top, &format!("{SCHEME}colour = 1\n"), PROFILE),
+            "colour",
+        ),
+        (
+            "unknown constraint",
+            grid_text(
+                top,
+                &format!("{SCHEME}constraints = {{ toes = true }}\n"),
+                PROFILE,
+            ),
+            "toes",
+        ),
+        (
+            "decreasing speeds",
+            grid_text(
+                "walk_duration_s = 10.0\nspeeds_m_s = [0.2, 0.1]",
+                SCHEME,
+                PROFILE,
+            ),
+            "speeds_m_s[1]",
+        ),
+        (
+            "no speed",
+            grid_text("walk_duration_s = 10.0\nspeeds_m_s = []", SCHEME, PROFILE),
+            "speeds_m_s",
+        ),
+        (
+            "a zero duration",
+            grid_text("walk_duration_s = 0.0\nspeeds_m_s = [0.1]", SCHEME, PROFILE),
+            "walk_duration_s",
+        ),
+        (
+            "a scheme name used twice",
+            grid_text(top, &format!("{SCHEME}{SCHEME}"), PROFILE),
+            "scheme[1].name",
+        ),
+        (
+            "a missing robot file",
+            grid_text(top, &SCHEME.replace("hrp2.toml", "nowhere.toml"), PROFILE),
+            "scheme[0].robot",
+        ),
+        (
+            "a height beyond the robot's",
+            grid_text(top, SCHEME, &PROFILE.replace("0.84", "0.99")),
+            "profile[0].single_support_height_m",
+        ),
+    ];
+    for (what, text, key) in cases {
+        let e = parse(&text).expect_err(what).to_string();
+        assert!(e.contains(key), "{what}: {e}");
+        assert!(e.contains("inline.toml"), "{what}: names the file: {e}");
+    }
+}
+
+/// A scenario's `[constraints]` (what a scheme sets): named when unknown; turning the
+/// polyhedra on reaches the robot.
+#[test]
+fn a_scenario_sets_com_reachability() {
+    use walkgen::robot::RobotFile;
+    use walkgen::sim::Scenario;
+    let path = common::root().join("scenarios/inline.toml");
+    let e = Scenario::parse("duration_s = 1.0\n[constraints]\ntoes = true\n", &path)
+        .expect_err("unknown key")
+        .to_string();
+    assert!(e.contains("toes"), "{e}");
+    let file = RobotFile::read(&common::root().join("robots/hrp2.toml")).expect("reads");
+    assert!(!file.constraints.com_reachability);
+    for (text, on) in [
+        ("duration_s = 1.0\n", false),
+        ("duration_s = 1.0\n[constraints]\ncom_reachability = true\n", true),
+    ] {
+        let scenario = Scenario::parse(text, &path).expect("parses");
+        let robot = scenario.robot(&path, file.clone()).expect("resolves");
+        assert_eq!(robot.com_reachability.is_some(), on, "{text}");
+    }
+}
+
+fn sweep_csv(grid: &Grid, out: &Path, jobs: usize) -> String {
+    let (results, _) = sweep(grid, out, jobs, &mut |_| {}).expect("sweeps");
+    for (run, outcome) in &results {
+        assert!(outcome.is_ok(), "{run:?}: {outcome:?}");
+    }
+    std::fs::read_to_string(out.join("sweep.csv")).expect("csv")
+}
+
+#[test]
+fn the_small_grid_is_deterministic_and_its_energies_grow_with_speed() {
+    let grid = Grid::load(&small_grid()).expect("loads");
+    let dir = std::env::temp_dir().join(format!("walkgen-sweep-{}", std::process::id()));
+    let first = sweep_csv(&grid, &dir.join("a"), 2);
+    let again = sweep_csv(&grid, &dir.join("b"), 2);
+    let one_job = sweep_csv(&grid, &dir.join("c"), 1);
+    assert_eq!(first, again, "the same grid twice");
+    assert_eq!(first, one_job, "--jobs 1 against --jobs 2");
+    #[cfg(feature = "plots")]
+    for stem in ["fig_3_4_energy", "fig_3_5_speed"] {
+        let svg = std::fs::read_to_string(dir.join("a").join(format!("{stem}.svg"))).expect("svg");
+        assert!(svg.contains("polyhedra"), "{stem}: legend");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+
+    let mut lines = first.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    assert_eq!(header, walkgen::sweep::output::CSV_HEADER.split(',').collect::<Vec<_>>());
+    let column = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), grid.len(), "one row per run");
+    let value = |row: &[&str], name: &str| -> f64 { row[column(name)].parse().expect(name) };
+    // Grid order: scheme, profile, then the speeds increasing.
+    for (row, run) in rows.iter().zip(grid.runs()) {
+        assert_eq!(row[column("scheme")], grid.schemes[run.scheme].name);
+        assert_eq!(value(row, "reference_speed_m_s"), run.speed_m_s);
+    }
+    for pair in rows.chunks(2) {
+        let (slow, fast) = (&pair[0], &pair[1]);
+        for criterion in ["squared_torque_n2_m2_s", "absolute_work_j"] {
+            let (a, b) = (value(slow, criterion), value(fast, criterion));
+            assert!(a > 0.0, "{criterion} positive: {slow:?}");
+            assert!(b > a, "{criterion} grows with speed: {a} then {b}");
+        }
+        assert!(value(fast, "realized_speed_m_s") > value(slow, "realized_speed_m_s") + 0.1);
+        for row in pair {
+            let reference = value(row, "reference_speed_m_s");
+            let realized = value(row, "realized_speed_m_s");
+            assert!((realized - reference).abs() < 0.03, "{row:?}");
+            assert!(value(row, "fell_at_s").is_nan(), "no fall: {row:?}");
+            assert_eq!(value(row, "qp_failures"), 0.0, "{row:?}");
+        }
+    }
+}
