@@ -682,8 +682,7 @@ fn sweep(grid: &Path, out: &Path, jobs: usize) -> Result<(), String> {
     );
     let printer = walkgen::sweep::ProgressPrinter::default();
     let started = Instant::now();
-    let (results, written) =
-        walkgen::sweep::sweep(&grid, out, jobs, &mut |p| printer.print(p))?;
+    let (results, written) = walkgen::sweep::sweep(&grid, out, jobs, &mut |p| printer.print(p))?;
     let mut stdout = std::io::stdout().lock();
     let _ = writeln!(
         stdout,

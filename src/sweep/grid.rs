@@ -182,7 +182,9 @@ impl Grid {
                 let robot = scenario
                     .robot(path, robot_file.clone())
                     .map_err(|e| match e {
-                        ScenarioError::Invalid { key, reason, .. } if key.starts_with("vertical") => {
+                        ScenarioError::Invalid { key, reason, .. }
+                            if key.starts_with("vertical") =>
+                        {
                             let key = key.trim_start_matches("vertical").trim_start_matches('.');
                             let key = if key.is_empty() {
                                 format!("profile[{j}]")
@@ -316,7 +318,10 @@ fn validate(file: &GridFile) -> Result<(), (String, String)> {
             ("redirection_speed_m_s", p.redirection_speed_m_s),
         ] {
             if !v.is_finite() {
-                return Err((format!("profile[{j}].{key}"), format!("must be finite, got {v}")));
+                return Err((
+                    format!("profile[{j}].{key}"),
+                    format!("must be finite, got {v}"),
+                ));
             }
         }
     }
@@ -329,7 +334,10 @@ fn check_names<'a>(
     names: impl ExactSizeIterator<Item = &'a str>,
 ) -> Result<(), (String, String)> {
     if names.len() == 0 {
-        return Err((table.into(), format!("needs at least one [[{table}]] entry")));
+        return Err((
+            table.into(),
+            format!("needs at least one [[{table}]] entry"),
+        ));
     }
     let mut seen: Vec<&str> = Vec::new();
     for (i, name) in names.enumerate() {

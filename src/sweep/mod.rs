@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 pub use grid::{Grid, GridError, RunSpec};
 pub use output::{ProgressPrinter, csv};
 pub use parallel::{Progress, default_jobs, run_grid};
-pub use run::{RunMetrics, run_one};
+pub use run::{RunMetrics, run_one, track_one};
 
 /// Runs `grid` on `jobs` threads and writes `sweep.csv` (and, with the `plots` feature, the
 /// figures) into `out` (created if missing); returns the results in grid order and the files

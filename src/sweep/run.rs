@@ -42,8 +42,20 @@ pub struct RunMetrics {
     pub touchdown_lead_cop_m: f64,
 }
 
-/// Runs `run` of `grid`.
+/// Runs `run` of `grid` and measures it.
 pub fn run_one(grid: &Grid, run: &RunSpec) -> Result<RunMetrics, String> {
+    let tracked = track_one(grid, run)?;
+    let robot = grid.robot(run);
+    Ok(RunMetrics::of(
+        &tracked,
+        grid.walk_duration_s,
+        robot.timing.control_period_s,
+    ))
+}
+
+/// The walk of `run` of `grid` as `walkgen sim --plant multibody` runs it, with its joint
+/// trajectories; an error when the run cannot start (its tracker or whole body refused).
+pub fn track_one(grid: &Grid, run: &RunSpec) -> Result<TrackedRun, String> {
     let scenario = grid.scenario(run);
     let robot = grid.robot(run);
     let mut setup = TrackerSetup::of(&scenario, robot)?;
@@ -51,18 +63,13 @@ pub fn run_one(grid: &Grid, run: &RunSpec) -> Result<RunMetrics, String> {
     let robot_path = &grid.robot_paths[run.scheme];
     let whole_body = WholeBody::load(robot_path, robot).map_err(|e| e.to_string())?;
     let mut solver = scenario.build_solver(robot);
-    let tracked = run_tracked(
+    Ok(run_tracked(
         &scenario,
         robot,
         &setup,
         Some(whole_body),
         solver.as_mut(),
         &mut |_, _| {},
-    );
-    Ok(RunMetrics::of(
-        &tracked,
-        grid.walk_duration_s,
-        robot.timing.control_period_s,
     ))
 }
 

@@ -107,6 +107,7 @@ fn closed_loop_compensated(
         feedback,
         tracker_cop_lag_s: Some(tracker_cop_lag_s),
         state_velocity_filter: Some(0.0),
+        constraints: Default::default(),
         plant: None,
         nmpc: None,
         terrain: Vec::new(),

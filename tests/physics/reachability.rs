@@ -296,7 +296,7 @@ fn with_the_polyhedra_the_multibody_robot_realizes_a_walk_chapter_2_cannot() {
 }
 
 /// The smallest margin, over the touchdowns of `robot`'s own plan commanded to `vx` m/s
-/// (ramped as the daemon ramps) for 9 s, of the referenced CoM, at the height its reference
+/// (ramped as the daemon ramps) for 9 s after 1 s standing, of the referenced CoM, at the height its reference
 /// has, inside the landing foot's polyhedron (3.8), metres; and the same at the constant
 /// `com_height_m` (what the rows took before they took the profile's height).
 fn touchdown_margins(robot: &walkgen::robot::Robot, vx: f64) -> (f64, f64) {
@@ -312,7 +312,7 @@ fn touchdown_margins(robot: &walkgen::robot::Robot, vx: f64) -> (f64, f64) {
     let ramp_m_s2 = robot.command_limits.linear_acceleration_m_s2;
     let (mut at_profile, mut at_constant) = (f64::INFINITY, f64::INFINITY);
     let mut touchdowns = 0;
-    for tick in 0..1800u64 {
+    for tick in 0..2000u64 {
         let landed = ctrl.advance(tick);
         let walking_s = (tick as f64 - 200.0).max(0.0) * dt;
         let command = TrunkVelocity {
@@ -340,11 +340,11 @@ fn touchdown_margins(robot: &walkgen::robot::Robot, vx: f64) -> (f64, f64) {
 }
 
 #[test]
-fn under_a_height_profile_the_polyhedra_rows_take_each_samples_height() {
-    // Chapter 3's profile (0.80 m at the redirection instants, 0.84 m mid single support): at
-    // every touchdown the CoM, at its height there, is inside the landing foot's polyhedron,
-    // at 0.5 m/s commanded, where the rows bind (the margin comes within a millimetre).
-    let mut robot = with_polyhedra("reachability-profile");
+fn under_a_height_profile_the_walk_keeps_the_com_in_reach_at_its_height() {
+    // Chapter 3's profile (0.80 m at the redirection instants, 0.84 m mid single support),
+    // commanded to 0.5 m/s: at every touchdown the CoM, at the height its reference has there,
+    // is inside the landing foot's polyhedron.
+    let mut robot = with_polyhedra();
     let file = RobotFile::read(&shipped()).expect("reads");
     robot.vertical = file
         .vertical_profile_with(
@@ -357,7 +357,123 @@ fn under_a_height_profile_the_polyhedra_rows_take_each_samples_height() {
         )
         .expect("profile");
     let (at_profile, at_constant) = touchdown_margins(&robot, 0.5);
-    eprintln!("touchdown margins: {at_profile:.5} m at the profile's height, {at_constant:.5} m at the constant one");
+    eprintln!(
+        "touchdown margins: {at_profile:.5} m at the profile's height, {at_constant:.5} m at the constant one"
+    );
     assert!(at_profile > -1e-6, "outside by {at_profile} m");
-    assert!(at_profile < 1e-3, "the rows bind: {at_profile} m");
+}
+
+/// The rows (3.8)-(3.9) of one QP built twice, at the constant height and with a height per
+/// sample `h_k`: each reachability row's bound moves by exactly `-n_z (h_k - h0)` (its face's
+/// vertical normal, the height at its own sample), every other row stays bit for bit.
+#[test]
+fn under_a_height_profile_the_polyhedra_rows_take_each_samples_height() {
+    use walkgen::controller::{TrunkVelocity, initial_configuration};
+    use walkgen::gait::{Gait, GaitPreview, GaitTicks};
+    use walkgen::geometry::Vec2;
+    use walkgen::lmpc::{self, Lmpc, LmpcInput, LmpcQp};
+    use walkgen::model::LipmPreview;
+    let robot = with_polyhedra();
+    let polyhedra = robot.com_reachability.as_ref().expect("polyhedra on");
+    let timing = &robot.timing;
+    let n = timing.horizon_samples;
+    let steps = lmpc::max_previewed_steps(&robot, n);
+    let (com, left, right) = initial_configuration(&robot);
+    let command = TrunkVelocity {
+        vx_m_s: 0.3,
+        ..TrunkVelocity::default()
+    };
+    let ticks = GaitTicks::from_timing(timing);
+    let mut gait = Gait::standing(ticks);
+    gait.set_command(0, command.is_walking(), command.first_swing());
+    let sample_ticks: Vec<u64> = (1..=n as u64).map(|k| k * ticks.per_sample).collect();
+    let mut preview = GaitPreview::with_capacity(n, steps);
+    gait.preview(&sample_ticks, &mut preview);
+    let model = LipmPreview::new(
+        robot.com_height_m,
+        timing.sample_period_s,
+        n,
+        timing.sample_period_s,
+    );
+    let step_yaws_rad = vec![0.0; preview.steps.len()];
+    let frozen_steps = vec![None; preview.steps.len()];
+    let velocity_ref = vec![Vec2::new(command.vx_m_s, 0.0); n];
+    let lmpc = Lmpc::new(&robot);
+    let bounds = lmpc::qp_size_bounds(&robot, n);
+    let h0 = robot.com_height_m;
+    let heights: Vec<f64> = (0..n).map(|k| 0.80 + 0.003 * k as f64).collect();
+    let build = |sample_com_heights_m: &[f64]| {
+        let mut qp = LmpcQp::with_capacity(&lmpc, n, bounds, steps);
+        lmpc.build(
+            &LmpcInput {
+                model: &model,
+                state_x: com.x,
+                state_y: com.y,
+                gait: &preview,
+                sample_ticks: &sample_ticks,
+                left,
+                right,
+                step_yaws_rad: &step_yaws_rad,
+                frozen_steps: &frozen_steps,
+                velocity_ref: &velocity_ref,
+                weights: robot.weights,
+                swing: None,
+                final_stance: None,
+                terminal_com_z: None,
+                sample_com_heights_m,
+            },
+            &mut qp,
+        );
+        qp.problem
+    };
+    let (flat, profiled) = (build(&[]), build(&heights));
+    assert_eq!(flat.row_keys, profiled.row_keys);
+    let (mut touchdown_rows, mut lift_off_rows) = (0, 0);
+    for (i, &key) in flat.row_keys.iter().enumerate() {
+        let delta = profiled.upper[i] - flat.upper[i];
+        // The row key: the tick, the kind (6: lift-off, 7: touchdown), the face.
+        let (tick, kind, face) = (key >> 10, (key >> 6) & 0xf, (key & 0x3f) as usize);
+        let (k, foot) = match kind {
+            7 => {
+                let step = preview
+                    .steps
+                    .iter()
+                    .find(|s| s.land_tick == tick)
+                    .expect("step");
+                touchdown_rows += 1;
+                let k = sample_ticks
+                    .iter()
+                    .rposition(|&t| t <= tick)
+                    .expect("sample");
+                (k, step.foot)
+            }
+            6 => {
+                let step = preview
+                    .steps
+                    .iter()
+                    .find(|s| s.lift_tick == tick)
+                    .expect("step");
+                lift_off_rows += 1;
+                let k = sample_ticks
+                    .iter()
+                    .position(|&t| t >= tick)
+                    .expect("sample");
+                (k, step.foot)
+            }
+            _ => {
+                assert_eq!(delta, 0.0, "row {i} (kind {kind}) moved");
+                continue;
+            }
+        };
+        let normal_z = polyhedra[foot.index()].rows()[face][2];
+        let expected = -normal_z * (heights[k] - h0);
+        assert!(
+            (delta - expected).abs() < 1e-12,
+            "row {i} (kind {kind}, sample {k}, face {face}): moved {delta}, expected {expected}"
+        );
+    }
+    assert!(
+        touchdown_rows > 0 && lift_off_rows > 0,
+        "{touchdown_rows} / {lift_off_rows}"
+    );
 }

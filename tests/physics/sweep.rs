@@ -1,12 +1,13 @@
 //! `walkgen sweep` (thesis 3.4): a bad grid is an error naming its key; the small grid's CSV
 //! is byte-identical from run to run and whatever the number of jobs, its energies are
-//! positive and grow with the speed; and through the daemon's core and the multi-body plant,
-//! at a speed where chapter 2's plan has references the legs cannot realize, the polyhedra
-//! scheme has none.
+//! positive and grow with the speed; the energy criteria (3.18)-(3.19) of a run equal an
+//! independent computation from its joint positions and torques; and through the daemon's
+//! core and the multi-body plant, at a speed where chapter 2's plan has references the legs
+//! cannot realize, the polyhedra scheme has none.
 
 use std::path::{Path, PathBuf};
 
-use walkgen::sweep::{Grid, GridError, RunSpec, run_one, sweep};
+use walkgen::sweep::{Grid, GridError, RunSpec, run_one, sweep, track_one};
 
 use crate::common;
 
@@ -129,7 +130,10 @@ fn a_scenario_sets_com_reachability() {
     assert!(!file.constraints.com_reachability);
     for (text, on) in [
         ("duration_s = 1.0\n", false),
-        ("duration_s = 1.0\n[constraints]\ncom_reachability = true\n", true),
+        (
+            "duration_s = 1.0\n[constraints]\ncom_reachability = true\n",
+            true,
+        ),
     ] {
         let scenario = Scenario::parse(text, &path).expect("parses");
         let robot = scenario.robot(&path, file.clone()).expect("resolves");
@@ -163,7 +167,12 @@ fn the_small_grid_is_deterministic_and_its_energies_grow_with_speed() {
 
     let mut lines = first.lines();
     let header: Vec<&str> = lines.next().expect("header").split(',').collect();
-    assert_eq!(header, walkgen::sweep::output::CSV_HEADER.split(',').collect::<Vec<_>>());
+    assert_eq!(
+        header,
+        walkgen::sweep::output::CSV_HEADER
+            .split(',')
+            .collect::<Vec<_>>()
+    );
     let column = |name: &str| header.iter().position(|h| *h == name).expect(name);
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), grid.len(), "one row per run");
@@ -188,5 +197,95 @@ fn the_small_grid_is_deterministic_and_its_energies_grow_with_speed() {
             assert!(value(row, "fell_at_s").is_nan(), "no fall: {row:?}");
             assert_eq!(value(row, "qp_failures"), 0.0, "{row:?}");
         }
+    }
+}
+
+/// (3.18) and (3.19) of a walk of the small grid, recomputed here from the recorded joint
+/// positions (their own central differences, each torque row's tick found by its time) and
+/// torques, against what the sweep reports.
+#[test]
+fn the_energy_criteria_match_an_independent_integration_of_the_joint_trajectories() {
+    let grid = Grid::load(&small_grid()).expect("loads");
+    let run = grid.runs()[1];
+    let tracked = track_one(&grid, &run).expect("runs");
+    let joints = tracked.joints.as_ref().expect("multi-body joints");
+    let dt = grid.robot(&run).timing.control_period_s;
+    let n = joints.names.len();
+    let row_of = |t_s: f64| {
+        let i = ((t_s - joints.t_s[0]) / dt).round() as usize;
+        assert!(
+            (joints.t_s[i] - t_s).abs() < 1e-9,
+            "position row at {t_s} s"
+        );
+        i
+    };
+    let q = |i: usize| &joints.positions_rad[i * n..(i + 1) * n];
+    let (mut squared, mut work, mut rows) = (0.0, 0.0, 0);
+    for (k, &t_s) in joints.torque_t_s.iter().enumerate() {
+        let i = row_of(t_s);
+        let torques = &joints.torques_n_m[k * n..(k + 1) * n];
+        for j in 0..n {
+            let qd = (q(i + 1)[j] - q(i - 1)[j]) / (2.0 * dt);
+            squared += torques[j] * torques[j] * dt;
+            work += (torques[j] * qd).abs() * dt;
+        }
+        rows += 1;
+    }
+    assert!(
+        rows as f64 * dt > 0.9 * grid.walk_duration_s,
+        "{rows} torque rows"
+    );
+    let m = run_one(&grid, &run).expect("runs");
+    eprintln!(
+        "(3.18) {squared:.1} vs {:.1} N^2 m^2 s, (3.19) {work:.3} vs {:.3} J over {:.2} s",
+        m.squared_torque_n2_m2_s, m.absolute_work_j, m.integrated_s
+    );
+    assert!((m.integrated_s - rows as f64 * dt).abs() < 1e-9);
+    assert!((m.squared_torque_n2_m2_s - squared).abs() <= 1e-9 * squared);
+    assert!((m.absolute_work_j - work).abs() <= 1e-6 * work, "{work} J");
+    // The walk does mechanical work, and holding the robot up costs far more squared torque
+    // per second than the walk adds: (3.18) is dominated by gravity.
+    assert!(work > 1.0, "{work} J");
+}
+
+/// Through the daemon's core and the multi-body plant (the sweep's run), at 0.2 m/s with the
+/// CoM held at 0.83 m (1 cm under the polyhedra's top): chapter 2's plan has references the
+/// legs cannot realize (the trailing leg beyond its 0.6 m), the polyhedra scheme's none, and
+/// both walk at the commanded speed without falling.
+#[test]
+fn through_the_daemon_the_polyhedra_scheme_realizes_what_chapter_2_cannot() {
+    let text = std::fs::read_to_string(small_grid())
+        .expect("reads")
+        .replace("speeds_m_s = [0.1, 0.3]", "speeds_m_s = [0.2]")
+        .replace("walk_duration_s = 6.0", "walk_duration_s = 10.0")
+        .replace(
+            "double_support_height_m = 0.80",
+            "double_support_height_m = 0.83",
+        )
+        .replace(
+            "single_support_height_m = 0.84",
+            "single_support_height_m = 0.83",
+        );
+    let grid = parse(&text).expect("loads");
+    let [chapter_2, polyhedra] =
+        [0, 1].map(|scheme| run_one(&grid, &grid.runs()[scheme]).expect("runs"));
+    eprintln!(
+        "chapter 2: {} unrealizable ({}), {:.3} m/s; polyhedra: {} unrealizable, {:.3} m/s, {} QP failures",
+        chapter_2.unrealizable_references,
+        chapter_2.first_unrealizable,
+        chapter_2.realized_speed_m_s,
+        polyhedra.unrealizable_references,
+        polyhedra.realized_speed_m_s,
+        polyhedra.qp_failures
+    );
+    assert!(chapter_2.unrealizable_references > 10, "{chapter_2:?}");
+    assert!(
+        chapter_2.first_unrealizable.contains("from the hip"),
+        "{chapter_2:?}"
+    );
+    assert_eq!(polyhedra.unrealizable_references, 0, "{polyhedra:?}");
+    for m in [&chapter_2, &polyhedra] {
+        assert!(m.fell_at_s.is_nan(), "{m:?}");
+        assert!((m.realized_speed_m_s - 0.2).abs() < 0.01, "{m:?}");
     }
 }
