@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 pub use grid::{Grid, GridError, RunSpec};
 pub use output::{ProgressPrinter, csv};
-pub use parallel::{Progress, default_jobs, run_grid};
+pub use parallel::{Progress, RunOutcome, default_jobs, run_grid};
 pub use run::{RunMetrics, run_one, track_one};
 
 /// Runs `grid` on `jobs` threads and writes `sweep.csv` (and, with the `plots` feature, the
@@ -30,7 +30,7 @@ pub fn sweep(
     out: &Path,
     jobs: usize,
     progress: &mut dyn FnMut(Progress),
-) -> Result<(Vec<(RunSpec, Result<RunMetrics, String>)>, Vec<PathBuf>), String> {
+) -> Result<(Vec<RunOutcome>, Vec<PathBuf>), String> {
     let results = run_grid(grid, jobs, progress);
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let path = out.join("sweep.csv");
@@ -52,7 +52,7 @@ pub fn sweep(
 fn plots(
     grid: &Grid,
     out: &Path,
-    results: &[(RunSpec, Result<RunMetrics, String>)],
+    results: &[RunOutcome],
 ) -> Result<Vec<PathBuf>, crate::sim::plot::PlotError> {
     use crate::sim::plot::{SweepPoint, SweepSeries, write_sweep_plots};
     let lines: Vec<(String, usize, bool, Vec<SweepPoint>)> = (0..grid.schemes.len())

@@ -4,9 +4,8 @@
 use std::fmt::Write as _;
 use std::io::IsTerminal as _;
 
-use super::grid::{Grid, RunSpec};
-use super::parallel::Progress;
-use super::run::RunMetrics;
+use super::grid::Grid;
+use super::parallel::{Progress, RunOutcome};
 
 /// The header of `sweep.csv`.
 pub const CSV_HEADER: &str = "scheme,profile,double_support_height_m,single_support_height_m,\
@@ -17,7 +16,7 @@ touchdown_lead_cop_m,error,first_unrealizable";
 
 /// The text of `sweep.csv` for `results` (in grid order). A run that could not start has its
 /// figures empty and its reason in `error`; text fields are quoted.
-pub fn csv(grid: &Grid, results: &[(RunSpec, Result<RunMetrics, String>)]) -> String {
+pub fn csv(grid: &Grid, results: &[RunOutcome]) -> String {
     let mut s = String::with_capacity((results.len() + 1) * 256);
     s.push_str(CSV_HEADER);
     s.push('\n');

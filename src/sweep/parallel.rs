@@ -10,6 +10,9 @@ use std::time::{Duration, Instant};
 use super::grid::{Grid, RunSpec};
 use super::run::{RunMetrics, run_one};
 
+/// A run of the grid and its figures, or why it could not start.
+pub type RunOutcome = (RunSpec, Result<RunMetrics, String>);
+
 /// How far a sweep is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Progress {
@@ -34,11 +37,7 @@ impl Progress {
 
 /// The outcome of each run of `grid`, in grid order ([`Grid::runs`]), on `jobs` threads (at
 /// least one); `progress` is called on the calling thread after every finished run.
-pub fn run_grid(
-    grid: &Grid,
-    jobs: usize,
-    progress: &mut dyn FnMut(Progress),
-) -> Vec<(RunSpec, Result<RunMetrics, String>)> {
+pub fn run_grid(grid: &Grid, jobs: usize, progress: &mut dyn FnMut(Progress)) -> Vec<RunOutcome> {
     let runs = grid.runs();
     let total = runs.len();
     let next = AtomicUsize::new(0);

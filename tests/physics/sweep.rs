@@ -224,10 +224,10 @@ fn the_energy_criteria_match_an_independent_integration_of_the_joint_trajectorie
     for (k, &t_s) in joints.torque_t_s.iter().enumerate() {
         let i = row_of(t_s);
         let torques = &joints.torques_n_m[k * n..(k + 1) * n];
-        for j in 0..n {
+        for (j, torque) in torques.iter().enumerate() {
             let qd = (q(i + 1)[j] - q(i - 1)[j]) / (2.0 * dt);
-            squared += torques[j] * torques[j] * dt;
-            work += (torques[j] * qd).abs() * dt;
+            squared += torque * torque * dt;
+            work += (torque * qd).abs() * dt;
         }
         rows += 1;
     }
