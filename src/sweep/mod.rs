@@ -47,7 +47,8 @@ pub fn sweep(
 }
 
 /// Figs. 3.4 and 3.5 of `results`: one line per scheme and profile, a colour per profile,
-/// every second scheme dashed.
+/// every second scheme dashed; a run with references the legs could not realize, or a fall,
+/// is left out (the line breaks there; the CSV keeps it).
 #[cfg(feature = "plots")]
 fn plots(
     grid: &Grid,
@@ -62,7 +63,12 @@ fn plots(
                 .iter()
                 .filter(|(run, _)| run.scheme == scheme && run.profile == profile)
                 .map(|(run, outcome)| {
-                    let m = outcome.as_ref().ok();
+                    // Only a realizable walk has a meaningful energy: a leg out of reach
+                    // makes the finite differences of the joints spike, and a fall ends it.
+                    let m = outcome
+                        .as_ref()
+                        .ok()
+                        .filter(|m| m.unrealizable_references == 0 && m.fell_at_s.is_nan());
                     let of = |f: fn(&RunMetrics) -> f64| m.map_or(f64::NAN, f);
                     SweepPoint {
                         reference_speed_m_s: run.speed_m_s,

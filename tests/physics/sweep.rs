@@ -30,7 +30,7 @@ fn grid_text(top: &str, scheme: &str, profile: &str) -> String {
 #[test]
 fn the_shipped_grids_load() {
     let grid = Grid::load(&common::root().join("scenarios/sweep/fig-3.4.toml")).expect("loads");
-    assert_eq!(grid.len(), 2 * 4 * 8);
+    assert_eq!(grid.len(), 2 * 4 * 11);
     assert_eq!(grid.speeds_m_s.first(), Some(&0.1));
     assert_eq!(grid.speeds_m_s.last(), Some(&0.8));
     let small = Grid::load(&small_grid()).expect("loads");
