@@ -33,36 +33,10 @@ use crate::vertical::VerticalFile;
 /// Longest walk of a run accepted, seconds.
 pub const MAX_WALK_DURATION_S: f64 = 600.0;
 
-/// Why a grid file was refused.
-#[derive(Debug, thiserror::Error)]
-pub enum GridError {
-    /// The file could not be read.
-    #[error("{path}: cannot read: {source}")]
-    Io {
-        /// The grid file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// Not valid TOML for this format (syntax, unknown or missing key, wrong type).
-    #[error("{path}: {message}")]
-    Toml {
-        /// The grid file.
-        path: PathBuf,
-        /// The parser's message (it names the key and the line).
-        message: String,
-    },
-    /// A value is out of its domain, or a scheme's robot or a profile is refused.
-    #[error("{path}: key `{key}`: {reason}")]
-    Invalid {
-        /// The grid file.
-        path: PathBuf,
-        /// The offending key, e.g. `speeds_m_s[2]` or `scheme[0].robot`.
-        key: String,
-        /// Why.
-        reason: String,
-    },
-}
+/// Why a grid file was refused: the scenario file's errors (`Io`, `Toml`, and `Invalid`
+/// naming the grid file and its key, e.g. `speeds_m_s[2]` or `scheme[0].robot`), as the
+/// footstep-plan files of the teleop use them.
+pub type GridError = ScenarioError;
 
 /// A scheme: a robot file and the constraints changed on it.
 #[derive(Debug, Clone, PartialEq, Deserialize)]

@@ -1,4 +1,4 @@
-//! `walkgen sim` (and `walkgen teleop --plan/--goal`) as a user runs it: output files and
+//! `walkgen sim` (and `walkgen teleop --plan/--goal`, `walkgen sweep`) as a user runs it: output files and
 //! their columns, errors on bad files (a clear message and a non-zero exit, never a panic),
 //! and reproducible output.
 
@@ -254,4 +254,63 @@ fn identify_writes_a_model_snippet_and_refuses_a_standing_scenario() {
     let out = identify(&standing, &dir.join("standing"));
     expect_failure(&out, &["standing.toml", "does not walk"]);
     assert!(!dir.join("standing/identified.toml").exists());
+}
+
+fn sweep(grid: &Path, out: &Path, jobs: &str) -> Output {
+    let _machine = crate::live::shared();
+    Command::new(env!("CARGO_BIN_EXE_walkgen"))
+        .current_dir(repo())
+        .args(["sweep", "--jobs", jobs, "--grid"])
+        .arg(grid)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn sweep_writes_its_csv_with_progress_and_refuses_a_bad_grid_by_key() {
+    let dir = scratch("cli_sweep");
+    let small = repo().join("scenarios/sweep/small.toml");
+    let out = sweep(&small, &dir.join("out"), "2");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("4 / 4 runs"),
+        "progress on stderr: {stderr}"
+    );
+    let csv = std::fs::read_to_string(dir.join("out/sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5, "a header and 4 runs: {csv}");
+    assert!(csv.starts_with("scheme,profile,"), "{csv}");
+
+    // The small grid with its robot files named by absolute paths, so it runs from `dir`.
+    let robot = repo().join("robots/hrp2.toml");
+    let good = std::fs::read_to_string(&small)
+        .unwrap()
+        .replace("../../robots/hrp2.toml", &robot.display().to_string());
+    for (name, text, needles) in [
+        (
+            "unknown.toml",
+            good.replace("walk_duration_s", "walk_time_s"),
+            vec!["unknown.toml", "walk_time_s"],
+        ),
+        (
+            "speeds.toml",
+            good.replace("[0.1, 0.3]", "[0.1, -0.3]"),
+            vec!["speeds.toml", "speeds_m_s[1]"],
+        ),
+        (
+            "robot.toml",
+            good.replace("hrp2.toml", "absent.toml"),
+            vec!["robot.toml", "scheme[0].robot"],
+        ),
+    ] {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        expect_failure(&sweep(&path, &dir.join("bad"), "1"), &needles);
+    }
+    assert!(!dir.join("bad/sweep.csv").exists());
+    let out = sweep(&small, &dir.join("zero"), "0");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--jobs"));
 }
