@@ -30,6 +30,7 @@ mod robot_files;
 mod sim_digests;
 mod sim_physics;
 mod sway;
+mod sweep;
 mod three_mass;
 mod tracker_matrix;
 mod turning;

@@ -183,7 +183,8 @@ fn a_broken_table_is_named_by_its_key() {
         e.contains("constraints.com_reachability") && e.contains("walkgen robot polyhedra"),
         "{e}"
     );
-    // With a height profile (chapter 3's vertical motion) the rows are not written yet: said.
+    // With a height profile (chapter 3's vertical motion) the rows take the profile's height
+    // at their sample: the file loads, with the polyhedra and the profile both in force.
     let path = dir.join("with_profile.toml");
     let text_on = text.replace(
         "terminal_capture_point = false",
@@ -196,13 +197,9 @@ fn a_broken_table_is_named_by_its_key() {
         &text_on[at..]
     );
     std::fs::write(&path, profiled).expect("write");
-    let e = walkgen::robot::Robot::load(&path)
-        .expect_err("refused")
-        .to_string();
-    assert!(
-        e.contains("vertical") && e.contains("com_reachability"),
-        "{e}"
-    );
+    let robot = walkgen::robot::Robot::load(&path).expect("polyhedra under a profile");
+    assert!(robot.com_reachability.is_some());
+    assert!(!robot.vertical.is_flat(robot.com_height_m));
     let _ = std::fs::remove_dir_all(&dir);
     // The rows themselves: a normal of length 0.5.
     assert!(ReachabilityPolyhedron::from_rows(&[[0.5, 0.0, 0.0, 1.0]]).is_err());
@@ -295,5 +292,188 @@ fn with_the_polyhedra_the_multibody_robot_realizes_a_walk_chapter_2_cannot() {
     assert!(
         (slow - slow_2).abs() < 0.02 * slow_2,
         "{slow} vs {slow_2} m/s"
+    );
+}
+
+/// The smallest margin, over the touchdowns of `robot`'s own plan commanded to `vx` m/s
+/// (ramped as the daemon ramps) for 9 s after 1 s standing, of the referenced CoM, at the height its reference
+/// has, inside the landing foot's polyhedron (3.8), metres; and the same at the constant
+/// `com_height_m` (what the rows took before they took the profile's height).
+fn touchdown_margins(robot: &walkgen::robot::Robot, vx: f64) -> (f64, f64) {
+    use nalgebra::Vector3;
+    use walkgen::controller::{TrunkVelocity, WalkingController, initial_configuration};
+    use walkgen::qp::SolverKind;
+    let polyhedra = robot.com_reachability.as_ref().expect("polyhedra on");
+    let (com0, left0, right0) = initial_configuration(robot);
+    let mut ctrl = WalkingController::new(robot, robot.weights, com0, left0, right0);
+    let (variables, rows) = walkgen::lmpc::qp_size_bounds(robot, robot.timing.horizon_samples);
+    let mut solver = SolverKind::ActiveSet.build(variables, rows);
+    let dt = robot.timing.control_period_s;
+    let ramp_m_s2 = robot.command_limits.linear_acceleration_m_s2;
+    let (mut at_profile, mut at_constant) = (f64::INFINITY, f64::INFINITY);
+    let mut touchdowns = 0;
+    for tick in 0..2000u64 {
+        let landed = ctrl.advance(tick);
+        let walking_s = (tick as f64 - 200.0).max(0.0) * dt;
+        let command = TrunkVelocity {
+            vx_m_s: vx.min(ramp_m_s2 * walking_s),
+            ..TrunkVelocity::default()
+        };
+        let com = ctrl.reference(tick).com;
+        ctrl.replan(tick, com, command, solver.as_mut())
+            .unwrap_or_else(|e| panic!("tick {tick}: {e}"));
+        if let Some(td) = landed {
+            let r = ctrl.reference(tick);
+            let offset = walkgen::geometry::rotate(
+                walkgen::geometry::Vec2::new(r.com.x[0], r.com.y[0]) - td.pose.position_m,
+                -td.pose.yaw_rad,
+            );
+            let polyhedron = &polyhedra[td.foot.index()];
+            let margin = |z: f64| polyhedron.margin_m(&Vector3::new(offset.x, offset.y, z));
+            at_profile = at_profile.min(margin(r.com_z.position_m));
+            at_constant = at_constant.min(margin(robot.com_height_m));
+            touchdowns += 1;
+        }
+    }
+    assert!(touchdowns > 8, "{touchdowns} touchdowns");
+    (at_profile, at_constant)
+}
+
+#[test]
+fn under_a_height_profile_the_walk_keeps_the_com_in_reach_at_its_height() {
+    // Chapter 3's profile (0.80 m at the redirection instants, 0.84 m mid single support),
+    // commanded to 0.5 m/s: at every touchdown the CoM, at the height its reference has there,
+    // is inside the landing foot's polyhedron.
+    let mut robot = with_polyhedra();
+    let file = RobotFile::read(&shipped()).expect("reads");
+    robot.vertical = file
+        .vertical_profile_with(
+            &walkgen::vertical::VerticalFile {
+                double_support_height_m: Some(0.80),
+                single_support_height_m: Some(0.84),
+                redirection_speed_m_s: Some(0.05),
+            },
+            file.model.kind,
+        )
+        .expect("profile");
+    let (at_profile, at_constant) = touchdown_margins(&robot, 0.5);
+    eprintln!(
+        "touchdown margins: {at_profile:.5} m at the profile's height, {at_constant:.5} m at the constant one"
+    );
+    assert!(at_profile > -1e-6, "outside by {at_profile} m");
+}
+
+/// The rows (3.8)-(3.9) of one QP built twice, at the constant height and with a height per
+/// sample `h_k`: each reachability row's bound moves by exactly `-n_z (h_k - h0)` (its face's
+/// vertical normal, the height at its own sample), every other row stays bit for bit.
+#[test]
+fn under_a_height_profile_the_polyhedra_rows_take_each_samples_height() {
+    use walkgen::controller::{TrunkVelocity, initial_configuration};
+    use walkgen::gait::{Gait, GaitPreview, GaitTicks};
+    use walkgen::geometry::Vec2;
+    use walkgen::lmpc::{self, Lmpc, LmpcInput, LmpcQp};
+    use walkgen::model::LipmPreview;
+    let robot = with_polyhedra();
+    let polyhedra = robot.com_reachability.as_ref().expect("polyhedra on");
+    let timing = &robot.timing;
+    let n = timing.horizon_samples;
+    let steps = lmpc::max_previewed_steps(&robot, n);
+    let (com, left, right) = initial_configuration(&robot);
+    let command = TrunkVelocity {
+        vx_m_s: 0.3,
+        ..TrunkVelocity::default()
+    };
+    let ticks = GaitTicks::from_timing(timing);
+    let mut gait = Gait::standing(ticks);
+    gait.set_command(0, command.is_walking(), command.first_swing());
+    let sample_ticks: Vec<u64> = (1..=n as u64).map(|k| k * ticks.per_sample).collect();
+    let mut preview = GaitPreview::with_capacity(n, steps);
+    gait.preview(&sample_ticks, &mut preview);
+    let model = LipmPreview::new(
+        robot.com_height_m,
+        timing.sample_period_s,
+        n,
+        timing.sample_period_s,
+    );
+    let step_yaws_rad = vec![0.0; preview.steps.len()];
+    let frozen_steps = vec![None; preview.steps.len()];
+    let velocity_ref = vec![Vec2::new(command.vx_m_s, 0.0); n];
+    let lmpc = Lmpc::new(&robot);
+    let bounds = lmpc::qp_size_bounds(&robot, n);
+    let h0 = robot.com_height_m;
+    let heights: Vec<f64> = (0..n).map(|k| 0.80 + 0.003 * k as f64).collect();
+    let build = |sample_com_heights_m: &[f64]| {
+        let mut qp = LmpcQp::with_capacity(&lmpc, n, bounds, steps);
+        lmpc.build(
+            &LmpcInput {
+                model: &model,
+                state_x: com.x,
+                state_y: com.y,
+                gait: &preview,
+                sample_ticks: &sample_ticks,
+                left,
+                right,
+                step_yaws_rad: &step_yaws_rad,
+                frozen_steps: &frozen_steps,
+                velocity_ref: &velocity_ref,
+                weights: robot.weights,
+                swing: None,
+                final_stance: None,
+                terminal_com_z: None,
+                sample_com_heights_m,
+            },
+            &mut qp,
+        );
+        qp.problem
+    };
+    let (flat, profiled) = (build(&[]), build(&heights));
+    assert_eq!(flat.row_keys, profiled.row_keys);
+    let (mut touchdown_rows, mut lift_off_rows) = (0, 0);
+    for (i, &key) in flat.row_keys.iter().enumerate() {
+        let delta = profiled.upper[i] - flat.upper[i];
+        // The row key: the tick, the kind (6: lift-off, 7: touchdown), the face.
+        let (tick, kind, face) = (key >> 10, (key >> 6) & 0xf, (key & 0x3f) as usize);
+        let (k, foot) = match kind {
+            7 => {
+                let step = preview
+                    .steps
+                    .iter()
+                    .find(|s| s.land_tick == tick)
+                    .expect("step");
+                touchdown_rows += 1;
+                let k = sample_ticks
+                    .iter()
+                    .rposition(|&t| t <= tick)
+                    .expect("sample");
+                (k, step.foot)
+            }
+            6 => {
+                let step = preview
+                    .steps
+                    .iter()
+                    .find(|s| s.lift_tick == tick)
+                    .expect("step");
+                lift_off_rows += 1;
+                let k = sample_ticks
+                    .iter()
+                    .position(|&t| t >= tick)
+                    .expect("sample");
+                (k, step.foot)
+            }
+            _ => {
+                assert_eq!(delta, 0.0, "row {i} (kind {kind}) moved");
+                continue;
+            }
+        };
+        let normal_z = polyhedra[foot.index()].rows()[face][2];
+        let expected = -normal_z * (heights[k] - h0);
+        assert!(
+            (delta - expected).abs() < 1e-12,
+            "row {i} (kind {kind}, sample {k}, face {face}): moved {delta}, expected {expected}"
+        );
+    }
+    assert!(
+        touchdown_rows > 0 && lift_off_rows > 0,
+        "{touchdown_rows} / {lift_off_rows}"
     );
 }
