@@ -125,6 +125,7 @@ pub fn open_loop_cop_gap(
             com_m: Vector3::new(r.com.x[0], r.com.y[0], robot.com_height_m),
             waist_yaw_rad: r.trunk_yaw_rad,
             soles: [r.left.sole_frame(), r.right.sole_frame()],
+            toe_rad: [0.0; 2],
         };
         let followed = match follower.push(model, &reference) {
             Ok(f) => f,

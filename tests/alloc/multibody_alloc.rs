@@ -74,6 +74,7 @@ fn a_multibody_tick_allocates_nothing() {
                 com_m: com0 + Vector3::new(0.0, 0.03 * phase.sin(), 0.0),
                 waist_yaw_rad: 0.05 * phase.cos(),
                 soles,
+                toe_rad: [0.0; 2],
             };
             let tick = follower.push(&model, &reference).expect("reachable");
             followed += usize::from(tick.and_then(|t| t.realized_cop_m).is_some());

@@ -293,6 +293,7 @@ fn unrealizable(
             com_m: Vector3::new(r.com.x[0], r.com.y[0], robot.com_height_m),
             waist_yaw_rad: r.trunk_yaw_rad,
             soles: [r.left.sole_frame(), r.right.sole_frame()],
+            toe_rad: [0.0; 2],
         };
         if let Err(e) = follower.push(&model, &reference) {
             count += 1;

@@ -62,6 +62,7 @@ mod noise;
 mod reference;
 mod settings;
 mod support;
+mod toe_flexion;
 mod whole_body;
 
 pub use reference::{TrackedReference, TrackedSupport};
@@ -70,6 +71,7 @@ pub use settings::{
     StabilizerGains, StabilizerSettings,
 };
 pub use support::{StepCheck, SupportGeometry};
+pub use toe_flexion::ToeFlexion;
 pub use whole_body::{Followed, WholeBody};
 
 use crate::controller::LipmState;

@@ -39,7 +39,7 @@ use crate::multibody::{
 use crate::robot::{Foot, Robot, RobotError, RobotFile};
 use crate::three_mass::CopModel;
 
-use super::{FakeRobotSettings, PlantBody, TrackedReference};
+use super::{FakeRobotSettings, PlantBody, ToeFlexion, TrackedReference};
 
 /// The whole robot following the references, and the gap it adds to the LIPM's CoP.
 #[derive(Debug, Clone)]
@@ -62,6 +62,8 @@ pub struct WholeBody {
     /// A sole of the reference was lifted: `[previous follow, last follow]` (the sample
     /// describes the tick before the last follow).
     swinging: [bool; 2],
+    /// The toe angles of a robot with toes (robot file `[toes]`), from each reference's CoP.
+    toes: Option<ToeFlexion>,
 }
 
 /// A sole higher than this above the ground swings, metres.
@@ -119,6 +121,7 @@ impl WholeBody {
             held: 0,
             sample: None,
             swinging: [false; 2],
+            toes: ToeFlexion::of_robot(robot),
         }
     }
 
@@ -148,6 +151,7 @@ impl WholeBody {
             ),
             waist_yaw_rad: reference.trunk_yaw_rad,
             soles: [reference.left.sole_frame(), reference.right.sole_frame()],
+            toe_rad: self.toes.as_mut().map_or([0.0; 2], |t| t.push(reference)),
         };
         self.last = match self.follower.push(&self.model, &target) {
             Err(e) => Followed::Unrealizable(e),

@@ -1,10 +1,12 @@
-//! Cost (2.47), (2.54)-(2.56) and constraints (2.25), (2.6), (2.61), (2.62) of the LMPC as a
+//! Cost (2.47), (2.54)-(2.56) and constraints (2.25), (2.6), (2.61), (2.62), with the CoM
+//! reachability (3.8)-(3.9) and the toes (3.13), of the LMPC as a
 //! dense [`QpProblem`]. The variable vector is `u = [jerk_x (N), P_x (m), jerk_y (N), P_y (m)]`
 //! (2.53); the Hessian is block diagonal with the same block `Q'` for x and y (2.54).
 
 use nalgebra::{DMatrix, DVector, Dim, Matrix, Storage};
 
 use super::legs::{LegScratch, LegTerm};
+use super::toes::{LiftOffRow, LmpcToes, lift_off_row};
 use super::{Lmpc, LmpcInput, LmpcQp, Region, ResolvedAnchor, WorldShapes, shape_polygon};
 use crate::gait::Anchor;
 use crate::geometry::{ConvexPolygon, HullScratch, Vec2, Weighted, rotate};
@@ -307,6 +309,8 @@ enum RowKind {
     ReachLiftOff = 6,
     /// A face of the landing foot's CoM reachability polyhedron at a touchdown (3.8).
     ReachTouchdown = 7,
+    /// A face of the trailing foot's polyhedron at a lift-off, moved by its toe (3.13).
+    ToeLiftOff = 8,
 }
 
 /// The identity of a row across replans: its kind, the absolute tick it belongs to (the
@@ -677,7 +681,8 @@ fn step_rows(
 /// touchdown fall on samples, the support changes, so the rows sit there. A face is
 /// `n . R(yaw)' (c - p) <= b` in the foot's frame; with the CoM height `h` above the flat
 /// ground fixed (chapter 2), the vertical part moves to the bound: `R(yaw) n_xy . (c - p) <= b
-/// - n_z h`, linear in the jerks and the footstep variables.
+/// - n_z h`, linear in the jerks and the footstep variables. With toes, a lift-off's
+/// polyhedron moves with the lifted heel's ankle (3.13), [`super::toes`].
 fn reachability_rows(
     lmpc: &Lmpc,
     input: &LmpcInput,
@@ -695,31 +700,42 @@ fn reachability_rows(
         {
             let landing = steps[j];
             let key = (RowKind::ReachTouchdown, step.land_tick);
-            com_in_polyhedron(lmpc, input, (n, m), k, &landing, faces, key, rows);
+            com_in_polyhedron(lmpc, input, (n, m), (k, None), &landing, faces, key, rows);
         }
-        // Lift-off, if still to come: the first sample at or after it.
-        if ticks.first().is_some_and(|&t| t <= step.lift_tick)
-            && let Some(k) = ticks.iter().position(|&t| t >= step.lift_tick)
-        {
-            let before = input.gait.steps[..j]
-                .iter()
-                .rposition(|s| s.foot == step.foot)
-                .map_or(Anchor::Known(step.foot), Anchor::Step);
-            let trailing = Lmpc::resolve(input, before, steps);
-            let key = (RowKind::ReachLiftOff, step.lift_tick);
-            com_in_polyhedron(lmpc, input, (n, m), k, &trailing, faces, key, rows);
-        }
+        // Lift-off, if still to come.
+        let toes = lmpc.toes.as_ref();
+        let Some(row) = lift_off_row(input, step.foot, step.lift_tick, toes.is_some()) else {
+            continue;
+        };
+        let before = input.gait.steps[..j]
+            .iter()
+            .rposition(|s| s.foot == step.foot)
+            .map_or(Anchor::Known(step.foot), Anchor::Step);
+        let trailing = Lmpc::resolve(input, before, steps);
+        let (sample, kind) = match (row, toes) {
+            (LiftOffRow::Toe { k, toe }, Some(toes)) => {
+                ((k, Some((toe, toes))), RowKind::ToeLiftOff)
+            }
+            (LiftOffRow::Plain { k } | LiftOffRow::Toe { k, .. }, _) => {
+                ((k, None), RowKind::ReachLiftOff)
+            }
+        };
+        let key = (kind, step.lift_tick);
+        com_in_polyhedron(lmpc, input, (n, m), sample, &trailing, faces, key, rows);
     }
 }
 
 /// The rows `R(yaw) n_xy . (c_k - p) <= b - n_z h` of every face for the CoM at sample `k`
-/// and the foot at `foot`.
+/// and the foot at `foot`. With a toe sample `(k', toes)` the polyhedron moves by the ankle's
+/// motion `g phi` (3.13), `phi = K (z^x - p_T^x)` (3.12) of the CoP `z` at `k'` in the foot's
+/// frame: the face row gains `- s e . (z_k' - p)` with `s = K (n . g)` and `e` the foot's
+/// forward axis, and `s p_T^x` leaves the bound.
 #[allow(clippy::too_many_arguments)]
 fn com_in_polyhedron(
     lmpc: &Lmpc,
     input: &LmpcInput,
     (n, m): (usize, usize),
-    k: usize,
+    (k, toe): (usize, Option<(usize, &LmpcToes)>),
     foot: &ResolvedAnchor,
     faces: &[super::ReachabilityFace],
     (kind, tick): (RowKind, u64),
@@ -731,19 +747,41 @@ fn com_in_polyhedron(
         (md.s_p.row(k) * input.state_x)[0],
         (md.s_p.row(k) * input.state_y)[0],
     );
+    let forward = rotate(Vec2::x(), foot.yaw_rad);
     for (edge, face) in faces.iter().enumerate() {
         let normal = rotate(face.normal_xy, foot.yaw_rad);
-        let rhs = face.offset_m - face.normal_z * lmpc.com_height_m - normal.dot(&free)
+        let mut rhs = face.offset_m - face.normal_z * lmpc.com_height_m - normal.dot(&free)
             + normal.dot(&foot.offset_m);
+        // The toe term: `-s e . z_k'` on the jerks, `+s e` on the foot, the rest in the bound.
+        let toe_term = toe.map(|(k_toe, toes)| {
+            let t = &toes.toes;
+            let [g_x, g_z] = t.ankle_gradient_m_per_rad;
+            let s = t.stiffness_rad_per_m * (face.normal_xy.x * g_x + face.normal_z * g_z);
+            let free_cop = Vec2::new(
+                (md.s_z.row(k_toe) * input.state_x)[0],
+                (md.s_z.row(k_toe) * input.state_y)[0],
+            );
+            rhs += s * forward.dot(&free_cop) - s * forward.dot(&foot.offset_m) - s * t.joint_x_m;
+            (k_toe, s * forward)
+        });
         let row = rows.push(rhs, row_key(kind, tick, edge));
         for i in 0..n {
             let c = md.u_p[(k, i)];
             row[i] = c * normal.x;
             row[block + i] = c * normal.y;
         }
+        let mut foot_coefficient = -normal;
+        if let Some((k_toe, se)) = toe_term {
+            for i in 0..n {
+                let c = md.u_z[(k_toe, i)];
+                row[i] -= c * se.x;
+                row[block + i] -= c * se.y;
+            }
+            foot_coefficient += se;
+        }
         if let Some(v) = foot.var {
-            row[n + v] -= normal.x;
-            row[block + n + v] -= normal.y;
+            row[n + v] += foot_coefficient.x;
+            row[block + n + v] += foot_coefficient.y;
         }
     }
 }

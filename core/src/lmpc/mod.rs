@@ -12,6 +12,7 @@
 
 mod assemble;
 mod legs;
+mod toes;
 
 use nalgebra::{DMatrix, DVector};
 
@@ -48,6 +49,8 @@ pub struct Lmpc {
     step_period_s: f64,
     /// The CoM reachability polyhedra of the left and right soles ((3.8)-(3.9)), when on.
     com_reachability: Option<[Vec<ReachabilityFace>; 2]>,
+    /// The toes ((3.12)-(3.13), [`toes`]), with the polyhedra, when the robot has them.
+    toes: Option<toes::LmpcToes>,
 }
 
 /// One face of a CoM reachability polyhedron, split for the rows: `normal_xy . (c - p) <=
@@ -166,12 +169,15 @@ pub enum RegionShape {
     /// Both soles where a footstep plan ends (the double support after its final step,
     /// world frame).
     PlannedStance,
+    /// The toe of this foot, ahead of its toe joint: the last sample of a support before the
+    /// foot lifts off from its toe (3.12), [`toes`].
+    Toe(Foot),
 }
 
 impl RegionShape {
     /// True for a double support in which the robot stands (both feet down, no step planned).
     pub fn standing(self) -> bool {
-        !matches!(self, Self::Sole(_))
+        !matches!(self, Self::Sole(_) | Self::Toe(_))
     }
 }
 
@@ -312,6 +318,10 @@ fn shape_polygon<'a>(
         RegionShape::Aligned(foot) => &lmpc.aligned[foot.index()].0,
         RegionShape::Standing => world.standing.polygon(),
         RegionShape::PlannedStance => world.planned_stance.polygon(),
+        RegionShape::Toe(foot) => match &lmpc.toes {
+            Some(toes) => &toes.regions[foot.index()],
+            None => &lmpc.soles[foot.index()],
+        },
     }
 }
 
@@ -362,6 +372,10 @@ impl Lmpc {
                         .collect()
                 })
             }),
+            toes: robot
+                .toes
+                .filter(|_| robot.com_reachability.is_some())
+                .map(|t| toes::LmpcToes::new(t, &robot.sole, margin)),
         }
     }
 
@@ -421,6 +435,18 @@ impl Lmpc {
         for sample in &input.gait.samples {
             let region = self.region(sample, input, &qp.step_anchors);
             qp.regions.push(region);
+        }
+        if let Some(toes) = &self.toes {
+            // The toe samples (3.12): the last sample on a foot before it lifts off.
+            for step in &input.gait.steps {
+                let row = toes::lift_off_row(input, step.foot, step.lift_tick, true);
+                if let Some(toes::LiftOffRow::Toe { toe, .. }) = row
+                    && let RegionShape::Sole(foot) = qp.regions[toe].shape
+                {
+                    qp.regions[toe].shape = RegionShape::Toe(foot);
+                    qp.regions[toe].reference_local_m = toes.centres[foot.index()];
+                }
+            }
         }
         if let Some(kappa_s2) = self.leg_coefficient_s2 {
             qp.legs

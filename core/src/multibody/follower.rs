@@ -2,7 +2,9 @@
 //! along a walk): each tick, the waist pose and leg angles that realize the reference's CoM
 //! and soles ([`MultiBody::waist_for_com`], arms and chest held), then joint and waist
 //! velocities and accelerations by second-order central differences at the tick period
-//! (`trackers-and-plants.md` section 5), then inverse dynamics and the realized CoP.
+//! (`trackers-and-plants.md` section 5), then inverse dynamics and the realized CoP. A foot
+//! with a toe joint takes the reference's toe angle: the leg reaches for the lifted heel and the
+//! toe joint moves with it, so the toe link and the heel enter the differences and the RNEA.
 //!
 //! Central differences need the next tick, so the follower answers one tick late: pushing the
 //! reference of tick k returns the motion of tick k - 1. The error of the differences is of
@@ -13,6 +15,7 @@ use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use super::MultiBody;
 use super::dynamics::{RootMotion, Wrench};
 use super::kinematics::{MultiBodyState, WaistError, WaistIteration};
+use crate::robot::Foot;
 
 /// What the whole body is asked to do at one tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -21,8 +24,12 @@ pub struct WholeBodyReference {
     pub com_m: Vector3<f64>,
     /// Waist yaw, radians (waist roll and pitch are 0).
     pub waist_yaw_rad: f64,
-    /// Sole frames `[left, right]` in the world.
+    /// Sole frames `[left, right]` in the world, of the flat foot (the toe link's, when the
+    /// heel is lifted about the toe).
     pub soles: [Isometry3<f64>; 2],
+    /// Toe angles `[left, right]`, radians: the heel lifted about the toe joint
+    /// ([`super::toe`]); 0 for a foot without one.
+    pub toe_rad: [f64; 2],
 }
 
 /// The motion and wrench of one tick of a [`ReferenceFollower`].
@@ -104,10 +111,23 @@ impl ReferenceFollower {
         // Solve into the scratch configuration, starting from the newest one.
         self.q_scratch.copy_from_slice(&self.q_rad[2]);
         let rotation = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), reference.waist_yaw_rad);
+        let heels = [Foot::Left, Foot::Right].map(|foot| {
+            let (sole, toe_rad) = (
+                &reference.soles[foot.index()],
+                reference.toe_rad[foot.index()],
+            );
+            match model.leg(foot).and_then(|leg| leg.toe) {
+                Some(toe) => {
+                    self.q_scratch[toe.q_index] = toe.position_rad(toe_rad);
+                    toe.heel_sole(sole, toe_rad)
+                }
+                None => *sole,
+            }
+        });
         let waist = model.waist_for_com(
             &reference.com_m,
             &rotation,
-            [Some(&reference.soles[0]), Some(&reference.soles[1])],
+            [Some(&heels[0]), Some(&heels[1])],
             &mut self.q_scratch,
             &mut self.state,
             self.iteration,

@@ -10,7 +10,9 @@
 //! straight below the knee (shank `(0, 0, -B)`, 0.30 m), and the ankle roll at the ankle pitch
 //! (the ankle axes intersect); every joint origin has no rotation, and the axes are exactly
 //! `z, x, y, y, y, x` of their frames. The sole hangs from the ankle-roll link through fixed
-//! joints only (`(0, 0, -0.105)` on HRP-2).
+//! joints only (`(0, 0, -0.105)` on HRP-2). A toe joint may hang from the ankle-roll link
+//! beside the sole ([`super::toe`]); it is not part of the closed form, which solves for the
+//! heel's sole frame.
 //!
 //! With these, the hip-to-ankle vector in the ankle frame, `r = R_F^T (p_B + R_B D - p_F)`,
 //! fixes the knee by the law of cosines and the ankle pitch and roll by its direction; the
@@ -25,6 +27,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
+use super::toe::ToeJoint;
 use super::{JointLimits, Link, MultiBody};
 use crate::robot::Foot;
 
@@ -127,6 +130,8 @@ pub struct LegChain {
     pub sole_in_ankle: Isometry3<f64>,
     /// URDF limits of the six joints.
     pub limits: [JointLimits; 6],
+    /// The foot's toe joint, if it has one ([`super::toe`]).
+    pub toe: Option<ToeJoint>,
 }
 
 const AXES: [[f64; 3]; 6] = [
@@ -220,7 +225,10 @@ impl LegChain {
         if !vertical(t(3)) || !vertical(t(4)) {
             return Err(shape("the thigh or the shank is not straight down"));
         }
+        let toe = ToeJoint::find(links, limits, movable[5], &sole_in_ankle)
+            .map_err(|e| format!("leg of `{sole}`: {e}"))?;
         Ok(LegChain {
+            toe,
             foot,
             q_indices,
             link_indices: movable,

@@ -13,6 +13,7 @@
 //! - [`dynamics`]: the recursive Newton-Euler algorithm (joint torques and the root wrench)
 //!   and the realized CoP, both from the momentum rates and from the root wrench;
 //! - [`reachability`]: the CoM reachability polyhedra of the comfortable leg configurations;
+//! - [`toe`]: a toe joint in a foot, and the heel's pose when it is flexed;
 //! - [`follower`]: the robot following a stream of CoM, waist-yaw and sole references, with
 //!   velocities and accelerations by central differences, and its realized CoP.
 //!
@@ -26,6 +27,7 @@ pub mod follower;
 pub mod kinematics;
 pub mod leg_ik;
 pub mod reachability;
+pub mod toe;
 
 #[cfg(test)]
 mod tests;
@@ -43,6 +45,7 @@ pub use follower::{FollowedTick, ReferenceFollower, WholeBodyReference};
 pub use kinematics::{LinkState, MultiBodyState, WaistError, WaistIteration};
 pub use leg_ik::{IkError, LegChain, LegJoint};
 pub use reachability::{ComfortSettings, ReachabilityError, ReachabilityPolyhedron};
+pub use toe::ToeJoint;
 
 /// Gravity, m/s^2: the LIPM's.
 pub use crate::model::GRAVITY_M_S2;

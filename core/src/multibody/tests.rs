@@ -727,6 +727,7 @@ fn the_follower_recovers_a_known_motion_and_its_cop_at_second_order() {
                 com_m: h.model.com_m(&state),
                 waist_yaw_rad: 0.1 * (f2 * t).sin(),
                 soles,
+                toe_rad: [0.0; 2],
             };
             let followed = follower.push(&h.model, &reference).expect("realizable");
             for (got, want) in follower.latest_q_rad().iter().zip(&q) {
@@ -766,6 +767,7 @@ fn the_follower_standing_still_puts_the_cop_under_the_com() {
         com_m: h.model.com_m(&state) + Vector3::new(0.02, 0.03, 0.0),
         waist_yaw_rad: 0.05,
         soles,
+        toe_rad: [0.0; 2],
     };
     let mut follower =
         ReferenceFollower::new(&h.model, &h.half_sitting, 0.005, WaistIteration::default());

@@ -29,6 +29,8 @@
 //! waist_mass_kg = 48.0        # optional: m_w; default the robot mass - 2 leg_mass_kg
 //! leg_mass_kg = 5.0           # optional: m_l = m_r (>= 0); default from the URDF's leg links
 //! leg_height_m = 0.2          # optional: leg masses above the soles; default from the URDF
+//! [toes]                      # toe flexion (3.10)-(3.13): a URDF with toe joints; absent = none
+//! max_angle_rad = 0.785398    # toe angle with the CoP at the toe's front; default 45 deg
 //! [vertical]                  # the CoM height profile of chapter 3 (3.16); default flat
 //! double_support_height_m = 0.80  # c^z at lift-off and touchdown; default com_height_m
 //! single_support_height_m = 0.85  # c^z mid single support; default com_height_m
@@ -48,6 +50,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::error::RobotError;
+use super::toes::{Toes, ToesFile};
 use super::urdf::{self, UrdfSummary};
 use super::{
     CommandLimits, CostWeights, GaitTiming, HipYawLimits, OptionalConstraints, Robot, SoleGeometry,
@@ -170,6 +173,9 @@ pub struct RobotFile {
     /// The CoP model of the LMPC (point mass or three masses).
     #[serde(default)]
     pub model: ModelFile,
+    /// Toe flexion (thesis 3.3, (3.10)-(3.13)) for a URDF with toe joints.
+    #[serde(default)]
+    pub toes: Option<ToesFile>,
     /// CoM reachability polyhedra (thesis 3.3), as `walkgen robot polyhedra` wrote them.
     #[serde(default)]
     pub reachability: Option<ReachabilityFile>,
@@ -470,7 +476,110 @@ impl RobotFile {
                 .polyhedra()
                 .map_err(|(key, reason)| self.invalid(&key, reason))?;
         }
+        self.validate_toes()?;
         self.vertical_profile().map(|_| ())
+    }
+
+    /// The `[toes]` keys, and what the toe rows need: the polyhedra they extend and the point
+    /// mass (whose CoP is the one (3.12) takes).
+    fn validate_toes(&self) -> Result<(), RobotError> {
+        let Some(toes) = &self.toes else {
+            return Ok(());
+        };
+        toes.validate()
+            .map_err(|(key, reason)| self.invalid(&key, reason))?;
+        if !self.constraints.com_reachability {
+            return Err(self.invalid(
+                "toes",
+                "needs [constraints] com_reachability = true: the toe rows (3.13) extend the \
+                 reachability polyhedra",
+            ));
+        }
+        if self.model.kind != ModelKind::PointMass {
+            return Err(self.invalid(
+                "toes",
+                "needs [model] kind = \"point-mass\": the toe angle (3.12) follows the point \
+                 mass's CoP",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The `[toes]` resolved against the URDF `model` (`None` without the table): the toe
+    /// joint the multi-body model finds below each ankle ([`crate::multibody::toe`]), the
+    /// sole's front and the ankle's motion when the heel is lifted.
+    fn resolve_toes(
+        &self,
+        model: &urdf_rs::Robot,
+        sole: &SoleGeometry,
+    ) -> Result<Option<Toes>, RobotError> {
+        let Some(file) = &self.toes else {
+            return Ok(None);
+        };
+        let urdf_path = self.urdf_path();
+        let body = crate::multibody::MultiBody::from_robot(
+            model,
+            Some([&self.left_sole_link, &self.right_sole_link]),
+            &urdf_path,
+        )
+        .map_err(|e| self.invalid("toes", e.to_string()))?;
+        let leg = body.leg(super::Foot::Left).expect("built with legs");
+        let Some(toe) = leg.toe else {
+            return Err(self.invalid(
+                "toes",
+                format!(
+                    "{} has no toe joint below the ankle of `{}`",
+                    urdf_path.display(),
+                    self.left_sole_link
+                ),
+            ));
+        };
+        if body
+            .leg(super::Foot::Right)
+            .is_some_and(|l| l.toe.is_none())
+        {
+            return Err(self.invalid(
+                "toes",
+                format!(
+                    "{} has a toe joint in the left foot only",
+                    urdf_path.display()
+                ),
+            ));
+        }
+        let name = &body.joint_names()[toe.q_index];
+        if toe.position_rad(file.max_angle_rad) > toe.limits.upper_rad + 1e-9
+            || toe.position_rad(file.max_angle_rad) < toe.limits.lower_rad - 1e-9
+        {
+            return Err(self.invalid(
+                "toes.max_angle_rad",
+                format!(
+                    "{} is beyond the travel of the toe joint `{name}` ([{}, {}] rad)",
+                    file.max_angle_rad, toe.limits.lower_rad, toe.limits.upper_rad
+                ),
+            ));
+        }
+        if self.half_sitting.get(name).is_some_and(|q| *q != 0.0) {
+            return Err(self.invalid(
+                &format!("half_sitting.{name}"),
+                "the toe joint must be at 0 (the foot flat) in half-sitting",
+            ));
+        }
+        let ankle_in_sole = leg.sole_in_ankle.inverse().translation.vector;
+        let moved = toe.displacement_m(&ankle_in_sole, file.max_angle_rad);
+        let joint_x_m = toe.in_sole.translation.x - ankle_in_sole.x;
+        let front_m = sole.center_offset_m.x + 0.5 * sole.length_m;
+        if front_m - self.cop_margin_m <= joint_x_m {
+            return Err(self.invalid(
+                "cop_margin_m",
+                format!(
+                    "leaves no CoP room on the toe: the sole's front at {front_m:.4} m minus the \
+                     margin is not ahead of the toe joint at {joint_x_m:.4} m"
+                ),
+            ));
+        }
+        Toes::resolve(file, joint_x_m, front_m, [moved.x, moved.z])
+            .map(Some)
+            .map_err(|reason| self.invalid("toes", reason))
     }
 
     /// The polyhedra `[constraints] com_reachability` asks for (`None` when it is off).
@@ -898,6 +1007,7 @@ impl RobotFile {
             command_limits: self.command_limits,
             model: cop_model,
             com_reachability: self.com_reachability()?,
+            toes: self.resolve_toes(&model, &sole)?,
             vertical,
         })
     }

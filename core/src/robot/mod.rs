@@ -5,10 +5,12 @@
 
 mod config;
 mod error;
+pub mod toes;
 pub(crate) mod urdf;
 
 pub use config::{ModelFile, ModelKind, ReachabilityFile, RobotFile};
 pub use error::RobotError;
+pub use toes::{Toes, ToesFile};
 pub use urdf::UrdfSummary;
 
 use crate::geometry::{ConvexPolygon, Vec2};
@@ -356,6 +358,10 @@ pub struct Robot {
     /// The CoM reachability polyhedra `[left, right]` the LMPC keeps the CoM in at lift-offs
     /// and touchdowns ((3.8)-(3.9)), when `[constraints] com_reachability` is on.
     pub com_reachability: Option<[crate::multibody::ReachabilityPolyhedron; 2]>,
+    /// The toes (robot file `[toes]`, thesis 3.3), when the URDF has toe joints and the table
+    /// is there; the LMPC then keeps the CoM within the toe-extended polyhedra at each
+    /// lift-off (3.13).
+    pub toes: Option<Toes>,
     /// The CoM height profile (robot file `[vertical]`, chapter 3): flat at `com_height_m`
     /// unless set.
     pub vertical: crate::vertical::VerticalProfile,
