@@ -31,6 +31,7 @@ mod sim_digests;
 mod sim_physics;
 mod sway;
 mod three_mass;
+mod toes;
 mod tracker_matrix;
 mod turning;
 mod vertical;

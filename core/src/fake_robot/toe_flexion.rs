@@ -13,6 +13,14 @@
 //! - A **swinging foot** lifts off from its toe with the angle it had and lays the heel back
 //!   in line with the toe over `release_ticks` (a half cosine, no jump in the ankle's motion),
 //!   so that it lands flat.
+//!
+//! Those rules give the *target* angle. It has kinks (the CoP crossing the toe joint, the hold
+//! at a lift-off) and, where a double support hands over to a single support with the CoP
+//! already past the toe joint, a jump; the heel's acceleration would be a spike the realized
+//! CoP shows (measured: up to 1.2 m off the plan). The toe is a compliant joint (3.10), so the
+//! angle the plant takes follows the target as a critically damped second-order system of
+//! natural frequency [`TOE_OMEGA_RAD_S`] (backward Euler at the control period, no overshoot):
+//! it lags the target by about `2 / omega` (0.02 s) while the CoP moves along the toe.
 
 use std::f64::consts::PI;
 
@@ -21,24 +29,36 @@ use crate::robot::{Foot, Robot, Toes};
 
 use super::{TrackedReference, TrackedSupport};
 
+/// Natural frequency of the compliant toe's response to its target angle, rad/s (module doc):
+/// chosen.
+pub const TOE_OMEGA_RAD_S: f64 = 100.0;
+
 /// The toe angles of the plant's feet along a stream of references. Allocation-free.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ToeFlexion {
     toes: Toes,
     release_ticks: u32,
-    /// The toe angles `[left, right]` of the last reference, radians.
+    control_period_s: f64,
+    /// The target angles `[left, right]` of the last reference, radians.
+    target_rad: [f64; 2],
+    /// The angles `[left, right]` and their rates, the target's second-order response.
     angle_rad: [f64; 2],
+    rate_rad_s: [f64; 2],
     /// Per foot in the air: the angle it lifted off with, and the ticks since.
     lifted: [Option<(f64, u32)>; 2],
 }
 
 impl ToeFlexion {
-    /// Both feet flat; a lifted foot lays its heel down over `release_ticks` (at least 1).
-    pub fn new(toes: Toes, release_ticks: u32) -> ToeFlexion {
+    /// Both feet flat; a lifted foot lays its heel down over `release_ticks` (at least 1); one
+    /// push per `control_period_s`.
+    pub fn new(toes: Toes, release_ticks: u32, control_period_s: f64) -> ToeFlexion {
         ToeFlexion {
             toes,
             release_ticks: release_ticks.max(1),
+            control_period_s,
+            target_rad: [0.0; 2],
             angle_rad: [0.0; 2],
+            rate_rad_s: [0.0; 2],
             lifted: [None; 2],
         }
     }
@@ -48,12 +68,20 @@ impl ToeFlexion {
     pub fn of_robot(robot: &Robot) -> Option<ToeFlexion> {
         let release_s = 0.5 * robot.timing.single_support_s;
         let release_ticks = (release_s / robot.timing.control_period_s).round() as u32;
-        robot.toes.map(|toes| ToeFlexion::new(toes, release_ticks))
+        robot
+            .toes
+            .map(|toes| ToeFlexion::new(toes, release_ticks, robot.timing.control_period_s))
     }
 
     /// The toe angles `[left, right]` of the last reference, radians.
     pub fn angles_rad(&self) -> [f64; 2] {
         self.angle_rad
+    }
+
+    /// The target angles `[left, right]` of the last reference (the rules of the module doc
+    /// before the compliant response), radians.
+    pub fn target_angles_rad(&self) -> [f64; 2] {
+        self.target_rad
     }
 
     /// The toe angles `[left, right]` for the next tick's `reference`, radians (module doc).
@@ -64,23 +92,29 @@ impl ToeFlexion {
             let cop_x_m = rotate(reference.cop_m - pose.position_m, -pose.yaw_rad).x;
             let law_rad = self.toes.angle_rad(cop_x_m, self.toes.max_angle_rad);
             let stance = reference.support.stance();
-            self.angle_rad[i] = match (reference.support, stance == Some(foot)) {
+            self.target_rad[i] = match (reference.support, stance == Some(foot)) {
                 (TrackedSupport::Double, _) => {
                     self.lifted[i] = None;
-                    law_rad.min(self.angle_rad[i])
+                    law_rad.min(self.target_rad[i])
                 }
                 (_, true) => {
                     self.lifted[i] = None;
                     law_rad
                 }
                 (_, false) => {
-                    let (from_rad, ticks) = self.lifted[i].unwrap_or((self.angle_rad[i], 0));
+                    let (from_rad, ticks) = self.lifted[i].unwrap_or((self.target_rad[i], 0));
                     let ticks = ticks.saturating_add(1);
                     self.lifted[i] = Some((from_rad, ticks));
                     let s = (f64::from(ticks) / f64::from(self.release_ticks)).min(1.0);
                     from_rad * 0.5 * (1.0 + (PI * s).cos())
                 }
             };
+            // Backward Euler of `phi'' = w^2 (target - phi) - 2 w phi'`.
+            let (w, dt) = (TOE_OMEGA_RAD_S, self.control_period_s);
+            let rate = (self.rate_rad_s[i] + dt * w * w * (self.target_rad[i] - self.angle_rad[i]))
+                / (1.0 + 2.0 * w * dt + w * w * dt * dt);
+            self.rate_rad_s[i] = rate;
+            self.angle_rad[i] = (self.angle_rad[i] + dt * rate).clamp(0.0, self.toes.max_angle_rad);
         }
         self.angle_rad
     }
@@ -125,14 +159,18 @@ mod tests {
     #[test]
     fn the_stance_heel_lifts_by_the_law_the_trailing_one_holds_the_swing_one_lays_down() {
         let t = toes();
-        let mut flex = ToeFlexion::new(t, 10);
+        let mut flex = ToeFlexion::new(t, 10, 0.005);
+        let mut push = |flex: &mut ToeFlexion, x: f64, support| {
+            flex.push(&reference(x, support));
+            flex.target_angles_rad()
+        };
         // Single support on the left, CoP behind, at and past the toe joint (0.36 m).
         for (x, want) in [
             (0.30, 0.0),
             (0.36, 0.0),
             (0.40, t.stiffness_rad_per_m * 0.04),
         ] {
-            let got = flex.push(&reference(x, TrackedSupport::SingleLeft));
+            let got = push(&mut flex, x, TrackedSupport::SingleLeft);
             assert!((got[0] - want).abs() < 1e-12, "{x}: {got:?}");
             assert!((got[0] - t.linear_angle_rad(x - 0.3).max(0.0)).abs() < 1e-12);
         }
@@ -157,6 +195,6 @@ mod tests {
         assert_eq!(last, 0.0);
         assert!(from > 0.0);
         // The right foot, stance with the CoP 0.08 m ahead of its ankle: the law.
-        assert!((flex.angles_rad()[1] - t.linear_angle_rad(0.08)).abs() < 1e-12);
+        assert!((flex.target_angles_rad()[1] - t.linear_angle_rad(0.08)).abs() < 1e-12);
     }
 }
