@@ -4,7 +4,8 @@
 //! stops and stands again, with the real-time solver (active set, Clarabel as fallback); with
 //! the point-mass LMPC and with the three-point-mass one (App. C, robot file `[model]`), and
 //! with the point mass under a height profile (chapter 3, robot file `[vertical]`: the
-//! time-variant LIPM (3.5) rewritten before every QP).
+//! time-variant LIPM (3.5) rewritten before every QP), and with toes (`robots/hrp2-toes.toml`:
+//! the toe rows (3.13)).
 
 use crate::alloc_counter::armed;
 use crate::common;
@@ -53,6 +54,19 @@ fn command_at(tick: u64) -> TrunkVelocity {
 /// HRP-2 standing in half-sitting: its controller, the real-time solver, the LIPM plant, and
 /// the control period.
 fn standing_robot(
+    model: (ModelKind, VerticalFile),
+) -> (
+    WalkingController,
+    Box<dyn walkgen::qp::QpSolver>,
+    LipmPlant,
+    f64,
+) {
+    standing_robot_of("robots/hrp2.toml", model)
+}
+
+/// [`standing_robot`] of the robot file at `path` (relative to the repository).
+fn standing_robot_of(
+    path: &str,
     (model, vertical): (ModelKind, VerticalFile),
 ) -> (
     WalkingController,
@@ -60,7 +74,7 @@ fn standing_robot(
     LipmPlant,
     f64,
 ) {
-    let mut file = RobotFile::read(&common::root().join("robots/hrp2.toml")).expect("reads");
+    let mut file = RobotFile::read(&common::root().join(path)).expect("reads");
     file.model.kind = model;
     file.vertical = vertical;
     let robot = file.resolve().expect("robot loads");
@@ -99,8 +113,22 @@ fn a_three_mass_controller_tick_allocates_nothing_after_construction() {
     walk_allocates_nothing((ModelKind::ThreeMass, VerticalFile::default()));
 }
 
+/// The same walk on our HRP-2 with toes (`robots/hrp2-toes.toml`, thesis 3.3): the toe rows
+/// (3.13) and the toe regions live in storage sized at construction too.
+#[test]
+fn a_controller_tick_with_toes_allocates_nothing_after_construction() {
+    walk_of_allocates_nothing(
+        "robots/hrp2-toes.toml",
+        (ModelKind::PointMass, VerticalFile::default()),
+    );
+}
+
 fn walk_allocates_nothing(model: (ModelKind, VerticalFile)) {
-    let (mut ctrl, mut solver, mut plant, dt) = standing_robot(model);
+    walk_of_allocates_nothing("robots/hrp2.toml", model);
+}
+
+fn walk_of_allocates_nothing(path: &str, model: (ModelKind, VerticalFile)) {
+    let (mut ctrl, mut solver, mut plant, dt) = standing_robot_of(path, model);
     let total_ticks = 4400;
 
     let mut allocations = 0;

@@ -7,6 +7,9 @@ use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
 use crate::alloc_counter::armed;
 use crate::common;
+use walkgen::controller::FootState;
+use walkgen::fake_robot::{ToeFlexion, TrackedReference, TrackedSupport};
+use walkgen::geometry::{Pose2, Vec2};
 use walkgen::multibody::{
     MultiBody, MultiBodyState, ReferenceFollower, RootMotion, WaistIteration, WholeBodyReference,
 };
@@ -83,4 +86,63 @@ fn a_multibody_tick_allocates_nothing() {
     });
     assert_eq!(followed, 998);
     assert_eq!(allocations, 0, "{allocations} allocations in the follower");
+}
+
+/// Our HRP-2 with toes (`robots/hrp2-toes.toml`): the plant's toe law ([`ToeFlexion`]) and the
+/// follower lifting both heels about their toe joints allocate nothing either.
+#[test]
+fn a_multibody_tick_with_toes_allocates_nothing() {
+    let file = RobotFile::read(&common::root().join("robots/hrp2-toes.toml")).unwrap();
+    let robot = file.resolve().unwrap();
+    let (model, q) = MultiBody::of_robot_file(&file).unwrap();
+    let mut state = MultiBodyState::new(&model);
+    model.forward_kinematics(&Isometry3::identity(), &q, &mut state);
+    let legs = [Foot::Left, Foot::Right].map(|f| model.leg(f).unwrap());
+    assert!(legs.iter().all(|l| l.toe.is_some()), "toe joints");
+    let soles = legs.map(|l| state.links[l.sole_link].pose);
+    let com0 = model.com_m(&state);
+    let mut toes = ToeFlexion::of_robot(&robot).expect("[toes]");
+    let foot = |f: Foot| {
+        let p = soles[f.index()].translation.vector;
+        FootState {
+            pose: Pose2 {
+                position_m: Vec2::new(p.x, p.y),
+                yaw_rad: 0.0,
+            },
+            height_m: 0.0,
+            velocity_m_s: Vec2::zeros(),
+        }
+    };
+    let mut follower = ReferenceFollower::new(&model, &q, 0.005, WaistIteration::default());
+    let ((followed, lifted), allocations) = armed(|| {
+        let (mut followed, mut lifted) = (0, 0);
+        for tick in 0..1000 {
+            let phase = tick as f64 * 0.005 * std::f64::consts::TAU;
+            // The CoP sweeps along the left foot in single support, past its toe joint and back.
+            let left = foot(Foot::Left);
+            let tracked = TrackedReference {
+                cop_m: left.pose.position_m + Vec2::new(0.05 + 0.05 * phase.sin(), 0.0),
+                left,
+                right: foot(Foot::Right),
+                support: TrackedSupport::SingleLeft,
+                trunk_yaw_rad: 0.0,
+                com: None,
+                com_z: None,
+            };
+            let toe_rad = toes.push(&tracked);
+            lifted += usize::from(toe_rad[0] > 0.0);
+            let reference = WholeBodyReference {
+                com_m: com0 + Vector3::new(0.02 * phase.sin(), 0.0, 0.0),
+                waist_yaw_rad: 0.0,
+                soles,
+                toe_rad: toe_rad.map(|t| t.max(0.2 * (0.5 + 0.5 * phase.sin()))),
+            };
+            let tick = follower.push(&model, &reference).expect("reachable");
+            followed += usize::from(tick.and_then(|t| t.realized_cop_m).is_some());
+        }
+        (followed, lifted)
+    });
+    assert_eq!(followed, 998);
+    assert!(lifted > 200, "the left heel lifted in {lifted} ticks");
+    assert_eq!(allocations, 0, "{allocations} allocations with toes");
 }

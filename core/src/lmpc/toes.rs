@@ -12,10 +12,12 @@
 //!   `t_i ∈ SS+`), is kept inside the trailing foot's polyhedron moved by the ankle's motion
 //!   `g phi` (3.13), `phi` the toe sample's: the toe angle is held through the double support.
 //!
-//! A lift-off whose toe sample is already past (the first sample of the horizon, or later
-//! samples on the other foot only) has no row: its toe angle was fixed by the plans made while
-//! its toe sample was in the horizon. A lift-off from a double support with no single support
-//! before it in the horizon (the first step from standing) keeps the plain row (3.9).
+//! A lift-off whose toe sample is not in the horizon has no row: in a double support between
+//! two steps its toe sample is past, and its toe angle was fixed by the plans made while the
+//! sample was in the horizon (the plain row (3.9) would then be infeasible: those plans put
+//! the CoM beyond the flat foot's polyhedron). The first lift-off from standing, whose double
+//! support our gait preview does not tell from one between steps, has none either (measured:
+//! keeping the plain row there makes the QP infeasible at every touchdown of a 0.2 m/s walk).
 
 use crate::gait::SampleSupport;
 use crate::geometry::{ConvexPolygon, Vec2};
@@ -84,7 +86,7 @@ pub(super) fn lift_off_sample(ticks: &[u64], lift_tick: u64) -> Option<usize> {
 }
 
 /// The row of `foot`'s lift-off at `lift_tick` (module doc): `None` when it is not within the
-/// horizon, or when toes are on (`toes`) and its toe sample is past.
+/// horizon, or when toes are on (`toes`) and its toe sample is not in the horizon.
 pub(super) fn lift_off_row(
     input: &LmpcInput,
     foot: Foot,
@@ -97,15 +99,8 @@ pub(super) fn lift_off_row(
     }
     let on_foot =
         |s: &SampleSupport| matches!(*s, SampleSupport::Single { foot: f, .. } if f == foot);
-    match input.gait.samples[..k].iter().rposition(on_foot) {
-        Some(toe) => Some(LiftOffRow::Toe { k, toe }),
-        None if matches!(input.gait.now, SampleSupport::Single { .. })
-            || input.gait.samples[..k]
-                .iter()
-                .any(|s| matches!(s, SampleSupport::Single { .. })) =>
-        {
-            None
-        }
-        None => Some(LiftOffRow::Plain { k }),
-    }
+    input.gait.samples[..k]
+        .iter()
+        .rposition(on_foot)
+        .map(|toe| LiftOffRow::Toe { k, toe })
 }
