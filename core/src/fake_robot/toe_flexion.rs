@@ -175,20 +175,25 @@ mod tests {
             assert!((got[0] - t.linear_angle_rad(x - 0.3).max(0.0)).abs() < 1e-12);
         }
         // Beyond the front: the largest angle.
-        let got = flex.push(&reference(0.5, TrackedSupport::SingleLeft));
+        let got = push(&mut flex, 0.5, TrackedSupport::SingleLeft);
         assert_eq!(got[0], t.max_angle_rad);
-        let held = flex.push(&reference(0.40, TrackedSupport::SingleLeft))[0];
+        let held = push(&mut flex, 0.40, TrackedSupport::SingleLeft)[0];
         // Double support: the CoP moves on, the angle is held; back behind, the heel is down.
-        assert_eq!(flex.push(&reference(0.45, TrackedSupport::Double))[0], held);
-        assert_eq!(
-            flex.push(&reference(0.38, TrackedSupport::Double))[0],
-            t.linear_angle_rad(0.08)
-        );
+        assert_eq!(push(&mut flex, 0.45, TrackedSupport::Double)[0], held);
+        let down = push(&mut flex, 0.38, TrackedSupport::Double)[0];
+        assert!((down - t.linear_angle_rad(0.08)).abs() < 1e-12, "{down}");
+        // The plant's angle follows the target, within 1e-6 rad in 0.3 s.
+        let mut last = 0.0;
+        for _ in 0..60 {
+            last = flex.push(&reference(0.38, TrackedSupport::Double))[0];
+            assert!((0.0..=t.max_angle_rad).contains(&last), "{last}");
+        }
+        assert!((last - down).abs() < 1e-6, "{last} vs {down}");
         // The left foot swings: from its angle to flat over 10 ticks, never rising.
-        let from = flex.angles_rad()[0];
+        let from = flex.target_angles_rad()[0];
         let mut last = from;
         for k in 1..=12 {
-            let got = flex.push(&reference(0.38, TrackedSupport::SingleRight))[0];
+            let got = push(&mut flex, 0.38, TrackedSupport::SingleRight)[0];
             assert!(got <= last && got >= 0.0, "{k}: {got} after {last}");
             last = got;
         }
