@@ -71,7 +71,7 @@ fn the_toes_resolve_from_the_urdf() {
 }
 
 #[test]
-fn with_toes_the_legs_realize_a_speed_the_polyhedra_alone_cannot() {
+fn with_toes_the_walk_reaches_speeds_the_polyhedra_alone_cannot() {
     // CoM at 0.74 m, steps up to 0.7 m, commanded (ramped) beyond the fastest walk the
     // polyhedra alone realize: their plan reaches the speed, but the trailing leg
     // overstretches at lift-offs (the polyhedra bound the CoM only at the lift-off and
@@ -100,6 +100,37 @@ fn with_toes_the_legs_realize_a_speed_the_polyhedra_alone_cannot() {
     assert_eq!(t.unrealizable_ticks, 0, "{:?}", t.first_unrealizable);
     assert!(t.walking_speed_m_s > 0.69, "{}", t.walking_speed_m_s);
     assert!(t.walking_speed_m_s > slow.walking_speed_m_s + 0.03);
+    // At the shipped CoM height (0.814 m, the legs straighter), the same steps: the
+    // polyhedra alone hold the plan to 0.44 m/s whatever the command; the toes reach 0.52 m/s,
+    // every reference realized by both.
+    let tall = |mut f: RobotFile| {
+        f.com_height_m = 0.814;
+        f
+    };
+    let (polyhedra, toes) = schemes();
+    let p_tall = walk(&tall(polyhedra), 0.68).expect("polyhedra solve at 0.814 m");
+    let t_tall = walk(&tall(toes), 0.68).expect("toes solve at 0.814 m");
+    eprintln!(
+        "CoM 0.814 m, 0.68 m/s: polyhedra {:.3} m/s ({} unrealizable), toes {:.3} m/s ({})",
+        p_tall.walking_speed_m_s,
+        p_tall.unrealizable_ticks,
+        t_tall.walking_speed_m_s,
+        t_tall.unrealizable_ticks
+    );
+    assert_eq!(
+        (p_tall.unrealizable_ticks, t_tall.unrealizable_ticks),
+        (0, 0)
+    );
+    assert!(
+        p_tall.walking_speed_m_s < 0.46,
+        "{}",
+        p_tall.walking_speed_m_s
+    );
+    assert!(
+        t_tall.walking_speed_m_s > 0.50,
+        "{}",
+        t_tall.walking_speed_m_s
+    );
     // The toe angle follows (3.12) of the planned CoP, within the compliant toe's lag: about
     // 2 / omega = 0.02 s behind a target that moves at up to K z' ~ 10 rad/s while the CoP
     // runs along the toe (measured 0.25 rad at most; the target itself is (3.12) exactly,
@@ -116,6 +147,41 @@ fn with_toes_the_legs_realize_a_speed_the_polyhedra_alone_cannot() {
         t.max_toe_rad,
         t.toe_ticks
     );
+}
+
+/// The README's table (run with `--ignored --nocapture`): both schemes [`faster`] at
+/// 0.68, 0.72 and 0.75 m/s, then at the shipped CoM height (0.814 m) with the same steps.
+#[test]
+#[ignore = "a measurement for the README, not a check: run it by name"]
+fn toes_against_polyhedra_table() {
+    let (polyhedra, toes) = schemes();
+    let shipped_height = |mut f: RobotFile| {
+        f.com_height_m = 0.814;
+        f
+    };
+    let tall = (
+        shipped_height(polyhedra.clone()),
+        shipped_height(toes.clone()),
+    );
+    for (height, (p, t)) in [("0.74", (polyhedra, toes)), ("0.814", tall)] {
+        for vx in [0.5, 0.6, 0.68, 0.72, 0.75] {
+            for (name, file) in [("polyhedra", &p), ("toes", &t)] {
+                match walk(file, vx) {
+                    Ok(g) => eprintln!(
+                        "CoM {height} m, {vx} m/s, {name}: {:.3} m/s, {} unrealizable (first \
+                         {:?}), toe up to {:.3} rad, CoP margin {:.3} m ({} outside)",
+                        g.walking_speed_m_s,
+                        g.unrealizable_ticks,
+                        g.first_unrealizable,
+                        g.max_toe_rad,
+                        g.min_sole_margin_m,
+                        g.outside_soles_ticks
+                    ),
+                    Err(e) => eprintln!("CoM {height} m, {vx} m/s, {name}: {e}"),
+                }
+            }
+        }
+    }
 }
 
 /// Loads `robots/hrp2-toes.toml` edited by `edit` (beside copies of both URDFs); the error,

@@ -160,7 +160,7 @@ mod tests {
     fn the_stance_heel_lifts_by_the_law_the_trailing_one_holds_the_swing_one_lays_down() {
         let t = toes();
         let mut flex = ToeFlexion::new(t, 10, 0.005);
-        let mut push = |flex: &mut ToeFlexion, x: f64, support| {
+        let push = |flex: &mut ToeFlexion, x: f64, support| {
             flex.push(&reference(x, support));
             flex.target_angles_rad()
         };
