@@ -207,40 +207,48 @@ fn toes_error(test: &str, edit: impl Fn(&str) -> String) -> String {
 #[test]
 fn a_bad_toes_table_is_named_by_its_key() {
     let table = "[toes]\n# The thesis' 45 degrees, reached with the CoP at the toe's front.\nmax_angle_rad = 0.785398";
-    let cases: [(&str, Box<dyn Fn(&str) -> String>, &[&str]); 7] = [
+    // (test, text, replacement, what the error names)
+    let cases: [(&str, &str, &str, &[&str]); 7] = [
         (
             "zero",
-            Box::new(|t| t.replace("max_angle_rad = 0.785398", "max_angle_rad = 0.0")),
+            "max_angle_rad = 0.785398",
+            "max_angle_rad = 0.0",
             &["toes.max_angle_rad", "above 0"],
         ),
         (
             "beyond_travel",
-            Box::new(|t| t.replace("max_angle_rad = 0.785398", "max_angle_rad = 1.0")),
+            "max_angle_rad = 0.785398",
+            "max_angle_rad = 1.0",
             &["toes.max_angle_rad", "travel", "l_toe"],
         ),
         (
             "unknown_key",
-            Box::new(|t| t.replace("[toes]\n", "[toes]\nstiffness = 10.0\n")),
+            "[toes]\n",
+            "[toes]\nstiffness = 10.0\n",
             &["stiffness"],
         ),
         (
             "no_polyhedra",
-            Box::new(|t| t.replace("com_reachability = true", "com_reachability = false")),
+            "com_reachability = true",
+            "com_reachability = false",
             &["toes", "com_reachability"],
         ),
         (
             "three_mass",
-            Box::new(|t| t.replace("kind = \"point-mass\"", "kind = \"three-mass\"")),
+            "kind = \"point-mass\"",
+            "kind = \"three-mass\"",
             &["toes", "point-mass"],
         ),
         (
             "no_toe_joint",
-            Box::new(|t| t.replace("urdf = \"hrp2-toes.urdf\"", "urdf = \"hrp2.urdf\"")),
+            "urdf = \"hrp2-toes.urdf\"",
+            "urdf = \"hrp2.urdf\"",
             &["toes", "no toe joint"],
         ),
         (
             "toe_bent_in_half_sitting",
-            Box::new(|t| t.replace("[half_sitting]\n", "[half_sitting]\nl_toe = 0.2\n")),
+            "[half_sitting]\n",
+            "[half_sitting]\nl_toe = 0.2\n",
             &["half_sitting.l_toe"],
         ),
     ];
@@ -249,8 +257,8 @@ fn a_bad_toes_table_is_named_by_its_key() {
             .expect("reads")
             .contains(table)
     );
-    for (test, edit, keys) in cases {
-        let e = toes_error(test, edit);
+    for (test, from, to, keys) in cases {
+        let e = toes_error(test, |t| t.replace(from, to));
         for key in keys {
             assert!(e.contains(key), "{test}: `{key}` not in: {e}");
         }
