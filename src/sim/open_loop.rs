@@ -36,17 +36,23 @@ pub const RAISED_STEP_M: f64 = 0.5;
 /// further) and the step polygon's x scaled to reach [`RAISED_STEP_M`] (0.28 m, 0.35 m/s, as
 /// shipped).
 pub fn raised_limits(file: &RobotFile) -> RobotFile {
-    let mut raised = file.clone();
+    let mut raised = with_step_reach(file, RAISED_STEP_M);
     raised.com_height_m = RAISED_COM_HEIGHT_M;
+    raised
+}
+
+/// `file` with its step polygon's x scaled so that it reaches `reach_m` forward and backward.
+pub fn with_step_reach(file: &RobotFile, reach_m: f64) -> RobotFile {
+    let mut scaled = file.clone();
     let reach = file
         .step_polygon
         .x_m
         .iter()
         .fold(0.0, |m: f64, x| m.max(x.abs()));
-    for x in raised.step_polygon.x_m.iter_mut() {
-        *x = (*x * RAISED_STEP_M / reach).clamp(-RAISED_STEP_M, RAISED_STEP_M);
+    for x in scaled.step_polygon.x_m.iter_mut() {
+        *x = (*x * reach_m / reach).clamp(-reach_m, reach_m);
     }
-    raised
+    scaled
 }
 
 /// The walk asked of the LMPC: stand [`STAND_S`], walk [`WALK_S`] at `vx_m_s`, stop and stand

@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 
 use walkgen::multibody::MultiBody;
 use walkgen::robot::{Robot, RobotFile};
-use walkgen::sim::open_loop::{OpenLoopCopGap, OpenLoopWalk, open_loop_cop_gap, raised_limits};
+use walkgen::sim::open_loop::{
+    OpenLoopCopGap, OpenLoopWalk, open_loop_cop_gap, raised_limits, with_step_reach,
+};
 
 fn robots() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("robots")
@@ -33,16 +35,7 @@ const FAST_STEP_M: f64 = 0.7;
 /// [`FAST_STEP_M`] (0.875 m/s at 0.8 s a step), so that the legs' reach, not the step
 /// polygon, bounds the speed.
 fn faster(file: &RobotFile) -> RobotFile {
-    let mut fast = raised_limits(file);
-    let reach = fast
-        .step_polygon
-        .x_m
-        .iter()
-        .fold(0.0, |m: f64, x| m.max(x.abs()));
-    for x in fast.step_polygon.x_m.iter_mut() {
-        *x *= FAST_STEP_M / reach;
-    }
-    fast
+    with_step_reach(&raised_limits(file), FAST_STEP_M)
 }
 
 /// `robots/hrp2.toml` with the polyhedra on, and `robots/hrp2-toes.toml`, both [`faster`].
