@@ -2,15 +2,16 @@
 //! feedback, no daemon, so no command limits; the command stepped in or ramped as the daemon
 //! ramps it, [`OpenLoopWalk`]): the planned CoP of the LMPC's model
 //! against the CoP the multi-body robot realizes ([`ReferenceFollower`]) along a walk at a
-//! given speed, the references the legs cannot realize, and the speed the plan reaches. The
+//! given speed, the references the legs cannot realize, and the speed the plan reaches. A
+//! robot with `[toes]` lifts its heels by the toe law (3.10) ([`ToeFlexion`]). The
 //! measurement of App. C's claim (`tests/physics/multibody_walk.rs`,
 //! `examples/cop_error_vs_speed.rs`) and of the polyhedra's (`tests/physics/reachability.rs`).
 
 use nalgebra::Vector3;
 
 use crate::controller::{TrunkVelocity, WalkingController, initial_configuration};
-use crate::fake_robot::{SupportGeometry, TrackedReference};
-use crate::geometry::Vec2;
+use crate::fake_robot::{SupportGeometry, ToeFlexion, TrackedReference};
+use crate::geometry::{Vec2, rotate};
 use crate::multibody::{MultiBody, ReferenceFollower, WaistIteration, WholeBodyReference};
 use crate::qp::SolverKind;
 use crate::robot::{Robot, RobotFile};
@@ -35,17 +36,23 @@ pub const RAISED_STEP_M: f64 = 0.5;
 /// further) and the step polygon's x scaled to reach [`RAISED_STEP_M`] (0.28 m, 0.35 m/s, as
 /// shipped).
 pub fn raised_limits(file: &RobotFile) -> RobotFile {
-    let mut raised = file.clone();
+    let mut raised = with_step_reach(file, RAISED_STEP_M);
     raised.com_height_m = RAISED_COM_HEIGHT_M;
+    raised
+}
+
+/// `file` with its step polygon's x scaled so that it reaches `reach_m` forward and backward.
+pub fn with_step_reach(file: &RobotFile, reach_m: f64) -> RobotFile {
+    let mut scaled = file.clone();
     let reach = file
         .step_polygon
         .x_m
         .iter()
         .fold(0.0, |m: f64, x| m.max(x.abs()));
-    for x in raised.step_polygon.x_m.iter_mut() {
-        *x = (*x * RAISED_STEP_M / reach).clamp(-RAISED_STEP_M, RAISED_STEP_M);
+    for x in scaled.step_polygon.x_m.iter_mut() {
+        *x = (*x * reach_m / reach).clamp(-reach_m, reach_m);
     }
-    raised
+    scaled
 }
 
 /// The walk asked of the LMPC: stand [`STAND_S`], walk [`WALK_S`] at `vx_m_s`, stop and stand
@@ -115,7 +122,23 @@ pub struct OpenLoopCopGap {
     /// The planned CoM's mean forward speed over the last half of the walk (before the stop),
     /// m/s: the speed the plan reaches.
     pub walking_speed_m_s: f64,
+    /// The largest toe angle of the walk, radians (a robot with `[toes]`, whose heels the
+    /// plant lifts by (3.10), [`ToeFlexion`]; 0 without).
+    pub max_toe_rad: f64,
+    /// Ticks with a stance heel lifted (single support, the CoP past the toe joint).
+    pub toe_ticks: usize,
+    /// The largest difference of the stance toe angle to (3.12), `K (z^x - p_T^x)` of the
+    /// planned CoP, over the single-support ticks with the CoP more than [`TOE_LAW_BAND_M`]
+    /// past the toe joint (and short of the largest angle), radians: the compliant toe's lag
+    /// ([`ToeFlexion`]).
+    pub toe_law_error_rad: f64,
+    /// The ticks `toe_law_error_rad` is taken over.
+    pub toe_law_ticks: usize,
 }
+
+/// How far past the toe joint the CoP must be for [`OpenLoopCopGap::toe_law_error_rad`],
+/// metres: away from the kink of (3.10) that the compliant toe rounds off.
+pub const TOE_LAW_BAND_M: f64 = 0.01;
 
 /// `robot`'s LMPC (its `model`) plans `walk` from its own plan, with the active-set solver;
 /// the multi-body robot `model`, starting in `half_sitting_rad`, follows each tick's
@@ -144,6 +167,7 @@ pub fn open_loop_cop_gap(
     let mut planned = Vec::with_capacity(ticks as usize);
     let mut supports = Vec::with_capacity(ticks as usize);
     let mut geometry = SupportGeometry::new(robot);
+    let mut toes = ToeFlexion::of_robot(robot);
     let mut gap = OpenLoopCopGap {
         min_sole_margin_m: f64::INFINITY,
         ..OpenLoopCopGap::default()
@@ -175,7 +199,25 @@ pub fn open_loop_cop_gap(
             com_m: Vector3::new(r.com.x[0], r.com.y[0], robot.com_height_m),
             waist_yaw_rad: r.trunk_yaw_rad,
             soles: [r.left.sole_frame(), r.right.sole_frame()],
+            toe_rad: toes.as_mut().map_or([0.0; 2], |t| t.push(&tracked)),
         };
+        gap.max_toe_rad = gap
+            .max_toe_rad
+            .max(reference.toe_rad[0].max(reference.toe_rad[1]));
+        if let Some(stance) = tracked.support.stance() {
+            let toe_rad = reference.toe_rad[stance.index()];
+            gap.toe_ticks += usize::from(toe_rad > 0.0);
+            let pose = tracked.foot_pose(stance);
+            let cop_x_m = rotate(tracked.cop_m - pose.position_m, -pose.yaw_rad).x;
+            if let Some(t) = robot.toes.filter(|t| {
+                cop_x_m > t.joint_x_m + TOE_LAW_BAND_M
+                    && t.linear_angle_rad(cop_x_m) < t.max_angle_rad
+            }) {
+                let error_rad = (toe_rad - t.linear_angle_rad(cop_x_m)).abs();
+                gap.toe_law_error_rad = gap.toe_law_error_rad.max(error_rad);
+                gap.toe_law_ticks += 1;
+            }
+        }
         let followed = match follower.push(model, &reference) {
             Ok(f) => f,
             Err(e) => {

@@ -32,6 +32,7 @@ mod sim_physics;
 mod sway;
 mod sweep;
 mod three_mass;
+mod toes;
 mod tracker_matrix;
 mod turning;
 mod vertical;
