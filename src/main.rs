@@ -298,6 +298,20 @@ enum Command {
         #[command(subcommand)]
         command: RobotCommand,
     },
+    /// The efficiency study of thesis 3.4: runs the forward walks of a grid file (speeds,
+    /// height profiles, schemes) through the multi-body plant in parallel, and writes
+    /// DIR/sweep.csv (one row per run, in grid order) and Figs. 3.4 and 3.5.
+    Sweep {
+        /// Grid file (TOML; docs/formats.md, "Sweep grid").
+        #[arg(long)]
+        grid: PathBuf,
+        /// Output directory (created if needed).
+        #[arg(long)]
+        out: PathBuf,
+        /// Runs at a time (threads); default: the cores available.
+        #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+        jobs: Option<u16>,
+    },
 }
 
 /// `walkgen robot ...`.
@@ -577,6 +591,11 @@ fn main() -> ExitCode {
                 grid_step_m,
             ],
         ),
+        Command::Sweep { grid, out, jobs } => sweep(
+            &grid,
+            &out,
+            jobs.map_or_else(walkgen::sweep::default_jobs, usize::from),
+        ),
         Command::Identify {
             scenario,
             robot,
@@ -593,44 +612,9 @@ fn main() -> ExitCode {
             export_qps,
             record,
             model,
-            controller: ControllerArg::Nmpc,
+            controller,
         } => {
-            // The NMPC walk has its own model, plant and solver: an LMPC option is a mistake.
-            let given = [
-                ("--robot", robot.is_some()),
-                ("--solver", solver.is_some()),
-                ("--replan-every-tick", replan_every_tick.is_some()),
-                ("--plant", plant.is_some()),
-                ("--feedback", feedback.is_some()),
-                ("--export-qps", export_qps.is_some()),
-                ("--record", record.is_some()),
-                ("--model", model.is_some()),
-            ];
-            match given.iter().find(|(_, set)| *set) {
-                Some((option, _)) => Err(format!(
-                    "{option} applies to --controller lmpc only; the NMPC walk takes its \
-                     settings from the scenario's [nmpc] table"
-                )),
-                None => sim_nmpc(&scenario, &out),
-            }
-        }
-        Command::Sim {
-            scenario,
-            robot,
-            out,
-            solver,
-            replan_every_tick,
-            plant,
-            feedback,
-            export_qps,
-            record,
-            model,
-            controller: ControllerArg::Lmpc,
-        } => sim(
-            &scenario,
-            robot.as_deref(),
-            &out,
-            SimOverrides {
+            let overrides = SimOverrides {
                 solver,
                 replan_every_tick,
                 plant,
@@ -638,8 +622,20 @@ fn main() -> ExitCode {
                 export_qps,
                 record,
                 model,
-            },
-        ),
+            };
+            match controller {
+                ControllerArg::Lmpc => sim(&scenario, robot.as_deref(), &out, overrides),
+                // The NMPC walk has its own model, plant and solver: an LMPC option is a
+                // mistake.
+                ControllerArg::Nmpc => match overrides.first_given(robot.is_some()) {
+                    Some(option) => Err(format!(
+                        "{option} applies to --controller lmpc only; the NMPC walk takes its \
+                         settings from the scenario's [nmpc] table"
+                    )),
+                    None => sim_nmpc(&scenario, &out),
+                },
+            }
+        }
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,
@@ -648,6 +644,45 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// `walkgen sweep`: the grid's runs on `jobs` threads, progress on stderr, a line per
+/// scheme and the files written on stdout.
+fn sweep(grid: &Path, out: &Path, jobs: usize) -> Result<(), String> {
+    let grid = walkgen::sweep::Grid::load(grid).map_err(|e| e.to_string())?;
+    eprintln!(
+        "sweep: {} runs ({} schemes x {} profiles x {} speeds) on {jobs} jobs",
+        grid.len(),
+        grid.schemes.len(),
+        grid.profiles.len(),
+        grid.speeds_m_s.len()
+    );
+    let printer = walkgen::sweep::ProgressPrinter::default();
+    let started = Instant::now();
+    let (results, written) = walkgen::sweep::sweep(&grid, out, jobs, &mut |p| printer.print(p))?;
+    let mut stdout = std::io::stdout().lock();
+    let _ = writeln!(
+        stdout,
+        "{}: {} runs in {:.1} s on {jobs} jobs",
+        grid.path.display(),
+        results.len(),
+        started.elapsed().as_secs_f64()
+    );
+    for (run, outcome) in &results {
+        if let Err(e) = outcome {
+            let _ = writeln!(
+                stdout,
+                "  {} / {} / {} m/s: not run: {e}",
+                grid.schemes[run.scheme].name, grid.profiles[run.profile].name, run.speed_m_s
+            );
+        }
+    }
+    for path in written {
+        let _ = writeln!(stdout, "  wrote {}", path.display());
+    }
+    #[cfg(not(feature = "plots"))]
+    let _ = writeln!(stdout, "  {}", walkgen::sim::PLOTS_NOT_BUILT);
+    Ok(())
 }
 
 /// `walkgen identify`: the report and the snippet to stdout, the snippet to
@@ -731,6 +766,24 @@ struct SimOverrides {
     model: Option<ModelArg>,
 }
 
+impl SimOverrides {
+    /// The first LMPC option given, `--robot` first (`robot`: whether it was).
+    fn first_given(&self, robot: bool) -> Option<&'static str> {
+        [
+            ("--robot", robot),
+            ("--solver", self.solver.is_some()),
+            ("--replan-every-tick", self.replan_every_tick.is_some()),
+            ("--plant", self.plant.is_some()),
+            ("--feedback", self.feedback.is_some()),
+            ("--export-qps", self.export_qps.is_some()),
+            ("--record", self.record.is_some()),
+            ("--model", self.model.is_some()),
+        ]
+        .into_iter()
+        .find_map(|(option, given)| given.then_some(option))
+    }
+}
+
 fn sim(
     scenario_path: &Path,
     robot_cli: Option<&Path>,
@@ -752,9 +805,8 @@ fn sim(
     if let Some(model) = overrides.model {
         robot_file.model.kind = model.into();
     }
-    let mut robot = robot_file.resolve().map_err(|e| e.to_string())?;
-    robot.vertical = scenario
-        .vertical_profile(scenario_path, &robot_file, robot_file.model.kind)
+    let robot = scenario
+        .robot(scenario_path, robot_file)
         .map_err(|e| e.to_string())?;
     let mut solver = scenario.build_solver(&robot);
     let mut export = match &overrides.export_qps {
@@ -915,13 +967,19 @@ fn sim(
         summary.steps,
         summary.qp_failures,
         summary.fallbacks,
-        summary.min_cop_margin_m,
+        walkgen::sim::summary::shown(summary.min_cop_margin_m, 4),
         summary.solve_us.p50,
         summary.solve_us.p99,
         summary.solve_us.max,
         summary.solver,
         summary.final_state.support
     );
+    if let Some(relaxed) = summary.reachability_relaxed {
+        let _ = writeln!(
+            stdout,
+            "  CoM reachability (3.8)-(3.9): {relaxed} replans made without its rows (their QP infeasible)"
+        );
+    }
     if let Some(t) = &summary.tracker {
         let _ = writeln!(
             stdout,

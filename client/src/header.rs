@@ -201,6 +201,7 @@ constants! {
     REFERENCE_REPLANNED, REFERENCE_PLAN_STALE, REFERENCE_FROM_MODEL, REFERENCE_STOPPING,
     REFERENCE_FELL_BACK, REFERENCE_COMMAND_TIMEOUT, REFERENCE_STATE_LOST,
     REFERENCE_COP_CORRECTED, REFERENCE_FAULT_STOP, REFERENCE_PLAN_EXPIRED, REFERENCE_FAULT,
+    REFERENCE_REACH_RELAXED,
     foot::BOTH, foot::LEFT, foot::RIGHT,
     phase::STANDING, phase::STARTING, phase::SINGLE, phase::DOUBLE,
     mode::STANDING, mode::WALKING, mode::STOPPING, mode::PLAN_STALE, mode::FAULT,
@@ -222,6 +223,7 @@ constants! {
     plan_rejection::DURATION_UNSUPPORTED, plan_rejection::GOAL_UNREACHABLE, plan_rejection::STALE,
     plan_rejection::OUT_OF_SEQUENCE, plan_rejection::VERSION, plan_rejection::BAD_FLAGS,
     plan_rejection::STOP_IN_FORCE, plan_rejection::SUPERSEDED, plan_rejection::UNWALKABLE,
+    plan_rejection::CONTROLLER_UNSUPPORTED,
 }
 
 /// The `WALKGEN_PORT_*` bits of `walkgen_open`.

@@ -178,6 +178,9 @@ pub const REFERENCE_PLAN_EXPIRED: u32 = 1 << 9;
 /// were, no footstep planned. The tracker should hold its posture, damp, and run its own
 /// fall handling; it must not try to realize a LIPM state from it.
 pub const REFERENCE_FAULT: u32 = 1 << 10;
+/// [`WalkingReference::flags`]: this tick's QP with the CoM reachability rows (3.8)-(3.9)
+/// was infeasible, and the plan was made without them (`[constraints] com_reachability`).
+pub const REFERENCE_REACH_RELAXED: u32 = 1 << 11;
 
 /// The walking reference (topic `reference`), published every control tick. The CoM, CoP,
 /// feet and trunk values are the plan at the END of the tick that computed them, one control
@@ -681,6 +684,9 @@ pub mod plan_rejection {
     /// Taken, then refused at its first replan: the LMPC found no way to walk it from the
     /// state then (its QP was infeasible); the plan, goal or command before it was restored.
     pub const UNWALKABLE: u32 = 23;
+    /// The daemon's controller takes no footstep plan nor goal: the NMPC
+    /// (`daemon.controller = "nmpc"`) walks by the velocity command only.
+    pub const CONTROLLER_UNSUPPORTED: u32 = 24;
 
     /// The name of a refusal code (`"unknown"` for any other value), for logs and live lines.
     pub fn name(code: u32) -> &'static str {
@@ -709,6 +715,7 @@ pub mod plan_rejection {
             STOP_IN_FORCE => "STOP_IN_FORCE",
             SUPERSEDED => "SUPERSEDED",
             UNWALKABLE => "UNWALKABLE",
+            CONTROLLER_UNSUPPORTED => "CONTROLLER_UNSUPPORTED",
             _ => "unknown",
         }
     }

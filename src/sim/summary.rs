@@ -82,6 +82,10 @@ pub struct Summary {
     pub replans: usize,
     /// Replans handed to the fallback solver (Clarabel) because the primary failed.
     pub fallbacks: usize,
+    /// Replans made without the CoM reachability rows (3.8)-(3.9) because they left the QP
+    /// infeasible; present when the robot has them (`[constraints] com_reachability`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reachability_relaxed: Option<usize>,
     /// Footstep plans and goals: how closely their footholds landed, and those refused
     /// (present when the scenario has plans or goals).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -142,6 +146,10 @@ impl Summary {
             solve_us: PercentilesUs::of(&r.solve_us),
             replans: r.solve_us.len(),
             fallbacks: r.fallbacks,
+            reachability_relaxed: robot
+                .com_reachability
+                .is_some()
+                .then_some(r.reachability_relaxed),
             plans: (!r.planned_footholds.is_empty() || !r.steering_rejections.is_empty()).then(
                 || {
                     super::plan_check::plan_realization(
@@ -272,5 +280,27 @@ impl TrackerSummary {
             multibody: (setup.plant.body == PlantBody::MultiBody)
                 .then(|| MultiBodySummary::of(&run.plant)),
         }
+    }
+}
+
+/// `value` rounded to `decimals` places, without the sign of a value that rounds to zero
+/// (`{:.4}` prints -1e-9 as `-0.0000`).
+pub fn shown(value: f64, decimals: i32) -> f64 {
+    let scale = 10f64.powi(decimals);
+    let rounded = (value * scale).round() / scale;
+    // -0.0 == 0.0: the sign of a zero is dropped.
+    if rounded == 0.0 { 0.0 } else { rounded }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shown;
+
+    #[test]
+    fn a_value_that_rounds_to_zero_prints_without_a_sign() {
+        assert_eq!(format!("{:.4}", shown(-1e-9, 4)), "0.0000");
+        assert_eq!(format!("{:.4}", shown(-0.0, 4)), "0.0000");
+        assert_eq!(format!("{:.4}", shown(-0.00006, 4)), "-0.0001");
+        assert_eq!(format!("{:.3}", shown(1.23449, 3)), "1.234");
     }
 }

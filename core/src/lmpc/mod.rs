@@ -13,6 +13,7 @@
 mod assemble;
 mod blends;
 mod legs;
+mod toes;
 
 use nalgebra::{DMatrix, DVector};
 
@@ -49,6 +50,8 @@ pub struct Lmpc {
     step_period_s: f64,
     /// The CoM reachability polyhedra of the left and right soles ((3.8)-(3.9)), when on.
     com_reachability: Option<[Vec<ReachabilityFace>; 2]>,
+    /// The toes ((3.12)-(3.13), [`toes`]), with the polyhedra, when the robot has them.
+    toes: Option<toes::LmpcToes>,
 }
 
 /// One face of a CoM reachability polyhedron, split for the rows: `normal_xy . (c - p) <=
@@ -110,6 +113,10 @@ pub struct LmpcInput<'a> {
     /// [`crate::vertical`]), for the terminal capture point; `None` under chapter 2's constant
     /// height. The CoP rows take their ratios from `model` ([`LipmPreview::set_cop_ratios`]).
     pub terminal_com_z: Option<crate::vertical::VerticalState>,
+    /// The CoM height `c^z` of the height profile at each sample (N; chapter 3, (3.16)), for
+    /// the reachability rows (3.8)-(3.9); empty under chapter 2's constant height
+    /// (`com_height_m` at every sample).
+    pub sample_com_heights_m: &'a [f64],
 }
 
 /// Upper bounds on the size of the QPs of `robot` with a horizon of `horizon_samples`:
@@ -167,12 +174,15 @@ pub enum RegionShape {
     /// Both soles where a footstep plan ends (the double support after its final step,
     /// world frame).
     PlannedStance,
+    /// The toe of this foot, ahead of its toe joint: the last sample of a support before the
+    /// foot lifts off from its toe (3.12), [`toes`].
+    Toe(Foot),
 }
 
 impl RegionShape {
     /// True for a double support in which the robot stands (both feet down, no step planned).
     pub fn standing(self) -> bool {
-        !matches!(self, Self::Sole(_))
+        !matches!(self, Self::Sole(_) | Self::Toe(_))
     }
 }
 
@@ -313,6 +323,10 @@ fn shape_polygon<'a>(
         RegionShape::Aligned(foot) => &lmpc.aligned[foot.index()].0,
         RegionShape::Standing => world.standing.polygon(),
         RegionShape::PlannedStance => world.planned_stance.polygon(),
+        RegionShape::Toe(foot) => match &lmpc.toes {
+            Some(toes) => &toes.regions[foot.index()],
+            None => &lmpc.soles[foot.index()],
+        },
     }
 }
 
@@ -363,6 +377,10 @@ impl Lmpc {
                         .collect()
                 })
             }),
+            toes: robot
+                .toes
+                .filter(|_| robot.com_reachability.is_some())
+                .map(|t| toes::LmpcToes::new(t, &robot.sole, margin)),
         }
     }
 
@@ -400,6 +418,27 @@ impl Lmpc {
 
     /// Assembles the QP of one replan into `qp`.
     pub fn build(&self, input: &LmpcInput, qp: &mut LmpcQp) {
+        self.assemble(input, qp, true);
+    }
+
+    /// Assembles the QP of one replan into `qp` without the CoM reachability rows
+    /// (3.8)-(3.9): the replan's fallback when they leave the QP no solution. They are hard
+    /// state constraints, and a measured state beyond the plan (a push, the multi-body
+    /// plant's CoP gap) can put the CoM where no CoP inside the soles keeps it within a leg's
+    /// comfortable reach at the next lift-off; the polyhedra are conservative (the
+    /// comfortable set, not the reachable one), so the plan without them for a replan is the
+    /// lesser harm than the previous plan held.
+    pub fn build_relaxed(&self, input: &LmpcInput, qp: &mut LmpcQp) {
+        self.assemble(input, qp, false);
+    }
+
+    /// Whether this LMPC writes CoM reachability rows (`[constraints] com_reachability`).
+    pub fn has_reachability(&self) -> bool {
+        self.com_reachability.is_some()
+    }
+
+    /// [`Self::build`], with or without the reachability rows.
+    fn assemble(&self, input: &LmpcInput, qp: &mut LmpcQp, reachability: bool) {
         self.resolve_steps(input, &mut qp.step_anchors);
         // The aligned final step shares its previous step's variable: count distinct ones.
         qp.step_vars = qp
@@ -423,11 +462,23 @@ impl Lmpc {
             let region = self.region(sample, input, &qp.step_anchors);
             qp.regions.push(region);
         }
+        if let Some(toes) = &self.toes {
+            // The toe samples (3.12): the last sample on a foot before it lifts off.
+            for step in &input.gait.steps {
+                let row = toes::lift_off_row(input, step.foot, step.lift_tick, true);
+                if let Some(toes::LiftOffRow::Toe { toe, .. }) = row
+                    && let RegionShape::Sole(foot) = qp.regions[toe].shape
+                {
+                    qp.regions[toe].shape = RegionShape::Toe(foot);
+                    qp.regions[toe].reference_local_m = toes.centres[foot.index()];
+                }
+            }
+        }
         if let Some(kappa_s2) = self.leg_coefficient_s2 {
             qp.legs
                 .preview(input, &qp.step_anchors, kappa_s2, self.control_period_s);
         }
-        assemble::problem(self, input, qp);
+        assemble::problem(self, input, qp, reachability);
     }
 
     /// Reads the solution of `qp` back into jerks and footsteps.
