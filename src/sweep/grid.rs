@@ -26,12 +26,15 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::robot::{Robot, RobotFile};
+use crate::sim::open_loop::with_step_reach;
 use crate::sim::scenario::{CommandEntry, ConstraintOverrides, MAX_SPEED_M_S};
 use crate::sim::{Scenario, ScenarioError};
 use crate::vertical::VerticalFile;
 
 /// Longest walk of a run accepted, seconds.
 pub const MAX_WALK_DURATION_S: f64 = 600.0;
+/// Longest `step_reach_m` of a scheme, metres (HRP-2's legs are 0.6 m long).
+pub const MAX_STEP_REACH_M: f64 = 1.0;
 
 /// Why a grid file was refused: the scenario file's errors (`Io`, `Toml`, and `Invalid`
 /// naming the grid file and its key, e.g. `speeds_m_s[2]` or `scheme[0].robot`), as the
@@ -49,6 +52,29 @@ pub struct SchemeEntry {
     /// The robot file's `[constraints]` keys replaced (as a scenario's `[constraints]`).
     #[serde(default)]
     pub constraints: ConstraintOverrides,
+    /// How far a step may reach forward and backward, metres: the robot file's step polygon
+    /// scaled in x to it ([`with_step_reach`]) and its `command_limits.max_forward_m_s`
+    /// raised to what that reaches per step period, so that the legs, not the polygon and
+    /// the command limit, bound the speed (thesis 3.4 walks to 0.8 m/s). `None`: the robot
+    /// file's.
+    #[serde(default)]
+    pub step_reach_m: Option<f64>,
+}
+
+impl SchemeEntry {
+    /// `file` with this scheme's step reach.
+    fn reaching(&self, file: RobotFile) -> RobotFile {
+        let Some(reach_m) = self.step_reach_m else {
+            return file;
+        };
+        let mut reaching = with_step_reach(&file, reach_m);
+        let step_period_s = file.timing.single_support_s + file.timing.double_support_s;
+        reaching.command_limits.max_forward_m_s = reaching
+            .command_limits
+            .max_forward_m_s
+            .max(reach_m / step_period_s);
+        reaching
+    }
 }
 
 /// A CoM height profile of (3.16), every key given.
@@ -144,6 +170,7 @@ impl Grid {
         let mut robots = Vec::with_capacity(file.scheme.len());
         for (i, (scheme, robot_path)) in file.scheme.iter().zip(&robot_paths).enumerate() {
             let robot_file = RobotFile::read(robot_path)
+                .map(|file| scheme.reaching(file))
                 .map_err(|e| invalid(format!("scheme[{i}].robot"), e.to_string()))?;
             let mut per_profile = Vec::with_capacity(file.profile.len());
             for (j, profile) in file.profile.iter().enumerate() {
@@ -284,6 +311,16 @@ fn validate(file: &GridFile) -> Result<(), (String, String)> {
         }
     }
     check_names("scheme", file.scheme.iter().map(|s| s.name.as_str()))?;
+    for (i, s) in file.scheme.iter().enumerate() {
+        if let Some(r) = s.step_reach_m
+            && !(r.is_finite() && r > 0.0 && r <= MAX_STEP_REACH_M)
+        {
+            return Err((
+                format!("scheme[{i}].step_reach_m"),
+                format!("must be in (0, {MAX_STEP_REACH_M}] m, got {r}"),
+            ));
+        }
+    }
     check_names("profile", file.profile.iter().map(|p| p.name.as_str()))?;
     for (j, p) in file.profile.iter().enumerate() {
         for (key, v) in [

@@ -82,7 +82,8 @@ fn plots(
                 "{}, {}",
                 grid.schemes[scheme].name, grid.profiles[profile].name
             );
-            (label, profile, scheme % 2 == 1, points)
+            // A colour per scheme (what the thesis compares), solid and dashed profiles.
+            (label, scheme, profile % 2 == 1, points)
         })
         .collect();
     let series: Vec<SweepSeries> = lines

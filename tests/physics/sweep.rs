@@ -30,7 +30,7 @@ fn grid_text(top: &str, scheme: &str, profile: &str) -> String {
 #[test]
 fn the_shipped_grids_load() {
     let grid = Grid::load(&common::root().join("scenarios/sweep/fig-3.4.toml")).expect("loads");
-    assert_eq!(grid.len(), 2 * 4 * 11);
+    assert_eq!(grid.len(), 4 * 4 * 11);
     assert_eq!(grid.speeds_m_s.first(), Some(&0.1));
     assert_eq!(grid.speeds_m_s.last(), Some(&0.8));
     let small = Grid::load(&small_grid()).expect("loads");
@@ -53,7 +53,7 @@ fn the_shipped_grids_load() {
 fn a_bad_grid_is_an_error_naming_the_key() {
     let top = "walk_duration_s = 10.0\nspeeds_m_s = [0.1, 0.2]";
     assert!(parse(&grid_text(top, SCHEME, PROFILE)).is_ok());
-    let cases: [(&str, String, &str); 9] = [
+    let cases: [(&str, String, &str); 11] = [
         (
             "unknown top-level key",
             grid_text(&format!("{top}\nspeed = 1.0"), SCHEME, PROFILE),
@@ -103,6 +103,16 @@ fn a_bad_grid_is_an_error_naming_the_key() {
             "scheme[0].robot",
         ),
         (
+            "a negative step reach",
+            grid_text(top, &format!("{SCHEME}step_reach_m = -0.7\n"), PROFILE),
+            "scheme[0].step_reach_m",
+        ),
+        (
+            "a step reach beyond 1 m",
+            grid_text(top, &format!("{SCHEME}step_reach_m = 1.5\n"), PROFILE),
+            "scheme[0].step_reach_m",
+        ),
+        (
             "a height beyond the robot's",
             grid_text(top, SCHEME, &PROFILE.replace("0.84", "0.99")),
             "profile[0].single_support_height_m",
@@ -139,6 +149,34 @@ fn a_scenario_sets_com_reachability() {
         let robot = scenario.robot(&path, file.clone()).expect("resolves");
         assert_eq!(robot.com_reachability.is_some(), on, "{text}");
     }
+}
+
+/// A scheme's `step_reach_m` scales the step polygon's x to it and raises the command limit
+/// to what it reaches per step period (0.8 s).
+#[test]
+fn a_scheme_step_reach_scales_the_step_polygon_and_the_command_limit() {
+    let top = "walk_duration_s = 6.0\nspeeds_m_s = [0.5]";
+    let grid = |extra: &str| parse(&grid_text(top, &format!("{SCHEME}{extra}"), PROFILE));
+    let (plain, long) = (
+        grid("").expect("parses"),
+        grid("step_reach_m = 0.7\n").expect("parses"),
+    );
+    let run = plain.runs()[0];
+    let xs = |g: &Grid| -> Vec<f64> {
+        let polygon = g.robot(&run).step_polygon(walkgen::robot::Foot::Left);
+        polygon.vertices().iter().map(|v| v.x).collect()
+    };
+    let reach = |xs: &[f64]| xs.iter().fold(0.0, |m: f64, x| m.max(x.abs()));
+    let (plain_xs, long_xs) = (xs(&plain), xs(&long));
+    assert!(reach(&plain_xs) < 0.35, "{plain_xs:?}");
+    assert!((reach(&long_xs) - 0.7).abs() < 1e-12, "{long_xs:?}");
+    let scale = 0.7 / reach(&plain_xs);
+    for (a, b) in plain_xs.iter().zip(&long_xs) {
+        assert!((a * scale - b).abs() < 1e-12, "{plain_xs:?} -> {long_xs:?}");
+    }
+    assert_eq!(plain.robot(&run).command_limits.max_forward_m_s, 0.35);
+    let limit = long.robot(&run).command_limits.max_forward_m_s;
+    assert!((limit - 0.875).abs() < 1e-12, "{limit}");
 }
 
 fn sweep_csv(grid: &Grid, out: &Path, jobs: usize) -> String {
@@ -248,15 +286,17 @@ fn the_energy_criteria_match_an_independent_integration_of_the_joint_trajectorie
     assert!(work > 1.0, "{work} J");
 }
 
-/// Through the daemon's core and the multi-body plant (the sweep's run), at 0.2 m/s with the
+/// Through the daemon's core and the multi-body plant (the sweep's run), at 0.3 m/s with the
 /// CoM held at 0.83 m (1 cm under the polyhedra's top): chapter 2's plan has references the
-/// legs cannot realize (the trailing leg beyond its 0.6 m), the polyhedra scheme's none, and
-/// both walk at the commanded speed without falling.
+/// legs cannot realize (the trailing leg beyond its 0.6 m); our HRP-2 with toes and steps to
+/// 0.7 m has none and walks at the commanded speed. The polyhedra alone do not help there:
+/// their cross-section at 0.83 m holds no walking CoM, every replan's QP with them is
+/// infeasible and made without them (`reachability_relaxed`), so the walk is chapter 2's.
 #[test]
-fn through_the_daemon_the_polyhedra_scheme_realizes_what_chapter_2_cannot() {
+fn through_the_daemon_the_toes_realize_what_chapter_2_cannot() {
     let text = std::fs::read_to_string(small_grid())
         .expect("reads")
-        .replace("speeds_m_s = [0.1, 0.3]", "speeds_m_s = [0.2]")
+        .replace("speeds_m_s = [0.1, 0.3]", "speeds_m_s = [0.3]")
         .replace("walk_duration_s = 6.0", "walk_duration_s = 10.0")
         .replace(
             "double_support_height_m = 0.80",
@@ -265,27 +305,30 @@ fn through_the_daemon_the_polyhedra_scheme_realizes_what_chapter_2_cannot() {
         .replace(
             "single_support_height_m = 0.84",
             "single_support_height_m = 0.83",
-        );
+        )
+        + "[[scheme]]\nname = \"toes\"\nrobot = \"../../robots/hrp2-toes.toml\"\nstep_reach_m = 0.7\n";
     let grid = parse(&text).expect("loads");
-    let [chapter_2, polyhedra] =
-        [0, 1].map(|scheme| run_one(&grid, &grid.runs()[scheme]).expect("runs"));
-    eprintln!(
-        "chapter 2: {} unrealizable ({}), {:.3} m/s; polyhedra: {} unrealizable, {:.3} m/s, {} QP failures",
-        chapter_2.unrealizable_references,
-        chapter_2.first_unrealizable,
-        chapter_2.realized_speed_m_s,
-        polyhedra.unrealizable_references,
-        polyhedra.realized_speed_m_s,
-        polyhedra.qp_failures
-    );
+    let [chapter_2, polyhedra, toes] =
+        [0, 1, 2].map(|scheme| run_one(&grid, &grid.runs()[scheme]).expect("runs"));
+    for (name, m) in [
+        ("chapter 2", &chapter_2),
+        ("polyhedra", &polyhedra),
+        ("toes", &toes),
+    ] {
+        eprintln!(
+            "{name}: {} unrealizable ({}), {:.3} m/s, {} QP failures",
+            m.unrealizable_references, m.first_unrealizable, m.realized_speed_m_s, m.qp_failures
+        );
+    }
     assert!(chapter_2.unrealizable_references > 10, "{chapter_2:?}");
     assert!(
         chapter_2.first_unrealizable.contains("from the hip"),
         "{chapter_2:?}"
     );
-    assert_eq!(polyhedra.unrealizable_references, 0, "{polyhedra:?}");
-    for m in [&chapter_2, &polyhedra] {
+    assert_eq!(toes.unrealizable_references, 0, "{toes:?}");
+    assert_eq!(toes.qp_failures, 0, "{toes:?}");
+    for m in [&chapter_2, &toes] {
         assert!(m.fell_at_s.is_nan(), "{m:?}");
-        assert!((m.realized_speed_m_s - 0.2).abs() < 0.01, "{m:?}");
+        assert!((m.realized_speed_m_s - 0.3).abs() < 0.015, "{m:?}");
     }
 }
