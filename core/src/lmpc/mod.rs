@@ -175,7 +175,7 @@ pub enum RegionShape {
     /// world frame).
     PlannedStance,
     /// The toe of this foot, ahead of its toe joint: the last sample of a support before the
-    /// foot lifts off from its toe (3.12), [`toes`].
+    /// foot lifts off from its toe (3.12), `lmpc::toes`.
     Toe(Foot),
 }
 

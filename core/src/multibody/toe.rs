@@ -1,6 +1,6 @@
 //! A toe joint in a foot (thesis 3.3; ours: `robots/hrp2-toes.urdf`, HRP-2 has none): a pitch
 //! joint that hangs from a leg's ankle-roll link and carries a toe link, found when the
-//! [`super::MultiBody`] is built ([`ToeJoint::find`]; a movable joint below the ankle of any
+//! [`super::MultiBody`] is built (`ToeJoint::find`; a movable joint below the ankle of any
 //! other shape is refused there, never ignored).
 //!
 //! The toe angle `phi` is the angle by which the heel is lifted about the toe axis while the toe
