@@ -9,7 +9,7 @@ use walkgen::geometry::{ConvexPolygon, Pose2, Vec2};
 use walkgen::model::GRAVITY_M_S2;
 use walkgen::robot::{Foot, Robot};
 use walkgen::sim::record::{SupportLabel, TrajectoryRow};
-use walkgen::sim::{Scenario, SimResult, TrackedRun, run};
+use walkgen::sim::{Scenario, SimResult, TrackedRun, TrackerSetup, run, run_tracked};
 use walkgen::support::SupportPolygon;
 
 /// Repository root.
@@ -80,6 +80,21 @@ pub fn ramped_walk_text(vx: f64) -> String {
     }
     text += "[[command]]\nt_s = 9.0\nvx = 0.0\n";
     text
+}
+
+/// Runs `scenario` on the realistic tracker plant (its LIPM body), the daemon configured for
+/// it ([`TrackerSetup::of`]), with the scenario's solver.
+pub fn run_on_tracker(scenario: &Scenario, robot: &Robot) -> TrackedRun {
+    let setup = TrackerSetup::of(scenario, robot).expect("tracker setup");
+    let mut solver = scenario.build_solver(robot);
+    run_tracked(
+        scenario,
+        robot,
+        &setup,
+        None,
+        solver.as_mut(),
+        &mut |_, _| {},
+    )
 }
 
 /// What every closed-loop walk on the tracker plant must show (`what` names it in a

@@ -7,7 +7,7 @@
 use crate::common;
 
 use walkgen::robot::{ModelKind, Robot, RobotFile};
-use walkgen::sim::{Scenario, TrackerSetup, run, run_tracked};
+use walkgen::sim::{Scenario, run};
 use walkgen::three_mass::CopModel;
 
 /// The shipped HRP-2 with the three-mass model and its default (URDF) masses.
@@ -64,17 +64,7 @@ fn the_three_mass_lmpc_walks_on_the_tracker_plant() {
     let robot = three_mass_robot();
     for vx in [0.2, 0.4] {
         let scenario = walk(vx);
-        // The realistic tracker, the daemon configured for it (`TrackerSetup::of`).
-        let setup = TrackerSetup::of(&scenario, &robot).expect("setup");
-        let mut solver = scenario.build_solver(&robot);
-        let run = run_tracked(
-            &scenario,
-            &robot,
-            &setup,
-            None,
-            solver.as_mut(),
-            &mut |_, _| {},
-        );
+        let run = common::run_on_tracker(&scenario, &robot);
         common::check_tracked_walk(&run, &format!("{vx} m/s"));
         eprintln!(
             "three-mass, tracker plant, {vx} m/s: {} steps, realized CoP margin {:.4} m, tracking {:?}",

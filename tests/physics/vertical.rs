@@ -9,7 +9,7 @@ use crate::common;
 
 use walkgen::robot::{ModelKind, RobotFile};
 use walkgen::sim::record::SupportLabel;
-use walkgen::sim::{Scenario, ScenarioError, TrackerSetup, run_tracked};
+use walkgen::sim::{Scenario, ScenarioError};
 
 /// [`common::ramped_walk_text`] at `vx` under the height profile `vertical` (a `[vertical]`
 /// table's keys).
@@ -91,17 +91,7 @@ fn a_varying_profile_walks_on_the_tracker_plant() {
         robot.vertical = scenario
             .vertical_profile(&path, &file, file.model.kind)
             .expect("profile");
-        // The realistic tracker, the daemon configured for it (`TrackerSetup::of`).
-        let setup = TrackerSetup::of(&scenario, &robot).expect("setup");
-        let mut solver = scenario.build_solver(&robot);
-        let run = run_tracked(
-            &scenario,
-            &robot,
-            &setup,
-            None,
-            solver.as_mut(),
-            &mut |_, _| {},
-        );
+        let run = common::run_on_tracker(&scenario, &robot);
         common::check_tracked_walk(&run, &format!("{vx} m/s"));
         // The referenced height reached the plant's rows.
         let z: Vec<f64> = run.sim.rows.iter().map(|row| row.com_m[2]).collect();
