@@ -88,8 +88,36 @@ struct TimedSolver<'a> {
 
 impl QpSolver for TimedSolver<'_> {
     fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
+        self.timed(qp, x, |s, qp, x| s.solve(qp, x))
+    }
+
+    fn solve_or_infeasible(
+        &mut self,
+        qp: &QpProblem,
+        x: &mut DVector<f64>,
+    ) -> Result<SolveReport, QpError> {
+        self.timed(qp, x, |s, qp, x| s.solve_or_infeasible(qp, x))
+    }
+
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
+}
+
+impl TimedSolver<'_> {
+    /// Runs `solve` on the inner solver, timing it and keeping its statistics.
+    fn timed(
+        &mut self,
+        qp: &QpProblem,
+        x: &mut DVector<f64>,
+        solve: impl FnOnce(
+            &mut dyn QpSolver,
+            &QpProblem,
+            &mut DVector<f64>,
+        ) -> Result<SolveReport, QpError>,
+    ) -> Result<SolveReport, QpError> {
         let start = crate::rt::monotonic_now_ns();
-        let out = self.inner.solve(qp, x);
+        let out = solve(self.inner, qp, x);
         let ns = crate::rt::monotonic_now_ns().saturating_sub(start);
         self.last_ns = Some(ns);
         if let Some((multipliers, active)) = &mut self.dual {
@@ -119,10 +147,6 @@ impl QpSolver for TimedSolver<'_> {
             self.stats = stats;
         }
         out
-    }
-
-    fn name(&self) -> &'static str {
-        self.inner.name()
     }
 }
 

@@ -102,6 +102,31 @@ impl FaultySolver {
 
 impl QpSolver for FaultySolver {
     fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
+        self.inject(qp)?;
+        self.inner.solve(qp, x)
+    }
+
+    fn solve_or_infeasible(
+        &mut self,
+        qp: &QpProblem,
+        x: &mut DVector<f64>,
+    ) -> Result<SolveReport, QpError> {
+        self.inject(qp)?;
+        self.inner.solve_or_infeasible(qp, x)
+    }
+
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
+
+    fn dual_solution(&self, multipliers: &mut [f64], active: &mut Vec<usize>) -> bool {
+        !self.last_injected && self.inner.dual_solution(multipliers, active)
+    }
+}
+
+impl FaultySolver {
+    /// Counts the solve; the injected fault when this solve is one to fail.
+    fn inject(&mut self, qp: &QpProblem) -> Result<(), QpError> {
         let index = self.solves;
         self.solves += 1;
         let f = &self.faults;
@@ -118,15 +143,7 @@ impl QpSolver for FaultySolver {
                 },
             });
         }
-        self.inner.solve(qp, x)
-    }
-
-    fn name(&self) -> &'static str {
-        self.inner.name()
-    }
-
-    fn dual_solution(&self, multipliers: &mut [f64], active: &mut Vec<usize>) -> bool {
-        !self.last_injected && self.inner.dual_solution(multipliers, active)
+        Ok(())
     }
 }
 

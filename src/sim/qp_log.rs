@@ -72,6 +72,35 @@ impl<'a> ObservedSolver<'a> {
 impl QpSolver for ObservedSolver<'_> {
     fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
         let outcome = self.inner.solve(qp, x);
+        self.observe(qp, x, outcome)
+    }
+
+    fn solve_or_infeasible(
+        &mut self,
+        qp: &QpProblem,
+        x: &mut DVector<f64>,
+    ) -> Result<SolveReport, QpError> {
+        let outcome = self.inner.solve_or_infeasible(qp, x);
+        self.observe(qp, x, outcome)
+    }
+
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
+
+    fn dual_solution(&self, multipliers: &mut [f64], active: &mut Vec<usize>) -> bool {
+        self.inner.dual_solution(multipliers, active)
+    }
+}
+
+impl ObservedSolver<'_> {
+    /// Hands the solve of `qp` and its `outcome` to the observer; returns the outcome.
+    fn observe(
+        &mut self,
+        qp: &QpProblem,
+        x: &DVector<f64>,
+        outcome: Result<SolveReport, QpError>,
+    ) -> Result<SolveReport, QpError> {
         let solved = outcome.clone().map(|report| {
             let mut multipliers = vec![0.0; qp.num_constraints()];
             let mut active = Vec::new();
@@ -94,14 +123,6 @@ impl QpSolver for ObservedSolver<'_> {
             outcome: solved,
         });
         outcome
-    }
-
-    fn name(&self) -> &'static str {
-        self.inner.name()
-    }
-
-    fn dual_solution(&self, multipliers: &mut [f64], active: &mut Vec<usize>) -> bool {
-        self.inner.dual_solution(multipliers, active)
     }
 }
 

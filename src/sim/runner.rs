@@ -107,6 +107,17 @@ impl QpSolver for Timed<'_> {
         out
     }
 
+    fn solve_or_infeasible(
+        &mut self,
+        qp: &QpProblem,
+        x: &mut DVector<f64>,
+    ) -> Result<SolveReport, QpError> {
+        let start = Instant::now();
+        let out = self.inner.solve_or_infeasible(qp, x);
+        self.last_us = start.elapsed().as_secs_f64() * 1e6;
+        out
+    }
+
     fn name(&self) -> &'static str {
         self.inner.name()
     }

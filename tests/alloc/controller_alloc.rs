@@ -339,3 +339,45 @@ fn plans_and_goals(model: Setup) {
     assert_eq!(ctrl.reference(8999).phase, SupportPhase::Standing);
     assert_eq!(allocations, 0, "{allocations} allocations");
 }
+
+/// A replan whose QP the polyhedra leave infeasible is made again without their rows
+/// ([`walkgen::lmpc::Lmpc::build_relaxed`]): that second build and solve allocate nothing
+/// either. The estimated CoM is put ahead of the plant's by `AHEAD_M` while walking, as the
+/// legs' CoP gap of the multi-body plant does (`tests/physics/multibody_plant.rs`), so that
+/// the lift-off rows (3.9) cannot hold.
+#[test]
+fn a_replan_made_without_the_polyhedra_allocates_nothing() {
+    const AHEAD_M: f64 = 0.1;
+    let setup = (ModelKind::PointMass, VerticalFile::default(), true);
+    let (mut ctrl, mut solver, mut plant, dt) = standing_robot(setup);
+    let (mut allocations, mut relaxed, mut failures) = (0, 0, 0);
+    for tick in 0..1600 {
+        let ((), n) = armed(|| {
+            ctrl.advance(tick);
+            let command = command_at(tick);
+            let mut estimate = plant.state();
+            if (600..1200).contains(&tick) {
+                estimate.x[0] += AHEAD_M;
+            }
+            match ctrl.replan(tick, estimate, command, solver.as_mut()) {
+                Ok(info) => relaxed += usize::from(info.reachability_relaxed),
+                Err(_) => failures += 1,
+            }
+            plant.step(ctrl.reference(tick).jerk_m_s3, dt);
+        });
+        if tick >= WARM_UP_TICKS {
+            allocations += n;
+        }
+    }
+    assert!(relaxed > 0, "no replan was made without the polyhedra");
+    assert_eq!(failures, 0, "failed replans");
+    assert!(
+        plant.state().x[0] > 0.5,
+        "forward travel {}",
+        plant.state().x[0]
+    );
+    assert_eq!(
+        allocations, 0,
+        "{allocations} allocations, {relaxed} relaxed replans"
+    );
+}

@@ -61,8 +61,9 @@ impl WalkingController {
     }
 
     /// Solves the QP built; if it is infeasible and holds CoM reachability rows, builds and
-    /// solves it again without them ([`crate::lmpc::Lmpc::build_relaxed`]). Returns the
-    /// report and whether the rows were dropped.
+    /// solves it again without them ([`crate::lmpc::Lmpc::build_relaxed`]). The fast path's
+    /// infeasible verdict is taken as it is there (no fallback solve to confirm it: that costs
+    /// milliseconds and allocates). Returns the report and whether the rows were dropped.
     fn solve_relaxing_reachability(
         &mut self,
         tick: u64,
@@ -70,8 +71,11 @@ impl WalkingController {
         com: LipmState,
         solver: &mut dyn QpSolver,
     ) -> Result<(SolveReport, bool), QpError> {
-        match self.qp.solve(solver) {
-            Err(QpError::Infeasible { .. }) if self.lmpc.has_reachability() => {
+        if !self.lmpc.has_reachability() {
+            return Ok((self.qp.solve(solver)?, false));
+        }
+        match self.qp.solve_or_infeasible(solver) {
+            Err(QpError::Infeasible { .. }) => {
                 self.build_qp(tick, first_ticks, com, false);
                 Ok((self.qp.solve(solver)?, true))
             }

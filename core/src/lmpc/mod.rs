@@ -298,6 +298,16 @@ impl LmpcQp {
         solver.solve(&self.problem, &mut self.solution)
     }
 
+    /// As [`Self::solve`], keeping the fast path's infeasible verdict
+    /// ([`QpSolver::solve_or_infeasible`]): for a replan that has its remedy.
+    pub fn solve_or_infeasible(
+        &mut self,
+        solver: &mut dyn QpSolver,
+    ) -> Result<SolveReport, QpError> {
+        assemble::zeroed_vector(&mut self.solution, self.problem.num_variables());
+        solver.solve_or_infeasible(&self.problem, &mut self.solution)
+    }
+
     /// The solution of the last [`Self::solve`].
     pub fn solution(&self) -> &DVector<f64> {
         &self.solution

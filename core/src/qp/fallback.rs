@@ -42,22 +42,15 @@ impl<P: QpSolver, F: QpSolver> FallbackSolver<P, F> {
 
 impl<P: QpSolver, F: QpSolver> QpSolver for FallbackSolver<P, F> {
     fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError> {
-        self.last_by_fallback = false;
-        match self.primary.solve(qp, x) {
-            Ok(report) => Ok(report),
-            // Bad data is bad for every solver: report it, do not hand it on.
-            Err(e @ QpError::NonFinite { .. }) => Err(e),
-            Err(e) => {
-                self.fallbacks += 1;
-                self.last_primary_error = Some(e);
-                self.last_by_fallback = true;
-                let report = self.fallback.solve(qp, x)?;
-                Ok(SolveReport {
-                    fell_back: true,
-                    ..report
-                })
-            }
-        }
+        self.solve_handing_on(qp, x, true)
+    }
+
+    fn solve_or_infeasible(
+        &mut self,
+        qp: &QpProblem,
+        x: &mut DVector<f64>,
+    ) -> Result<SolveReport, QpError> {
+        self.solve_handing_on(qp, x, false)
     }
 
     fn name(&self) -> &'static str {
@@ -69,6 +62,38 @@ impl<P: QpSolver, F: QpSolver> QpSolver for FallbackSolver<P, F> {
             self.fallback.dual_solution(multipliers, active)
         } else {
             self.primary.dual_solution(multipliers, active)
+        }
+    }
+}
+
+impl<P: QpSolver, F: QpSolver> FallbackSolver<P, F> {
+    /// Runs the primary, then the fallback on its failure; an infeasible verdict is handed on
+    /// only when `infeasible_to_fallback`.
+    fn solve_handing_on(
+        &mut self,
+        qp: &QpProblem,
+        x: &mut DVector<f64>,
+        infeasible_to_fallback: bool,
+    ) -> Result<SolveReport, QpError> {
+        self.last_by_fallback = false;
+        match self.primary.solve(qp, x) {
+            Ok(report) => Ok(report),
+            // Bad data is bad for every solver: report it, do not hand it on.
+            Err(e @ QpError::NonFinite { .. }) => Err(e),
+            Err(e @ QpError::Infeasible { .. }) if !infeasible_to_fallback => {
+                self.last_primary_error = Some(e.clone());
+                Err(e)
+            }
+            Err(e) => {
+                self.fallbacks += 1;
+                self.last_primary_error = Some(e);
+                self.last_by_fallback = true;
+                let report = self.fallback.solve(qp, x)?;
+                Ok(SolveReport {
+                    fell_back: true,
+                    ..report
+                })
+            }
         }
     }
 }
@@ -111,6 +136,26 @@ mod tests {
             s.last_primary_error(),
             Some(QpError::Infeasible { .. })
         ));
+    }
+
+    /// A caller with its own remedy gets the fast path's infeasible verdict, and the
+    /// fallback is not run; a feasible QP is solved as by `solve`.
+    #[test]
+    fn an_infeasible_verdict_is_kept_for_a_caller_with_a_remedy() {
+        let mut s = solver();
+        let mut x = DVector::zeros(1);
+        let err = s
+            .solve_or_infeasible(&box_qp([-1.0, -1.0]), &mut x)
+            .unwrap_err();
+        assert!(matches!(err, QpError::Infeasible { .. }), "{err:?}");
+        assert_eq!(s.fallbacks(), 0);
+        assert!(matches!(
+            s.last_primary_error(),
+            Some(QpError::Infeasible { .. })
+        ));
+        let report = s.solve_or_infeasible(&box_qp([1.0, 1.0]), &mut x).unwrap();
+        assert!(!report.fell_back);
+        assert_eq!(x[0], 0.0);
     }
 
     #[test]

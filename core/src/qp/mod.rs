@@ -188,6 +188,18 @@ pub trait QpSolver {
     /// Implementations may keep state between calls (factorizations, patterns, active sets).
     fn solve(&mut self, qp: &QpProblem, x: &mut DVector<f64>) -> Result<SolveReport, QpError>;
 
+    /// As [`Self::solve`], for a caller with its own remedy for an infeasible QP (the replan
+    /// made again without the CoM reachability rows): a solver with a fallback returns its
+    /// fast path's [`QpError::Infeasible`] as it is, rather than handing the QP to a slower
+    /// solver to confirm it. Every other failure goes to the fallback as in `solve`.
+    fn solve_or_infeasible(
+        &mut self,
+        qp: &QpProblem,
+        x: &mut DVector<f64>,
+    ) -> Result<SolveReport, QpError> {
+        self.solve(qp, x)
+    }
+
     /// A short name for logs and summaries.
     fn name(&self) -> &'static str;
 
