@@ -9,7 +9,7 @@
 use crate::ipc::{Ipc, IpcError, Receiver, Sender, Topic, Waking};
 use crate::msg::{self, DaemonStatus, MESSAGE_VERSION, WalkingReference, WindowStats};
 use crate::qp::{QpError, QpProblem, QpSolver, SolveReport};
-use crate::record::{Entry, QpStats, RecordSink, TickRecord};
+use crate::record::{Entry, QpStats, Received, RecordSink, TickRecord};
 use crate::rt::{LatencyHistogram, Percentiles, STATUS_WINDOW_LEN, SlidingWindow, Wake};
 use nalgebra::DVector;
 
@@ -329,13 +329,13 @@ impl DaemonCycle {
             .drain_from(|publisher, c| {
                 let verdict = core.offer_command(publisher, c, now_ns);
                 if let Some(r) = recorder {
-                    r.push(Entry::Command {
+                    r.push(Entry::Command(Received {
                         tick,
                         now_ns,
                         publisher,
                         msg: *c,
                         verdict: Some(verdict),
-                    });
+                    }));
                 }
             })
             .is_err()
@@ -348,13 +348,13 @@ impl DaemonCycle {
             .drain_from(|publisher, s| {
                 let verdict = core.offer_state(publisher, s, tick, now_ns);
                 if let Some(r) = recorder {
-                    r.push(Entry::State {
+                    r.push(Entry::State(Received {
                         tick,
                         now_ns,
                         publisher,
                         msg: *s,
                         verdict: Some(verdict),
-                    });
+                    }));
                 }
             })
             .is_err()
@@ -367,13 +367,13 @@ impl DaemonCycle {
             .drain_from(|publisher, p| {
                 let verdict = core.offer_plan(publisher, p, now_ns);
                 if let Some(r) = recorder {
-                    r.push(Entry::Plan {
+                    r.push(Entry::Plan(Received {
                         tick,
                         now_ns,
                         publisher,
                         msg: *p,
                         verdict,
-                    });
+                    }));
                 }
             })
             .is_err()
@@ -386,13 +386,13 @@ impl DaemonCycle {
             .drain_from(|publisher, g| {
                 let verdict = core.offer_goal(publisher, g, now_ns);
                 if let Some(r) = recorder {
-                    r.push(Entry::Goal {
+                    r.push(Entry::Goal(Received {
                         tick,
                         now_ns,
                         publisher,
                         msg: *g,
                         verdict,
-                    });
+                    }));
                 }
             })
             .is_err()

@@ -54,65 +54,36 @@ pub struct TickRecord {
     pub qp: QpStats,
 }
 
+/// An input message as received, with the input policy's verdict on it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Received<M, V> {
+    /// The tick it was offered at.
+    pub tick: u64,
+    /// The time it was offered at (the tick's wake-up), ns.
+    pub now_ns: u64,
+    /// The iceoryx2 publisher's id.
+    pub publisher: u128,
+    /// The message.
+    pub msg: M,
+    /// The verdict.
+    pub verdict: V,
+}
+
 /// One value the tick hands to the logger thread.
 // Fixed-size on purpose: the ring holds entries by value, so the tick never allocates (a
 // boxed footstep plan would).
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Entry {
-    /// A velocity command, as received, with the policy's verdict.
-    Command {
-        /// The tick it was offered at.
-        tick: u64,
-        /// The time it was offered at (the tick's wake-up), ns.
-        now_ns: u64,
-        /// The iceoryx2 publisher's id.
-        publisher: u128,
-        /// The message.
-        msg: msg::VelocityCommand,
-        /// The verdict (`None`: offered inside [`crate::daemon::DaemonCore::tick`], as
-        /// `walkgen sim` does, so not seen).
-        verdict: Option<CommandVerdict>,
-    },
-    /// A CoM state, as received, with the policy's verdict.
-    State {
-        /// The tick it was offered at.
-        tick: u64,
-        /// The time it was offered at, ns.
-        now_ns: u64,
-        /// The publisher's id.
-        publisher: u128,
-        /// The message.
-        msg: msg::ComState,
-        /// The verdict (`None`: not seen, as for a command).
-        verdict: Option<StateVerdict>,
-    },
-    /// A footstep plan, as received, with the policy's verdict.
-    Plan {
-        /// The tick it was offered at.
-        tick: u64,
-        /// The time it was offered at, ns.
-        now_ns: u64,
-        /// The publisher's id.
-        publisher: u128,
-        /// The message.
-        msg: msg::FootstepPlan,
-        /// The verdict.
-        verdict: PlanVerdict,
-    },
-    /// A goal pose, as received, with the policy's verdict.
-    Goal {
-        /// The tick it was offered at.
-        tick: u64,
-        /// The time it was offered at, ns.
-        now_ns: u64,
-        /// The publisher's id.
-        publisher: u128,
-        /// The message.
-        msg: msg::GoalPose,
-        /// The verdict.
-        verdict: PlanVerdict,
-    },
+    /// A velocity command; its verdict `None` when offered inside
+    /// [`crate::daemon::DaemonCore::tick`], as `walkgen sim` does, so not seen.
+    Command(Received<msg::VelocityCommand, Option<CommandVerdict>>),
+    /// A CoM state; its verdict `None` when not seen, as for a command.
+    State(Received<msg::ComState, Option<StateVerdict>>),
+    /// A footstep plan.
+    Plan(Received<msg::FootstepPlan, PlanVerdict>),
+    /// A goal pose.
+    Goal(Received<msg::GoalPose, PlanVerdict>),
     /// The tick ran.
     Tick(TickRecord),
     /// A status was published.
@@ -128,10 +99,10 @@ impl Entry {
     /// The tick the entry belongs to.
     pub fn tick(&self) -> u64 {
         match self {
-            Self::Command { tick, .. }
-            | Self::State { tick, .. }
-            | Self::Plan { tick, .. }
-            | Self::Goal { tick, .. } => *tick,
+            Self::Command(r) => r.tick,
+            Self::State(r) => r.tick,
+            Self::Plan(r) => r.tick,
+            Self::Goal(r) => r.tick,
             Self::Tick(t) => t.tick,
             Self::Status(s) => s.ticks,
             Self::StopRequested { after_tick } => *after_tick,

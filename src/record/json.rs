@@ -10,7 +10,7 @@ use std::collections::VecDeque;
 
 use serde_json::{Map, Value, json};
 
-use super::entry::{Entry, Plain, QpStats, TickRecord, base64_encode};
+use super::entry::{Entry, Plain, QpStats, Received, TickRecord, base64_encode};
 use crate::msg::{self, WalkingReference};
 
 /// One channel of a recording: topic, schema name, and how to encode it.
@@ -127,34 +127,10 @@ fn zeroed<T: Plain>() -> T {
 fn sample_entry(topic: Topic) -> Entry {
     use crate::daemon::{CommandVerdict, PlanVerdict, StateVerdict};
     match topic {
-        Topic::Command => Entry::Command {
-            tick: 0,
-            now_ns: 0,
-            publisher: 0,
-            msg: zeroed(),
-            verdict: Some(CommandVerdict::Accepted),
-        },
-        Topic::State => Entry::State {
-            tick: 0,
-            now_ns: 0,
-            publisher: 0,
-            msg: zeroed(),
-            verdict: Some(StateVerdict::Accepted),
-        },
-        Topic::Plan => Entry::Plan {
-            tick: 0,
-            now_ns: 0,
-            publisher: 0,
-            msg: zeroed(),
-            verdict: PlanVerdict::Pending,
-        },
-        Topic::Goal => Entry::Goal {
-            tick: 0,
-            now_ns: 0,
-            publisher: 0,
-            msg: zeroed(),
-            verdict: PlanVerdict::Pending,
-        },
+        Topic::Command => Entry::Command(received(Some(CommandVerdict::Accepted))),
+        Topic::State => Entry::State(received(Some(StateVerdict::Accepted))),
+        Topic::Plan => Entry::Plan(received(PlanVerdict::Pending)),
+        Topic::Goal => Entry::Goal(received(PlanVerdict::Pending)),
         Topic::Status => Entry::Status(zeroed()),
         Topic::Event => Entry::StopRequested { after_tick: 0 },
         _ => Entry::Tick(TickRecord {
@@ -167,6 +143,17 @@ fn sample_entry(topic: Topic) -> Entry {
             reference: WalkingReference::zeroed(),
             qp: QpStats::default(),
         }),
+    }
+}
+
+/// A zeroed message received with `verdict`, for a schema's sample.
+fn received<M: Plain, V>(verdict: V) -> Received<M, V> {
+    Received {
+        tick: 0,
+        now_ns: 0,
+        publisher: 0,
+        msg: zeroed(),
+        verdict,
     }
 }
 
@@ -192,78 +179,27 @@ pub fn schema_of(sample: &Value) -> Value {
 }
 
 /// An input message with its verdict (`None`: not seen, written as an empty string).
-fn input_json<T: Plain + serde::Serialize>(
-    tick: u64,
-    now_ns: u64,
-    publisher: u128,
+fn input_json<M: Plain + serde::Serialize, V>(
+    r: &Received<M, V>,
     verdict: Option<&dyn std::fmt::Debug>,
-    msg: &T,
 ) -> Value {
     json!({
-        "tick": tick,
-        "receive_ns": now_ns,
-        "publisher": format!("{publisher:032x}"),
+        "tick": r.tick,
+        "receive_ns": r.now_ns,
+        "publisher": format!("{:032x}", r.publisher),
         "verdict": verdict.map_or(String::new(), |v| format!("{v:?}")),
-        "msg": msg,
-        "raw": base64_encode(&msg.to_bytes()),
+        "msg": r.msg,
+        "raw": base64_encode(&r.msg.to_bytes()),
     })
 }
 
 /// The channel messages of one entry (a tick gives three: tick, reference and QP).
 pub fn encode(entry: &Entry, out: &mut Vec<(Topic, Value)>) {
     match entry {
-        Entry::Command {
-            tick,
-            now_ns,
-            publisher,
-            msg,
-            verdict,
-        } => out.push((
-            Topic::Command,
-            input_json(
-                *tick,
-                *now_ns,
-                *publisher,
-                verdict.as_ref().map(|v| v as _),
-                msg,
-            ),
-        )),
-        Entry::State {
-            tick,
-            now_ns,
-            publisher,
-            msg,
-            verdict,
-        } => out.push((
-            Topic::State,
-            input_json(
-                *tick,
-                *now_ns,
-                *publisher,
-                verdict.as_ref().map(|v| v as _),
-                msg,
-            ),
-        )),
-        Entry::Plan {
-            tick,
-            now_ns,
-            publisher,
-            msg,
-            verdict,
-        } => out.push((
-            Topic::Plan,
-            input_json(*tick, *now_ns, *publisher, Some(verdict), msg),
-        )),
-        Entry::Goal {
-            tick,
-            now_ns,
-            publisher,
-            msg,
-            verdict,
-        } => out.push((
-            Topic::Goal,
-            input_json(*tick, *now_ns, *publisher, Some(verdict), msg),
-        )),
+        Entry::Command(r) => out.push((Topic::Command, input_json(r, seen(&r.verdict)))),
+        Entry::State(r) => out.push((Topic::State, input_json(r, seen(&r.verdict)))),
+        Entry::Plan(r) => out.push((Topic::Plan, input_json(r, Some(&r.verdict)))),
+        Entry::Goal(r) => out.push((Topic::Goal, input_json(r, Some(&r.verdict)))),
         Entry::Tick(t) => {
             out.push((
                 Topic::Tick,
@@ -312,6 +248,11 @@ pub fn encode(entry: &Entry, out: &mut Vec<(Topic, Value)>) {
             json!({"after_tick": after_tick, "kind": "stop_requested"}),
         )),
     }
+}
+
+/// A verdict that may not have been seen.
+fn seen<V: std::fmt::Debug>(verdict: &Option<V>) -> Option<&dyn std::fmt::Debug> {
+    verdict.as_ref().map(|v| v as _)
 }
 
 /// The logger's counters (`/walkgen/recorder`).

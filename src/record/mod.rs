@@ -26,7 +26,7 @@ use std::path::PathBuf;
 
 use serde::Deserialize;
 
-pub use entry::{Entry, QpStats, TickRecord};
+pub use entry::{Entry, QpStats, Received, TickRecord};
 pub use writer::{RecordSink, RecorderHandle, RecorderReport, Session};
 
 /// How the segments are compressed (`record.compression`).

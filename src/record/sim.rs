@@ -7,7 +7,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use super::entry::{Entry, QpStats, TickRecord};
+use super::entry::{Entry, QpStats, Received, TickRecord};
 use super::writer::{self, RecordSink, RecorderHandle, Session, Source};
 use super::{RecordSettings, feedback_name};
 use crate::daemon::Feedback;
@@ -79,22 +79,22 @@ pub(super) fn parse_model(name: &str) -> Option<ModelKind> {
 pub fn on_tick(sink: &mut RecordSink, seen: &TickSeen) {
     let (tick, now_ns) = (seen.tick, seen.stamp_ns);
     if let Some(msg) = seen.inputs.command {
-        sink.push_waiting(Entry::Command {
+        sink.push_waiting(Entry::Command(Received {
             tick,
             now_ns,
             publisher: 0,
             msg,
             verdict: None,
-        });
+        }));
     }
     if let Some(msg) = seen.inputs.state {
-        sink.push_waiting(Entry::State {
+        sink.push_waiting(Entry::State(Received {
             tick,
             now_ns,
             publisher: 0,
             msg,
             verdict: None,
-        });
+        }));
     }
     sink.push_waiting(Entry::Tick(TickRecord {
         tick,

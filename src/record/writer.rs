@@ -471,10 +471,10 @@ impl Logger {
         let sequence = self.report.entries as u32;
         self.report.entries += 1;
         let ns = match entry {
-            Entry::Command { now_ns, .. }
-            | Entry::State { now_ns, .. }
-            | Entry::Plan { now_ns, .. }
-            | Entry::Goal { now_ns, .. } => *now_ns,
+            Entry::Command(r) => r.now_ns,
+            Entry::State(r) => r.now_ns,
+            Entry::Plan(r) => r.now_ns,
+            Entry::Goal(r) => r.now_ns,
             Entry::Tick(t) => t.now_ns,
             Entry::Status(s) => s.stamp_ns,
             Entry::StopRequested { .. } => self.last_ns,
