@@ -17,7 +17,9 @@
 //! - the warm start takes the rows of the new problem whose [`RowKey`] was active in the
 //!   previous solution (the same edge of the same absolute sample, so the horizon's shift by
 //!   one sample needs no relabelling); a dual method stays correct from any such start, a good
-//!   guess only saves iterations, and a failed warm start is retried cold;
+//!   guess only saves iterations, and a warm start that fails is retried cold, unless it
+//!   proved the QP infeasible (a verdict that holds from any start); after a failure the
+//!   last solution's active rows stay the next warm start;
 //! - a semi-definite Hessian (a footstep that no cost term sees) is handled by proximal
 //!   iterations on the zero pivots;
 //! - all storage is allocated at construction for the configured dimensions: a solve within
@@ -334,7 +336,10 @@ impl ActiveSetSolver {
         let settings = self.settings;
         let mut kept_warm = warm;
         let result = match solve_proximal(&settings, factor, qp, &mut self.set, work) {
-            Err(_) if warm => {
+            // An infeasibility verdict needs no cold retry: the row that cannot enter is a
+            // combination of active rows, all tight, with non-positive weights, so no point
+            // meeting them meets it, however the working set was reached.
+            Err(e) if warm && !matches!(e, QpError::Infeasible { .. }) => {
                 self.stats.cold_retries += 1;
                 kept_warm = false;
                 work.candidates.clear();
@@ -348,7 +353,10 @@ impl ActiveSetSolver {
         let attempt = match result {
             Ok(a) => a,
             Err(e) => {
-                self.forget_active_set();
+                // The last solution's active keys stay the next warm start: the QP that
+                // follows a failed one (the replan made without the rows that made it
+                // infeasible) is most like the last one solved.
+                self.previous_n = 0;
                 if matches!(e, QpError::Numerical { .. })
                     && !all_finite(qp.constraint_rows.as_slice())
                 {

@@ -339,6 +339,31 @@ fn infeasible_bounds_are_reported() {
     assert!(matches!(err, QpError::Infeasible { .. }), "{err:?}");
 }
 
+/// A warm start that proves a QP infeasible is not retried cold, and the QP after it (the
+/// replan made without the rows that made it infeasible) starts warm from the last solution.
+#[test]
+fn after_an_infeasible_qp_the_next_starts_warm_from_the_last_solution() {
+    let base = random_qp(300, 20, 6);
+    let mut s = solver_for(20, 80);
+    let mut x = DVector::zeros(20);
+    let first = s.solve_into(&base, &mut x).unwrap();
+    assert!(!first.warm_started);
+    let mut bad = with_box(&base, &[5], 1.0, -1.0);
+    bad.row_keys = (0..bad.num_constraints() as u64).collect();
+    let err = s.solve_into(&bad, &mut x).unwrap_err();
+    assert!(matches!(err, QpError::Infeasible { .. }), "{err:?}");
+    assert_eq!(s.stats().cold_retries, 0, "{:?}", s.stats());
+    let (mut again, mut cold) = (DVector::zeros(20), DVector::zeros(20));
+    let next = s.solve_into(&base, &mut again).unwrap();
+    assert!(next.warm_started);
+    assert!(
+        next.iterations < first.iterations,
+        "{next:?} after {first:?}"
+    );
+    solver_for(20, 80).solve_into(&base, &mut cold).unwrap();
+    assert!((&again - &cold).amax() < 1e-10);
+}
+
 /// A receding sequence of box-constrained problems: the warm start takes the active bounds of
 /// the previous solution, reaches the cold start's point, and satisfies the KKT conditions.
 #[test]
