@@ -50,11 +50,12 @@ fn the_stair_scenario_walks_and_writes_the_forces() {
         rows += 1;
     }
     assert_eq!(rows, out.rows.len());
-    // The walk without SLIP climbed the 10 cm and stands at l0 above the last foot.
+    // Both walks climbed the 10 cm and stand at l0 above the last foot (with SLIP the spring
+    // carries the weight at l0: README "The 3D NMPC").
     let plain = out.without_slip.unwrap();
     let end = plain.last().unwrap();
     assert!((end.state[2] - 1.10).abs() < 2e-3, "{}", end.state[2]);
-    assert!(last_z > 0.10 + 0.5, "{last_z}");
+    assert!((last_z - 1.10).abs() < 3e-3, "{last_z}");
 }
 
 #[test]

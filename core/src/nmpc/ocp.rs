@@ -5,13 +5,50 @@
 //! `u_i` on the support foot `p_i` of that interval, state `s_{i+1}` at its end), eight rows:
 //!
 //! ```text
-//! sqrt(2)     (||c_{i+1} - p_i|| - l0)                                          (4.35)
-//! sqrt(beta)  (c''(s_{i+1}, u_i) - (k/m)(l0/||c_{i+1} - p_i|| - 1)(c_{i+1} - p_i) - g_vec) (4.43)
-//! sqrt(alpha) (u_i - u_{i-1})                                                  (4.36)
+//! sqrt(2)         (||c_{i+1} - p_i|| - l0)                                      (4.35)
+//! sqrt(beta)      (c''(s_{i+1}, u_i) - (k/m)(l_s/||c_{i+1} - p_i|| - 1)(c_{i+1} - p_i) - g_vec)
+//!                                                           (4.43), l_s = l0 + m g / k
+//! sqrt(alpha) / m (u_i - u_{i-1})                                               (4.36)
 //! ```
 //!
 //! and three terminal rows `sqrt(gamma) (c_N - p_{N-1} - c0)`, `c0 = (0, 0, l0)` (4.37), so that
-//! `1/2 ||R||^2` is exactly (4.38)-(4.39) plus the SLIP term. `u_{-1}` is the force applied in
+//! `1/2 ||R||^2` is (4.38)-(4.39) plus the SLIP term, in the reading of the next two sections.
+//!
+//! # The force-rate term (4.36) on the forces per unit mass
+//!
+//! The thesis calls (4.36) a "weakly weighted 'inertial' term on the derivative of the forces"
+//! that smoothens the CoM trajectory "(cf. Chapter 2)", whose jerk term (2.27) has the same
+//! `alpha = 1e-6`. Every other term of (4.38)-(4.43) is kinematic (m^2, (m/s^2)^2); the force
+//! units are not stated. Applied to the forces in N, `alpha = 1e-6` is not weak: on the
+//! stairs without SLIP its cost is 10 times the leg-length term's (2.1e-2 against 2.2e-3,
+//! summed over the samples), it spreads every change of support over three samples, and the
+//! force sum peaks at only 509-512 N (4 % over `m g`), where the thesis' Fig. 4.4 shows
+//! "pronounced peaks between single support phases". Applied, as chapter 2's jerk, to the
+//! acceleration each corner gives the mass, `u / m` (m/s^2; its difference over a sample is
+//! the jerk times `T`), it is weak (1.6e-4 against a leg-length cost of 2.5e-4) and the peaks
+//! are pronounced: 596-606 N on the flat, 734-742 N onto the 4 cm steps. That is the reading
+//! here: the row is `sqrt(alpha) (u_i - u_{i-1}) / m`.
+//!
+//! # The SLIP term (4.42)-(4.43): a spring that carries the weight at `l0`
+//!
+//! As printed, the spring's rest length is `l0`: at rest (`c'' = 0`) the residual vanishes only
+//! when `(k/m)(l0/||d|| - 1) ||d|| = g`, a leg compressed by `m g / k` = 0.245 m (25 % of `l0`)
+//! for the thesis' m 50 kg and k 2000 kg/s^2. Against the leg-length term the optimum of
+//! `dl^2 + (beta/2)(g - (k/m) dl)^2` is `dl` = 0.238 m: the SLIP term, "weakly weighted" in the
+//! text, would overrule "the dominant leg-length term" (4.3.1) and the CoM would walk 0.27 m
+//! low (measured: 0.72-0.73 m above the foot), dropping there in a first-step transient whose
+//! force (769 N) is the largest of the walk, not "smaller for the entire simulation" (4.3.2).
+//! Both statements hold when the spring carries the weight at the nominal length: its rest
+//! length is `l_s = l0 + m g / k`, so that at `||d|| = l0` the spring's acceleration is
+//! `g d / l0` (the rigid inverted pendulum's, for any leg direction) and it deviates from it by
+//! `(k/m)(l0 - ||d||)` along the leg. Written without `l_s`, the spring term is
+//! `(k/m)(l0/||d|| - 1) d + g d/||d||`, defined for every `k >= 0`. The leg is the thesis'
+//! `c - p` from the sole centre, as in (4.35). With it (and the force rate above), the force
+//! peaks between single supports are smaller with SLIP over the whole walk (494-502 N on the
+//! flat, 531-556 N on the stairs, against 596-742 N), the CoM stays within 1 cm of `l0`, lowest
+//! in the middle of the step (the sinusoidal profile). Comparing the spring with the force's
+//! deviation from `m g` instead (dropping `g_vec`, so the spring carries no weight sideways)
+//! gives the same peaks within 3 N. `u_{-1}` is the force applied in
 //! the previous sample (known). The leg and SLIP terms are evaluated at the end of each interval,
 //! with the force of that interval (the left limit of the piecewise-constant `c''`): every stage
 //! row then depends on `(s_{i+1}, u_i)` alone.
@@ -51,7 +88,7 @@ impl Weights {
         Self {
             leg: 2f64.sqrt(),
             slip: s.slip_weight.sqrt(),
-            rate: s.force_rate_weight.sqrt(),
+            rate: s.force_rate_weight.sqrt() / s.mass_kg,
             terminal: s.terminal_weight.sqrt(),
             stiffness_per_mass: s.slip_stiffness / s.mass_kg,
             leg_length: s.leg_length_m,
@@ -99,13 +136,14 @@ pub fn stage_rows(
         ds[(0, j)] = w.leg * d[j] / n;
     }
 
-    // (4.43): spring = (k/m)(l0/n - 1) d, d spring / d c = (k/m)((l0/n - 1) I - l0 d d' / n^3).
-    let scale = w.stiffness_per_mass * (w.leg_length / n - 1.0);
+    // (4.43) with the rest length l0 + m g / k (module docs): spring = s d with
+    // s = (k/m)(l0/n - 1) + g/n, d spring / d c = s I - ((k/m) l0 + g) d d' / n^3.
+    let scale = w.stiffness_per_mass * (w.leg_length / n - 1.0) + w.gravity / n;
     let spring = d * scale;
     let g_vec = Vector3::new(0.0, 0.0, -w.gravity);
     let slip = (acc - spring - g_vec) * w.slip;
     r.fixed_rows_mut::<3>(1).copy_from(&slip);
-    let dd = d * d.transpose() * (w.stiffness_per_mass * w.leg_length / (n * n * n));
+    let dd = d * d.transpose() * ((w.stiffness_per_mass * w.leg_length + w.gravity) / (n * n * n));
     let dspring = SMatrix::<f64, 3, 3>::identity() * scale - dd;
     let mut dslip = a.fixed_rows::<3>(3).into_owned();
     dslip

@@ -30,11 +30,14 @@ pub struct NmpcSettings {
     /// so one RK4 step of 0.1 s already has a relative local error of about `(omega T)^5 / 120
     /// = 3e-5`; two sub-steps (50 ms) bring it under 1e-6 and cost little.
     pub integrator_substeps: usize,
-    /// Force-rate weight `alpha` of (4.36), s^4/kg^2 in the cost's units (thesis: 1e-6).
+    /// Force-rate weight `alpha` of (4.36) (thesis: 1e-6), on the forces per unit mass `u / m`
+    /// (s^4/m^2), as chapter 2's jerk weight (2.27); on the forces in N it would not be weak
+    /// (the reading and its numbers: [`super::ocp`]).
     pub force_rate_weight: f64,
     /// SLIP weight `beta` of (4.43) (thesis: 4e-2); 0 switches the SLIP term off (4.3.1).
     pub slip_weight: f64,
-    /// SLIP stiffness `k` of (4.42), kg/s^2 (thesis: 2000).
+    /// SLIP stiffness `k` of (4.42), kg/s^2 (thesis: 2000). The spring's rest length is
+    /// `l0 + m g / k`: it carries the weight at the nominal leg length ([`super::ocp`]).
     pub slip_stiffness: f64,
     /// Terminal weight `gamma` of (4.37) (thesis: 1e3).
     pub terminal_weight: f64,
@@ -54,8 +57,11 @@ pub struct NmpcSettings {
     pub sqp_iterations: usize,
     /// Levenberg-Marquardt term `mu I` added to the Gauss-Newton Hessian `J' J`. The force
     /// combination that moves neither the total force nor the CoP (the "twist" of the four
-    /// corners) is seen only by the force-rate term, whose weight is 1e-6; `mu` keeps the
-    /// Hessian's smallest eigenvalue away from zero without changing the step measurably.
+    /// corners) is seen only by the force-rate term, whose curvature is `alpha / m^2` (4e-10
+    /// for the thesis' values); `mu` = 1e-12 keeps the Hessian's smallest eigenvalue away from
+    /// zero without changing the step measurably. A `mu` near `alpha / m^2` damps the steps:
+    /// with 1e-8 the real-time iteration strays 61 mm from the converged SQP on the stairs
+    /// (1.1 mm with 1e-12).
     pub levenberg_marquardt: f64,
     /// Start each QP from the previous one's active bounds (keyed by absolute sample, so the
     /// shift carries them over); false solves every QP cold.
@@ -80,7 +86,7 @@ impl Default for NmpcSettings {
             foot_width_m: 0.1,
             min_com_height_m: 0.3,
             sqp_iterations: 1,
-            levenberg_marquardt: 1e-8,
+            levenberg_marquardt: 1e-12,
             qp_warm_start: true,
         }
     }

@@ -423,13 +423,12 @@ fn real_time_iterations_stay_close_to_the_converged_sqp() {
         );
         let (dc1, df1) = walk_gap(&rti, &converged);
         let (dc2, df2) = walk_gap(&two, &converged);
-        // Measured: without SLIP 1.3 mm / 4.6 N (RTI) and 0.18 mm / 0.5 N (2 iterations); with
-        // it 15 mm / 29 N and 5.2 mm / 18 N (the start from the nominal leg length sinks about
-        // 0.27 m in the first step, where the RTI lags).
+        // Measured: without SLIP 1.1 mm / 1.7 N (RTI) and 0.14 mm / 0.24 N (2 iterations); with
+        // it 2.4 mm / 9.0 N and 0.09 mm / 0.03 N.
         let (tol_c, tol_f) = if beta == 0.0 {
             (3e-3, 10.0)
         } else {
-            (3e-2, 60.0)
+            (6e-3, 20.0)
         };
         assert!(
             dc1 < tol_c && df1 < tol_f,
@@ -523,16 +522,20 @@ fn the_com_is_higher_in_single_support_than_around_the_changes() {
     assert!(middle > change + 3e-3, "profile {p:?}");
 }
 
-/// With the SLIP term as written (4.43), the spring must carry the weight: its rest state is
-/// compressed by about `m g / k` = 0.25 m, and the CoM sinks to it, lowest in the middle of the
-/// step (the compliant, sinusoidal profile of 4.3.2). Measured: 0.725 m above the last foot
-/// at the end; step profile from 0.720 to 0.728 m, lowest at the third sample.
+/// With the SLIP term read as a spring that carries the weight at `l0` (`super::ocp`), the
+/// CoM walks at the nominal leg length, compliant: lowest in the middle of the step, highest
+/// around the changes of support (the sinusoidal profile of 4.3.2). Measured: 0.9992 m above
+/// the last foot at the end, never more than 1.6 cm under `l0`; step profile [0.9983, 0.9939,
+/// 0.9908, 0.9904, 0.9926, 0.9962, 0.9995, 1.0006] m.
 #[test]
-fn with_slip_the_com_sinks_onto_the_compressed_spring() {
+fn with_slip_the_com_stays_at_the_leg_length_lowest_in_mid_step() {
     let (rows, seq) = stair_walk(4e-2);
     let last = rows.last().unwrap();
     let leg = (last.state.fixed_rows::<3>(0) - last.foot.center).norm();
-    assert!((0.65..0.80).contains(&leg), "leg {leg}");
+    assert!((leg - 1.0).abs() < 3e-3, "leg {leg}");
+    for r in &rows {
+        assert!(r.state[2] - r.foot.center.z > 0.95, "t {}", r.time_s);
+    }
     let p = step_profile(&rows, &seq);
     let lowest = p
         .iter()
@@ -540,25 +543,31 @@ fn with_slip_the_com_sinks_onto_the_compressed_spring() {
         .min_by(|a, b| a.1.total_cmp(b.1))
         .map(|(i, _)| i)
         .unwrap();
-    assert!((1..p.len() - 1).contains(&lowest), "profile {p:?}");
+    assert!((2..p.len() - 2).contains(&lowest), "profile {p:?}");
     assert!(p[p.len() - 1] > p[lowest] + 5e-3, "profile {p:?}");
+    assert!(p[0] > p[lowest] + 5e-3, "profile {p:?}");
 }
 
-/// Fig. 4.4's claim: with the SLIP term the peaks of the force sum between single supports
-/// are smaller. It does not reproduce with the thesis' weights and our choices (T = 0.1 s,
-/// corners, RK4): measured peaks without SLIP 500-512 N at every change; with SLIP 493, 626,
-/// 590, 537, 511, 509, 513, 513, 515 N (larger on the stairs, equal after). Kept, ignored, so
-/// that a change which makes it hold is seen: `cargo test -- --ignored`.
+/// Fig. 4.4: with the SLIP term the peaks of the force sum between single supports are
+/// smaller "for the entire simulation, but especially during climbing stairs". Measured
+/// (changes onto the 2nd to the 10th footstep, N): without SLIP [524, 695, 691, 570, 530, 527,
+/// 526, 526, 526], with it [509, 547, 556, 531, 501, 494, 499, 500, 501]: smaller at every
+/// change by 15 N or more, by 39-148 N onto the three steps against 25-33 N after them.
 #[test]
-#[ignore = "does not reproduce: with SLIP the peaks are larger on the stairs (README)"]
 fn with_slip_the_force_peaks_between_single_supports_are_smaller() {
     let (plain, seq) = stair_walk(0.0);
     let (slip, _) = stair_walk(4e-2);
     let steps = seq.feet.len();
     let a = change_peaks(&plain, seq.samples_per_step, steps);
     let b = change_peaks(&slip, seq.samples_per_step, steps);
+    let cut: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x - y).collect();
+    assert!(cut.iter().all(|c| *c > 10.0), "without {a:?}, with {b:?}");
+    // Onto the 3rd to the 5th footsteps (the rises) against the flat ones after.
     let max = |v: &[f64]| v.iter().copied().fold(f64::MIN, f64::max);
-    assert!(max(&b) < max(&a) - 10.0, "without {a:?}, with {b:?}");
+    assert!(
+        max(&cut[1..4]) > 2.0 * max(&cut[4..]),
+        "without {a:?}, with {b:?}"
+    );
 }
 
 #[test]
