@@ -169,6 +169,12 @@ impl CommandInput {
         }
     }
 
+    /// Lowers the yaw-rate limit to `max_rad_s` (the NMPC walks straight: 0, so that a yaw
+    /// command is clamped and counted, never silently dropped).
+    pub fn limit_yaw_rate(&mut self, max_rad_s: f64) {
+        self.limits.max_yaw_rate_rad_s = self.limits.max_yaw_rate_rad_s.min(max_rad_s);
+    }
+
     /// Takes one received command from `publisher`, heard at `now_ns`.
     pub fn offer(
         &mut self,

@@ -368,6 +368,14 @@ impl DaemonCore {
         self.plans.last_rejection()
     }
 
+    /// Which controller plans: the NMPC after [`Self::with_nmpc`], the LMPC otherwise.
+    pub fn controller_kind(&self) -> super::settings::ControllerKind {
+        match self.nmpc {
+            Some(_) => super::settings::ControllerKind::Nmpc,
+            None => super::settings::ControllerKind::Lmpc,
+        }
+    }
+
     /// The controller, to read the plan or goal in force and the feet.
     pub fn controller(&self) -> &WalkingController {
         &self.ctrl
@@ -900,6 +908,19 @@ impl DaemonCore {
         });
         self.ctrl
             .reset_standing(LipmState::at_rest(at[0], at[1]), feet[0], feet[1]);
+        if let Some(n) = self.nmpc.as_mut() {
+            // The NMPC stands again at the state's height too (the frozen one without it).
+            let z = self
+                .states
+                .fresh(stamp_ns)
+                .filter(up)
+                .map_or(f.com_position_m[2], |s| s.position_m[2]);
+            n.restart_standing(crate::nmpc::Standing {
+                left_m: feet[0].position_m,
+                right_m: feet[1].position_m,
+                com_m: nalgebra::Vector3::new(at[0], at[1], z),
+            });
+        }
         self.fault = None;
         self.rest_ticks = 0;
         self.plan_stale = false;

@@ -14,6 +14,7 @@ use crate::rt::{LatencyHistogram, Percentiles, STATUS_WINDOW_LEN, SlidingWindow,
 use nalgebra::DVector;
 
 use super::core::{DaemonCore, TickInputs};
+use super::settings::ControllerKind;
 
 /// The daemon's ports.
 pub struct DaemonPorts {
@@ -385,7 +386,14 @@ impl DaemonCycle {
                 .is_some()
                 .then_some((&mut self.multipliers, &mut self.active)),
         };
+        let tick_start_ns = crate::rt::monotonic_now_ns();
         let report = self.core.tick(wake.tick_index, now_ns, &inputs, &mut timed);
+        let core_ns = crate::rt::monotonic_now_ns().saturating_sub(tick_start_ns);
+        // The NMPC solves its QP with its own solver, inside its feedback phase: its solve
+        // time is the core's time at the feedback tick (the feedback, plus that tick's model
+        // step and checks).
+        let nmpc_feedback = report.replanned && self.core.controller_kind() == ControllerKind::Nmpc;
+        let solve_ns = timed.last_ns.or(nmpc_feedback.then_some(core_ns));
         let qp_stats = timed.stats;
         if let Some(e) = report.qp_error {
             self.last_error = Some(e);
@@ -393,7 +401,7 @@ impl DaemonCycle {
         let mut reference = *self.core.reference();
         self.counters.published += 1;
         reference.seq = self.counters.published;
-        if let Some(ns) = timed.last_ns {
+        if let Some(ns) = solve_ns {
             reference.solve_us = ns as f64 * 1e-3;
             self.solve_window.record_ns(ns);
             self.timing.solve.record_ns(ns);

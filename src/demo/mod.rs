@@ -179,7 +179,7 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
         out.display()
     );
 
-    let mut recorder = Recorder::new(&robot);
+    let mut recorder = Recorder::new(&robot, config.daemon.controller);
     // Wait for the loop to run: the first reference computed from a state of the fake robot
     // (with model feedback, where none is, the first reference).
     let start = Instant::now();

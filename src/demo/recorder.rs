@@ -2,6 +2,7 @@
 //! footsteps and the CoP margin, from the references the tracker side got and the commands
 //! the teleop sent. Pure: it sees messages, never the clock; time is the reference's tick.
 
+use crate::daemon::ControllerKind;
 use crate::geometry::{ConvexPolygon, Pose2};
 use crate::msg::{self, WalkingReference, convert::foot_from_code, phase};
 use crate::robot::{Foot, Robot};
@@ -11,6 +12,7 @@ use crate::sim::record::{FootPose, FootstepRecord, SupportLabel, TrajectoryRow};
 #[derive(Debug, Clone)]
 pub struct Recorder {
     robot: Robot,
+    controller: ControllerKind,
     tick0: Option<u64>,
     command: [f64; 3],
     previous: Option<WalkingReference>,
@@ -23,7 +25,11 @@ pub struct Recorder {
     /// QP time of every replan, µs.
     pub solve_us: Vec<f64>,
     /// Smallest signed distance from the referenced CoP to the shrunk support polygon at the
-    /// MPC samples (as `walkgen sim` reports it), m.
+    /// MPC samples (as `walkgen sim` reports it), m. With the LMPC, at each sample tick, the
+    /// CoP of the reference before it against the sample's support; with the NMPC, at each
+    /// feedback (flag `REPLANNED`), that reference's CoP against its own support: the NMPC's
+    /// forces and support change together at its feedback tick, and its samples start at its
+    /// first tick, not on multiples of the LMPC's sample.
     pub min_cop_margin_m: f64,
     /// Ticks missing between consecutive references.
     pub missing_ticks: u64,
@@ -50,10 +56,11 @@ fn foot_of(r: &WalkingReference, foot: Foot) -> &msg::FootReference {
 }
 
 impl Recorder {
-    /// An empty record for `robot`.
-    pub fn new(robot: &Robot) -> Self {
+    /// An empty record for `robot` planned by `controller`.
+    pub fn new(robot: &Robot, controller: ControllerKind) -> Self {
         Self {
             robot: robot.clone(),
+            controller,
             tick0: None,
             command: [0.0; 3],
             previous: None,
@@ -106,13 +113,19 @@ impl Recorder {
             let index = self.footsteps.len();
             self.push_footstep(index, foot, t_s, pose(foot_of(r, foot)));
         }
-        // A reference holds the plan at the end of its tick: the CoP of sample tick `r.tick`
-        // came with the previous reference, the support at that sample with this one.
-        if r.tick.is_multiple_of(self.per_sample)
-            && let Some(p) = self.previous.filter(|p| p.tick + 1 == r.tick)
-        {
-            let region = self.sample_region(r, landed_support);
-            let margin = region.signed_distance(crate::geometry::Vec2::new(p.cop_m[0], p.cop_m[1]));
+        let sampled = match self.controller {
+            // A reference holds the plan at the end of its tick: the CoP of sample tick
+            // `r.tick` came with the previous reference, the support at that sample with this
+            // one.
+            ControllerKind::Lmpc => self
+                .previous
+                .filter(|p| r.tick.is_multiple_of(self.per_sample) && p.tick + 1 == r.tick)
+                .map(|p| (p.cop_m, self.sample_region(r, landed_support))),
+            ControllerKind::Nmpc => (r.flags & msg::REFERENCE_REPLANNED != 0)
+                .then(|| (r.cop_m, self.sample_region(r, None))),
+        };
+        if let Some((cop, region)) = sampled {
+            let margin = region.signed_distance(crate::geometry::Vec2::new(cop[0], cop[1]));
             self.min_cop_margin_m = self.min_cop_margin_m.min(margin);
         }
         let solve_us = (r.flags & msg::REFERENCE_REPLANNED != 0).then_some(r.solve_us);

@@ -379,7 +379,7 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> Result<ReplayOutcome, Str
         qp_dump: None,
         written: Vec::new(),
     };
-    let mut recorder = Recorder::new(&robot);
+    let mut recorder = Recorder::new(&robot, core.controller_kind());
     let mut solve_us = Vec::new();
     // An empty recorded verdict was not seen (`walkgen sim` offers inside the tick).
     let verdict = |tick: u64, what: &str, seq: u64, recorded: &str, replayed: String| {

@@ -21,6 +21,7 @@ mod identify;
 mod msg_layout;
 mod multibody_plant;
 mod multibody_walk;
+mod nmpc_daemon;
 mod nmpc_sim;
 mod plots;
 mod qp_certificate;

@@ -34,6 +34,9 @@ fn the_nmpc_daemon_walks_the_fake_robot_forward_in_3d() {
     assert_eq!(s["qp_failures"], 0, "{s}");
     assert_eq!(s["final"]["support"], "DS", "{s}");
     assert!(s["steps"].as_u64().unwrap() >= 5, "{s}");
+    // The CoP at each feedback lies inside its own support, shrunk by cop_margin_m.
+    let margin = s["min_cop_margin_m"].as_f64().unwrap();
+    assert!(margin > 0.0, "min_cop_margin_m {margin}: {s}");
     // 0.2 m/s for 5 s, with the 0.4 s start and the closing step.
     let x = s["final"]["com_m"][0].as_f64().unwrap();
     let y = s["final"]["com_m"][1].as_f64().unwrap();
@@ -55,6 +58,9 @@ fn the_nmpc_daemon_walks_the_fake_robot_forward_in_3d() {
     for key in ["qp_failures", "cop_corrections", "fault_stops"] {
         assert_eq!(daemon[key], 0, "{key}: {daemon}");
     }
+    // The feedback phase is timed: solve_us is the core's time at the feedback ticks.
+    let solve = &daemon["solve_us"];
+    assert!(solve["p50"].as_f64().unwrap() > 0.0, "solve_us {solve}");
     for key in ["rejected", "jumped", "timeouts"] {
         assert_eq!(daemon["states"][key], 0, "states.{key}: {daemon}");
     }

@@ -22,12 +22,13 @@
 //! units are not stated. Applied to the forces in N, `alpha = 1e-6` is not weak: on the
 //! stairs without SLIP its cost is 10 times the leg-length term's (2.1e-2 against 2.2e-3,
 //! summed over the samples), it spreads every change of support over three samples, and the
-//! force sum peaks at only 509-512 N (4 % over `m g`), where the thesis' Fig. 4.4 shows
-//! "pronounced peaks between single support phases". Applied, as chapter 2's jerk, to the
-//! acceleration each corner gives the mass, `u / m` (m/s^2; its difference over a sample is
-//! the jerk times `T`), it is weak (1.6e-4 against a leg-length cost of 2.5e-4) and the peaks
-//! are pronounced: 596-606 N on the flat, 734-742 N onto the 4 cm steps. That is the reading
-//! here: the row is `sqrt(alpha) (u_i - u_{i-1}) / m`.
+//! force sum peaks at only 509-512 N (4 % over `m g`) at every change, the stairs included,
+//! where the thesis' Fig. 4.4 shows "pronounced peaks between single support phases", the
+//! largest on the stairs. Applied, as chapter 2's jerk, to the acceleration each corner gives
+//! the mass, `u / m` (m/s^2; its difference over a sample is the jerk times `T`), it no longer
+//! dominates (6.2e-5 against 6.3e-5, the leg-length cost 35 times smaller) and the peaks are
+//! those of a rigid leg redirected at each change: 524-530 N on the flat, 691-695 N onto the
+//! 4 cm steps. That is the reading here: the row is `sqrt(alpha) (u_i - u_{i-1}) / m`.
 //!
 //! # The SLIP term (4.42)-(4.43): a spring that carries the weight at `l0`
 //!
@@ -43,12 +44,15 @@
 //! `g d / l0` (the rigid inverted pendulum's, for any leg direction) and it deviates from it by
 //! `(k/m)(l0 - ||d||)` along the leg. Written without `l_s`, the spring term is
 //! `(k/m)(l0/||d|| - 1) d + g d/||d||`, defined for every `k >= 0`. The leg is the thesis'
-//! `c - p` from the sole centre, as in (4.35). With it (and the force rate above), the force
-//! peaks between single supports are smaller with SLIP over the whole walk (494-502 N on the
-//! flat, 531-556 N on the stairs, against 596-742 N), the CoM stays within 1 cm of `l0`, lowest
+//! `c - p` from the sole centre, as in (4.35). With it and the force rate above, the force
+//! peaks between single supports are smaller with SLIP at every change (494-501 N on the flat,
+//! 531-556 N onto the steps, against 524-695 N), the CoM stays near `l0` (step profile 0.990-1.001 m), lowest
 //! in the middle of the step (the sinusoidal profile). Comparing the spring with the force's
-//! deviation from `m g` instead (dropping `g_vec`, so the spring carries no weight sideways)
-//! gives the same peaks within 3 N. `u_{-1}` is the force applied in
+//! deviation from `m g` instead (dropping `g_vec`: the spring carries no weight sideways)
+//! gives the same peaks within 2 N. With the printed rest length the peaks after the first
+//! step are smaller too (490-628 N) but the CoM walks 0.27 m low after the 771 N transient;
+//! with the force rate on N, the new spring gives 495-553 N against 509-512 N: larger on the
+//! stairs (the figure's claim fails). `u_{-1}` is the force applied in
 //! the previous sample (known). The leg and SLIP terms are evaluated at the end of each interval,
 //! with the force of that interval (the left limit of the piecewise-constant `c''`): every stage
 //! row then depends on `(s_{i+1}, u_i)` alone.

@@ -55,6 +55,11 @@ pub struct ConvergedReport {
     pub converged: bool,
 }
 
+/// The initial guess of each corner: the weight shared by the four, within `u_max`, N.
+fn weight_share(settings: &NmpcSettings) -> f64 {
+    (settings.mass_kg * settings.gravity_mps2 / CONTACTS as f64).min(settings.max_force_n)
+}
+
 /// The 3D NMPC of chapter 4.3 solved by real-time iterations.
 #[derive(Debug, Clone)]
 pub struct Nmpc {
@@ -111,7 +116,7 @@ impl Nmpc {
             warm_start: settings.qp_warm_start,
             ..ActiveSetSettings::default()
         });
-        let share = settings.mass_kg * settings.gravity_mps2 / CONTACTS as f64;
+        let share = weight_share(&settings);
         Ok(Self {
             model: PointMass::new(&settings),
             weights: Weights::new(&settings),
@@ -119,11 +124,11 @@ impl Nmpc {
             trial: Linearization::new(n),
             qp,
             solver,
-            u: DVector::from_element(nu, share.min(settings.max_force_n)),
+            u: DVector::from_element(nu, share),
             step: DVector::zeros(nu),
             candidate: DVector::zeros(nu),
             embedded: DVector::zeros(STAGE_ROWS * n + TERMINAL_ROWS),
-            before: Forces::from_element(share.min(settings.max_force_n)),
+            before: Forces::from_element(share),
             feet: Vec::with_capacity(n),
             prepared: None,
             last_state: None,
@@ -176,6 +181,14 @@ impl Nmpc {
         }
         self.before = *forces;
         self.prepared = None;
+    }
+
+    /// Back to the guess of [`Self::new`] (the weight shared by the corners at every interval
+    /// and as `u_{-1}`), nothing prepared nor fed back: a start from rest after a fault. The
+    /// QP's row keys keep counting samples, so no stale active set is taken for warm.
+    pub fn restart(&mut self) {
+        self.set_guess(&Forces::from_element(weight_share(&self.settings)));
+        self.last_state = None;
     }
 
     /// The cost `1/2 ||R||^2` of the current guess from `state` over `feet` (nothing is kept).

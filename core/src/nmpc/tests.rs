@@ -525,7 +525,7 @@ fn the_com_is_higher_in_single_support_than_around_the_changes() {
 /// With the SLIP term read as a spring that carries the weight at `l0` (`super::ocp`), the
 /// CoM walks at the nominal leg length, compliant: lowest in the middle of the step, highest
 /// around the changes of support (the sinusoidal profile of 4.3.2). Measured: 0.9992 m above
-/// the last foot at the end, never more than 1.6 cm under `l0`; step profile [0.9983, 0.9939,
+/// the last foot at the end; step profile [0.9983, 0.9939,
 /// 0.9908, 0.9904, 0.9926, 0.9962, 0.9995, 1.0006] m.
 #[test]
 fn with_slip_the_com_stays_at_the_leg_length_lowest_in_mid_step() {

@@ -58,6 +58,8 @@ pub struct TickedNmpc {
     cadence: Cadence,
     /// The footsteps of the sample in force.
     in_force: Cadence,
+    /// Samples per step ([`STEP_PERIOD_S`] over the sampling period).
+    step_samples: u64,
     ticks_per_sample: u64,
     tick_s: f64,
     swing_height_m: f64,
@@ -103,15 +105,7 @@ impl TickedNmpc {
                 }
             })? as u64;
         let step_samples = samples_per_step(STEP_PERIOD_S, settings.sampling_period_s)? as u64;
-        let cadence = Cadence::standing(
-            standing.left_m,
-            standing.right_m,
-            step_samples,
-            START_SAMPLES,
-            settings.sampling_period_s,
-            settings.foot_length_m,
-            settings.foot_width_m,
-        );
+        let cadence = standing_cadence(&settings, step_samples, &standing);
         let c = standing.com_m;
         let plan = State::new(c.x, c.y, c.z, 0.0, 0.0, 0.0);
         let support = cadence.support();
@@ -120,6 +114,7 @@ impl TickedNmpc {
             nmpc,
             in_force: cadence,
             cadence,
+            step_samples,
             ticks_per_sample,
             tick_s,
             swing_height_m,
@@ -140,6 +135,26 @@ impl TickedNmpc {
     /// The settings.
     pub fn settings(&self) -> &NmpcSettings {
         self.nmpc.settings()
+    }
+
+    /// Starts again from rest at `standing` (after a fault): the footsteps standing there,
+    /// the plan at rest, the forces back to the shared weight, no command; the next tick is
+    /// the first of a new sample 0, prepared at its feedback. Allocates nothing.
+    pub fn restart_standing(&mut self, standing: Standing) {
+        let settings = *self.nmpc.settings();
+        self.cadence = standing_cadence(&settings, self.step_samples, &standing);
+        self.in_force = self.cadence;
+        self.nmpc.restart();
+        self.forces = self.nmpc.interval_forces(0);
+        self.support = self.cadence.support();
+        let c = standing.com_m;
+        self.plan = State::new(c.x, c.y, c.z, 0.0, 0.0, 0.0);
+        self.origin_tick = None;
+        self.sample = None;
+        self.command_m_s = Vector2::zeros();
+        self.swing = None;
+        self.prepare_due = false;
+        self.prepared = false;
     }
 
     /// Sets the command `(v_x, v_y)` in force, m/s: the next preparation fixes the supports
@@ -182,7 +197,15 @@ impl TickedNmpc {
         tick: u64,
         measured: Option<&State>,
     ) -> Result<(Reference, TickFeedback), NmpcError> {
-        let origin = *self.origin_tick.get_or_insert(tick);
+        // The first tick (after `new` or a restart) is sample 0's, the plan at rest there.
+        let origin = match self.origin_tick {
+            Some(origin) => origin,
+            None => {
+                self.origin_tick = Some(tick);
+                self.plan_tick = tick;
+                tick
+            }
+        };
         let k = (tick - origin) / self.ticks_per_sample;
         let mut report = None;
         if self.sample != Some(k) {
@@ -368,4 +391,17 @@ impl TickedNmpc {
             phase,
         })
     }
+}
+
+/// The footsteps of a robot standing at `standing`.
+fn standing_cadence(settings: &NmpcSettings, step_samples: u64, standing: &Standing) -> Cadence {
+    Cadence::standing(
+        standing.left_m,
+        standing.right_m,
+        step_samples,
+        START_SAMPLES,
+        settings.sampling_period_s,
+        settings.foot_length_m,
+        settings.foot_width_m,
+    )
 }

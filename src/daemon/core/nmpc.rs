@@ -3,8 +3,12 @@
 //! iteration of [`crate::nmpc::TickedNmpc`] (feedback at each sample's first tick,
 //! preparation after publishing, [`DaemonCore::after_publish`]). Its footsteps come from the
 //! velocity command ([`crate::nmpc::cadence`]); plans and goals are refused
-//! (`CONTROLLER_UNSUPPORTED`). A failed feedback or preparation, or any other fault, freezes
-//! the reference: the NMPC does not recover from a fault (the daemon is restarted).
+//! (`CONTROLLER_UNSUPPORTED`); a yaw rate is clamped to 0 and counted (the point mass walks
+//! along x). A failed feedback, or any other fault, freezes the reference (the guard's fault,
+//! [`mode::FAULT`](crate::msg::mode::FAULT)); as with the LMPC, a measured state standing at
+//! rest on the frozen feet for [`super::RECOVER_TICKS`] ticks, or a reset command, ends it and
+//! the NMPC starts again standing at that state ([`TickedNmpc::restart_standing`]). A failed
+//! preparation is counted and the sample is prepared at its feedback.
 
 use nalgebra::{Vector2, Vector3};
 
@@ -81,6 +85,9 @@ impl DaemonCore {
                 other => format!("key `nmpc`: {other}"),
             })?;
         self.nmpc = Some(Box::new(nmpc));
+        // The point mass walks along the world x axis: a yaw rate is clamped to 0, counted in
+        // `commands.clamped` and reported (`COMMAND_CLAMPED`), as any command out of limits.
+        self.commands.limit_yaw_rate(0.0);
         Ok(self)
     }
 
@@ -108,9 +115,16 @@ impl DaemonCore {
             replanned: false,
             qp_error: None,
         };
+        // The guard's fault: frozen until the robot stands again or a reset, as with the LMPC
+        // ([`DaemonCore::try_leave_fault`] then restarts the NMPC standing at that state).
+        let mut resumed = false;
         if self.fault.is_some() {
-            self.publish_frozen(tick, stamp_ns);
-            return report;
+            if !self.try_leave_fault(stamp_ns) {
+                self.publish_frozen(tick, stamp_ns);
+                return report;
+            }
+            resumed = true;
+            self.nmpc_land_tick = None;
         }
         let command = self.commands.in_force();
         let measured = self.settings.feedback == Feedback::Measured;
@@ -192,7 +206,11 @@ impl DaemonCore {
         let planned_m_s = speed_m_s(&out.com_velocity_m_s);
         let measured_m_s = start.map_or(0.0, |s| s[3].hypot(s[4]));
         self.settled = planned_m_s.max(measured_m_s) < SETTLED_SPEED_M_S;
-        let previous = previous_tick.map(|t| (&self.last_good, tick.saturating_sub(t)));
+        // The reference restarts at the measured state on leaving a fault (no continuity
+        // check then).
+        let previous = previous_tick
+            .filter(|_| !resumed)
+            .map(|t| (&self.last_good, tick.saturating_sub(t)));
         if self.guard.sane(&self.reference, previous) {
             self.last_good = self.reference;
         } else {
