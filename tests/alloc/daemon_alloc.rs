@@ -480,6 +480,62 @@ fn the_pure_core_nmpc_tick_allocates_nothing() {
     );
 }
 
+/// With the NMPC, the fault path: a robot that says it fell (the guard faults), then stands
+/// at rest on the frozen feet (the fault ends, the NMPC restarts standing there) and walks
+/// again; every tick, and every preparation after it, armed.
+#[test]
+fn the_nmpc_fault_and_its_recovery_allocate_nothing() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let robot = Robot::load(&root.join("robots/hrp2.toml")).unwrap();
+    let mut solver = SolverKind::ActiveSet.build(1, 1);
+    let mut core = DaemonCore::new(&robot, CoreSettings::defaults(&robot))
+        .with_nmpc(&robot, hrp2_nmpc())
+        .unwrap();
+    let mut total = 0;
+    let mut state: Option<msg::ComState> = None;
+    let mut frozen = None;
+    for k in 0..1400u64 {
+        let stamp = 1_000_000_000 + k * 5_000_000;
+        let t_s = k as f64 * 0.005;
+        let command = controller::TrunkVelocity {
+            vx_m_s: 0.2,
+            vy_m_s: 0.0,
+            wz_rad_s: 0.0,
+        };
+        if let Some(s) = state.as_mut() {
+            if (3.0..3.05).contains(&t_s) {
+                s.flags |= msg::COM_STATE_FALLEN;
+            }
+            if (3.05..3.4).contains(&t_s) {
+                let f: &msg::WalkingReference = frozen.get_or_insert(*core.reference());
+                let rest = controller::LipmState::at_rest(f.cop_m[0], f.cop_m[1]);
+                *s = msg::ComState::new(s.seq, stamp, 1, &rest, f.com_position_m[2]);
+            }
+        }
+        let inputs = walkgen::daemon::TickInputs {
+            command: Some(msg::VelocityCommand::new(k + 1, stamp, command)),
+            state,
+        };
+        let (_, n) = armed(|| {
+            core.tick(k, stamp, &inputs, solver.as_mut());
+            core.after_publish();
+        });
+        if k >= 10 {
+            total += n;
+        }
+        let r = core.reference();
+        let com = TrackedReference::from(r).com.unwrap();
+        let mut s = msg::ComState::new(k + 2, stamp + 5_000_000, 1, &com, r.com_position_m[2]);
+        s.velocity_m_s[2] = r.com_velocity_m_s[2];
+        state = Some(s);
+    }
+    assert_eq!(total, 0);
+    let c = core.counters();
+    assert_eq!(c.guard_faults, 1, "{c:?}");
+    assert_ne!(core.mode(), msg::mode::FAULT);
+    assert!(c.steps >= 6, "{c:?}");
+}
+
 /// Two footholds ahead in the support frame, well formed (the NMPC refuses any plan).
 fn two_step_plan(now_ns: u64) -> msg::FootstepPlan {
     let mut plan = FootstepPlan::new(PlanEnd::Stop);
