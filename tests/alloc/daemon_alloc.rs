@@ -406,6 +406,24 @@ fn the_guards_fault_allocates_nothing() {
     assert!(core.counters().guard_faults >= 2, "{:?}", core.counters());
 }
 
+/// The 3D state of reference `r` as the robot's next `com_state` (a perfect tracker).
+fn reference_state(r: &msg::WalkingReference, seq: u64, stamp_ns: u64) -> msg::ComState {
+    let com = TrackedReference::from(r).com.unwrap();
+    let mut s = msg::ComState::new(seq, stamp_ns, 1, &com, r.com_position_m[2]);
+    s.velocity_m_s[2] = r.com_velocity_m_s[2];
+    s
+}
+
+/// The daemon's core planning with the NMPC on HRP-2, and the (unused) LMPC solver.
+fn hrp2_nmpc_core() -> (DaemonCore, Box<dyn walkgen::qp::QpSolver>) {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let robot = Robot::load(&root.join("robots/hrp2.toml")).unwrap();
+    let core = DaemonCore::new(&robot, CoreSettings::defaults(&robot))
+        .with_nmpc(&robot, hrp2_nmpc())
+        .unwrap();
+    (core, SolverKind::ActiveSet.build(1, 1))
+}
+
 /// The NMPC's settings for HRP-2 (its mass, CoM height and CoP rectangle), as in the README.
 fn hrp2_nmpc() -> walkgen::nmpc::NmpcSettings {
     walkgen::nmpc::NmpcSettings {
@@ -424,12 +442,7 @@ fn hrp2_nmpc() -> walkgen::nmpc::NmpcSettings {
 /// (`CONTROLLER_UNSUPPORTED`).
 #[test]
 fn the_pure_core_nmpc_tick_allocates_nothing() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let robot = Robot::load(&root.join("robots/hrp2.toml")).unwrap();
-    let mut solver = SolverKind::ActiveSet.build(1, 1);
-    let mut core = DaemonCore::new(&robot, CoreSettings::defaults(&robot))
-        .with_nmpc(&robot, hrp2_nmpc())
-        .unwrap();
+    let (mut core, mut solver) = hrp2_nmpc_core();
     let mut total = 0;
     let mut state: Option<msg::ComState> = None;
     for k in 0..2400u64 {
@@ -458,11 +471,7 @@ fn the_pure_core_nmpc_tick_allocates_nothing() {
             "tick {k}"
         );
         total += n;
-        let r = core.reference();
-        let com = TrackedReference::from(r).com.unwrap();
-        let mut s = msg::ComState::new(k + 2, stamp + 5_000_000, 1, &com, r.com_position_m[2]);
-        s.velocity_m_s[2] = r.com_velocity_m_s[2];
-        state = Some(s);
+        state = Some(reference_state(core.reference(), k + 2, stamp + 5_000_000));
     }
     assert_eq!(total, 0);
     let c = core.counters();
@@ -485,12 +494,7 @@ fn the_pure_core_nmpc_tick_allocates_nothing() {
 /// again; every tick, and every preparation after it, armed.
 #[test]
 fn the_nmpc_fault_and_its_recovery_allocate_nothing() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let robot = Robot::load(&root.join("robots/hrp2.toml")).unwrap();
-    let mut solver = SolverKind::ActiveSet.build(1, 1);
-    let mut core = DaemonCore::new(&robot, CoreSettings::defaults(&robot))
-        .with_nmpc(&robot, hrp2_nmpc())
-        .unwrap();
+    let (mut core, mut solver) = hrp2_nmpc_core();
     let mut total = 0;
     let mut state: Option<msg::ComState> = None;
     let mut frozen = None;
@@ -523,11 +527,7 @@ fn the_nmpc_fault_and_its_recovery_allocate_nothing() {
         if k >= 10 {
             total += n;
         }
-        let r = core.reference();
-        let com = TrackedReference::from(r).com.unwrap();
-        let mut s = msg::ComState::new(k + 2, stamp + 5_000_000, 1, &com, r.com_position_m[2]);
-        s.velocity_m_s[2] = r.com_velocity_m_s[2];
-        state = Some(s);
+        state = Some(reference_state(core.reference(), k + 2, stamp + 5_000_000));
     }
     assert_eq!(total, 0);
     let c = core.counters();

@@ -4,6 +4,7 @@
 //! frozen feet or by the reset command, and walks again; a yaw command is clamped to 0 and
 //! counted, never silently dropped.
 
+use walkgen::config::WalkgenConfig;
 use walkgen::controller::{LipmState, TrunkVelocity};
 use walkgen::daemon::{CoreSettings, DaemonCore, TickInputs};
 use walkgen::fake_robot::TrackedReference;
@@ -16,16 +17,11 @@ use crate::common::root;
 
 const TICK_NS: u64 = 5_000_000;
 
-/// The `[nmpc]` table of `config/nmpc.toml`.
+/// The `[nmpc]` table of the shipped `config/nmpc.toml`.
 fn hrp2_nmpc() -> NmpcSettings {
-    NmpcSettings {
-        mass_kg: 58.0,
-        leg_length_m: 0.814,
-        slip_weight: 0.0,
-        foot_length_m: 0.148,
-        foot_width_m: 0.078,
-        ..NmpcSettings::default()
-    }
+    WalkgenConfig::load(&root().join("config/nmpc.toml"))
+        .unwrap()
+        .nmpc
 }
 
 struct Loop {
