@@ -13,6 +13,9 @@
 //!
 //! and three terminal rows `sqrt(gamma) (c_N - p_{N-1} - c0)`, `c0 = (0, 0, l0)` (4.37), so that
 //! `1/2 ||R||^2` is (4.38)-(4.39) plus the SLIP term, in the reading of the next two sections.
+//! `u_{-1}` is the force applied in the previous sample (known). The leg and SLIP terms are
+//! evaluated at the end of each interval, with the force of that interval (the left limit of
+//! the piecewise-constant `c''`): every stage row then depends on `(s_{i+1}, u_i)` alone.
 //!
 //! # The force-rate term (4.36) on the forces per unit mass
 //!
@@ -38,7 +41,7 @@
 //! `dl^2 + (beta/2)(g - (k/m) dl)^2` is `dl` = 0.238 m: the SLIP term, "weakly weighted" in the
 //! text, would overrule "the dominant leg-length term" (4.3.1) and the CoM would walk 0.27 m
 //! low (measured: 0.72-0.73 m above the foot), dropping there in a first-step transient whose
-//! force (769 N) is the largest of the walk, not "smaller for the entire simulation" (4.3.2).
+//! force (771 N) is the largest of the walk, not "smaller for the entire simulation" (4.3.2).
 //! Both statements hold when the spring carries the weight at the nominal length: its rest
 //! length is `l_s = l0 + m g / k`, so that at `||d|| = l0` the spring's acceleration is
 //! `g d / l0` (the rigid inverted pendulum's, for any leg direction) and it deviates from it by
@@ -46,16 +49,13 @@
 //! `(k/m)(l0/||d|| - 1) d + g d/||d||`, defined for every `k >= 0`. The leg is the thesis'
 //! `c - p` from the sole centre, as in (4.35). With it and the force rate above, the force
 //! peaks between single supports are smaller with SLIP at every change (494-501 N on the flat,
-//! 531-556 N onto the steps, against 524-695 N), the CoM stays near `l0` (step profile 0.990-1.001 m), lowest
-//! in the middle of the step (the sinusoidal profile). Comparing the spring with the force's
+//! 531-556 N onto the steps, against 524-695 N), the CoM stays near `l0` (step profile
+//! 0.990-1.001 m), lowest in the middle of the step (the sinusoidal profile). Comparing the spring with the force's
 //! deviation from `m g` instead (dropping `g_vec`: the spring carries no weight sideways)
 //! gives the same peaks within 2 N. With the printed rest length the peaks after the first
 //! step are smaller too (490-628 N) but the CoM walks 0.27 m low after the 771 N transient;
 //! with the force rate on N, the new spring gives 495-553 N against 509-512 N: larger on the
-//! stairs (the figure's claim fails). `u_{-1}` is the force applied in
-//! the previous sample (known). The leg and SLIP terms are evaluated at the end of each interval,
-//! with the force of that interval (the left limit of the piecewise-constant `c''`): every stage
-//! row then depends on `(s_{i+1}, u_i)` alone.
+//! stairs (the figure's claim fails).
 //!
 //! Condensing: `d s_{i+1} / d u_j = Phi_i ... Phi_{j+1} Psi_j` with `Phi`, `Psi` the integrator's
 //! Jacobians; each stage's row block is chained backwards over fixed-size matrices, so a
