@@ -406,6 +406,24 @@ fn the_guards_fault_allocates_nothing() {
     assert!(core.counters().guard_faults >= 2, "{:?}", core.counters());
 }
 
+/// The 3D state of reference `r` as the robot's next `com_state` (a perfect tracker).
+fn reference_state(r: &msg::WalkingReference, seq: u64, stamp_ns: u64) -> msg::ComState {
+    let com = TrackedReference::from(r).com.unwrap();
+    let mut s = msg::ComState::new(seq, stamp_ns, 1, &com, r.com_position_m[2]);
+    s.velocity_m_s[2] = r.com_velocity_m_s[2];
+    s
+}
+
+/// The daemon's core planning with the NMPC on HRP-2, and the (unused) LMPC solver.
+fn hrp2_nmpc_core() -> (DaemonCore, Box<dyn walkgen::qp::QpSolver>) {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let robot = Robot::load(&root.join("robots/hrp2.toml")).unwrap();
+    let core = DaemonCore::new(&robot, CoreSettings::defaults(&robot))
+        .with_nmpc(&robot, hrp2_nmpc())
+        .unwrap();
+    (core, SolverKind::ActiveSet.build(1, 1))
+}
+
 /// The NMPC's settings for HRP-2 (its mass, CoM height and CoP rectangle), as in the README.
 fn hrp2_nmpc() -> walkgen::nmpc::NmpcSettings {
     walkgen::nmpc::NmpcSettings {
@@ -424,12 +442,7 @@ fn hrp2_nmpc() -> walkgen::nmpc::NmpcSettings {
 /// (`CONTROLLER_UNSUPPORTED`).
 #[test]
 fn the_pure_core_nmpc_tick_allocates_nothing() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let robot = Robot::load(&root.join("robots/hrp2.toml")).unwrap();
-    let mut solver = SolverKind::ActiveSet.build(1, 1);
-    let mut core = DaemonCore::new(&robot, CoreSettings::defaults(&robot))
-        .with_nmpc(&robot, hrp2_nmpc())
-        .unwrap();
+    let (mut core, mut solver) = hrp2_nmpc_core();
     let mut total = 0;
     let mut state: Option<msg::ComState> = None;
     for k in 0..2400u64 {
@@ -458,11 +471,7 @@ fn the_pure_core_nmpc_tick_allocates_nothing() {
             "tick {k}"
         );
         total += n;
-        let r = core.reference();
-        let com = TrackedReference::from(r).com.unwrap();
-        let mut s = msg::ComState::new(k + 2, stamp + 5_000_000, 1, &com, r.com_position_m[2]);
-        s.velocity_m_s[2] = r.com_velocity_m_s[2];
-        state = Some(s);
+        state = Some(reference_state(core.reference(), k + 2, stamp + 5_000_000));
     }
     assert_eq!(total, 0);
     let c = core.counters();
@@ -478,6 +487,53 @@ fn the_pure_core_nmpc_tick_allocates_nothing() {
         "{:?}",
         core.reference().com_position_m
     );
+}
+
+/// With the NMPC, the fault path: a robot that says it fell (the guard faults), then stands
+/// at rest on the frozen feet (the fault ends, the NMPC restarts standing there) and walks
+/// again; every tick, and every preparation after it, armed.
+#[test]
+fn the_nmpc_fault_and_its_recovery_allocate_nothing() {
+    let (mut core, mut solver) = hrp2_nmpc_core();
+    let mut total = 0;
+    let mut state: Option<msg::ComState> = None;
+    let mut frozen = None;
+    for k in 0..1400u64 {
+        let stamp = 1_000_000_000 + k * 5_000_000;
+        let t_s = k as f64 * 0.005;
+        let command = controller::TrunkVelocity {
+            vx_m_s: 0.2,
+            vy_m_s: 0.0,
+            wz_rad_s: 0.0,
+        };
+        if let Some(s) = state.as_mut() {
+            if (3.0..3.05).contains(&t_s) {
+                s.flags |= msg::COM_STATE_FALLEN;
+            }
+            if (3.05..3.4).contains(&t_s) {
+                let f: &msg::WalkingReference = frozen.get_or_insert(*core.reference());
+                let rest = controller::LipmState::at_rest(f.cop_m[0], f.cop_m[1]);
+                *s = msg::ComState::new(s.seq, stamp, 1, &rest, f.com_position_m[2]);
+            }
+        }
+        let inputs = walkgen::daemon::TickInputs {
+            command: Some(msg::VelocityCommand::new(k + 1, stamp, command)),
+            state,
+        };
+        let (_, n) = armed(|| {
+            core.tick(k, stamp, &inputs, solver.as_mut());
+            core.after_publish();
+        });
+        if k >= 10 {
+            total += n;
+        }
+        state = Some(reference_state(core.reference(), k + 2, stamp + 5_000_000));
+    }
+    assert_eq!(total, 0);
+    let c = core.counters();
+    assert_eq!(c.guard_faults, 1, "{c:?}");
+    assert_ne!(core.mode(), msg::mode::FAULT);
+    assert!(c.steps >= 6, "{c:?}");
 }
 
 /// Two footholds ahead in the support frame, well formed (the NMPC refuses any plan).
