@@ -60,6 +60,32 @@ pub(super) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
+/// `y += alpha[0] x[0]`, then `+= alpha[1] x[1]`, and so on, in one pass over `y` (the
+/// products added to each entry in that order, so the bits are those of four [`axpy`]s): one
+/// load and one store of `y` per entry instead of four. All five slices have the same length.
+pub(super) fn axpy4(alpha: [f64; 4], x: [&[f64]; 4], y: &mut [f64]) {
+    let len = y.len();
+    let whole = len / 4 * 4;
+    let [x0, x1, x2, x3] = x.map(|v| &v[..len]);
+    let [a0, a1, a2, a3] = alpha;
+    // Four entries per step, written out so that they vectorize.
+    for at in (0..whole).step_by(4) {
+        let (y4, v0, v1, v2, v3) = (
+            &mut y[at..at + 4],
+            &x0[at..at + 4],
+            &x1[at..at + 4],
+            &x2[at..at + 4],
+            &x3[at..at + 4],
+        );
+        for k in 0..4 {
+            y4[k] = y4[k] + a0 * v0[k] + a1 * v1[k] + a2 * v2[k] + a3 * v3[k];
+        }
+    }
+    for i in whole..len {
+        y[i] = y[i] + a0 * x0[i] + a1 * x1[i] + a2 * x2[i] + a3 * x3[i];
+    }
+}
+
 /// True when every entry is finite (`v * 0` is NaN exactly for NaN and infinities), with
 /// eight partial sums so that the scan vectorizes.
 pub(super) fn all_finite(v: &[f64]) -> bool {
@@ -102,6 +128,15 @@ pub(super) fn inverse_norm(rows: &[f64], n: usize, i: usize, memo: &[Cell<f64>])
     inv
 }
 
+/// (some entry is positive, some entry is a NaN or an infinity), without a branch per entry.
+#[inline(always)]
+fn scan(chunk: &[f64]) -> (bool, bool) {
+    // `s * 0` is zero exactly for finite `s`.
+    chunk.iter().fold((false, false), |(any, bad), &s| {
+        (any | (s > 0.0), bad | (s * 0.0 != 0.0))
+    })
+}
+
 /// A slack that is a NaN or an infinity: non-finite data or arithmetic.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) struct NonFiniteSlack;
@@ -120,19 +155,12 @@ pub(super) fn most_violated(
     let mut worst = tolerance;
     let mut add = None;
     let mut bad = false;
-    for (c, chunk) in slack.chunks(8).enumerate() {
-        let (mut any, mut chunk_bad) = (false, false);
-        for &s in chunk {
-            // `s * 0` is zero exactly for finite `s`.
-            chunk_bad |= s * 0.0 != 0.0;
-            any |= s > 0.0;
-        }
-        bad |= chunk_bad;
+    let mut visit = |start: usize, chunk: &[f64], any: bool| {
         if !any {
-            continue;
+            return;
         }
         for (k, &s) in chunk.iter().enumerate() {
-            let i = c * 8 + k;
+            let i = start + k;
             if s > 0.0 && !active[i] {
                 let distance = s * inverse_norm(i);
                 if distance > worst {
@@ -141,13 +169,45 @@ pub(super) fn most_violated(
                 }
             }
         }
+    };
+    // Whole chunks through the test at a fixed length, which vectorizes; then the tail.
+    let (chunks, tail) = slack.as_chunks::<8>();
+    for (c, chunk) in chunks.iter().enumerate() {
+        let (any, chunk_bad) = scan(chunk);
+        bad |= chunk_bad;
+        visit(c * 8, chunk, any);
     }
+    let (any, tail_bad) = scan(tail);
+    bad |= tail_bad;
+    visit(slack.len() - tail.len(), tail, any);
     if bad { Err(NonFiniteSlack) } else { Ok(add) }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The fused update gives the bits of four successive [`axpy`]s, with and without a tail
+    /// after the steps of four entries.
+    #[test]
+    fn axpy4_is_four_axpys_bit_for_bit() {
+        for len in [0, 3, 4, 11] {
+            let v = |k: usize| -> Vec<f64> {
+                (0..len)
+                    .map(|i| ((i * 7 + k * 3) as f64 * 0.61).sin() * 10f64.powi(k as i32))
+                    .collect()
+            };
+            let (x, alpha) = ([v(1), v(2), v(3), v(4)], [0.3, -1.7e-3, 2.5e2, -0.9]);
+            let mut want = v(0);
+            for (a, xk) in alpha.iter().zip(&x) {
+                axpy(*a, xk, &mut want);
+            }
+            let mut got = v(0);
+            axpy4(alpha, [&x[0], &x[1], &x[2], &x[3]], &mut got);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want), "length {len}");
+        }
+    }
 
     /// The chunked search picks what a row-by-row scan picks: the largest distance above the
     /// tolerance among the inactive rows, the first on a tie, across chunk boundaries and in

@@ -10,7 +10,8 @@
 //! on the samples after k, and without rotation the rows of the x axis and those of the y axis
 //! (interleaved in `A`) make two blocks. So on the second pass of a cold solve `A` is
 //! transposed once, in that order, with the range of each column, and every later pass is those
-//! updates. It is the product a dual method needs for its slacks (Goldfarb and Idnani 1983;
+//! updates, four columns at a time over the union of their ranges (one load and store of each
+//! sum per four products, the products added in the same order, so the same sums). It is the product a dual method needs for its slacks (Goldfarb and Idnani 1983;
 //! DAQP, Arnström, Bemporad and Axehill 2022, forms `A` in the metric of `H^-1` for the same
 //! purpose), but here every pass recomputes the slacks from `x` and `b`: no rounding
 //! accumulates from one iteration to the next, whatever the number of iterations.
@@ -31,7 +32,7 @@
 //! [`kernels::slacks`]: super::kernels::slacks
 //! [`kernels::masked_dot`]: super::kernels::masked_dot
 
-use super::kernels::{axpy, masked_dot, slacks};
+use super::kernels::{axpy, axpy4, masked_dot, slacks};
 
 /// Rows of more whole chunks than a mask has bits are computed densely (warm solves).
 const MAX_CHUNKS: usize = 64;
@@ -54,6 +55,8 @@ pub(super) struct ColumnSlacks {
     columns: Vec<f64>,
     /// The positions `lo..hi` outside which column j is zero (`lo == hi`: all zero).
     ranges: Vec<(usize, usize)>,
+    /// Columns `4g..4g + 4` together: the union of their non-empty ranges (`lo == hi`: none).
+    group_ranges: Vec<(usize, usize)>,
     /// The simple bounds, rows with one non-zero `coef` (in column `col`): kept out of the
     /// columns, their slack `coef x_col - b` is one product each.
     bounds: Vec<Bound>,
@@ -84,6 +87,7 @@ impl ColumnSlacks {
             order: Vec::with_capacity(m),
             columns: Vec::with_capacity(n * m),
             ranges: Vec::with_capacity(n),
+            group_ranges: Vec::with_capacity(n / 4),
             bounds: Vec::with_capacity(m),
             minus_b: Vec::with_capacity(m),
             sums: Vec::with_capacity(m),
@@ -122,9 +126,21 @@ impl ColumnSlacks {
         }
         let m = self.order.len();
         self.sums.copy_from_slice(&self.minus_b);
-        for (j, (&xj, &(lo, hi))) in x.iter().zip(&self.ranges).enumerate() {
+        // Four columns per pass over the sums: within the union of their ranges a column
+        // outside its own range adds `x_j * 0`, which changes no sum but the sign of a zero.
+        for (g, &(lo, hi)) in self.group_ranges.iter().enumerate() {
+            let j = 4 * g;
+            let column = |k: usize| &self.columns[(j + k) * m + lo..(j + k) * m + hi];
+            axpy4(
+                [x[j], x[j + 1], x[j + 2], x[j + 3]],
+                [column(0), column(1), column(2), column(3)],
+                &mut self.sums[lo..hi],
+            );
+        }
+        for j in 4 * self.group_ranges.len()..n {
+            let (lo, hi) = self.ranges[j];
             axpy(
-                xj,
+                x[j],
                 &self.columns[j * m + lo..j * m + hi],
                 &mut self.sums[lo..hi],
             );
@@ -212,6 +228,14 @@ impl ColumnSlacks {
         }
         for range in &mut self.ranges {
             range.0 = range.0.min(range.1);
+        }
+        self.group_ranges.clear();
+        for group in self.ranges.chunks_exact(4) {
+            let union = group
+                .iter()
+                .filter(|(lo, hi)| lo < hi)
+                .fold((m, 0), |(lo, hi), r| (lo.min(r.0), hi.max(r.1)));
+            self.group_ranges.push((union.0.min(union.1), union.1));
         }
         self.sums.clear();
         self.sums.resize(m, 0.0);
