@@ -137,10 +137,10 @@ impl ColumnSlacks {
                 &mut self.sums[lo..hi],
             );
         }
-        for j in 4 * self.group_ranges.len()..n {
-            let (lo, hi) = self.ranges[j];
+        let grouped = 4 * self.group_ranges.len();
+        for (j, (&xj, &(lo, hi))) in x.iter().zip(&self.ranges).enumerate().skip(grouped) {
             axpy(
-                x[j],
+                xj,
                 &self.columns[j * m + lo..j * m + hi],
                 &mut self.sums[lo..hi],
             );
