@@ -11,7 +11,7 @@ use super::parallel::{Progress, RunOutcome};
 pub const CSV_HEADER: &str = "scheme,profile,double_support_height_m,single_support_height_m,\
 redirection_speed_m_s,reference_speed_m_s,realized_speed_m_s,squared_torque_n2_m2_s,\
 absolute_work_j,integrated_s,unrealizable_references,realized_cop_violations,\
-min_realized_cop_margin_m,fell_at_s,qp_failures,steps,touchdown_lead_com_m,\
+min_realized_cop_margin_m,fell_at_s,qp_failures,reachability_relaxed,steps,touchdown_lead_com_m,\
 touchdown_lead_cop_m,error,first_unrealizable";
 
 /// The text of `sweep.csv` for `results` (in grid order). A run that could not start has its
@@ -36,7 +36,7 @@ pub fn csv(grid: &Grid, results: &[RunOutcome]) -> String {
             Ok(m) => {
                 let _ = writeln!(
                     s,
-                    "{},{},{},{},{},{},{},{},{},{},{},{},\"\",{}",
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{},\"\",{}",
                     m.realized_speed_m_s,
                     m.squared_torque_n2_m2_s,
                     m.absolute_work_j,
@@ -46,6 +46,7 @@ pub fn csv(grid: &Grid, results: &[RunOutcome]) -> String {
                     m.min_realized_cop_margin_m,
                     m.fell_at_s,
                     m.qp_failures,
+                    m.reachability_relaxed,
                     m.steps,
                     m.touchdown_lead_com_m,
                     m.touchdown_lead_cop_m,
@@ -53,7 +54,7 @@ pub fn csv(grid: &Grid, results: &[RunOutcome]) -> String {
                 );
             }
             Err(e) => {
-                let _ = writeln!(s, ",,,,,,,,,,,,{},\"\"", quoted(e));
+                let _ = writeln!(s, ",,,,,,,,,,,,,{},\"\"", quoted(e));
             }
         }
     }

@@ -33,6 +33,9 @@ pub struct RunMetrics {
     pub fell_at_s: f64,
     /// Replans whose QP failed.
     pub qp_failures: usize,
+    /// Replans made without the CoM reachability rows, their QP infeasible with them
+    /// (`Lmpc::build_relaxed`; 0 without polyhedra).
+    pub reachability_relaxed: usize,
     /// Footsteps landed.
     pub steps: usize,
     /// Mean over the steady part's touchdowns of the landing foot's x minus the CoM's x at
@@ -118,6 +121,7 @@ impl RunMetrics {
             min_realized_cop_margin_m: plant.min_realized_cop_margin_m,
             fell_at_s: tracked.sim.fell_at_s.unwrap_or(f64::NAN),
             qp_failures: tracked.sim.qp_failures.len(),
+            reachability_relaxed: tracked.sim.reachability_relaxed,
             steps: tracked.sim.footsteps.len().saturating_sub(2),
             touchdown_lead_com_m: mean(&|x, row| x - row.com_m[0]),
             touchdown_lead_cop_m: mean(&|x, row| x - row.cop_m[0]),

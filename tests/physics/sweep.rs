@@ -236,6 +236,10 @@ fn the_small_grid_is_deterministic_and_its_energies_grow_with_speed() {
             assert_eq!(value(row, "qp_failures"), 0.0, "{row:?}");
         }
     }
+    // Without polyhedra no replan is relaxed; with them, under this profile, they hold.
+    for row in &rows {
+        assert_eq!(value(row, "reachability_relaxed"), 0.0, "{row:?}");
+    }
 }
 
 /// (3.18) and (3.19) of a walk of the small grid, recomputed here from the recorded joint
