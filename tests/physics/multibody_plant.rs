@@ -2,7 +2,8 @@
 //! core, the realistic tracker, and the whole HRP-2 of the URDF as the plant's body. Every
 //! shipped scenario walks on it with every reference realizable by the legs; the CoP the
 //! legs add (the multi-body gap) changes the walk, and the point-mass plan's realized CoP
-//! leaves the real soles where the legs swing fastest (thesis App. C).
+//! leaves the real soles where the legs swing fastest (thesis App. C). With toes, the heels'
+//! lifts stay smooth in closed loop.
 
 use walkgen::fake_robot::{PlantBody, WholeBody};
 use walkgen::robot::{Robot, RobotFile};
@@ -12,7 +13,13 @@ use crate::common;
 
 /// Runs `scenario` on the realistic tracker plant with the body `body`.
 fn run(scenario: &Scenario, body: PlantBody) -> TrackedRun {
-    let robot_path = common::root().join("robots/hrp2.toml");
+    run_robot("robots/hrp2.toml", scenario, body)
+}
+
+/// Runs `scenario` with the robot file `robot` (relative to the repository) on the realistic
+/// tracker plant with the body `body`.
+fn run_robot(robot: &str, scenario: &Scenario, body: PlantBody) -> TrackedRun {
+    let robot_path = common::root().join(robot);
     let robot = Robot::load(&robot_path).expect("robot loads");
     let mut setup = TrackerSetup::of(scenario, &robot).expect("tracker setup");
     setup.plant.body = body;
@@ -213,4 +220,46 @@ fn at_0_15_m_s_the_three_mass_plan_keeps_the_realized_cop_on_the_soles() {
     assert!(point.plant.min_realized_cop_margin_m < -0.005);
     assert_eq!(three.plant.realized_cop_violations, 0);
     assert!(three.plant.min_realized_cop_margin_m > 0.0);
+}
+
+/// Start and stop with our HRP-2 with toes (`robots/hrp2-toes.toml`) on the multi-body plant:
+/// in closed loop each replan's CoP starts from the measured state, whose acceleration holds
+/// the legs' CoP gap, and the referenced CoP swings across the toe within a sample. A heel
+/// that followed it (the toe law at 100 rad/s, unbounded) accelerated the legs and the waist
+/// so hard that their realized CoP left the soles by up to 0.94 m (122 ticks) and the joint
+/// torques spiked to hundreds of N m. The toe joint's speed and acceleration limits
+/// (`ToeFlexion`) keep the gap of the lifts to a few centimetres and every torque below
+/// 20 N m; the realized CoP, checked against the toe plate while a heel is up, leaves it by
+/// at most 7 cm.
+#[test]
+fn with_toes_the_heel_lifts_stay_smooth_in_closed_loop() {
+    let run = run_robot(
+        "robots/hrp2-toes.toml",
+        &shipped("start-stop.toml"),
+        PlantBody::MultiBody,
+    );
+    let p = &run.plant;
+    let joints = run
+        .joints
+        .as_ref()
+        .expect("the multi-body body records its joints");
+    let peak_torque_n_m = joints
+        .torques_n_m
+        .iter()
+        .fold(0.0_f64, |m, t| m.max(t.abs()));
+    eprintln!(
+        "toes, start-stop: gap up to {:.4} m, {} realized-CoP violations (min margin {:.4} m), \
+         peak joint torque {peak_torque_n_m:.1} N m",
+        p.max_gap_m, p.realized_cop_violations, p.min_realized_cop_margin_m
+    );
+    assert!(!p.fallen, "{:?}", p.fall);
+    assert_eq!(p.unrealizable_references, 0, "{:?}", p.first_unrealizable);
+    assert!(run.sim.qp_failures.is_empty(), "{:?}", run.sim.qp_failures);
+    assert!(p.max_gap_m < 0.05, "the gap reached {} m", p.max_gap_m);
+    assert!(peak_torque_n_m < 20.0, "{peak_torque_n_m} N m");
+    assert!(
+        p.min_realized_cop_margin_m > -0.08,
+        "the realized CoP left the support by {} m",
+        -p.min_realized_cop_margin_m
+    );
 }

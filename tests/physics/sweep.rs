@@ -3,7 +3,8 @@
 //! positive and grow with the speed; the energy criteria (3.18)-(3.19) of a run equal an
 //! independent computation from its joint positions and torques; and through the daemon's
 //! core and the multi-body plant, at a speed where chapter 2's plan has references the legs
-//! cannot realize, the polyhedra scheme has none.
+//! cannot realize, the polyhedra scheme has none; and above 0.3 m/s the toes cost less than
+//! the polyhedra alone by both criteria (thesis 3.4).
 
 use std::path::{Path, PathBuf};
 
@@ -330,5 +331,58 @@ fn through_the_daemon_the_toes_realize_what_chapter_2_cannot() {
     for m in [&chapter_2, &toes] {
         assert!(m.fell_at_s.is_nan(), "{m:?}");
         assert!((m.realized_speed_m_s - 0.3).abs() < 0.015, "{m:?}");
+    }
+}
+
+/// The thesis' ordering of 3.4, through the daemon's core and the multi-body plant (the
+/// sweep's runs): above 0.3 m/s, with the same 0.7 m steps and the CoM flat at 0.80 m, our
+/// HRP-2 with toes costs less than the polyhedra alone by both criteria (3.18) and (3.19), at
+/// the same realized speed and with every reference realized. Before the toe joint had its
+/// speed and acceleration limits the heel's lifts made (3.18) 40 times higher (README, "The
+/// efficiency study").
+#[test]
+fn through_the_daemon_the_toes_cost_less_than_the_polyhedra_alone_above_0_3_m_s() {
+    let text = format!(
+        "walk_duration_s = 10.0\nspeeds_m_s = [0.4, 0.5]\n\
+         [[scheme]]\nname = \"polyhedra\"\nrobot = \"../../robots/hrp2.toml\"\n\
+         constraints = {{ com_reachability = true }}\nstep_reach_m = 0.7\n\
+         [[scheme]]\nname = \"toes\"\nrobot = \"../../robots/hrp2-toes.toml\"\nstep_reach_m = 0.7\n\
+         [[profile]]\nname = \"flat 0.80\"\ndouble_support_height_m = 0.80\n\
+         single_support_height_m = 0.80\nredirection_speed_m_s = 0.0\n"
+    );
+    let grid = parse(&text).expect("loads");
+    let runs = grid.runs();
+    assert_eq!(runs.len(), 4);
+    for speed in 0..2 {
+        // Grid order: scheme, profile, speed.
+        let [polyhedra, toes] = [speed, 2 + speed].map(|i| run_one(&grid, &runs[i]).expect("runs"));
+        eprintln!(
+            "{} m/s: (3.18) {:.1} against {:.1} N^2 m^2 s, (3.19) {:.1} against {:.1} J, \
+             {:.3} against {:.3} m/s",
+            runs[speed].speed_m_s,
+            toes.squared_torque_n2_m2_s,
+            polyhedra.squared_torque_n2_m2_s,
+            toes.absolute_work_j,
+            polyhedra.absolute_work_j,
+            toes.realized_speed_m_s,
+            polyhedra.realized_speed_m_s
+        );
+        for m in [&polyhedra, &toes] {
+            assert_eq!(m.unrealizable_references, 0, "{m:?}");
+            assert!(m.fell_at_s.is_nan(), "{m:?}");
+            assert_eq!(m.qp_failures, 0, "{m:?}");
+        }
+        assert!(
+            (toes.realized_speed_m_s - polyhedra.realized_speed_m_s).abs() < 0.03,
+            "{toes:?} against {polyhedra:?}"
+        );
+        assert!(
+            toes.squared_torque_n2_m2_s < polyhedra.squared_torque_n2_m2_s,
+            "(3.18): {toes:?} against {polyhedra:?}"
+        );
+        assert!(
+            toes.absolute_work_j < polyhedra.absolute_work_j,
+            "(3.19): {toes:?} against {polyhedra:?}"
+        );
     }
 }

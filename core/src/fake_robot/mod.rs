@@ -35,7 +35,8 @@
 //! - **Realized CoP** (multi-body body only): the CoP the whole robot needs on the ground to
 //!   realize the reference, its planned CoP plus the multi-body gap beyond the planner's CoP
 //!   model (the whole gap for a point-mass plan; [`WholeBody`]), must lie in the same
-//!   polygon; and the legs must realize every reference (reach and URDF joint limits),
+//!   polygon, with the toe plate in place of the sole of a foot whose heel is lifted (a robot
+//!   with toes, [`ToeFlexion`]); and the legs must realize every reference (reach and URDF joint limits),
 //!   else the reference is *unrealizable*.
 //! - **Steps**: at each touchdown (single support ends), the landed ankle, expressed in the frame
 //!   of the foot that carried the swing, must lie in the kinematic step polygon (tolerance
@@ -416,10 +417,12 @@ impl FakeRobot {
         self.body.set_gap(gap_m);
         self.stats.max_gap_m = self.stats.max_gap_m.max(gap_m.norm());
         // The planned CoP holds the planner's model of the legs: add what it misses.
+        // A lifted heel stands on its toe plate alone.
         let cop_m = reference.cop_m + whole_body.model_gap_m();
+        let lifted = whole_body.heels_lifted();
         let margin_m = self
             .geometry
-            .support_margin_m(reference.support, feet, cop_m);
+            .standing_margin_m(reference.support, feet, lifted, cop_m);
         self.stats.min_realized_cop_margin_m = self.stats.min_realized_cop_margin_m.min(margin_m);
         if margin_m < -COP_TOLERANCE_M {
             self.stats.realized_cop_violations += 1;

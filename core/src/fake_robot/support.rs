@@ -1,5 +1,6 @@
-//! The fake robot's view of its feet: the real soles (no safety margin), the kinematic step
-//! polygon and the one-step capture region, in world coordinates for the current support.
+//! The fake robot's view of its feet: the real soles (no safety margin), for a robot with
+//! toes the toe plates a foot stands on while its heel is lifted, the kinematic step polygon
+//! and the one-step capture region, in world coordinates for the current support.
 //! Single-support regions are fixed in the stance-foot frame and built once; double-support
 //! regions are convex hulls of the two feet's regions ([`SupportPolygon`]), built per step in
 //! buffers reserved at construction, so that a check never allocates.
@@ -18,6 +19,9 @@ type PerFoot = [ConvexPolygon; 2];
 pub struct SupportGeometry {
     /// The real sole of each foot, in its own frame.
     soles: SupportPolygon,
+    /// A robot with toes: the soles with the toe plate in place of the sole of the feet whose
+    /// heel is lifted (index `mask - 1`, bit 0 the left heel, bit 1 the right one).
+    lifted: Option<[SupportPolygon; 3]>,
     /// The kinematic polygon of the other foot relative to each support foot, in its frame.
     step_polygons: PerFoot,
     /// One-step capture region of a single support on each foot, in its frame: the hull of
@@ -52,7 +56,17 @@ impl SupportGeometry {
             }
             ConvexPolygon::hull(&pts).expect("a sole and a step polygon span an area")
         });
+        let lifted = robot.toes.map(|toes| {
+            let plates = [Foot::Left, Foot::Right].map(|f| toes.plate(&robot.sole, f, 0.0));
+            [
+                [plates[0].clone(), soles[1].clone()],
+                [soles[0].clone(), plates[1].clone()],
+                plates,
+            ]
+            .map(SupportPolygon::new)
+        });
         Self {
+            lifted,
             soles: SupportPolygon::new(soles),
             step_polygons,
             capture: SupportPolygon::new(capture),
@@ -64,6 +78,25 @@ impl SupportGeometry {
     /// in single support, the hull of both soles in double support.
     pub fn support_margin_m(&mut self, support: TrackedSupport, feet: [Pose2; 2], p: Vec2) -> f64 {
         self.soles.signed_distance_m(support.stance(), &feet, p)
+    }
+
+    /// Signed distance of `p` to the polygon the feet stand on (positive inside): as
+    /// [`Self::support_margin_m`], with the toe plate in place of the sole of a foot whose
+    /// heel is lifted (`heel_lifted`, `[left, right]`; only a robot with toes lifts them).
+    pub fn standing_margin_m(
+        &mut self,
+        support: TrackedSupport,
+        feet: [Pose2; 2],
+        heel_lifted: [bool; 2],
+        p: Vec2,
+    ) -> f64 {
+        let mask = usize::from(heel_lifted[0]) | usize::from(heel_lifted[1]) << 1;
+        match self.lifted.as_mut() {
+            Some(lifted) if mask > 0 => {
+                lifted[mask - 1].signed_distance_m(support.stance(), &feet, p)
+            }
+            _ => self.support_margin_m(support, feet, p),
+        }
     }
 
     /// The real support polygon in the world frame (as [`Self::support_margin_m`]).

@@ -16,11 +16,26 @@
 //!
 //! Those rules give the *target* angle. It has kinks (the CoP crossing the toe joint, the hold
 //! at a lift-off) and, where a double support hands over to a single support with the CoP
-//! already past the toe joint, a jump; the heel's acceleration would be a spike the realized
-//! CoP shows (measured: up to 1.2 m off the plan). The toe is a compliant joint (3.10), so the
-//! angle the plant takes follows the target as a critically damped second-order system of
-//! natural frequency [`TOE_OMEGA_RAD_S`] (backward Euler at the control period, no overshoot):
-//! it lags the target by about `2 / omega` (0.02 s) while the CoP moves along the toe.
+//! already past the toe joint, a jump; and in closed loop the reference's CoP is no smooth
+//! signal: each replan starts from the measured state, whose acceleration holds the legs'
+//! CoP gap, so the referenced CoP can swing across the whole toe within a sample (measured on
+//! the multi-body plant at 0.1 m/s: from 0.06 to 0.135 m and back to -0.02 m ahead of the
+//! ankle in 0.1 s, the target from 0 to 45 degrees and back). A heel that followed it would
+//! accelerate the leg and the waist hard enough for their realized CoP to leave the soles
+//! (measured: 1.3 m off the plan, hip-pitch torques of 400 N m, and (3.18) 10 to 40 times
+//! that of the same walk without toes), and through the gap the heel's motion feeds back into
+//! the next replan's CoP. The toe is a compliant joint (3.10) with a motor's limits, so the
+//! angle the plant takes follows the target as a critically damped second-order system
+//! (backward Euler at the control period, no overshoot) of natural frequency
+//! [`TOE_OMEGA_RAD_S`], its rate bounded by the toe joint's URDF speed limit
+//! ([`Toes::max_rate_rad_s`]) and its acceleration by [`TOE_MAX_ACCELERATION_RAD_S2`]:
+//! - `omega = 20 rad/s` makes the angle lag the target by `2 / omega`, one LMPC sample
+//!   (0.1 s): the toe follows the CoP the LMPC plans sample by sample ((3.12) holds at the toe
+//!   sample), not the tick-to-tick swings of its closed-loop reference;
+//! - the acceleration bound keeps the heel's back (0.14 m behind the toe joint) below
+//!   `40 x 0.14 = 5.6 m/s^2`, of the order of the swing foot's (a rest-to-rest quintic over
+//!   0.7 s peaks at `5.77 d / T^2`, 3.5 m/s^2 for a 0.3 m step, 8.2 m/s^2 for 0.7 m);
+//! - the URDF of `robots/hrp2-toes.urdf` gives the toe joint 4 rad/s.
 
 use std::f64::consts::PI;
 
@@ -30,8 +45,16 @@ use crate::robot::{Foot, Robot, Toes};
 use super::{TrackedReference, TrackedSupport};
 
 /// Natural frequency of the compliant toe's response to its target angle, rad/s (module doc):
-/// chosen.
-pub const TOE_OMEGA_RAD_S: f64 = 100.0;
+/// a lag of `2 / omega`, one LMPC sample of 0.1 s.
+pub const TOE_OMEGA_RAD_S: f64 = 20.0;
+
+/// The largest angular acceleration of the toe joint, rad/s^2 (module doc: the heel's back
+/// accelerates no more than a swing foot does).
+pub const TOE_MAX_ACCELERATION_RAD_S2: f64 = 40.0;
+
+/// A toe angle above which the heel is lifted, radians: its back (0.14 m behind the toe
+/// joint) 1.4 mm off the ground, the foot on its toe plate alone.
+pub const HEEL_LIFTED_RAD: f64 = 0.01;
 
 /// The toe angles of the plant's feet along a stream of references. Allocation-free.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -78,6 +101,16 @@ impl ToeFlexion {
         self.angle_rad
     }
 
+    /// Whether each heel `[left, right]` is lifted (its angle above [`HEEL_LIFTED_RAD`]).
+    pub fn heels_lifted(&self) -> [bool; 2] {
+        self.angle_rad.map(|a| a > HEEL_LIFTED_RAD)
+    }
+
+    /// The rates `[left, right]` of the angles of the last reference, rad/s.
+    pub fn rates_rad_s(&self) -> [f64; 2] {
+        self.rate_rad_s
+    }
+
     /// The target angles `[left, right]` of the last reference (the rules of the module doc
     /// before the compliant response), radians.
     pub fn target_angles_rad(&self) -> [f64; 2] {
@@ -109,14 +142,32 @@ impl ToeFlexion {
                     from_rad * 0.5 * (1.0 + (PI * s).cos())
                 }
             };
-            // Backward Euler of `phi'' = w^2 (target - phi) - 2 w phi'`.
-            let (w, dt) = (TOE_OMEGA_RAD_S, self.control_period_s);
-            let rate = (self.rate_rad_s[i] + dt * w * w * (self.target_rad[i] - self.angle_rad[i]))
-                / (1.0 + 2.0 * w * dt + w * w * dt * dt);
-            self.rate_rad_s[i] = rate;
-            self.angle_rad[i] = (self.angle_rad[i] + dt * rate).clamp(0.0, self.toes.max_angle_rad);
+            self.respond(i);
         }
         self.angle_rad
+    }
+
+    /// One control period of foot `i`'s angle towards its target: the backward Euler step of
+    /// `phi'' = w^2 (target - phi) - 2 w phi'`, its rate change bounded by the largest
+    /// acceleration and its rate by the joint's speed limit; the joint stops at the ends of
+    /// its travel (flat, or the largest angle).
+    fn respond(&mut self, i: usize) {
+        let (w, dt) = (TOE_OMEGA_RAD_S, self.control_period_s);
+        let previous = self.rate_rad_s[i];
+        let step = dt * TOE_MAX_ACCELERATION_RAD_S2;
+        let max_rate = self.toes.max_rate_rad_s;
+        let rate = ((previous + dt * w * w * (self.target_rad[i] - self.angle_rad[i]))
+            / (1.0 + 2.0 * w * dt + w * w * dt * dt))
+            .clamp(previous - step, previous + step)
+            .clamp(-max_rate, max_rate);
+        let angle = self.angle_rad[i] + dt * rate;
+        let max_angle = self.toes.max_angle_rad;
+        self.rate_rad_s[i] = if (0.0..=max_angle).contains(&angle) {
+            rate
+        } else {
+            0.0
+        };
+        self.angle_rad[i] = angle.clamp(0.0, max_angle);
     }
 }
 
@@ -133,6 +184,7 @@ mod tests {
             max_angle_rad: std::f64::consts::FRAC_PI_4,
             stiffness_rad_per_m: std::f64::consts::FRAC_PI_4 / 0.075,
             ankle_gradient_m_per_rad: [0.0, 0.0],
+            max_rate_rad_s: 4.0,
         }
     }
 
@@ -182,9 +234,9 @@ mod tests {
         assert_eq!(push(&mut flex, 0.45, TrackedSupport::Double)[0], held);
         let down = push(&mut flex, 0.38, TrackedSupport::Double)[0];
         assert!((down - t.linear_angle_rad(0.08)).abs() < 1e-12, "{down}");
-        // The plant's angle follows the target, within 1e-6 rad in 0.3 s.
+        // The plant's angle follows the target, within 1e-6 rad in 1 s.
         let mut last = 0.0;
-        for _ in 0..60 {
+        for _ in 0..200 {
             last = flex.push(&reference(0.38, TrackedSupport::Double))[0];
             assert!((0.0..=t.max_angle_rad).contains(&last), "{last}");
         }
@@ -201,5 +253,35 @@ mod tests {
         assert!(from > 0.0);
         // The right foot, stance with the CoP 0.08 m ahead of its ankle: the law.
         assert!((flex.target_angles_rad()[1] - t.linear_angle_rad(0.08)).abs() < 1e-12);
+    }
+
+    /// A CoP that swings across the toe within a sample (the closed loop's reference, module
+    /// doc) moves the target by up to 45 degrees per tick; the heel follows no faster than the
+    /// joint's speed limit, with no acceleration beyond the bound, and settles on the law.
+    #[test]
+    fn the_heel_lifts_no_faster_than_the_joint_allows() {
+        let t = toes();
+        let dt = 0.005;
+        let mut flex = ToeFlexion::new(t, 10, dt);
+        let (mut rate, mut peak_rate) = (0.0_f64, 0.0_f64);
+        for k in 0..400 {
+            // 0.1 s swings between the ankle and the toe's front, then the front held.
+            let x = if k < 200 && (k / 10) % 2 == 1 {
+                0.30
+            } else {
+                0.435
+            };
+            flex.push(&reference(x, TrackedSupport::SingleLeft));
+            let r = flex.rates_rad_s()[0];
+            assert!(
+                (r - rate).abs() <= TOE_MAX_ACCELERATION_RAD_S2 * dt + 1e-12,
+                "{k}: {rate} -> {r}"
+            );
+            assert!(r.abs() <= t.max_rate_rad_s + 1e-12, "{k}: {r}");
+            (rate, peak_rate) = (r, peak_rate.max(r.abs()));
+        }
+        assert!(peak_rate > 0.5 * t.max_rate_rad_s, "{peak_rate}");
+        let settled = flex.angles_rad()[0];
+        assert!((settled - t.max_angle_rad).abs() < 1e-6, "{settled}");
     }
 }

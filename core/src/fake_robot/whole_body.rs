@@ -231,6 +231,14 @@ impl WholeBody {
         self.model_gap_m
     }
 
+    /// Whether each heel `[left, right]` of the last follow is lifted about its toe (never
+    /// without toes): the foot then stands on its toe plate alone.
+    pub fn heels_lifted(&self) -> [bool; 2] {
+        self.toes
+            .as_ref()
+            .map_or([false; 2], ToeFlexion::heels_lifted)
+    }
+
     /// The joint positions of the last realized reference, radians, in the order of
     /// [`WholeBody::joint_names`].
     pub fn joint_positions_rad(&self) -> &[f64] {

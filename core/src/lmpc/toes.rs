@@ -40,20 +40,11 @@ impl LmpcToes {
     /// The toe regions of `sole` with the CoP margin `margin_m` (not applied behind, at the toe
     /// joint: a CoP there is the flat foot's last point).
     pub(super) fn new(toes: Toes, sole: &SoleGeometry, margin_m: f64) -> LmpcToes {
-        let front_m = toes.front_m - margin_m;
-        let half_x_m = 0.5 * (front_m - toes.joint_x_m);
-        let half_y_m = 0.5 * sole.width_m - margin_m;
-        let centre = |foot: Foot| {
-            Vec2::new(
-                toes.joint_x_m + half_x_m,
-                foot.side_sign() * sole.center_offset_m.y,
-            )
-        };
-        let centres = [centre(Foot::Left), centre(Foot::Right)];
+        let feet = [Foot::Left, Foot::Right];
         LmpcToes {
             toes,
-            regions: centres.map(|c| ConvexPolygon::rectangle(c, half_x_m, half_y_m)),
-            centres,
+            regions: feet.map(|f| toes.plate(sole, f, margin_m)),
+            centres: feet.map(|f| toes.plate_centre_m(sole, f, margin_m)),
         }
     }
 }

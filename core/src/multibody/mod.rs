@@ -80,13 +80,16 @@ pub struct Link {
 #[error("joint `{0}` is not a movable joint of the URDF")]
 pub struct UnknownJoint(pub String);
 
-/// The position limits of a movable joint, from its URDF `<limit>`, radians.
+/// The limits of a movable joint, from its URDF `<limit>`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointLimits {
     /// Lowest position, radians (`-inf` for a continuous joint).
     pub lower_rad: f64,
     /// Highest position, radians (`+inf` for a continuous joint).
     pub upper_rad: f64,
+    /// The largest speed, the `<limit>`'s `velocity`, rad/s (as the URDF says; 0 when it
+    /// gives none).
+    pub velocity_rad_s: f64,
 }
 
 impl JointLimits {
@@ -242,10 +245,12 @@ fn build_tree(robot: &urdf_rs::Robot) -> Result<Tree, String> {
             urdf_rs::JointType::Revolute => JointLimits {
                 lower_rad: joint.limit.lower,
                 upper_rad: joint.limit.upper,
+                velocity_rad_s: joint.limit.velocity,
             },
             urdf_rs::JointType::Continuous => JointLimits {
                 lower_rad: f64::NEG_INFINITY,
                 upper_rad: f64::INFINITY,
+                velocity_rad_s: joint.limit.velocity,
             },
             _ => {
                 return Err(format!(

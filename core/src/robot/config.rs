@@ -577,7 +577,8 @@ impl RobotFile {
                 ),
             ));
         }
-        Toes::resolve(file, joint_x_m, front_m, [moved.x, moved.z])
+        let max_rate_rad_s = toe.limits.velocity_rad_s;
+        Toes::resolve(file, joint_x_m, front_m, [moved.x, moved.z], max_rate_rad_s)
             .map(Some)
             .map_err(|reason| self.invalid("toes", reason))
     }
