@@ -111,8 +111,9 @@ pub struct OpenLoopCopGap {
     /// Ticks in the figures.
     pub ticks: usize,
     /// Smallest signed distance of the realized CoP to the real support polygon of the
-    /// reference (the stance sole, or both soles' hull; no safety margin), from the walk
-    /// command on, metres: the CoP the ground must exert for the robot to move as planned.
+    /// reference (the stance sole, or both soles' hull; no safety margin; the toe plate in
+    /// place of the sole of a foot whose heel is lifted), from the walk command on, metres:
+    /// the CoP the ground must exert for the robot to move as planned.
     pub min_sole_margin_m: f64,
     /// Ticks whose realized CoP is outside the real support polygon (by more than
     /// [`crate::support::COP_TOLERANCE_M`]).
@@ -194,12 +195,15 @@ pub fn open_loop_cop_gap(
         }
         planned.push(r.cop_m);
         let tracked = TrackedReference::from(&r);
-        supports.push((tracked.support, [tracked.left.pose, tracked.right.pose]));
+        let toe_rad = toes.as_mut().map_or([0.0; 2], |t| t.push(&tracked));
+        let lifted = toes.as_ref().map_or([false; 2], ToeFlexion::heels_lifted);
+        let feet = [tracked.left.pose, tracked.right.pose];
+        supports.push((tracked.support, feet, lifted));
         let reference = WholeBodyReference {
             com_m: Vector3::new(r.com.x[0], r.com.y[0], robot.com_height_m),
             waist_yaw_rad: r.trunk_yaw_rad,
             soles: [r.left.sole_frame(), r.right.sole_frame()],
-            toe_rad: toes.as_mut().map_or([0.0; 2], |t| t.push(&tracked)),
+            toe_rad,
         };
         gap.max_toe_rad = gap
             .max_toe_rad
@@ -250,8 +254,9 @@ pub fn open_loop_cop_gap(
                 gap.walking_max_m[k] = gap.walking_max_m[k].max(d.abs());
             }
             gap.ticks += 1;
-            let (support, feet) = supports[tick as usize - 1];
-            let margin_m = geometry.support_margin_m(support, feet, Vec2::new(cop[0], cop[1]));
+            let (support, feet, lifted) = supports[tick as usize - 1];
+            let cop = Vec2::new(cop[0], cop[1]);
+            let margin_m = geometry.standing_margin_m(support, feet, lifted, cop);
             gap.min_sole_margin_m = gap.min_sole_margin_m.min(margin_m);
             if margin_m < -COP_TOLERANCE_M {
                 gap.outside_soles_ticks += 1;

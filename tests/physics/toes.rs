@@ -77,8 +77,9 @@ fn with_toes_the_walk_reaches_speeds_the_polyhedra_alone_cannot() {
     let t = walk(&toes, 0.72).expect("toes solve at 0.72 m/s");
     eprintln!(
         "0.72 m/s: polyhedra {:.3} m/s, {} unrealizable (first {:?}); toes {:.3} m/s, {} \
-         unrealizable, largest toe angle {:.3} rad, realized CoP margin to the flat soles \
-         {:.3} m ({} ticks outside); polyhedra at 0.68: {:.3} m/s",
+         unrealizable, largest toe angle {:.3} rad, realized CoP margin to the support (the \
+         toe plate while a heel is up) {:.3} m ({} ticks outside); polyhedra at 0.68: {:.3} \
+         m/s",
         p.walking_speed_m_s,
         p.unrealizable_ticks,
         p.first_unrealizable,
@@ -255,5 +256,27 @@ fn a_bad_toes_table_is_named_by_its_key() {
         for key in keys {
             assert!(e.contains(key), "{test}: `{key}` not in: {e}");
         }
+    }
+}
+
+/// The toe joint's speed limit bounds how fast the plant's heel lifts (`ToeFlexion`): a toe
+/// joint whose URDF `<limit>` gives no speed (`velocity="0"`) is refused, naming `toes` and
+/// the limit.
+#[test]
+fn a_toe_joint_without_a_speed_limit_is_refused() {
+    let dir = std::env::temp_dir().join(format!("walkgen-toes-{}-speed", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let urdf = std::fs::read_to_string(robots().join("hrp2-toes.urdf")).expect("reads");
+    let limit = r#"effort="100" velocity="4""#;
+    assert_eq!(urdf.matches(limit).count(), 2, "both toe joints");
+    let edited = urdf.replace(limit, r#"effort="100" velocity="0""#);
+    std::fs::write(dir.join("hrp2-toes.urdf"), edited).expect("write");
+    let path = dir.join("hrp2-toes.toml");
+    std::fs::copy(robots().join("hrp2-toes.toml"), &path).expect("copy");
+    let e = Robot::load(&path).expect_err("refused").to_string();
+    let _ = std::fs::remove_dir_all(&dir);
+    for key in ["toes", "velocity", &path.display().to_string()] {
+        assert!(e.contains(key), "`{key}` not in: {e}");
     }
 }

@@ -131,3 +131,48 @@ impl SupportGeometry {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn robot(file: &str) -> Robot {
+        let path = format!("{}/../robots/{file}", env!("CARGO_MANIFEST_DIR"));
+        Robot::load(std::path::Path::new(&path)).expect("robot loads")
+    }
+
+    /// A foot whose heel is lifted stands on its toe plate: a CoP under the ankle is inside
+    /// the flat sole and behind the plate; one on the toe is inside both. Without toes the
+    /// lifted flags change nothing.
+    #[test]
+    fn a_lifted_heel_stands_on_its_toe_plate() {
+        let toes_robot = robot("hrp2-toes.toml");
+        let toes = toes_robot.toes.expect("hrp2-toes has toes");
+        let mut geometry = SupportGeometry::new(&toes_robot);
+        let feet = [Pose2::new(0.2, 0.1, 0.3), Pose2::new(0.0, -0.1, 0.0)];
+        let ankle = feet[0].position_m;
+        let on_toe = feet[0].to_world(Vec2::new(toes.joint_x_m + 0.03, 0.0));
+        let single = TrackedSupport::SingleLeft;
+        let flat = geometry.standing_margin_m(single, feet, [false; 2], ankle);
+        assert_eq!(flat, geometry.support_margin_m(single, feet, ankle));
+        assert!(flat > 0.0, "{flat}");
+        let lifted = geometry.standing_margin_m(single, feet, [true, false], ankle);
+        assert!((lifted + toes.joint_x_m).abs() < 1e-9, "{lifted}");
+        // The right heel lifted changes nothing in single support on the left.
+        let other = geometry.standing_margin_m(single, feet, [false, true], ankle);
+        assert_eq!(other, flat);
+        let toe = geometry.standing_margin_m(single, feet, [true, false], on_toe);
+        assert!((toe - 0.03).abs() < 1e-9, "{toe}");
+        // Double support: the hull of the left toe plate and the right sole.
+        let right_ankle = feet[1].position_m;
+        let double = TrackedSupport::Double;
+        assert!(geometry.standing_margin_m(double, feet, [true, false], right_ankle) > 0.0);
+        assert!(geometry.standing_margin_m(double, feet, [true, true], right_ankle) < 0.0);
+        let mut plain = SupportGeometry::new(&robot("hrp2.toml"));
+        let p = plain.support_margin_m(single, feet, ankle);
+        assert_eq!(
+            plain.standing_margin_m(single, feet, [true, true], ankle),
+            p
+        );
+    }
+}
