@@ -125,16 +125,17 @@ fn with_toes_the_walk_reaches_speeds_the_polyhedra_alone_cannot() {
         "{}",
         t_tall.walking_speed_m_s
     );
-    // The toe angle follows (3.12) of the planned CoP, within the compliant toe's lag: about
-    // 2 / omega = 0.02 s behind a target that moves at up to K z' ~ 10 rad/s while the CoP
-    // runs along the toe (measured 0.25 rad at most; the target itself is (3.12) exactly,
-    // `core/src/fake_robot/toe_flexion.rs`).
+    // The toe angle follows (3.12) of the planned CoP, within the toe joint's lag: about
+    // 2 / omega = 0.1 s (one sample) behind a target that moves at up to K z' ~ 10 rad/s
+    // while the CoP runs along the toe, and no faster than the joint's 4 rad/s (measured
+    // 0.39 rad at most; 0.25 rad when the toe followed at 100 rad/s unbounded; the target
+    // itself is (3.12) exactly, `core/src/fake_robot/toe_flexion.rs`).
     eprintln!(
         "toe angle against (3.12): {:.4} rad at most over {} ticks",
         t.toe_law_error_rad, t.toe_law_ticks
     );
     assert!(t.toe_law_ticks > 300, "{}", t.toe_law_ticks);
-    assert!(t.toe_law_error_rad < 0.3, "{}", t.toe_law_error_rad);
+    assert!(t.toe_law_error_rad < 0.45, "{}", t.toe_law_error_rad);
     assert!(
         t.max_toe_rad > 0.4 && t.toe_ticks > 500,
         "{} rad, {} ticks",
