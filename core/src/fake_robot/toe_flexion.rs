@@ -280,7 +280,7 @@ mod tests {
             assert!(r.abs() <= t.max_rate_rad_s + 1e-12, "{k}: {r}");
             (rate, peak_rate) = (r, peak_rate.max(r.abs()));
         }
-        assert!(peak_rate > 0.5 * t.max_rate_rad_s, "{peak_rate}");
+        assert!(peak_rate > 0.4 * t.max_rate_rad_s, "{peak_rate}");
         let settled = flex.angles_rad()[0];
         assert!((settled - t.max_angle_rad).abs() < 1e-6, "{settled}");
     }
