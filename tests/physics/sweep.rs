@@ -342,15 +342,14 @@ fn through_the_daemon_the_toes_realize_what_chapter_2_cannot() {
 /// efficiency study").
 #[test]
 fn through_the_daemon_the_toes_cost_less_than_the_polyhedra_alone_above_0_3_m_s() {
-    let text = format!(
-        "walk_duration_s = 10.0\nspeeds_m_s = [0.4, 0.5]\n\
+    let text = "walk_duration_s = 10.0\nspeeds_m_s = [0.4, 0.5]\n\
          [[scheme]]\nname = \"polyhedra\"\nrobot = \"../../robots/hrp2.toml\"\n\
-         constraints = {{ com_reachability = true }}\nstep_reach_m = 0.7\n\
-         [[scheme]]\nname = \"toes\"\nrobot = \"../../robots/hrp2-toes.toml\"\nstep_reach_m = 0.7\n\
+         constraints = { com_reachability = true }\nstep_reach_m = 0.7\n\
+         [[scheme]]\nname = \"toes\"\nrobot = \"../../robots/hrp2-toes.toml\"\n\
+         step_reach_m = 0.7\n\
          [[profile]]\nname = \"flat 0.80\"\ndouble_support_height_m = 0.80\n\
-         single_support_height_m = 0.80\nredirection_speed_m_s = 0.0\n"
-    );
-    let grid = parse(&text).expect("loads");
+         single_support_height_m = 0.80\nredirection_speed_m_s = 0.0\n";
+    let grid = parse(text).expect("loads");
     let runs = grid.runs();
     assert_eq!(runs.len(), 4);
     for speed in 0..2 {
