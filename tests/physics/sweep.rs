@@ -338,8 +338,8 @@ fn through_the_daemon_the_toes_realize_what_chapter_2_cannot() {
 /// sweep's runs): above 0.3 m/s, with the same 0.7 m steps and the CoM flat at 0.80 m, our
 /// HRP-2 with toes costs less than the polyhedra alone by both criteria (3.18) and (3.19), at
 /// the same realized speed and with every reference realized. Before the toe joint had its
-/// speed and acceleration limits the heel's lifts made (3.18) 40 times higher (README, "The
-/// efficiency study").
+/// speed and acceleration limits the heel's lifts made (3.18) 30 to 40 times higher (README,
+/// "The efficiency study").
 #[test]
 fn through_the_daemon_the_toes_cost_less_than_the_polyhedra_alone_above_0_3_m_s() {
     let text = "walk_duration_s = 10.0\nspeeds_m_s = [0.4, 0.5]\n\
