@@ -101,7 +101,7 @@ impl ToeFlexion {
         self.angle_rad
     }
 
-    /// Whether each heel `[left, right]` is lifted (its angle above [`HEEL_LIFTED_RAD`]).
+    /// Whether each heel `[left, right]` is lifted (its angle above `HEEL_LIFTED_RAD`, 0.01 rad).
     pub fn heels_lifted(&self) -> [bool; 2] {
         self.angle_rad.map(|a| a > HEEL_LIFTED_RAD)
     }
