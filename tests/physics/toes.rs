@@ -77,8 +77,9 @@ fn with_toes_the_walk_reaches_speeds_the_polyhedra_alone_cannot() {
     let t = walk(&toes, 0.72).expect("toes solve at 0.72 m/s");
     eprintln!(
         "0.72 m/s: polyhedra {:.3} m/s, {} unrealizable (first {:?}); toes {:.3} m/s, {} \
-         unrealizable, largest toe angle {:.3} rad, realized CoP margin to the flat soles \
-         {:.3} m ({} ticks outside); polyhedra at 0.68: {:.3} m/s",
+         unrealizable, largest toe angle {:.3} rad, realized CoP margin to the support (the \
+         toe plate while a heel is up) {:.3} m ({} ticks outside); polyhedra at 0.68: {:.3} \
+         m/s",
         p.walking_speed_m_s,
         p.unrealizable_ticks,
         p.first_unrealizable,
@@ -124,16 +125,17 @@ fn with_toes_the_walk_reaches_speeds_the_polyhedra_alone_cannot() {
         "{}",
         t_tall.walking_speed_m_s
     );
-    // The toe angle follows (3.12) of the planned CoP, within the compliant toe's lag: about
-    // 2 / omega = 0.02 s behind a target that moves at up to K z' ~ 10 rad/s while the CoP
-    // runs along the toe (measured 0.25 rad at most; the target itself is (3.12) exactly,
-    // `core/src/fake_robot/toe_flexion.rs`).
+    // The toe angle follows (3.12) of the planned CoP, within the toe joint's lag: about
+    // 2 / omega = 0.1 s (one sample) behind a target that moves at up to K z' ~ 10 rad/s
+    // while the CoP runs along the toe, and no faster than the joint's 4 rad/s (measured
+    // 0.39 rad at most; 0.25 rad when the toe followed at 100 rad/s unbounded; the target
+    // itself is (3.12) exactly, `core/src/fake_robot/toe_flexion.rs`).
     eprintln!(
         "toe angle against (3.12): {:.4} rad at most over {} ticks",
         t.toe_law_error_rad, t.toe_law_ticks
     );
     assert!(t.toe_law_ticks > 300, "{}", t.toe_law_ticks);
-    assert!(t.toe_law_error_rad < 0.3, "{}", t.toe_law_error_rad);
+    assert!(t.toe_law_error_rad < 0.45, "{}", t.toe_law_error_rad);
     assert!(
         t.max_toe_rad > 0.4 && t.toe_ticks > 500,
         "{} rad, {} ticks",
@@ -255,5 +257,27 @@ fn a_bad_toes_table_is_named_by_its_key() {
         for key in keys {
             assert!(e.contains(key), "{test}: `{key}` not in: {e}");
         }
+    }
+}
+
+/// The toe joint's speed limit bounds how fast the plant's heel lifts (`ToeFlexion`): a toe
+/// joint whose URDF `<limit>` gives no speed (`velocity="0"`) is refused, naming `toes` and
+/// the limit.
+#[test]
+fn a_toe_joint_without_a_speed_limit_is_refused() {
+    let dir = std::env::temp_dir().join(format!("walkgen-toes-{}-speed", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let urdf = std::fs::read_to_string(robots().join("hrp2-toes.urdf")).expect("reads");
+    let limit = r#"effort="100" velocity="4""#;
+    assert_eq!(urdf.matches(limit).count(), 2, "both toe joints");
+    let edited = urdf.replace(limit, r#"effort="100" velocity="0""#);
+    std::fs::write(dir.join("hrp2-toes.urdf"), edited).expect("write");
+    let path = dir.join("hrp2-toes.toml");
+    std::fs::copy(robots().join("hrp2-toes.toml"), &path).expect("copy");
+    let e = Robot::load(&path).expect_err("refused").to_string();
+    let _ = std::fs::remove_dir_all(&dir);
+    for key in ["toes", "velocity", &path.display().to_string()] {
+        assert!(e.contains(key), "`{key}` not in: {e}");
     }
 }

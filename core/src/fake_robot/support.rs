@@ -1,5 +1,6 @@
-//! The fake robot's view of its feet: the real soles (no safety margin), the kinematic step
-//! polygon and the one-step capture region, in world coordinates for the current support.
+//! The fake robot's view of its feet: the real soles (no safety margin), for a robot with
+//! toes the toe plates a foot stands on while its heel is lifted, the kinematic step polygon
+//! and the one-step capture region, in world coordinates for the current support.
 //! Single-support regions are fixed in the stance-foot frame and built once; double-support
 //! regions are convex hulls of the two feet's regions ([`SupportPolygon`]), built per step in
 //! buffers reserved at construction, so that a check never allocates.
@@ -18,6 +19,9 @@ type PerFoot = [ConvexPolygon; 2];
 pub struct SupportGeometry {
     /// The real sole of each foot, in its own frame.
     soles: SupportPolygon,
+    /// A robot with toes: the soles with the toe plate in place of the sole of the feet whose
+    /// heel is lifted (index `mask - 1`, bit 0 the left heel, bit 1 the right one).
+    lifted: Option<[SupportPolygon; 3]>,
     /// The kinematic polygon of the other foot relative to each support foot, in its frame.
     step_polygons: PerFoot,
     /// One-step capture region of a single support on each foot, in its frame: the hull of
@@ -52,7 +56,17 @@ impl SupportGeometry {
             }
             ConvexPolygon::hull(&pts).expect("a sole and a step polygon span an area")
         });
+        let lifted = robot.toes.map(|toes| {
+            let plates = [Foot::Left, Foot::Right].map(|f| toes.plate(&robot.sole, f, 0.0));
+            [
+                [plates[0].clone(), soles[1].clone()],
+                [soles[0].clone(), plates[1].clone()],
+                plates,
+            ]
+            .map(SupportPolygon::new)
+        });
         Self {
+            lifted,
             soles: SupportPolygon::new(soles),
             step_polygons,
             capture: SupportPolygon::new(capture),
@@ -64,6 +78,25 @@ impl SupportGeometry {
     /// in single support, the hull of both soles in double support.
     pub fn support_margin_m(&mut self, support: TrackedSupport, feet: [Pose2; 2], p: Vec2) -> f64 {
         self.soles.signed_distance_m(support.stance(), &feet, p)
+    }
+
+    /// Signed distance of `p` to the polygon the feet stand on (positive inside): as
+    /// [`Self::support_margin_m`], with the toe plate in place of the sole of a foot whose
+    /// heel is lifted (`heel_lifted`, `[left, right]`; only a robot with toes lifts them).
+    pub fn standing_margin_m(
+        &mut self,
+        support: TrackedSupport,
+        feet: [Pose2; 2],
+        heel_lifted: [bool; 2],
+        p: Vec2,
+    ) -> f64 {
+        let mask = usize::from(heel_lifted[0]) | usize::from(heel_lifted[1]) << 1;
+        match self.lifted.as_mut() {
+            Some(lifted) if mask > 0 => {
+                lifted[mask - 1].signed_distance_m(support.stance(), &feet, p)
+            }
+            _ => self.support_margin_m(support, feet, p),
+        }
     }
 
     /// The real support polygon in the world frame (as [`Self::support_margin_m`]).
@@ -96,5 +129,50 @@ impl SupportGeometry {
                 .feet_angle
                 .margin_rad(support.other(), relative_yaw_rad),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn robot(file: &str) -> Robot {
+        let path = format!("{}/../robots/{file}", env!("CARGO_MANIFEST_DIR"));
+        Robot::load(std::path::Path::new(&path)).expect("robot loads")
+    }
+
+    /// A foot whose heel is lifted stands on its toe plate: a CoP under the ankle is inside
+    /// the flat sole and behind the plate; one on the toe is inside both. Without toes the
+    /// lifted flags change nothing.
+    #[test]
+    fn a_lifted_heel_stands_on_its_toe_plate() {
+        let toes_robot = robot("hrp2-toes.toml");
+        let toes = toes_robot.toes.expect("hrp2-toes has toes");
+        let mut geometry = SupportGeometry::new(&toes_robot);
+        let feet = [Pose2::new(0.2, 0.1, 0.3), Pose2::new(0.0, -0.1, 0.0)];
+        let ankle = feet[0].position_m;
+        let on_toe = feet[0].to_world(Vec2::new(toes.joint_x_m + 0.03, 0.0));
+        let single = TrackedSupport::SingleLeft;
+        let flat = geometry.standing_margin_m(single, feet, [false; 2], ankle);
+        assert_eq!(flat, geometry.support_margin_m(single, feet, ankle));
+        assert!(flat > 0.0, "{flat}");
+        let lifted = geometry.standing_margin_m(single, feet, [true, false], ankle);
+        assert!((lifted + toes.joint_x_m).abs() < 1e-9, "{lifted}");
+        // The right heel lifted changes nothing in single support on the left.
+        let other = geometry.standing_margin_m(single, feet, [false, true], ankle);
+        assert_eq!(other, flat);
+        let toe = geometry.standing_margin_m(single, feet, [true, false], on_toe);
+        assert!((toe - 0.03).abs() < 1e-9, "{toe}");
+        // Double support: the hull of the left toe plate and the right sole.
+        let right_ankle = feet[1].position_m;
+        let double = TrackedSupport::Double;
+        assert!(geometry.standing_margin_m(double, feet, [true, false], right_ankle) > 0.0);
+        assert!(geometry.standing_margin_m(double, feet, [true, true], right_ankle) < 0.0);
+        let mut plain = SupportGeometry::new(&robot("hrp2.toml"));
+        let p = plain.support_margin_m(single, feet, ankle);
+        assert_eq!(
+            plain.standing_margin_m(single, feet, [true, true], ankle),
+            p
+        );
     }
 }
