@@ -204,6 +204,7 @@ pub fn open_loop_cop_gap(
             waist_yaw_rad: r.trunk_yaw_rad,
             soles: [r.left.sole_frame(), r.right.sole_frame()],
             toe_rad,
+            in_contact: tracked.support.in_contact(),
         };
         gap.max_toe_rad = gap
             .max_toe_rad

@@ -78,6 +78,7 @@ fn a_multibody_tick_allocates_nothing() {
                 waist_yaw_rad: 0.05 * phase.cos(),
                 soles,
                 toe_rad: [0.0; 2],
+                in_contact: [true; 2],
             };
             let tick = follower.push(&model, &reference).expect("reachable");
             followed += usize::from(tick.and_then(|t| t.realized_cop_m).is_some());
@@ -136,6 +137,7 @@ fn a_multibody_tick_with_toes_allocates_nothing() {
                 waist_yaw_rad: 0.0,
                 soles,
                 toe_rad: toe_rad.map(|t| t.max(0.2 * (0.5 + 0.5 * phase.sin()))),
+                in_contact: tracked.support.in_contact(),
             };
             let tick = follower.push(&model, &reference).expect("reachable");
             followed += usize::from(tick.and_then(|t| t.realized_cop_m).is_some());

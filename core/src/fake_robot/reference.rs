@@ -28,6 +28,15 @@ impl TrackedSupport {
         }
     }
 
+    /// Which soles `[left, right]` are on the ground.
+    pub fn in_contact(self) -> [bool; 2] {
+        match self {
+            Self::Double => [true, true],
+            Self::SingleLeft => [true, false],
+            Self::SingleRight => [false, true],
+        }
+    }
+
     /// The stance foot in single support, `None` in double support.
     pub fn stance(self) -> Option<Foot> {
         match self {

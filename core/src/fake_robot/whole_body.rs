@@ -152,6 +152,7 @@ impl WholeBody {
             waist_yaw_rad: reference.trunk_yaw_rad,
             soles: [reference.left.sole_frame(), reference.right.sole_frame()],
             toe_rad: self.toes.as_mut().map_or([0.0; 2], |t| t.push(reference)),
+            in_contact: reference.support.in_contact(),
         };
         self.last = match self.follower.push(&self.model, &target) {
             Err(e) => Followed::Unrealizable(e),

@@ -5,6 +5,9 @@
 //! (`trackers-and-plants.md` section 5), then inverse dynamics and the realized CoP. A foot
 //! with a toe joint takes the reference's toe angle: the leg reaches for the lifted heel and the
 //! toe joint moves with it, so the toe link and the heel enter the differences and the RNEA.
+//! The root wrench is then distributed over the soles the reference says are in contact and
+//! taken off their legs' torques ([`super::contact`]): the torques are those of a robot
+//! standing on its feet, not of legs hanging from the waist.
 //!
 //! Central differences need the next tick, so the follower answers one tick late: pushing the
 //! reference of tick k returns the motion of tick k - 1. The error of the differences is of
@@ -30,6 +33,10 @@ pub struct WholeBodyReference {
     /// Toe angles `[left, right]`, radians: the heel lifted about the toe joint
     /// ([`super::toe`]); 0 for a foot without one.
     pub toe_rad: [f64; 2],
+    /// Which soles `[left, right]` the ground carries the robot on (the tracked reference's
+    /// support): the root wrench is distributed over them and taken off their legs' joint
+    /// torques ([`super::contact`]).
+    pub in_contact: [bool; 2],
 }
 
 /// The motion and wrench of one tick of a [`ReferenceFollower`].
@@ -39,6 +46,9 @@ pub struct FollowedTick {
     pub root: RootMotion,
     /// The RNEA root wrench: the wrench the ground exerts on the robot.
     pub wrench: Wrench,
+    /// Its share on each sole in contact `[left, right]` (`None` off the ground), taken off
+    /// the joint torques ([`MultiBody::distribute_contact_wrench`]).
+    pub contact_wrenches: [Option<Wrench>; 2],
     /// The realized CoP on the ground `z = 0` from the momentum rates, metres (`None` when the
     /// robot is not pressed on the ground).
     pub realized_cop_m: Option<[f64; 2]>,
@@ -59,6 +69,8 @@ pub struct ReferenceFollower {
     q_rad: [Vec<f64>; 3],
     q_scratch: Vec<f64>,
     waists: [Isometry3<f64>; 3],
+    /// The links the ground pushes at ticks k - 2, k - 1, k ([`MultiBody::contact_link`]).
+    contact_links: [[Option<usize>; 2]; 3],
     pushed: usize,
     qd_rad_s: Vec<f64>,
     qdd_rad_s2: Vec<f64>,
@@ -86,6 +98,7 @@ impl ReferenceFollower {
             q_rad: [q.clone(), q.clone(), q.clone()],
             q_scratch: q,
             waists: [Isometry3::identity(); 3],
+            contact_links: [[None; 2]; 3],
             pushed: 0,
             qd_rad_s: vec![0.0; model.dof()],
             qdd_rad_s2: vec![0.0; model.dof()],
@@ -142,6 +155,13 @@ impl ReferenceFollower {
         std::mem::swap(&mut self.q_rad[2], &mut self.q_scratch);
         self.waists.rotate_left(1);
         self.waists[2] = waist;
+        self.contact_links.rotate_left(1);
+        self.contact_links[2] = [Foot::Left, Foot::Right].map(|foot| {
+            let i = foot.index();
+            reference.in_contact[i]
+                .then(|| model.contact_link(foot, reference.toe_rad[i]))
+                .flatten()
+        });
         self.pushed += 1;
         if self.pushed < 3 {
             return Ok(None);
@@ -149,7 +169,8 @@ impl ReferenceFollower {
         Ok(Some(self.differentiate(model)))
     }
 
-    /// Central differences at the middle tick, then RNEA and the realized CoP.
+    /// Central differences at the middle tick, then RNEA, the contact wrenches taken off the
+    /// stance legs' torques, and the realized CoP.
     fn differentiate(&mut self, model: &MultiBody) -> FollowedTick {
         let (dt, [a, b, c]) = (self.dt_s, &self.q_rad);
         for i in 0..model.dof() {
@@ -180,9 +201,13 @@ impl ReferenceFollower {
             &mut self.state,
             &mut self.torques_n_m,
         );
+        let links = self.contact_links[1];
+        let contact_wrenches = model.distribute_contact_wrench(&self.state, &wrench, links);
+        model.apply_contact_wrenches(&self.state, links, &contact_wrenches, &mut self.torques_n_m);
         FollowedTick {
             root,
             wrench,
+            contact_wrenches,
             realized_cop_m: model.realized_cop_m(&self.state, 0.0),
             point_mass_cop_m: model.point_mass_cop_m(&self.state, 0.0),
             com_m: model.com_m(&self.state),

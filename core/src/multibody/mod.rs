@@ -12,6 +12,8 @@
 //!   [`IkError`];
 //! - [`dynamics`]: the recursive Newton-Euler algorithm (joint torques and the root wrench)
 //!   and the realized CoP, both from the momentum rates and from the root wrench;
+//! - [`contact`]: the root wrench distributed over the soles in contact and taken off the
+//!   stance legs' joint torques;
 //! - [`energy`]: the energy criteria (3.18)-(3.19) of the joint torques over a walk;
 //! - [`reachability`]: the CoM reachability polyhedra of the comfortable leg configurations;
 //! - [`toe`]: a toe joint in a foot, and the heel's pose when it is flexed;
@@ -23,6 +25,7 @@
 //! child's by `T(origin) · R(origin) · Rot(axis, q)` (URDF), so the child's frame origin does
 //! not move with its own joint.
 
+pub mod contact;
 pub mod dynamics;
 pub mod energy;
 pub mod follower;

@@ -10,7 +10,7 @@ use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 use super::*;
 use crate::robot::{Robot, RobotFile, UrdfSummary};
 
-fn robot_dir() -> PathBuf {
+pub(super) fn robot_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../robots")
 }
 
@@ -51,7 +51,7 @@ impl Rng {
     pub(super) fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.next_f64()
     }
-    fn vector(&mut self, scale: f64) -> Vector3<f64> {
+    pub(super) fn vector(&mut self, scale: f64) -> Vector3<f64> {
         Vector3::new(
             self.uniform(-scale, scale),
             self.uniform(-scale, scale),
@@ -728,6 +728,7 @@ fn the_follower_recovers_a_known_motion_and_its_cop_at_second_order() {
                 waist_yaw_rad: 0.1 * (f2 * t).sin(),
                 soles,
                 toe_rad: [0.0; 2],
+                in_contact: [true; 2],
             };
             let followed = follower.push(&h.model, &reference).expect("realizable");
             for (got, want) in follower.latest_q_rad().iter().zip(&q) {
@@ -768,6 +769,7 @@ fn the_follower_standing_still_puts_the_cop_under_the_com() {
         waist_yaw_rad: 0.05,
         soles,
         toe_rad: [0.0; 2],
+        in_contact: [true; 2],
     };
     let mut follower =
         ReferenceFollower::new(&h.model, &h.half_sitting, 0.005, WaistIteration::default());
