@@ -227,10 +227,11 @@ fn at_0_15_m_s_the_three_mass_plan_keeps_the_realized_cop_on_the_soles() {
 /// the legs' CoP gap, and the referenced CoP swings across the toe within a sample. A heel
 /// that followed it (the toe law at 100 rad/s, unbounded) accelerated the legs and the waist
 /// so hard that their realized CoP left the soles by up to 0.94 m (122 ticks) and the joint
-/// torques spiked to hundreds of N m. The toe joint's speed and acceleration limits
-/// (`ToeFlexion`) keep the gap of the lifts to a few centimetres and every torque below
-/// 20 N m; the realized CoP, checked against the toe plate while a heel is up, leaves it by
-/// at most 7 cm.
+/// torques spiked to hundreds of N m (then of legs hanging from the waist). The toe joint's
+/// speed and acceleration limits (`ToeFlexion`) keep the gap of the lifts to a few
+/// centimetres, and the torques, now with the stance leg carrying the body, within 20 % of
+/// the same walk's without toes (83.5 against 80.2 N m peak); the realized CoP, checked
+/// against the toe plate while a heel is up, leaves it by at most 7 cm.
 #[test]
 fn with_toes_the_heel_lifts_stay_smooth_in_closed_loop() {
     let run = run_robot(
@@ -247,16 +248,32 @@ fn with_toes_the_heel_lifts_stay_smooth_in_closed_loop() {
         .torques_n_m
         .iter()
         .fold(0.0_f64, |m, t| m.max(t.abs()));
+    // The same walk without toes: the torques of a stance leg carrying the body.
+    let flat = run_robot(
+        "robots/hrp2.toml",
+        &shipped("start-stop.toml"),
+        PlantBody::MultiBody,
+    );
+    let flat_peak_n_m = flat
+        .joints
+        .as_ref()
+        .expect("the multi-body body records its joints")
+        .torques_n_m
+        .iter()
+        .fold(0.0_f64, |m, t| m.max(t.abs()));
     eprintln!(
         "toes, start-stop: gap up to {:.4} m, {} realized-CoP violations (min margin {:.4} m), \
-         peak joint torque {peak_torque_n_m:.1} N m",
+         peak joint torque {peak_torque_n_m:.1} N m (without toes {flat_peak_n_m:.1} N m)",
         p.max_gap_m, p.realized_cop_violations, p.min_realized_cop_margin_m
     );
     assert!(!p.fallen, "{:?}", p.fall);
     assert_eq!(p.unrealizable_references, 0, "{:?}", p.first_unrealizable);
     assert!(run.sim.qp_failures.is_empty(), "{:?}", run.sim.qp_failures);
     assert!(p.max_gap_m < 0.05, "the gap reached {} m", p.max_gap_m);
-    assert!(peak_torque_n_m < 20.0, "{peak_torque_n_m} N m");
+    assert!(
+        peak_torque_n_m < 1.2 * flat_peak_n_m,
+        "{peak_torque_n_m} N m against {flat_peak_n_m} N m without toes"
+    );
     assert!(
         p.min_realized_cop_margin_m > -0.08,
         "the realized CoP left the support by {} m",

@@ -338,14 +338,16 @@ fn through_the_daemon_the_toes_realize_what_chapter_2_cannot() {
     }
 }
 
-/// The thesis' ordering of 3.4, through the daemon's core and the multi-body plant (the
-/// sweep's runs): above 0.3 m/s, with the same 0.7 m steps and the CoM flat at 0.80 m, our
-/// HRP-2 with toes costs less than the polyhedra alone by both criteria (3.18) and (3.19), at
-/// the same realized speed and with every reference realized. Before the toe joint had its
-/// speed and acceleration limits the heel's lifts made (3.18) 30 to 40 times higher (README,
-/// "The efficiency study").
+/// The thesis' ordering of 3.4 does not reproduce once the stance legs carry the body
+/// (the ground wrench in the joint torques, `core/src/multibody/contact.rs`): through the
+/// daemon's core and the multi-body plant (the sweep's runs), at 0.4 and 0.5 m/s, with the same
+/// 0.7 m steps and the CoM flat at 0.80 m, at the same realized speed and with every reference
+/// realized, our HRP-2 with toes costs *more* than the polyhedra alone by (3.18), by about
+/// 19 % (93.8 against 78.9 and 96.4 against 80.7 · 10³ N² m² s), and (3.19) is level within
+/// 5 % (742 against 733 J, 1058 against 1030 J). With the legs hanging from the waist the
+/// toes cost 7 to 17 % less by both (README, "The efficiency study").
 #[test]
-fn through_the_daemon_the_toes_cost_less_than_the_polyhedra_alone_above_0_3_m_s() {
+fn through_the_daemon_the_toes_cost_more_than_the_polyhedra_alone_by_3_18_at_0_4_and_0_5_m_s() {
     let text = "walk_duration_s = 10.0\nspeeds_m_s = [0.4, 0.5]\n\
          [[scheme]]\nname = \"polyhedra\"\nrobot = \"../../robots/hrp2.toml\"\n\
          constraints = { com_reachability = true }\nstep_reach_m = 0.7\n\
@@ -356,9 +358,11 @@ fn through_the_daemon_the_toes_cost_less_than_the_polyhedra_alone_above_0_3_m_s(
     let grid = parse(text).expect("loads");
     let runs = grid.runs();
     assert_eq!(runs.len(), 4);
-    for speed in 0..2 {
-        // Grid order: scheme, profile, speed.
-        let [polyhedra, toes] = [speed, 2 + speed].map(|i| run_one(&grid, &runs[i]).expect("runs"));
+    // Grid order: scheme, profile, speed.
+    let measured: Vec<_> = (0..2)
+        .map(|speed| [speed, 2 + speed].map(|i| run_one(&grid, &runs[i]).expect("runs")))
+        .collect();
+    for (speed, [polyhedra, toes]) in measured.iter().enumerate() {
         eprintln!(
             "{} m/s: (3.18) {:.1} against {:.1} N^2 m^2 s, (3.19) {:.1} against {:.1} J, \
              {:.3} against {:.3} m/s",
@@ -370,7 +374,9 @@ fn through_the_daemon_the_toes_cost_less_than_the_polyhedra_alone_above_0_3_m_s(
             toes.realized_speed_m_s,
             polyhedra.realized_speed_m_s
         );
-        for m in [&polyhedra, &toes] {
+    }
+    for [polyhedra, toes] in &measured {
+        for m in [polyhedra, toes] {
             assert_eq!(m.unrealizable_references, 0, "{m:?}");
             assert!(m.fell_at_s.is_nan(), "{m:?}");
             assert_eq!(m.qp_failures, 0, "{m:?}");
@@ -380,12 +386,13 @@ fn through_the_daemon_the_toes_cost_less_than_the_polyhedra_alone_above_0_3_m_s(
             "{toes:?} against {polyhedra:?}"
         );
         assert!(
-            toes.squared_torque_n2_m2_s < polyhedra.squared_torque_n2_m2_s,
+            toes.squared_torque_n2_m2_s > 1.1 * polyhedra.squared_torque_n2_m2_s,
             "(3.18): {toes:?} against {polyhedra:?}"
         );
+        let work_ratio = toes.absolute_work_j / polyhedra.absolute_work_j;
         assert!(
-            toes.absolute_work_j < polyhedra.absolute_work_j,
-            "(3.19): {toes:?} against {polyhedra:?}"
+            (work_ratio - 1.0).abs() < 0.05,
+            "(3.19) ratio {work_ratio}: {toes:?} against {polyhedra:?}"
         );
     }
 }
