@@ -6,7 +6,7 @@
 
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
-use super::super::tests::{Rng, hrp2, robot_dir};
+use super::super::tests::{Hrp2, Rng, hrp2, robot_dir};
 use super::*;
 use crate::multibody::{GRAVITY_M_S2, RootMotion};
 use crate::robot::RobotFile;
@@ -63,6 +63,19 @@ fn parent_side_torques(
     tau
 }
 
+/// Half-sitting at rest with the waist at `(x_m, y_m)` and the soles on `z = 0`: the state,
+/// the RNEA torques (legs hanging from the waist) and the root wrench.
+fn half_sitting_at_rest(h: &Hrp2, x_m: f64, y_m: f64) -> (MultiBodyState, Vec<f64>, Wrench) {
+    let n = h.model.dof();
+    let mut state = MultiBodyState::new(&h.model);
+    let (zeros, mut tau) = (vec![0.0; n], vec![0.0; n]);
+    let root = RootMotion::at_rest(Isometry3::translation(x_m, y_m, HALF_SITTING_WAIST_Z_M));
+    let wrench =
+        h.model
+            .inverse_dynamics(&root, &h.half_sitting, &zeros, &zeros, &mut state, &mut tau);
+    (state, tau, wrench)
+}
+
 fn sole_links(model: &MultiBody) -> [Option<usize>; 2] {
     [Foot::Left, Foot::Right].map(|f| model.contact_link(f, 0.0))
 }
@@ -77,13 +90,8 @@ fn knee(model: &MultiBody, foot: Foot) -> usize {
 #[test]
 fn standing_on_both_feet_the_knees_hold_the_body_up() {
     let h = hrp2();
+    let (state, mut tau, wrench) = half_sitting_at_rest(&h, 0.0, 0.0);
     let n = h.model.dof();
-    let mut state = MultiBodyState::new(&h.model);
-    let (zeros, mut tau) = (vec![0.0; n], vec![0.0; n]);
-    let root = RootMotion::at_rest(Isometry3::translation(0.0, 0.0, HALF_SITTING_WAIST_Z_M));
-    let wrench =
-        h.model
-            .inverse_dynamics(&root, &h.half_sitting, &zeros, &zeros, &mut state, &mut tau);
     let hanging = tau.clone();
     let links = sole_links(&h.model);
     let shares = h.model.distribute_contact_wrench(&state, &wrench, links);
@@ -136,13 +144,8 @@ fn standing_on_both_feet_the_knees_hold_the_body_up() {
 #[test]
 fn in_single_support_only_the_stance_legs_torques_change() {
     let h = hrp2();
+    let (state, mut tau, wrench) = half_sitting_at_rest(&h, 0.01, 0.05);
     let n = h.model.dof();
-    let mut state = MultiBodyState::new(&h.model);
-    let (zeros, mut tau) = (vec![0.0; n], vec![0.0; n]);
-    let root = RootMotion::at_rest(Isometry3::translation(0.01, 0.05, HALF_SITTING_WAIST_Z_M));
-    let wrench =
-        h.model
-            .inverse_dynamics(&root, &h.half_sitting, &zeros, &zeros, &mut state, &mut tau);
     let hanging = tau.clone();
     let links = [sole_links(&h.model)[0], None];
     let shares = h.model.distribute_contact_wrench(&state, &wrench, links);
@@ -245,13 +248,7 @@ fn the_stance_torques_do_the_virtual_work_of_the_contact_wrench() {
 #[test]
 fn the_double_support_split_follows_the_cop() {
     let h = hrp2();
-    let n = h.model.dof();
-    let mut state = MultiBodyState::new(&h.model);
-    let (zeros, mut tau) = (vec![0.0; n], vec![0.0; n]);
-    let root = RootMotion::at_rest(Isometry3::translation(0.0, 0.0, HALF_SITTING_WAIST_Z_M));
-    let wrench =
-        h.model
-            .inverse_dynamics(&root, &h.half_sitting, &zeros, &zeros, &mut state, &mut tau);
+    let (state, _, wrench) = half_sitting_at_rest(&h, 0.0, 0.0);
     let links = sole_links(&h.model);
     let left_sole = state.links[links[0].expect("legs")].pose.translation.vector;
     // The same weight with its CoP moved onto the left sole (beyond it: clamped).
