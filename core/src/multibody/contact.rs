@@ -76,7 +76,8 @@ impl MultiBody {
     /// [`MultiBody::inverse_dynamics`]: for every joint j between the root and the contact
     /// link, `tau_j -= z_j . (n_i - o_j x f_i)`, `o_j` the joint's origin (its child link's
     /// frame origin), `z_j` its world axis, `n_i` the wrench's moment about the world origin.
-    /// Uses the state's last kinematics; allocation-free.
+    /// Uses the state's last kinematics and leaves its `joint_force_n` / `joint_moment_n_m` as
+    /// the RNEA left them (of legs hanging from the root); allocation-free.
     pub fn apply_contact_wrenches(
         &self,
         state: &MultiBodyState,
