@@ -412,6 +412,7 @@ fn daemon(
         DaemonExit::StopTimedOut => {
             Err("the robot did not stop within daemon.stop_timeout_s".into())
         }
+        DaemonExit::RobotFallen => Err("the robot has fallen: there was no walk to stop".into()),
     }
 }
 

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::WalkgenConfig;
 use crate::ipc::{Ipc, Waking};
+use crate::msg::fault_reason;
 use crate::report::{self, PercentilesUs};
 use crate::robot::Robot;
 use crate::rt::{
@@ -38,6 +39,9 @@ pub enum DaemonExit {
     Stopped,
     /// The stop did not complete within `daemon.stop_timeout_s`.
     StopTimedOut,
+    /// The signal came while the robot said it had fallen (`fault_reason::ROBOT_FALLEN`):
+    /// there is no walk to stop, so the daemon exits at once.
+    RobotFallen,
 }
 
 /// The daemon's report (`--report FILE`, JSON), written at exit.
@@ -80,7 +84,7 @@ pub struct DaemonReport {
     pub solve_us: PercentilesUs,
     /// Real-time setup, one line per step.
     pub rt_setup: Vec<String>,
-    /// `"stopped"` or `"stop-timed-out"`.
+    /// `"stopped"`, `"stop-timed-out"` or `"robot-fallen"`.
     pub exit: String,
     /// The recording (`--record`), when on: segments, entries written and dropped.
     #[serde(default)]
@@ -236,6 +240,9 @@ pub fn run(
             timeout_s = config.daemon.stop_timeout_s,
             "the robot did not come to a stop in time; exiting anyway"
         ),
+        DaemonExit::RobotFallen => {
+            tracing::error!("the robot has fallen (fault ROBOT_FALLEN): nothing to stop; exiting")
+        }
     }
     if let Some(e) = cycle.last_qp_error() {
         tracing::warn!("last QP failure: {e}");
@@ -271,6 +278,7 @@ pub fn run(
             exit: match exit {
                 DaemonExit::Stopped => "stopped",
                 DaemonExit::StopTimedOut => "stop-timed-out",
+                DaemonExit::RobotFallen => "robot-fallen",
             }
             .into(),
             record: record_report,
@@ -281,7 +289,8 @@ pub fn run(
 }
 
 /// After a signal: run until the core reports the stop complete (standing, the CoM settled)
-/// or `stop_timeout_s` passed. `stop_deadline_ns` is set at the first tick after the signal.
+/// or `stop_timeout_s` passed, or at once when the robot has fallen. `stop_deadline_ns` is set
+/// at the first tick after the signal.
 fn stop_progress(
     cycle: &mut DaemonCycle,
     tick: u64,
@@ -295,6 +304,9 @@ fn stop_progress(
     }
     if cycle.core().stopped() {
         return Some(DaemonExit::Stopped);
+    }
+    if stop_deadline_ns.is_some() && cycle.core().fault() == Some(fault_reason::ROBOT_FALLEN) {
+        return Some(DaemonExit::RobotFallen);
     }
     if stop_deadline_ns.is_some_and(|d| now_ns >= d) {
         return Some(DaemonExit::StopTimedOut);

@@ -16,7 +16,7 @@ use crate::config::WalkgenConfig;
 use crate::daemon::{DaemonReport, Feedback, SETTLED_SPEED_M_S};
 use crate::fake_robot::process::FakeRobotReport;
 use crate::ipc::{Ipc, IpcSettings, POLL_PERIOD, Topic, remove_domain};
-use crate::msg::{DaemonStatus, WalkingReference, mode};
+use crate::msg::{DaemonStatus, WalkingReference, fault_reason, mode};
 use crate::robot::Robot;
 use crate::sim::Scenario;
 #[cfg(feature = "plots")]
@@ -275,6 +275,13 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
         if let Some(at) = scenario_over_at {
             // Standing is not enough: the CoM still moves at the first standing reference.
             let standing = last_status.is_some_and(|s| s.mode == mode::STANDING);
+            // A fallen robot lies where it fell: nothing to wait for.
+            let fallen = last_status.is_some_and(|s| {
+                s.mode == mode::FAULT && s.fault_reason == fault_reason::ROBOT_FALLEN
+            });
+            if fallen {
+                break;
+            }
             let settled = recorder
                 .rows
                 .last()
@@ -307,21 +314,33 @@ pub fn run(config_path: &Path, scenario_path: &Path, out: &Path) -> Result<(), S
         return Err(e);
     }
     let robot_exit = terminate(&mut children.0[1].1, EXIT_TIMEOUT, &mut || {});
-    if daemon_exit != Some(0) {
-        return Err(format!(
-            "walkgen daemon exited with {daemon_exit:?}; see {}",
-            out.join("daemon.log").display()
-        ));
-    }
     if robot_exit != Some(0) {
         return Err(format!(
             "walkgen fake-robot exited with {robot_exit:?}; see {}",
             out.join("fake-robot.log").display()
         ));
     }
-    drop(children);
-    let daemon: DaemonReport = read_report(&daemon_report)?;
     let fake: FakeRobotReport = read_report(&robot_report)?;
+    let daemon_failed = || {
+        format!(
+            "walkgen daemon exited with {daemon_exit:?}; see {}",
+            out.join("daemon.log").display()
+        )
+    };
+    let daemon: DaemonReport = read_report(&daemon_report).map_err(|e| match daemon_exit {
+        Some(0) => e,
+        _ => daemon_failed(),
+    })?;
+    // After a fall the daemon exits 1 ("robot-fallen"): the fall is the run's result, as in
+    // `walkgen sim`, and the summary says so.
+    let fell = fake.fallen && daemon.exit == "robot-fallen";
+    if daemon_exit != Some(0) && !fell {
+        return Err(daemon_failed());
+    }
+    if let Some(t_s) = fake.fell_at_s {
+        eprintln!("demo: the robot fell at {t_s:.3} s");
+    }
+    drop(children);
 
     let summary = DemoSummary::new(
         &scenario_path.display().to_string(),

@@ -340,7 +340,15 @@ pub fn run(config: &WalkgenConfig, report: Option<&Path>) -> Result<FakeRobotRep
         let fallen = body.stats().fallen;
         if fallen && !was_fallen {
             was_fallen = true;
-            tracing::error!(t_s = estimate.time_s, "the robot fell");
+            let s = body.stats();
+            tracing::error!(
+                t_s = estimate.time_s,
+                reason = ?s.fall_reason,
+                fall = ?s.fall,
+                held_cycles,
+                skipped_ticks = wake.skipped_ticks,
+                "the robot fell; it lies where it fell"
+            );
         }
         seq += 1;
         // Stamped with the time it is valid at: the target of this cycle.

@@ -327,8 +327,12 @@ fn after_the_plant_is_reset_standing_the_daemon_leaves_the_fault_and_walks_again
 #[test]
 fn the_reset_command_leaves_the_fault() {
     let (mut l, last) = pushed_to_a_fall(2.0);
-    // A reset while the robot still falls: the guard faults again at once.
-    l.step(Some((0.0, msg::COMMAND_RESET_FAULT)), None);
+    // A reset while the robot still falls (its state running away from the feet at 2 m/s;
+    // this loop does not pass the plant's FALLEN flag on): the guard faults again at once.
+    let mut falling = l.body.true_state();
+    let feet_y_m = 0.5 * (last.left_foot.position_m[1] + last.right_foot.position_m[1]);
+    falling.y[1] = 2.0 * (falling.y[0] - feet_y_m).signum();
+    l.step(Some((0.0, msg::COMMAND_RESET_FAULT)), Some(falling));
     l.step(Some((0.0, 0)), None);
     assert_eq!(l.core.mode(), mode::FAULT);
     assert_eq!(l.core.counters().guard_faults, 2);

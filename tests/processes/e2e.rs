@@ -183,6 +183,38 @@ fn the_demo_absorbs_a_push_by_stepping() {
 }
 
 #[test]
+fn a_robot_pushed_over_lies_where_it_fell_and_the_demo_reports_the_fall() {
+    let live = Live::new("fall");
+    let path = scenario(
+        &live.dir,
+        "fall.toml",
+        "duration_s = 6.0\n[[command]]\nt_s = 0.5\nvx = 0.2\n[[push]]\nt_s = 3.0\ndvy = 1.5\n",
+    );
+    // The demo exits 0: the fall is the run's result.
+    let s = demo(&live, &path);
+    assert_eq!(s["fallen"], true, "{s}");
+    let fell_at_s = s["fell_at_s"].as_f64().expect("fell_at_s");
+    assert!((3.0..3.5).contains(&fell_at_s), "{s}");
+    let read = |name: &str| -> serde_json::Value {
+        let text = std::fs::read_to_string(live.dir.join("demo").join(name)).unwrap();
+        serde_json::from_str(&text).unwrap()
+    };
+    // The daemon, in fault, exits at the stop request without waiting for a stop.
+    let daemon = read("daemon-report.json");
+    assert_eq!(daemon["exit"], "robot-fallen", "{daemon}");
+    // Lying where it reached the ground (0.5 s after its fall, at 1-2 m/s): 3 s later its CoM
+    // has not run away (it diverged to 1e55 m when the pendulum went on after the fall).
+    let robot = read("fake-robot-report.json");
+    let com: Vec<f64> = robot["final_com_m"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert!(com[0].abs() < 2.0 && com[1].abs() < 2.0, "{robot}");
+}
+
+#[test]
 fn a_killed_fake_robot_is_replaced_and_the_walk_goes_on() {
     let mut live = Live::new("kill");
     let ipc = Ipc::join(&live.settings, "e2e").unwrap();

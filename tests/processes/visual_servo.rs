@@ -60,9 +60,10 @@ fn servo(live: &mut Live, target: [f64; 3], extra: &[&str], log: &str) -> Value 
     );
     assert!(
         status.success(),
-        "visual_servo.py {extra:?} exited with {status}:\n{}\n--- daemon ---\n{}",
+        "visual_servo.py {extra:?} exited with {status}:\n{}\n--- daemon ---\n{}\n--- fake robot ---\n{}",
         live.log(log),
-        live.log("daemon")
+        live.log("daemon"),
+        live.log("fake-robot")
     );
     let text = std::fs::read_to_string(&summary).unwrap();
     serde_json::from_str(&text).unwrap()
@@ -77,13 +78,17 @@ fn f64_at(v: &Value, path: &[&str]) -> f64 {
         .unwrap_or_else(|| panic!("{path:?} missing in {v}"))
 }
 
-fn assert_standing_at_target(summary: &Value) {
-    assert_eq!(summary["mode"], "STANDING", "{summary}");
+fn assert_standing_at_target(live: &Live, summary: &Value) {
+    let robot = live.log("fake-robot");
+    assert_eq!(
+        summary["mode"], "STANDING",
+        "{summary}\n--- fake robot ---\n{robot}"
+    );
     let position = f64_at(summary, &["final_error_standing", "position_m"]);
     let yaw = f64_at(summary, &["final_error_standing", "yaw_deg"]);
     assert!(
         position <= END_POSITION_M && yaw <= END_YAW_DEG,
-        "ends {position:.3} m and {yaw:.2} deg from the desired camera pose: {summary}"
+        "ends {position:.3} m and {yaw:.2} deg from the desired camera pose: {summary}\n--- fake robot ---\n{robot}"
     );
 }
 
@@ -92,7 +97,9 @@ fn assert_standing_at_target(summary: &Value) {
             run: cargo test --profile test-opt --test processes -- --ignored visual_servo"]
 fn the_visual_servo_brings_the_robot_to_its_target_with_and_without_the_sway_correction() {
     require_bindings();
-    let mut live = Live::new("vservo");
+    // Alone: with the other live tests' processes on the two cores (load 7-8) the classical
+    // run fell at its stop in 3 of 5 runs (see the README's visual servo section).
+    let mut live = Live::alone("vservo");
     live.start(&["daemon"], "daemon");
     live.start(&["fake-robot"], "fake-robot");
 
@@ -100,7 +107,7 @@ fn the_visual_servo_brings_the_robot_to_its_target_with_and_without_the_sway_cor
     // sideways and turns, the same way twice.
     let target = [1.2, 0.3, 0.3];
     let corrected = servo(&mut live, target, &["--relative"], "corrected");
-    assert_standing_at_target(&corrected);
+    assert_standing_at_target(&live, &corrected);
     // The classical law (2.65), on the same relative path.
     let classical = servo(
         &mut live,
@@ -108,7 +115,7 @@ fn the_visual_servo_brings_the_robot_to_its_target_with_and_without_the_sway_cor
         &["--relative", "--no-sway-correction"],
         "classical",
     );
-    assert_standing_at_target(&classical);
+    assert_standing_at_target(&live, &classical);
 
     // What the correction is for: the lateral command no longer chases the sway.
     let lateral_command = |s: &Value| {

@@ -152,10 +152,13 @@ fn the_saturated_cop_stays_inside_the_real_sole_and_each_clamp_is_counted() {
             },
             LipmState::at_rest(0.0, d),
         );
-        for _ in 0..40 {
-            open.step(&single, DT);
-        }
-        let margin = soles.signed_distance_m(Some(Foot::Left), &feet, open.cop_m());
+        // (Until it falls: then it lies on the ground.)
+        let margin = (0..40)
+            .map(|_| {
+                open.step(&single, DT);
+                soles.signed_distance_m(Some(Foot::Left), &feet, open.cop_m())
+            })
+            .fold(f64::INFINITY, f64::min);
         assert!(margin < -1e-3, "lag {lag}: {margin}");
         assert_eq!(open.stats().cop_saturations, 0);
     }
@@ -295,9 +298,11 @@ fn the_stabilizer_brings_a_dcm_error_back_and_without_it_the_error_diverges() {
     );
     assert!(!stats.fallen && stats.cop_saturations == 0, "{stats:?}");
     let (off, stats) = run(StabilizerSettings::default());
-    // The open pendulum: the error grows as exp(omega t), 30 times in 1 s.
-    assert!(off[199] > 20.0 * initial, "{} of {initial}", off[199]);
-    assert!(stats.fallen, "{stats:?}");
+    // The open pendulum: the error grows as exp(omega t), 30 times in 1 s, until the capture
+    // point leaves the feet and the robot falls, within the second.
+    let largest = off.iter().copied().fold(0.0, f64::max);
+    assert!(largest > 5.0 * initial, "{largest} of {initial}");
+    assert!(stats.fell_at_s.is_some_and(|t| t < 1.0), "{stats:?}");
     // Gains all zero is the open plant too.
     let zero = StabilizerSettings {
         k_zp: Some(0.0),

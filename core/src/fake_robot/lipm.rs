@@ -116,6 +116,14 @@ impl LaggedLipm {
         (m * dt_s).exp()
     }
 
+    /// Brings the body to rest where it is, as on the ground after a fall: no velocity, and
+    /// the CoP under the CoM so that no acceleration is left.
+    pub fn lie_down(&mut self) {
+        self.velocity_m_s = Vec2::zeros();
+        self.cop_m = self.position_m + self.gap_m;
+        self.cop_ref_m = self.cop_m;
+    }
+
     /// Adds `dv_m_s` to the CoM velocity.
     pub fn push(&mut self, dv_m_s: Vec2) {
         self.velocity_m_s += dv_m_s;

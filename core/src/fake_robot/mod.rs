@@ -91,6 +91,9 @@ pub const STEP_YAW_TOLERANCE_RAD: f64 = 1e-6;
 /// How far outside the one-step capture region the capture point may be before the robot has
 /// fallen, metres.
 pub const CAPTURE_TOLERANCE_M: f64 = 1e-6;
+/// How long a robot falls after its fall criterion fires before it lies on the ground (a
+/// 0.8 m pendulum leaving its feet takes about this long to reach the ground), seconds.
+pub const FALL_TO_GROUND_S: f64 = 0.5;
 
 /// What the robot's state estimator reports after a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -274,6 +277,8 @@ pub struct FakeRobot {
     written: usize,
     /// The multi-body layer, when attached.
     whole_body: Option<WholeBody>,
+    /// Fallen and on the ground: at rest where it lies, tracking nothing.
+    on_the_ground: bool,
     /// The length of the previous step, s (the interval the multi-body layer differences over).
     previous_dt_s: f64,
 }
@@ -306,6 +311,7 @@ impl FakeRobot {
             history: [(0.0, initial); HISTORY],
             written: 1,
             whole_body: None,
+            on_the_ground: false,
         }
     }
 
@@ -327,8 +333,12 @@ impl FakeRobot {
         self.gains
     }
 
-    /// Adds `dv_m_s` (world frame) to the CoM velocity, at once.
+    /// Adds `dv_m_s` (world frame) to the CoM velocity, at once (nothing once it lies on the
+    /// ground).
     pub fn push(&mut self, dv_m_s: Vec2) {
+        if self.on_the_ground {
+            return;
+        }
         self.body.push(dv_m_s);
         if let Some(whole_body) = self.whole_body.as_mut().filter(|_| dv_m_s != Vec2::zeros()) {
             whole_body.pushed();
@@ -346,7 +356,15 @@ impl FakeRobot {
 
     /// Checks `reference`, tracks it for `dt_s` and returns the state estimate at the end (or,
     /// with a delay, the one of [`FakeRobotSettings::estimate_delay_ticks`] steps before).
+    /// A fallen robot goes on falling for [`FALL_TO_GROUND_S`], then lies where it is: it
+    /// tracks nothing and its CoM stays at rest.
     pub fn step(&mut self, reference: &TrackedReference, dt_s: f64) -> EstimatedState {
+        self.hit_the_ground();
+        if self.on_the_ground {
+            self.time_s += dt_s;
+            self.stats.steps += 1;
+            return self.sense();
+        }
         let t = self.time_s;
         let feet = [reference.left.pose, reference.right.pose];
         self.check_cop(t, reference, feet);
@@ -501,6 +519,16 @@ impl FakeRobot {
         self.stats.fell_at_s = Some(self.time_s);
         self.stats.fall = Some(Violation { time_s: t, kind });
         self.stats.record(t, kind);
+    }
+
+    /// [`FALL_TO_GROUND_S`] after a fall the body comes to rest on the ground (the time is a
+    /// sum of steps: 1e-9 s absorbs its rounding).
+    fn hit_the_ground(&mut self) {
+        let fell = self.stats.fell_at_s;
+        if !self.on_the_ground && fell.is_some_and(|t| self.time_s - t >= FALL_TO_GROUND_S - 1e-9) {
+            self.body.lie_down();
+            self.on_the_ground = true;
+        }
     }
 
     /// The estimate of this step: noise, the velocity filter, then the delay.

@@ -224,7 +224,7 @@ fn a_sideways_push_of_1_5_m_s_fells_the_robot_and_the_fall_is_latched() {
             ..
         })
     ));
-    // Pushed back to rest above the feet, it stays fallen.
+    // Pushed back towards the feet, it stays fallen.
     let state = fake.true_state();
     fake.push(Vec2::new(-state.x[1], -state.y[1]));
     for _ in 0..10 {
@@ -232,6 +232,37 @@ fn a_sideways_push_of_1_5_m_s_fells_the_robot_and_the_fall_is_latched() {
     }
     assert!(fake.stats().fallen);
     assert_eq!(fake.stats().first_violation, stats.first_violation);
+}
+
+#[test]
+fn a_fallen_robot_lies_where_it_reaches_the_ground_whatever_it_is_asked_to_track() {
+    let robot = hrp2();
+    let mut fake = FakeRobot::new(&robot, quiet(0.05), LipmState::at_rest(0.0, 0.0));
+    let r = standing(&robot, Vec2::zeros());
+    fake.step(&r, DT);
+    fake.push(Vec2::new(0.0, 1.5));
+    fake.step(&r, DT);
+    let fell_at_s = fake.stats().fell_at_s.expect("fallen");
+    // Falling for FALL_TO_GROUND_S: the pendulum goes on.
+    let falling = (fell_at_s / DT).round() as usize;
+    let ground = falling + (FALL_TO_GROUND_S / DT).round() as usize;
+    for _ in falling..ground {
+        fake.step(&r, DT);
+    }
+    let lying = fake.true_state();
+    assert!(lying.y[0] > 0.5 * FALL_TO_GROUND_S * 1.5, "{lying:?}");
+    // 10 s of references and pushes later: where it reached the ground, at rest.
+    let elsewhere = standing(&robot, Vec2::new(0.3, -0.2));
+    let first = fake.step(&elsewhere, DT).com;
+    assert_eq!([first.x[1], first.y[1], first.x[2], first.y[2]], [0.0; 4]);
+    assert_eq!([first.x[0], first.y[0]], [lying.x[0], lying.y[0]]);
+    for k in 0..2000 {
+        if k % 100 == 0 {
+            fake.push(Vec2::new(1.0, 1.0));
+        }
+        assert_eq!(fake.step(&elsewhere, DT).com, first, "step {k}");
+    }
+    assert_eq!(fake.stats().steps as usize, ground + 2001);
 }
 
 #[test]
