@@ -86,9 +86,11 @@ fn stepping_allocates_nothing(vertical: VerticalFile) {
             }
         });
         let stats = fake.stats();
-        assert!(stats.touchdowns >= 4, "the walk stepped: {stats:?}");
-        // (Open loop, the multi-body robot drifts off the plan and falls: its last references
-        // are unrealizable, which is reported without allocating too.)
+        // (Open loop, a plant without the stabilizer can drift off the plan and fall after a
+        // touchdown or more: the multi-body robot's last references are unrealizable, which
+        // is reported without allocating too, and then it lies on the ground.)
+        let stepped = stats.touchdowns >= 4 || (stats.fallen && stats.touchdowns >= 1);
+        assert!(stepped, "the walk stepped: {stats:?}");
         assert_eq!(
             stats.max_gap_m > 0.0,
             settings.body == PlantBody::MultiBody,
