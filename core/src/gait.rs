@@ -265,6 +265,14 @@ impl Gait {
         }
     }
 
+    /// One more step before standing: the foot in the air is no longer the final step of the
+    /// stop, the next one is. Nothing unless the final step is in the air.
+    pub fn defer_stop(&mut self) {
+        if self.swinging_final_step() {
+            self.stop_after = Some(2);
+        }
+    }
+
     /// True when the foot in the air is the final step of a stop (it lands and the robot
     /// stands), as far as the gait knows now.
     pub fn swinging_final_step(&self) -> bool {
@@ -499,6 +507,43 @@ mod tests {
         let after: Vec<_> = lands.iter().filter(|l| l.0 >= 800).collect();
         assert_eq!(after.len(), 2);
         assert_eq!(g.phase(), SupportPhase::Standing);
+    }
+
+    #[test]
+    fn a_deferred_stop_lands_the_swing_free_and_stands_one_step_later() {
+        let run = |defer: bool| {
+            let mut g = Gait::standing(ticks());
+            let mut lands = Vec::new();
+            for tick in 0..2000u64 {
+                if tick % 20 == 0 {
+                    g.set_command(tick, (160..800).contains(&tick), Foot::Right);
+                    // Once, while the final step of the stop is in the air.
+                    if defer && g.swinging_final_step() && lands.len() == 4 {
+                        g.defer_stop();
+                        assert!(!g.swinging_final_step());
+                    }
+                }
+                if let Some(GaitEvent::Land { final_step, .. }) = g.advance(tick) {
+                    lands.push((tick, final_step));
+                }
+            }
+            assert_eq!(g.phase(), SupportPhase::Standing);
+            lands
+        };
+        let (plain, deferred) = (run(false), run(true));
+        assert_eq!(plain.len(), 5);
+        assert_eq!(deferred.len(), 6);
+        assert_eq!(deferred[..4], plain[..4]);
+        assert_eq!(deferred[4], (plain[4].0, false), "the swing lands free");
+        assert_eq!(
+            deferred[5],
+            (plain[4].0 + 160, true),
+            "one step later, aligned"
+        );
+        // Outside the final step it does nothing.
+        let mut g = Gait::standing(ticks());
+        g.defer_stop();
+        assert_eq!(g, Gait::standing(ticks()));
     }
 
     #[test]

@@ -161,6 +161,9 @@ pub struct CoreCounters {
     /// Replans whose QP with the CoM reachability rows was infeasible and that were made
     /// without them ([`REFERENCE_REACH_RELAXED`]).
     pub reachability_relaxed: u64,
+    /// Stops that took one step more because their final step would have stood with the
+    /// capture point outside the feet ([`WalkingController::stops_extended`]).
+    pub stops_extended: u64,
     /// Footsteps landed.
     pub steps: u64,
     /// References whose CoP was projected onto the support polygon before publishing.
@@ -420,6 +423,7 @@ impl DaemonCore {
             commands: self.commands.counters(),
             states: self.states.counters(),
             plans: self.plans.counters(),
+            stops_extended: self.ctrl.stops_extended(),
             ..self.counters
         }
     }

@@ -64,6 +64,10 @@ pub struct DaemonReport {
     pub fallbacks: u64,
     /// Replans made without the CoM reachability rows, which left their QP infeasible.
     pub reachability_relaxed: u64,
+    /// Stops that took one step more because their final step would have stood with the
+    /// capture point outside the feet.
+    #[serde(default)]
+    pub stops_extended: u64,
     /// Velocity commands rejected, clamped, ignored, and command timeouts.
     pub commands: CommandCounters,
     /// CoM states rejected (non-finite, jump, stale) and state timeouts.
@@ -262,6 +266,7 @@ pub fn run(
             qp_failures: core.qp_failures,
             fallbacks: core.fallbacks,
             reachability_relaxed: core.reachability_relaxed,
+            stops_extended: core.stops_extended,
             commands: core.commands,
             states: core.states,
             cop_corrections: core.cop_corrections,

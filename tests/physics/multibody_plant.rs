@@ -280,3 +280,40 @@ fn with_toes_the_heel_lifts_stay_smooth_in_closed_loop() {
         -p.min_realized_cop_margin_m
     );
 }
+
+/// A stop's final step lands beside the stance foot, not optimized (thesis 2.5.3). Pushed
+/// backwards while it is in the air, the robot would stand with its capture point behind the
+/// heels and fall in the double support (it does without `controller/stop.rs`: a 0.25 m/s push
+/// falls at 6.5 s, 0.3 m/s at 6.2 s); the stop takes one step more instead, that step lands
+/// behind, and the robot stands. A small push leaves the stop as it was.
+#[test]
+fn a_stop_pushed_back_during_its_final_step_takes_one_step_more_and_stands() {
+    let walk = |push_m_s: f64| {
+        let text = format!(
+            "duration_s = 10.0\n[[command]]\nt_s = 0.5\nvx = 0.2\n[[command]]\nt_s = 4.0\nvx = 0.0\n\
+             [[push]]\nt_s = 5.4\ndvx = {push_m_s}\n"
+        );
+        let scenario = Scenario::parse(&text, &common::root().join("stop.toml")).expect("parses");
+        run(&scenario, PlantBody::MultiBody)
+    };
+    let small = walk(-0.1);
+    assert!(!small.plant.fallen, "{:?}", small.plant);
+    assert_eq!(small.core.stops_extended, 0);
+    let steps = small.sim.footsteps.len();
+    // The final step (the right foot, 5.3 s to 6.0 s) lands beside the left one.
+    let last = small.sim.footsteps[steps - 1];
+    let before = small.sim.footsteps[steps - 2];
+    assert!((last.x_m - before.x_m).abs() < 1e-6, "{last:?} {before:?}");
+    for push_m_s in [-0.25, -0.3] {
+        let run = walk(push_m_s);
+        let p = &run.plant;
+        assert!(!p.fallen, "{push_m_s} m/s: {p:?}");
+        assert_eq!(run.core.stops_extended, 1, "{push_m_s} m/s");
+        assert_eq!(run.sim.footsteps.len(), steps + 1, "{push_m_s} m/s");
+        // The step taken in place of the final one lands behind, where it catches the CoM.
+        let caught = run.sim.footsteps[steps - 1];
+        assert!(caught.x_m < last.x_m - 0.05, "{push_m_s} m/s: {caught:?}");
+        assert_eq!(run.mode, walkgen::msg::mode::STANDING, "{push_m_s} m/s");
+        assert_eq!(p.unrealizable_references, 0, "{push_m_s} m/s: {p:?}");
+    }
+}

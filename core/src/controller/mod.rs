@@ -16,6 +16,7 @@
 mod footsteps;
 mod plan;
 mod replan;
+mod stop;
 mod sway;
 #[cfg(test)]
 mod three_mass_tests;
@@ -37,6 +38,7 @@ use crate::lmpc::{self, Lmpc, LmpcQp};
 use crate::model::{GRAVITY_M_S2, LipmPreview, cop, cop_with_ratio, hold_cop, integrate};
 use crate::orientation::{OrientationLimits, TrunkYawProfile};
 use crate::robot::{CostWeights, Foot, Robot};
+use crate::support::SupportPolygon;
 use crate::swing::SwingTrajectory;
 use crate::three_mass::CopModel;
 use crate::vertical::{self, HeightPlan, VerticalState};
@@ -101,6 +103,10 @@ pub struct WalkingController {
     ltv: bool,
     /// The tick of the last final touchdown of a stop (the height profile settles after it).
     final_touchdown: Option<u64>,
+    /// The soles shrunk by the CoP margin: where a stop may stand (`stop.rs`).
+    standing_soles: SupportPolygon,
+    /// Stops that took one step more to catch the CoM (`stop.rs`).
+    stops_extended: u64,
 }
 
 impl WalkingController {
@@ -179,6 +185,8 @@ impl WalkingController {
             goal_part_refused_at: None,
             ltv,
             final_touchdown: None,
+            standing_soles: SupportPolygon::of_soles(robot, robot.cop_margin_m),
+            stops_extended: 0,
         }
     }
 
@@ -247,6 +255,12 @@ impl WalkingController {
     /// The support phase after the last [`Self::advance`].
     pub fn phase(&self) -> SupportPhase {
         self.gait.phase()
+    }
+
+    /// Stops that took one step more because their final step would have stood with the
+    /// capture point outside the feet (see `controller/stop.rs`), since construction.
+    pub fn stops_extended(&self) -> u64 {
+        self.stops_extended
     }
 
     /// The footsteps of the plan in force (world frame), in time order: the landings of the

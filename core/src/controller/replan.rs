@@ -46,6 +46,7 @@ impl WalkingController {
         solver: &mut dyn QpSolver,
     ) -> Result<ReplanInfo, QpError> {
         self.set_gait_command(tick, command);
+        self.catch_an_uncaught_stop(&com);
         let first_ticks = self.preview_gait(tick);
         self.preview_height(tick, first_ticks);
         self.freeze_landing(tick);
