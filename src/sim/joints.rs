@@ -13,6 +13,8 @@ use crate::multibody::EnergyCriteria;
 pub struct JointTrajectory {
     /// The movable joints, in the URDF's order: the columns.
     pub names: Vec<String>,
+    /// The columns of the feet's toe joints (none without toes).
+    pub toe_joints: Vec<usize>,
     /// Time of each position row, seconds.
     pub t_s: Vec<f64>,
     /// Joint positions, radians, row after row (`names.len()` per row).
@@ -37,6 +39,7 @@ impl JointTrajectory {
     pub fn of(whole_body: &WholeBody) -> Self {
         Self {
             names: whole_body.joint_names().to_vec(),
+            toe_joints: whole_body.toe_joints(),
             ..Self::default()
         }
     }
@@ -63,6 +66,16 @@ impl JointTrajectory {
     /// The energy criteria (3.18)-(3.19) over the torque rows, each held for `dt_s` (the
     /// control period): the ticks whose reference the legs realized.
     pub fn energy(&self, dt_s: f64) -> EnergyCriteria {
+        self.energy_except(dt_s, &[])
+    }
+
+    /// [`JointTrajectory::energy`] of the joints other than the toes (all of them without
+    /// toes), with their peak |torque|.
+    pub fn energy_without_toes(&self, dt_s: f64) -> EnergyCriteria {
+        self.energy_except(dt_s, &self.toe_joints)
+    }
+
+    fn energy_except(&self, dt_s: f64, excluded: &[usize]) -> EnergyCriteria {
         let n = self.names.len();
         let mut energy = EnergyCriteria::default();
         if n == 0 {
@@ -73,7 +86,7 @@ impl JointTrajectory {
             .chunks_exact(n)
             .zip(self.velocities_rad_s.chunks_exact(n))
         {
-            energy.add(torques, velocities, dt_s);
+            energy.add_except(torques, velocities, excluded, dt_s);
         }
         energy
     }

@@ -10,9 +10,9 @@ use super::parallel::{Progress, RunOutcome};
 /// The header of `sweep.csv`.
 pub const CSV_HEADER: &str = "scheme,profile,double_support_height_m,single_support_height_m,\
 redirection_speed_m_s,reference_speed_m_s,realized_speed_m_s,squared_torque_n2_m2_s,\
-absolute_work_j,integrated_s,unrealizable_references,realized_cop_violations,\
-min_realized_cop_margin_m,fell_at_s,qp_failures,reachability_relaxed,steps,touchdown_lead_com_m,\
-touchdown_lead_cop_m,error,first_unrealizable";
+absolute_work_j,non_toe_squared_torque_n2_m2_s,peak_non_toe_torque_n_m,integrated_s,\
+unrealizable_references,realized_cop_violations,min_realized_cop_margin_m,fell_at_s,qp_failures,\
+reachability_relaxed,steps,touchdown_lead_com_m,touchdown_lead_cop_m,error,first_unrealizable";
 
 /// The text of `sweep.csv` for `results` (in grid order). A run that could not start has its
 /// figures empty and its reason in `error`; text fields are quoted.
@@ -36,10 +36,12 @@ pub fn csv(grid: &Grid, results: &[RunOutcome]) -> String {
             Ok(m) => {
                 let _ = writeln!(
                     s,
-                    "{},{},{},{},{},{},{},{},{},{},{},{},{},\"\",{}",
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"\",{}",
                     m.realized_speed_m_s,
                     m.squared_torque_n2_m2_s,
                     m.absolute_work_j,
+                    m.non_toe_squared_torque_n2_m2_s,
+                    m.peak_non_toe_torque_n_m,
                     m.integrated_s,
                     m.unrealizable_references,
                     m.realized_cop_violations,
@@ -54,7 +56,7 @@ pub fn csv(grid: &Grid, results: &[RunOutcome]) -> String {
                 );
             }
             Err(e) => {
-                let _ = writeln!(s, ",,,,,,,,,,,,,{},\"\"", quoted(e));
+                let _ = writeln!(s, ",,,,,,,,,,,,,,,{},\"\"", quoted(e));
             }
         }
     }

@@ -3,6 +3,7 @@
 //! figures ([`RunMetrics`]).
 
 use crate::fake_robot::{PlantBody, WholeBody};
+use crate::sim::joints::JointTrajectory;
 use crate::sim::record::TrajectoryRow;
 use crate::sim::{TrackedRun, TrackerSetup, run_tracked};
 
@@ -18,6 +19,12 @@ pub struct RunMetrics {
     pub squared_torque_n2_m2_s: f64,
     /// (3.19) over the walk, joules.
     pub absolute_work_j: f64,
+    /// (3.18) over the joints other than the toe joints (all of them without toes),
+    /// N² m² s.
+    pub non_toe_squared_torque_n2_m2_s: f64,
+    /// The largest |torque| of a joint other than the toe joints over the walk, N m (thesis
+    /// 3.4: "toe joints permit to lower the maximal torques in other joints of the leg").
+    pub peak_non_toe_torque_n_m: f64,
     /// The time the criteria integrate (the ticks whose reference the legs realized),
     /// seconds.
     pub integrated_s: f64,
@@ -77,13 +84,26 @@ pub fn track_one(grid: &Grid, run: &RunSpec) -> Result<TrackedRun, String> {
 }
 
 impl RunMetrics {
+    /// Whether the walk is realizable: no fall and every reference realized by the legs.
+    /// Only such a walk has a meaningful energy: a leg out of reach makes the finite
+    /// differences of the joints spike, and a fall ends it.
+    pub fn realizable(&self) -> bool {
+        self.unrealizable_references == 0 && self.fell_at_s.is_nan()
+    }
+
     /// The figures of `tracked`, a walk of `duration_s` on the control period `dt_s`.
     pub fn of(tracked: &TrackedRun, duration_s: f64, dt_s: f64) -> RunMetrics {
-        let energy = tracked
-            .joints
-            .as_ref()
-            .map(|j| j.energy(dt_s))
-            .unwrap_or_default();
+        let [energy, non_toe] = [
+            JointTrajectory::energy,
+            JointTrajectory::energy_without_toes,
+        ]
+        .map(|of| {
+            tracked
+                .joints
+                .as_ref()
+                .map(|j| of(j, dt_s))
+                .unwrap_or_default()
+        });
         let rows = &tracked.sim.rows;
         let row_at = |t_s: f64| rows.get((t_s / dt_s).round() as usize);
         // The touchdowns of the steady part, with the CoM row of their tick (the two initial
@@ -110,6 +130,8 @@ impl RunMetrics {
             realized_speed_m_s,
             squared_torque_n2_m2_s: energy.squared_torque_n2_m2_s,
             absolute_work_j: energy.absolute_work_j,
+            non_toe_squared_torque_n2_m2_s: non_toe.squared_torque_n2_m2_s,
+            peak_non_toe_torque_n_m: non_toe.peak_torque_n_m,
             integrated_s: energy.integrated_s,
             unrealizable_references: plant.unrealizable_references,
             first_unrealizable: plant

@@ -3,12 +3,13 @@
 //! positive and grow with the speed; the energy criteria (3.18)-(3.19) of a run equal an
 //! independent computation from its joint positions and torques; and through the daemon's
 //! core and the multi-body plant, at a speed where chapter 2's plan has references the legs
-//! cannot realize, the polyhedra scheme has none; and above 0.3 m/s the toes cost less than
-//! the polyhedra alone by both criteria (thesis 3.4).
+//! cannot realize, the polyhedra scheme has none; at the same walk the toes cost more than the
+//! polyhedra alone by (3.18); and the minima over the profiles, as thesis 3.4 compares them,
+//! order as measured at 0.4 and 0.5 m/s.
 
 use std::path::{Path, PathBuf};
 
-use walkgen::sweep::{Grid, GridError, RunSpec, run_one, sweep, track_one};
+use walkgen::sweep::{Grid, GridError, RunSpec, minima, run_grid, run_one, sweep, track_one};
 
 use crate::common;
 
@@ -31,7 +32,7 @@ fn grid_text(top: &str, scheme: &str, profile: &str) -> String {
 #[test]
 fn the_shipped_grids_load() {
     let grid = Grid::load(&common::root().join("scenarios/sweep/fig-3.4.toml")).expect("loads");
-    assert_eq!(grid.len(), 4 * 4 * 11);
+    assert_eq!(grid.len(), 4 * 9 * 12);
     assert_eq!(grid.speeds_m_s.first(), Some(&0.1));
     assert_eq!(grid.speeds_m_s.last(), Some(&0.8));
     let small = Grid::load(&small_grid()).expect("loads");
@@ -197,6 +198,20 @@ fn the_small_grid_is_deterministic_and_its_energies_grow_with_speed() {
     let one_job = sweep_csv(&grid, &dir.join("c"), 1);
     assert_eq!(first, again, "the same grid twice");
     assert_eq!(first, one_job, "--jobs 1 against --jobs 2");
+    let minima_csv = |run: &str| {
+        std::fs::read_to_string(dir.join(run).join("sweep_minima.csv")).expect("minima csv")
+    };
+    let minima_text = minima_csv("a");
+    assert_eq!(
+        minima_text,
+        minima_csv("b"),
+        "the minima, the same grid twice"
+    );
+    assert_eq!(
+        minima_text,
+        minima_csv("c"),
+        "the minima, --jobs 1 against --jobs 2"
+    );
     #[cfg(feature = "plots")]
     for stem in ["fig_3_4_energy", "fig_3_5_speed"] {
         let svg = std::fs::read_to_string(dir.join("a").join(format!("{stem}.svg"))).expect("svg");
@@ -240,6 +255,43 @@ fn the_small_grid_is_deterministic_and_its_energies_grow_with_speed() {
     // Without polyhedra no replan is relaxed; with them, under this profile, they hold.
     for row in &rows {
         assert_eq!(value(row, "reachability_relaxed"), 0.0, "{row:?}");
+        // Without toes the non-toe criteria are the whole robot's.
+        assert_eq!(
+            row[column("non_toe_squared_torque_n2_m2_s")],
+            row[column("squared_torque_n2_m2_s")]
+        );
+        assert!(value(row, "peak_non_toe_torque_n_m") > 10.0, "{row:?}");
+    }
+    // One profile: each minimum is its run's value, its profile and realized speed.
+    let mut minima_lines = minima_text.lines();
+    let minima_header: Vec<&str> = minima_lines.next().expect("header").split(',').collect();
+    assert_eq!(
+        minima_header,
+        walkgen::sweep::minima::minima_csv_header()
+            .split(',')
+            .collect::<Vec<_>>()
+    );
+    let minima_rows: Vec<Vec<&str>> = minima_lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(
+        minima_rows.len(),
+        grid.schemes.len() * grid.speeds_m_s.len()
+    );
+    for (minimum, row) in minima_rows.iter().zip(&rows) {
+        let at = |name: &str| minimum[minima_header.iter().position(|h| *h == name).expect(name)];
+        assert_eq!(at("scheme"), row[column("scheme")]);
+        assert_eq!(at("realizable_runs"), "1");
+        for criterion in [
+            "squared_torque_n2_m2_s",
+            "absolute_work_j",
+            "peak_non_toe_torque_n_m",
+        ] {
+            assert_eq!(at(&format!("min_{criterion}")), row[column(criterion)]);
+            assert_eq!(at(&format!("{criterion}_profile")), row[column("profile")]);
+            assert_eq!(
+                at(&format!("{criterion}_realized_speed_m_s")),
+                row[column("realized_speed_m_s")]
+            );
+        }
     }
 }
 
@@ -394,5 +446,97 @@ fn through_the_daemon_the_toes_cost_more_than_the_polyhedra_alone_by_3_18_at_0_4
             (work_ratio - 1.0).abs() < 0.05,
             "(3.19) ratio {work_ratio}: {toes:?} against {polyhedra:?}"
         );
+    }
+}
+
+/// The minima over the profiles, as thesis 3.4 compares them (`sweep_minima.csv`), through
+/// the daemon's core and the multi-body plant: the polyhedra and the toes, both with 0.7 m
+/// steps, at 0.4 and 0.5 m/s, over the seven profiles of the shipped grid that give either
+/// scheme's least value of some criterion there (README, "The efficiency study"). As measured:
+/// - (3.18): the toes' minimum is *higher* (0.4 m/s: 74.2 against 67.1 · 10³ N² m² s, +11 %;
+///   0.5 m/s: 90.9 against 74.4, +22 %): the thesis' ordering does not reproduce;
+/// - (3.18) without the toe joints: lower at 0.4 m/s (58.7 against 67.1, -13 %), the toes
+///   realizing the higher 0.82-0.85 m profile where the polyhedra relax; the toe joints
+///   themselves take the gain back;
+/// - the peak |torque| of the joints other than the toes: lower at 0.4 m/s (66.3 against
+///   86.3 N m, -23 %; the thesis: "toe joints permit to lower the maximal torques in other
+///   joints of the leg");
+/// - (3.19): level at 0.4 m/s (665 against 639 J, +4 %), lower at 0.5 m/s (840 against
+///   1030 J, -18 %), under the 0.80-0.82 m profile at 0.1 m/s that the toes realize and the
+///   polyhedra do not.
+#[test]
+fn through_the_daemon_the_minima_over_the_profiles_order_as_measured_at_0_4_and_0_5_m_s() {
+    let profile = |name: &str, ds: f64, ss: f64, v: f64| {
+        format!(
+            "[[profile]]\nname = \"{name}\"\ndouble_support_height_m = {ds}\n\
+             single_support_height_m = {ss}\nredirection_speed_m_s = {v}\n"
+        )
+    };
+    let text = [
+        "walk_duration_s = 10.0\nspeeds_m_s = [0.4, 0.5]\n\
+         [[scheme]]\nname = \"polyhedra\"\nrobot = \"../../robots/hrp2.toml\"\n\
+         constraints = { com_reachability = true }\nstep_reach_m = 0.7\n\
+         [[scheme]]\nname = \"toes\"\nrobot = \"../../robots/hrp2-toes.toml\"\n\
+         step_reach_m = 0.7\n"
+            .to_string(),
+        profile("flat 0.80", 0.80, 0.80, 0.0),
+        profile("flat 0.83", 0.83, 0.83, 0.0),
+        profile("0.80-0.84 at 0 m/s", 0.80, 0.84, 0.0),
+        profile("0.80-0.85 at 0.1 m/s", 0.80, 0.85, 0.1),
+        profile("0.82-0.85 at 0.1 m/s", 0.82, 0.85, 0.1),
+        profile("0.80-0.82 at 0.1 m/s", 0.80, 0.82, 0.1),
+        profile("0.81-0.83 at 0.1 m/s", 0.81, 0.83, 0.1),
+    ]
+    .concat();
+    let grid = parse(&text).expect("loads");
+    let results = run_grid(&grid, 2, &mut |_| {});
+    let rows = minima(2, &grid.speeds_m_s, &results);
+    // Rows: polyhedra at 0.4, 0.5, then the toes at 0.4, 0.5; criteria in
+    // `minima::CRITERIA` order: (3.18), (3.19), (3.18) without the toes, peak without them.
+    let value = |row: usize, criterion: usize| {
+        rows[row].minima[criterion]
+            .unwrap_or_else(|| panic!("no minimum: {:?}", rows[row]))
+            .value
+    };
+    for (speed, [polyhedra, toes]) in [(0.4, [0, 2]), (0.5, [1, 3])] {
+        let ratio = |criterion| value(toes, criterion) / value(polyhedra, criterion);
+        eprintln!(
+            "{speed} m/s, toes / polyhedra: (3.18) {:.1} / {:.1}, (3.19) {:.1} / {:.1}, \
+             (3.18) without the toes {:.1} / {:.1}, peak without the toes {:.1} / {:.1} N m; \
+             realizable runs {} / {}",
+            value(toes, 0),
+            value(polyhedra, 0),
+            value(toes, 1),
+            value(polyhedra, 1),
+            value(toes, 2),
+            value(polyhedra, 2),
+            value(toes, 3),
+            value(polyhedra, 3),
+            rows[toes].realizable_runs,
+            rows[polyhedra].realizable_runs
+        );
+        assert!(ratio(0) > 1.05, "(3.18) at {speed} m/s: {}", ratio(0));
+        if speed == 0.4 {
+            assert!(
+                (ratio(1) - 1.0).abs() < 0.1,
+                "(3.19) at 0.4 m/s: {}",
+                ratio(1)
+            );
+            assert!(ratio(2) < 0.95, "(3.18) without the toes: {}", ratio(2));
+            assert!(ratio(3) < 0.85, "peak without the toes: {}", ratio(3));
+        } else {
+            assert!(ratio(1) < 0.9, "(3.19) at 0.5 m/s: {}", ratio(1));
+            let work = rows[toes].minima[1].expect("a minimum");
+            assert_eq!(grid.profiles[work.profile].name, "0.80-0.82 at 0.1 m/s");
+            assert!(rows[toes].realizable_runs > rows[polyhedra].realizable_runs);
+            let polyhedra_there = results
+                .iter()
+                .find(|(run, _)| {
+                    run.scheme == 0 && run.speed_m_s == 0.5 && run.profile == work.profile
+                })
+                .and_then(|(_, m)| m.as_ref().ok())
+                .expect("ran");
+            assert!(!polyhedra_there.realizable(), "{polyhedra_there:?}");
+        }
     }
 }

@@ -246,6 +246,15 @@ impl WholeBody {
         self.follower.latest_q_rad()
     }
 
+    /// The indices, in [`WholeBody::joint_names`], of the feet's toe joints (none without
+    /// toes).
+    pub fn toe_joints(&self) -> Vec<usize> {
+        [Foot::Left, Foot::Right]
+            .into_iter()
+            .filter_map(|foot| self.model.leg(foot)?.toe.map(|toe| toe.q_index))
+            .collect()
+    }
+
     /// The movable joints' names (the URDF's order).
     pub fn joint_names(&self) -> &[String] {
         self.model.joint_names()

@@ -8,6 +8,10 @@
 //! included: holding them against gravity costs torque too). Each instant counts for one
 //! sample period `dt` (the rectangle rule on the control grid), so a walk whose torques are
 //! known at `K` ticks is integrated over `K dt`.
+//!
+//! Beside them, the peak |Γ_j| over the joints and instants added: the text of 3.4 says "toe
+//! joints permit to lower the maximal torques in other joints of the leg", measured by adding
+//! the instants without the toe joints ([`EnergyCriteria::add_except`]).
 
 /// The two criteria accumulated over the instants of a walk.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -18,6 +22,8 @@ pub struct EnergyCriteria {
     pub absolute_work_j: f64,
     /// Time integrated, seconds (the instants added times their period).
     pub integrated_s: f64,
+    /// The largest |Γ_j| over the joints and instants added, N m (0 before any).
+    pub peak_torque_n_m: f64,
 }
 
 impl EnergyCriteria {
@@ -27,15 +33,34 @@ impl EnergyCriteria {
     /// # Panics
     /// When the two slices differ in length (a caller's bug: they describe the same joints).
     pub fn add(&mut self, torques_n_m: &[f64], velocities_rad_s: &[f64], dt_s: f64) {
+        self.add_except(torques_n_m, velocities_rad_s, &[], dt_s);
+    }
+
+    /// [`EnergyCriteria::add`] without the joints whose indices are in `excluded` (the toe
+    /// joints, for the criteria of the other joints). Allocation-free.
+    ///
+    /// # Panics
+    /// When the two slices differ in length.
+    pub fn add_except(
+        &mut self,
+        torques_n_m: &[f64],
+        velocities_rad_s: &[f64],
+        excluded: &[usize],
+        dt_s: f64,
+    ) {
         assert_eq!(
             torques_n_m.len(),
             velocities_rad_s.len(),
             "one torque per joint velocity"
         );
         let (mut squared, mut power) = (0.0, 0.0);
-        for (torque, velocity) in torques_n_m.iter().zip(velocities_rad_s) {
+        for (j, (torque, velocity)) in torques_n_m.iter().zip(velocities_rad_s).enumerate() {
+            if excluded.contains(&j) {
+                continue;
+            }
             squared += torque * torque;
             power += (torque * velocity).abs();
+            self.peak_torque_n_m = self.peak_torque_n_m.max(torque.abs());
         }
         self.squared_torque_n2_m2_s += squared * dt_s;
         self.absolute_work_j += power * dt_s;
@@ -82,6 +107,30 @@ mod tests {
         let work = 2.0 * k * amplitude * amplitude;
         assert!(((e.squared_torque_n2_m2_s - squared) / squared).abs() < 1e-3);
         assert!(((e.absolute_work_j - work) / work).abs() < 1e-3);
+    }
+
+    /// Three joints, the middle one excluded: the criteria and the peak are those of the
+    /// other two alone, and the peak is the largest |Γ| met, whatever its sign.
+    #[test]
+    fn an_excluded_joint_counts_in_nothing() {
+        let (dt, steps) = (0.01, 100);
+        let (mut all, mut others) = (EnergyCriteria::default(), EnergyCriteria::default());
+        for i in 0..steps {
+            let torques = [2.0, -40.0, -3.0 - i as f64 * 0.01];
+            let velocities = [1.0, 5.0, -1.0];
+            all.add(&torques, &velocities, dt);
+            others.add_except(&torques, &velocities, &[1], dt);
+        }
+        assert_eq!(all.peak_torque_n_m, 40.0);
+        assert!((others.peak_torque_n_m - 3.99).abs() < 1e-12);
+        assert!((others.integrated_s - all.integrated_s).abs() < 1e-12);
+        let middle_squared = 40.0 * 40.0 * dt * steps as f64;
+        assert!(
+            (all.squared_torque_n2_m2_s - others.squared_torque_n2_m2_s - middle_squared).abs()
+                < 1e-9
+        );
+        let middle_work = 200.0 * dt * steps as f64;
+        assert!((all.absolute_work_j - others.absolute_work_j - middle_work).abs() < 1e-9);
     }
 
     #[test]

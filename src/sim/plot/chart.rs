@@ -138,6 +138,27 @@ pub(super) fn draw_dashed<'a, DB: DrawingBackend + 'a>(
     Ok(())
 }
 
+/// Draws every point of `lines` as a small hollow circle, unjoined, with one legend entry
+/// `label` (none when there is no point).
+pub(super) fn draw_points<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    lines: &[Vec<Point>],
+    style: ShapeStyle,
+    label: &str,
+) -> DrawResult<DB> {
+    let label = legend_label(lines, label);
+    let style = ShapeStyle {
+        stroke_width: 1,
+        ..style
+    };
+    let anno = chart.draw_series(lines.iter().flatten().map(|p| Circle::new(*p, 3, style)))?;
+    if !label.is_empty() {
+        anno.label(label)
+            .legend(move |(x, y)| Circle::new((x + LEGEND_SAMPLE / 2, y), 3, style));
+    }
+    Ok(())
+}
+
 /// Draws filled polygons with one legend entry `label` (none when there is no polygon).
 pub(super) fn draw_filled<'a, DB: DrawingBackend + 'a>(
     chart: &mut Chart<'a, DB>,

@@ -19,8 +19,9 @@
 //! And, for a speed sweep rather than a run ([`write_cop_error_plot`]), `cop_error`: the RMS
 //! of the planned minus the realized CoP against the walking speed (App. C); for
 //! `walkgen sweep` ([`write_sweep_plots`]), `fig_3_4_energy` (the energy criteria (3.18) and
-//! (3.19) against the realized speed) and `fig_3_5_speed` (realized against reference speed),
-//! one line per scheme and height profile (`sweep.rs`; `panels.rs` draws them and
+//! (3.19) against the realized speed, every run a point, each scheme's minima over the
+//! profiles a line) and `fig_3_5_speed` (realized against reference speed), one line per
+//! scheme and height profile (`sweep.rs`; `panels.rs` draws them and
 //! `cop_error`).
 //! - `vertical`: under a CoM height profile (chapter 3, (3.16)), the CoM height and its
 //!   vertical velocity over time; written only when the height varies.
@@ -58,7 +59,7 @@ use crate::robot::SoleGeometry;
 use crate::sim::record::{FootstepRecord, HorizonMean, PlannedFootholdRecord, TrajectoryRow};
 
 pub use cop_error::{CopErrorSeries, write_cop_error_plot};
-pub use sweep::{SweepPoint, SweepSeries, write_sweep_plots};
+pub use sweep::{SweepEnvelope, SweepPoint, SweepSeries, write_sweep_plots};
 
 use chart::DrawResult;
 use cop::CopFigure;

@@ -5,7 +5,9 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::chart::{DrawResult, build_chart, draw_dashed, draw_legend, draw_mesh, draw_solid};
+use super::chart::{
+    DrawResult, build_chart, draw_dashed, draw_legend, draw_mesh, draw_points, draw_solid,
+};
 use super::data::{Lines, Span, finite_lines, lines_span, union_all};
 use super::style::{CAPTION_FONT_SIZE, FONT};
 
@@ -27,6 +29,8 @@ pub(super) struct PanelLine {
     pub(super) colour: usize,
     /// Dashed rather than solid.
     pub(super) dashed: bool,
+    /// Its points unjoined, as circles (then `dashed` does not matter).
+    pub(super) points_only: bool,
     /// Legend entry.
     pub(super) label: String,
 }
@@ -43,7 +47,20 @@ impl PanelLine {
             lines: finite_lines(points),
             colour,
             dashed,
+            points_only: false,
             label: label.to_string(),
+        }
+    }
+
+    /// `points` as unjoined circles (a non-finite value is left out).
+    pub(super) fn points(
+        points: impl IntoIterator<Item = (f64, f64)>,
+        colour: usize,
+        label: &str,
+    ) -> Self {
+        Self {
+            points_only: true,
+            ..Self::of(points, colour, false, label)
         }
     }
 }
@@ -98,7 +115,9 @@ impl Panels {
             draw_mesh(&mut chart, x_desc, panel.y_desc)?;
             for line in &panel.lines {
                 let style = COLOURS[line.colour % COLOURS.len()].stroke_width(2);
-                if line.dashed {
+                if line.points_only {
+                    draw_points(&mut chart, &line.lines, style, &line.label)?;
+                } else if line.dashed {
                     draw_dashed(&mut chart, &line.lines, style, &line.label)?;
                 } else {
                     draw_solid(&mut chart, &line.lines, style, &line.label)?;
