@@ -300,7 +300,8 @@ enum Command {
     },
     /// The efficiency study of thesis 3.4: runs the forward walks of a grid file (speeds,
     /// height profiles, schemes) through the multi-body plant in parallel, and writes
-    /// DIR/sweep.csv (one row per run, in grid order) and Figs. 3.4 and 3.5.
+    /// DIR/sweep.csv (one row per run, in grid order), DIR/sweep_minima.csv (each scheme's
+    /// minima over the profiles per speed) and Figs. 3.4 and 3.5.
     Sweep {
         /// Grid file (TOML; docs/formats.md, "Sweep grid").
         #[arg(long)]

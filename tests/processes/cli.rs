@@ -282,6 +282,16 @@ fn sweep_writes_its_csv_with_progress_and_refuses_a_bad_grid_by_key() {
     let csv = std::fs::read_to_string(dir.join("out/sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 5, "a header and 4 runs: {csv}");
     assert!(csv.starts_with("scheme,profile,"), "{csv}");
+    let minima = std::fs::read_to_string(dir.join("out/sweep_minima.csv")).unwrap();
+    assert_eq!(
+        minima.lines().count(),
+        5,
+        "a header and 2 schemes x 2 speeds: {minima}"
+    );
+    assert!(
+        minima.starts_with("scheme,reference_speed_m_s,realizable_runs,"),
+        "{minima}"
+    );
 
     // The small grid with its robot files named by absolute paths, so it runs from `dir`.
     let robot = repo().join("robots/hrp2.toml");
