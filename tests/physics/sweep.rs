@@ -35,6 +35,9 @@ fn the_shipped_grids_load() {
     assert_eq!(grid.len(), 4 * 9 * 12);
     assert_eq!(grid.speeds_m_s.first(), Some(&0.1));
     assert_eq!(grid.speeds_m_s.last(), Some(&0.8));
+    let profiles =
+        Grid::load(&common::root().join("scenarios/sweep/profiles.toml")).expect("loads");
+    assert_eq!(profiles.len(), 3 * 18 * 9);
     let small = Grid::load(&small_grid()).expect("loads");
     assert_eq!(small.len(), 4);
     // The scheme's constraint override reaches its robot.
