@@ -40,6 +40,12 @@ HIST_US = 20000           # cyclictest's histogram (1 µs bins); beyond it, over
 START_TIMEOUT_S = 20      # for the daemon and the fake robot to appear under the demo
 OVERTIME_S = 120          # how long the demo may run past the scenario before it is stopped
 WARMUP_S = 5.0            # soak: RSS reference sample after this, s from the demo's start
+# bench: the daemon report's `tick_stages_us` keys, in tick order, with their row names.
+STAGES = [("inputs", "stage: read the inputs (4 topics)"),
+          ("core", "stage: core tick (replan, QP, interp)"),
+          ("reference", "stage: publish the reference"), ("notify", "stage: notify its listeners"),
+          ("after_publish", "stage: after the publish (record, stats)"),
+          ("status", "stage: status + robot (ticks with one)")]
 SNAPSHOT_AFTER_S = 1.0    # bench: scheduling/VmLck/RSS snapshot this long into the walk
 DEMO_FILES = ("scenario.toml demo.log daemon.log fake-robot.log teleop.log summary.json "
               "daemon-report.json fake-robot-report.json trajectory.csv footsteps.csv "
@@ -726,6 +732,7 @@ def bench(args, walkgen):
         "tick_lateness_us": lat, "cyclictest_us": ct, "cyclictest_skipped": skipped,
         "lateness_ratio_daemon_over_cyclictest": ratios,
         "tick_time_us": daemon["tick_time_us"], "solve_us": daemon["solve_us"],
+        "tick_stages_us": daemon.get("tick_stages_us"),
         "reference_delivery_us": robot["reference_delivery_us"],
         "state_to_reference_us": robot["ipc_latency_us"],
         "overruns": daemon["overruns"], "ticks": daemon["ticks"],
@@ -763,6 +770,11 @@ def bench(args, walkgen):
         print(f"  cyclictest skipped: {skipped or 'no samples'}; no ratio")
     row("whole-tick CPU time (read/replan/interp/pub)", daemon["tick_time_us"])
     row("QP solve time", daemon["solve_us"])
+    stages = daemon.get("tick_stages_us")
+    if stages:
+        row("whole-tick wall time (with the status)", stages["wall"])
+        for key, name in STAGES:
+            row(f"  {name}", stages[key])
     row("IPC reference delivery (wake -> robot)", robot["reference_delivery_us"])
     print(f"    (the fake robot runs as {obs['fake_robot_policy'] or '?'} (cls rtprio): on a "
           "loaded machine its own wake-up dominates the delivery tail)")

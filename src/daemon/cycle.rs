@@ -15,6 +15,7 @@ use nalgebra::DVector;
 
 use super::core::{DaemonCore, TickInputs};
 use super::settings::ControllerKind;
+use super::stages::{Laps, Stage, StageTiming};
 
 /// The daemon's ports.
 pub struct DaemonPorts {
@@ -160,6 +161,8 @@ pub struct RunTiming {
     pub tick_time: LatencyHistogram,
     /// Every QP solve.
     pub solve: LatencyHistogram,
+    /// Each stage of every tick, and the tick's wall time.
+    pub stages: StageTiming,
 }
 
 /// Counters of the edge (the core keeps its own).
@@ -318,6 +321,7 @@ impl DaemonCycle {
     /// (the real one in the daemon, a simulated one in tests) for the tick's CPU time.
     pub fn run(&mut self, wake: &Wake, now_ns: u64, cpu_clock: &mut dyn FnMut() -> u64) {
         let cpu_start_ns = cpu_clock();
+        let mut laps = Laps::start(crate::rt::monotonic_now_ns());
         self.counters.overruns += wake.skipped_ticks;
         // Every received sample goes through the core's input policy (so that every bad one
         // is counted), not only the newest.
@@ -401,6 +405,8 @@ impl DaemonCycle {
             self.counters.ipc_errors += 1;
         }
         let inputs = TickInputs::default();
+        let tick_start_ns = crate::rt::monotonic_now_ns();
+        laps.lap(&mut self.timing.stages, Stage::Inputs, tick_start_ns);
         let mut timed = TimedSolver {
             inner: self.solver.as_mut(),
             last_ns: None,
@@ -410,9 +416,10 @@ impl DaemonCycle {
                 .is_some()
                 .then_some((&mut self.multipliers, &mut self.active)),
         };
-        let tick_start_ns = crate::rt::monotonic_now_ns();
         let report = self.core.tick(wake.tick_index, now_ns, &inputs, &mut timed);
-        let core_ns = crate::rt::monotonic_now_ns().saturating_sub(tick_start_ns);
+        let core_end_ns = crate::rt::monotonic_now_ns();
+        laps.lap(&mut self.timing.stages, Stage::Core, core_end_ns);
+        let core_ns = core_end_ns.saturating_sub(tick_start_ns);
         // The NMPC solves its QP with its own solver, inside its feedback phase: its solve
         // time is the core's time at the feedback tick (the feedback, plus that tick's model
         // step and checks).
@@ -430,9 +437,22 @@ impl DaemonCycle {
             self.solve_window.record_ns(ns);
             self.timing.solve.record_ns(ns);
         }
-        if self.ports.references.send(&reference).is_err() {
+        if self.ports.references.publish(&reference).is_err() {
             self.counters.ipc_errors += 1;
         }
+        laps.lap(
+            &mut self.timing.stages,
+            Stage::Reference,
+            crate::rt::monotonic_now_ns(),
+        );
+        if self.ports.references.notify().is_err() {
+            self.counters.ipc_errors += 1;
+        }
+        laps.lap(
+            &mut self.timing.stages,
+            Stage::Notify,
+            crate::rt::monotonic_now_ns(),
+        );
         // The NMPC's preparation of its next sample, once the reference is out.
         self.core.after_publish();
         // With a recording, its push counts in the tick's CPU time (the entry carries the
@@ -458,10 +478,21 @@ impl DaemonCycle {
         self.timing.tick_time.record_ns(tick_ns);
         self.lateness_window.record_ns(wake.late_ns());
         self.timing.lateness.record_ns(wake.late_ns());
+        laps.lap(
+            &mut self.timing.stages,
+            Stage::AfterPublish,
+            crate::rt::monotonic_now_ns(),
+        );
         if wake.tick_index >= self.next_status_tick {
             self.next_status_tick = wake.tick_index + self.status_every_ticks;
             self.publish_status(now_ns);
+            laps.lap(
+                &mut self.timing.stages,
+                Stage::Status,
+                crate::rt::monotonic_now_ns(),
+            );
         }
+        laps.finish(&mut self.timing.stages, crate::rt::monotonic_now_ns());
     }
 
     /// The status message as of now.

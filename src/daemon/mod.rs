@@ -1,7 +1,7 @@
 //! `walkgen daemon`, the pattern generator as a service: [`core`] is the pure tick (inputs in,
 //! reference out) with its input policies [`command`], [`plan_input`] and [`state`] and the last check
 //! [`guard`], and its settings [`settings`] (`[daemon]` of the configuration file); [`cycle`] wraps it with the iceoryx2 ports and timing statistics, [`run()`] is the
-//! fixed-period loop with its start-up and shutdown, [`signals`] the SIGINT/SIGTERM handling,
+//! fixed-period loop with its start-up and shutdown, [`signals`] the SIGINT/SIGTERM handling, [`stages`] the tick's stages timed for the report,
 //! [`fault_injection`] the test-only solver faults of `walkgen daemon --fail-qp-solves`.
 
 pub mod command;
@@ -15,6 +15,7 @@ mod plan_tests;
 pub mod run;
 pub mod settings;
 pub mod signals;
+pub mod stages;
 pub mod state;
 
 pub use command::{CommandCounters, CommandVerdict};

@@ -23,6 +23,7 @@ use super::cycle::{DaemonCycle, DaemonPorts};
 use super::fault_injection::{FaultySolver, QpFaults};
 use super::settings::{ControllerKind, TickSource};
 use super::signals;
+use super::stages::StagesUs;
 use super::state::StateCounters;
 
 /// How long a starting daemon waits for the robot's CoM state to stand where the robot is.
@@ -78,6 +79,10 @@ pub struct DaemonReport {
     pub tick_time_us: PercentilesUs,
     /// QP solve time.
     pub solve_us: PercentilesUs,
+    /// Wall time of each stage of the tick, and of the whole tick (its start to the status's
+    /// end; preemption included).
+    #[serde(default)]
+    pub tick_stages_us: StagesUs,
     /// Real-time setup, one line per step.
     pub rt_setup: Vec<String>,
     /// `"stopped"` or `"stop-timed-out"`.
@@ -264,6 +269,7 @@ pub fn run(
             tick_lateness_us: PercentilesUs::of_histogram(&t.lateness),
             tick_time_us: PercentilesUs::of_histogram(&t.tick_time),
             solve_us: PercentilesUs::of_histogram(&t.solve),
+            tick_stages_us: StagesUs::of(&t.stages),
             rt_setup: rt::RtStep::ALL
                 .iter()
                 .map(|&s| format!("{}: {:?}", s.name(), outcome.step(s)))

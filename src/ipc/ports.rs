@@ -176,19 +176,33 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> {
     /// Publishes `value` (zero-copy: written straight into shared memory) and notifies the
     /// readers. Returns the number of subscribers it reached.
     pub fn send(&self, value: &T) -> Result<usize, IpcError> {
+        let reached = self.publish(value)?;
+        self.notify()?;
+        Ok(reached)
+    }
+
+    /// The first half of [`Self::send`]: publishes `value` without notifying the readers
+    /// (a reader that polls sees it; one that waits does not wake until [`Self::notify`]).
+    /// Returns the number of subscribers it reached.
+    pub fn publish(&self, value: &T) -> Result<usize, IpcError> {
         let topic = self.topic;
         let sample = self
             .publisher
             .loan_uninit()
             .map_err(|reason| IpcError::Loan { topic, reason })?;
-        let reached = sample
+        sample
             .write_payload(*value)
             .send()
-            .map_err(|reason| IpcError::Send { topic, reason })?;
+            .map_err(|reason| IpcError::Send { topic, reason })
+    }
+
+    /// The second half of [`Self::send`]: wakes the readers that wait (one datagram per
+    /// listener). Returns how many were notified.
+    pub fn notify(&self) -> Result<usize, IpcError> {
+        let topic = self.topic;
         self.notifier
             .notify()
-            .map_err(|reason| IpcError::Notify { topic, reason })?;
-        Ok(reached)
+            .map_err(|reason| IpcError::Notify { topic, reason })
     }
 }
 
