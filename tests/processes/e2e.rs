@@ -155,6 +155,26 @@ fn the_demo_walks_with_the_tick_started_by_the_robot_state() {
         "{fallbacks} clock ticks of {ticks}\n{s}"
     );
     assert_eq!(daemon["clock_fallback_ticks"].as_u64(), Some(fallbacks));
+    // The tick's stages: each is a part of some tick, so none lasts longer than the longest
+    // tick; the core tick (which replans) takes time, and the status ran on some ticks.
+    let stages = &daemon["tick_stages_us"];
+    let us = |stage: &str, key: &str| stages[stage][key].as_f64().unwrap();
+    for stage in [
+        "inputs",
+        "core",
+        "reference",
+        "notify",
+        "after_publish",
+        "status",
+    ] {
+        assert!(
+            us(stage, "max") <= us("wall", "max") + 1.0,
+            "{stage} longer than the longest tick: {stages}"
+        );
+    }
+    assert!(us("core", "p50") >= 1.0, "{stages}");
+    assert!(us("status", "max") > 0.0, "{stages}");
+    assert!(us("wall", "p50") >= us("core", "p50"), "{stages}");
     let robot = live.report("demo/fake-robot-report.json");
     assert!(
         robot["ipc_latency_us"]["p50"].as_f64().unwrap() > 0.0,
