@@ -41,7 +41,8 @@ START_TIMEOUT_S = 20      # for the daemon and the fake robot to appear under th
 OVERTIME_S = 120          # how long the demo may run past the scenario before it is stopped
 WARMUP_S = 5.0            # soak: RSS reference sample after this, s from the demo's start
 # bench: the daemon report's `tick_stages_us` keys, in tick order, with their row names.
-STAGES = [("inputs", "stage: read the inputs (4 topics)"),
+STAGES = [("commands", "stage: read the commands"), ("states", "stage: read the states"),
+          ("plans", "stage: read the footstep plans"), ("goals", "stage: read the goals"),
           ("core", "stage: core tick (replan, QP, interp)"),
           ("reference", "stage: publish the reference"), ("notify", "stage: notify its listeners"),
           ("after_publish", "stage: after the publish (record, stats)"),

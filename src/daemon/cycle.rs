@@ -347,6 +347,11 @@ impl DaemonCycle {
         {
             self.counters.ipc_errors += 1;
         }
+        laps.lap(
+            &mut self.timing.stages,
+            Stage::Commands,
+            crate::rt::monotonic_now_ns(),
+        );
         if self
             .ports
             .states
@@ -366,6 +371,11 @@ impl DaemonCycle {
         {
             self.counters.ipc_errors += 1;
         }
+        laps.lap(
+            &mut self.timing.stages,
+            Stage::States,
+            crate::rt::monotonic_now_ns(),
+        );
         if self
             .ports
             .plans
@@ -385,6 +395,11 @@ impl DaemonCycle {
         {
             self.counters.ipc_errors += 1;
         }
+        laps.lap(
+            &mut self.timing.stages,
+            Stage::Plans,
+            crate::rt::monotonic_now_ns(),
+        );
         if self
             .ports
             .goals
@@ -406,7 +421,7 @@ impl DaemonCycle {
         }
         let inputs = TickInputs::default();
         let tick_start_ns = crate::rt::monotonic_now_ns();
-        laps.lap(&mut self.timing.stages, Stage::Inputs, tick_start_ns);
+        laps.lap(&mut self.timing.stages, Stage::Goals, tick_start_ns);
         let mut timed = TimedSolver {
             inner: self.solver.as_mut(),
             last_ns: None,

@@ -3,7 +3,8 @@
 //! report (`tick_stages_us`). Allocation-free after [`StageTiming::new`]; nothing formats.
 //!
 //! The stages, in the order the tick runs them ([`DaemonCycle::run`](super::DaemonCycle::run)):
-//! the inputs drained and passed through the core's policies, the core's tick (the replan
+//! each input topic drained and its samples passed through the core's policies (commands,
+//! states, footstep plans, goals), the core's tick (the replan
 //! and its QP, the interpolation, the guard), the reference written to shared memory, its
 //! readers notified, the work after the publish (the NMPC's preparation, the recording's
 //! entry, the statistics), and, on the ticks that publish it, the status.
@@ -16,8 +17,14 @@ use crate::rt::LatencyHistogram;
 /// One stage of the tick.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Stage {
-    /// Commands, states, plans and goals drained and offered to the core.
-    Inputs,
+    /// The velocity commands drained and offered to the core.
+    Commands,
+    /// The CoM states drained and offered to the core.
+    States,
+    /// The footstep plans drained and offered to the core.
+    Plans,
+    /// The goals drained and offered to the core.
+    Goals,
     /// `DaemonCore::tick`: watchdogs, the replan with its QP, the interpolation, the guard.
     Core,
     /// The reference loaned, written and sent (iceoryx2's publish, without the notification).
@@ -32,8 +39,11 @@ pub enum Stage {
 
 impl Stage {
     /// Every stage, in the order the tick runs them.
-    pub const ALL: [Stage; 6] = [
-        Stage::Inputs,
+    pub const ALL: [Stage; 9] = [
+        Stage::Commands,
+        Stage::States,
+        Stage::Plans,
+        Stage::Goals,
         Stage::Core,
         Stage::Reference,
         Stage::Notify,
@@ -115,8 +125,14 @@ impl Laps {
 pub struct StagesUs {
     /// The whole tick, its start to the status's end.
     pub wall: PercentilesUs,
-    /// [`Stage::Inputs`].
-    pub inputs: PercentilesUs,
+    /// [`Stage::Commands`].
+    pub commands: PercentilesUs,
+    /// [`Stage::States`].
+    pub states: PercentilesUs,
+    /// [`Stage::Plans`].
+    pub plans: PercentilesUs,
+    /// [`Stage::Goals`].
+    pub goals: PercentilesUs,
     /// [`Stage::Core`].
     pub core: PercentilesUs,
     /// [`Stage::Reference`].
@@ -135,7 +151,10 @@ impl StagesUs {
         let p = |s| PercentilesUs::of_histogram(timing.stage(s));
         Self {
             wall: PercentilesUs::of_histogram(timing.wall()),
-            inputs: p(Stage::Inputs),
+            commands: p(Stage::Commands),
+            states: p(Stage::States),
+            plans: p(Stage::Plans),
+            goals: p(Stage::Goals),
             core: p(Stage::Core),
             reference: p(Stage::Reference),
             notify: p(Stage::Notify),
@@ -155,7 +174,10 @@ mod tests {
         for k in 0..100u64 {
             let t0 = 1_000_000 + k * 5_000_000;
             let mut laps = Laps::start(t0);
-            laps.lap(&mut timing, Stage::Inputs, t0 + 2_000);
+            laps.lap(&mut timing, Stage::Commands, t0 + 1_000);
+            laps.lap(&mut timing, Stage::States, t0 + 1_000);
+            laps.lap(&mut timing, Stage::Plans, t0 + 1_000);
+            laps.lap(&mut timing, Stage::Goals, t0 + 2_000);
             laps.lap(&mut timing, Stage::Core, t0 + 52_000);
             laps.lap(&mut timing, Stage::Reference, t0 + 56_000);
             laps.lap(&mut timing, Stage::Notify, t0 + 60_000);
@@ -170,7 +192,10 @@ mod tests {
         let s = StagesUs::of(&timing);
         assert_eq!(timing.stage(Stage::Core).count(), 100);
         assert_eq!(timing.stage(Stage::Status).count(), 10);
-        assert!((s.inputs.p50 - 2.0).abs() <= 1.0, "{s:?}");
+        assert!((s.commands.p50 - 1.0).abs() <= 1.0, "{s:?}");
+        // A lap ending where the previous one did took no time.
+        assert_eq!(s.states.max, 0.0, "{s:?}");
+        assert!((s.goals.p50 - 1.0).abs() <= 1.0, "{s:?}");
         assert!((s.core.p50 - 50.0).abs() <= 1.0, "{s:?}");
         assert!((s.reference.p50 - 4.0).abs() <= 1.0, "{s:?}");
         assert!((s.notify.p50 - 4.0).abs() <= 1.0, "{s:?}");

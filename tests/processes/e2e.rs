@@ -160,7 +160,10 @@ fn the_demo_walks_with_the_tick_started_by_the_robot_state() {
     let stages = &daemon["tick_stages_us"];
     let us = |stage: &str, key: &str| stages[stage][key].as_f64().unwrap();
     for stage in [
-        "inputs",
+        "commands",
+        "states",
+        "plans",
+        "goals",
         "core",
         "reference",
         "notify",
