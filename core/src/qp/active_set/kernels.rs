@@ -65,23 +65,10 @@ pub(super) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
 /// load and one store of `y` per entry instead of four. All five slices have the same length.
 pub(super) fn axpy4(alpha: [f64; 4], x: [&[f64]; 4], y: &mut [f64]) {
     let len = y.len();
-    let whole = len / 4 * 4;
     let [x0, x1, x2, x3] = x.map(|v| &v[..len]);
     let [a0, a1, a2, a3] = alpha;
-    // Four entries per step, written out so that they vectorize.
-    for at in (0..whole).step_by(4) {
-        let (y4, v0, v1, v2, v3) = (
-            &mut y[at..at + 4],
-            &x0[at..at + 4],
-            &x1[at..at + 4],
-            &x2[at..at + 4],
-            &x3[at..at + 4],
-        );
-        for k in 0..4 {
-            y4[k] = y4[k] + a0 * v0[k] + a1 * v1[k] + a2 * v2[k] + a3 * v3[k];
-        }
-    }
-    for i in whole..len {
+    // Every slice cut to `len`: no bounds checks, and the loop vectorizes.
+    for i in 0..len {
         y[i] = y[i] + a0 * x0[i] + a1 * x1[i] + a2 * x2[i] + a3 * x3[i];
     }
 }

@@ -8,10 +8,13 @@
 //! of contiguous entries, with no reduction at all, and a column is zero outside a range of
 //! rows once the rows are sorted by their first non-zero column: a jerk at sample k only acts
 //! on the samples after k, and without rotation the rows of the x axis and those of the y axis
-//! (interleaved in `A`) make two blocks. So on the second pass of a cold solve `A` is
-//! transposed once, in that order, with the range of each column, and every later pass is those
-//! updates, four columns at a time over the union of their ranges (one load and store of each
-//! sum per four products, the products added in the same order, so the same sums). It is the product a dual method needs for its slacks (Goldfarb and Idnani 1983;
+//! (interleaved in `A`) make two blocks. So on the first pass of a cold solve `A` is
+//! transposed once, in that order, with the range of each column (the rows whose span, first to
+//! last non-zero, holds it), and every pass is those updates, four columns at a time over the
+//! union of their ranges (one load and store of each sum per four products, the products added
+//! in the same order, so the same sums). The transposition gathers each column over the range
+//! a pass reads, so it writes no other entry. It is the product a dual method needs for its
+//! slacks (Goldfarb and Idnani 1983;
 //! DAQP, Arnström, Bemporad and Axehill 2022, forms `A` in the metric of `H^-1` for the same
 //! purpose), but here every pass recomputes the slacks from `x` and `b`: no rounding
 //! accumulates from one iteration to the next, whatever the number of iterations.
@@ -63,9 +66,10 @@ pub(super) struct ColumnSlacks {
     /// `-b` in the order of the columns, then the slacks of a pass in that order.
     minus_b: Vec<f64>,
     sums: Vec<f64>,
-    /// The first non-zero column of each row (n: none), and rows per first non-zero column
-    /// (scratch of the sort).
+    /// The first non-zero column of each row (n: none) and one past its last (n: none), and
+    /// rows per first non-zero column (scratch of the sort).
     first: Vec<usize>,
+    end: Vec<usize>,
     counts: Vec<usize>,
 }
 
@@ -92,6 +96,7 @@ impl ColumnSlacks {
             minus_b: Vec::with_capacity(m),
             sums: Vec::with_capacity(m),
             first: Vec::with_capacity(m),
+            end: Vec::with_capacity(m),
             counts: Vec::with_capacity(n + 3),
         }
     }
@@ -108,11 +113,11 @@ impl ColumnSlacks {
     pub fn slacks(&mut self, rows: &[f64], b: &[f64], x: &[f64], slack: &mut [f64]) {
         let (n, m) = (x.len(), b.len());
         self.passes += 1;
-        if self.passes == 1 || (self.warm && n / 8 > MAX_CHUNKS) {
-            slacks(rows, b, x, slack);
-            return;
-        }
         if self.warm {
+            if self.passes == 1 || n / 8 > MAX_CHUNKS {
+                slacks(rows, b, x, slack);
+                return;
+            }
             if self.passes == 2 {
                 self.build_masks(rows, n, m);
             }
@@ -121,7 +126,7 @@ impl ColumnSlacks {
             }
             return;
         }
-        if self.passes == 2 {
+        if self.passes == 1 {
             self.build(rows, b, n);
         }
         let m = self.order.len();
@@ -173,15 +178,16 @@ impl ColumnSlacks {
     /// entries with bounds `b`. A NaN or an infinity is not zero: it lies in its column's range
     /// (or is a bound's coefficient).
     fn build(&mut self, rows: &[f64], b: &[f64], n: usize) {
-        // A stable counting sort of the other rows by first non-zero column (n for a zero
-        // row; `BOUND` marks a bound).
+        // Each row's span, its first to its last non-zero: one non-zero makes a bound, no
+        // non-zero an empty span at n.
         const BOUND: usize = usize::MAX;
         self.bounds.clear();
         self.first.clear();
-        for i in 0..b.len() {
-            let row = &rows[i * n..(i + 1) * n];
+        self.end.clear();
+        for (i, row) in rows.chunks_exact(n).take(b.len()).enumerate() {
             let first = row.iter().position(|&v| v != 0.0).unwrap_or(n);
-            if first < n && row[first + 1..].iter().all(|&v| v == 0.0) {
+            let end = row.iter().rposition(|&v| v != 0.0).map_or(n, |l| l + 1);
+            if end == first + 1 {
                 self.bounds.push(Bound {
                     row: i,
                     col: first,
@@ -191,7 +197,10 @@ impl ColumnSlacks {
             } else {
                 self.first.push(first);
             }
+            self.end.push(end);
         }
+        // A stable counting sort of the other rows by first non-zero column (n for a zero
+        // row).
         let m = b.len() - self.bounds.len();
         self.counts.clear();
         self.counts.resize(n + 3, 0);
@@ -208,22 +217,16 @@ impl ColumnSlacks {
             self.order[*slot] = i;
             *slot += 1;
         }
-        self.columns.clear();
-        self.columns.resize(n * m, 0.0);
+        // Column j's range: the positions whose span holds j.
         self.ranges.clear();
         self.ranges.resize(n, (m, 0));
         self.minus_b.clear();
         for (p, &i) in self.order.iter().enumerate() {
             self.minus_b.push(-b[i]);
-            let f = self.first[i];
-            let row = &rows[i * n + f..(i + 1) * n];
-            for (j, (&v, range)) in row.iter().zip(&mut self.ranges[f..]).enumerate() {
-                let j = j + f;
-                if v != 0.0 {
-                    self.columns[j * m + p] = v;
-                    range.0 = range.0.min(p);
-                    range.1 = p + 1;
-                }
+            let (first, end) = (self.first[i], self.end[i]);
+            for range in &mut self.ranges[first.min(end)..end] {
+                range.0 = range.0.min(p);
+                range.1 = p + 1;
             }
         }
         for range in &mut self.ranges {
@@ -236,6 +239,22 @@ impl ColumnSlacks {
                 .filter(|(lo, hi)| lo < hi)
                 .fold((m, 0), |(lo, hi), r| (lo.min(r.0), hi.max(r.1)));
             self.group_ranges.push((union.0.min(union.1), union.1));
+        }
+        // The columns, each over the range a pass reads (its group's union, or its own after
+        // the last group), gathered from the rows: entries outside the spans are the rows'
+        // zeros, and nothing else is read, so nothing else is written.
+        self.columns.resize(n * m, 0.0);
+        let grouped = 4 * self.group_ranges.len();
+        for j in 0..n {
+            let (lo, hi) = if j < grouped {
+                self.group_ranges[j / 4]
+            } else {
+                self.ranges[j]
+            };
+            let column = &mut self.columns[j * m + lo..j * m + hi];
+            for (c, &i) in column.iter_mut().zip(&self.order[lo..hi]) {
+                *c = rows[i * n + j];
+            }
         }
         self.sums.clear();
         self.sums.resize(m, 0.0);
@@ -282,17 +301,19 @@ mod tests {
             }
         }
         // Rows 1 and 4 are simple bounds, apart, their slacks the row-wise ones bit for bit;
-        // the others by first non-zero column: 2, 3, 5, then the zero row 0.
+        // the others by first non-zero column: 2 (span 0..29), 3 (2..19), 5 (9..21), then the
+        // zero row 0. A column's range holds the positions whose span holds it.
         let bounds: Vec<_> = support.bounds.iter().map(|b| (b.row, b.col)).collect();
         assert_eq!(bounds, [(1, 7), (4, 26)]);
         for row in [1, 4] {
             assert_eq!(got[row].to_bits(), want[row].to_bits());
         }
         assert_eq!(support.order, [2, 3, 5, 0]);
-        assert_eq!(support.ranges[7], (0, 0));
-        assert_eq!(support.ranges[9], (2, 3));
-        assert_eq!(support.ranges[8], (0, 0));
-        assert_eq!(support.ranges[5], (0, 2));
+        assert_eq!(support.ranges[0], (0, 1));
+        assert_eq!(support.ranges[7], (0, 2));
+        assert_eq!(support.ranges[9], (0, 3));
+        assert_eq!(support.ranges[20], (0, 3));
+        assert_eq!(support.ranges[21], (0, 1));
         // A warm solve's passes are the row-wise products bit for bit.
         support.reset(true);
         for _ in 0..3 {
