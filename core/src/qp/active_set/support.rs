@@ -79,6 +79,8 @@ struct Bound {
     row: usize,
     col: usize,
     coef: f64,
+    /// `-b_row`.
+    minus_b: f64,
 }
 
 impl ColumnSlacks {
@@ -155,7 +157,7 @@ impl ColumnSlacks {
         }
         // The same bits as the column updates: `-b` plus one product (and zeros).
         for bound in &self.bounds {
-            slack[bound.row] = bound.coef * x[bound.col] - b[bound.row];
+            slack[bound.row] = bound.coef * x[bound.col] + bound.minus_b;
         }
     }
 
@@ -192,6 +194,7 @@ impl ColumnSlacks {
                     row: i,
                     col: first,
                     coef: row[first],
+                    minus_b: -b[i],
                 });
                 self.first.push(BOUND);
             } else {
