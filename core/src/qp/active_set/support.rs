@@ -9,8 +9,8 @@
 //! rows once the rows are sorted by their first non-zero column: a jerk at sample k only acts
 //! on the samples after k, and without rotation the rows of the x axis and those of the y axis
 //! (interleaved in `A`) make two blocks. So on the first pass of a cold solve `A` is
-//! transposed once, in that order, with the range of each column (the rows whose span, first to
-//! last non-zero, holds it), and every pass is those updates, four columns at a time over the
+//! transposed once, in that order, with the range of each column (from its first to its last
+//! non-zero), and every pass is those updates, four columns at a time over the
 //! union of their ranges (one load and store of each sum per four products, the products added
 //! in the same order, so the same sums). The transposition gathers each column over the range
 //! a pass reads, so it writes no other entry. It is the product a dual method needs for its
@@ -220,16 +220,19 @@ impl ColumnSlacks {
             self.order[*slot] = i;
             *slot += 1;
         }
-        // Column j's range: the positions whose span holds j.
+        // Column j's range: the positions whose row is not zero in column j (looked at over
+        // each row's span only, without a branch per entry).
         self.ranges.clear();
         self.ranges.resize(n, (m, 0));
         self.minus_b.clear();
         for (p, &i) in self.order.iter().enumerate() {
             self.minus_b.push(-b[i]);
-            let (first, end) = (self.first[i], self.end[i]);
-            for range in &mut self.ranges[first.min(end)..end] {
-                range.0 = range.0.min(p);
-                range.1 = p + 1;
+            let span = self.first[i].min(self.end[i])..self.end[i];
+            let row = &rows[i * n..(i + 1) * n];
+            for (range, &v) in self.ranges[span.clone()].iter_mut().zip(&row[span]) {
+                let non_zero = v != 0.0;
+                range.0 = if non_zero { range.0.min(p) } else { range.0 };
+                range.1 = if non_zero { p + 1 } else { range.1 };
             }
         }
         for range in &mut self.ranges {
@@ -244,8 +247,8 @@ impl ColumnSlacks {
             self.group_ranges.push((union.0.min(union.1), union.1));
         }
         // The columns, each over the range a pass reads (its group's union, or its own after
-        // the last group), gathered from the rows: entries outside the spans are the rows'
-        // zeros, and nothing else is read, so nothing else is written.
+        // the last group), gathered from the rows, zeros included: nothing else is read, so
+        // nothing else is written.
         self.columns.resize(n * m, 0.0);
         let grouped = 4 * self.group_ranges.len();
         for j in 0..n {
@@ -304,8 +307,7 @@ mod tests {
             }
         }
         // Rows 1 and 4 are simple bounds, apart, their slacks the row-wise ones bit for bit;
-        // the others by first non-zero column: 2 (span 0..29), 3 (2..19), 5 (9..21), then the
-        // zero row 0. A column's range holds the positions whose span holds it.
+        // the others by first non-zero column: 2, 3, 5, then the zero row 0.
         let bounds: Vec<_> = support.bounds.iter().map(|b| (b.row, b.col)).collect();
         assert_eq!(bounds, [(1, 7), (4, 26)]);
         for row in [1, 4] {
@@ -313,10 +315,11 @@ mod tests {
         }
         assert_eq!(support.order, [2, 3, 5, 0]);
         assert_eq!(support.ranges[0], (0, 1));
-        assert_eq!(support.ranges[7], (0, 2));
-        assert_eq!(support.ranges[9], (0, 3));
-        assert_eq!(support.ranges[20], (0, 3));
-        assert_eq!(support.ranges[21], (0, 1));
+        assert_eq!(support.ranges[7], (0, 0));
+        assert_eq!(support.ranges[9], (2, 3));
+        assert_eq!(support.ranges[8], (0, 0));
+        assert_eq!(support.ranges[5], (0, 2));
+        assert_eq!(support.ranges[20], (2, 3));
         // A warm solve's passes are the row-wise products bit for bit.
         support.reset(true);
         for _ in 0..3 {
