@@ -62,10 +62,7 @@ impl CopGuard {
 
     /// The instantaneous capture point `c + c'/omega` of `com`.
     pub fn capture_point_m(&self, com: &LipmState) -> Vec2 {
-        Vec2::new(
-            com.x[0] + com.x[1] / self.omega_s,
-            com.y[0] + com.y[1] / self.omega_s,
-        )
+        com.capture_point_m(self.omega_s)
     }
 
     /// Signed distance of the capture point of `com` to the one-step capture region of

@@ -8,7 +8,7 @@
 //! this one becomes a free step of the QP, the next one the final step.
 
 use crate::gait::SupportPhase;
-use crate::geometry::{Pose2, Vec2, rotate};
+use crate::geometry::{Pose2, rotate};
 use crate::model::GRAVITY_M_S2;
 
 use super::{LipmState, WalkingController};
@@ -36,7 +36,7 @@ impl WalkingController {
             yaw_rad: stance.yaw_rad,
         };
         let omega_s = (GRAVITY_M_S2 / self.com_height_m).sqrt();
-        let capture_m = Vec2::new(com.x[0] + com.x[1] / omega_s, com.y[0] + com.y[1] / omega_s);
+        let capture_m = com.capture_point_m(omega_s);
         let margin_m = self
             .standing_soles
             .signed_distance_m(None, &feet, capture_m);

@@ -64,6 +64,15 @@ impl LipmState {
             y: AxisState::new(y_m, 0.0, 0.0),
         }
     }
+
+    /// The instantaneous capture point `c + c' / omega` (the divergent component of motion
+    /// of the LIPM), `omega_s = sqrt(g / h)`, world frame, metres.
+    pub fn capture_point_m(&self, omega_s: f64) -> Vec2 {
+        Vec2::new(
+            self.x[0] + self.x[1] / omega_s,
+            self.y[0] + self.y[1] / omega_s,
+        )
+    }
 }
 
 /// A foot at a tick.

@@ -395,9 +395,7 @@ impl FakeRobot {
         }
         self.body.step(target_m, dt_s);
         let omega = self.body.omega_s();
-        self.reference_capture_m = reference
-            .com
-            .map(|c| Vec2::new(c.x[0] + c.x[1] / omega, c.y[0] + c.y[1] / omega));
+        self.reference_capture_m = reference.com.map(|c| c.capture_point_m(omega));
         self.time_s += dt_s;
         self.stats.steps += 1;
         self.check_cop_held(t, reference, feet, commanded_m, commanded_outside, dt_s);
